@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.20)
+project(semform VERSION 0.1.0 LANGUAGES CXX)
+
+# ---------------------------------------------------------------------------
+# Options
+# ---------------------------------------------------------------------------
+option(SEMFORM_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+option(SEMFORM_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(SEMFORM_BUILD_BENCH "Build the Google Benchmark harnesses" OFF)
+option(SEMFORM_BENCH_OCCT "Build the Open CASCADE comparison benchmarks (benchmark-only dependency)" ON)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(SEMFORM_CCACHE ccache)
+if(SEMFORM_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${SEMFORM_CCACHE})
+endif()
+
+# Sanitizer build type: cmake -DCMAKE_BUILD_TYPE=Asan (address + undefined behaviour).
+set(CMAKE_CXX_FLAGS_ASAN "-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined"
+    CACHE STRING "Flags for the Asan build type" FORCE)
+set(CMAKE_EXE_LINKER_FLAGS_ASAN "-fsanitize=address,undefined" CACHE STRING "" FORCE)
+set(CMAKE_SHARED_LINKER_FLAGS_ASAN "-fsanitize=address,undefined" CACHE STRING "" FORCE)
+set(CMAKE_CXX_FLAGS_TSAN "-O1 -g -fsanitize=thread" CACHE STRING "Flags for the Tsan build type" FORCE)
+set(CMAKE_EXE_LINKER_FLAGS_TSAN "-fsanitize=thread" CACHE STRING "" FORCE)
+
+# Every semform target gets the same warnings and floating-point model
+# (reproducible results: no fused multiply-add contraction).
+add_library(semform_build_flags INTERFACE)
+target_compile_options(semform_build_flags INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wconversion -Wno-sign-conversion
+  -ffp-contract=off
+  $<$<BOOL:${SEMFORM_WERROR}>:-Werror>)
+# Preconditions stay checked in Debug and sanitizer builds (STYLE.md: two tiers of errors).
+target_compile_definitions(semform_build_flags INTERFACE $<$<CONFIG:Debug,Asan,Tsan>:SEMFORM_CHECKS=1>)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.2 REQUIRED)
+
+add_subdirectory(nurbs)
+add_subdirectory(kernel)
+add_subdirectory(implicit)
+add_subdirectory(cells)
+add_subdirectory(validity)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/apps/semform/main.cpp)
+  add_subdirectory(apps)
+endif()
+
+if(SEMFORM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SEMFORM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,17 @@
+add_library(semform_nurbs
+  src/knot_vector.cpp
+  src/basis.cpp
+  src/fit_internal.cpp
+  src/curve.cpp
+  src/surface.cpp
+  src/interpolation.cpp
+  src/primitives.cpp
+  src/continuity.cpp
+  src/brep.cpp
+  src/construction.cpp
+  src/tessellation.cpp
+  src/mesh_io.cpp
+)
+add_library(semform::nurbs ALIAS semform_nurbs)
+target_include_directories(semform_nurbs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(semform_nurbs PUBLIC Eigen3::Eigen PRIVATE semform_build_flags)

@@ -1,0 +1,16 @@
+#pragma once
+
+#include <functional>
+#include <ostream>
+#include <string>
+
+namespace semform {
+
+/// Writes a file atomically: `write` fills a temporary file next to `path`,
+/// which is flushed and renamed over `path` only when everything succeeded.
+/// On any failure (the callback throws, the disk is full, the folder does
+/// not exist) the temporary file is removed, `path` is left as it was, and
+/// InputError (naming the path) is thrown. `binary` opens in binary mode.
+void writeFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write, bool binary = false);
+
+} // namespace semform

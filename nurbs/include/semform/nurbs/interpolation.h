@@ -1,0 +1,37 @@
+#pragma once
+
+#include "semform/nurbs/curve.h"
+
+#include <optional>
+#include <vector>
+
+namespace semform::nurbs {
+
+enum class Parameterisation { Chord, Centripetal };
+
+struct InterpolationOptions {
+  int degree = 3;                  ///< 1..5
+  bool closed = false;             ///< periodic: the seam is C^(degree-1)
+  Parameterisation parameterisation = Parameterisation::Centripetal;
+  std::optional<Vec3> startTangent; ///< direction at the first point (open curves only)
+  std::optional<Vec3> endTangent;   ///< direction at the last point (open curves only)
+};
+
+/// Global interpolation through `points` in order (The NURBS Book §9.2.1-9.2.2,
+/// knots by averaging, eq. 9.8 / 9.22).
+///
+/// Open: the curve is clamped, C(0) = points[0], C(1) = points.back().
+/// Closed: a periodic B-spline through every point (do not repeat the first
+/// point; a repeated last point is dropped), returned in clamped form on
+/// [0, 1] starting and ending at points[0], with C^(degree-1) across the seam
+/// (odd degrees: knots at the parameters; even degrees: knots at their
+/// midpoints, which keeps the periodic system well-posed).
+/// End tangents are directions; their magnitude is scaled to the total chord
+/// length (NURBS Book eq. 9.21 convention).
+///
+/// Throws InputError naming `points[i]` (non-finite, coincident with the
+/// previous point), `points` (too few for the degree), `degree`, `start_tangent`
+/// / `end_tangent`.
+NurbsCurve interpolate(const std::vector<Vec3>& points, const InterpolationOptions& options = {});
+
+} // namespace semform::nurbs

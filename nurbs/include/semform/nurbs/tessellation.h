@@ -1,0 +1,77 @@
+#pragma once
+
+#include "semform/nurbs/brep.h"
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace semform::nurbs {
+
+/// A triangle mesh of a B-rep: shared vertices (watertight where the B-rep
+/// is), one B-rep face index per triangle, outward winding.
+struct TriangleMesh {
+  std::vector<Vec3> vertices;
+  std::vector<std::array<int, 3>> triangles;
+  std::vector<int> faceIds;                    ///< per triangle: index into the B-rep's faces
+  std::vector<std::array<Vec2, 3>> cornerUV;   ///< per triangle: surface parameters of its corners
+  std::vector<std::string> faceRoles;          ///< per B-rep face
+  /// Certified bound (model units): for every face and parameter (u, v),
+  /// |S(u, v) - T(u, v)| <= errorBound, where T is the mesh's piecewise-linear
+  /// map over the same parameter grid. It bounds the distance from every
+  /// surface point to the mesh and from every mesh point to the surface
+  /// (points of collapsed parts of a face, such as a profile segment lying on
+  /// a revolution axis, are not on the boundary: their triangles collapse
+  /// and are dropped).
+  double errorBound = 0;
+};
+
+struct TessellationOptions {
+  double tolerance = 0.01;     ///< wanted error bound (model units)
+  int maxCellsPerDirection = 4096; ///< per face; past it the bound achieved is reported as is
+};
+
+/// Adaptive tessellation with a certified error bound.
+///
+/// Each face is cut into its Bézier patches; each patch is refined on a
+/// tensor grid until the bound of every cell is <= tolerance. A cell's bound
+/// combines the Bernstein coefficients of X - W·B (X, W the homogeneous
+/// numerator and weight, B the bilinear interpolant of the corners) divided
+/// by the smallest weight, with the bilinear-to-triangles twist |a-b+c-d|/4.
+/// Grids of faces sharing an edge are made to agree along it, so the mesh
+/// has shared vertices there (no T-junctions); degenerate sides collapse.
+/// Throws InputError for a non-positive tolerance.
+TriangleMesh tessellate(const Brep& brep, const TessellationOptions& options = {});
+
+/// Every edge is used by exactly two triangles with opposite orientations.
+/// On failure `why` (if given) says which edge.
+bool isClosedManifold(const TriangleMesh& mesh, std::string* why = nullptr);
+double meshArea(const TriangleMesh& mesh);
+/// Signed volume enclosed by the (outward-wound) mesh.
+double meshVolume(const TriangleMesh& mesh);
+
+/// Generalised winding number of a closed mesh about p (1 inside, 0 outside;
+/// robust, no ray degeneracies). Cost O(triangles).
+double windingNumber(const TriangleMesh& mesh, const Vec3& p);
+/// p inside the solid (winding number > 1/2). Points within errorBound of the
+/// surface may be classified either way; ask the exact B-rep there.
+bool containsPoint(const TriangleMesh& mesh, const Vec3& p);
+
+struct RayHit {
+  double t = 0;  ///< ray parameter: point = origin + t · direction (direction normalised)
+  Vec3 point;
+  int face = -1; ///< B-rep face index
+  double u = 0, v = 0;
+  bool refined = false; ///< the hit was refined onto the exact surface by Newton iteration
+};
+
+/// First intersection of the ray origin + t·dir (t >= 0) with the solid:
+/// found on the mesh, then refined onto the exact NURBS face. Empty when
+/// the ray misses. Throws InputError on a zero or non-finite direction.
+std::optional<RayHit> intersectRay(const Brep& brep, const TriangleMesh& mesh, const Vec3& origin, const Vec3& dir);
+
+/// Distance from p to the closest mesh triangle (brute force; for tests and tools).
+double distanceToMesh(const TriangleMesh& mesh, const Vec3& p);
+
+} // namespace semform::nurbs

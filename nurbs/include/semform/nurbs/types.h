@@ -1,0 +1,29 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <limits>
+#include <vector>
+
+namespace semform::nurbs {
+
+using Vec2 = Eigen::Vector2d;
+using Vec3 = Eigen::Vector3d;
+/// Homogeneous control point (w·x, w·y, w·z, w).
+using Vec4 = Eigen::Vector4d;
+
+/// Largest degree the evaluators support (fixed-size scratch arrays).
+inline constexpr int kMaxDegree = 15;
+
+/// Axis-aligned box in world space.
+struct Box3 {
+  Vec3 lo{Vec3::Constant(std::numeric_limits<double>::infinity())};
+  Vec3 hi{Vec3::Constant(-std::numeric_limits<double>::infinity())};
+  void extend(const Vec3& p) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  bool empty() const { return !(lo.x() <= hi.x()); }
+  double diagonal() const { return empty() ? 0.0 : (hi - lo).norm(); }
+};
+
+} // namespace semform::nurbs

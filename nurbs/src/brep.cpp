@@ -1,0 +1,245 @@
+#include "semform/nurbs/brep.h"
+
+#include "fit_internal.h"
+#include "semform/nurbs/error.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <queue>
+#include <string>
+
+namespace semform::nurbs {
+
+const char* sideName(Side s) {
+  switch (s) {
+  case Side::VMin: return "v=min";
+  case Side::UMax: return "u=max";
+  case Side::VMax: return "v=max";
+  case Side::UMin: return "u=min";
+  }
+  return "?";
+}
+
+namespace {
+
+constexpr int kSideSamples = 9;
+
+/// Point on side s at normalised natural parameter t in [0, 1].
+Vec3 sidePoint(const NurbsSurface& S, Side s, double t) {
+  const double u = S.uStart() + t * (S.uEnd() - S.uStart());
+  const double v = S.vStart() + t * (S.vEnd() - S.vStart());
+  switch (s) {
+  case Side::VMin: return S.point(u, S.vStart());
+  case Side::UMax: return S.point(S.uEnd(), v);
+  case Side::VMax: return S.point(u, S.vEnd());
+  case Side::UMin: return S.point(S.uStart(), v);
+  }
+  return Vec3::Zero();
+}
+
+/// +1 when the counter-clockwise boundary runs along the natural parameter.
+int ccwDirection(Side s) { return (s == Side::VMin || s == Side::UMax) ? 1 : -1; }
+
+std::string faceItem(const std::vector<BrepFace>& faces, int f) {
+  return "faces[" + std::to_string(f) + "]" + (faces[static_cast<std::size_t>(f)].role.empty() ? "" : " (" + faces[static_cast<std::size_t>(f)].role + ")");
+}
+
+} // namespace
+
+WatertightReport Brep::checkWatertight(const std::vector<BrepFace>& faces, double tol) {
+  WatertightReport rep;
+  struct SideRec {
+    int face;
+    Side side;
+    std::vector<Vec3> pts;
+    bool used = false;
+  };
+  std::vector<SideRec> sides;
+  for (int f = 0; f < static_cast<int>(faces.size()); ++f)
+    for (int s = 0; s < 4; ++s) {
+      SideRec r{f, static_cast<Side>(s), {}, false};
+      for (int k = 0; k < kSideSamples; ++k)
+        r.pts.push_back(sidePoint(faces[static_cast<std::size_t>(f)].surface, r.side, static_cast<double>(k) / (kSideSamples - 1)));
+      double spread = 0;
+      for (const auto& p : r.pts) spread = std::max(spread, (p - r.pts[0]).norm());
+      if (spread <= tol) {
+        rep.degenerate.emplace_back(f, r.side);
+        continue;
+      }
+      sides.push_back(std::move(r));
+    }
+  for (std::size_t a = 0; a < sides.size(); ++a) {
+    if (sides[a].used) continue;
+    double bestGap = std::numeric_limits<double>::infinity();
+    std::size_t best = sides.size();
+    bool bestSame = true;
+    for (std::size_t b = a + 1; b < sides.size(); ++b) {
+      if (sides[b].used) continue;
+      for (int same = 1; same >= 0; --same) {
+        double gap = 0;
+        for (int k = 0; k < kSideSamples && gap <= tol; ++k)
+          gap = std::max(gap, (sides[a].pts[static_cast<std::size_t>(k)] -
+                               sides[b].pts[static_cast<std::size_t>(same ? k : kSideSamples - 1 - k)])
+                                  .norm());
+        if (gap <= tol && gap < bestGap) {
+          bestGap = gap;
+          best = b;
+          bestSame = same != 0;
+        }
+      }
+    }
+    if (best == sides.size()) {
+      rep.problems.push_back(faceItem(faces, sides[a].face) + " side " + sideName(sides[a].side) +
+                             " is not shared with any other side within " + std::to_string(tol) +
+                             ": the B-rep is open there");
+      continue;
+    }
+    sides[a].used = sides[best].used = true;
+    rep.edges.push_back({sides[a].face, sides[a].side, sides[best].face, sides[best].side, bestSame, bestGap});
+    rep.maxGap = std::max(rep.maxGap, bestGap);
+  }
+  rep.watertight = rep.problems.empty() && !faces.empty();
+  if (faces.empty()) rep.problems.push_back("the B-rep has no faces");
+  return rep;
+}
+
+Brep Brep::fromFaces(std::vector<BrepFace> faces, double tol) {
+  if (!(std::isfinite(tol) && tol > 0)) throw InputError("tolerance", "tolerance must be a positive finite number");
+  WatertightReport rep = checkWatertight(faces, tol);
+  if (!rep.watertight) throw InputError("faces", rep.problems.front());
+  // Consistent orientation by breadth-first propagation over the edges:
+  // across an edge the two faces must traverse it in opposite directions.
+  const int nf = static_cast<int>(faces.size());
+  std::vector<int> orient(static_cast<std::size_t>(nf), 0);
+  std::vector<std::vector<std::size_t>> byFace(static_cast<std::size_t>(nf));
+  for (std::size_t e = 0; e < rep.edges.size(); ++e) {
+    byFace[static_cast<std::size_t>(rep.edges[e].face0)].push_back(e);
+    byFace[static_cast<std::size_t>(rep.edges[e].face1)].push_back(e);
+  }
+  for (int start = 0; start < nf; ++start) {
+    if (orient[static_cast<std::size_t>(start)] != 0) continue;
+    orient[static_cast<std::size_t>(start)] = 1;
+    std::queue<int> q;
+    q.push(start);
+    while (!q.empty()) {
+      const int f = q.front();
+      q.pop();
+      for (std::size_t e : byFace[static_cast<std::size_t>(f)]) {
+        const BrepEdge& E = rep.edges[e];
+        // Need ccw0*o0 == -(same ? 1 : -1) * ccw1*o1.
+        const int sgn = E.sameDirection ? -1 : 1;
+        if (E.face0 == E.face1) {
+          if (ccwDirection(E.side0) != sgn * ccwDirection(E.side1))
+            throw InputError(faceItem(faces, f), "the face is glued to itself with a twist (non-orientable seam)");
+          continue;
+        }
+        const int other = E.face0 == f ? E.face1 : E.face0;
+        const Side mySide = E.face0 == f ? E.side0 : E.side1;
+        const Side otherSide = E.face0 == f ? E.side1 : E.side0;
+        const int want = sgn * ccwDirection(mySide) * orient[static_cast<std::size_t>(f)] * ccwDirection(otherSide);
+        int& o = orient[static_cast<std::size_t>(other)];
+        if (o == 0) {
+          o = want;
+          q.push(other);
+        } else if (o != want) {
+          throw InputError(faceItem(faces, other), "faces cannot be oriented consistently (the surface is non-orientable)");
+        }
+      }
+    }
+  }
+  for (int f = 0; f < nf; ++f) faces[static_cast<std::size_t>(f)].reversed = orient[static_cast<std::size_t>(f)] < 0;
+  Brep b;
+  b.faces_ = std::move(faces);
+  b.edges_ = std::move(rep.edges);
+  b.tol_ = tol;
+  if (b.volume() < 0)
+    for (auto& f : b.faces_) f.reversed = !f.reversed;
+  return b;
+}
+
+int Brep::findFace(const std::string& role) const {
+  for (std::size_t i = 0; i < faces_.size(); ++i)
+    if (faces_[i].role == role) return static_cast<int>(i);
+  return -1;
+}
+
+namespace {
+
+/// Integrates f(S, Su x Sv) over a face with GL16 per knot-span cell,
+/// subdividing each cell k x k (k doubling) until the relative change is small.
+double integrateFace(const NurbsSurface& S, const std::function<double(const Vec3&, const Vec3&)>& f) {
+  const auto ku = S.knotsU().distinctInDomain(), kv = S.knotsV().distinctInDomain();
+  const double* x = detail::GaussLegendre16::nodes();
+  const double* w = detail::GaussLegendre16::weights();
+  const auto rule = [&](int k) {
+    double total = 0;
+    Vec3 d[4];
+    for (std::size_t a = 0; a + 1 < ku.size(); ++a)
+      for (std::size_t b = 0; b + 1 < kv.size(); ++b)
+        for (int ca = 0; ca < k; ++ca)
+          for (int cb = 0; cb < k; ++cb) {
+            const double u0 = ku[a] + (ku[a + 1] - ku[a]) * ca / k, u1 = ku[a] + (ku[a + 1] - ku[a]) * (ca + 1) / k;
+            const double v0 = kv[b] + (kv[b + 1] - kv[b]) * cb / k, v1 = kv[b] + (kv[b + 1] - kv[b]) * (cb + 1) / k;
+            const double hu = 0.5 * (u1 - u0), hv = 0.5 * (v1 - v0);
+            double cell = 0;
+            for (int i = 0; i < 16; ++i)
+              for (int j = 0; j < 16; ++j) {
+                S.derivatives(0.5 * (u0 + u1) + hu * x[i], 0.5 * (v0 + v1) + hv * x[j], 1, d);
+                cell += w[i] * w[j] * f(d[0], d[2].cross(d[1]));
+              }
+            total += cell * hu * hv;
+          }
+    return total;
+  };
+  double prev = rule(1);
+  for (int k = 2; k <= 8; k *= 2) {
+    const double cur = rule(k);
+    if (std::abs(cur - prev) <= 1e-13 * std::max(std::abs(cur), 1e-300)) return cur;
+    prev = cur;
+  }
+  return prev;
+}
+
+} // namespace
+
+double Brep::faceArea(std::size_t i) const {
+  return integrateFace(faces_[i].surface, [](const Vec3&, const Vec3& n) { return n.norm(); });
+}
+
+double Brep::area() const {
+  double a = 0;
+  for (std::size_t i = 0; i < faces_.size(); ++i) a += faceArea(i);
+  return a;
+}
+
+double Brep::volume() const {
+  const Box3 b = controlBounds();
+  const Vec3 c = 0.5 * (b.lo + b.hi);
+  double v = 0;
+  for (const auto& f : faces_) {
+    const double s = f.reversed ? -1.0 : 1.0;
+    v += s * integrateFace(f.surface, [&](const Vec3& p, const Vec3& n) { return (p - c).dot(n); });
+  }
+  return v / 3.0;
+}
+
+Box3 Brep::controlBounds() const {
+  Box3 b;
+  for (const auto& f : faces_) {
+    const Box3 fb = f.surface.controlBounds();
+    b.extend(fb.lo);
+    b.extend(fb.hi);
+  }
+  return b;
+}
+
+Brep Brep::transformed(const Eigen::Affine3d& T) const {
+  Brep b = *this;
+  for (auto& f : b.faces_) f.surface = f.surface.transformed(T);
+  if (T.linear().determinant() < 0)
+    for (auto& f : b.faces_) f.reversed = !f.reversed;
+  return b;
+}
+
+} // namespace semform::nurbs

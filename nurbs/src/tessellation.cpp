@@ -1,0 +1,487 @@
+#include "semform/nurbs/tessellation.h"
+
+#include "semform/nurbs/error.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <string>
+#include <unordered_map>
+
+namespace semform::nurbs {
+
+namespace {
+
+constexpr double kDedupe = 1e-12; // normalised parameters closer than this are one grid line
+
+/// One face's tensor grid in normalised parameters (t in [0, 1]) and its
+/// Bézier patches (one per knot-span cell, homogeneous, row-major (p+1)x(q+1)).
+struct FaceGrid {
+  const NurbsSurface* S = nullptr;
+  int p = 0, q = 0;
+  std::vector<double> nku, nkv; // normalised distinct knots
+  std::vector<double> U, V;     // normalised grid lines (contain the knots)
+  std::vector<std::vector<Vec4>> bez; // [a * (nkv.size()-1) + b]
+  double rawU(double t) const { return S->uStart() + t * (S->uEnd() - S->uStart()); }
+  double rawV(double t) const { return S->vStart() + t * (S->vEnd() - S->vStart()); }
+};
+
+std::vector<double> normalisedKnots(const KnotVector& kv) {
+  std::vector<double> out;
+  const double a = kv.domainStart(), b = kv.domainEnd();
+  for (double k : kv.distinctInDomain()) out.push_back(k == b ? 1.0 : (k - a) / (b - a));
+  out.front() = 0.0;
+  return out;
+}
+
+/// Insert t into the sorted list unless a value within kDedupe exists.
+bool insertParam(std::vector<double>& L, double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  auto it = std::lower_bound(L.begin(), L.end(), t);
+  if (it != L.end() && *it - t <= kDedupe) return false;
+  if (it != L.begin() && t - *(it - 1) <= kDedupe) return false;
+  L.insert(it, t);
+  return true;
+}
+
+void buildBezier(FaceGrid& g) {
+  const NurbsSurface& S = *g.S;
+  // Raise every distinct knot in the domain to multiplicity p (q): each span
+  // becomes a Bézier patch.
+  const auto fill = [](const KnotVector& kv) {
+    std::vector<double> X;
+    for (double k : kv.distinctInDomain())
+      for (int m = kv.multiplicity(k); m < kv.degree(); ++m) X.push_back(k);
+    return X;
+  };
+  const NurbsSurface R = S.refinedU(fill(S.knotsU())).refinedV(fill(S.knotsV()));
+  const auto ku = R.knotsU().distinctInDomain(), kv = R.knotsV().distinctInDomain();
+  const std::size_t nb = kv.size() - 1;
+  g.bez.assign((ku.size() - 1) * nb, {});
+  for (std::size_t a = 0; a + 1 < ku.size(); ++a)
+    for (std::size_t b = 0; b < nb; ++b) {
+      const int su = R.knotsU().findSpan(0.5 * (ku[a] + ku[a + 1]));
+      const int sv = R.knotsV().findSpan(0.5 * (kv[b] + kv[b + 1]));
+      auto& P = g.bez[a * nb + b];
+      P.resize(static_cast<std::size_t>((g.p + 1) * (g.q + 1)));
+      for (int i = 0; i <= g.p; ++i)
+        for (int j = 0; j <= g.q; ++j)
+          P[static_cast<std::size_t>(i * (g.q + 1) + j)] =
+              R.homogeneous(static_cast<std::size_t>(su - g.p + i), static_cast<std::size_t>(sv - g.q + j));
+    }
+}
+
+/// De Casteljau: the sub-segment [s0, s1] of a Bézier row given with stride.
+void subSegment(Vec4* P, int n, int stride, double s0, double s1) {
+  // Split at s1, keep the left part.
+  std::vector<Vec4> tmp(static_cast<std::size_t>(n + 1)), left(static_cast<std::size_t>(n + 1));
+  for (int i = 0; i <= n; ++i) tmp[static_cast<std::size_t>(i)] = P[i * stride];
+  for (int r = 0; r <= n; ++r) {
+    left[static_cast<std::size_t>(r)] = tmp[0];
+    for (int i = 0; i < n - r; ++i) tmp[static_cast<std::size_t>(i)] = (1 - s1) * tmp[static_cast<std::size_t>(i)] + s1 * tmp[static_cast<std::size_t>(i + 1)];
+  }
+  // Split the left part at s0 / s1, keep the right part.
+  const double s = s1 > 0 ? s0 / s1 : 0.0;
+  tmp = left;
+  std::vector<Vec4> right(static_cast<std::size_t>(n + 1));
+  for (int r = 0; r <= n; ++r) {
+    right[static_cast<std::size_t>(n - r)] = tmp[static_cast<std::size_t>(n - r)];
+    for (int i = 0; i < n - r; ++i) tmp[static_cast<std::size_t>(i)] = (1 - s) * tmp[static_cast<std::size_t>(i)] + s * tmp[static_cast<std::size_t>(i + 1)];
+  }
+  for (int i = 0; i <= n; ++i) P[i * stride] = right[static_cast<std::size_t>(i)];
+}
+
+struct CellBound {
+  double bound = 0;
+  double eu = 0, ev = 0; // second differences along u and v (for choosing the split)
+};
+
+std::size_t spanOf(const std::vector<double>& knots, double t) {
+  auto it = std::upper_bound(knots.begin(), knots.end(), t);
+  std::size_t a = static_cast<std::size_t>(it - knots.begin());
+  a = a == 0 ? 0 : a - 1;
+  return std::min(a, knots.size() - 2);
+}
+
+CellBound cellBound(const FaceGrid& g, std::size_t iu, std::size_t iv) {
+  const double t0 = g.U[iu], t1 = g.U[iu + 1], r0 = g.V[iv], r1 = g.V[iv + 1];
+  const std::size_t a = spanOf(g.nku, t0), b = spanOf(g.nkv, r0);
+  std::vector<Vec4> P = g.bez[a * (g.nkv.size() - 1) + b];
+  const int p = g.p, q = g.q, Q1 = q + 1;
+  const double ka = g.nku[a], kb = g.nku[a + 1], la = g.nkv[b], lb = g.nkv[b + 1];
+  const double s0 = (t0 - ka) / (kb - ka), s1 = (t1 - ka) / (kb - ka);
+  const double w0 = (r0 - la) / (lb - la), w1 = (r1 - la) / (lb - la);
+  for (int j = 0; j <= q; ++j) subSegment(&P[static_cast<std::size_t>(j)], p, Q1, s0, s1);
+  for (int i = 0; i <= p; ++i) subSegment(&P[static_cast<std::size_t>(i * Q1)], q, 1, w0, w1);
+  const auto at = [&](int i, int j) -> const Vec4& { return P[static_cast<std::size_t>(i * Q1 + j)]; };
+  Vec3 corner[2][2];
+  for (int k = 0; k < 2; ++k)
+    for (int l = 0; l < 2; ++l) {
+      const Vec4& c = at(k * p, l * q);
+      corner[k][l] = c.head<3>() / c.w();
+    }
+  double minW = std::numeric_limits<double>::infinity();
+  for (const auto& c : P) minW = std::min(minW, c.w());
+  // Coefficients of X - W·B in the degree (p+1, q+1) Bernstein basis.
+  double maxC = 0;
+  for (int i = 0; i <= p + 1; ++i)
+    for (int j = 0; j <= q + 1; ++j) {
+      Vec3 c = Vec3::Zero();
+      for (int k = 0; k < 2; ++k)
+        for (int l = 0; l < 2; ++l) {
+          const int ii = i - k, jj = j - l;
+          if (ii < 0 || ii > p || jj < 0 || jj > q) continue;
+          const double al = binomial(p, ii) / binomial(p + 1, i);
+          const double be = binomial(q, jj) / binomial(q + 1, j);
+          const Vec4& X = at(ii, jj);
+          c += al * be * (X.head<3>() - X.w() * corner[k][l]);
+        }
+      maxC = std::max(maxC, c.norm());
+    }
+  CellBound cb;
+  const Vec3 twist = corner[0][0] - corner[1][0] + corner[1][1] - corner[0][1];
+  cb.bound = maxC / minW + 0.25 * twist.norm();
+  const auto pt = [&](int i, int j) { return Vec3(at(i, j).head<3>() / at(i, j).w()); };
+  for (int i = 1; i < p; ++i)
+    for (int j = 0; j <= q; ++j) cb.eu = std::max(cb.eu, (pt(i + 1, j) - 2 * pt(i, j) + pt(i - 1, j)).norm());
+  for (int i = 0; i <= p; ++i)
+    for (int j = 1; j < q; ++j) cb.ev = std::max(cb.ev, (pt(i, j + 1) - 2 * pt(i, j) + pt(i, j - 1)).norm());
+  // Linear directions still split when the twist dominates.
+  cb.eu += 0.5 * twist.norm();
+  cb.ev += 0.5 * twist.norm();
+  return cb;
+}
+
+/// Refines one face's grid until every cell's bound is <= tol (or the cap).
+/// Returns true when anything was added.
+bool refineFace(FaceGrid& g, double tol, int maxCells) {
+  bool changed = false;
+  for (int iter = 0; iter < 64; ++iter) {
+    std::vector<char> splitU(g.U.size() - 1, 0), splitV(g.V.size() - 1, 0);
+    bool any = false;
+    for (std::size_t iu = 0; iu + 1 < g.U.size(); ++iu)
+      for (std::size_t iv = 0; iv + 1 < g.V.size(); ++iv) {
+        const CellBound cb = cellBound(g, iu, iv);
+        if (cb.bound <= tol) continue;
+        any = true;
+        if (cb.eu > 2 * cb.ev)
+          splitU[iu] = 1;
+        else if (cb.ev > 2 * cb.eu)
+          splitV[iv] = 1;
+        else
+          splitU[iu] = splitV[iv] = 1;
+      }
+    if (!any) break;
+    bool added = false;
+    std::vector<double> U2, V2;
+    for (std::size_t i = 0; i + 1 < g.U.size(); ++i)
+      if (splitU[i] && static_cast<int>(g.U.size()) < maxCells + 1) U2.push_back(0.5 * (g.U[i] + g.U[i + 1]));
+    for (std::size_t i = 0; i + 1 < g.V.size(); ++i)
+      if (splitV[i] && static_cast<int>(g.V.size()) < maxCells + 1) V2.push_back(0.5 * (g.V[i] + g.V[i + 1]));
+    for (double t : U2) added |= insertParam(g.U, t);
+    for (double t : V2) added |= insertParam(g.V, t);
+    if (!added) break;
+    changed = true;
+  }
+  return changed;
+}
+
+std::vector<double>& sideList(FaceGrid& g, Side s) { return (s == Side::VMin || s == Side::VMax) ? g.U : g.V; }
+
+/// Union-find welding of points within `radius` (spatial hash), restricted to `mask`.
+void weld(const std::vector<Vec3>& pts, const std::vector<char>& mask, double radius, std::vector<int>& parent) {
+  if (!(radius > 0)) return;
+  const auto find = [&](int x) {
+    while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+    return x;
+  };
+  struct KeyHash {
+    std::size_t operator()(const std::array<long long, 3>& k) const {
+      return static_cast<std::size_t>(k[0] * 73856093LL ^ k[1] * 19349663LL ^ k[2] * 83492791LL);
+    }
+  };
+  std::unordered_map<std::array<long long, 3>, std::vector<int>, KeyHash> cells;
+  const auto key = [&](const Vec3& p) {
+    return std::array<long long, 3>{static_cast<long long>(std::floor(p.x() / radius)), static_cast<long long>(std::floor(p.y() / radius)),
+                                    static_cast<long long>(std::floor(p.z() / radius))};
+  };
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    if (!mask[i]) continue;
+    const auto k = key(pts[i]);
+    for (long long dx = -1; dx <= 1; ++dx)
+      for (long long dy = -1; dy <= 1; ++dy)
+        for (long long dz = -1; dz <= 1; ++dz) {
+          auto it = cells.find({k[0] + dx, k[1] + dy, k[2] + dz});
+          if (it == cells.end()) continue;
+          for (int j : it->second)
+            if ((pts[static_cast<std::size_t>(j)] - pts[i]).norm() <= radius) {
+              const int a = find(static_cast<int>(i)), b = find(j);
+              if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+            }
+        }
+    cells[k].push_back(static_cast<int>(i));
+  }
+}
+
+} // namespace
+
+TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
+  if (!(std::isfinite(opt.tolerance) && opt.tolerance > 0))
+    throw InputError("tolerance", "tessellation tolerance must be a positive finite number");
+  const auto& faces = brep.faces();
+  std::vector<FaceGrid> grids(faces.size());
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    FaceGrid& g = grids[f];
+    g.S = &faces[f].surface;
+    g.p = g.S->degreeU();
+    g.q = g.S->degreeV();
+    g.nku = normalisedKnots(g.S->knotsU());
+    g.nkv = normalisedKnots(g.S->knotsV());
+    g.U = g.nku;
+    g.V = g.nkv;
+    buildBezier(g);
+    refineFace(g, opt.tolerance, opt.maxCellsPerDirection);
+  }
+  // Make grids agree along shared edges, then re-refine, until stable.
+  for (int round = 0; round < 16; ++round) {
+    bool changed = false;
+    for (const auto& e : brep.edges()) {
+      auto& L0 = sideList(grids[static_cast<std::size_t>(e.face0)], e.side0);
+      auto& L1 = sideList(grids[static_cast<std::size_t>(e.face1)], e.side1);
+      const std::vector<double> a = L0, b = L1;
+      for (double t : a) changed |= insertParam(L1, e.sameDirection ? t : 1.0 - t);
+      for (double t : b) changed |= insertParam(L0, e.sameDirection ? t : 1.0 - t);
+    }
+    if (!changed) break;
+    for (auto& g : grids) refineFace(g, opt.tolerance, opt.maxCellsPerDirection);
+  }
+  // Vertices and triangles.
+  TriangleMesh mesh;
+  std::vector<char> onBoundary;
+  std::vector<std::size_t> base(faces.size());
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    const FaceGrid& g = grids[f];
+    base[f] = mesh.vertices.size();
+    for (std::size_t i = 0; i < g.U.size(); ++i)
+      for (std::size_t j = 0; j < g.V.size(); ++j) {
+        mesh.vertices.push_back(g.S->point(g.rawU(g.U[i]), g.rawV(g.V[j])));
+        onBoundary.push_back(i == 0 || j == 0 || i + 1 == g.U.size() || j + 1 == g.V.size());
+      }
+  }
+  const Box3 bb = brep.controlBounds();
+  std::vector<int> parent(mesh.vertices.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  // Face boundaries weld within the B-rep tolerance; anything else only when
+  // it coincides to round-off (collapsed rows of degenerate patches).
+  weld(mesh.vertices, onBoundary, std::max(brep.tolerance(), 1e-12 * bb.diagonal()), parent);
+  weld(mesh.vertices, std::vector<char>(mesh.vertices.size(), 1), 1e-12 * std::max(1.0, bb.diagonal()), parent);
+  const auto root = [&](int x) {
+    while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)];
+    return x;
+  };
+  std::vector<int> remap(mesh.vertices.size(), -1);
+  std::vector<Vec3> verts;
+  const auto vid = [&](std::size_t raw) {
+    const int r = root(static_cast<int>(raw));
+    int& m = remap[static_cast<std::size_t>(r)];
+    if (m < 0) {
+      m = static_cast<int>(verts.size());
+      verts.push_back(mesh.vertices[static_cast<std::size_t>(r)]);
+    }
+    return m;
+  };
+  double bound = 0;
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    const FaceGrid& g = grids[f];
+    const std::size_t nv = g.V.size();
+    mesh.faceRoles.push_back(faces[f].role);
+    for (std::size_t i = 0; i + 1 < g.U.size(); ++i)
+      for (std::size_t j = 0; j + 1 < nv; ++j) {
+        bound = std::max(bound, cellBound(g, i, j).bound);
+        const std::size_t ia = base[f] + i * nv + j, ib = base[f] + (i + 1) * nv + j, ic = base[f] + (i + 1) * nv + j + 1,
+                          id = base[f] + i * nv + j + 1;
+        const Vec2 ua(g.rawU(g.U[i]), g.rawV(g.V[j])), ub(g.rawU(g.U[i + 1]), g.rawV(g.V[j])),
+            uc(g.rawU(g.U[i + 1]), g.rawV(g.V[j + 1])), ud(g.rawU(g.U[i]), g.rawV(g.V[j + 1]));
+        const std::array<std::pair<std::array<std::size_t, 3>, std::array<Vec2, 3>>, 2> tris{
+            {{{ia, ib, ic}, {ua, ub, uc}}, {{ia, ic, id}, {ua, uc, ud}}}};
+        for (auto [t, uv] : tris) {
+          if (faces[f].reversed) {
+            std::swap(t[1], t[2]);
+            std::swap(uv[1], uv[2]);
+          }
+          // Indices are resolved per corner; a welded (collapsed) triangle is dropped.
+          const int r0 = root(static_cast<int>(t[0])), r1 = root(static_cast<int>(t[1])), r2 = root(static_cast<int>(t[2]));
+          if (r0 == r1 || r1 == r2 || r0 == r2) continue;
+          mesh.triangles.push_back({vid(t[0]), vid(t[1]), vid(t[2])});
+          mesh.faceIds.push_back(static_cast<int>(f));
+          mesh.cornerUV.push_back(uv);
+        }
+      }
+  }
+  mesh.vertices = std::move(verts);
+  mesh.errorBound = bound;
+  return mesh;
+}
+
+bool isClosedManifold(const TriangleMesh& m, std::string* why) {
+  std::map<std::pair<int, int>, int> directed;
+  for (std::size_t t = 0; t < m.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int a = m.triangles[t][static_cast<std::size_t>(k)], b = m.triangles[t][static_cast<std::size_t>((k + 1) % 3)];
+      if (++directed[{a, b}] > 1) {
+        if (why) *why = "edge " + std::to_string(a) + "-" + std::to_string(b) + " is used twice in the same direction (triangle " + std::to_string(t) + ")";
+        return false;
+      }
+    }
+  for (const auto& [e, n] : directed)
+    if (!directed.count({e.second, e.first})) {
+      if (why) *why = "edge " + std::to_string(e.first) + "-" + std::to_string(e.second) + " has no opposite triangle (the mesh is open there)";
+      return false;
+    }
+  return !m.triangles.empty();
+}
+
+double meshArea(const TriangleMesh& m) {
+  double a = 0;
+  for (const auto& t : m.triangles)
+    a += 0.5 * (m.vertices[static_cast<std::size_t>(t[1])] - m.vertices[static_cast<std::size_t>(t[0])])
+                   .cross(m.vertices[static_cast<std::size_t>(t[2])] - m.vertices[static_cast<std::size_t>(t[0])])
+                   .norm();
+  return a;
+}
+
+double meshVolume(const TriangleMesh& m) {
+  Vec3 c = Vec3::Zero();
+  for (const auto& v : m.vertices) c += v;
+  if (!m.vertices.empty()) c /= static_cast<double>(m.vertices.size());
+  double v = 0;
+  for (const auto& t : m.triangles)
+    v += (m.vertices[static_cast<std::size_t>(t[0])] - c)
+             .dot((m.vertices[static_cast<std::size_t>(t[1])] - c).cross(m.vertices[static_cast<std::size_t>(t[2])] - c));
+  return v / 6.0;
+}
+
+double windingNumber(const TriangleMesh& m, const Vec3& p) {
+  // Sum of signed solid angles (Van Oosterom & Strackee 1983) over 4π.
+  double total = 0;
+  for (const auto& t : m.triangles) {
+    const Vec3 a = m.vertices[static_cast<std::size_t>(t[0])] - p, b = m.vertices[static_cast<std::size_t>(t[1])] - p,
+               c = m.vertices[static_cast<std::size_t>(t[2])] - p;
+    const double la = a.norm(), lb = b.norm(), lc = c.norm();
+    const double num = a.dot(b.cross(c));
+    const double den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+    total += 2.0 * std::atan2(num, den);
+  }
+  return total / (4.0 * 3.14159265358979323846);
+}
+
+bool containsPoint(const TriangleMesh& m, const Vec3& p) { return windingNumber(m, p) > 0.5; }
+
+std::optional<RayHit> intersectRay(const Brep& brep, const TriangleMesh& m, const Vec3& origin, const Vec3& dirIn) {
+  if (!dirIn.allFinite() || dirIn.norm() == 0) throw InputError("direction", "ray direction must be a finite non-zero vector");
+  if (!origin.allFinite()) throw InputError("origin", "ray origin must be finite");
+  const Vec3 d = dirIn.normalized();
+  double bestT = std::numeric_limits<double>::infinity();
+  std::size_t best = 0;
+  double bu = 0, bv = 0;
+  for (std::size_t i = 0; i < m.triangles.size(); ++i) {
+    // Möller-Trumbore.
+    const Vec3& A = m.vertices[static_cast<std::size_t>(m.triangles[i][0])];
+    const Vec3& B = m.vertices[static_cast<std::size_t>(m.triangles[i][1])];
+    const Vec3& C = m.vertices[static_cast<std::size_t>(m.triangles[i][2])];
+    const Vec3 e1 = B - A, e2 = C - A, pv = d.cross(e2);
+    const double det = e1.dot(pv);
+    if (std::abs(det) < 1e-300) continue;
+    const Vec3 tv = origin - A;
+    const double u = tv.dot(pv) / det;
+    if (u < -1e-12 || u > 1 + 1e-12) continue;
+    const Vec3 qv = tv.cross(e1);
+    const double v = d.dot(qv) / det;
+    if (v < -1e-12 || u + v > 1 + 1e-12) continue;
+    const double t = e2.dot(qv) / det;
+    if (t >= 0 && t < bestT) {
+      bestT = t;
+      best = i;
+      bu = u;
+      bv = v;
+    }
+  }
+  if (!std::isfinite(bestT)) return std::nullopt;
+  RayHit hit;
+  hit.face = m.faceIds[best];
+  const auto& uv = m.cornerUV[best];
+  Vec2 st = (1 - bu - bv) * uv[0] + bu * uv[1] + bv * uv[2];
+  hit.t = bestT;
+  hit.point = origin + bestT * d;
+  hit.u = st.x();
+  hit.v = st.y();
+  // Newton on S(u, v) - (o + t d) = 0 from the mesh hit.
+  const NurbsSurface& S = brep.faces()[static_cast<std::size_t>(hit.face)].surface;
+  double u = st.x(), v = st.y(), t = bestT;
+  Vec3 D[4];
+  const double scale = std::max(1.0, brep.controlBounds().diagonal());
+  for (int it = 0; it < 30; ++it) {
+    S.derivatives(u, v, 1, D);
+    const Vec3 F = D[0] - origin - t * d;
+    if (F.norm() <= 1e-13 * scale) {
+      hit.refined = t >= 0;
+      break;
+    }
+    Eigen::Matrix3d J;
+    J.col(0) = D[2];
+    J.col(1) = D[1];
+    J.col(2) = -d;
+    const Eigen::FullPivLU<Eigen::Matrix3d> lu(J);
+    if (!lu.isInvertible()) break;
+    const Vec3 step = lu.solve(F);
+    u = std::clamp(u - step.x(), S.uStart(), S.uEnd());
+    v = std::clamp(v - step.y(), S.vStart(), S.vEnd());
+    t -= step.z();
+  }
+  if (hit.refined && std::abs(t - bestT) <= 10 * m.errorBound + 1e-9 * scale) {
+    hit.t = t;
+    hit.u = u;
+    hit.v = v;
+    hit.point = S.point(u, v);
+  } else {
+    hit.refined = false;
+  }
+  return hit;
+}
+
+namespace {
+// Closest point on a triangle (Ericson, Real-Time Collision Detection §5.1.5).
+Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const double den = 1.0 / (va + vb + vc);
+  return a + ab * (vb * den) + ac * (vc * den);
+}
+} // namespace
+
+double distanceToMesh(const TriangleMesh& m, const Vec3& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& t : m.triangles) {
+    const Vec3 q = closestOnTriangle(p, m.vertices[static_cast<std::size_t>(t[0])], m.vertices[static_cast<std::size_t>(t[1])],
+                                     m.vertices[static_cast<std::size_t>(t[2])]);
+    best = std::min(best, (q - p).norm());
+  }
+  return best;
+}
+
+} // namespace semform::nurbs

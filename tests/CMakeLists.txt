@@ -1,0 +1,28 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(semform_test_common INTERFACE)
+target_include_directories(semform_test_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/common)
+
+add_executable(nurbs_tests
+  nurbs/test_knot_vector.cpp
+  nurbs/test_curve.cpp
+  nurbs/test_interpolation.cpp
+  nurbs/test_surface.cpp
+  nurbs/test_primitives.cpp
+  nurbs/test_brep.cpp
+  nurbs/test_construction.cpp
+  nurbs/test_tessellation.cpp
+  nurbs/test_continuity.cpp
+)
+target_link_libraries(nurbs_tests PRIVATE semform::nurbs semform_test_common GTest::gtest_main semform_build_flags)
+gtest_discover_tests(nurbs_tests DISCOVERY_TIMEOUT 60)
+
+# The CLI, run as a user would: real files in, exit codes and JSON out.
+if(TARGET semform)
+  add_executable(cli_tests cli/test_cli.cpp)
+  target_link_libraries(cli_tests PRIVATE nlohmann_json::nlohmann_json semform_test_common GTest::gtest_main semform_build_flags)
+  target_compile_definitions(cli_tests PRIVATE SEMFORM_BIN="$<TARGET_FILE:semform>" SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_dependencies(cli_tests semform)
+  gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)
+endif()

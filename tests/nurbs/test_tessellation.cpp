@@ -1,0 +1,113 @@
+#include "semform/nurbs/construction.h"
+#include "semform/nurbs/interpolation.h"
+#include "semform/nurbs/mesh_io.h"
+#include "semform/nurbs/primitives.h"
+#include "semform/nurbs/tessellation.h"
+#include "test_util.h"
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+using namespace semform::nurbs;
+using semform::test::kPi;
+using semform::test::nearRel;
+using semform::test::throwsInputError;
+
+namespace {
+std::vector<std::pair<std::string, Brep>> solids() {
+  InterpolationOptions o;
+  o.closed = true;
+  const NurbsCurve outline = interpolate({Vec3(0, 0, 0), Vec3(15, -3, 0), Vec3(30, 0, 0), Vec3(30, 20, 0), Vec3(0, 20, 0)}, o);
+  return {{"sphere", makeSphere(2.0, 1e-9)},
+          {"torus", makeTorus(4.0, 1.0, 1e-9)},
+          {"cone", makeCone(2.0, 0.5, 3.0, 1e-9)},
+          {"revolved", revolve(NurbsCurve(1, {0, 0, 0.25, 0.5, 0.75, 1, 1}, {Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(1, 0, 2), Vec3(0, 0, 2), Vec3(0, 0, 0)}), Vec3::Zero(), Vec3::UnitZ(), 360, 1e-9)},
+          {"box", makeBox(Vec3(1, 2, 3), 1e-9)},
+          {"boss", extrude(outline, Vec3::UnitZ(), 8.0, 5.0, 1e-9)}};
+}
+} // namespace
+
+TEST(Tessellation, WatertightWithCertifiedBound) {
+  for (const auto& [name, b] : solids()) {
+    for (double tol : {0.05, 0.005}) {
+      const TriangleMesh m = tessellate(b, {tol});
+      std::string why;
+      EXPECT_TRUE(isClosedManifold(m, &why)) << name << ": " << why;
+      EXPECT_LE(m.errorBound, tol) << name;
+      ASSERT_EQ(m.faceIds.size(), m.triangles.size());
+      // Volume and area of the mesh converge to the exact ones within what
+      // the bound allows (|ΔV| <= area · bound, plus second-order slack).
+      EXPECT_NEAR(meshVolume(m), b.volume(), 2 * b.area() * m.errorBound + 1e-9) << name;
+    }
+  }
+}
+
+TEST(Tessellation, DenseSamplingStaysWithinTheBound) {
+  std::mt19937 rng(2024);
+  std::uniform_real_distribution<double> U01(0, 1);
+  for (const auto& [name, b] : solids()) {
+    const TriangleMesh m = tessellate(b, {0.02});
+    for (std::size_t f = 0; f < b.faces().size(); ++f) {
+      const NurbsSurface& S = b.faces()[f].surface;
+      for (int k = 0; k < 150; ++k) {
+        const double u = S.uStart() + U01(rng) * (S.uEnd() - S.uStart());
+        const double v = S.vStart() + U01(rng) * (S.vEnd() - S.vStart());
+        Vec3 d[4];
+        S.derivatives(u, v, 1, d);
+        if (d[2].cross(d[1]).norm() < 1e-9) continue; // collapsed part: not on the boundary
+        EXPECT_LE(distanceToMesh(m, S.point(u, v)), m.errorBound + 1e-12) << name << " face " << f;
+      }
+    }
+    // And the other way: mesh points (triangle centroids) lie near the surface.
+    for (std::size_t t = 0; t < m.triangles.size(); t += 7) {
+      Vec3 c = Vec3::Zero();
+      for (int k = 0; k < 3; ++k) c += m.vertices[static_cast<std::size_t>(m.triangles[t][static_cast<std::size_t>(k)])] / 3.0;
+      const auto cp = b.faces()[static_cast<std::size_t>(m.faceIds[t])].surface.closestPoint(c);
+      EXPECT_LE(cp.distance, m.errorBound + 1e-9) << name;
+    }
+  }
+}
+
+TEST(Tessellation, InsideTestAndRayHits) {
+  const double r = 2.0;
+  const Brep s = makeSphere(r, 1e-9);
+  const TriangleMesh m = tessellate(s, {0.01});
+  EXPECT_NEAR(windingNumber(m, Vec3(0.3, -0.2, 0.1)), 1.0, 1e-9);
+  EXPECT_NEAR(windingNumber(m, Vec3(5, 0, 0)), 0.0, 1e-9);
+  EXPECT_TRUE(containsPoint(m, Vec3(0, 0, 1.9)));
+  EXPECT_FALSE(containsPoint(m, Vec3(0, 0, 2.1)));
+  std::mt19937 rng(8);
+  std::normal_distribution<double> N(0, 1);
+  for (int i = 0; i < 50; ++i) {
+    const Vec3 dir = Vec3(N(rng), N(rng), N(rng)).normalized();
+    const Vec3 origin = -10 * dir + Vec3(0.1, 0.05, 0);
+    const auto hit = intersectRay(s, m, origin, dir);
+    ASSERT_TRUE(hit.has_value());
+    EXPECT_TRUE(hit->refined);
+    EXPECT_NEAR(hit->point.norm(), r, 1e-10);
+  }
+  EXPECT_FALSE(intersectRay(s, m, Vec3(10, 10, 10), Vec3(1, 0, 0)).has_value());
+  EXPECT_TRUE(throwsInputError([&] { intersectRay(s, m, Vec3::Zero(), Vec3::Zero()); }, "direction"));
+  EXPECT_TRUE(throwsInputError([&] { tessellate(s, {0.0}); }, "tolerance"));
+}
+
+TEST(Tessellation, MeshFilesAreWrittenAtomically) {
+  const TriangleMesh m = tessellate(makeBox(Vec3(1, 1, 1), 1e-9), {0.1});
+  const auto dir = std::filesystem::temp_directory_path() / "semform_mesh_test";
+  std::filesystem::create_directories(dir);
+  for (const char* name : {"box.obj", "box.ply", "box.stl"}) {
+    const auto path = (dir / name).string();
+    writeMesh(path, m);
+    EXPECT_GT(std::filesystem::file_size(path), 100u) << name;
+  }
+  std::ifstream ply((dir / "box.ply").string());
+  std::string line;
+  std::getline(ply, line);
+  EXPECT_EQ(line, "ply");
+  EXPECT_TRUE(throwsInputError([&] { writeMesh((dir / "box.xyz").string(), m); }, "box.xyz", "unknown mesh format"));
+  EXPECT_TRUE(throwsInputError([&] { writeMesh("/nonexistent-dir/x.obj", m); }, "/nonexistent-dir/x.obj", "cannot create"));
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << "leftover temporary " << e.path();
+  std::filesystem::remove_all(dir);
+}
