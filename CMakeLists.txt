@@ -49,9 +49,8 @@ add_subdirectory(kernel)
 add_subdirectory(implicit)
 add_subdirectory(cells)
 add_subdirectory(validity)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/apps/semform/main.cpp)
-  add_subdirectory(apps)
-endif()
+
+add_subdirectory(apps)
 
 if(SEMFORM_BUILD_TESTS)
   enable_testing()

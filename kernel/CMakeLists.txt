@@ -1,6 +1,8 @@
-# semform::kernel — feature classes, definition-point solver, feature model.
-# Filled in by the feature-model issue; the target exists now so that the
-# dependency structure (nurbs <- kernel <- validity <- apps) is fixed.
-add_library(semform_kernel INTERFACE)
+# semform::kernel — feature classes, definition-point solver, feature model,
+# and the strict JSON document reader every semform file goes through.
+add_library(semform_kernel
+  src/json_reader.cpp
+)
 add_library(semform::kernel ALIAS semform_kernel)
-target_link_libraries(semform_kernel INTERFACE semform::nurbs nlohmann_json::nlohmann_json)
+target_include_directories(semform_kernel PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(semform_kernel PUBLIC semform::nurbs nlohmann_json::nlohmann_json PRIVATE semform_build_flags)

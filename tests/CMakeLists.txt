@@ -21,7 +21,7 @@ gtest_discover_tests(nurbs_tests DISCOVERY_TIMEOUT 60)
 # The CLI, run as a user would: real files in, exit codes and JSON out.
 if(TARGET semform)
   add_executable(cli_tests cli/test_cli.cpp)
-  target_link_libraries(cli_tests PRIVATE nlohmann_json::nlohmann_json semform_test_common GTest::gtest_main semform_build_flags)
+  target_link_libraries(cli_tests PRIVATE semform::nurbs nlohmann_json::nlohmann_json semform_test_common GTest::gtest_main semform_build_flags)
   target_compile_definitions(cli_tests PRIVATE SEMFORM_BIN="$<TARGET_FILE:semform>" SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(cli_tests semform)
   gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)

@@ -46,7 +46,8 @@ void basisFunctionDerivatives(const KnotVector& kv, int span, double u, int n, d
     }
     ndu[j][j] = saved;
   }
-  for (int j = 0; j <= p; ++j) ders[j] = ndu[j][p];
+  for (int j = 0; j <= p; ++j)
+    ders[j] = ndu[j][p];
   const int nk = std::min(n, p);
   for (int r = 0; r <= p; ++r) {
     int s1 = 0, s2 = 1;
@@ -74,11 +75,13 @@ void basisFunctionDerivatives(const KnotVector& kv, int span, double u, int n, d
   }
   int r = p;
   for (int k = 1; k <= nk; ++k) {
-    for (int j = 0; j <= p; ++j) ders[k * P1 + j] *= r;
+    for (int j = 0; j <= p; ++j)
+      ders[k * P1 + j] *= r;
     r *= (p - k);
   }
   for (int k = nk + 1; k <= n; ++k)
-    for (int j = 0; j <= p; ++j) ders[k * P1 + j] = 0.0;
+    for (int j = 0; j <= p; ++j)
+      ders[k * P1 + j] = 0.0;
 }
 
 double basisFunction(const KnotVector& kv, int i, double u) {
@@ -87,7 +90,8 @@ double basisFunction(const KnotVector& kv, int i, double u) {
     // Domain ends: use the local basis of the end span so that the closed
     // domain is covered (A2.4 alone uses half-open supports).
     const int span = kv.findSpan(u);
-    if (i < span - p || i > span) return 0.0;
+    if (i < span - p || i > span)
+      return 0.0;
     double local[kMaxDegree + 1];
     basisFunctions(kv, span, u, local);
     return local[i - (span - p)];
@@ -95,9 +99,11 @@ double basisFunction(const KnotVector& kv, int i, double u) {
   // The NURBS Book A2.4 (triangular table, half-open supports).
   const auto& U = kv.knots();
   const auto K = [&](int k) { return U[static_cast<std::size_t>(k)]; };
-  if (u < K(i) || u >= K(i + p + 1)) return 0.0;
+  if (u < K(i) || u >= K(i + p + 1))
+    return 0.0;
   double N[kMaxDegree + 2];
-  for (int j = 0; j <= p; ++j) N[j] = (u >= K(i + j) && u < K(i + j + 1)) ? 1.0 : 0.0;
+  for (int j = 0; j <= p; ++j)
+    N[j] = (u >= K(i + j) && u < K(i + j + 1)) ? 1.0 : 0.0;
   for (int k = 1; k <= p; ++k) {
     double saved = (N[0] == 0.0) ? 0.0 : ((u - K(i)) * N[0]) / (K(i + k) - K(i));
     for (int j = 0; j < p - k + 1; ++j) {

@@ -39,10 +39,13 @@ Vec3 sidePoint(const NurbsSurface& S, Side s, double t) {
 }
 
 /// +1 when the counter-clockwise boundary runs along the natural parameter.
-int ccwDirection(Side s) { return (s == Side::VMin || s == Side::UMax) ? 1 : -1; }
+int ccwDirection(Side s) {
+  return (s == Side::VMin || s == Side::UMax) ? 1 : -1;
+}
 
 std::string faceItem(const std::vector<BrepFace>& faces, int f) {
-  return "faces[" + std::to_string(f) + "]" + (faces[static_cast<std::size_t>(f)].role.empty() ? "" : " (" + faces[static_cast<std::size_t>(f)].role + ")");
+  return "faces[" + std::to_string(f) + "]" +
+         (faces[static_cast<std::size_t>(f)].role.empty() ? "" : " (" + faces[static_cast<std::size_t>(f)].role + ")");
 }
 
 } // namespace
@@ -60,9 +63,11 @@ WatertightReport Brep::checkWatertight(const std::vector<BrepFace>& faces, doubl
     for (int s = 0; s < 4; ++s) {
       SideRec r{f, static_cast<Side>(s), {}, false};
       for (int k = 0; k < kSideSamples; ++k)
-        r.pts.push_back(sidePoint(faces[static_cast<std::size_t>(f)].surface, r.side, static_cast<double>(k) / (kSideSamples - 1)));
+        r.pts.push_back(
+            sidePoint(faces[static_cast<std::size_t>(f)].surface, r.side, static_cast<double>(k) / (kSideSamples - 1)));
       double spread = 0;
-      for (const auto& p : r.pts) spread = std::max(spread, (p - r.pts[0]).norm());
+      for (const auto& p : r.pts)
+        spread = std::max(spread, (p - r.pts[0]).norm());
       if (spread <= tol) {
         rep.degenerate.emplace_back(f, r.side);
         continue;
@@ -70,12 +75,14 @@ WatertightReport Brep::checkWatertight(const std::vector<BrepFace>& faces, doubl
       sides.push_back(std::move(r));
     }
   for (std::size_t a = 0; a < sides.size(); ++a) {
-    if (sides[a].used) continue;
+    if (sides[a].used)
+      continue;
     double bestGap = std::numeric_limits<double>::infinity();
     std::size_t best = sides.size();
     bool bestSame = true;
     for (std::size_t b = a + 1; b < sides.size(); ++b) {
-      if (sides[b].used) continue;
+      if (sides[b].used)
+        continue;
       for (int same = 1; same >= 0; --same) {
         double gap = 0;
         for (int k = 0; k < kSideSamples && gap <= tol; ++k)
@@ -91,7 +98,7 @@ WatertightReport Brep::checkWatertight(const std::vector<BrepFace>& faces, doubl
     }
     if (best == sides.size()) {
       rep.problems.push_back(faceItem(faces, sides[a].face) + " side " + sideName(sides[a].side) +
-                             " is not shared with any other side within " + std::to_string(tol) +
+                             " is not shared with any other side within " + formatNumber(tol) +
                              ": the B-rep is open there");
       continue;
     }
@@ -100,14 +107,17 @@ WatertightReport Brep::checkWatertight(const std::vector<BrepFace>& faces, doubl
     rep.maxGap = std::max(rep.maxGap, bestGap);
   }
   rep.watertight = rep.problems.empty() && !faces.empty();
-  if (faces.empty()) rep.problems.push_back("the B-rep has no faces");
+  if (faces.empty())
+    rep.problems.push_back("the B-rep has no faces");
   return rep;
 }
 
 Brep Brep::fromFaces(std::vector<BrepFace> faces, double tol) {
-  if (!(std::isfinite(tol) && tol > 0)) throw InputError("tolerance", "tolerance must be a positive finite number");
+  if (!(std::isfinite(tol) && tol > 0))
+    throw InputError("tolerance", "tolerance must be a positive finite number");
   WatertightReport rep = checkWatertight(faces, tol);
-  if (!rep.watertight) throw InputError("faces", rep.problems.front());
+  if (!rep.watertight)
+    throw InputError("faces", rep.problems.front());
   // Consistent orientation by breadth-first propagation over the edges:
   // across an edge the two faces must traverse it in opposite directions.
   const int nf = static_cast<int>(faces.size());
@@ -118,7 +128,8 @@ Brep Brep::fromFaces(std::vector<BrepFace> faces, double tol) {
     byFace[static_cast<std::size_t>(rep.edges[e].face1)].push_back(e);
   }
   for (int start = 0; start < nf; ++start) {
-    if (orient[static_cast<std::size_t>(start)] != 0) continue;
+    if (orient[static_cast<std::size_t>(start)] != 0)
+      continue;
     orient[static_cast<std::size_t>(start)] = 1;
     std::queue<int> q;
     q.push(start);
@@ -143,24 +154,28 @@ Brep Brep::fromFaces(std::vector<BrepFace> faces, double tol) {
           o = want;
           q.push(other);
         } else if (o != want) {
-          throw InputError(faceItem(faces, other), "faces cannot be oriented consistently (the surface is non-orientable)");
+          throw InputError(faceItem(faces, other),
+                           "faces cannot be oriented consistently (the surface is non-orientable)");
         }
       }
     }
   }
-  for (int f = 0; f < nf; ++f) faces[static_cast<std::size_t>(f)].reversed = orient[static_cast<std::size_t>(f)] < 0;
+  for (int f = 0; f < nf; ++f)
+    faces[static_cast<std::size_t>(f)].reversed = orient[static_cast<std::size_t>(f)] < 0;
   Brep b;
   b.faces_ = std::move(faces);
   b.edges_ = std::move(rep.edges);
   b.tol_ = tol;
   if (b.volume() < 0)
-    for (auto& f : b.faces_) f.reversed = !f.reversed;
+    for (auto& f : b.faces_)
+      f.reversed = !f.reversed;
   return b;
 }
 
 int Brep::findFace(const std::string& role) const {
   for (std::size_t i = 0; i < faces_.size(); ++i)
-    if (faces_[i].role == role) return static_cast<int>(i);
+    if (faces_[i].role == role)
+      return static_cast<int>(i);
   return -1;
 }
 
@@ -195,7 +210,8 @@ double integrateFace(const NurbsSurface& S, const std::function<double(const Vec
   double prev = rule(1);
   for (int k = 2; k <= 8; k *= 2) {
     const double cur = rule(k);
-    if (std::abs(cur - prev) <= 1e-13 * std::max(std::abs(cur), 1e-300)) return cur;
+    if (std::abs(cur - prev) <= 1e-13 * std::max(std::abs(cur), 1e-300))
+      return cur;
     prev = cur;
   }
   return prev;
@@ -209,7 +225,8 @@ double Brep::faceArea(std::size_t i) const {
 
 double Brep::area() const {
   double a = 0;
-  for (std::size_t i = 0; i < faces_.size(); ++i) a += faceArea(i);
+  for (std::size_t i = 0; i < faces_.size(); ++i)
+    a += faceArea(i);
   return a;
 }
 
@@ -236,9 +253,11 @@ Box3 Brep::controlBounds() const {
 
 Brep Brep::transformed(const Eigen::Affine3d& T) const {
   Brep b = *this;
-  for (auto& f : b.faces_) f.surface = f.surface.transformed(T);
+  for (auto& f : b.faces_)
+    f.surface = f.surface.transformed(T);
   if (T.linear().determinant() < 0)
-    for (auto& f : b.faces_) f.reversed = !f.reversed;
+    for (auto& f : b.faces_)
+      f.reversed = !f.reversed;
   return b;
 }
 

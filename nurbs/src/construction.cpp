@@ -14,7 +14,9 @@ namespace semform::nurbs {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-double rad(double deg) { return deg * kPi / 180.0; }
+double rad(double deg) {
+  return deg * kPi / 180.0;
+}
 
 std::string num(double v) {
   char buf[32];
@@ -28,17 +30,20 @@ std::vector<double> sampleParams(const NurbsCurve& c, int perSpan = 32) {
   const int per = std::max(4, std::min(perSpan, 2048 / static_cast<int>(ks.size())));
   std::vector<double> ts;
   for (std::size_t i = 0; i + 1 < ks.size(); ++i)
-    for (int s = 0; s < per; ++s) ts.push_back(ks[i] + (ks[i + 1] - ks[i]) * s / per);
+    for (int s = 0; s < per; ++s)
+      ts.push_back(ks[i] + (ks[i + 1] - ks[i]) * s / per);
   ts.push_back(ks.back());
   return ts;
 }
 
 void checkTol(double tol) {
-  if (!(std::isfinite(tol) && tol > 0)) throw InputError("tolerance", "tolerance must be a positive finite number");
+  if (!(std::isfinite(tol) && tol > 0))
+    throw InputError("tolerance", "tolerance must be a positive finite number");
 }
 
 Vec3 unitVector(const Vec3& v, const char* item) {
-  if (!v.allFinite() || v.norm() < 1e-300) throw InputError(item, "must be a finite non-zero vector");
+  if (!v.allFinite() || v.norm() < 1e-300)
+    throw InputError(item, "must be a finite non-zero vector");
   return v.normalized();
 }
 
@@ -50,8 +55,9 @@ void checkStarShaped(const NurbsCurve& c, const CurvePlane& pl, const char* item
     c.derivatives(t, 1, d);
     const double s = (d[0] - pl.centroid).cross(d[1]).dot(pl.normal);
     if (s < -1e-12 * scale * d[1].norm())
-      throw InputError(item, "the closed profile is not star-shaped about its centroid (at u = " + num(t) +
-                                 "): its planar cap cannot be built without trimming; split the profile or make it convex there");
+      throw InputError(
+          item, "the closed profile is not star-shaped about its centroid (at u = " + num(t) +
+                    "): its planar cap cannot be built without trimming; split the profile or make it convex there");
   }
 }
 
@@ -64,7 +70,8 @@ NurbsSurface loftSurface(const std::vector<NurbsCurve>& secs, const std::vector<
   std::vector<double> V(static_cast<std::size_t>(q + 1), 0.0);
   for (std::size_t j = 1; j + static_cast<std::size_t>(q) < K; ++j) {
     double s = 0;
-    for (std::size_t i = j; i < j + static_cast<std::size_t>(q); ++i) s += vparams[i];
+    for (std::size_t i = j; i < j + static_cast<std::size_t>(q); ++i)
+      s += vparams[i];
     V.push_back(s / q);
   }
   V.insert(V.end(), static_cast<std::size_t>(q + 1), 1.0);
@@ -73,18 +80,22 @@ NurbsSurface loftSurface(const std::vector<NurbsCurve>& secs, const std::vector<
   std::vector<Vec4> cw(nu * K);
   std::vector<Vec4> col(K);
   for (std::size_t i = 0; i < nu; ++i) {
-    for (std::size_t s = 0; s < K; ++s) col[s] = secs[s].homogeneous()[i];
+    for (std::size_t s = 0; s < K; ++s)
+      col[s] = secs[s].homogeneous()[i];
     const auto X = detail::solveCollocation(kv, vparams, col, "sections");
     for (std::size_t s = 0; s < K; ++s) {
       if (!(X[s].w() > 0))
-        throw InputError("sections", "lofting these rational sections gives a non-positive weight; use sections with equal weights");
+        throw InputError(
+            "sections", "lofting these rational sections gives a non-positive weight; use sections with equal weights");
       cw[i * K + s] = X[s];
     }
   }
   return NurbsSurface(secs[0].knotVector(), kv, std::move(cw));
 }
 
-Brep assemble(std::vector<BrepFace> faces, double tol) { return Brep::fromFaces(std::move(faces), tol); }
+Brep assemble(std::vector<BrepFace> faces, double tol) {
+  return Brep::fromFaces(std::move(faces), tol);
+}
 
 } // namespace
 
@@ -92,13 +103,16 @@ CurvePlane planeOfClosedCurve(const NurbsCurve& c, double tol, const char* item)
   checkTol(tol);
   const double gap = (c.point(c.domainStart()) - c.point(c.domainEnd())).norm();
   if (gap > tol)
-    throw InputError(item, "the profile is not closed: its ends are " + num(gap) + " apart (tolerance " + num(tol) + ")");
+    throw InputError(item,
+                     "the profile is not closed: its ends are " + num(gap) + " apart (tolerance " + num(tol) + ")");
   const auto ts = sampleParams(c);
   std::vector<Vec3> P;
-  for (double t : ts) P.push_back(c.point(t));
+  for (double t : ts)
+    P.push_back(c.point(t));
   // Newell's method: normal and twice the area; area centroid of the polygon.
   Vec3 n = Vec3::Zero();
-  for (std::size_t i = 0; i + 1 < P.size(); ++i) n += P[i].cross(P[i + 1]);
+  for (std::size_t i = 0; i + 1 < P.size(); ++i)
+    n += P[i].cross(P[i + 1]);
   const double twiceArea = n.norm();
   if (twiceArea <= 1e-12 * c.scale() * c.scale())
     throw InputError(item, "the closed profile encloses no area (it is degenerate or folds onto itself)");
@@ -142,9 +156,12 @@ NurbsSurface makePlanarCap(const NurbsCurve& c, double tol, const char* item) {
 Brep extrude(const NurbsCurve& profile, const Vec3& direction, double distance, double taperDeg, double tol) {
   const CurvePlane pl = planeOfClosedCurve(profile, tol, "profile");
   const Vec3 dir = unitVector(direction, "direction");
-  if (std::abs(dir.dot(pl.normal)) < 1e-6) throw InputError("direction", "the extrusion direction lies in the profile's plane");
-  if (!(std::isfinite(distance) && distance > 0)) throw InputError("distance", "extrusion distance must be a positive finite number");
-  if (!(std::isfinite(taperDeg) && std::abs(taperDeg) < 89.0)) throw InputError("taper", "taper must be a finite angle in (-89, 89) degrees");
+  if (std::abs(dir.dot(pl.normal)) < 1e-6)
+    throw InputError("direction", "the extrusion direction lies in the profile's plane");
+  if (!(std::isfinite(distance) && distance > 0))
+    throw InputError("distance", "extrusion distance must be a positive finite number");
+  if (!(std::isfinite(taperDeg) && std::abs(taperDeg) < 89.0))
+    throw InputError("taper", "taper must be a finite angle in (-89, 89) degrees");
   const Vec3 shift = distance * dir;
   NurbsCurve endCurve = profile.transformed(Eigen::Affine3d(Eigen::Translation3d(shift)));
   if (taperDeg != 0) {
@@ -162,7 +179,8 @@ Brep extrude(const NurbsCurve& profile, const Vec3& direction, double distance, 
         const std::size_t next = (i == n - 1) ? 0 : i;
         const Vec3 n0 = edgeNormal(prev), n1 = edgeNormal(next);
         const double c = 1.0 + n0.dot(n1);
-        if (c < 1e-6) throw InputError("taper", "the profile folds back on itself at a vertex; taper is undefined there");
+        if (c < 1e-6)
+          throw InputError("taper", "the profile folds back on itself at a vertex; taper is undefined there");
         const Vec3 q = P[i] + delta * (n0 + n1) / c + shift;
         cw[i] << profile.weight(i) * q, profile.weight(i);
       }
@@ -180,7 +198,8 @@ Brep extrude(const NurbsCurve& profile, const Vec3& direction, double distance, 
         vals[i] << h.w() * (d[0] + delta * inward + shift), h.w();
       }
       cw = detail::solveCollocation(profile.knotVector(), g, vals, "taper");
-      for (std::size_t i = 0; i < n; ++i) cw[i].w() = profile.weight(i);
+      for (std::size_t i = 0; i < n; ++i)
+        cw[i].w() = profile.weight(i);
     }
     endCurve = NurbsCurve(profile.knotVector(), std::move(cw));
     // The offset must not turn the profile inside out: tangents keep their
@@ -191,8 +210,8 @@ Brep extrude(const NurbsCurve& profile, const Vec3& direction, double distance, 
       profile.derivatives(t, 1, a);
       endCurve.derivatives(t, 1, b);
       if (b[1].dot(a[1]) <= 0 && a[1].norm() > 0)
-        throw InputError("taper", "the taper turns the end profile inside out at u = " + num(t) + " (offset " + num(delta) +
-                                      " is too large for the profile)");
+        throw InputError("taper", "the taper turns the end profile inside out at u = " + num(t) + " (offset " +
+                                      num(delta) + " is too large for the profile)");
     }
     planeOfClosedCurve(endCurve, tol, "taper");
   }
@@ -206,7 +225,8 @@ Brep extrude(const NurbsCurve& profile, const Vec3& direction, double distance, 
 Brep revolve(const NurbsCurve& profile, const Vec3& axisPoint, const Vec3& axisDirection, double angleDeg, double tol) {
   const CurvePlane pl = planeOfClosedCurve(profile, tol, "profile");
   const Vec3 a = unitVector(axisDirection, "axis");
-  if (!axisPoint.allFinite()) throw InputError("axis", "axis point must be finite");
+  if (!axisPoint.allFinite())
+    throw InputError("axis", "axis point must be finite");
   if (std::abs(a.dot(pl.normal)) > 1e-6 || std::abs((axisPoint - pl.centroid).dot(pl.normal)) > tol)
     throw InputError("axis", "the axis must lie in the profile's plane");
   if (!(std::isfinite(angleDeg) && angleDeg > 0 && angleDeg <= 360))
@@ -218,12 +238,14 @@ Brep revolve(const NurbsCurve& profile, const Vec3& axisPoint, const Vec3& axisD
     lo = std::min(lo, s);
     hi = std::max(hi, s);
   }
-  if (lo < -tol && hi > tol) throw InputError("profile", "the profile crosses the axis of revolution");
+  if (lo < -tol && hi > tol)
+    throw InputError("profile", "the profile crosses the axis of revolution");
   const double theta = rad(angleDeg);
   std::vector<BrepFace> faces;
   faces.push_back({makeRevolvedSurface(profile, axisPoint, a, theta), "lateral", false});
   if (angleDeg < 360) {
-    const Eigen::Affine3d R = Eigen::Translation3d(axisPoint) * Eigen::AngleAxisd(theta, a) * Eigen::Translation3d(-axisPoint);
+    const Eigen::Affine3d R =
+        Eigen::Translation3d(axisPoint) * Eigen::AngleAxisd(theta, a) * Eigen::Translation3d(-axisPoint);
     faces.push_back({makePlanarCap(profile, tol, "profile"), "start", false});
     faces.push_back({makePlanarCap(profile.transformed(R), tol, "profile"), "end", false});
   }
@@ -232,12 +254,14 @@ Brep revolve(const NurbsCurve& profile, const Vec3& axisPoint, const Vec3& axisD
 
 std::vector<Eigen::Matrix3d> rotationMinimisingFrames(const NurbsCurve& c, const std::vector<double>& ts) {
   std::vector<Eigen::Matrix3d> out;
-  if (ts.empty()) return out;
+  if (ts.empty())
+    return out;
   const auto frameAt = [&](double t, Vec3& x, Vec3& tan) {
     Vec3 d[2];
     c.derivatives(t, 1, d);
     x = d[0];
-    if (d[1].norm() == 0) throw InputError("path", "the path has a zero tangent at u = " + num(t));
+    if (d[1].norm() == 0)
+      throw InputError("path", "the path has a zero tangent at u = " + num(t));
     tan = d[1].normalized();
   };
   Vec3 x, t;
@@ -279,16 +303,20 @@ std::vector<Eigen::Matrix3d> rotationMinimisingFrames(const NurbsCurve& c, const
 Brep sweep(const NurbsCurve& profile, const NurbsCurve& path, double twistDeg, double tol) {
   planeOfClosedCurve(profile, tol, "profile");
   checkTol(tol);
-  if (path.isClosed(tol)) throw InputError("path", "sweeping along a closed path is not supported; use an open path");
-  if (!std::isfinite(twistDeg)) throw InputError("twist", "twist must be a finite angle");
+  if (path.isClosed(tol))
+    throw InputError("path", "sweeping along a closed path is not supported; use an open path");
+  if (!std::isfinite(twistDeg))
+    throw InputError("twist", "twist must be a finite angle");
   const int spans = static_cast<int>(path.knotVector().distinctInDomain().size()) - 1;
   const int K = std::clamp(4 * spans * path.degree() + 1, 9, 97);
   std::vector<double> ts(static_cast<std::size_t>(K));
-  for (int s = 0; s < K; ++s) ts[static_cast<std::size_t>(s)] = path.domainStart() + (path.domainEnd() - path.domainStart()) * s / (K - 1);
+  for (int s = 0; s < K; ++s)
+    ts[static_cast<std::size_t>(s)] = path.domainStart() + (path.domainEnd() - path.domainStart()) * s / (K - 1);
   const auto F = rotationMinimisingFrames(path, ts);
   const double total = path.arcLength();
   std::vector<double> frac(static_cast<std::size_t>(K), 0.0);
-  for (int s = 1; s < K; ++s) frac[static_cast<std::size_t>(s)] = path.arcLength(path.domainStart(), ts[static_cast<std::size_t>(s)]) / total;
+  for (int s = 1; s < K; ++s)
+    frac[static_cast<std::size_t>(s)] = path.arcLength(path.domainStart(), ts[static_cast<std::size_t>(s)]) / total;
   frac.back() = 1.0;
   const Vec3 x0 = path.point(ts[0]);
   std::vector<NurbsCurve> secs;
@@ -308,8 +336,10 @@ Brep sweep(const NurbsCurve& profile, const NurbsCurve& path, double twistDeg, d
 }
 
 Brep skin(const std::vector<NurbsCurve>& sections, int degree, double tol) {
-  if (sections.size() < 2) throw InputError("sections", "a loft needs at least 2 sections (got " + std::to_string(sections.size()) + ")");
-  if (degree < 1 || degree > 5) throw InputError("degree", "loft degree must be 1 to 5");
+  if (sections.size() < 2)
+    throw InputError("sections", "a loft needs at least 2 sections (got " + std::to_string(sections.size()) + ")");
+  if (degree < 1 || degree > 5)
+    throw InputError("degree", "loft degree must be 1 to 5");
   for (std::size_t i = 0; i < sections.size(); ++i) {
     const std::string item = "sections[" + std::to_string(i) + "]";
     planeOfClosedCurve(sections[i], tol, item.c_str());
@@ -322,23 +352,30 @@ Brep skin(const std::vector<NurbsCurve>& sections, int degree, double tol) {
   const std::size_t nu = secs[0].controlPointCount();
   for (std::size_t i = 0; i < nu; ++i) {
     std::vector<double> d(K, 0.0);
-    for (std::size_t s = 1; s < K; ++s) d[s] = d[s - 1] + (secs[s].controlPoint(i) - secs[s - 1].controlPoint(i)).norm();
-    if (d.back() <= 0) throw InputError("sections", "two consecutive sections coincide");
-    for (std::size_t s = 0; s < K; ++s) v[s] += d[s] / d.back() / static_cast<double>(nu);
+    for (std::size_t s = 1; s < K; ++s)
+      d[s] = d[s - 1] + (secs[s].controlPoint(i) - secs[s - 1].controlPoint(i)).norm();
+    if (d.back() <= 0)
+      throw InputError("sections", "two consecutive sections coincide");
+    for (std::size_t s = 0; s < K; ++s)
+      v[s] += d[s] / d.back() / static_cast<double>(nu);
   }
   v.front() = 0.0;
   v.back() = 1.0;
   for (std::size_t s = 1; s < K; ++s)
-    if (!(v[s] > v[s - 1])) throw InputError("sections[" + std::to_string(s) + "]", "section coincides with the previous one");
+    if (!(v[s] > v[s - 1]))
+      throw InputError("sections[" + std::to_string(s) + "]", "section coincides with the previous one");
   const int q = std::min(degree, static_cast<int>(K) - 1);
   std::vector<BrepFace> faces;
   faces.push_back({makePlanarCap(secs.front(), tol, "sections[0]"), "first", false});
-  faces.push_back({makePlanarCap(secs.back(), tol, ("sections[" + std::to_string(K - 1) + "]").c_str()), "last", false});
+  faces.push_back(
+      {makePlanarCap(secs.back(), tol, ("sections[" + std::to_string(K - 1) + "]").c_str()), "last", false});
   faces.push_back({loftSurface(secs, v, q), "lateral", false});
   return assemble(std::move(faces), tol);
 }
 
-Brep ruledSolid(const NurbsCurve& c0, const NurbsCurve& c1, double tol) { return skin({c0, c1}, 1, tol); }
+Brep ruledSolid(const NurbsCurve& c0, const NurbsCurve& c1, double tol) {
+  return skin({c0, c1}, 1, tol);
+}
 
 NurbsSurface coonsPatch(const NurbsCurve& c0in, const NurbsCurve& c1in, const NurbsCurve& d0in, const NurbsCurve& d1in,
                         double tol) {
@@ -346,13 +383,15 @@ NurbsSurface coonsPatch(const NurbsCurve& c0in, const NurbsCurve& c1in, const Nu
   const NurbsCurve* in[4] = {&c0in, &c1in, &d0in, &d1in};
   const char* names[4] = {"c0", "c1", "d0", "d1"};
   for (int i = 0; i < 4; ++i)
-    if (in[i]->isRational()) throw InputError(names[i], "Coons patches need non-rational boundary curves");
+    if (in[i]->isRational())
+      throw InputError(names[i], "Coons patches need non-rational boundary curves");
   const auto cs = makeCompatible({c0in, c1in});
   const auto ds = makeCompatible({d0in, d1in});
   const Vec3 P00 = cs[0].point(0), P10 = cs[0].point(1), P01 = cs[1].point(0), P11 = cs[1].point(1);
   const auto corner = [&](const Vec3& a, const Vec3& b, const char* what) {
-    if ((a - b).norm() > tol) throw InputError("corners", std::string("boundary curves do not meet at corner ") + what +
-                                                              " (gap " + num((a - b).norm()) + ")");
+    if ((a - b).norm() > tol)
+      throw InputError("corners", std::string("boundary curves do not meet at corner ") + what + " (gap " +
+                                      num((a - b).norm()) + ")");
   };
   corner(P00, ds[0].point(0), "(0,0)");
   corner(P10, ds[1].point(0), "(1,0)");
@@ -375,9 +414,11 @@ NurbsSurface coonsPatch(const NurbsCurve& c0in, const NurbsCurve& c1in, const Nu
 }
 
 Brep makeBox(const Vec3& size, double tol) {
-  if (!size.allFinite() || !(size.minCoeff() > 0)) throw InputError("size", "box dimensions must be positive");
-  const NurbsCurve rect(1, {0, 0, 0.25, 0.5, 0.75, 1, 1},
-                        {Vec3(0, 0, 0), Vec3(size.x(), 0, 0), Vec3(size.x(), size.y(), 0), Vec3(0, size.y(), 0), Vec3(0, 0, 0)});
+  if (!size.allFinite() || !(size.minCoeff() > 0))
+    throw InputError("size", "box dimensions must be positive");
+  const NurbsCurve rect(
+      1, {0, 0, 0.25, 0.5, 0.75, 1, 1},
+      {Vec3(0, 0, 0), Vec3(size.x(), 0, 0), Vec3(size.x(), size.y(), 0), Vec3(0, size.y(), 0), Vec3(0, 0, 0)});
   return extrude(rect, Vec3::UnitZ(), size.z(), 0.0, tol);
 }
 
@@ -388,8 +429,10 @@ Brep makeCylinder(double radius, double height, double tol) {
 Brep makeCone(double r0, double r1, double h, double tol) {
   // Lateral quadric plus planar caps (no degenerate strip on the axis).
   const NurbsSurface lateral = makeConeSurface(Vec3::Zero(), Vec3::UnitZ(), r0, r1, h);
-  std::vector<BrepFace> faces{{makePlanarCap(makeCircle(Vec3::Zero(), Vec3::UnitZ(), r0), tol, "base_radius"), "start", false}};
-  if (r1 > 0) faces.push_back({makePlanarCap(makeCircle(Vec3(0, 0, h), Vec3::UnitZ(), r1), tol, "top_radius"), "end", false});
+  std::vector<BrepFace> faces{
+      {makePlanarCap(makeCircle(Vec3::Zero(), Vec3::UnitZ(), r0), tol, "base_radius"), "start", false}};
+  if (r1 > 0)
+    faces.push_back({makePlanarCap(makeCircle(Vec3(0, 0, h), Vec3::UnitZ(), r1), tol, "top_radius"), "end", false});
   faces.push_back({lateral, "lateral", false});
   return Brep::fromFaces(std::move(faces), tol);
 }

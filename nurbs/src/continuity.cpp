@@ -22,7 +22,8 @@ namespace {
 
 double angleBetween(const Vec3& a, const Vec3& b) {
   const double na = a.norm(), nb = b.norm();
-  if (na == 0 || nb == 0) return 0;
+  if (na == 0 || nb == 0)
+    return 0;
   return std::atan2(a.cross(b).norm(), a.dot(b));
 }
 
@@ -124,7 +125,8 @@ ContinuityReport curveKnotContinuity(const NurbsCurve& c, double u, const Contin
 
 ContinuityReport surfaceEdgeContinuity(const NurbsSurface& a, Side sa, const NurbsSurface& b, Side sb, bool same,
                                        int samples, const ContinuityTolerances& tol) {
-  if (samples < 2) throw InputError("samples", "need at least 2 samples along an edge");
+  if (samples < 2)
+    throw InputError("samples", "need at least 2 samples along an edge");
   ContinuityReport r;
   double kScale = 0;
   for (int k = 0; k < samples; ++k) {
@@ -168,7 +170,8 @@ ContinuityReport surfaceEdgeContinuity(const NurbsSurface& a, Side sa, const Nur
 
 ContinuityReport edgeContinuity(const Brep& brep, const BrepEdge& e, int samples, const ContinuityTolerances& tol) {
   return surfaceEdgeContinuity(brep.faces()[static_cast<std::size_t>(e.face0)].surface, e.side0,
-                               brep.faces()[static_cast<std::size_t>(e.face1)].surface, e.side1, e.sameDirection, samples, tol);
+                               brep.faces()[static_cast<std::size_t>(e.face1)].surface, e.side1, e.sameDirection,
+                               samples, tol);
 }
 
 } // namespace semform::nurbs

@@ -12,13 +12,17 @@
 namespace semform::nurbs {
 
 namespace {
-std::string indexed(const char* item, std::size_t i) { return std::string(item) + "[" + std::to_string(i) + "]"; }
+std::string indexed(const char* item, std::size_t i) {
+  return std::string(item) + "[" + std::to_string(i) + "]";
+}
 } // namespace
 
 double binomial(int n, int k) {
-  if (k < 0 || k > n) return 0.0;
+  if (k < 0 || k > n)
+    return 0.0;
   double r = 1.0;
-  for (int i = 1; i <= k; ++i) r = r * (n - k + i) / i;
+  for (int i = 1; i <= k; ++i)
+    r = r * (n - k + i) / i;
   return r;
 }
 
@@ -30,21 +34,26 @@ NurbsCurve::NurbsCurve(int degree, std::vector<double> knots, std::vector<Vec3> 
                                     std::to_string(weights.size()));
   cw_.resize(pts.size());
   for (std::size_t i = 0; i < pts.size(); ++i) {
-    if (!pts[i].allFinite()) throw InputError(indexed("control_points", i), "coordinate is not a finite number");
+    if (!pts[i].allFinite())
+      throw InputError(indexed("control_points", i), "coordinate is not a finite number");
     const double w = weights.empty() ? 1.0 : weights[i];
-    if (!std::isfinite(w)) throw InputError(indexed("weights", i), "weight is not a finite number");
-    if (!(w > 0)) throw InputError(indexed("weights", i), "weight must be positive (got " + std::to_string(w) + ")");
+    if (!std::isfinite(w))
+      throw InputError(indexed("weights", i), "weight is not a finite number");
+    if (!(w > 0))
+      throw InputError(indexed("weights", i), "weight must be positive (got " + formatNumber(w) + ")");
     cw_[i] << w * pts[i], w;
   }
   validate("control_points");
 }
 
-NurbsCurve::NurbsCurve(KnotVector knots, std::vector<Vec4> homogeneous) : knots_(std::move(knots)), cw_(std::move(homogeneous)) {
+NurbsCurve::NurbsCurve(KnotVector knots, std::vector<Vec4> homogeneous)
+    : knots_(std::move(knots)), cw_(std::move(homogeneous)) {
   knots_.checkControlPointCount(cw_.size());
   for (std::size_t i = 0; i < cw_.size(); ++i) {
-    if (!cw_[i].allFinite()) throw InputError(indexed("control_points", i), "coordinate is not a finite number");
+    if (!cw_[i].allFinite())
+      throw InputError(indexed("control_points", i), "coordinate is not a finite number");
     if (!(cw_[i].w() > 0))
-      throw InputError(indexed("weights", i), "weight must be positive (got " + std::to_string(cw_[i].w()) + ")");
+      throw InputError(indexed("weights", i), "weight must be positive (got " + formatNumber(cw_[i].w()) + ")");
   }
   validate("control_points");
 }
@@ -52,10 +61,12 @@ NurbsCurve::NurbsCurve(KnotVector knots, std::vector<Vec4> homogeneous) : knots_
 void NurbsCurve::validate(const char* pointsItem) {
   rational_ = false;
   for (const auto& c : cw_)
-    if (c.w() != cw_[0].w()) rational_ = true;
+    if (c.w() != cw_[0].w())
+      rational_ = true;
   const Vec3 p0 = controlPoint(0);
   double spread = 0;
-  for (std::size_t i = 1; i < cw_.size(); ++i) spread = std::max(spread, (controlPoint(i) - p0).norm());
+  for (std::size_t i = 1; i < cw_.size(); ++i)
+    spread = std::max(spread, (controlPoint(i) - p0).norm());
   const double size = std::max(1.0, p0.cwiseAbs().maxCoeff());
   if (spread <= 1e-14 * size)
     throw InputError(pointsItem, "all control points coincide: the curve degenerates to a single point");
@@ -63,21 +74,24 @@ void NurbsCurve::validate(const char* pointsItem) {
 
 std::vector<Vec3> NurbsCurve::controlPoints() const {
   std::vector<Vec3> out(cw_.size());
-  for (std::size_t i = 0; i < cw_.size(); ++i) out[i] = controlPoint(i);
+  for (std::size_t i = 0; i < cw_.size(); ++i)
+    out[i] = controlPoint(i);
   return out;
 }
 
 std::vector<double> NurbsCurve::weights() const {
   std::vector<double> out(cw_.size());
-  for (std::size_t i = 0; i < cw_.size(); ++i) out[i] = cw_[i].w();
+  for (std::size_t i = 0; i < cw_.size(); ++i)
+    out[i] = cw_[i].w();
   return out;
 }
 
 void NurbsCurve::checkParameter(double u, const char* item) const {
-  if (!std::isfinite(u)) throw InputError(item, "parameter is not a finite number");
+  if (!std::isfinite(u))
+    throw InputError(item, "parameter is not a finite number");
   if (!knots_.inDomain(u))
-    throw InputError(item, "parameter " + std::to_string(u) + " is outside the knot domain [" +
-                               std::to_string(domainStart()) + ", " + std::to_string(domainEnd()) + "]");
+    throw InputError(item, "parameter " + formatNumber(u) + " is outside the knot domain [" +
+                               formatNumber(domainStart()) + ", " + formatNumber(domainEnd()) + "]");
 }
 
 Vec4 NurbsCurve::homogeneousPoint(double u) const {
@@ -87,7 +101,8 @@ Vec4 NurbsCurve::homogeneousPoint(double u) const {
   double N[kMaxDegree + 1];
   basisFunctions(knots_, span, u, N);
   Vec4 c = Vec4::Zero();
-  for (int j = 0; j <= p; ++j) c += N[j] * cw_[static_cast<std::size_t>(span - p + j)];
+  for (int j = 0; j <= p; ++j)
+    c += N[j] * cw_[static_cast<std::size_t>(span - p + j)];
   return c;
 }
 
@@ -107,10 +122,12 @@ void NurbsCurve::derivatives(double u, int order, Vec3* out) const {
   std::vector<Vec4> A(static_cast<std::size_t>(order + 1), Vec4::Zero());
   for (int k = 0; k <= order; ++k)
     for (int j = 0; j <= p; ++j)
-      A[static_cast<std::size_t>(k)] += nd[static_cast<std::size_t>(k * (p + 1) + j)] * cw_[static_cast<std::size_t>(span - p + j)];
+      A[static_cast<std::size_t>(k)] +=
+          nd[static_cast<std::size_t>(k * (p + 1) + j)] * cw_[static_cast<std::size_t>(span - p + j)];
   for (int k = 0; k <= order; ++k) {
     Vec3 v = A[static_cast<std::size_t>(k)].head<3>();
-    for (int i = 1; i <= k; ++i) v -= binomial(k, i) * A[static_cast<std::size_t>(i)].w() * out[k - i];
+    for (int i = 1; i <= k; ++i)
+      v -= binomial(k, i) * A[static_cast<std::size_t>(i)].w() * out[k - i];
     out[k] = v / A[0].w();
   }
 }
@@ -132,7 +149,8 @@ double NurbsCurve::curvature(double u) const {
   Vec3 d[3];
   derivatives(u, 2, d);
   const double s = d[1].norm();
-  if (s == 0) return 0.0;
+  if (s == 0)
+    return 0.0;
   return d[1].cross(d[2]).norm() / (s * s * s);
 }
 
@@ -140,7 +158,8 @@ Vec3 NurbsCurve::curvatureVector(double u) const {
   Vec3 d[3];
   derivatives(u, 2, d);
   const double s2 = d[1].squaredNorm();
-  if (s2 == 0) return Vec3::Zero();
+  if (s2 == 0)
+    return Vec3::Zero();
   return d[1].cross(d[2]).cross(d[1]) / (s2 * s2);
 }
 
@@ -149,7 +168,8 @@ double NurbsCurve::torsion(double u) const {
   derivatives(u, 3, d);
   const Vec3 b = d[1].cross(d[2]);
   const double b2 = b.squaredNorm();
-  if (b2 <= 1e-300) return 0.0;
+  if (b2 <= 1e-300)
+    return 0.0;
   return b.dot(d[3]) / b2;
 }
 
@@ -174,7 +194,8 @@ double glSpeed(const NurbsCurve& c, double a, double b) {
 double adaptiveLength(const NurbsCurve& c, double a, double b, double whole, double tol, int depth) {
   const double m = 0.5 * (a + b);
   const double left = glSpeed(c, a, m), right = glSpeed(c, m, b);
-  if (depth >= 24 || std::abs(left + right - whole) <= tol) return left + right;
+  if (depth >= 24 || std::abs(left + right - whole) <= tol)
+    return left + right;
   return adaptiveLength(c, a, m, left, 0.5 * tol, depth + 1) + adaptiveLength(c, m, b, right, 0.5 * tol, depth + 1);
 }
 } // namespace
@@ -182,18 +203,22 @@ double adaptiveLength(const NurbsCurve& c, double a, double b, double whole, dou
 double NurbsCurve::arcLength(double a, double b, double relTol) const {
   checkParameter(a, "a");
   checkParameter(b, "b");
-  if (a == b) return 0.0;
-  if (a > b) std::swap(a, b);
+  if (a == b)
+    return 0.0;
+  if (a > b)
+    std::swap(a, b);
   // Polygon length bounds the curve length from above; use it to scale the
   // absolute tolerance.
   double poly = 0;
-  for (std::size_t i = 1; i < cw_.size(); ++i) poly += (controlPoint(i) - controlPoint(i - 1)).norm();
+  for (std::size_t i = 1; i < cw_.size(); ++i)
+    poly += (controlPoint(i) - controlPoint(i - 1)).norm();
   const double tol = relTol * std::max(poly, 1e-300);
   double total = 0;
   const auto ks = knots_.distinctInDomain();
   for (std::size_t i = 0; i + 1 < ks.size(); ++i) {
     const double s = std::max(a, ks[i]), e = std::min(b, ks[i + 1]);
-    if (e <= s) continue;
+    if (e <= s)
+      continue;
     total += adaptiveLength(*this, s, e, glSpeed(*this, s, e), tol, 0);
   }
   return total;
@@ -226,7 +251,8 @@ CurveClosestPoint NurbsCurve::closestPoint(const Vec3& p) const {
       const Vec3 r = d[0] - p;
       const double f = d[1].dot(r);
       const double df = d[2].dot(r) + d[1].squaredNorm();
-      if (df <= 0) break; // not a minimum direction; keep the sample
+      if (df <= 0)
+        break; // not a minimum direction; keep the sample
       double un = std::clamp(u - f / df, a, b);
       if (std::abs(un - u) <= 1e-15 * std::max(1.0, std::abs(b - a))) {
         u = un;
@@ -236,9 +262,11 @@ CurveClosestPoint NurbsCurve::closestPoint(const Vec3& p) const {
     }
     const Vec3 q = point(u);
     const double dist = (q - p).norm();
-    if (dist < best.distance) best = {u, q, dist};
+    if (dist < best.distance)
+      best = {u, q, dist};
     const double ds = std::sqrt(samples[c].first);
-    if (ds < best.distance) best = {samples[c].second, point(samples[c].second), ds};
+    if (ds < best.distance)
+      best = {samples[c].second, point(samples[c].second), ds};
   }
   return best;
 }
@@ -249,21 +277,25 @@ CurveClosestPoint NurbsCurve::closestPoint(const Vec3& p) const {
 
 NurbsCurve NurbsCurve::withKnotInserted(double u, int r) const {
   checkParameter(u, "knot");
-  if (r < 0) throw InputError("times", "cannot insert a knot a negative number of times");
-  if (r == 0) return *this;
+  if (r < 0)
+    throw InputError("times", "cannot insert a knot a negative number of times");
+  if (r == 0)
+    return *this;
   const int s = knots_.multiplicity(u);
   if (s + r > degree())
-    throw InputError("knot", "inserting " + std::to_string(u) + " " + std::to_string(r) +
-                                 " time(s) would make its multiplicity " + std::to_string(s + r) + " exceed the degree " +
-                                 std::to_string(degree()));
+    throw InputError("knot", "inserting " + formatNumber(u) + " " + std::to_string(r) +
+                                 " time(s) would make its multiplicity " + std::to_string(s + r) +
+                                 " exceed the degree " + std::to_string(degree()));
   return refined(std::vector<double>(static_cast<std::size_t>(r), u));
 }
 
 NurbsCurve NurbsCurve::refined(const std::vector<double>& X) const {
-  if (X.empty()) return *this;
+  if (X.empty())
+    return *this;
   for (std::size_t i = 0; i < X.size(); ++i) {
     checkParameter(X[i], "knots_to_insert");
-    if (i > 0 && X[i] < X[i - 1]) throw InputError(indexed("knots_to_insert", i), "knots to insert must be sorted");
+    if (i > 0 && X[i] < X[i - 1])
+      throw InputError(indexed("knots_to_insert", i), "knots to insert must be sorted");
   }
   std::vector<double> Ubar;
   std::vector<Vec4> Q;
@@ -305,7 +337,7 @@ NurbsCurve rightOf(const NurbsCurve& c, double u) {
 std::pair<NurbsCurve, NurbsCurve> NurbsCurve::split(double u) const {
   checkParameter(u, "split");
   if (!(u > domainStart() && u < domainEnd()))
-    throw InputError("split", "split parameter " + std::to_string(u) + " must lie strictly inside the domain");
+    throw InputError("split", "split parameter " + formatNumber(u) + " must lie strictly inside the domain");
   const NurbsCurve c = saturate(clamped(), u);
   return {leftOf(c, u), rightOf(c, u)};
 }
@@ -313,7 +345,8 @@ std::pair<NurbsCurve, NurbsCurve> NurbsCurve::split(double u) const {
 NurbsCurve NurbsCurve::segment(double a, double b) const {
   checkParameter(a, "a");
   checkParameter(b, "b");
-  if (!(a < b)) throw InputError("segment", "segment needs a < b");
+  if (!(a < b))
+    throw InputError("segment", "segment needs a < b");
   NurbsCurve c = saturate(*this, a);
   c = rightOf(c, a);
   c = saturate(c, b);
@@ -321,7 +354,8 @@ NurbsCurve NurbsCurve::segment(double a, double b) const {
 }
 
 NurbsCurve NurbsCurve::clamped() const {
-  if (knots_.isClamped()) return *this;
+  if (knots_.isClamped())
+    return *this;
   return segment(domainStart(), domainEnd());
 }
 
@@ -329,22 +363,27 @@ NurbsCurve NurbsCurve::reversed() const {
   const auto& U = knots_.knots();
   const double s = domainStart() + domainEnd();
   std::vector<double> k(U.size());
-  for (std::size_t i = 0; i < U.size(); ++i) k[i] = s - U[U.size() - 1 - i];
+  for (std::size_t i = 0; i < U.size(); ++i)
+    k[i] = s - U[U.size() - 1 - i];
   std::vector<Vec4> P(cw_.rbegin(), cw_.rend());
   return NurbsCurve(KnotVector(std::move(k), degree()), std::move(P));
 }
 
 NurbsCurve NurbsCurve::reparameterised(double a, double b) const {
-  if (!(std::isfinite(a) && std::isfinite(b) && a < b)) throw InputError("domain", "a reparameterisation needs a finite a < b");
+  if (!(std::isfinite(a) && std::isfinite(b) && a < b))
+    throw InputError("domain", "a reparameterisation needs a finite a < b");
   return NurbsCurve(knots_.reparameterised(a, b), cw_);
 }
 
 NurbsCurve NurbsCurve::degreeElevated(int t) const {
-  if (t < 0) throw InputError("degree", "degree elevation needs t >= 0");
-  if (t == 0) return *this;
+  if (t < 0)
+    throw InputError("degree", "degree elevation needs t >= 0");
+  if (t == 0)
+    return *this;
   const NurbsCurve c = clamped();
   const int p = c.degree() + t;
-  if (p > kMaxDegree) throw InputError("degree", "elevated degree exceeds the maximum " + std::to_string(kMaxDegree));
+  if (p > kMaxDegree)
+    throw InputError("degree", "elevated degree exceeds the maximum " + std::to_string(kMaxDegree));
   // The elevated curve lies exactly in the spline space of degree p whose
   // knots are the old ones with every distinct value's multiplicity raised by
   // t; collocating at that space's Greville abscissae recovers it exactly
@@ -353,14 +392,17 @@ NurbsCurve NurbsCurve::degreeElevated(int t) const {
   const auto& U = c.knots();
   for (std::size_t i = 0; i < U.size();) {
     std::size_t j = i;
-    while (j < U.size() && U[j] == U[i]) ++j;
-    for (std::size_t r = 0; r < j - i + static_cast<std::size_t>(t); ++r) k.push_back(U[i]);
+    while (j < U.size() && U[j] == U[i])
+      ++j;
+    for (std::size_t r = 0; r < j - i + static_cast<std::size_t>(t); ++r)
+      k.push_back(U[i]);
     i = j;
   }
   KnotVector kv(std::move(k), p);
   const auto g = kv.greville();
   std::vector<Vec4> vals(g.size());
-  for (std::size_t i = 0; i < g.size(); ++i) vals[i] = c.homogeneousPoint(g[i]);
+  for (std::size_t i = 0; i < g.size(); ++i)
+    vals[i] = c.homogeneousPoint(g[i]);
   auto P = detail::solveCollocation(kv, g, vals, "degree");
   // Exact ends (interpolatory at clamped ends).
   P.front() = c.homogeneous().front();
@@ -377,11 +419,14 @@ NurbsCurve NurbsCurve::transformed(const Eigen::Affine3d& T) const {
   return NurbsCurve(knots_, std::move(P));
 }
 
-bool NurbsCurve::isClosed(double tol) const { return (point(domainStart()) - point(domainEnd())).norm() <= tol; }
+bool NurbsCurve::isClosed(double tol) const {
+  return (point(domainStart()) - point(domainEnd())).norm() <= tol;
+}
 
 Box3 NurbsCurve::controlBounds() const {
   Box3 b;
-  for (std::size_t i = 0; i < cw_.size(); ++i) b.extend(controlPoint(i));
+  for (std::size_t i = 0; i < cw_.size(); ++i)
+    b.extend(controlPoint(i));
   return b;
 }
 

@@ -21,7 +21,8 @@ std::vector<Vec4> solveCollocation(const KnotVector& kv, const std::vector<doubl
     const double u = params[static_cast<std::size_t>(i)];
     const int span = kv.findSpan(u);
     basisFunctions(kv, span, u, N);
-    for (int j = 0; j <= p; ++j) A(i, span - p + j) = N[j];
+    for (int j = 0; j <= p; ++j)
+      A(i, span - p + j) = N[j];
     B.row(i) = values[static_cast<std::size_t>(i)].transpose();
   }
   // Dense LU is ample for the sizes features use (tens to a few hundred
@@ -31,9 +32,11 @@ std::vector<Vec4> solveCollocation(const KnotVector& kv, const std::vector<doubl
     throw InputError(item, "the interpolation system is singular (parameters and knots do not fit: " +
                                std::to_string(n - lu.rank()) + " dependent equation(s))");
   Eigen::MatrixXd X = lu.solve(B);
-  if (!X.allFinite()) throw InputError(item, "the interpolation system has no finite solution");
+  if (!X.allFinite())
+    throw InputError(item, "the interpolation system has no finite solution");
   std::vector<Vec4> out(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) out[static_cast<std::size_t>(i)] = X.row(i).transpose();
+  for (int i = 0; i < n; ++i)
+    out[static_cast<std::size_t>(i)] = X.row(i).transpose();
   return out;
 }
 
@@ -56,7 +59,8 @@ struct GLTable {
         dp = n * (z * p0 - p1) / (z * z - 1.0);
         const double dz = p0 / dp;
         z -= dz;
-        if (std::abs(dz) < 1e-17) break;
+        if (std::abs(dz) < 1e-17)
+          break;
       }
       x[n - 1 - i] = z;
       w[n - 1 - i] = 2.0 / ((1.0 - z * z) * dp * dp);
@@ -69,8 +73,12 @@ const GLTable& glTable() {
 }
 } // namespace
 
-const double* GaussLegendre16::nodes() { return glTable().x; }
-const double* GaussLegendre16::weights() { return glTable().w; }
+const double* GaussLegendre16::nodes() {
+  return glTable().x;
+}
+const double* GaussLegendre16::weights() {
+  return glTable().w;
+}
 
 } // namespace semform::nurbs::detail
 
@@ -91,13 +99,19 @@ void refineKnots(const std::vector<double>& U, int p, const std::vector<Vec4>& P
   const int a = kv.findSpan(X.front());
   const int b = kv.findSpan(X.back()) + 1;
   const auto Ui = [&](int i) { return U[static_cast<std::size_t>(i)]; };
-  const auto at = [](auto& v, int i) -> auto& { return v[static_cast<std::size_t>(i)]; };
+  const auto at = [](auto& v, int i) -> auto& {
+    return v[static_cast<std::size_t>(i)];
+  };
   Q.assign(static_cast<std::size_t>(n + r + 2), Vec4::Zero());
   Ubar.assign(static_cast<std::size_t>(m + r + 2), 0.0);
-  for (int j = 0; j <= a - p; ++j) at(Q, j) = at(Pw, j);
-  for (int j = b - 1; j <= n; ++j) at(Q, j + r + 1) = at(Pw, j);
-  for (int j = 0; j <= a; ++j) at(Ubar, j) = Ui(j);
-  for (int j = b + p; j <= m; ++j) at(Ubar, j + r + 1) = Ui(j);
+  for (int j = 0; j <= a - p; ++j)
+    at(Q, j) = at(Pw, j);
+  for (int j = b - 1; j <= n; ++j)
+    at(Q, j + r + 1) = at(Pw, j);
+  for (int j = 0; j <= a; ++j)
+    at(Ubar, j) = Ui(j);
+  for (int j = b + p; j <= m; ++j)
+    at(Ubar, j + r + 1) = Ui(j);
   int i = b + p - 1, k = b + p + r;
   for (int j = r; j >= 0; --j) {
     while (at(X, j) <= Ui(i) && i > a) {

@@ -12,7 +12,9 @@ namespace semform::nurbs {
 
 namespace {
 
-std::string pointItem(std::size_t i) { return "points[" + std::to_string(i) + "]"; }
+std::string pointItem(std::size_t i) {
+  return "points[" + std::to_string(i) + "]";
+}
 
 /// Normalised parameters t_0 = 0 < ... < t_{n-1} (< t_n = 1 when closing).
 std::vector<double> parameters(const std::vector<Vec3>& Q, bool closing, Parameterisation kind) {
@@ -27,7 +29,8 @@ std::vector<double> parameters(const std::vector<Vec3>& Q, bool closing, Paramet
   }
   std::vector<double> t(segs + 1);
   t[0] = 0;
-  for (std::size_t i = 1; i <= segs; ++i) t[i] = t[i - 1] + d[i - 1] / total;
+  for (std::size_t i = 1; i <= segs; ++i)
+    t[i] = t[i - 1] + d[i - 1] / total;
   t[segs] = 1.0;
   return t;
 }
@@ -43,7 +46,8 @@ NurbsCurve interpolateOpen(const std::vector<Vec3>& Q, const InterpolationOption
                                    std::to_string(n) + "); give more points or a lower degree");
   const auto t = parameters(Q, false, o.parameterisation);
   double chord = 0;
-  for (std::size_t i = 1; i < n; ++i) chord += (Q[i] - Q[i - 1]).norm();
+  for (std::size_t i = 1; i < n; ++i)
+    chord += (Q[i] - Q[i - 1]).norm();
   // Constraint list: one entry per unknown; a derivative entry repeats its parameter.
   struct Row {
     double u;
@@ -52,15 +56,19 @@ NurbsCurve interpolateOpen(const std::vector<Vec3>& Q, const InterpolationOption
   };
   std::vector<Row> rows;
   rows.push_back({0.0, false, Q[0]});
-  if (t0) rows.push_back({0.0, true, o.startTangent->normalized() * chord});
-  for (std::size_t i = 1; i + 1 < n; ++i) rows.push_back({t[i], false, Q[i]});
-  if (t1) rows.push_back({1.0, true, o.endTangent->normalized() * chord});
+  if (t0)
+    rows.push_back({0.0, true, o.startTangent->normalized() * chord});
+  for (std::size_t i = 1; i + 1 < n; ++i)
+    rows.push_back({t[i], false, Q[i]});
+  if (t1)
+    rows.push_back({1.0, true, o.endTangent->normalized() * chord});
   rows.push_back({1.0, false, Q[n - 1]});
   // Knots by averaging over the constraint parameters (eq. 9.8 / 9.22).
   std::vector<double> U(static_cast<std::size_t>(p + 1), 0.0);
   for (std::size_t j = 1; j + static_cast<std::size_t>(p) < N; ++j) {
     double s = 0;
-    for (std::size_t i = j; i < j + static_cast<std::size_t>(p); ++i) s += rows[i].u;
+    for (std::size_t i = j; i < j + static_cast<std::size_t>(p); ++i)
+      s += rows[i].u;
     U.push_back(s / p);
   }
   U.insert(U.end(), static_cast<std::size_t>(p + 1), 1.0);
@@ -73,14 +81,17 @@ NurbsCurve interpolateOpen(const std::vector<Vec3>& Q, const InterpolationOption
     const Row& row = rows[static_cast<std::size_t>(r)];
     const int span = kv.findSpan(row.u);
     basisFunctionDerivatives(kv, span, row.u, 1, ders.data());
-    for (int j = 0; j <= p; ++j) A(r, span - p + j) = ders[static_cast<std::size_t>((row.derivative ? p + 1 : 0) + j)];
+    for (int j = 0; j <= p; ++j)
+      A(r, span - p + j) = ders[static_cast<std::size_t>((row.derivative ? p + 1 : 0) + j)];
     B.row(r) = row.value.transpose();
   }
   Eigen::FullPivLU<Eigen::MatrixXd> lu(A);
-  if (lu.rank() < M) throw InputError("points", "the interpolation system is singular for these points");
+  if (lu.rank() < M)
+    throw InputError("points", "the interpolation system is singular for these points");
   const Eigen::MatrixXd X = lu.solve(B);
   std::vector<Vec4> P(N);
-  for (int i = 0; i < M; ++i) P[static_cast<std::size_t>(i)] << X.row(i).transpose(), 1.0;
+  for (int i = 0; i < M; ++i)
+    P[static_cast<std::size_t>(i)] << X.row(i).transpose(), 1.0;
   // Exact end points.
   P.front().head<3>() = Q.front();
   P.back().head<3>() = Q.back();
@@ -91,12 +102,14 @@ NurbsCurve interpolateClosed(const std::vector<Vec3>& Q, const InterpolationOpti
   const int p = o.degree;
   const std::size_t n = Q.size();
   if (n < static_cast<std::size_t>(p) + 1)
-    throw InputError("points", "a closed degree-" + std::to_string(p) + " curve needs at least " + std::to_string(p + 1) +
-                                   " distinct points (got " + std::to_string(n) + "); give more points or a lower degree");
+    throw InputError("points", "a closed degree-" + std::to_string(p) + " curve needs at least " +
+                                   std::to_string(p + 1) + " distinct points (got " + std::to_string(n) +
+                                   "); give more points or a lower degree");
   const auto t = parameters(Q, true, o.parameterisation); // n + 1 values, t[n] = 1
   // One period of knots tau_0..tau_{n-1}; tau_{j+n} = tau_j + 1.
   std::vector<double> tau(n);
-  for (std::size_t i = 0; i < n; ++i) tau[i] = (p % 2 == 1) ? t[i] : 0.5 * (t[i] + t[i + 1]);
+  for (std::size_t i = 0; i < n; ++i)
+    tau[i] = (p % 2 == 1) ? t[i] : 0.5 * (t[i] + t[i + 1]);
   const auto tauAt = [&](long j) {
     const long nn = static_cast<long>(n);
     long q = j / nn, r = j % nn;
@@ -110,7 +123,8 @@ NurbsCurve interpolateClosed(const std::vector<Vec3>& Q, const InterpolationOpti
   // P_{k mod n}; knots u_k = tau_{k-p}; domain [tau_0, tau_0 + 2].
   const std::size_t count = 2 * n + static_cast<std::size_t>(p);
   std::vector<double> U(count + static_cast<std::size_t>(p) + 1);
-  for (std::size_t k = 0; k < U.size(); ++k) U[k] = tauAt(static_cast<long>(k) - p);
+  for (std::size_t k = 0; k < U.size(); ++k)
+    U[k] = tauAt(static_cast<long>(k) - p);
   const KnotVector kv(U, p);
   const int nn = static_cast<int>(n);
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(nn, nn);
@@ -118,17 +132,21 @@ NurbsCurve interpolateClosed(const std::vector<Vec3>& Q, const InterpolationOpti
   double N[kMaxDegree + 1];
   for (int i = 0; i < nn; ++i) {
     double u = t[static_cast<std::size_t>(i)];
-    if (u < tau[0]) u += 1.0;
+    if (u < tau[0])
+      u += 1.0;
     const int span = kv.findSpan(u);
     basisFunctions(kv, span, u, N);
-    for (int j = 0; j <= p; ++j) A(i, (span - p + j) % nn) += N[j];
+    for (int j = 0; j <= p; ++j)
+      A(i, (span - p + j) % nn) += N[j];
     B.row(i) = Q[static_cast<std::size_t>(i)].transpose();
   }
   Eigen::FullPivLU<Eigen::MatrixXd> lu(A);
-  if (lu.rank() < nn) throw InputError("points", "the closed interpolation system is singular for these points");
+  if (lu.rank() < nn)
+    throw InputError("points", "the closed interpolation system is singular for these points");
   const Eigen::MatrixXd X = lu.solve(B);
   std::vector<Vec4> P(count);
-  for (std::size_t k = 0; k < count; ++k) P[k] << X.row(static_cast<int>(k % n)).transpose(), 1.0;
+  for (std::size_t k = 0; k < count; ++k)
+    P[k] << X.row(static_cast<int>(k % n)).transpose(), 1.0;
   const NurbsCurve periodic(kv, std::move(P));
   // Q_0 sits at parameter 1 (and 0, 2); cut one period [1, 2] in clamped form.
   NurbsCurve c = periodic.segment(1.0, 2.0).reparameterised(0.0, 1.0);
@@ -141,21 +159,27 @@ NurbsCurve interpolate(const std::vector<Vec3>& input, const InterpolationOption
   if (o.degree < 1 || o.degree > 5)
     throw InputError("degree", "interpolation degree must be 1 to 5 (got " + std::to_string(o.degree) + ")");
   for (std::size_t i = 0; i < input.size(); ++i)
-    if (!input[i].allFinite()) throw InputError(pointItem(i), "coordinate is not a finite number");
+    if (!input[i].allFinite())
+      throw InputError(pointItem(i), "coordinate is not a finite number");
   std::vector<Vec3> Q = input;
   double size = 0;
-  for (const auto& q : Q) size = std::max(size, q.cwiseAbs().maxCoeff());
+  for (const auto& q : Q)
+    size = std::max(size, q.cwiseAbs().maxCoeff());
   const double eps = 1e-12 * std::max(1.0, size);
-  if (o.closed && Q.size() >= 2 && (Q.back() - Q.front()).norm() <= eps) Q.pop_back();
-  if (Q.size() < 2) throw InputError("points", "interpolation needs at least 2 points (got " + std::to_string(Q.size()) + ")");
+  if (o.closed && Q.size() >= 2 && (Q.back() - Q.front()).norm() <= eps)
+    Q.pop_back();
+  if (Q.size() < 2)
+    throw InputError("points", "interpolation needs at least 2 points (got " + std::to_string(Q.size()) + ")");
   for (std::size_t i = 1; i < Q.size(); ++i)
     if ((Q[i] - Q[i - 1]).norm() <= eps)
       throw InputError(pointItem(i), "point coincides with the previous one; consecutive points must be distinct");
   for (const auto* tan : {&o.startTangent, &o.endTangent})
     if (tan->has_value()) {
       const char* item = tan == &o.startTangent ? "start_tangent" : "end_tangent";
-      if (o.closed) throw InputError(item, "end tangents are only allowed on open curves");
-      if (!(*tan)->allFinite() || (*tan)->norm() == 0) throw InputError(item, "tangent must be a finite non-zero vector");
+      if (o.closed)
+        throw InputError(item, "end tangents are only allowed on open curves");
+      if (!(*tan)->allFinite() || (*tan)->norm() == 0)
+        throw InputError(item, "tangent must be a finite non-zero vector");
     }
   return o.closed ? interpolateClosed(Q, o) : interpolateOpen(Q, o);
 }

@@ -9,7 +9,9 @@
 namespace semform::nurbs {
 
 namespace {
-std::string knotItem(std::size_t i) { return "knots[" + std::to_string(i) + "]"; }
+std::string knotItem(std::size_t i) {
+  return "knots[" + std::to_string(i) + "]";
+}
 } // namespace
 
 KnotVector::KnotVector(std::vector<double> knots, int degree) : knots_(std::move(knots)), degree_(degree) {
@@ -22,26 +24,28 @@ KnotVector::KnotVector(std::vector<double> knots, int degree) : knots_(std::move
     throw InputError("knots", "a degree-" + std::to_string(degree_) + " knot vector needs at least " +
                                   std::to_string(2 * p + 2) + " knots (got " + std::to_string(knots_.size()) + ")");
   for (std::size_t i = 0; i < knots_.size(); ++i)
-    if (!std::isfinite(knots_[i])) throw InputError(knotItem(i), "knot is not a finite number");
+    if (!std::isfinite(knots_[i]))
+      throw InputError(knotItem(i), "knot is not a finite number");
   for (std::size_t i = 1; i < knots_.size(); ++i)
     if (knots_[i] < knots_[i - 1])
-      throw InputError(knotItem(i), "knots must be non-decreasing (" + std::to_string(knots_[i]) + " < " +
-                                        std::to_string(knots_[i - 1]) + " at the index before)");
+      throw InputError(knotItem(i), "knots must be non-decreasing (" + formatNumber(knots_[i]) + " < " +
+                                        formatNumber(knots_[i - 1]) + " at the index before)");
   // Interior multiplicity: a run of equal knots strictly inside the domain
   // may be at most p long (more would disconnect the curve).
   const double a = domainStart(), b = domainEnd();
-  if (!(b > a)) throw InputError("knots", "the domain [u_p, u_{m-p}] is empty (both are " + std::to_string(a) + ")");
+  if (!(b > a))
+    throw InputError("knots", "the domain [u_p, u_{m-p}] is empty (both are " + formatNumber(a) + ")");
   std::size_t runStart = 0;
   for (std::size_t i = 1; i <= knots_.size(); ++i) {
     if (i == knots_.size() || knots_[i] != knots_[runStart]) {
       const std::size_t mult = i - runStart;
       const double v = knots_[runStart];
       if (v > a && v < b && mult > p)
-        throw InputError(knotItem(runStart), "interior knot " + std::to_string(v) + " has multiplicity " +
+        throw InputError(knotItem(runStart), "interior knot " + formatNumber(v) + " has multiplicity " +
                                                  std::to_string(mult) + ", more than the degree " +
                                                  std::to_string(degree_));
       if (mult > p + 1)
-        throw InputError(knotItem(runStart), "knot " + std::to_string(v) + " has multiplicity " + std::to_string(mult) +
+        throw InputError(knotItem(runStart), "knot " + formatNumber(v) + " has multiplicity " + std::to_string(mult) +
                                                  ", more than degree + 1");
       runStart = i;
     }
@@ -61,7 +65,8 @@ void KnotVector::checkControlPointCount(std::size_t count, const char* item) con
 bool KnotVector::isClamped() const {
   const std::size_t p = static_cast<std::size_t>(degree_);
   for (std::size_t i = 1; i <= p; ++i)
-    if (knots_[i] != knots_[0] || knots_[knots_.size() - 1 - i] != knots_.back()) return false;
+    if (knots_[i] != knots_[0] || knots_[knots_.size() - 1 - i] != knots_.back())
+      return false;
   return true;
 }
 
@@ -72,12 +77,14 @@ int KnotVector::findSpan(double u) const {
   if (u >= knots_[static_cast<std::size_t>(n + 1)]) {
     // Last non-empty span at the right end of the domain.
     int i = n;
-    while (i > p && knots_[static_cast<std::size_t>(i)] == knots_[static_cast<std::size_t>(i + 1)]) --i;
+    while (i > p && knots_[static_cast<std::size_t>(i)] == knots_[static_cast<std::size_t>(i + 1)])
+      --i;
     return i;
   }
   if (u <= knots_[static_cast<std::size_t>(p)]) {
     int i = p;
-    while (i < n && knots_[static_cast<std::size_t>(i + 1)] <= u) ++i;
+    while (i < n && knots_[static_cast<std::size_t>(i + 1)] <= u)
+      ++i;
     return i;
   }
   int low = p, high = n + 1;
@@ -100,7 +107,8 @@ std::vector<double> KnotVector::distinctInDomain() const {
   std::vector<double> out;
   const double a = domainStart(), b = domainEnd();
   for (double k : knots_)
-    if (k >= a && k <= b && (out.empty() || k != out.back())) out.push_back(k);
+    if (k >= a && k <= b && (out.empty() || k != out.back()))
+      out.push_back(k);
   return out;
 }
 
@@ -108,7 +116,8 @@ std::vector<double> KnotVector::greville() const {
   std::vector<double> g(basisCount());
   for (std::size_t i = 0; i < g.size(); ++i) {
     double s = 0;
-    for (int j = 1; j <= degree_; ++j) s += knots_[i + static_cast<std::size_t>(j)];
+    for (int j = 1; j <= degree_; ++j)
+      s += knots_[i + static_cast<std::size_t>(j)];
     g[i] = s / degree_;
   }
   return g;
@@ -117,11 +126,14 @@ std::vector<double> KnotVector::greville() const {
 KnotVector KnotVector::reparameterised(double a, double b) const {
   const double s = domainStart(), e = domainEnd();
   std::vector<double> k(knots_.size());
-  for (std::size_t i = 0; i < k.size(); ++i) k[i] = a + (knots_[i] - s) * (b - a) / (e - s);
+  for (std::size_t i = 0; i < k.size(); ++i)
+    k[i] = a + (knots_[i] - s) * (b - a) / (e - s);
   // Keep the domain ends exact despite rounding.
   for (std::size_t i = 0; i < k.size(); ++i) {
-    if (knots_[i] == s) k[i] = a;
-    if (knots_[i] == e) k[i] = b;
+    if (knots_[i] == s)
+      k[i] = a;
+    if (knots_[i] == e)
+      k[i] = b;
   }
   return KnotVector(std::move(k), degree_);
 }

@@ -22,11 +22,13 @@ void writeFileAtomically(const std::string& path, const std::function<void(std::
   try {
     {
       std::ofstream out(tmp, binary ? std::ios::binary | std::ios::trunc : std::ios::trunc);
-      if (!out) throw InputError(path, std::string("cannot create the file: ") + std::strerror(errno));
+      if (!out)
+        throw InputError(path, std::string("cannot create the file: ") + std::strerror(errno));
       out.precision(17);
       write(out);
       out.flush();
-      if (!out) throw InputError(path, "writing failed (disk full or I/O error)");
+      if (!out)
+        throw InputError(path, "writing failed (disk full or I/O error)");
     }
     if (std::rename(tmp.c_str(), path.c_str()) != 0)
       throw InputError(path, std::string("cannot replace the file: ") + std::strerror(errno));
@@ -43,14 +45,20 @@ namespace semform::nurbs {
 MeshFormat meshFormatFromPath(const std::string& path) {
   const auto dot = path.find_last_of('.');
   std::string ext = dot == std::string::npos ? "" : path.substr(dot + 1);
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (ext == "obj") return MeshFormat::Obj;
-  if (ext == "ply") return MeshFormat::Ply;
-  if (ext == "stl") return MeshFormat::Stl;
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext == "obj")
+    return MeshFormat::Obj;
+  if (ext == "ply")
+    return MeshFormat::Ply;
+  if (ext == "stl")
+    return MeshFormat::Stl;
   throw InputError(path, "unknown mesh format '." + ext + "' (use .obj, .ply or .stl)");
 }
 
-void writeMesh(const std::string& path, const TriangleMesh& m) { writeMesh(path, m, meshFormatFromPath(path)); }
+void writeMesh(const std::string& path, const TriangleMesh& m) {
+  writeMesh(path, m, meshFormatFromPath(path));
+}
 
 void writeMesh(const std::string& path, const TriangleMesh& m, MeshFormat format) {
   const auto V = [&](int i) -> const Vec3& { return m.vertices[static_cast<std::size_t>(i)]; };
@@ -58,7 +66,8 @@ void writeMesh(const std::string& path, const TriangleMesh& m, MeshFormat format
   case MeshFormat::Obj:
     writeFileAtomically(path, [&](std::ostream& o) {
       o << "# semform tessellation, certified error bound " << m.errorBound << "\n";
-      for (const auto& v : m.vertices) o << "v " << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
+      for (const auto& v : m.vertices)
+        o << "v " << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
       int current = -1;
       for (std::size_t t = 0; t < m.triangles.size(); ++t) {
         if (m.faceIds[t] != current) {
@@ -72,12 +81,16 @@ void writeMesh(const std::string& path, const TriangleMesh& m, MeshFormat format
   case MeshFormat::Ply:
     writeFileAtomically(path, [&](std::ostream& o) {
       o << "ply\nformat ascii 1.0\ncomment semform tessellation, certified error bound " << m.errorBound << '\n';
-      for (std::size_t f = 0; f < m.faceRoles.size(); ++f) o << "comment face_id " << f << ' ' << m.faceRoles[f] << '\n';
+      for (std::size_t f = 0; f < m.faceRoles.size(); ++f)
+        o << "comment face_id " << f << ' ' << m.faceRoles[f] << '\n';
       o << "element vertex " << m.vertices.size() << "\nproperty double x\nproperty double y\nproperty double z\n";
-      o << "element face " << m.triangles.size() << "\nproperty list uchar int vertex_indices\nproperty int face_id\nend_header\n";
-      for (const auto& v : m.vertices) o << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
+      o << "element face " << m.triangles.size()
+        << "\nproperty list uchar int vertex_indices\nproperty int face_id\nend_header\n";
+      for (const auto& v : m.vertices)
+        o << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
       for (std::size_t t = 0; t < m.triangles.size(); ++t)
-        o << "3 " << m.triangles[t][0] << ' ' << m.triangles[t][1] << ' ' << m.triangles[t][2] << ' ' << m.faceIds[t] << '\n';
+        o << "3 " << m.triangles[t][0] << ' ' << m.triangles[t][1] << ' ' << m.triangles[t][2] << ' ' << m.faceIds[t]
+          << '\n';
     });
     break;
   case MeshFormat::Stl:
@@ -92,9 +105,11 @@ void writeMesh(const std::string& path, const TriangleMesh& m, MeshFormat format
           for (const auto& t : m.triangles) {
             const Vec3 nrm = (V(t[1]) - V(t[0])).cross(V(t[2]) - V(t[0])).normalized();
             float buf[12];
-            for (int k = 0; k < 3; ++k) buf[k] = static_cast<float>(nrm[k]);
+            for (int k = 0; k < 3; ++k)
+              buf[k] = static_cast<float>(nrm[k]);
             for (int c = 0; c < 3; ++c)
-              for (int k = 0; k < 3; ++k) buf[3 + 3 * c + k] = static_cast<float>(V(t[static_cast<std::size_t>(c)])[k]);
+              for (int k = 0; k < 3; ++k)
+                buf[3 + 3 * c + k] = static_cast<float>(V(t[static_cast<std::size_t>(c)])[k]);
             o.write(reinterpret_cast<const char*>(buf), sizeof buf);
             const std::uint16_t attr = 0;
             o.write(reinterpret_cast<const char*>(&attr), 2);

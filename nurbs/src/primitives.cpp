@@ -11,10 +11,12 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 void checkRadius(double r, const char* item) {
-  if (!std::isfinite(r) || !(r > 0)) throw InputError(item, "radius must be a positive finite number");
+  if (!std::isfinite(r) || !(r > 0))
+    throw InputError(item, "radius must be a positive finite number");
 }
 Vec3 unitAxis(const Vec3& a, const char* item) {
-  if (!a.allFinite() || a.norm() < 1e-300) throw InputError(item, "axis must be a finite non-zero vector");
+  if (!a.allFinite() || a.norm() < 1e-300)
+    throw InputError(item, "axis must be a finite non-zero vector");
   return a.normalized();
 }
 } // namespace
@@ -123,12 +125,15 @@ NurbsSurface makeRevolvedSurface(const NurbsCurve& profile, const Vec3& S, const
 }
 
 std::vector<NurbsCurve> makeCompatible(const std::vector<NurbsCurve>& curves) {
-  if (curves.empty()) return {};
+  if (curves.empty())
+    return {};
   int p = 0;
-  for (const auto& c : curves) p = std::max(p, c.degree());
+  for (const auto& c : curves)
+    p = std::max(p, c.degree());
   std::vector<NurbsCurve> cs;
   cs.reserve(curves.size());
-  for (const auto& c : curves) cs.push_back(c.clamped().reparameterised(0.0, 1.0).degreeElevated(p - c.degree()));
+  for (const auto& c : curves)
+    cs.push_back(c.clamped().reparameterised(0.0, 1.0).degreeElevated(p - c.degree()));
   // Merged knot vector: every value with its largest multiplicity.
   std::vector<double> merged;
   for (const auto& c : cs) {
@@ -174,8 +179,10 @@ NurbsSurface makeCylinderSurface(const Vec3& base, const Vec3& axis, double radi
 NurbsSurface makeConeSurface(const Vec3& base, const Vec3& axis, double r0, double r1, double h) {
   const Vec3 a = unitAxis(axis, "axis");
   checkRadius(r0, "base_radius");
-  if (!std::isfinite(r1) || r1 < 0) throw InputError("top_radius", "radius must be a finite number >= 0");
-  if (!std::isfinite(h) || !(h > 0)) throw InputError("height", "height must be a positive finite number");
+  if (!std::isfinite(r1) || r1 < 0)
+    throw InputError("top_radius", "radius must be a finite number >= 0");
+  if (!std::isfinite(h) || !(h > 0))
+    throw InputError("height", "height must be a positive finite number");
   const Vec3 x = anyPerpendicular(a);
   const NurbsCurve line(1, {0, 0, 1, 1}, {base + r0 * x, base + h * a + r1 * x});
   return makeRevolvedSurface(line, base, a, 2 * kPi);
@@ -192,7 +199,8 @@ NurbsSurface makeTorusSurface(const Vec3& center, const Vec3& axis, double R, do
   const Vec3 a = unitAxis(axis, "axis");
   checkRadius(R, "major_radius");
   checkRadius(r, "minor_radius");
-  if (!(r < R)) throw InputError("minor_radius", "the minor radius must be smaller than the major radius");
+  if (!(r < R))
+    throw InputError("minor_radius", "the minor radius must be smaller than the major radius");
   const Vec3 x = anyPerpendicular(a);
   const NurbsCurve c = makeCircle(center + R * x, a.cross(x), r, x);
   return makeRevolvedSurface(c, center, a, 2 * kPi);

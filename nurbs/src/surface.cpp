@@ -15,7 +15,9 @@ namespace {
 std::string ij(const char* item, std::size_t i, std::size_t j) {
   return std::string(item) + "[" + std::to_string(i) + "][" + std::to_string(j) + "]";
 }
-std::string uvItem(const char* item, const std::string& sub) { return std::string(item) + sub; }
+std::string uvItem(const char* item, const std::string& sub) {
+  return std::string(item) + sub;
+}
 } // namespace
 
 NurbsSurface::NurbsSurface(int degreeU, int degreeV, std::vector<double> knotsU, std::vector<double> knotsV,
@@ -23,19 +25,21 @@ NurbsSurface::NurbsSurface(int degreeU, int degreeV, std::vector<double> knotsU,
   try {
     ku_ = KnotVector(std::move(knotsU), degreeU);
   } catch (const InputError& e) {
-    throw InputError(e.item() == "degree" ? "degree_u" : "knots_u" + e.item().substr(std::min<std::size_t>(5, e.item().size())),
+    throw InputError(e.item() == "degree" ? "degree_u"
+                                          : "knots_u" + e.item().substr(std::min<std::size_t>(5, e.item().size())),
                      e.message());
   }
   try {
     kv_ = KnotVector(std::move(knotsV), degreeV);
   } catch (const InputError& e) {
-    throw InputError(e.item() == "degree" ? "degree_v" : "knots_v" + e.item().substr(std::min<std::size_t>(5, e.item().size())),
+    throw InputError(e.item() == "degree" ? "degree_v"
+                                          : "knots_v" + e.item().substr(std::min<std::size_t>(5, e.item().size())),
                      e.message());
   }
   const std::size_t nu = ku_.basisCount(), nv = kv_.basisCount();
   if (pts.size() != nu)
-    throw InputError("control_points", "expected " + std::to_string(nu) + " rows along u (knots_u - degree_u - 1), got " +
-                                           std::to_string(pts.size()));
+    throw InputError("control_points", "expected " + std::to_string(nu) +
+                                           " rows along u (knots_u - degree_u - 1), got " + std::to_string(pts.size()));
   if (!w.empty() && w.size() != nu)
     throw InputError("weights", "expected " + std::to_string(nu) + " rows of weights, got " + std::to_string(w.size()));
   cw_.resize(nu * nv);
@@ -48,10 +52,13 @@ NurbsSurface::NurbsSurface(int degreeU, int degreeV, std::vector<double> knotsU,
       throw InputError(uvItem("weights", "[" + std::to_string(i) + "]"),
                        "expected " + std::to_string(nv) + " weights, got " + std::to_string(w[i].size()));
     for (std::size_t j = 0; j < nv; ++j) {
-      if (!pts[i][j].allFinite()) throw InputError(ij("control_points", i, j), "coordinate is not a finite number");
+      if (!pts[i][j].allFinite())
+        throw InputError(ij("control_points", i, j), "coordinate is not a finite number");
       const double wt = w.empty() ? 1.0 : w[i][j];
-      if (!std::isfinite(wt)) throw InputError(ij("weights", i, j), "weight is not a finite number");
-      if (!(wt > 0)) throw InputError(ij("weights", i, j), "weight must be positive (got " + std::to_string(wt) + ")");
+      if (!std::isfinite(wt))
+        throw InputError(ij("weights", i, j), "weight is not a finite number");
+      if (!(wt > 0))
+        throw InputError(ij("weights", i, j), "weight must be positive (got " + formatNumber(wt) + ")");
       cw_[i * nv + j] << wt * pts[i][j], wt;
     }
   }
@@ -67,8 +74,10 @@ NurbsSurface::NurbsSurface(KnotVector knotsU, KnotVector knotsV, std::vector<Vec
                                            std::to_string(kv_.basisCount()) + " control points, got " +
                                            std::to_string(cw_.size()));
   for (std::size_t k = 0; k < cw_.size(); ++k) {
-    if (!cw_[k].allFinite()) throw InputError(ij("control_points", k / countV(), k % countV()), "coordinate is not a finite number");
-    if (!(cw_[k].w() > 0)) throw InputError(ij("weights", k / countV(), k % countV()), "weight must be positive");
+    if (!cw_[k].allFinite())
+      throw InputError(ij("control_points", k / countV(), k % countV()), "coordinate is not a finite number");
+    if (!(cw_[k].w() > 0))
+      throw InputError(ij("weights", k / countV(), k % countV()), "weight must be positive");
   }
   validate();
 }
@@ -76,24 +85,28 @@ NurbsSurface::NurbsSurface(KnotVector knotsU, KnotVector knotsV, std::vector<Vec
 void NurbsSurface::validate() {
   rational_ = false;
   for (const auto& c : cw_)
-    if (c.w() != cw_[0].w()) rational_ = true;
+    if (c.w() != cw_[0].w())
+      rational_ = true;
   const Vec3 p0 = controlPoint(0, 0);
   double spread = 0;
   for (std::size_t i = 0; i < countU(); ++i)
-    for (std::size_t j = 0; j < countV(); ++j) spread = std::max(spread, (controlPoint(i, j) - p0).norm());
+    for (std::size_t j = 0; j < countV(); ++j)
+      spread = std::max(spread, (controlPoint(i, j) - p0).norm());
   if (spread <= 1e-14 * std::max(1.0, p0.cwiseAbs().maxCoeff()))
     throw InputError("control_points", "all control points coincide: the surface degenerates to a single point");
 }
 
 void NurbsSurface::checkParameters(double u, double v) const {
-  if (!std::isfinite(u)) throw InputError("u", "parameter is not a finite number");
-  if (!std::isfinite(v)) throw InputError("v", "parameter is not a finite number");
+  if (!std::isfinite(u))
+    throw InputError("u", "parameter is not a finite number");
+  if (!std::isfinite(v))
+    throw InputError("v", "parameter is not a finite number");
   if (!ku_.inDomain(u))
-    throw InputError("u", "parameter " + std::to_string(u) + " is outside the knot domain [" + std::to_string(uStart()) +
-                              ", " + std::to_string(uEnd()) + "]");
+    throw InputError("u", "parameter " + formatNumber(u) + " is outside the knot domain [" + formatNumber(uStart()) +
+                              ", " + formatNumber(uEnd()) + "]");
   if (!kv_.inDomain(v))
-    throw InputError("v", "parameter " + std::to_string(v) + " is outside the knot domain [" + std::to_string(vStart()) +
-                              ", " + std::to_string(vEnd()) + "]");
+    throw InputError("v", "parameter " + formatNumber(v) + " is outside the knot domain [" + formatNumber(vStart()) +
+                              ", " + formatNumber(vEnd()) + "]");
 }
 
 Vec4 NurbsSurface::homogeneousPoint(double u, double v) const {
@@ -109,7 +122,8 @@ Vec4 NurbsSurface::homogeneousPoint(double u, double v) const {
   for (int k = 0; k <= p; ++k) {
     const Vec4* row = &cw_[static_cast<std::size_t>(su - p + k) * nv + static_cast<std::size_t>(sv - q)];
     Vec4 t = Vec4::Zero();
-    for (int l = 0; l <= q; ++l) t += Nv[l] * row[l];
+    for (int l = 0; l <= q; ++l)
+      t += Nv[l] * row[l];
     s += Nu[k] * t;
   }
   return s;
@@ -136,25 +150,30 @@ void NurbsSurface::derivatives(double u, double v, int d, Vec3* SKL) const {
     for (int s = 0; s <= q; ++s) {
       temp[static_cast<std::size_t>(s)] = Vec4::Zero();
       for (int r = 0; r <= p; ++r)
-        temp[static_cast<std::size_t>(s)] += Nu[static_cast<std::size_t>(k * (p + 1) + r)] *
-                                             cw_[static_cast<std::size_t>(su - p + r) * nv + static_cast<std::size_t>(sv - q + s)];
+        temp[static_cast<std::size_t>(s)] +=
+            Nu[static_cast<std::size_t>(k * (p + 1) + r)] *
+            cw_[static_cast<std::size_t>(su - p + r) * nv + static_cast<std::size_t>(sv - q + s)];
     }
     for (int l = 0; l <= d - k; ++l) {
       Vec4 a = Vec4::Zero();
-      for (int s = 0; s <= q; ++s) a += Nv[static_cast<std::size_t>(l * (q + 1) + s)] * temp[static_cast<std::size_t>(s)];
+      for (int s = 0; s <= q; ++s)
+        a += Nv[static_cast<std::size_t>(l * (q + 1) + s)] * temp[static_cast<std::size_t>(s)];
       A[static_cast<std::size_t>(k * D + l)] = a;
     }
   }
-  for (int i = 0; i < D * D; ++i) SKL[i] = Vec3::Zero();
+  for (int i = 0; i < D * D; ++i)
+    SKL[i] = Vec3::Zero();
   const auto w = [&](int k, int l) { return A[static_cast<std::size_t>(k * D + l)].w(); };
   for (int k = 0; k <= d; ++k)
     for (int l = 0; l <= d - k; ++l) {
       Vec3 v2 = A[static_cast<std::size_t>(k * D + l)].head<3>();
-      for (int j = 1; j <= l; ++j) v2 -= binomial(l, j) * w(0, j) * SKL[k * D + l - j];
+      for (int j = 1; j <= l; ++j)
+        v2 -= binomial(l, j) * w(0, j) * SKL[k * D + l - j];
       for (int i = 1; i <= k; ++i) {
         v2 -= binomial(k, i) * w(i, 0) * SKL[(k - i) * D + l];
         Vec3 v1 = Vec3::Zero();
-        for (int j = 1; j <= l; ++j) v1 += binomial(l, j) * w(i, j) * SKL[(k - i) * D + l - j];
+        for (int j = 1; j <= l; ++j)
+          v1 += binomial(l, j) * w(i, j) * SKL[(k - i) * D + l - j];
         v2 -= binomial(k, i) * v1;
       }
       SKL[k * D + l] = v2 / w(0, 0);
@@ -166,7 +185,8 @@ Vec3 NurbsSurface::normal(double u, double v) const {
   derivatives(u, v, 1, d);
   Vec3 n = d[2].cross(d[1]); // Su x Sv  (d[1] = Sv, d[2] = Su)
   const double len = std::max(d[1].norm(), d[2].norm());
-  if (n.norm() > 1e-8 * len * len && len > 0) return n.normalized();
+  if (n.norm() > 1e-8 * len * len && len > 0)
+    return n.normalized();
   // Degenerate point: step into the interior and take the limit direction.
   const double eu = 1e-6 * (uEnd() - uStart()), ev = 1e-6 * (vEnd() - vStart());
   const double uu = std::clamp(u + (u > 0.5 * (uStart() + uEnd()) ? -eu : eu), uStart(), uEnd());
@@ -203,7 +223,8 @@ SurfaceCurvature NurbsSurface::curvature(double u, double v) const {
   const FundamentalForms f = fundamentalForms(u, v);
   SurfaceCurvature c;
   const double det = f.E * f.G - f.F * f.F;
-  if (!(det > 0)) return c; // degenerate parameterisation: curvature undefined here
+  if (!(det > 0))
+    return c; // degenerate parameterisation: curvature undefined here
   c.gaussian = (f.L * f.N - f.M * f.M) / det;
   c.mean = (f.E * f.N - 2 * f.F * f.M + f.G * f.L) / (2 * det);
   const double disc = std::sqrt(std::max(0.0, c.mean * c.mean - c.gaussian));
@@ -230,7 +251,8 @@ NurbsCurve NurbsSurface::isoCurveAtU(double u) const {
   basisFunctions(ku_, su, u, N);
   std::vector<Vec4> P(countV(), Vec4::Zero());
   for (std::size_t j = 0; j < countV(); ++j)
-    for (int k = 0; k <= p; ++k) P[j] += N[k] * homogeneous(static_cast<std::size_t>(su - p + k), j);
+    for (int k = 0; k <= p; ++k)
+      P[j] += N[k] * homogeneous(static_cast<std::size_t>(su - p + k), j);
   return NurbsCurve(kv_, std::move(P));
 }
 
@@ -242,7 +264,8 @@ NurbsCurve NurbsSurface::isoCurveAtV(double v) const {
   basisFunctions(kv_, sv, v, N);
   std::vector<Vec4> P(countU(), Vec4::Zero());
   for (std::size_t i = 0; i < countU(); ++i)
-    for (int l = 0; l <= q; ++l) P[i] += N[l] * homogeneous(i, static_cast<std::size_t>(sv - q + l));
+    for (int l = 0; l <= q; ++l)
+      P[i] += N[l] * homogeneous(i, static_cast<std::size_t>(sv - q + l));
   return NurbsCurve(ku_, std::move(P));
 }
 
@@ -250,8 +273,10 @@ SurfaceClosestPoint NurbsSurface::closestPoint(const Vec3& p) const {
   const auto ksu = ku_.distinctInDomain(), ksv = kv_.distinctInDomain();
   const std::size_t spansU = ksu.size() - 1, spansV = ksv.size() - 1;
   // Samples per span, capped so huge surfaces stay affordable (~16k samples).
-  const int perU = static_cast<int>(std::clamp<std::size_t>(128 / spansU, 4, static_cast<std::size_t>(4 * degreeU() + 8)));
-  const int perV = static_cast<int>(std::clamp<std::size_t>(128 / spansV, 4, static_cast<std::size_t>(4 * degreeV() + 8)));
+  const int perU =
+      static_cast<int>(std::clamp<std::size_t>(128 / spansU, 4, static_cast<std::size_t>(4 * degreeU() + 8)));
+  const int perV =
+      static_cast<int>(std::clamp<std::size_t>(128 / spansV, 4, static_cast<std::size_t>(4 * degreeV() + 8)));
   std::vector<std::pair<double, Vec2>> samples;
   for (std::size_t a = 0; a < spansU; ++a)
     for (int s = (a == 0 ? 0 : 1); s <= perU; ++s) {
@@ -271,11 +296,14 @@ SurfaceClosestPoint NurbsSurface::closestPoint(const Vec3& p) const {
   for (const auto& smp : samples) {
     const Vec3 q = point(smp.second.x(), smp.second.y());
     bool distinct = true;
-    for (const auto& o : startPts) distinct = distinct && (o - q).norm() > sep;
-    if (!distinct) continue;
+    for (const auto& o : startPts)
+      distinct = distinct && (o - q).norm() > sep;
+    if (!distinct)
+      continue;
     starts.push_back(smp);
     startPts.push_back(q);
-    if (starts.size() == 8) break;
+    if (starts.size() == 8)
+      break;
   }
   samples = std::move(starts);
   const std::size_t nStart = samples.size();
@@ -315,50 +343,63 @@ SurfaceClosestPoint NurbsSurface::closestPoint(const Vec3& p) const {
         const double nd2 = (point(un, vn) - p).squaredNorm();
         if (nd2 <= dist2) {
           accepted = true;
-          const bool tiny = std::abs(un - u) <= 1e-15 * (uEnd() - uStart()) && std::abs(vn - v) <= 1e-15 * (vEnd() - vStart());
+          const bool tiny =
+              std::abs(un - u) <= 1e-15 * (uEnd() - uStart()) && std::abs(vn - v) <= 1e-15 * (vEnd() - vStart());
           u = un;
           v = vn;
           const bool stalled = dist2 - nd2 <= 1e-30 + 1e-16 * dist2;
           dist2 = nd2;
           lambda *= 0.25;
-          if (tiny || stalled) it = 1000; // converged
+          if (tiny || stalled)
+            it = 1000; // converged
         } else {
           lambda = std::max(1e-6, lambda * 8);
         }
       }
-      if (!accepted) break;
+      if (!accepted)
+        break;
     }
     const Vec3 q = point(u, v);
     const double dist = (q - p).norm();
-    if (dist < best.distance) best = {u, v, q, dist};
+    if (dist < best.distance)
+      best = {u, v, q, dist};
   }
   return best;
 }
 
 NurbsSurface NurbsSurface::refinedU(const std::vector<double>& X) const {
-  if (X.empty()) return *this;
-  for (double x : X) checkParameters(x, vStart());
-  if (!std::is_sorted(X.begin(), X.end())) throw InputError("knots_to_insert", "knots to insert must be sorted");
+  if (X.empty())
+    return *this;
+  for (double x : X)
+    checkParameters(x, vStart());
+  if (!std::is_sorted(X.begin(), X.end()))
+    throw InputError("knots_to_insert", "knots to insert must be sorted");
   const std::size_t nu = countU(), nv = countV();
   std::vector<double> Ubar;
   std::vector<Vec4> out;
   std::vector<Vec4> col(nu), Q;
   for (std::size_t j = 0; j < nv; ++j) {
-    for (std::size_t i = 0; i < nu; ++i) col[i] = homogeneous(i, j);
+    for (std::size_t i = 0; i < nu; ++i)
+      col[i] = homogeneous(i, j);
     detail::refineKnots(ku_.knots(), degreeU(), col, X, Ubar, Q);
-    if (out.empty()) out.resize(Q.size() * nv);
-    for (std::size_t i = 0; i < Q.size(); ++i) out[i * nv + j] = Q[i];
+    if (out.empty())
+      out.resize(Q.size() * nv);
+    for (std::size_t i = 0; i < Q.size(); ++i)
+      out[i * nv + j] = Q[i];
   }
   return NurbsSurface(KnotVector(Ubar, degreeU()), kv_, std::move(out));
 }
 
-NurbsSurface NurbsSurface::refinedV(const std::vector<double>& X) const { return transposed().refinedU(X).transposed(); }
+NurbsSurface NurbsSurface::refinedV(const std::vector<double>& X) const {
+  return transposed().refinedU(X).transposed();
+}
 
 NurbsSurface NurbsSurface::transposed() const {
   const std::size_t nu = countU(), nv = countV();
   std::vector<Vec4> out(cw_.size());
   for (std::size_t i = 0; i < nu; ++i)
-    for (std::size_t j = 0; j < nv; ++j) out[j * nu + i] = cw_[i * nv + j];
+    for (std::size_t j = 0; j < nv; ++j)
+      out[j * nu + i] = cw_[i * nv + j];
   return NurbsSurface(kv_, ku_, std::move(out));
 }
 
@@ -366,15 +407,19 @@ NurbsSurface NurbsSurface::reversedU() const {
   const auto& U = ku_.knots();
   const double s = uStart() + uEnd();
   std::vector<double> k(U.size());
-  for (std::size_t i = 0; i < U.size(); ++i) k[i] = s - U[U.size() - 1 - i];
+  for (std::size_t i = 0; i < U.size(); ++i)
+    k[i] = s - U[U.size() - 1 - i];
   const std::size_t nu = countU(), nv = countV();
   std::vector<Vec4> out(cw_.size());
   for (std::size_t i = 0; i < nu; ++i)
-    for (std::size_t j = 0; j < nv; ++j) out[i * nv + j] = cw_[(nu - 1 - i) * nv + j];
+    for (std::size_t j = 0; j < nv; ++j)
+      out[i * nv + j] = cw_[(nu - 1 - i) * nv + j];
   return NurbsSurface(KnotVector(std::move(k), degreeU()), kv_, std::move(out));
 }
 
-NurbsSurface NurbsSurface::reversedV() const { return transposed().reversedU().transposed(); }
+NurbsSurface NurbsSurface::reversedV() const {
+  return transposed().reversedU().transposed();
+}
 
 NurbsSurface NurbsSurface::reparameterised(double u0, double u1, double v0, double v1) const {
   return NurbsSurface(ku_.reparameterised(u0, u1), kv_.reparameterised(v0, v1), cw_);
@@ -391,7 +436,8 @@ NurbsSurface NurbsSurface::transformed(const Eigen::Affine3d& T) const {
 
 Box3 NurbsSurface::controlBounds() const {
   Box3 b;
-  for (const auto& c : cw_) b.extend(c.head<3>() / c.w());
+  for (const auto& c : cw_)
+    b.extend(c.head<3>() / c.w());
   return b;
 }
 

@@ -21,8 +21,8 @@ constexpr double kDedupe = 1e-12; // normalised parameters closer than this are 
 struct FaceGrid {
   const NurbsSurface* S = nullptr;
   int p = 0, q = 0;
-  std::vector<double> nku, nkv; // normalised distinct knots
-  std::vector<double> U, V;     // normalised grid lines (contain the knots)
+  std::vector<double> nku, nkv;       // normalised distinct knots
+  std::vector<double> U, V;           // normalised grid lines (contain the knots)
   std::vector<std::vector<Vec4>> bez; // [a * (nkv.size()-1) + b]
   double rawU(double t) const { return S->uStart() + t * (S->uEnd() - S->uStart()); }
   double rawV(double t) const { return S->vStart() + t * (S->vEnd() - S->vStart()); }
@@ -31,7 +31,8 @@ struct FaceGrid {
 std::vector<double> normalisedKnots(const KnotVector& kv) {
   std::vector<double> out;
   const double a = kv.domainStart(), b = kv.domainEnd();
-  for (double k : kv.distinctInDomain()) out.push_back(k == b ? 1.0 : (k - a) / (b - a));
+  for (double k : kv.distinctInDomain())
+    out.push_back(k == b ? 1.0 : (k - a) / (b - a));
   out.front() = 0.0;
   return out;
 }
@@ -40,8 +41,10 @@ std::vector<double> normalisedKnots(const KnotVector& kv) {
 bool insertParam(std::vector<double>& L, double t) {
   t = std::clamp(t, 0.0, 1.0);
   auto it = std::lower_bound(L.begin(), L.end(), t);
-  if (it != L.end() && *it - t <= kDedupe) return false;
-  if (it != L.begin() && t - *(it - 1) <= kDedupe) return false;
+  if (it != L.end() && *it - t <= kDedupe)
+    return false;
+  if (it != L.begin() && t - *(it - 1) <= kDedupe)
+    return false;
   L.insert(it, t);
   return true;
 }
@@ -53,7 +56,8 @@ void buildBezier(FaceGrid& g) {
   const auto fill = [](const KnotVector& kv) {
     std::vector<double> X;
     for (double k : kv.distinctInDomain())
-      for (int m = kv.multiplicity(k); m < kv.degree(); ++m) X.push_back(k);
+      for (int m = kv.multiplicity(k); m < kv.degree(); ++m)
+        X.push_back(k);
     return X;
   };
   const NurbsSurface R = S.refinedU(fill(S.knotsU())).refinedV(fill(S.knotsV()));
@@ -77,10 +81,13 @@ void buildBezier(FaceGrid& g) {
 void subSegment(Vec4* P, int n, int stride, double s0, double s1) {
   // Split at s1, keep the left part.
   std::vector<Vec4> tmp(static_cast<std::size_t>(n + 1)), left(static_cast<std::size_t>(n + 1));
-  for (int i = 0; i <= n; ++i) tmp[static_cast<std::size_t>(i)] = P[i * stride];
+  for (int i = 0; i <= n; ++i)
+    tmp[static_cast<std::size_t>(i)] = P[i * stride];
   for (int r = 0; r <= n; ++r) {
     left[static_cast<std::size_t>(r)] = tmp[0];
-    for (int i = 0; i < n - r; ++i) tmp[static_cast<std::size_t>(i)] = (1 - s1) * tmp[static_cast<std::size_t>(i)] + s1 * tmp[static_cast<std::size_t>(i + 1)];
+    for (int i = 0; i < n - r; ++i)
+      tmp[static_cast<std::size_t>(i)] =
+          (1 - s1) * tmp[static_cast<std::size_t>(i)] + s1 * tmp[static_cast<std::size_t>(i + 1)];
   }
   // Split the left part at s0 / s1, keep the right part.
   const double s = s1 > 0 ? s0 / s1 : 0.0;
@@ -88,9 +95,12 @@ void subSegment(Vec4* P, int n, int stride, double s0, double s1) {
   std::vector<Vec4> right(static_cast<std::size_t>(n + 1));
   for (int r = 0; r <= n; ++r) {
     right[static_cast<std::size_t>(n - r)] = tmp[static_cast<std::size_t>(n - r)];
-    for (int i = 0; i < n - r; ++i) tmp[static_cast<std::size_t>(i)] = (1 - s) * tmp[static_cast<std::size_t>(i)] + s * tmp[static_cast<std::size_t>(i + 1)];
+    for (int i = 0; i < n - r; ++i)
+      tmp[static_cast<std::size_t>(i)] =
+          (1 - s) * tmp[static_cast<std::size_t>(i)] + s * tmp[static_cast<std::size_t>(i + 1)];
   }
-  for (int i = 0; i <= n; ++i) P[i * stride] = right[static_cast<std::size_t>(i)];
+  for (int i = 0; i <= n; ++i)
+    P[i * stride] = right[static_cast<std::size_t>(i)];
 }
 
 struct CellBound {
@@ -113,8 +123,10 @@ CellBound cellBound(const FaceGrid& g, std::size_t iu, std::size_t iv) {
   const double ka = g.nku[a], kb = g.nku[a + 1], la = g.nkv[b], lb = g.nkv[b + 1];
   const double s0 = (t0 - ka) / (kb - ka), s1 = (t1 - ka) / (kb - ka);
   const double w0 = (r0 - la) / (lb - la), w1 = (r1 - la) / (lb - la);
-  for (int j = 0; j <= q; ++j) subSegment(&P[static_cast<std::size_t>(j)], p, Q1, s0, s1);
-  for (int i = 0; i <= p; ++i) subSegment(&P[static_cast<std::size_t>(i * Q1)], q, 1, w0, w1);
+  for (int j = 0; j <= q; ++j)
+    subSegment(&P[static_cast<std::size_t>(j)], p, Q1, s0, s1);
+  for (int i = 0; i <= p; ++i)
+    subSegment(&P[static_cast<std::size_t>(i * Q1)], q, 1, w0, w1);
   const auto at = [&](int i, int j) -> const Vec4& { return P[static_cast<std::size_t>(i * Q1 + j)]; };
   Vec3 corner[2][2];
   for (int k = 0; k < 2; ++k)
@@ -123,7 +135,8 @@ CellBound cellBound(const FaceGrid& g, std::size_t iu, std::size_t iv) {
       corner[k][l] = c.head<3>() / c.w();
     }
   double minW = std::numeric_limits<double>::infinity();
-  for (const auto& c : P) minW = std::min(minW, c.w());
+  for (const auto& c : P)
+    minW = std::min(minW, c.w());
   // Coefficients of X - W·B in the degree (p+1, q+1) Bernstein basis.
   double maxC = 0;
   for (int i = 0; i <= p + 1; ++i)
@@ -132,7 +145,8 @@ CellBound cellBound(const FaceGrid& g, std::size_t iu, std::size_t iv) {
       for (int k = 0; k < 2; ++k)
         for (int l = 0; l < 2; ++l) {
           const int ii = i - k, jj = j - l;
-          if (ii < 0 || ii > p || jj < 0 || jj > q) continue;
+          if (ii < 0 || ii > p || jj < 0 || jj > q)
+            continue;
           const double al = binomial(p, ii) / binomial(p + 1, i);
           const double be = binomial(q, jj) / binomial(q + 1, j);
           const Vec4& X = at(ii, jj);
@@ -145,9 +159,11 @@ CellBound cellBound(const FaceGrid& g, std::size_t iu, std::size_t iv) {
   cb.bound = maxC / minW + 0.25 * twist.norm();
   const auto pt = [&](int i, int j) { return Vec3(at(i, j).head<3>() / at(i, j).w()); };
   for (int i = 1; i < p; ++i)
-    for (int j = 0; j <= q; ++j) cb.eu = std::max(cb.eu, (pt(i + 1, j) - 2 * pt(i, j) + pt(i - 1, j)).norm());
+    for (int j = 0; j <= q; ++j)
+      cb.eu = std::max(cb.eu, (pt(i + 1, j) - 2 * pt(i, j) + pt(i - 1, j)).norm());
   for (int i = 0; i <= p; ++i)
-    for (int j = 1; j < q; ++j) cb.ev = std::max(cb.ev, (pt(i, j + 1) - 2 * pt(i, j) + pt(i, j - 1)).norm());
+    for (int j = 1; j < q; ++j)
+      cb.ev = std::max(cb.ev, (pt(i, j + 1) - 2 * pt(i, j) + pt(i, j - 1)).norm());
   // Linear directions still split when the twist dominates.
   cb.eu += 0.5 * twist.norm();
   cb.ev += 0.5 * twist.norm();
@@ -164,7 +180,8 @@ bool refineFace(FaceGrid& g, double tol, int maxCells) {
     for (std::size_t iu = 0; iu + 1 < g.U.size(); ++iu)
       for (std::size_t iv = 0; iv + 1 < g.V.size(); ++iv) {
         const CellBound cb = cellBound(g, iu, iv);
-        if (cb.bound <= tol) continue;
+        if (cb.bound <= tol)
+          continue;
         any = true;
         if (cb.eu > 2 * cb.ev)
           splitU[iu] = 1;
@@ -173,28 +190,38 @@ bool refineFace(FaceGrid& g, double tol, int maxCells) {
         else
           splitU[iu] = splitV[iv] = 1;
       }
-    if (!any) break;
+    if (!any)
+      break;
     bool added = false;
     std::vector<double> U2, V2;
     for (std::size_t i = 0; i + 1 < g.U.size(); ++i)
-      if (splitU[i] && static_cast<int>(g.U.size()) < maxCells + 1) U2.push_back(0.5 * (g.U[i] + g.U[i + 1]));
+      if (splitU[i] && static_cast<int>(g.U.size()) < maxCells + 1)
+        U2.push_back(0.5 * (g.U[i] + g.U[i + 1]));
     for (std::size_t i = 0; i + 1 < g.V.size(); ++i)
-      if (splitV[i] && static_cast<int>(g.V.size()) < maxCells + 1) V2.push_back(0.5 * (g.V[i] + g.V[i + 1]));
-    for (double t : U2) added |= insertParam(g.U, t);
-    for (double t : V2) added |= insertParam(g.V, t);
-    if (!added) break;
+      if (splitV[i] && static_cast<int>(g.V.size()) < maxCells + 1)
+        V2.push_back(0.5 * (g.V[i] + g.V[i + 1]));
+    for (double t : U2)
+      added |= insertParam(g.U, t);
+    for (double t : V2)
+      added |= insertParam(g.V, t);
+    if (!added)
+      break;
     changed = true;
   }
   return changed;
 }
 
-std::vector<double>& sideList(FaceGrid& g, Side s) { return (s == Side::VMin || s == Side::VMax) ? g.U : g.V; }
+std::vector<double>& sideList(FaceGrid& g, Side s) {
+  return (s == Side::VMin || s == Side::VMax) ? g.U : g.V;
+}
 
 /// Union-find welding of points within `radius` (spatial hash), restricted to `mask`.
 void weld(const std::vector<Vec3>& pts, const std::vector<char>& mask, double radius, std::vector<int>& parent) {
-  if (!(radius > 0)) return;
+  if (!(radius > 0))
+    return;
   const auto find = [&](int x) {
-    while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+    while (parent[static_cast<std::size_t>(x)] != x)
+      x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
     return x;
   };
   struct KeyHash {
@@ -204,21 +231,25 @@ void weld(const std::vector<Vec3>& pts, const std::vector<char>& mask, double ra
   };
   std::unordered_map<std::array<long long, 3>, std::vector<int>, KeyHash> cells;
   const auto key = [&](const Vec3& p) {
-    return std::array<long long, 3>{static_cast<long long>(std::floor(p.x() / radius)), static_cast<long long>(std::floor(p.y() / radius)),
+    return std::array<long long, 3>{static_cast<long long>(std::floor(p.x() / radius)),
+                                    static_cast<long long>(std::floor(p.y() / radius)),
                                     static_cast<long long>(std::floor(p.z() / radius))};
   };
   for (std::size_t i = 0; i < pts.size(); ++i) {
-    if (!mask[i]) continue;
+    if (!mask[i])
+      continue;
     const auto k = key(pts[i]);
     for (long long dx = -1; dx <= 1; ++dx)
       for (long long dy = -1; dy <= 1; ++dy)
         for (long long dz = -1; dz <= 1; ++dz) {
           auto it = cells.find({k[0] + dx, k[1] + dy, k[2] + dz});
-          if (it == cells.end()) continue;
+          if (it == cells.end())
+            continue;
           for (int j : it->second)
             if ((pts[static_cast<std::size_t>(j)] - pts[i]).norm() <= radius) {
               const int a = find(static_cast<int>(i)), b = find(j);
-              if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+              if (a != b)
+                parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
             }
         }
     cells[k].push_back(static_cast<int>(i));
@@ -251,11 +282,15 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
       auto& L0 = sideList(grids[static_cast<std::size_t>(e.face0)], e.side0);
       auto& L1 = sideList(grids[static_cast<std::size_t>(e.face1)], e.side1);
       const std::vector<double> a = L0, b = L1;
-      for (double t : a) changed |= insertParam(L1, e.sameDirection ? t : 1.0 - t);
-      for (double t : b) changed |= insertParam(L0, e.sameDirection ? t : 1.0 - t);
+      for (double t : a)
+        changed |= insertParam(L1, e.sameDirection ? t : 1.0 - t);
+      for (double t : b)
+        changed |= insertParam(L0, e.sameDirection ? t : 1.0 - t);
     }
-    if (!changed) break;
-    for (auto& g : grids) refineFace(g, opt.tolerance, opt.maxCellsPerDirection);
+    if (!changed)
+      break;
+    for (auto& g : grids)
+      refineFace(g, opt.tolerance, opt.maxCellsPerDirection);
   }
   // Vertices and triangles.
   TriangleMesh mesh;
@@ -278,7 +313,8 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
   weld(mesh.vertices, onBoundary, std::max(brep.tolerance(), 1e-12 * bb.diagonal()), parent);
   weld(mesh.vertices, std::vector<char>(mesh.vertices.size(), 1), 1e-12 * std::max(1.0, bb.diagonal()), parent);
   const auto root = [&](int x) {
-    while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)];
+    while (parent[static_cast<std::size_t>(x)] != x)
+      x = parent[static_cast<std::size_t>(x)];
     return x;
   };
   std::vector<int> remap(mesh.vertices.size(), -1);
@@ -300,8 +336,8 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
     for (std::size_t i = 0; i + 1 < g.U.size(); ++i)
       for (std::size_t j = 0; j + 1 < nv; ++j) {
         bound = std::max(bound, cellBound(g, i, j).bound);
-        const std::size_t ia = base[f] + i * nv + j, ib = base[f] + (i + 1) * nv + j, ic = base[f] + (i + 1) * nv + j + 1,
-                          id = base[f] + i * nv + j + 1;
+        const std::size_t ia = base[f] + i * nv + j, ib = base[f] + (i + 1) * nv + j,
+                          ic = base[f] + (i + 1) * nv + j + 1, id = base[f] + i * nv + j + 1;
         const Vec2 ua(g.rawU(g.U[i]), g.rawV(g.V[j])), ub(g.rawU(g.U[i + 1]), g.rawV(g.V[j])),
             uc(g.rawU(g.U[i + 1]), g.rawV(g.V[j + 1])), ud(g.rawU(g.U[i]), g.rawV(g.V[j + 1]));
         const std::array<std::pair<std::array<std::size_t, 3>, std::array<Vec2, 3>>, 2> tris{
@@ -312,8 +348,10 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
             std::swap(uv[1], uv[2]);
           }
           // Indices are resolved per corner; a welded (collapsed) triangle is dropped.
-          const int r0 = root(static_cast<int>(t[0])), r1 = root(static_cast<int>(t[1])), r2 = root(static_cast<int>(t[2]));
-          if (r0 == r1 || r1 == r2 || r0 == r2) continue;
+          const int r0 = root(static_cast<int>(t[0])), r1 = root(static_cast<int>(t[1])),
+                    r2 = root(static_cast<int>(t[2]));
+          if (r0 == r1 || r1 == r2 || r0 == r2)
+            continue;
           mesh.triangles.push_back({vid(t[0]), vid(t[1]), vid(t[2])});
           mesh.faceIds.push_back(static_cast<int>(f));
           mesh.cornerUV.push_back(uv);
@@ -329,15 +367,20 @@ bool isClosedManifold(const TriangleMesh& m, std::string* why) {
   std::map<std::pair<int, int>, int> directed;
   for (std::size_t t = 0; t < m.triangles.size(); ++t)
     for (int k = 0; k < 3; ++k) {
-      const int a = m.triangles[t][static_cast<std::size_t>(k)], b = m.triangles[t][static_cast<std::size_t>((k + 1) % 3)];
+      const int a = m.triangles[t][static_cast<std::size_t>(k)],
+                b = m.triangles[t][static_cast<std::size_t>((k + 1) % 3)];
       if (++directed[{a, b}] > 1) {
-        if (why) *why = "edge " + std::to_string(a) + "-" + std::to_string(b) + " is used twice in the same direction (triangle " + std::to_string(t) + ")";
+        if (why)
+          *why = "edge " + std::to_string(a) + "-" + std::to_string(b) +
+                 " is used twice in the same direction (triangle " + std::to_string(t) + ")";
         return false;
       }
     }
   for (const auto& [e, n] : directed)
     if (!directed.count({e.second, e.first})) {
-      if (why) *why = "edge " + std::to_string(e.first) + "-" + std::to_string(e.second) + " has no opposite triangle (the mesh is open there)";
+      if (why)
+        *why = "edge " + std::to_string(e.first) + "-" + std::to_string(e.second) +
+               " has no opposite triangle (the mesh is open there)";
       return false;
     }
   return !m.triangles.empty();
@@ -354,12 +397,16 @@ double meshArea(const TriangleMesh& m) {
 
 double meshVolume(const TriangleMesh& m) {
   Vec3 c = Vec3::Zero();
-  for (const auto& v : m.vertices) c += v;
-  if (!m.vertices.empty()) c /= static_cast<double>(m.vertices.size());
+  for (const auto& v : m.vertices)
+    c += v;
+  if (!m.vertices.empty())
+    c /= static_cast<double>(m.vertices.size());
   double v = 0;
   for (const auto& t : m.triangles)
-    v += (m.vertices[static_cast<std::size_t>(t[0])] - c)
-             .dot((m.vertices[static_cast<std::size_t>(t[1])] - c).cross(m.vertices[static_cast<std::size_t>(t[2])] - c));
+    v +=
+        (m.vertices[static_cast<std::size_t>(t[0])] - c)
+            .dot(
+                (m.vertices[static_cast<std::size_t>(t[1])] - c).cross(m.vertices[static_cast<std::size_t>(t[2])] - c));
   return v / 6.0;
 }
 
@@ -377,11 +424,15 @@ double windingNumber(const TriangleMesh& m, const Vec3& p) {
   return total / (4.0 * 3.14159265358979323846);
 }
 
-bool containsPoint(const TriangleMesh& m, const Vec3& p) { return windingNumber(m, p) > 0.5; }
+bool containsPoint(const TriangleMesh& m, const Vec3& p) {
+  return windingNumber(m, p) > 0.5;
+}
 
 std::optional<RayHit> intersectRay(const Brep& brep, const TriangleMesh& m, const Vec3& origin, const Vec3& dirIn) {
-  if (!dirIn.allFinite() || dirIn.norm() == 0) throw InputError("direction", "ray direction must be a finite non-zero vector");
-  if (!origin.allFinite()) throw InputError("origin", "ray origin must be finite");
+  if (!dirIn.allFinite() || dirIn.norm() == 0)
+    throw InputError("direction", "ray direction must be a finite non-zero vector");
+  if (!origin.allFinite())
+    throw InputError("origin", "ray origin must be finite");
   const Vec3 d = dirIn.normalized();
   double bestT = std::numeric_limits<double>::infinity();
   std::size_t best = 0;
@@ -393,13 +444,16 @@ std::optional<RayHit> intersectRay(const Brep& brep, const TriangleMesh& m, cons
     const Vec3& C = m.vertices[static_cast<std::size_t>(m.triangles[i][2])];
     const Vec3 e1 = B - A, e2 = C - A, pv = d.cross(e2);
     const double det = e1.dot(pv);
-    if (std::abs(det) < 1e-300) continue;
+    if (std::abs(det) < 1e-300)
+      continue;
     const Vec3 tv = origin - A;
     const double u = tv.dot(pv) / det;
-    if (u < -1e-12 || u > 1 + 1e-12) continue;
+    if (u < -1e-12 || u > 1 + 1e-12)
+      continue;
     const Vec3 qv = tv.cross(e1);
     const double v = d.dot(qv) / det;
-    if (v < -1e-12 || u + v > 1 + 1e-12) continue;
+    if (v < -1e-12 || u + v > 1 + 1e-12)
+      continue;
     const double t = e2.dot(qv) / det;
     if (t >= 0 && t < bestT) {
       bestT = t;
@@ -408,7 +462,8 @@ std::optional<RayHit> intersectRay(const Brep& brep, const TriangleMesh& m, cons
       bv = v;
     }
   }
-  if (!std::isfinite(bestT)) return std::nullopt;
+  if (!std::isfinite(bestT))
+    return std::nullopt;
   RayHit hit;
   hit.face = m.faceIds[best];
   const auto& uv = m.cornerUV[best];
@@ -434,7 +489,8 @@ std::optional<RayHit> intersectRay(const Brep& brep, const TriangleMesh& m, cons
     J.col(1) = D[1];
     J.col(2) = -d;
     const Eigen::FullPivLU<Eigen::Matrix3d> lu(J);
-    if (!lu.isInvertible()) break;
+    if (!lu.isInvertible())
+      break;
     const Vec3 step = lu.solve(F);
     u = std::clamp(u - step.x(), S.uStart(), S.uEnd());
     v = std::clamp(v - step.y(), S.vStart(), S.vEnd());
@@ -456,19 +512,25 @@ namespace {
 Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 ab = b - a, ac = c - a, ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
+  if (d1 <= 0 && d2 <= 0)
+    return a;
   const Vec3 bp = p - b;
   const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
+  if (d3 >= 0 && d4 <= d3)
+    return b;
   const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0)
+    return a + (d1 / (d1 - d3)) * ab;
   const Vec3 cp = p - c;
   const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
+  if (d6 >= 0 && d5 <= d6)
+    return c;
   const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0)
+    return a + (d2 / (d2 - d6)) * ac;
   const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
   const double den = 1.0 / (va + vb + vc);
   return a + ab * (vb * den) + ac * (vc * den);
 }
@@ -477,8 +539,9 @@ Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& 
 double distanceToMesh(const TriangleMesh& m, const Vec3& p) {
   double best = std::numeric_limits<double>::infinity();
   for (const auto& t : m.triangles) {
-    const Vec3 q = closestOnTriangle(p, m.vertices[static_cast<std::size_t>(t[0])], m.vertices[static_cast<std::size_t>(t[1])],
-                                     m.vertices[static_cast<std::size_t>(t[2])]);
+    const Vec3 q =
+        closestOnTriangle(p, m.vertices[static_cast<std::size_t>(t[0])], m.vertices[static_cast<std::size_t>(t[1])],
+                          m.vertices[static_cast<std::size_t>(t[2])]);
     best = std::min(best, (q - p).norm());
   }
   return best;

@@ -4,9 +4,8 @@
 
 #include "semform/nurbs/error.h"
 
-#include <gtest/gtest.h>
-
 #include <cmath>
+#include <gtest/gtest.h>
 #include <string>
 
 namespace semform::test {
@@ -15,7 +14,8 @@ namespace semform::test {
 inline ::testing::AssertionResult nearRel(double actual, double expected, double rel) {
   const double err = std::abs(actual - expected);
   const double lim = rel * std::max(std::abs(expected), expected == 0 ? 1.0 : 0.0);
-  if (err <= lim) return ::testing::AssertionSuccess();
+  if (err <= lim)
+    return ::testing::AssertionSuccess();
   return ::testing::AssertionFailure() << "actual " << actual << " expected " << expected << " relative error "
                                        << err / std::max(std::abs(expected), 1e-300) << " > " << rel;
 }
@@ -27,7 +27,8 @@ template <class F>
     f();
   } catch (const semform::InputError& e) {
     if (e.item().find(item) == std::string::npos)
-      return ::testing::AssertionFailure() << "item '" << e.item() << "' does not name '" << item << "' (" << e.what() << ")";
+      return ::testing::AssertionFailure()
+             << "item '" << e.item() << "' does not name '" << item << "' (" << e.what() << ")";
     if (!text.empty() && std::string(e.what()).find(text) == std::string::npos)
       return ::testing::AssertionFailure() << "message '" << e.what() << "' lacks '" << text << "'";
     return ::testing::AssertionSuccess();

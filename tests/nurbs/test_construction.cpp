@@ -13,7 +13,8 @@ NurbsCurve polygon(const std::vector<Vec3>& pts) {
   std::vector<Vec3> P = pts;
   P.push_back(pts.front());
   std::vector<double> U{0, 0};
-  for (std::size_t i = 1; i + 1 < P.size(); ++i) U.push_back(static_cast<double>(i) / static_cast<double>(P.size() - 1));
+  for (std::size_t i = 1; i + 1 < P.size(); ++i)
+    U.push_back(static_cast<double>(i) / static_cast<double>(P.size() - 1));
   U.insert(U.end(), {1, 1});
   return NurbsCurve(1, U, P);
 }
@@ -28,7 +29,8 @@ double shoelace(const std::vector<Vec3>& p) {
 }
 std::vector<std::string> roles(const Brep& b) {
   std::vector<std::string> r;
-  for (const auto& f : b.faces()) r.push_back(f.role);
+  for (const auto& f : b.faces())
+    r.push_back(f.role);
   return r;
 }
 } // namespace
@@ -45,7 +47,8 @@ TEST(Construction, ExtrudedPolygonVolumeIsAreaTimesHeight) {
 
 TEST(Construction, TaperedSquareAndCircleAreFrusta) {
   const double a = 4, h = 2, taper = 10;
-  const Brep sq = extrude(polygon({Vec3(0, 0, 0), Vec3(a, 0, 0), Vec3(a, a, 0), Vec3(0, a, 0)}), Vec3::UnitZ(), h, taper, 1e-9);
+  const Brep sq =
+      extrude(polygon({Vec3(0, 0, 0), Vec3(a, 0, 0), Vec3(a, a, 0), Vec3(0, a, 0)}), Vec3::UnitZ(), h, taper, 1e-9);
   const double b = a - 2 * h * std::tan(taper * kPi / 180);
   EXPECT_TRUE(nearRel(sq.volume(), h / 3 * (a * a + b * b + a * b), 1e-12));
   const double r = 3;
@@ -59,7 +62,8 @@ TEST(Construction, ExtrudedInterpolatedOutlineMatchesItsEnclosedArea) {
   // the exact curve (independent quadrature) times the height.
   InterpolationOptions o;
   o.closed = true;
-  const NurbsCurve c = interpolate({Vec3(0, 0, 0), Vec3(15, -3, 0), Vec3(30, 0, 0), Vec3(30, 20, 0), Vec3(0, 20, 0)}, o);
+  const NurbsCurve c =
+      interpolate({Vec3(0, 0, 0), Vec3(15, -3, 0), Vec3(30, 0, 0), Vec3(30, 20, 0), Vec3(0, 20, 0)}, o);
   double area = 0;
   const int n = 200000;
   for (int i = 0; i < n; ++i) {
@@ -137,8 +141,10 @@ TEST(Construction, CoonsPatchInterpolatesItsBoundary) {
     EXPECT_LT((s.point(1, t) - d1.point(t)).norm(), 1e-12);
   }
   // Four straight lines: the Coons patch is the bilinear patch.
-  const NurbsCurve l0(1, {0, 0, 1, 1}, {Vec3(0, 0, 0), Vec3(1, 0, 0)}), l1(1, {0, 0, 1, 1}, {Vec3(0, 1, 0), Vec3(1, 1, 1)});
-  const NurbsCurve m0(1, {0, 0, 1, 1}, {Vec3(0, 0, 0), Vec3(0, 1, 0)}), m1(1, {0, 0, 1, 1}, {Vec3(1, 0, 0), Vec3(1, 1, 1)});
+  const NurbsCurve l0(1, {0, 0, 1, 1}, {Vec3(0, 0, 0), Vec3(1, 0, 0)}),
+      l1(1, {0, 0, 1, 1}, {Vec3(0, 1, 0), Vec3(1, 1, 1)});
+  const NurbsCurve m0(1, {0, 0, 1, 1}, {Vec3(0, 0, 0), Vec3(0, 1, 0)}),
+      m1(1, {0, 0, 1, 1}, {Vec3(1, 0, 0), Vec3(1, 1, 1)});
   EXPECT_LT((coonsPatch(l0, l1, m0, m1, 1e-9).point(0.5, 0.5) - Vec3(0.5, 0.5, 0.25)).norm(), 1e-15);
   EXPECT_TRUE(throwsInputError([&] { coonsPatch(c0, c1, d1, d0, 1e-9); }, "corners", "(0,0)"));
 }
@@ -155,12 +161,14 @@ TEST(Construction, RejectsBadProfilesAndArguments) {
   EXPECT_TRUE(throwsInputError([&] { extrude(sq, Vec3::UnitZ(), -1, 0, 1e-6); }, "distance"));
   EXPECT_TRUE(throwsInputError([&] { extrude(sq, Vec3::UnitZ(), 10, 60, 1e-6); }, "taper", "inside out"));
   const NurbsCurve crossing = polygon({Vec3(-1, 0, 0), Vec3(1, 0, 0), Vec3(1, 0, 1), Vec3(-1, 0, 1)});
-  EXPECT_TRUE(throwsInputError([&] { revolve(crossing, Vec3::Zero(), Vec3::UnitZ(), 360, 1e-6); }, "profile", "crosses the axis"));
+  EXPECT_TRUE(throwsInputError([&] { revolve(crossing, Vec3::Zero(), Vec3::UnitZ(), 360, 1e-6); }, "profile",
+                               "crosses the axis"));
   EXPECT_TRUE(throwsInputError([&] { revolve(sq, Vec3::Zero(), Vec3::UnitZ(), 360, 1e-6); }, "axis", "plane"));
   // A U-shaped (non star-shaped) outline cannot be capped without trimming.
-  const NurbsCurve u = polygon({Vec3(0, 0, 0), Vec3(3, 0, 0), Vec3(3, 3, 0), Vec3(2, 3, 0), Vec3(2, 0.2, 0), Vec3(1, 0.2, 0),
-                                Vec3(1, 3, 0), Vec3(0, 3, 0)});
+  const NurbsCurve u = polygon({Vec3(0, 0, 0), Vec3(3, 0, 0), Vec3(3, 3, 0), Vec3(2, 3, 0), Vec3(2, 0.2, 0),
+                                Vec3(1, 0.2, 0), Vec3(1, 3, 0), Vec3(0, 3, 0)});
   EXPECT_TRUE(throwsInputError([&] { extrude(u, Vec3::UnitZ(), 1, 0, 1e-6); }, "profile", "star-shaped"));
   EXPECT_TRUE(throwsInputError([&] { skin({sq}, 1, 1e-6); }, "sections", "at least 2"));
-  EXPECT_TRUE(throwsInputError([&] { sweep(sq, makeCircle(Vec3::Zero(), Vec3::UnitY(), 3), 0, 1e-6); }, "path", "closed"));
+  EXPECT_TRUE(
+      throwsInputError([&] { sweep(sq, makeCircle(Vec3::Zero(), Vec3::UnitY(), 3), 0, 1e-6); }, "path", "closed"));
 }

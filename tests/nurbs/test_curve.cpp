@@ -108,7 +108,8 @@ TEST(Curve, SplitSegmentReverseElevate) {
   }
   const NurbsCurve e = c.degreeElevated(2);
   EXPECT_EQ(e.degree(), 5);
-  for (int i = 0; i <= 100; ++i) EXPECT_LT((e.point(i / 100.0) - c.point(i / 100.0)).norm(), 1e-10);
+  for (int i = 0; i <= 100; ++i)
+    EXPECT_LT((e.point(i / 100.0) - c.point(i / 100.0)).norm(), 1e-10);
   EXPECT_TRUE(nearRel(a.arcLength() + b.arcLength(), c.arcLength(), 1e-11));
 }
 
@@ -138,7 +139,11 @@ TEST(Curve, RejectsBadDataNamingTheItem) {
   EXPECT_TRUE(throwsInputError([&] { NurbsCurve(2, k, P, {1, 1, std::nan("")}); }, "weights[2]", "finite"));
   EXPECT_TRUE(throwsInputError([&] { NurbsCurve(2, k, P, {1, 1}); }, "weights", "expected 3"));
   EXPECT_TRUE(throwsInputError([&] { NurbsCurve(2, k, {P[0], P[0], P[0]}); }, "control_points", "coincide"));
-  EXPECT_TRUE(throwsInputError([&] { NurbsCurve(2, k, {P[0], Vec3(0, NAN, 0), P[2]}); }, "control_points[1]", "finite"));
+  EXPECT_TRUE(throwsInputError(
+      [&] {
+        NurbsCurve(2, k, {P[0], Vec3(0, NAN, 0), P[2]});
+      },
+      "control_points[1]", "finite"));
   EXPECT_TRUE(throwsInputError([&] { NurbsCurve(2, k, {P[0], P[1]}); }, "control_points", "expected 3"));
   EXPECT_TRUE(throwsInputError([&] { NurbsCurve(2, {0, 0, 0, 2, 1, 1, 1}, {P[0], P[1], P[2], P[0]}); }, "knots[4]"));
   const NurbsCurve c(2, k, P);

@@ -20,7 +20,9 @@ std::vector<Vec3> randomLoop(std::mt19937& rng, int n) {
 }
 
 /// The parameter at which the interpolant passes closest to q.
-double hitError(const NurbsCurve& c, const Vec3& q) { return c.closestPoint(q).distance; }
+double hitError(const NurbsCurve& c, const Vec3& q) {
+  return c.closestPoint(q).distance;
+}
 } // namespace
 
 TEST(Interpolation, OpenCurvesPassThroughEveryPoint) {
@@ -35,7 +37,8 @@ TEST(Interpolation, OpenCurvesPassThroughEveryPoint) {
       EXPECT_EQ(c.degree(), p);
       EXPECT_LT((c.point(0) - Q.front()).norm(), 1e-12);
       EXPECT_LT((c.point(1) - Q.back()).norm(), 1e-12);
-      for (const auto& q : Q) EXPECT_LT(hitError(c, q), 1e-9) << "degree " << p;
+      for (const auto& q : Q)
+        EXPECT_LT(hitError(c, q), 1e-9) << "degree " << p;
     }
 }
 
@@ -47,7 +50,8 @@ TEST(Interpolation, ClosedSeamIsCpMinusOne) {
     o.degree = p;
     o.closed = true;
     const NurbsCurve c = interpolate(Q, o);
-    for (const auto& q : Q) EXPECT_LT(hitError(c, q), 1e-9) << "degree " << p;
+    for (const auto& q : Q)
+      EXPECT_LT(hitError(c, q), 1e-9) << "degree " << p;
     EXPECT_LT((c.point(0) - Q[0]).norm(), 1e-11);
     // Periodic parameterisation: derivatives 0..p-1 agree at both ends.
     const auto a = c.derivatives(c.domainStart(), p);
@@ -73,7 +77,8 @@ TEST(Interpolation, EndTangentsAreHonoured) {
   const NurbsCurve c = interpolate(Q, o);
   EXPECT_LT((c.tangent(0) - Vec3(0, 1, 0)).norm(), 1e-12);
   EXPECT_LT((c.tangent(1) - Vec3(1, 0, 0)).norm(), 1e-12);
-  for (const auto& q : Q) EXPECT_LT(hitError(c, q), 1e-9);
+  for (const auto& q : Q)
+    EXPECT_LT(hitError(c, q), 1e-9);
 }
 
 TEST(Interpolation, RejectsBadInput) {

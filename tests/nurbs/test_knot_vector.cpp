@@ -27,7 +27,8 @@ TEST(KnotVector, NurbsBookExample2_3Basis) {
   EXPECT_NEAR(D[6], 1.0, 1e-14);
   EXPECT_NEAR(D[7], -2.0, 1e-14);
   EXPECT_NEAR(D[8], 1.0, 1e-14);
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(basisFunction(kv, 2 + i, 2.5), N[i], 1e-15);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NEAR(basisFunction(kv, 2 + i, 2.5), N[i], 1e-15);
 }
 
 TEST(KnotVector, PartitionOfUnityAndDerivativesSumToZero) {
@@ -36,8 +37,10 @@ TEST(KnotVector, PartitionOfUnityAndDerivativesSumToZero) {
   for (int p = 1; p <= 5; ++p) {
     std::vector<double> k(static_cast<std::size_t>(p + 1), 0.0);
     double x = 0;
-    for (int i = 0; i < 6; ++i) k.push_back(x += 0.1 + U01(rng));
-    for (int i = 0; i < p; ++i) k.push_back(k.back());
+    for (int i = 0; i < 6; ++i)
+      k.push_back(x += 0.1 + U01(rng));
+    for (int i = 0; i < p; ++i)
+      k.push_back(k.back());
     const KnotVector kv(k, p);
     for (int s = 0; s < 50; ++s) {
       const double u = kv.domainStart() + U01(rng) * (kv.domainEnd() - kv.domainStart());

@@ -10,7 +10,8 @@ using semform::test::nearRel;
 using semform::test::throwsInputError;
 
 TEST(Surface, BilinearPatchCliExample) {
-  const NurbsSurface s(1, 1, {0, 0, 1, 1}, {0, 0, 1, 1}, {{Vec3(0, 0, 0), Vec3(0, 1, 0)}, {Vec3(1, 0, 0), Vec3(1, 1, 1)}});
+  const NurbsSurface s(1, 1, {0, 0, 1, 1}, {0, 0, 1, 1},
+                       {{Vec3(0, 0, 0), Vec3(0, 1, 0)}, {Vec3(1, 0, 0), Vec3(1, 1, 1)}});
   EXPECT_LT((s.point(0.5, 0.5) - Vec3(0.5, 0.5, 0.25)).norm(), 1e-15);
   Vec3 d[4];
   s.derivatives(0.5, 0.5, 1, d);
@@ -61,7 +62,8 @@ TEST(Surface, RationalDerivativesMatchFiniteDifferences) {
     s.derivatives(u, v, 2, d);
     const Vec3 fu = (s.point(u + h, v) - s.point(u - h, v)) / (2 * h);
     const Vec3 fv = (s.point(u, v + h) - s.point(u, v - h)) / (2 * h);
-    const Vec3 fuv = (s.point(u + h, v + h) - s.point(u + h, v - h) - s.point(u - h, v + h) + s.point(u - h, v - h)) / (4 * h * h);
+    const Vec3 fuv =
+        (s.point(u + h, v + h) - s.point(u + h, v - h) - s.point(u - h, v + h) + s.point(u - h, v - h)) / (4 * h * h);
     EXPECT_LT((d[3] - fu).norm(), 1e-5 * d[3].norm());
     EXPECT_LT((d[1] - fv).norm(), 1e-5 * d[1].norm());
     EXPECT_LT((d[4] - fuv).norm(), 1e-3 * std::max(1.0, d[4].norm()));
@@ -90,11 +92,26 @@ TEST(Surface, IsoCurvesRefinementAndClosestPoint) {
 
 TEST(Surface, RejectsBadData) {
   const std::vector<std::vector<Vec3>> P{{Vec3(0, 0, 0), Vec3(0, 1, 0)}, {Vec3(1, 0, 0), Vec3(1, 1, 1)}};
-  EXPECT_TRUE(throwsInputError([&] { NurbsSurface(1, 1, {0, 0, 1, 1}, {0, 0, 1, 1}, P, {{1, 1}, {0, 1}}); }, "weights[1][0]", "positive"));
-  EXPECT_TRUE(throwsInputError([&] { NurbsSurface(1, 1, {0, 0, 1, 1}, {0, 0, 1, 0.5}, P); }, "knots_v[3]", "non-decreasing"));
-  EXPECT_TRUE(throwsInputError([&] { NurbsSurface(1, 1, {0, 0, 1, 1}, {0, 0, 1, 1}, {P[0]}); }, "control_points", "rows"));
-  EXPECT_TRUE(throwsInputError([&] { NurbsSurface(1, 1, {0, 0, 1, 1}, {0, 0, 1, 1}, {{P[0][0], P[0][0]}, {P[0][0], P[0][0]}}); },
-                               "control_points", "coincide"));
+  EXPECT_TRUE(throwsInputError(
+      [&] {
+        NurbsSurface(1, 1, {0, 0, 1, 1}, {0, 0, 1, 1}, P, {{1, 1}, {0, 1}});
+      },
+      "weights[1][0]", "positive"));
+  EXPECT_TRUE(throwsInputError(
+      [&] {
+        NurbsSurface(1, 1, {0, 0, 1, 1}, {0, 0, 1, 0.5}, P);
+      },
+      "knots_v[3]", "non-decreasing"));
+  EXPECT_TRUE(throwsInputError(
+      [&] {
+        NurbsSurface(1, 1, {0, 0, 1, 1}, {0, 0, 1, 1}, {P[0]});
+      },
+      "control_points", "rows"));
+  EXPECT_TRUE(throwsInputError(
+      [&] {
+        NurbsSurface(1, 1, {0, 0, 1, 1}, {0, 0, 1, 1}, {{P[0][0], P[0][0]}, {P[0][0], P[0][0]}});
+      },
+      "control_points", "coincide"));
   const NurbsSurface s(1, 1, {0, 0, 1, 1}, {0, 0, 1, 1}, P);
   EXPECT_TRUE(throwsInputError([&] { s.checkParameters(0.5, 1.5); }, "v", "outside"));
 }

@@ -18,11 +18,14 @@ namespace {
 std::vector<std::pair<std::string, Brep>> solids() {
   InterpolationOptions o;
   o.closed = true;
-  const NurbsCurve outline = interpolate({Vec3(0, 0, 0), Vec3(15, -3, 0), Vec3(30, 0, 0), Vec3(30, 20, 0), Vec3(0, 20, 0)}, o);
+  const NurbsCurve outline =
+      interpolate({Vec3(0, 0, 0), Vec3(15, -3, 0), Vec3(30, 0, 0), Vec3(30, 20, 0), Vec3(0, 20, 0)}, o);
   return {{"sphere", makeSphere(2.0, 1e-9)},
           {"torus", makeTorus(4.0, 1.0, 1e-9)},
           {"cone", makeCone(2.0, 0.5, 3.0, 1e-9)},
-          {"revolved", revolve(NurbsCurve(1, {0, 0, 0.25, 0.5, 0.75, 1, 1}, {Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(1, 0, 2), Vec3(0, 0, 2), Vec3(0, 0, 0)}), Vec3::Zero(), Vec3::UnitZ(), 360, 1e-9)},
+          {"revolved", revolve(NurbsCurve(1, {0, 0, 0.25, 0.5, 0.75, 1, 1},
+                                          {Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(1, 0, 2), Vec3(0, 0, 2), Vec3(0, 0, 0)}),
+                               Vec3::Zero(), Vec3::UnitZ(), 360, 1e-9)},
           {"box", makeBox(Vec3(1, 2, 3), 1e-9)},
           {"boss", extrude(outline, Vec3::UnitZ(), 8.0, 5.0, 1e-9)}};
 }
@@ -55,14 +58,16 @@ TEST(Tessellation, DenseSamplingStaysWithinTheBound) {
         const double v = S.vStart() + U01(rng) * (S.vEnd() - S.vStart());
         Vec3 d[4];
         S.derivatives(u, v, 1, d);
-        if (d[2].cross(d[1]).norm() < 1e-9) continue; // collapsed part: not on the boundary
+        if (d[2].cross(d[1]).norm() < 1e-9)
+          continue; // collapsed part: not on the boundary
         EXPECT_LE(distanceToMesh(m, S.point(u, v)), m.errorBound + 1e-12) << name << " face " << f;
       }
     }
     // And the other way: mesh points (triangle centroids) lie near the surface.
     for (std::size_t t = 0; t < m.triangles.size(); t += 7) {
       Vec3 c = Vec3::Zero();
-      for (int k = 0; k < 3; ++k) c += m.vertices[static_cast<std::size_t>(m.triangles[t][static_cast<std::size_t>(k)])] / 3.0;
+      for (int k = 0; k < 3; ++k)
+        c += m.vertices[static_cast<std::size_t>(m.triangles[t][static_cast<std::size_t>(k)])] / 3.0;
       const auto cp = b.faces()[static_cast<std::size_t>(m.faceIds[t])].surface.closestPoint(c);
       EXPECT_LE(cp.distance, m.errorBound + 1e-9) << name;
     }
@@ -106,7 +111,8 @@ TEST(Tessellation, MeshFilesAreWrittenAtomically) {
   std::getline(ply, line);
   EXPECT_EQ(line, "ply");
   EXPECT_TRUE(throwsInputError([&] { writeMesh((dir / "box.xyz").string(), m); }, "box.xyz", "unknown mesh format"));
-  EXPECT_TRUE(throwsInputError([&] { writeMesh("/nonexistent-dir/x.obj", m); }, "/nonexistent-dir/x.obj", "cannot create"));
+  EXPECT_TRUE(
+      throwsInputError([&] { writeMesh("/nonexistent-dir/x.obj", m); }, "/nonexistent-dir/x.obj", "cannot create"));
   for (const auto& e : std::filesystem::directory_iterator(dir))
     EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << "leftover temporary " << e.path();
   std::filesystem::remove_all(dir);

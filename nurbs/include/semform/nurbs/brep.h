@@ -39,10 +39,10 @@ struct BrepEdge {
 /// What a watertightness check found.
 struct WatertightReport {
   bool watertight = false;
-  double maxGap = 0;              ///< over all matched edges
-  std::vector<BrepEdge> edges;    ///< matched side pairs
+  double maxGap = 0;                            ///< over all matched edges
+  std::vector<BrepEdge> edges;                  ///< matched side pairs
   std::vector<std::pair<int, Side>> degenerate; ///< sides collapsed to a point (poles, fan centres)
-  std::vector<std::string> problems; ///< one line per unmatched side or orientation conflict
+  std::vector<std::string> problems;            ///< one line per unmatched side or orientation conflict
 };
 
 /// A closed B-rep: faces whose boundary sides are pairwise shared (or

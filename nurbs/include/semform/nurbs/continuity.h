@@ -12,18 +12,18 @@ const char* continuityName(Continuity c);
 
 /// Thresholds deciding which order a join achieves.
 struct ContinuityTolerances {
-  double position = 1e-6;   ///< G0: largest gap (model units)
-  double angle = 1e-6;      ///< G1: largest tangent / normal angle (radians)
-  double curvature = 1e-4;  ///< G2: largest curvature difference, relative to max(1, |k|) (1/length)
+  double position = 1e-6;  ///< G0: largest gap (model units)
+  double angle = 1e-6;     ///< G1: largest tangent / normal angle (radians)
+  double curvature = 1e-4; ///< G2: largest curvature difference, relative to max(1, |k|) (1/length)
 };
 
 /// Measured continuity of a join: the achieved order and the worst values,
 /// each with where it occurs.
 struct ContinuityReport {
   Continuity achieved = Continuity::None;
-  double maxGap = 0;            ///< positional gap
-  double maxAngle = 0;          ///< radians between tangents (curves) or normals (surfaces)
-  double maxCurvatureDiff = 0;  ///< curves: |k1 N1 - k2 N2|; surfaces: normal curvatures across and along the edge
+  double maxGap = 0;           ///< positional gap
+  double maxAngle = 0;         ///< radians between tangents (curves) or normals (surfaces)
+  double maxCurvatureDiff = 0; ///< curves: |k1 N1 - k2 N2|; surfaces: normal curvatures across and along the edge
   double gapAt = 0, angleAt = 0, curvatureAt = 0; ///< edge parameter in [0, 1] of each worst value
   Vec3 gapPoint = Vec3::Zero(), anglePoint = Vec3::Zero(), curvaturePoint = Vec3::Zero();
 };
@@ -42,6 +42,7 @@ ContinuityReport surfaceEdgeContinuity(const NurbsSurface& a, Side sa, const Nur
                                        bool sameDirection, int samples = 33, const ContinuityTolerances& tol = {});
 
 /// Continuity along a B-rep edge.
-ContinuityReport edgeContinuity(const Brep& brep, const BrepEdge& e, int samples = 33, const ContinuityTolerances& tol = {});
+ContinuityReport edgeContinuity(const Brep& brep, const BrepEdge& e, int samples = 33,
+                                const ContinuityTolerances& tol = {});
 
 } // namespace semform::nurbs

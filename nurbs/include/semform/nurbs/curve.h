@@ -11,8 +11,8 @@ namespace semform::nurbs {
 
 /// Result of a closest-point query on a curve.
 struct CurveClosestPoint {
-  double u = 0;      ///< curve parameter of the closest point
-  Vec3 point;        ///< world-space closest point
+  double u = 0; ///< curve parameter of the closest point
+  Vec3 point;   ///< world-space closest point
   double distance = 0;
 };
 
@@ -28,8 +28,7 @@ class NurbsCurve {
 public:
   NurbsCurve() = default;
   /// `weights` empty means non-rational.
-  NurbsCurve(int degree, std::vector<double> knots, std::vector<Vec3> controlPoints,
-             std::vector<double> weights = {});
+  NurbsCurve(int degree, std::vector<double> knots, std::vector<Vec3> controlPoints, std::vector<double> weights = {});
   /// From a validated knot vector and homogeneous control points.
   NurbsCurve(KnotVector knots, std::vector<Vec4> homogeneous);
 

@@ -1,9 +1,17 @@
 #pragma once
 
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
 namespace semform {
+
+/// A number as a person reads it in a message (%.10g: 0.5, 1e-06, 2.25).
+inline std::string formatNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
 
 /// Bad input data (a user's file, a degenerate curve, a solver that does not
 /// converge): an expected outcome, reported with the offending item.
@@ -14,8 +22,7 @@ namespace semform {
 class InputError : public std::runtime_error {
 public:
   InputError(std::string item, const std::string& message)
-      : std::runtime_error(item.empty() ? message : item + ": " + message),
-        item_(std::move(item)), message_(message) {}
+      : std::runtime_error(item.empty() ? message : item + ": " + message), item_(std::move(item)), message_(message) {}
 
   /// The offending item, e.g. `knots[3]`.
   const std::string& item() const noexcept { return item_; }
@@ -40,12 +47,12 @@ private:
 #if defined(SEMFORM_CHECKS)
 #include <cstdio>
 #include <cstdlib>
-#define SEMFORM_ASSERT(cond)                                                            \
-  do {                                                                                  \
-    if (!(cond)) {                                                                      \
-      std::fprintf(stderr, "%s:%d: precondition failed: %s\n", __FILE__, __LINE__, #cond); \
-      std::abort();                                                                     \
-    }                                                                                   \
+#define SEMFORM_ASSERT(cond)                                                                                           \
+  do {                                                                                                                 \
+    if (!(cond)) {                                                                                                     \
+      std::fprintf(stderr, "%s:%d: precondition failed: %s\n", __FILE__, __LINE__, #cond);                             \
+      std::abort();                                                                                                    \
+    }                                                                                                                  \
   } while (0)
 #else
 #define SEMFORM_ASSERT(cond) ((void)0)

@@ -10,8 +10,8 @@ namespace semform::nurbs {
 enum class Parameterisation { Chord, Centripetal };
 
 struct InterpolationOptions {
-  int degree = 3;                  ///< 1..5
-  bool closed = false;             ///< periodic: the seam is C^(degree-1)
+  int degree = 3;      ///< 1..5
+  bool closed = false; ///< periodic: the seam is C^(degree-1)
   Parameterisation parameterisation = Parameterisation::Centripetal;
   std::optional<Vec3> startTangent; ///< direction at the first point (open curves only)
   std::optional<Vec3> endTangent;   ///< direction at the last point (open curves only)

@@ -25,7 +25,7 @@ struct FundamentalForms {
 /// Curvatures at a point (1/length), for the normal Su x Sv.
 struct SurfaceCurvature {
   double gaussian = 0, mean = 0;
-  double k1 = 0, k2 = 0; ///< principal curvatures, k1 >= k2
+  double k1 = 0, k2 = 0;                         ///< principal curvatures, k1 >= k2
   Vec3 dir1 = Vec3::Zero(), dir2 = Vec3::Zero(); ///< principal directions (unit, world space)
 };
 

@@ -14,9 +14,9 @@ namespace semform::nurbs {
 struct TriangleMesh {
   std::vector<Vec3> vertices;
   std::vector<std::array<int, 3>> triangles;
-  std::vector<int> faceIds;                    ///< per triangle: index into the B-rep's faces
-  std::vector<std::array<Vec2, 3>> cornerUV;   ///< per triangle: surface parameters of its corners
-  std::vector<std::string> faceRoles;          ///< per B-rep face
+  std::vector<int> faceIds;                  ///< per triangle: index into the B-rep's faces
+  std::vector<std::array<Vec2, 3>> cornerUV; ///< per triangle: surface parameters of its corners
+  std::vector<std::string> faceRoles;        ///< per B-rep face
   /// Certified bound (model units): for every face and parameter (u, v),
   /// |S(u, v) - T(u, v)| <= errorBound, where T is the mesh's piecewise-linear
   /// map over the same parameter grid. It bounds the distance from every
@@ -28,7 +28,7 @@ struct TriangleMesh {
 };
 
 struct TessellationOptions {
-  double tolerance = 0.01;     ///< wanted error bound (model units)
+  double tolerance = 0.01;         ///< wanted error bound (model units)
   int maxCellsPerDirection = 4096; ///< per face; past it the bound achieved is reported as is
 };
 
@@ -59,7 +59,7 @@ double windingNumber(const TriangleMesh& mesh, const Vec3& p);
 bool containsPoint(const TriangleMesh& mesh, const Vec3& p);
 
 struct RayHit {
-  double t = 0;  ///< ray parameter: point = origin + t · direction (direction normalised)
+  double t = 0; ///< ray parameter: point = origin + t · direction (direction normalised)
   Vec3 point;
   int face = -1; ///< B-rep face index
   double u = 0, v = 0;

@@ -1,0 +1,36 @@
+#pragma once
+
+// Shared pieces of the semform command line: options, exit codes, output.
+
+#include <string>
+#include <vector>
+
+namespace semform::cli {
+
+/// Exit codes (CLI.md).
+enum ExitCode : int { kExitOk = 0, kExitInvalid = 1, kExitBadInput = 2, kExitInternal = 3 };
+
+/// Bad command-line usage: exit code 2 with the message.
+struct UsageError {
+  std::string message;
+};
+
+/// Options common to every sub-command, parsed out of the argument list.
+struct CommonOptions {
+  bool json = false;
+  bool quiet = false;
+  bool help = false;
+  int threads = 0;      ///< 0: all cores
+  double voxelSize = 0; ///< 0: the model's
+};
+
+/// Removes the common options from args (throws UsageError on bad values).
+CommonOptions parseCommonOptions(std::vector<std::string>& args);
+/// Takes `--name VALUE` out of args; empty when absent.
+std::string takeOption(std::vector<std::string>& args, const std::string& name);
+/// Rejects leftover `--options` and checks the number of positional args.
+void expectPositionals(const std::vector<std::string>& args, std::size_t n, const char* usage);
+
+int runNurbs(std::vector<std::string> args);
+
+} // namespace semform::cli

@@ -1,0 +1,124 @@
+// The semform command line (CLI.md): sub-commands in the style of git.
+
+#include "cli_common.h"
+#include "semform/nurbs/error.h"
+
+#include <cstdlib>
+#include <exception>
+#include <iostream>
+#include <thread>
+
+namespace semform::cli {
+
+std::string takeOption(std::vector<std::string>& args, const std::string& name) {
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == name) {
+      if (i + 1 >= args.size())
+        throw UsageError{name + " needs a value"};
+      std::string v = args[i + 1];
+      args.erase(args.begin() + static_cast<std::ptrdiff_t>(i), args.begin() + static_cast<std::ptrdiff_t>(i + 2));
+      return v;
+    }
+    if (args[i].rfind(name + "=", 0) == 0) {
+      std::string v = args[i].substr(name.size() + 1);
+      args.erase(args.begin() + static_cast<std::ptrdiff_t>(i));
+      return v;
+    }
+  }
+  return "";
+}
+
+namespace {
+bool takeFlag(std::vector<std::string>& args, const std::string& name) {
+  for (std::size_t i = 0; i < args.size(); ++i)
+    if (args[i] == name) {
+      args.erase(args.begin() + static_cast<std::ptrdiff_t>(i));
+      return true;
+    }
+  return false;
+}
+
+double parseNumber(const std::string& s, const std::string& option) {
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || *end != '\0')
+    throw UsageError{option + " expects a number, got '" + s + "'"};
+  return v;
+}
+} // namespace
+
+CommonOptions parseCommonOptions(std::vector<std::string>& args) {
+  CommonOptions o;
+  o.json = takeFlag(args, "--json");
+  o.quiet = takeFlag(args, "--quiet");
+  o.help = takeFlag(args, "--help") || takeFlag(args, "-h");
+  const std::string t = takeOption(args, "--threads");
+  if (!t.empty()) {
+    const double n = parseNumber(t, "--threads");
+    if (n < 1 || n > 1024 || n != static_cast<int>(n))
+      throw UsageError{"--threads expects a whole number from 1 to 1024"};
+    o.threads = static_cast<int>(n);
+  }
+  const std::string h = takeOption(args, "--voxel-size");
+  if (!h.empty()) {
+    o.voxelSize = parseNumber(h, "--voxel-size");
+    if (!(o.voxelSize > 0))
+      throw UsageError{"--voxel-size must be positive"};
+  }
+  return o;
+}
+
+void expectPositionals(const std::vector<std::string>& args, std::size_t n, const char* usage) {
+  for (const auto& a : args)
+    if (a.size() > 1 && a[0] == '-')
+      throw UsageError{"unknown option '" + a + "'\nusage: " + usage};
+  if (args.size() != n)
+    throw UsageError{std::string("usage: ") + usage};
+}
+
+} // namespace semform::cli
+
+namespace {
+const char* kUsage =
+    "usage: semform <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  nurbs eval FILE                      evaluate NURBS curves and surfaces (JSON out)\n"
+    "  nurbs tessellate FILE --out MESH     tessellate a B-rep (.obj, .ply, .stl) with a certified error bound\n"
+    "\n"
+    "common options: --json, --quiet, --threads N, --voxel-size H, --help\n"
+    "exit codes: 0 success/valid, 1 model invalid, 2 bad input or usage, 3 internal error\n";
+}
+
+int main(int argc, char** argv) {
+  using namespace semform::cli;
+  std::vector<std::string> args(argv + 1, argv + argc);
+  try {
+    if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+      std::cout << kUsage;
+      return args.empty() ? kExitBadInput : kExitOk;
+    }
+    if (args[0] == "--version") {
+      std::cout << "semform 0.1.0\n";
+      return kExitOk;
+    }
+    const std::string cmd = args[0];
+    args.erase(args.begin());
+    if (cmd == "nurbs")
+      return runNurbs(std::move(args));
+    std::cerr << "semform: unknown command '" << cmd << "'\n\n" << kUsage;
+    return kExitBadInput;
+  } catch (const UsageError& e) {
+    std::cerr << "semform: " << e.message << "\n";
+    return kExitBadInput;
+  } catch (const semform::InputError& e) {
+    std::cerr << "semform: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "semform: out of memory\n";
+    return kExitInternal;
+  } catch (const std::exception& e) {
+    std::cerr << "semform: internal error: " << e.what() << "\n";
+    return kExitInternal;
+  }
+}

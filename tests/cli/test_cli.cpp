@@ -1,0 +1,133 @@
+// The semform CLI run as a user runs it: real files in, exit code, stdout
+// JSON and stderr messages out.
+
+#include "test_util.h"
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <sys/wait.h>
+
+namespace {
+
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+};
+
+CliRun run(const std::string& args) {
+  const auto errPath = std::filesystem::temp_directory_path() / ("semform_cli_err_" + std::to_string(::getpid()));
+  const std::string cmd = std::string(SEMFORM_BIN) + " " + args + " 2>" + errPath.string();
+  CliRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf{};
+  std::size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0)
+    r.out.append(buf.data(), n);
+  const int status = ::pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream e(errPath);
+  r.err.assign(std::istreambuf_iterator<char>(e), {});
+  std::filesystem::remove(errPath);
+  return r;
+}
+
+std::string writeTemp(const std::string& name, const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() / ("semform_cli_" + std::to_string(::getpid()) + "_" + name);
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+const std::string kSrc = SEMFORM_SOURCE_DIR;
+
+} // namespace
+
+TEST(Cli, EvalCliMdExample) {
+  const CliRun r = run("nurbs eval " + kSrc + "/examples/nurbs/eval.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& c = j["curves"][0];
+  EXPECT_EQ(c["id"], "quarter_circle");
+  ASSERT_EQ(c["results"].size(), 4u);
+  for (const auto& res : c["results"]) {
+    const auto& p = res["point"];
+    EXPECT_NEAR(std::hypot(p[0].get<double>(), p[1].get<double>()), 1.0, 1e-14);
+    EXPECT_EQ(res["derivatives"].size(), 3u);
+  }
+  // C'(0) = (0, √2, 0) for this quarter circle.
+  EXPECT_NEAR(c["results"][0]["derivatives"][1][1].get<double>(), std::sqrt(2.0), 1e-14);
+  const auto& s = j["surfaces"][0]["results"][0];
+  EXPECT_NEAR(s["point"][2].get<double>(), 0.25, 1e-15);
+  // derivatives[k][l] = d^(k+l) S / du^k dv^l; S_u = (1, 0, v), S_v = (0, 1, u), S_uv = (0, 0, 1).
+  EXPECT_NEAR(s["derivatives"][1][0][2].get<double>(), 0.5, 1e-15);
+  EXPECT_NEAR(s["derivatives"][0][1][1].get<double>(), 1.0, 1e-15);
+  EXPECT_NEAR(s["derivatives"][1][1][2].get<double>(), 1.0, 1e-15);
+}
+
+TEST(Cli, EvalErrorsNameTheCurveAndItem) {
+  const std::string base = R"({"curves": [{"id": "c1", "degree": 2, "knots": [0, 0, 0, 1, 1, 1],
+     "control_points": [[1, 0, 0], [1, 1, 0], [0, 1, 0]], "weights": WEIGHTS, "evaluate": EVAL}]})";
+  const auto make = [&](const std::string& w, const std::string& e) {
+    std::string s = base;
+    s.replace(s.find("WEIGHTS"), 7, w);
+    s.replace(s.find("EVAL"), 4, e);
+    return writeTemp("bad.json", s);
+  };
+  struct Case {
+    std::string weights, eval, expect;
+  };
+  for (const Case& c : std::vector<Case>{{"[1, 0, 1]", "[0]", "/curves/0/weights/1"},
+                                         {"[1, -1, 1]", "[0]", "/curves/0/weights/1"},
+                                         {"[1, 1, 1]", "[0, 1.5]", "/curves/0/evaluate/1"},
+                                         {"[1, 1]", "[0]", "/curves/0/weights"}}) {
+    const CliRun r = run("nurbs eval " + make(c.weights, c.eval));
+    EXPECT_EQ(r.code, 2) << c.weights << " " << c.eval;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("c1"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << "no half-written output on error";
+  }
+  const CliRun unknown = run("nurbs eval " + writeTemp("u.json", R"({"curves": [], "surface": []})"));
+  EXPECT_EQ(unknown.code, 2);
+  EXPECT_NE(unknown.err.find("unknown field 'surface'"), std::string::npos) << unknown.err;
+  const CliRun dup = run("nurbs eval " + writeTemp("d.json", R"({"curves": [], "curves": []})"));
+  EXPECT_EQ(dup.code, 2);
+  EXPECT_NE(dup.err.find("duplicate key"), std::string::npos) << dup.err;
+  const CliRun syntax = run("nurbs eval " + writeTemp("s.json", "{\"curves\": [\n  1,\n}"));
+  EXPECT_EQ(syntax.code, 2);
+  EXPECT_NE(syntax.err.find("line 3"), std::string::npos) << syntax.err;
+  const CliRun knots =
+      run("nurbs eval " + writeTemp("k.json", R"({"curves": [{"id": "k", "degree": 1, "knots": [0, 0, 0.7, 0.5, 1, 1],
+     "control_points": [[0,0,0],[1,0,0],[2,0,0],[3,0,0]]}]})"));
+  EXPECT_EQ(knots.code, 2);
+  EXPECT_NE(knots.err.find("/curves/0/knots/3"), std::string::npos) << knots.err;
+  EXPECT_EQ(run("nurbs eval /nonexistent.json").code, 2);
+  EXPECT_EQ(run("frobnicate").code, 2);
+}
+
+TEST(Cli, TessellateWritesAWatertightMesh) {
+  const auto out = std::filesystem::temp_directory_path() / ("semform_cli_boss_" + std::to_string(::getpid()) + ".ply");
+  const CliRun r =
+      run("nurbs tessellate " + kSrc + "/examples/nurbs/freeform_boss.json --out " + out.string() + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["watertight"].get<bool>());
+  EXPECT_LE(j["error_bound"].get<double>(), 0.01);
+  EXPECT_EQ(j["faces"], (nlohmann::json{"start", "end", "lateral"}));
+  EXPECT_NEAR(j["mesh_volume"].get<double>(), j["volume"].get<double>(), 2 * j["area"].get<double>() * 0.01);
+  EXPECT_TRUE(std::filesystem::exists(out));
+  std::filesystem::remove(out);
+  // A profile that is not closed: exit 2 naming the pointer; no file written.
+  const auto bad =
+      writeTemp("open.json", R"({"solid": {"extrude": {"profile": {"through": [[0,0,0],[1,0,0],[1,1,0],[0,1,0]]},
+      "direction": [0,0,1], "distance": 1}}})");
+  const CliRun e = run("nurbs tessellate " + bad + " --out " + out.string());
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.err.find("/solid/extrude"), std::string::npos) << e.err;
+  EXPECT_NE(e.err.find("not closed"), std::string::npos) << e.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  EXPECT_EQ(run("nurbs tessellate " + bad).code, 2); // --out missing
+}
