@@ -9,7 +9,7 @@ option(SEMFORM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(SEMFORM_BUILD_BENCH "Build the Google Benchmark harnesses" OFF)
 option(SEMFORM_BENCH_OCCT "Build the Open CASCADE comparison benchmarks (benchmark-only dependency)" ON)
 
-set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)

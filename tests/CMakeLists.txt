@@ -26,3 +26,14 @@ if(TARGET semform)
   add_dependencies(cli_tests semform)
   gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)
 endif()
+
+# The committed .clang-format is checked, not just present.
+find_program(SEMFORM_CLANG_FORMAT NAMES clang-format clang-format-14)
+if(SEMFORM_CLANG_FORMAT)
+  file(GLOB_RECURSE SEMFORM_FORMATTED_SOURCES CONFIGURE_DEPENDS
+       ${CMAKE_SOURCE_DIR}/nurbs/*.h ${CMAKE_SOURCE_DIR}/nurbs/*.cpp ${CMAKE_SOURCE_DIR}/kernel/*.h ${CMAKE_SOURCE_DIR}/kernel/*.cpp
+       ${CMAKE_SOURCE_DIR}/implicit/*.h ${CMAKE_SOURCE_DIR}/implicit/*.cpp ${CMAKE_SOURCE_DIR}/cells/*.h ${CMAKE_SOURCE_DIR}/cells/*.cpp
+       ${CMAKE_SOURCE_DIR}/validity/*.h ${CMAKE_SOURCE_DIR}/validity/*.cpp ${CMAKE_SOURCE_DIR}/apps/*.h ${CMAKE_SOURCE_DIR}/apps/*.cpp
+       ${CMAKE_SOURCE_DIR}/tests/*.h ${CMAKE_SOURCE_DIR}/tests/*.cpp ${CMAKE_SOURCE_DIR}/bench/*.h ${CMAKE_SOURCE_DIR}/bench/*.cpp)
+  add_test(NAME clang_format COMMAND ${SEMFORM_CLANG_FORMAT} --dry-run --Werror ${SEMFORM_FORMATTED_SOURCES})
+endif()

@@ -10,6 +10,7 @@ void basisFunctions(const KnotVector& kv, int span, double u, double* N) {
   // The NURBS Book A2.2.
   const int p = kv.degree();
   const double* U = kv.knots().data();
+  const double* inv = kv.inverseDifferences(span); // 1 / (right[r+1] + left[j-r])
   double left[kMaxDegree + 1], right[kMaxDegree + 1];
   N[0] = 1.0;
   for (int j = 1; j <= p; ++j) {
@@ -17,7 +18,7 @@ void basisFunctions(const KnotVector& kv, int span, double u, double* N) {
     right[j] = U[span + j] - u;
     double saved = 0.0;
     for (int r = 0; r < j; ++r) {
-      const double temp = N[r] / (right[r + 1] + left[j - r]);
+      const double temp = N[r] * inv[j * (j - 1) / 2 + r];
       N[r] = saved + right[r + 1] * temp;
       saved = left[j - r] * temp;
     }

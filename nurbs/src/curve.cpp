@@ -1,5 +1,6 @@
 #include "semform/nurbs/curve.h"
 
+#include "basis_fixed_internal.h"
 #include "fit_internal.h"
 #include "semform/nurbs/basis.h"
 #include "semform/nurbs/error.h"
@@ -99,8 +100,16 @@ Vec4 NurbsCurve::homogeneousPoint(double u) const {
   const int p = degree();
   const int span = knots_.findSpan(u);
   double N[kMaxDegree + 1];
-  basisFunctions(knots_, span, u, N);
   Vec4 c = Vec4::Zero();
+  const bool fixed = detail::withFixedDegree(p, [&]<int P>() {
+    detail::basisFixed<P>(knots_.knots().data(), knots_.inverseDifferences(span), span, u, N);
+    const Vec4* q = cw_.data() + (span - P);
+    for (int j = 0; j <= P; ++j)
+      c += N[j] * q[j];
+  });
+  if (fixed)
+    return c;
+  basisFunctions(knots_, span, u, N);
   for (int j = 0; j <= p; ++j)
     c += N[j] * cw_[static_cast<std::size_t>(span - p + j)];
   return c;

@@ -50,6 +50,18 @@ KnotVector::KnotVector(std::vector<double> knots, int degree) : knots_(std::move
       runStart = i;
     }
   }
+  const int tri = degree_ * (degree_ + 1) / 2;
+  const int n = static_cast<int>(basisCount()) - 1;
+  inv_.assign(static_cast<std::size_t>((n - degree_ + 1) * tri), 0.0);
+  for (int i = degree_; i <= n; ++i) {
+    if (!(knots_[static_cast<std::size_t>(i + 1)] > knots_[static_cast<std::size_t>(i)]))
+      continue;
+    double* d = inv_.data() + static_cast<std::size_t>((i - degree_) * tri);
+    for (int j = 1; j <= degree_; ++j)
+      for (int r = 0; r < j; ++r)
+        d[j * (j - 1) / 2 + r] =
+            1.0 / (knots_[static_cast<std::size_t>(i + r + 1)] - knots_[static_cast<std::size_t>(i + 1 - j + r)]);
+  }
 }
 
 void KnotVector::checkControlPointCount(std::size_t count, const char* item) const {

@@ -1,5 +1,6 @@
 #include "semform/nurbs/surface.h"
 
+#include "basis_fixed_internal.h"
 #include "fit_internal.h"
 #include "semform/nurbs/basis.h"
 #include "semform/nurbs/error.h"
@@ -109,9 +110,35 @@ void NurbsSurface::checkParameters(double u, double v) const {
                               ", " + formatNumber(vEnd()) + "]");
 }
 
+namespace {
+/// Tensor-product evaluation with compile-time degrees (unrolled loops).
+template <int P, int Q>
+Vec4 evalFixed(const KnotVector& ku, const KnotVector& kv, const Vec4* cw, std::size_t nv, double u, double v) {
+  const int su = ku.findSpan(u), sv = kv.findSpan(v);
+  double Nu[P + 1], Nv[Q + 1];
+  detail::basisFixed<P>(ku.knots().data(), ku.inverseDifferences(su), su, u, Nu);
+  detail::basisFixed<Q>(kv.knots().data(), kv.inverseDifferences(sv), sv, v, Nv);
+  Vec4 s = Vec4::Zero();
+  for (int k = 0; k <= P; ++k) {
+    const Vec4* row = cw + static_cast<std::size_t>(su - P + k) * nv + static_cast<std::size_t>(sv - Q);
+    Vec4 t = Nv[0] * row[0];
+    for (int l = 1; l <= Q; ++l)
+      t += Nv[l] * row[l];
+    s += Nu[k] * t;
+  }
+  return s;
+}
+} // namespace
+
 Vec4 NurbsSurface::homogeneousPoint(double u, double v) const {
   SEMFORM_ASSERT(ku_.inDomain(u) && kv_.inDomain(v));
   const int p = degreeU(), q = degreeV();
+  // Fast paths for the common equal degrees; the general loop otherwise.
+  if (p == q && p <= 5) {
+    Vec4 out;
+    detail::withFixedDegree(p, [&]<int P>() { out = evalFixed<P, P>(ku_, kv_, cw_.data(), countV(), u, v); });
+    return out;
+  }
   const int su = ku_.findSpan(u), sv = kv_.findSpan(v);
   double Nu[kMaxDegree + 1], Nv[kMaxDegree + 1];
   basisFunctions(ku_, su, u, Nu);
@@ -127,6 +154,48 @@ Vec4 NurbsSurface::homogeneousPoint(double u, double v) const {
     s += Nu[k] * t;
   }
   return s;
+}
+
+void NurbsSurface::evaluateGrid(const std::vector<double>& us, const std::vector<double>& vs, Vec3* out) const {
+  for (std::size_t i = 0; i < us.size(); ++i)
+    if (!std::isfinite(us[i]) || !ku_.inDomain(us[i]))
+      throw InputError("us[" + std::to_string(i) + "]",
+                       "parameter " + formatNumber(us[i]) + " is outside the knot domain");
+  for (std::size_t j = 0; j < vs.size(); ++j)
+    if (!std::isfinite(vs[j]) || !kv_.inDomain(vs[j]))
+      throw InputError("vs[" + std::to_string(j) + "]",
+                       "parameter " + formatNumber(vs[j]) + " is outside the knot domain");
+  const int p = degreeU(), q = degreeV();
+  const std::size_t nv = countV(), Q1 = static_cast<std::size_t>(q + 1);
+  // v basis once per column.
+  std::vector<int> spanV(vs.size());
+  std::vector<double> basisV(vs.size() * Q1);
+  for (std::size_t j = 0; j < vs.size(); ++j) {
+    spanV[j] = kv_.findSpan(vs[j]);
+    basisFunctions(kv_, spanV[j], vs[j], &basisV[j * Q1]);
+  }
+  std::vector<Vec4> iso(nv);
+  double Nu[kMaxDegree + 1];
+  for (std::size_t i = 0; i < us.size(); ++i) {
+    const int su = ku_.findSpan(us[i]);
+    basisFunctions(ku_, su, us[i], Nu);
+    // The iso-curve at u = us[i]: control points Q_j = sum_k N_k(u) P_{su-p+k, j}.
+    for (std::size_t j = 0; j < nv; ++j) {
+      Vec4 c = Nu[0] * cw_[static_cast<std::size_t>(su - p) * nv + j];
+      for (int k = 1; k <= p; ++k)
+        c += Nu[k] * cw_[static_cast<std::size_t>(su - p + k) * nv + j];
+      iso[j] = c;
+    }
+    Vec3* row = out + i * vs.size();
+    for (std::size_t j = 0; j < vs.size(); ++j) {
+      const double* N = &basisV[j * Q1];
+      const Vec4* P = &iso[static_cast<std::size_t>(spanV[j] - q)];
+      Vec4 c = N[0] * P[0];
+      for (int l = 1; l <= q; ++l)
+        c += N[l] * P[l];
+      row[j] = c.head<3>() / c.w();
+    }
+  }
 }
 
 Vec3 NurbsSurface::point(double u, double v) const {

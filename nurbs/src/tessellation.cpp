@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <numeric>
 #include <string>
@@ -226,7 +227,9 @@ void weld(const std::vector<Vec3>& pts, const std::vector<char>& mask, double ra
   };
   struct KeyHash {
     std::size_t operator()(const std::array<long long, 3>& k) const {
-      return static_cast<std::size_t>(k[0] * 73856093LL ^ k[1] * 19349663LL ^ k[2] * 83492791LL);
+      // Unsigned arithmetic: wrap-around is intended here.
+      const auto h = [](long long x) { return static_cast<std::uint64_t>(x); };
+      return static_cast<std::size_t>(h(k[0]) * 73856093u ^ h(k[1]) * 19349663u ^ h(k[2]) * 83492791u);
     }
   };
   std::unordered_map<std::array<long long, 3>, std::vector<int>, KeyHash> cells;

@@ -90,6 +90,22 @@ TEST(Surface, IsoCurvesRefinementAndClosestPoint) {
   }
 }
 
+TEST(Surface, GridEvaluationMatchesPointEvaluation) {
+  const NurbsSurface s = makeTorusSurface(Vec3(1, 2, 3), Vec3(0.3, 0.1, 1), 4, 1.5);
+  std::vector<double> us, vs;
+  for (int i = 0; i <= 37; ++i)
+    us.push_back(i / 37.0);
+  for (int j = 0; j <= 23; ++j)
+    vs.push_back(j / 23.0);
+  std::vector<Vec3> out(us.size() * vs.size());
+  s.evaluateGrid(us, vs, out.data());
+  for (std::size_t i = 0; i < us.size(); ++i)
+    for (std::size_t j = 0; j < vs.size(); ++j)
+      EXPECT_LT((out[i * vs.size() + j] - s.point(us[i], vs[j])).norm(), 1e-13);
+  us.push_back(1.5);
+  EXPECT_TRUE(throwsInputError([&] { s.evaluateGrid(us, vs, out.data()); }, "us[38]", "outside"));
+}
+
 TEST(Surface, RejectsBadData) {
   const std::vector<std::vector<Vec3>> P{{Vec3(0, 0, 0), Vec3(0, 1, 0)}, {Vec3(1, 0, 0), Vec3(1, 1, 1)}};
   EXPECT_TRUE(throwsInputError(

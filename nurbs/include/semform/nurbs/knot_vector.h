@@ -51,8 +51,17 @@ public:
   /// The same knots mapped affinely so the domain becomes [a, b].
   KnotVector reparameterised(double a, double b) const;
 
+  /// Reciprocals of the knot differences The NURBS Book A2.2 divides by, for
+  /// span i: entry [j(j-1)/2 + r] = 1 / (u_{i+r+1} - u_{i+1-j+r}), j = 1..p,
+  /// r < j (zero for empty spans). Lets evaluators avoid divisions.
+  const double* inverseDifferences(int span) const {
+    return inv_.data() +
+           static_cast<std::size_t>(span - degree_) * static_cast<std::size_t>(degree_ * (degree_ + 1) / 2);
+  }
+
 private:
   std::vector<double> knots_;
+  std::vector<double> inv_;
   int degree_ = 0;
 };
 

@@ -68,6 +68,12 @@ public:
   /// S(u, v). Precondition: inside the domain.
   Vec3 point(double u, double v) const;
   Vec4 homogeneousPoint(double u, double v) const;
+  /// Points on the tensor grid us x vs: out[i * vs.size() + j] = S(us[i], vs[j]).
+  /// Basis functions are computed once per parameter and each u row is
+  /// reduced to an iso-curve first, so a grid costs about (q+1) homogeneous
+  /// multiply-adds per point instead of (p+1)(q+1). Parameters must lie in
+  /// the domain (throws InputError naming `us[i]` / `vs[j]` otherwise).
+  void evaluateGrid(const std::vector<double>& us, const std::vector<double>& vs, Vec3* out) const;
   /// out[k * (order + 1) + l] = d^(k+l) S / du^k dv^l for k + l <= order
   /// (entries with k + l > order are left zero). The NURBS Book A3.6 + A4.4.
   void derivatives(double u, double v, int order, Vec3* out) const;
