@@ -149,6 +149,28 @@ TEST(Construction, CoonsPatchInterpolatesItsBoundary) {
   EXPECT_TRUE(throwsInputError([&] { coonsPatch(c0, c1, d1, d0, 1e-9); }, "corners", "(0,0)"));
 }
 
+TEST(Construction, EveryConstructionIsWatertight) {
+  InterpolationOptions o;
+  o.closed = true;
+  const NurbsCurve outline =
+      interpolate({Vec3(0, 0, 0), Vec3(15, -3, 0), Vec3(30, 0, 0), Vec3(30, 20, 0), Vec3(0, 20, 0)}, o);
+  const NurbsCurve circle = makeCircle(Vec3::Zero(), Vec3::UnitX(), 1.0);
+  const NurbsCurve path = interpolate({Vec3(0, 0, 0), Vec3(10, 4, 1), Vec3(20, 0, 3), Vec3(30, -3, 3)});
+  const NurbsCurve prof = polygon({Vec3(1, 0, 0), Vec3(3, 0, 0), Vec3(2, 0, 2)});
+  const std::vector<Brep> solids{extrude(outline, Vec3::UnitZ(), 8, 5, 1e-9),
+                                 revolve(prof, Vec3::Zero(), Vec3::UnitZ(), 120, 1e-9), sweep(circle, path, 30, 1e-9),
+                                 skin({makeCircle(Vec3::Zero(), Vec3::UnitZ(), 3),
+                                       outline.transformed(Eigen::Affine3d(Eigen::Translation3d(-15, -10, 4)))
+                                           .transformed(Eigen::Affine3d(Eigen::Scaling(0.2))),
+                                       makeCircle(Vec3(0, 0, 2), Vec3::UnitZ(), 1)},
+                                      2, 1e-9)};
+  for (const auto& b : solids) {
+    const auto rep = Brep::checkWatertight(b.faces(), 1e-9);
+    EXPECT_TRUE(rep.watertight) << (rep.problems.empty() ? "" : rep.problems[0]);
+    EXPECT_GT(b.volume(), 0);
+  }
+}
+
 TEST(Construction, RejectsBadProfilesAndArguments) {
   const NurbsCurve open = interpolate({Vec3(0, 0, 0), Vec3(1, 1, 0), Vec3(2, 0, 0), Vec3(3, 1, 0)});
   EXPECT_TRUE(throwsInputError([&] { extrude(open, Vec3::UnitZ(), 1, 0, 1e-6); }, "profile", "not closed"));
