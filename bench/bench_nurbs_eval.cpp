@@ -190,6 +190,21 @@ void BM_Curve_naiveCoxDeBoor(benchmark::State& state) {
 }
 
 #ifdef SEMFORM_HAVE_OCCT
+// The fixture's clamped uniform cubic knots in OCCT's (value, multiplicity) form.
+constexpr int kOcctKnots = kN - 3 + 1;
+TColStd_Array1OfReal occtKnots() {
+  TColStd_Array1OfReal knots(1, kOcctKnots);
+  for (int i = 0; i < kOcctKnots; ++i)
+    knots.SetValue(i + 1, static_cast<double>(i) / (kOcctKnots - 1));
+  return knots;
+}
+TColStd_Array1OfInteger occtMults() {
+  TColStd_Array1OfInteger mults(1, kOcctKnots);
+  for (int i = 0; i < kOcctKnots; ++i)
+    mults.SetValue(i + 1, (i == 0 || i == kOcctKnots - 1) ? 4 : 1);
+  return mults;
+}
+
 Handle(Geom_BSplineSurface) occtSurface(bool rational) {
   const Fixture& f = fixture();
   TColgp_Array2OfPnt poles(1, kN, 1, kN);
@@ -200,13 +215,8 @@ Handle(Geom_BSplineSurface) occtSurface(bool rational) {
       poles.SetValue(i + 1, j + 1, gp_Pnt(p.x(), p.y(), p.z()));
       weights.SetValue(i + 1, j + 1, rational ? f.W[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] : 1.0);
     }
-  const int nk = kN - 3 + 1;
-  TColStd_Array1OfReal knots(1, nk);
-  TColStd_Array1OfInteger mults(1, nk);
-  for (int i = 0; i < nk; ++i) {
-    knots.SetValue(i + 1, static_cast<double>(i) / (nk - 1));
-    mults.SetValue(i + 1, (i == 0 || i == nk - 1) ? 4 : 1);
-  }
+  const TColStd_Array1OfReal knots = occtKnots();
+  const TColStd_Array1OfInteger mults = occtMults();
   if (rational)
     return new Geom_BSplineSurface(poles, weights, knots, knots, mults, mults, 3, 3);
   return new Geom_BSplineSurface(poles, knots, knots, mults, mults, 3, 3);
@@ -247,13 +257,8 @@ void BM_Curve_occtGeomBSpline(benchmark::State& state) {
     poles.SetValue(i + 1, gp_Pnt(p.x(), p.y(), p.z()));
     weights.SetValue(i + 1, state.range(0) ? f.W[2][static_cast<std::size_t>(i)] : 1.0);
   }
-  const int nk = kN - 3 + 1;
-  TColStd_Array1OfReal knots(1, nk);
-  TColStd_Array1OfInteger mults(1, nk);
-  for (int i = 0; i < nk; ++i) {
-    knots.SetValue(i + 1, static_cast<double>(i) / (nk - 1));
-    mults.SetValue(i + 1, (i == 0 || i == nk - 1) ? 4 : 1);
-  }
+  const TColStd_Array1OfReal knots = occtKnots();
+  const TColStd_Array1OfInteger mults = occtMults();
   Handle(Geom_BSplineCurve) c = state.range(0) ? new Geom_BSplineCurve(poles, weights, knots, mults, 3)
                                                : new Geom_BSplineCurve(poles, knots, mults, 3);
   for (auto _ : state) {

@@ -1,5 +1,6 @@
 #include "semform/nurbs/basis.h"
 
+#include "basis_fixed_internal.h"
 #include "semform/nurbs/types.h"
 
 #include <algorithm>
@@ -7,23 +8,12 @@
 namespace semform::nurbs {
 
 void basisFunctions(const KnotVector& kv, int span, double u, double* N) {
-  // The NURBS Book A2.2.
+  // The NURBS Book A2.2 (with precomputed reciprocal knot differences).
   const int p = kv.degree();
   const double* U = kv.knots().data();
-  const double* inv = kv.inverseDifferences(span); // 1 / (right[r+1] + left[j-r])
-  double left[kMaxDegree + 1], right[kMaxDegree + 1];
-  N[0] = 1.0;
-  for (int j = 1; j <= p; ++j) {
-    left[j] = u - U[span + 1 - j];
-    right[j] = U[span + j] - u;
-    double saved = 0.0;
-    for (int r = 0; r < j; ++r) {
-      const double temp = N[r] * inv[j * (j - 1) / 2 + r];
-      N[r] = saved + right[r + 1] * temp;
-      saved = left[j - r] * temp;
-    }
-    N[j] = saved;
-  }
+  const double* inv = kv.inverseDifferences(span);
+  if (!detail::withFixedDegree(p, [&]<int P>() { detail::basisFixed<P>(U, inv, span, u, N); }))
+    detail::basisFixed<0>(U, inv, span, u, N, p);
 }
 
 void basisFunctionDerivatives(const KnotVector& kv, int span, double u, int n, double* ders) {

@@ -5,12 +5,17 @@
 
 namespace semform::nurbs::detail {
 
-/// `inv` is KnotVector::inverseDifferences(span): the reciprocals of
+/// The NURBS Book A2.2 with reciprocal knot differences: `inv` is
+/// KnotVector::inverseDifferences(span), the reciprocals of
 /// right[r+1] + left[j-r] = u_{span+r+1} - u_{span+1-j+r}, precomputed.
-template <int P> inline void basisFixed(const double* U, const double* inv, int span, double u, double* N) {
-  double left[P + 1], right[P + 1];
+/// P > 0 fixes the degree at compile time (loops unroll); P == 0 takes the
+/// run-time degree `p`. N holds p + 1 values.
+template <int P> inline void basisFixed(const double* U, const double* inv, int span, double u, double* N, int p = P) {
+  constexpr int kCap = P > 0 ? P + 1 : 16;
+  const int deg = P > 0 ? P : p;
+  double left[kCap], right[kCap];
   N[0] = 1.0;
-  for (int j = 1; j <= P; ++j) {
+  for (int j = 1; j <= deg; ++j) {
     left[j] = u - U[span + 1 - j];
     right[j] = U[span + j] - u;
     double saved = 0.0;
