@@ -37,6 +37,8 @@ add_library(semform_build_flags INTERFACE)
 target_compile_options(semform_build_flags INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wconversion -Wno-sign-conversion
   -ffp-contract=off
+  # GCC 12 reports a false -Wrestrict inside std::string concatenation (GCC bug 105329).
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>
   $<$<BOOL:${SEMFORM_WERROR}>:-Werror>)
 # Preconditions stay checked in Debug and sanitizer builds (STYLE.md: two tiers of errors).
 target_compile_definitions(semform_build_flags INTERFACE $<$<CONFIG:Debug,Asan,Tsan>:SEMFORM_CHECKS=1>)

@@ -2,6 +2,8 @@
 # and the strict JSON document reader every semform file goes through.
 add_library(semform_kernel
   src/json_reader.cpp
+  src/expression.cpp
+  src/point_solver.cpp
 )
 add_library(semform::kernel ALIAS semform_kernel)
 target_include_directories(semform_kernel PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -18,6 +18,14 @@ add_executable(nurbs_tests
 target_link_libraries(nurbs_tests PRIVATE semform::nurbs semform_test_common GTest::gtest_main semform_build_flags)
 gtest_discover_tests(nurbs_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(kernel_tests
+  kernel/test_point_solver.cpp
+  kernel/test_expression.cpp
+  kernel/test_json_reader.cpp
+)
+target_link_libraries(kernel_tests PRIVATE semform::kernel semform_test_common GTest::gtest_main semform_build_flags)
+gtest_discover_tests(kernel_tests DISCOVERY_TIMEOUT 60)
+
 # The CLI, run as a user would: real files in, exit codes and JSON out.
 if(TARGET semform)
   add_executable(cli_tests cli/test_cli.cpp)
