@@ -4,6 +4,9 @@ add_library(semform_kernel
   src/json_reader.cpp
   src/expression.cpp
   src/point_solver.cpp
+  src/feature_class.cpp
+  src/model_document.cpp
+  src/feature_model.cpp
 )
 add_library(semform::kernel ALIAS semform_kernel)
 target_include_directories(semform_kernel PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

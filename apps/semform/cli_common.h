@@ -32,5 +32,6 @@ std::string takeOption(std::vector<std::string>& args, const std::string& name);
 void expectPositionals(const std::vector<std::string>& args, std::size_t n, const char* usage);
 
 int runNurbs(std::vector<std::string> args);
+int runSolve(std::vector<std::string> args);
 
 } // namespace semform::cli

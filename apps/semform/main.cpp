@@ -1,6 +1,7 @@
 // The semform command line (CLI.md): sub-commands in the style of git.
 
 #include "cli_common.h"
+#include "semform/kernel/feature_model.h"
 #include "semform/nurbs/error.h"
 
 #include <cstdlib>
@@ -85,6 +86,7 @@ const char* kUsage =
     "commands:\n"
     "  nurbs eval FILE                      evaluate NURBS curves and surfaces (JSON out)\n"
     "  nurbs tessellate FILE --out MESH     tessellate a B-rep (.obj, .ply, .stl) with a certified error bound\n"
+    "  solve MODEL [--mesh FILE]            solve every feature: parameters, points, exact B-reps\n"
     "\n"
     "common options: --json, --quiet, --threads N, --voxel-size H, --help\n"
     "exit codes: 0 success/valid, 1 model invalid, 2 bad input or usage, 3 internal error\n";
@@ -106,10 +108,15 @@ int main(int argc, char** argv) {
     args.erase(args.begin());
     if (cmd == "nurbs")
       return runNurbs(std::move(args));
+    if (cmd == "solve")
+      return runSolve(std::move(args));
     std::cerr << "semform: unknown command '" << cmd << "'\n\n" << kUsage;
     return kExitBadInput;
   } catch (const UsageError& e) {
     std::cerr << "semform: " << e.message << "\n";
+    return kExitBadInput;
+  } catch (const semform::FeatureError& e) {
+    std::cerr << "semform: " << e.what() << " [stage: " << e.stage() << "]\n";
     return kExitBadInput;
   } catch (const semform::InputError& e) {
     std::cerr << "semform: " << e.what() << "\n";

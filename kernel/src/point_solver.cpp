@@ -5,6 +5,8 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 namespace semform {
 
@@ -190,8 +192,25 @@ int orientation(const VectorXd& x, const Triple& t, const Vec3& N, double eps) {
 
 PointSolveReport solvePoints(const PointSystem& sys, const std::vector<double>& protoValues,
                              const PointSolveOptions& opt) {
-  const int n = static_cast<int>(sys.prototype.size());
   SEMFORM_ASSERT(protoValues.size() == sys.constraints.size());
+  std::vector<double> target(sys.constraints.size());
+  for (std::size_t i = 0; i < target.size(); ++i)
+    target[i] = sys.constraints[i].value;
+  return solvePoints(
+      sys,
+      [&](double t) {
+        std::vector<double> v(target.size());
+        for (std::size_t i = 0; i < v.size(); ++i)
+          v[i] = (1 - t) * protoValues[i] + t * target[i];
+        return v;
+      },
+      opt);
+}
+
+PointSolveReport solvePoints(const PointSystem& sys, const std::function<std::vector<double>(double)>& valuesAt,
+                             const PointSolveOptions& opt) {
+  const int n = static_cast<int>(sys.prototype.size());
+  const std::vector<double> protoValues = valuesAt(0.0);
   PointSolveReport rep;
   VectorXd x0(3 * n);
   for (int i = 0; i < n; ++i)
@@ -202,9 +221,7 @@ PointSolveReport solvePoints(const PointSystem& sys, const std::vector<double>& 
   const double scale = std::max(1.0, box.diagonal());
   const double tol = opt.tolerance * scale;
   const double h = 1e-7 * scale;
-  std::vector<double> target(sys.constraints.size());
-  for (std::size_t i = 0; i < target.size(); ++i)
-    target[i] = sys.constraints[i].value;
+  const std::vector<double> target = valuesAt(1.0);
 
   // Orientation reference: the prototype's plane when it is planar.
   std::vector<Triple> triples;
@@ -244,47 +261,71 @@ PointSolveReport solvePoints(const PointSystem& sys, const std::vector<double>& 
     steps = std::clamp(static_cast<int>(std::ceil(move)), 1, 32);
   }
 
-  VectorXd x = x0;
-  std::vector<double> vals(target.size());
-  bool ok = true;
-  for (int s = 1; s <= steps && ok; ++s) {
-    const double t = static_cast<double>(s) / steps;
-    for (std::size_t i = 0; i < vals.size(); ++i)
-      vals[i] = (1 - t) * protoValues[i] + t * target[i];
-    ok = false;
-    for (int it = 0; it < opt.maxIterations; ++it) {
+  // Gauss–Newton projection onto the constraints with minimum-norm steps:
+  // directions the constraints leave open are not moved.
+  // Damped minimum-norm Gauss–Newton (Levenberg–Marquardt in the row
+  // space): dx = -J^T (J J^T + λ I)^-1 r stays in the span of the
+  // constraint gradients, so directions the constraints leave open are not
+  // moved, and the damping tames redundant or nearly dependent rows.
+  const auto project = [&](VectorXd& x, const std::vector<double>& vals, int maxIt) {
+    double lambda = 1e-12;
+    for (int it = 0; it < maxIt; ++it) {
       ++rep.iterations;
       const Assembled A = assemble(sys, vals, x, h);
-      const double res = A.r.size() ? A.r.lpNorm<Eigen::Infinity>() : 0.0;
-      Eigen::CompleteOrthogonalDecomposition<MatrixXd> cod(A.J);
-      cod.setThreshold(1e-10);
-      // Projection step: satisfy the linearised constraints with the
-      // smallest move, and pull the free directions back to the prototype.
-      const VectorXd toProto = x0 - x;
-      VectorXd dx = toProto;
-      if (A.r.size())
-        dx -= cod.solve(A.r + A.J * toProto);
-      if (res <= tol && dx.norm() <= 1e-9 * scale) {
-        ok = true;
-        break;
-      }
-      // Damping: accept the largest fraction that does not increase the residual much.
-      double alpha = 1.0;
-      for (int ls = 0; ls < 12; ++ls) {
-        const VectorXd xn = x + alpha * dx;
-        const Assembled B = assemble(sys, vals, xn, h);
-        const double rn = B.r.size() ? B.r.lpNorm<Eigen::Infinity>() : 0.0;
-        if (rn <= std::max(res, tol) * 1.0000001 || ls == 11) {
+      if (A.r.size() == 0)
+        return true;
+      if (A.r.lpNorm<Eigen::Infinity>() <= tol)
+        return true;
+      const double res = A.r.norm();
+      const MatrixXd JJt = A.J * A.J.transpose();
+      const double scaleJ = std::max(JJt.trace() / static_cast<double>(JJt.rows()), 1e-300);
+      bool moved = false;
+      for (int tries = 0; tries < 40 && !moved; ++tries) {
+        MatrixXd M = JJt;
+        M.diagonal().array() += lambda * scaleJ;
+        const VectorXd dx = -A.J.transpose() * M.ldlt().solve(A.r);
+        const VectorXd xn = x + dx;
+        if (dx.allFinite() && assemble(sys, vals, xn, h).r.norm() < res) {
           x = xn;
-          break;
+          moved = true;
+          lambda = std::max(1e-15, lambda * 0.1);
+        } else {
+          lambda = lambda < 1e-9 ? 1e-9 : lambda * 10;
         }
-        alpha *= 0.5;
       }
-      if (res <= tol && it > 3 && alpha < 1e-3) {
-        ok = true;
-        break;
-      }
+      if (!moved)
+        return false;
     }
+    return assemble(sys, vals, x, h).r.lpNorm<Eigen::Infinity>() <= tol;
+  };
+
+  VectorXd x = x0;
+  std::vector<double> vals(target.size());
+  for (int s = 1; s <= steps; ++s) {
+    vals = valuesAt(static_cast<double>(s) / steps);
+    // An intermediate step that cannot be met is passed over; the last decides.
+    project(x, vals, opt.maxIterations);
+  }
+  // Polish: slide along the constraint manifold towards the prototype (its
+  // tangent part of x0 - x, then re-project) while that brings it closer,
+  // so open degrees of freedom end exactly at their prototype values.
+  for (int k = 0; k < 20; ++k) {
+    const Assembled A = assemble(sys, target, x, h);
+    if (A.r.size() && A.r.lpNorm<Eigen::Infinity>() > tol)
+      break;
+    const VectorXd toProto = x0 - x;
+    VectorXd tangent = toProto;
+    if (A.r.size()) {
+      Eigen::CompleteOrthogonalDecomposition<MatrixXd> cod(A.J);
+      cod.setThreshold(1e-8);
+      tangent -= cod.solve(A.J * toProto);
+    }
+    if (tangent.norm() <= 1e-10 * scale)
+      break;
+    VectorXd xn = x + tangent;
+    if (!project(xn, target, 20) || (xn - x0).norm() >= (x - x0).norm() - 1e-12 * scale)
+      break;
+    x = xn;
   }
 
   // Diagnostics at the final configuration.

@@ -100,7 +100,7 @@ TEST(PointSolver, UnderConstrainedPointsKeepPrototypePositions) {
   s.names = {"a", "b", "free"};
   s.prototype = {Vec3(0, 0, 0), Vec3(3, 0, 0), Vec3(7, 8, 9)};
   s.constraints = {fix("fa", 0, Vec3::Zero()), dist("ab", 0, 1, 5)};
-  const auto r = solvePoints(s, {0, 3});
+  const auto r = solvePoints(s, std::vector<double>{0, 3});
   ASSERT_EQ(r.status, PointSolveStatus::Solved) << r.message;
   EXPECT_LT((r.points[2] - Vec3(7, 8, 9)).norm(), 1e-12);
   // b moves straight out along ab: the closest configuration to the prototype.
@@ -110,7 +110,7 @@ TEST(PointSolver, UnderConstrainedPointsKeepPrototypePositions) {
   PointSystem empty;
   empty.names = {"p"};
   empty.prototype = {Vec3(1, 2, 3)};
-  const auto e = solvePoints(empty, {});
+  const auto e = solvePoints(empty, std::vector<double>{});
   EXPECT_EQ(e.status, PointSolveStatus::Solved);
   EXPECT_EQ(e.points[0], Vec3(1, 2, 3));
 }

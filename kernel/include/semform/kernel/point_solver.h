@@ -2,6 +2,7 @@
 
 #include "semform/nurbs/types.h"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -69,6 +70,13 @@ struct PointSolveReport {
 /// against the prototype. Deterministic: the same input gives the same
 /// points, whatever solved before.
 PointSolveReport solvePoints(const PointSystem& system, const std::vector<double>& prototypeValues,
+                             const PointSolveOptions& options = {});
+
+/// The same with the continuation path given: `valuesAt(t)` returns the
+/// constraint values for t in [0, 1] (t = 0: the prototype's, t = 1: the
+/// system's). Interpolating the class parameters rather than the values
+/// keeps redundant constraints consistent along the way.
+PointSolveReport solvePoints(const PointSystem& system, const std::function<std::vector<double>(double)>& valuesAt,
                              const PointSolveOptions& options = {});
 
 } // namespace semform

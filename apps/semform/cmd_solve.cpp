@@ -1,0 +1,102 @@
+// `semform solve MODEL` (CLI.md): every feature solved, exact B-reps.
+
+#include "cli_common.h"
+#include "semform/kernel/feature_model.h"
+#include "semform/nurbs/mesh_io.h"
+#include "semform/nurbs/tessellation.h"
+
+#include <cstdio>
+#include <iostream>
+
+namespace semform::cli {
+
+namespace {
+const char* kSolveUsage = "semform solve MODEL [--json] [--mesh FILE.(obj|ply|stl)] [--quiet]";
+
+using json = nlohmann::ordered_json;
+json vec(const Vec3& p) {
+  return json::array({p.x(), p.y(), p.z()});
+}
+} // namespace
+
+int runSolve(std::vector<std::string> args) {
+  const CommonOptions common = parseCommonOptions(args);
+  if (common.help) {
+    std::cout << "usage: " << kSolveUsage
+              << "\n\nSolves every feature (parameters, definition points, attachments) and builds its exact B-rep.\n"
+                 "Points are in world coordinates; volume and area are computed on the exact B-rep.\n";
+    return kExitOk;
+  }
+  const std::string meshPath = takeOption(args, "--mesh");
+  expectPositionals(args, 1, kSolveUsage);
+  if (!meshPath.empty())
+    nurbs::meshFormatFromPath(meshPath); // bad extension: fail before any work
+  const FeatureModel model(readModel(args[0]));
+  json out;
+  out["features"] = json::array();
+  for (const auto& f : model.features()) {
+    json jf;
+    jf["id"] = f.id;
+    jf["class"] = f.className;
+    json params = json::object();
+    for (const auto& [k, v] : f.parameters)
+      params[k] = v;
+    jf["parameters"] = params;
+    json pts = json::object();
+    for (const auto& [k, p] : f.points)
+      pts[k] = vec(p);
+    jf["points"] = pts;
+    json faces = json::array();
+    for (const auto& face : f.brep.faces())
+      faces.push_back(face.role);
+    jf["faces"] = faces;
+    jf["volume"] = f.brep.volume();
+    jf["area"] = f.brep.area();
+    if (!f.warnings.empty())
+      jf["warnings"] = f.warnings;
+    jf["degrees_of_freedom"] = f.solve.degreesOfFreedom;
+    out["features"].push_back(jf);
+  }
+  if (!meshPath.empty()) {
+    // All features in one mesh; face ids index "<feature>.<face>" roles.
+    nurbs::TriangleMesh all;
+    const double tol = model.document().sampling.effectiveTolerance();
+    for (const auto& f : model.features()) {
+      const nurbs::TriangleMesh m = nurbs::tessellate(f.brep, {tol});
+      const int vbase = static_cast<int>(all.vertices.size()), fbase = static_cast<int>(all.faceRoles.size());
+      all.vertices.insert(all.vertices.end(), m.vertices.begin(), m.vertices.end());
+      for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+        all.triangles.push_back({m.triangles[t][0] + vbase, m.triangles[t][1] + vbase, m.triangles[t][2] + vbase});
+        all.faceIds.push_back(m.faceIds[t] + fbase);
+        all.cornerUV.push_back(m.cornerUV[t]);
+      }
+      for (const auto& r : m.faceRoles)
+        all.faceRoles.push_back(f.id + "." + r);
+      all.errorBound = std::max(all.errorBound, m.errorBound);
+    }
+    nurbs::writeMesh(meshPath, all);
+    out["mesh"] = {{"file", meshPath}, {"triangles", all.triangles.size()}, {"error_bound", all.errorBound}};
+  }
+  if (common.json) {
+    std::cout << out.dump(2) << "\n";
+  } else if (!common.quiet) {
+    std::printf("%-16s %-16s %14s %14s  %s\n", "feature", "class", "volume", "area", "faces");
+    for (const auto& f : out["features"]) {
+      std::string faces;
+      for (const auto& x : f["faces"])
+        faces += (faces.empty() ? "" : ", ") + x.get<std::string>();
+      std::printf("%-16s %-16s %14.6g %14.6g  %s\n", f["id"].get<std::string>().c_str(),
+                  f["class"].get<std::string>().c_str(), f["volume"].get<double>(), f["area"].get<double>(),
+                  faces.c_str());
+      if (f.contains("warnings"))
+        for (const auto& w : f["warnings"])
+          std::printf("  warning: %s\n", w.get<std::string>().c_str());
+    }
+    if (out.contains("mesh"))
+      std::printf("wrote %s (%zu triangles, error bound %.3g)\n", meshPath.c_str(),
+                  out["mesh"]["triangles"].get<std::size_t>(), out["mesh"]["error_bound"].get<double>());
+  }
+  return kExitOk;
+}
+
+} // namespace semform::cli

@@ -1,0 +1,91 @@
+#pragma once
+
+#include "semform/kernel/model_document.h"
+#include "semform/nurbs/brep.h"
+
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+namespace semform {
+
+/// A feature that could not be solved or shaped. `stage` is the pipeline
+/// step (`solver`, `shape`, `attachment`), `constraints` the point
+/// constraint ids involved, if any.
+class FeatureError : public InputError {
+public:
+  FeatureError(std::string feature, std::string stage, const std::string& message,
+               std::vector<std::string> constraints = {})
+      : InputError("feature '" + feature + "'", message), feature_(std::move(feature)), stage_(std::move(stage)),
+        constraints_(std::move(constraints)) {}
+  const std::string& feature() const { return feature_; }
+  const std::string& stage() const { return stage_; }
+  const std::vector<std::string>& constraints() const { return constraints_; }
+
+private:
+  std::string feature_, stage_;
+  std::vector<std::string> constraints_;
+};
+
+/// A solved feature: all parameter values, world definition points and
+/// the exact world B-rep whose faces carry the class's face names.
+struct SolvedFeature {
+  std::string id, className;
+  std::vector<std::pair<std::string, double>> parameters; ///< every class parameter, in class order
+  std::vector<std::pair<std::string, Vec3>> points;       ///< world coordinates
+  nurbs::Brep brep;                                       ///< world space
+  Eigen::Affine3d frame = Eigen::Affine3d::Identity();    ///< class frame -> world
+  PointSolveReport solve;
+  std::vector<std::string> warnings; ///< redundant constraints and the like
+};
+
+/// Parameter values of an instance: class defaults overridden by `params`.
+std::vector<double> parameterValues(const FeatureClass& c, const std::vector<std::pair<std::string, double>>& params);
+
+/// Solves a class at the given parameter values in its own frame: point
+/// constraints (prototype-driven), curves, construction. Throws FeatureError.
+SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& values, const std::string& featureId);
+
+/// The attachment (or placement) frame of feature `index` (MODEL_FORMAT.md):
+/// origin on the parent face, z along its outward normal, x along the
+/// parent frame's x projected onto the tangent plane, turned by `rotation`.
+Eigen::Affine3d featureFrame(const ModelDocument& doc, std::size_t index, const std::vector<SolvedFeature>& earlier);
+
+/// A feature model: the document and every feature solved, in creation
+/// (= dependency) order. Immutable: operations return a new model and leave
+/// this one as it was.
+class FeatureModel {
+public:
+  /// Solves every feature; throws FeatureError / DocumentError on failure.
+  explicit FeatureModel(ModelDocument doc);
+
+  const ModelDocument& document() const { return doc_; }
+  const std::vector<SolvedFeature>& features() const { return solved_; }
+  const SolvedFeature* find(const std::string& id) const;
+
+  /// Direct dependencies (Feature Dependency Graph): for each feature, the
+  /// features it depends on (its attachment parent; model constraints
+  /// relating it to earlier features).
+  std::vector<std::vector<int>> dependencyGraph() const;
+  /// Every feature depending on `id`, transitively, in model order.
+  std::vector<std::string> dependents(const std::string& id) const;
+  /// Model constraints referring to the feature.
+  std::vector<std::string> constraintsOn(const std::string& id) const;
+  /// Precedence rank (DESIGN.md §3): a feature's dependencies precede it;
+  /// independent features keep creation order. Lower runs first.
+  int precedence(const std::string& id) const;
+
+  /// Applies one operation, returning the new model (re-solving the changed
+  /// feature and its dependents). Throws DocumentError / FeatureError naming
+  /// the operation's item; `*this` is untouched either way.
+  FeatureModel apply(const Operation& op) const;
+
+private:
+  FeatureModel() = default;
+  void solveFrom(std::size_t first);
+
+  ModelDocument doc_;
+  std::vector<SolvedFeature> solved_;
+};
+
+} // namespace semform

@@ -1,0 +1,101 @@
+#pragma once
+
+#include "semform/kernel/feature_class.h"
+#include "semform/kernel/json_reader.h"
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace semform {
+
+/// The model's `sampling` block.
+struct Sampling {
+  double voxelSize = 0.5;
+  std::optional<double> tolerance; ///< default voxelSize / 10
+  int narrowBand = 3;
+  double effectiveTolerance() const { return tolerance ? *tolerance : voxelSize / 10; }
+};
+
+struct Placement {
+  Vec3 origin = Vec3::Zero();
+  Vec3 rotationDeg = Vec3::Zero(); ///< about x, then y, then z (R = Rz·Ry·Rx)
+};
+
+struct Attachment {
+  std::string toFeature, toFace;
+  std::optional<Vec3> at;          ///< world point, moved onto the face
+  std::optional<nurbs::Vec2> atUV; ///< face parameters in [0, 1]^2
+  double rotationDeg = 0;          ///< about the attachment frame's z axis
+};
+
+/// A feature instance as written in the model.
+struct FeatureInstance {
+  std::string id, className;
+  std::vector<std::pair<std::string, double>> params; ///< explicit values, in file order
+  std::optional<Placement> placement;
+  std::optional<Attachment> attach;
+};
+
+/// A model constraint: a relation over `<feature>.<parameter>`, or a
+/// distance between named points of two features.
+struct ModelConstraint {
+  std::string id;
+  enum class Kind { Relation, Distance } kind = Kind::Relation;
+  std::string relationText;
+  std::string pointA, pointB; ///< `<feature>.<point>`
+  std::string valueText;      ///< distance value (number or expression over feature parameters)
+};
+
+/// A modelling operation (MODEL_FORMAT.md, for `semform edit`).
+struct Operation {
+  enum class Kind { Add, Modify, Remove, AddConstraint, RemoveConstraint } kind = Kind::Modify;
+  std::string feature;                                ///< modify / remove
+  std::vector<std::pair<std::string, double>> params; ///< modify
+  std::optional<FeatureInstance> added;               ///< add
+  std::optional<ModelConstraint> constraint;          ///< add_constraint
+  std::string constraintId;                           ///< remove_constraint
+  std::string pointer;                                ///< where it was read, for messages
+};
+
+/// A whole model document (MODEL_FORMAT.md v1).
+struct ModelDocument {
+  std::string path; ///< the file it was read from (for messages and includes)
+  std::string units = "mm";
+  std::vector<std::string> includes;
+  Sampling sampling;
+  bool samplingGiven = false;
+  /// Every class visible to the model (own and included), by name.
+  std::map<std::string, std::shared_ptr<const FeatureClass>> classes;
+  std::vector<std::string> ownClasses; ///< classes written in this document, in order
+  std::vector<FeatureInstance> features;
+  std::vector<ModelConstraint> modelConstraints;
+
+  const FeatureClass* findClass(const std::string& name) const;
+  int featureIndex(const std::string& id) const;
+};
+
+/// Reads a model (or a class library: a document with only `semform` and
+/// `classes`). Strict: every error is a DocumentError naming the file and
+/// JSON pointer; includes are resolved relative to the including file and
+/// include cycles are refused.
+ModelDocument readModel(const std::string& path, const JsonLimits& limits = {});
+/// Parses model text (for tests and tools); includes resolve against `path`'s folder.
+ModelDocument parseModel(const std::string& text, const std::string& path, const JsonLimits& limits = {});
+/// Validates a feature instance against the document (class, parameters,
+/// attachment target earlier in the list); `index` is its position.
+void validateFeature(const ModelDocument& doc, const FeatureInstance& f, std::size_t index, const std::string& pointer);
+/// Validates a model constraint against the document's features.
+void validateModelConstraint(const ModelDocument& doc, const ModelConstraint& c, const std::string& pointer);
+
+/// The document as JSON (own classes inline, includes kept as includes).
+nlohmann::ordered_json modelToJson(const ModelDocument& doc);
+/// Writes the document atomically.
+void writeModel(const ModelDocument& doc, const std::string& path);
+
+/// Reads an operations list for `semform edit`.
+std::vector<Operation> readOperations(const std::string& path, const ModelDocument& doc);
+
+} // namespace semform

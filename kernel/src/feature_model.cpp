@@ -1,0 +1,463 @@
+#include "semform/kernel/feature_model.h"
+
+#include "semform/nurbs/construction.h"
+#include "semform/nurbs/interpolation.h"
+#include "semform/nurbs/primitives.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+namespace semform {
+
+using namespace semform::nurbs;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+Eigen::Matrix3d rotationXYZ(const Vec3& deg) {
+  const Vec3 r = deg * (kPi / 180.0);
+  return (Eigen::AngleAxisd(r.z(), Vec3::UnitZ()) * Eigen::AngleAxisd(r.y(), Vec3::UnitY()) *
+          Eigen::AngleAxisd(r.x(), Vec3::UnitX()))
+      .toRotationMatrix();
+}
+
+std::string joinIds(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v)
+    s += (s.empty() ? "" : ", ") + x;
+  return s;
+}
+} // namespace
+
+std::vector<double> parameterValues(const FeatureClass& c, const std::vector<std::pair<std::string, double>>& params) {
+  std::vector<double> v;
+  for (const auto& p : c.parameters)
+    v.push_back(p.defaultValue);
+  for (const auto& [name, value] : params) {
+    const int i = c.parameterIndex(name);
+    if (i >= 0)
+      v[static_cast<std::size_t>(i)] = value;
+  }
+  return v;
+}
+
+SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& values, const std::string& id) {
+  SolvedFeature sf;
+  sf.id = id;
+  sf.className = c.name;
+  for (std::size_t i = 0; i < c.parameters.size(); ++i)
+    sf.parameters.emplace_back(c.parameters[i].name, values[i]);
+  // 1. Definition points, prototype-driven.
+  PointSystem sys;
+  sys.names = c.pointNames;
+  sys.prototype = c.prototype;
+  std::vector<double> protoValues;
+  std::vector<double> defaults;
+  for (const auto& p : c.parameters)
+    defaults.push_back(p.defaultValue);
+  const auto evalAt = [&](const Expression& e, const std::vector<double>& vals, const std::string& cid) {
+    try {
+      return e.evaluate(vals.data());
+    } catch (const InputError& err) {
+      throw FeatureError(id, "solver", "constraint '" + cid + "': " + err.message(), {cid});
+    }
+  };
+  for (const auto& d : c.pointConstraints) {
+    PointConstraint pc;
+    pc.id = d.id;
+    pc.kind = d.kind;
+    pc.points = d.points;
+    pc.value = evalAt(d.value, values, d.id);
+    pc.at = d.at ? *d.at : c.prototype[static_cast<std::size_t>(d.points[0])];
+    pc.hasNormal = d.normal.has_value();
+    if (d.normal)
+      pc.normal = *d.normal;
+    pc.hasThrough = d.through.has_value();
+    if (d.through)
+      pc.through = *d.through;
+    if ((pc.kind == PointConstraint::Kind::Distance || pc.kind == PointConstraint::Kind::DistanceToLine) &&
+        pc.value < 0)
+      throw FeatureError(id, "solver",
+                         "constraint '" + d.id + "' asks for a negative distance (" + formatNumber(pc.value) + ")",
+                         {d.id});
+    sys.constraints.push_back(pc);
+    protoValues.push_back(evalAt(d.value, defaults, d.id));
+  }
+  // Continuation in parameter space: every constraint value follows the
+  // parameters from their defaults (where the prototype holds) to `values`.
+  const auto valuesAt = [&](double t) {
+    std::vector<double> params(values.size()), out;
+    for (std::size_t i = 0; i < values.size(); ++i)
+      params[i] = (1 - t) * defaults[i] + t * values[i];
+    for (const auto& d : c.pointConstraints)
+      out.push_back(evalAt(d.value, params, d.id));
+    return out;
+  };
+  (void)protoValues;
+  sf.solve = solvePoints(sys, valuesAt);
+  if (sf.solve.status != PointSolveStatus::Solved) {
+    std::vector<std::string> ids = sf.solve.conflicting;
+    for (const auto& r : sf.solve.residuals)
+      if (std::abs(r.residual) > 1e-6 && std::find(ids.begin(), ids.end(), r.id) == ids.end())
+        ids.push_back(r.id);
+    throw FeatureError(id, "solver", "class " + c.name + ": " + sf.solve.message, ids);
+  }
+  if (!sf.solve.redundant.empty())
+    sf.warnings.push_back("redundant point constraints (implied by others): " + joinIds(sf.solve.redundant));
+  const std::vector<Vec3>& P = sf.solve.points;
+  Box3 box;
+  for (const auto& p : P)
+    box.extend(p);
+  const double tol = 1e-6 * std::max(1.0, box.diagonal());
+  // 2. Curves through the points.
+  std::vector<NurbsCurve> curves;
+  for (const auto& cd : c.curves) {
+    if (cd.circle) {
+      const Vec3 ctr = P[static_cast<std::size_t>(cd.center)], on = P[static_cast<std::size_t>(cd.onCircle)];
+      Vec3 x = on - ctr;
+      x -= x.dot(cd.normal) * cd.normal;
+      if (x.norm() <= tol)
+        throw FeatureError(id, "shape",
+                           "circle '" + cd.name + "': point '" + c.pointNames[static_cast<std::size_t>(cd.onCircle)] +
+                               "' lies on the centre's normal line, so the radius is zero");
+      curves.push_back(makeCircle(ctr, cd.normal, x.norm(), x));
+      continue;
+    }
+    std::vector<Vec3> pts;
+    for (int i : cd.through)
+      pts.push_back(P[static_cast<std::size_t>(i)]);
+    try {
+      curves.push_back(interpolate(pts, cd.options));
+    } catch (const InputError& e) {
+      std::string msg = e.message();
+      if (e.item().rfind("points[", 0) == 0) {
+        const int k = std::stoi(e.item().substr(7));
+        msg = "point '" + c.pointNames[static_cast<std::size_t>(cd.through[static_cast<std::size_t>(k)])] + "': " + msg;
+      }
+      throw FeatureError(id, "shape", "curve '" + cd.name + "': " + msg);
+    }
+  }
+  // 3. The construction.
+  const ShapeDef& s = c.shape;
+  const auto evalShape = [&](const std::optional<Expression>& e, double dflt, const char* what) {
+    if (!e)
+      return dflt;
+    try {
+      return e->evaluate(values.data());
+    } catch (const InputError& err) {
+      throw FeatureError(id, "shape", std::string(what) + ": " + err.message());
+    }
+  };
+  Brep brep;
+  try {
+    switch (s.kind) {
+    case ShapeDef::Kind::Extrude:
+      if (!s.upTo.empty())
+        throw FeatureError(id, "shape", "extrusion 'up_to' a parent face is resolved at attachment time");
+      brep = extrude(curves[static_cast<std::size_t>(s.profile)], s.direction, evalShape(s.distance, 0, "distance"),
+                     evalShape(s.taper, 0, "taper"), tol);
+      break;
+    case ShapeDef::Kind::Sweep:
+      brep = sweep(curves[static_cast<std::size_t>(s.profile)], curves[static_cast<std::size_t>(s.path)],
+                   evalShape(s.twist, 0, "twist"), tol);
+      break;
+    case ShapeDef::Kind::Revolve: {
+      const Vec3 ap = s.axisPointIndex >= 0 ? P[static_cast<std::size_t>(s.axisPointIndex)] : s.axisPoint;
+      brep = revolve(curves[static_cast<std::size_t>(s.profile)], ap, s.axisDirection, evalShape(s.angle, 360, "angle"),
+                     tol);
+      break;
+    }
+    case ShapeDef::Kind::Skin: {
+      std::vector<NurbsCurve> secs;
+      for (int i : s.sections)
+        secs.push_back(curves[static_cast<std::size_t>(i)]);
+      brep = skin(secs, s.degree, tol);
+      break;
+    }
+    case ShapeDef::Kind::Wrap:
+    case ShapeDef::Kind::Blend:
+      throw FeatureError(
+          id, "shape",
+          std::string("the '") + shapeKindName(s.kind) +
+              "' construction needs its parent surfaces and is not available in this version of semform");
+    }
+  } catch (const FeatureError&) {
+    throw;
+  } catch (const InputError& e) {
+    throw FeatureError(id, "shape", "class " + c.name + ", " + shapeKindName(s.kind) + " " + e.what());
+  }
+  // 4. Class face names on the generic faces.
+  std::vector<BrepFace> faces = brep.faces();
+  for (auto& f : faces) {
+    const std::string name = c.classFaceOf(f.role);
+    if (name.empty())
+      throw FeatureError(id, "shape",
+                         "the construction produced face '" + f.role + "', which class " + c.name + " does not name");
+    f.role = name;
+  }
+  sf.brep = Brep::fromFaces(std::move(faces), tol);
+  for (std::size_t i = 0; i < P.size(); ++i)
+    sf.points.emplace_back(c.pointNames[i], P[i]);
+  return sf;
+}
+
+Eigen::Affine3d featureFrame(const ModelDocument& doc, std::size_t index, const std::vector<SolvedFeature>& earlier) {
+  const FeatureInstance& f = doc.features[index];
+  Eigen::Affine3d T = Eigen::Affine3d::Identity();
+  if (f.placement) {
+    T.linear() = rotationXYZ(f.placement->rotationDeg);
+    T.translation() = f.placement->origin;
+    return T;
+  }
+  const Attachment& a = *f.attach;
+  const SolvedFeature* parent = nullptr;
+  for (const auto& e : earlier)
+    if (e.id == a.toFeature)
+      parent = &e;
+  if (!parent)
+    throw FeatureError(f.id, "attachment", "the parent feature '" + a.toFeature + "' is not solved");
+  const int fi = parent->brep.findFace(a.toFace);
+  if (fi < 0)
+    throw FeatureError(f.id, "attachment", "feature '" + a.toFeature + "' has no face '" + a.toFace + "'");
+  const BrepFace& face = parent->brep.faces()[static_cast<std::size_t>(fi)];
+  const NurbsSurface& S = face.surface;
+  double u, v;
+  if (a.at) {
+    const auto cp = S.closestPoint(*a.at);
+    u = cp.u;
+    v = cp.v;
+  } else {
+    const double a0 = a.atUV->x(), a1 = a.atUV->y();
+    const Vec3 c0 = S.point(S.uStart(), S.vEnd()), c1 = S.point(0.5 * (S.uStart() + S.uEnd()), S.vEnd());
+    if ((c0 - c1).norm() <= 1e-9 * std::max(1.0, S.controlBounds().diagonal())) {
+      // A planar cap collapsed at its centre (a "fan"): its own parameters are
+      // polar, so at_uv means fractions of the face's bounding rectangle
+      // along the parent frame's x and y axes (0.5, 0.5 is the middle).
+      const Vec3 n =
+          face.outwardNormal(S.uStart() + 0.5 * (S.uEnd() - S.uStart()), S.vStart() + 0.5 * (S.vEnd() - S.vStart()));
+      Vec3 ex = parent->frame.linear().col(0);
+      ex -= ex.dot(n) * n;
+      if (ex.norm() < 1e-9)
+        ex = anyPerpendicular(n);
+      ex.normalize();
+      const Vec3 ey = n.cross(ex);
+      double lo0 = 1e300, hi0 = -1e300, lo1 = 1e300, hi1 = -1e300;
+      for (int k = 0; k <= 256; ++k) {
+        const Vec3 q = S.point(S.uStart() + (S.uEnd() - S.uStart()) * k / 256.0, S.vStart());
+        lo0 = std::min(lo0, q.dot(ex)), hi0 = std::max(hi0, q.dot(ex));
+        lo1 = std::min(lo1, q.dot(ey)), hi1 = std::max(hi1, q.dot(ey));
+      }
+      const Vec3 base = c0 - c0.dot(ex) * ex - c0.dot(ey) * ey;
+      const Vec3 target = base + (lo0 + a0 * (hi0 - lo0)) * ex + (lo1 + a1 * (hi1 - lo1)) * ey;
+      const auto cp = S.closestPoint(target);
+      u = cp.u;
+      v = cp.v;
+    } else {
+      u = S.uStart() + a0 * (S.uEnd() - S.uStart());
+      v = S.vStart() + a1 * (S.vEnd() - S.vStart());
+    }
+  }
+  const Vec3 o = S.point(u, v);
+  const Vec3 z = face.outwardNormal(u, v);
+  if (z.norm() == 0)
+    throw FeatureError(f.id, "attachment", "the parent face '" + a.toFace + "' has no normal at the attachment point");
+  Vec3 x = parent->frame.linear().col(0);
+  x -= x.dot(z) * z;
+  if (x.norm() < 1e-9) {
+    x = parent->frame.linear().col(1);
+    x -= x.dot(z) * z;
+  }
+  x.normalize();
+  x = Eigen::AngleAxisd(a.rotationDeg * kPi / 180.0, z) * x;
+  const Vec3 y = z.cross(x);
+  T.linear().col(0) = x;
+  T.linear().col(1) = y;
+  T.linear().col(2) = z;
+  T.translation() = o;
+  return T;
+}
+
+FeatureModel::FeatureModel(ModelDocument doc) : doc_(std::move(doc)) {
+  solveFrom(0);
+}
+
+void FeatureModel::solveFrom(std::size_t first) {
+  solved_.resize(first);
+  for (std::size_t i = first; i < doc_.features.size(); ++i) {
+    const FeatureInstance& f = doc_.features[i];
+    const FeatureClass* c = doc_.findClass(f.className);
+    SolvedFeature sf = solveClassShape(*c, parameterValues(*c, f.params), f.id);
+    sf.frame = featureFrame(doc_, i, solved_);
+    sf.brep = sf.brep.transformed(sf.frame);
+    for (auto& [n, p] : sf.points)
+      p = sf.frame * p;
+    solved_.push_back(std::move(sf));
+  }
+}
+
+const SolvedFeature* FeatureModel::find(const std::string& id) const {
+  for (const auto& s : solved_)
+    if (s.id == id)
+      return &s;
+  return nullptr;
+}
+
+namespace {
+/// Features a model constraint mentions.
+std::vector<std::string> featuresOf(const ModelConstraint& c) {
+  std::vector<std::string> out;
+  const auto add = [&](const std::string& ref) {
+    const auto dot = ref.find('.');
+    if (dot != std::string::npos)
+      out.push_back(ref.substr(0, dot));
+  };
+  if (c.kind == ModelConstraint::Kind::Distance) {
+    add(c.pointA);
+    add(c.pointB);
+  }
+  const std::string& t = c.kind == ModelConstraint::Kind::Relation ? c.relationText : c.valueText;
+  std::string tok;
+  for (std::size_t i = 0; i <= t.size(); ++i) {
+    const char ch = i < t.size() ? t[i] : ' ';
+    if (std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '.')
+      tok += ch;
+    else {
+      if (tok.find('.') != std::string::npos)
+        add(tok);
+      tok.clear();
+    }
+  }
+  return out;
+}
+} // namespace
+
+std::vector<std::vector<int>> FeatureModel::dependencyGraph() const {
+  std::vector<std::vector<int>> g(doc_.features.size());
+  for (std::size_t i = 0; i < doc_.features.size(); ++i)
+    if (doc_.features[i].attach)
+      g[i].push_back(doc_.featureIndex(doc_.features[i].attach->toFeature));
+  for (const auto& c : doc_.modelConstraints) {
+    std::vector<int> idx;
+    for (const auto& f : featuresOf(c))
+      idx.push_back(doc_.featureIndex(f));
+    std::sort(idx.begin(), idx.end());
+    idx.erase(std::unique(idx.begin(), idx.end()), idx.end());
+    // The later feature depends on the earlier ones it is related to.
+    for (std::size_t k = 1; k < idx.size(); ++k)
+      for (std::size_t j = 0; j < k; ++j)
+        if (idx[j] >= 0)
+          g[static_cast<std::size_t>(idx[k])].push_back(idx[j]);
+  }
+  for (auto& d : g) {
+    std::sort(d.begin(), d.end());
+    d.erase(std::unique(d.begin(), d.end()), d.end());
+  }
+  return g;
+}
+
+std::vector<std::string> FeatureModel::dependents(const std::string& id) const {
+  const int root = doc_.featureIndex(id);
+  if (root < 0)
+    return {};
+  const auto g = dependencyGraph();
+  std::vector<char> hit(g.size(), 0);
+  hit[static_cast<std::size_t>(root)] = 1;
+  // Dependencies point to earlier features, so one forward pass closes it.
+  for (std::size_t i = static_cast<std::size_t>(root) + 1; i < g.size(); ++i)
+    for (int d : g[i])
+      if (hit[static_cast<std::size_t>(d)])
+        hit[i] = 1;
+  std::vector<std::string> out;
+  for (std::size_t i = static_cast<std::size_t>(root) + 1; i < g.size(); ++i)
+    if (hit[i])
+      out.push_back(doc_.features[i].id);
+  return out;
+}
+
+std::vector<std::string> FeatureModel::constraintsOn(const std::string& id) const {
+  std::vector<std::string> out;
+  for (const auto& c : doc_.modelConstraints) {
+    const auto fs = featuresOf(c);
+    if (std::find(fs.begin(), fs.end(), id) != fs.end())
+      out.push_back(c.id);
+  }
+  return out;
+}
+
+int FeatureModel::precedence(const std::string& id) const {
+  return doc_.featureIndex(id);
+}
+
+FeatureModel FeatureModel::apply(const Operation& op) const {
+  FeatureModel m;
+  m.doc_ = doc_;
+  m.solved_ = solved_;
+  const auto fail = [&](const std::string& sub, const std::string& msg) {
+    throw DocumentError(doc_.path, op.pointer + sub, msg);
+  };
+  switch (op.kind) {
+  case Operation::Kind::Modify: {
+    const int i = doc_.featureIndex(op.feature);
+    if (i < 0)
+      fail("/feature", "unknown feature '" + op.feature + "'");
+    FeatureInstance& f = m.doc_.features[static_cast<std::size_t>(i)];
+    const FeatureClass* c = doc_.findClass(f.className);
+    for (const auto& [name, value] : op.params) {
+      if (c->parameterIndex(name) < 0)
+        fail("/params/" + jsonPointerEscape(name), "class " + c->name + " has no parameter '" + name + "'");
+      auto it = std::find_if(f.params.begin(), f.params.end(), [&](const auto& p) { return p.first == name; });
+      if (it == f.params.end())
+        f.params.emplace_back(name, value);
+      else
+        it->second = value;
+    }
+    // Re-solve the feature and everything after it (its dependents among them).
+    m.solveFrom(static_cast<std::size_t>(i));
+    break;
+  }
+  case Operation::Kind::Add: {
+    const FeatureInstance& f = *op.added;
+    validateFeature(m.doc_, f, m.doc_.features.size(), op.pointer + "/feature");
+    m.doc_.features.push_back(f);
+    m.solveFrom(m.doc_.features.size() - 1);
+    break;
+  }
+  case Operation::Kind::Remove: {
+    const int i = doc_.featureIndex(op.feature);
+    if (i < 0)
+      fail("/feature", "unknown feature '" + op.feature + "'");
+    const auto deps = dependents(op.feature);
+    if (!deps.empty())
+      fail("/feature", "feature '" + op.feature + "' cannot be removed: " + joinIds(deps) +
+                           " depend(s) on it; remove or re-attach them first");
+    const auto cons = constraintsOn(op.feature);
+    if (!cons.empty())
+      fail("/feature",
+           "feature '" + op.feature + "' cannot be removed: model constraint(s) " + joinIds(cons) + " refer to it");
+    m.doc_.features.erase(m.doc_.features.begin() + i);
+    m.solveFrom(static_cast<std::size_t>(i));
+    break;
+  }
+  case Operation::Kind::AddConstraint: {
+    const ModelConstraint& c = *op.constraint;
+    for (const auto& e : doc_.modelConstraints)
+      if (e.id == c.id)
+        fail("/constraint/id", "duplicate model constraint id '" + c.id + "'");
+    validateModelConstraint(m.doc_, c, op.pointer + "/constraint");
+    m.doc_.modelConstraints.push_back(c);
+    break;
+  }
+  case Operation::Kind::RemoveConstraint: {
+    auto it = std::find_if(m.doc_.modelConstraints.begin(), m.doc_.modelConstraints.end(),
+                           [&](const auto& c) { return c.id == op.constraintId; });
+    if (it == m.doc_.modelConstraints.end())
+      fail("/constraint", "unknown model constraint '" + op.constraintId + "'");
+    m.doc_.modelConstraints.erase(it);
+    break;
+  }
+  }
+  return m;
+}
+
+} // namespace semform

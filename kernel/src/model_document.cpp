@@ -1,0 +1,824 @@
+#include "semform/kernel/model_document.h"
+
+#include "semform/nurbs/atomic_write.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <set>
+
+namespace semform {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+const FeatureClass* ModelDocument::findClass(const std::string& name) const {
+  auto it = classes.find(name);
+  return it == classes.end() ? nullptr : it->second.get();
+}
+
+int ModelDocument::featureIndex(const std::string& id) const {
+  for (std::size_t i = 0; i < features.size(); ++i)
+    if (features[i].id == id)
+      return static_cast<int>(i);
+  return -1;
+}
+
+namespace {
+
+const char* kBoundaryKinds[] = {"on_boundary", "partly_on_boundary", "not_on_boundary", "partly_not_on_boundary"};
+const char* kInteractions[] = {"splitting",  "disconnection", "boundary_clearance", "volume_clearance", "closure",
+                               "absorption", "geometric",     "transmutation",      "topologic"};
+
+bool isIdentifier(const std::string& s) {
+  if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_'))
+    return false;
+  return std::all_of(s.begin(), s.end(),
+                     [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+}
+
+/// Parses an expression at a JSON value (a number or a string), naming the pointer on error.
+Expression expressionAt(const JsonView& v, const VariableResolver& resolve) {
+  if (v.isNumber())
+    return Expression::constant(v.number());
+  const std::string text = v.string();
+  try {
+    return Expression::parse(text, resolve, "expression");
+  } catch (const InputError& e) {
+    v.fail(e.message());
+  }
+}
+
+VariableResolver classResolver(const FeatureClass& c) {
+  return [&c](const std::string& n) -> std::optional<int> {
+    const int i = c.parameterIndex(n);
+    return i < 0 ? std::nullopt : std::optional<int>(i);
+  };
+}
+
+int pointRef(const FeatureClass& c, const JsonView& v) {
+  const std::string n = v.string();
+  const int i = c.pointIndex(n);
+  if (i < 0)
+    v.fail("unknown point '" + n + "' (class " + c.name + " defines: " + [&] {
+      std::string s;
+      for (const auto& p : c.pointNames)
+        s += (s.empty() ? "" : ", ") + p;
+      return s;
+    }() + ")");
+  return i;
+}
+
+int curveRef(const FeatureClass& c, const JsonView& v) {
+  const std::string n = v.string();
+  const int i = c.curveIndex(n);
+  if (i < 0)
+    v.fail("unknown curve '" + n + "'");
+  return i;
+}
+
+void readPointConstraint(FeatureClass& c, const JsonView& v, std::set<std::string>& ids) {
+  using K = PointConstraint::Kind;
+  PointConstraintDef d;
+  d.id = v["id"].string();
+  if (!ids.insert(d.id).second)
+    v["id"].fail("duplicate constraint id '" + d.id + "'");
+  const auto resolve = classResolver(c);
+  const char* kinds[] = {"fix", "distance", "angle", "distance_to_line", "equal_distance", "plane"};
+  std::string kind;
+  for (const char* k : kinds)
+    if (v.has(k)) {
+      if (!kind.empty())
+        v.fail("constraint '" + d.id + "' has both '" + kind + "' and '" + k + "'");
+      kind = k;
+    }
+  if (kind.empty())
+    v.fail("constraint '" + d.id + "' needs one of fix, distance, angle, distance_to_line, equal_distance, plane");
+  const auto refs = [&](const char* key, std::size_t n) {
+    const auto e = v[key].elements(n);
+    if (e.size() != n)
+      v[key].fail("expected " + std::to_string(n) + " point names");
+    for (const auto& p : e)
+      d.points.push_back(pointRef(c, p));
+  };
+  if (kind == "fix") {
+    v.expectObject({"id", "fix", "at"});
+    d.kind = K::Fix;
+    d.points.push_back(pointRef(c, v["fix"]));
+    if (auto at = v.optional("at"))
+      d.at = at->vec3();
+    d.value = Expression::constant(0);
+  } else if (kind == "distance" || kind == "angle" || kind == "distance_to_line") {
+    v.expectObject({"id", kind.c_str(), "value"});
+    d.kind = kind == "distance" ? K::Distance : kind == "angle" ? K::Angle : K::DistanceToLine;
+    refs(kind.c_str(), kind == "distance" ? 2 : 3);
+    d.value = expressionAt(v["value"], resolve);
+  } else if (kind == "equal_distance") {
+    v.expectObject({"id", "equal_distance"});
+    d.kind = K::EqualDistance;
+    const auto pairs = v["equal_distance"].elements(2);
+    if (pairs.size() != 2)
+      v["equal_distance"].fail("expected two point pairs [[p, q], [r, s]]");
+    for (const auto& pr : pairs) {
+      const auto e = pr.elements(2);
+      if (e.size() != 2)
+        pr.fail("expected a point pair [p, q]");
+      for (const auto& p : e)
+        d.points.push_back(pointRef(c, p));
+    }
+    d.value = Expression::constant(0);
+  } else {
+    v.expectObject({"id", "plane", "normal", "through"});
+    d.kind = K::Plane;
+    for (const auto& p : v["plane"].elements(1))
+      d.points.push_back(pointRef(c, p));
+    if (auto n = v.optional("normal")) {
+      const Vec3 nn = n->vec3();
+      if (nn.norm() == 0)
+        n->fail("the normal must be a non-zero vector");
+      d.normal = nn.normalized();
+    }
+    if (auto t = v.optional("through")) {
+      if (t->isString())
+        d.through = c.prototype[static_cast<std::size_t>(pointRef(c, *t))];
+      else
+        d.through = t->vec3();
+    }
+    if (!d.normal && d.points.size() < 4)
+      v["plane"].fail("a plane without a normal needs at least 4 points to constrain");
+    d.value = Expression::constant(0);
+  }
+  for (std::size_t i = 0; i < d.points.size(); ++i)
+    for (std::size_t j = i + 1; j < d.points.size() && d.kind != K::EqualDistance; ++j)
+      if (d.points[i] == d.points[j])
+        v.fail("constraint '" + d.id + "' names point '" + c.pointNames[static_cast<std::size_t>(d.points[i])] +
+               "' twice");
+  c.pointConstraints.push_back(std::move(d));
+}
+
+void readShape(FeatureClass& c, const JsonView& v) {
+  v.expectObject({"extrude", "sweep", "revolve", "skin", "wrap", "blend"});
+  if (v.size() != 1)
+    v.fail("expected exactly one construction method (extrude, sweep, revolve, skin, wrap, blend)");
+  ShapeDef& s = c.shape;
+  const auto resolve = classResolver(c);
+  if (auto e = v.optional("extrude")) {
+    e->expectObject({"profile", "direction", "distance", "up_to", "taper"});
+    s.kind = ShapeDef::Kind::Extrude;
+    s.profile = curveRef(c, (*e)["profile"]);
+    if (auto d = e->optional("direction")) {
+      s.direction = d->vec3();
+      if (s.direction.norm() == 0)
+        d->fail("the direction must be a non-zero vector");
+    }
+    if (e->has("distance") == e->has("up_to"))
+      e->fail("give exactly one of 'distance' and 'up_to'");
+    if (auto d = e->optional("distance"))
+      s.distance = expressionAt(*d, resolve);
+    if (auto u = e->optional("up_to"))
+      s.upTo = u->string();
+    if (auto t = e->optional("taper"))
+      s.taper = expressionAt(*t, resolve);
+  } else if (auto w = v.optional("sweep")) {
+    w->expectObject({"profile", "path", "twist"});
+    s.kind = ShapeDef::Kind::Sweep;
+    s.profile = curveRef(c, (*w)["profile"]);
+    s.path = curveRef(c, (*w)["path"]);
+    if (c.curves[static_cast<std::size_t>(s.path)].options.closed)
+      (*w)["path"].fail("the sweep path must be an open curve");
+    if (auto t = w->optional("twist"))
+      s.twist = expressionAt(*t, resolve);
+  } else if (auto r = v.optional("revolve")) {
+    r->expectObject({"profile", "axis", "angle"});
+    s.kind = ShapeDef::Kind::Revolve;
+    s.profile = curveRef(c, (*r)["profile"]);
+    const JsonView ax = (*r)["axis"];
+    ax.expectObject({"point", "direction"});
+    if (ax["point"].isString())
+      s.axisPointIndex = pointRef(c, ax["point"]);
+    else
+      s.axisPoint = ax["point"].vec3();
+    s.axisDirection = ax["direction"].vec3();
+    if (s.axisDirection.norm() == 0)
+      ax["direction"].fail("the axis direction must be a non-zero vector");
+    if (auto a = r->optional("angle"))
+      s.angle = expressionAt(*a, resolve);
+  } else if (auto k = v.optional("skin")) {
+    k->expectObject({"sections", "degree"});
+    s.kind = ShapeDef::Kind::Skin;
+    for (const auto& sec : (*k)["sections"].elements(2))
+      s.sections.push_back(curveRef(c, sec));
+    if (auto d = k->optional("degree"))
+      s.degree = d->integer(1, 5);
+  } else if (auto wr = v.optional("wrap")) {
+    wr->expectObject({"outline", "thickness"});
+    s.kind = ShapeDef::Kind::Wrap;
+    s.profile = curveRef(c, (*wr)["outline"]);
+    s.distance = expressionAt((*wr)["thickness"], resolve);
+    s.raw = wr->json();
+  } else {
+    const JsonView b = v["blend"];
+    b.expectObject({"faces", "radius", "continuity"});
+    s.kind = ShapeDef::Kind::Blend;
+    const auto fs = b["faces"].elements(2);
+    if (fs.size() != 2)
+      b["faces"].fail("expected two faces [\"<feature>.<face>\", \"<feature>.<face>\"]");
+    s.distance = expressionAt(b["radius"], resolve);
+    if (auto ct = b.optional("continuity")) {
+      const std::string cc = ct->string();
+      if (cc != "G1" && cc != "G2")
+        ct->fail("expected 'G1' or 'G2'");
+    }
+    s.raw = b.json();
+  }
+  // Profiles and sections must be closed curves.
+  const auto mustBeClosed = [&](int ci, const char* what) {
+    if (!c.curves[static_cast<std::size_t>(ci)].options.closed)
+      v.fail(std::string("the ") + what + " curve '" + c.curves[static_cast<std::size_t>(ci)].name +
+             "' must be closed");
+  };
+  if (s.profile >= 0)
+    mustBeClosed(s.profile, s.kind == ShapeDef::Kind::Wrap ? "outline" : "profile");
+  for (int sec : s.sections)
+    mustBeClosed(sec, "section");
+}
+
+void readValidity(const FeatureClass& c, const JsonView& v) {
+  v.expectObject({"boundary", "forbid", "curvature", "continuity"});
+  const auto face = [&](const JsonView& at, const std::string& f) {
+    if (!c.hasFace(f))
+      at.fail("unknown face '" + f + "' of class " + c.name);
+  };
+  if (auto b = v.optional("boundary")) {
+    if (!b->isObject())
+      b->fail("expected an object of face: constraint");
+    for (auto it = b->json().begin(); it != b->json().end(); ++it) {
+      const JsonView fv((*it), b->file(), b->pointer() + "/" + jsonPointerEscape(it.key()));
+      face(fv, it.key());
+      const std::string k = fv.string();
+      if (std::find(std::begin(kBoundaryKinds), std::end(kBoundaryKinds), k) == std::end(kBoundaryKinds))
+        fv.fail("unknown boundary constraint '" + k +
+                "' (on_boundary, partly_on_boundary, not_on_boundary, partly_not_on_boundary)");
+    }
+  }
+  if (auto f = v.optional("forbid"))
+    for (const auto& e : f->elements()) {
+      const std::string k = e.string();
+      if (std::find(std::begin(kInteractions), std::end(kInteractions), k) == std::end(kInteractions))
+        e.fail("unknown interaction type '" + k + "'");
+    }
+  if (auto cu = v.optional("curvature")) {
+    if (!cu->isObject())
+      cu->fail("expected an object of face: {max, min}");
+    for (auto it = cu->json().begin(); it != cu->json().end(); ++it) {
+      const JsonView fv((*it), cu->file(), cu->pointer() + "/" + jsonPointerEscape(it.key()));
+      face(fv, it.key());
+      fv.expectObject({"max", "min"});
+      if (!fv.has("max") && !fv.has("min"))
+        fv.fail("give 'max' and/or 'min'");
+      if (auto m = fv.optional("max"))
+        m->positive(true);
+      if (auto m = fv.optional("min"))
+        m->number();
+    }
+  }
+  if (auto co = v.optional("continuity")) {
+    if (!co->isObject())
+      co->fail("expected an object of face or \"a|b\": G0/G1/G2");
+    for (auto it = co->json().begin(); it != co->json().end(); ++it) {
+      const JsonView fv((*it), co->file(), co->pointer() + "/" + jsonPointerEscape(it.key()));
+      const std::string key = it.key();
+      const auto bar = key.find('|');
+      if (bar == std::string::npos)
+        face(fv, key);
+      else {
+        face(fv, key.substr(0, bar));
+        face(fv, key.substr(bar + 1));
+      }
+      const std::string o = fv.string();
+      if (o != "G0" && o != "G1" && o != "G2")
+        fv.fail("expected G0, G1 or G2");
+    }
+  }
+}
+
+std::shared_ptr<FeatureClass> readClass(const std::string& name, const JsonView& v) {
+  auto c = std::make_shared<FeatureClass>();
+  c->name = name;
+  c->source = v.json();
+  if (!isIdentifier(name))
+    v.fail("class name '" + name + "' must be an identifier (letters, digits, _)");
+  v.expectObject({"nature", "parameters", "algebraic", "points", "point_constraints", "curves", "shape", "faces",
+                  "attach_face", "validity"});
+  const std::string nature = v["nature"].string();
+  if (nature == "additive")
+    c->nature = Nature::Additive;
+  else if (nature == "subtractive")
+    c->nature = Nature::Subtractive;
+  else
+    v["nature"].fail("expected 'additive' or 'subtractive', found '" + nature + "'");
+  if (auto ps = v.optional("parameters")) {
+    if (!ps->isObject())
+      ps->fail("expected an object of parameter: {default, range}");
+    for (auto it = ps->json().begin(); it != ps->json().end(); ++it) {
+      const JsonView pv(*it, ps->file(), ps->pointer() + "/" + jsonPointerEscape(it.key()));
+      if (!isIdentifier(it.key()))
+        pv.fail("parameter name '" + it.key() + "' must be an identifier");
+      pv.expectObject({"default", "range"});
+      ParameterDef p;
+      p.name = it.key();
+      p.defaultValue = pv["default"].number();
+      if (auto r = pv.optional("range")) {
+        const auto e = r->elements(2);
+        if (e.size() != 2)
+          r->fail("expected [min, max]");
+        p.range = std::make_pair(e[0].number(), e[1].number());
+        if (p.range->first > p.range->second)
+          r->fail("range min is larger than max");
+        if (p.defaultValue < p.range->first || p.defaultValue > p.range->second)
+          pv["default"].fail("the default " + formatNumber(p.defaultValue) + " lies outside the range [" +
+                             formatNumber(p.range->first) + ", " + formatNumber(p.range->second) + "]");
+      }
+      c->parameters.push_back(p);
+    }
+  }
+  const auto resolve = classResolver(*c);
+  if (auto al = v.optional("algebraic"))
+    for (const auto& e : al->elements()) {
+      try {
+        c->algebraic.push_back(Relation::parse(e.string(), resolve, "relation"));
+      } catch (const DocumentError&) {
+        throw;
+      } catch (const InputError& err) {
+        e.fail(err.message());
+      }
+    }
+  if (auto pts = v.optional("points")) {
+    if (!pts->isObject())
+      pts->fail("expected an object of point name: [x, y, z]");
+    for (auto it = pts->json().begin(); it != pts->json().end(); ++it) {
+      const JsonView pv(*it, pts->file(), pts->pointer() + "/" + jsonPointerEscape(it.key()));
+      if (!isIdentifier(it.key()))
+        pv.fail("point name '" + it.key() + "' must be an identifier");
+      c->pointNames.push_back(it.key());
+      c->prototype.push_back(pv.vec3());
+    }
+  }
+  std::set<std::string> ids;
+  if (auto pc = v.optional("point_constraints"))
+    for (const auto& e : pc->elements()) {
+      e.expectObject({"id", "fix", "at", "distance", "angle", "distance_to_line", "equal_distance", "plane", "value",
+                      "normal", "through"});
+      readPointConstraint(*c, e, ids);
+    }
+  if (auto cv = v.optional("curves")) {
+    if (!cv->isObject())
+      cv->fail("expected an object of curve name: {through, degree, closed}");
+    for (auto it = cv->json().begin(); it != cv->json().end(); ++it) {
+      const JsonView d(*it, cv->file(), cv->pointer() + "/" + jsonPointerEscape(it.key()));
+      CurveDef cd;
+      cd.name = it.key();
+      if (d.has("circle")) {
+        d.expectObject({"circle"});
+        const JsonView ci = d["circle"];
+        ci.expectObject({"center", "through", "normal"});
+        cd.circle = true;
+        cd.options.closed = true;
+        cd.center = pointRef(*c, ci["center"]);
+        cd.onCircle = pointRef(*c, ci["through"]);
+        if (auto n = ci.optional("normal")) {
+          cd.normal = n->vec3();
+          if (cd.normal.norm() == 0)
+            n->fail("the normal must be a non-zero vector");
+          cd.normal.normalize();
+        }
+        c->curves.push_back(std::move(cd));
+        continue;
+      }
+      d.expectObject({"through", "degree", "closed", "parameterisation"});
+      for (const auto& p : d["through"].elements(2))
+        cd.through.push_back(pointRef(*c, p));
+      if (auto dg = d.optional("degree"))
+        cd.options.degree = dg->integer(1, 5);
+      if (auto cl = d.optional("closed"))
+        cd.options.closed = cl->boolean();
+      if (auto pa = d.optional("parameterisation")) {
+        const std::string s = pa->string();
+        if (s == "chord")
+          cd.options.parameterisation = nurbs::Parameterisation::Chord;
+        else if (s != "centripetal")
+          pa->fail("expected 'chord' or 'centripetal'");
+      }
+      const std::size_t need = static_cast<std::size_t>(cd.options.degree) + 1;
+      if (cd.through.size() < need)
+        d["through"].fail("a degree-" + std::to_string(cd.options.degree) + (cd.options.closed ? " closed" : "") +
+                          " curve needs at least " + std::to_string(need) + " points");
+      c->curves.push_back(std::move(cd));
+    }
+  }
+  readShape(*c, v["shape"]);
+  // Faces: every generic face named exactly once.
+  const JsonView fv = v["faces"];
+  if (!fv.isObject())
+    fv.fail("expected an object of class face: generic face");
+  const bool full = !(c->shape.kind == ShapeDef::Kind::Revolve && c->shape.angle &&
+                      !(c->shape.angle->isConstant() && c->shape.angle->evaluate(nullptr) >= 360));
+  const auto generic = genericFaces(c->shape.kind, full);
+  std::set<std::string> used;
+  for (auto it = fv.json().begin(); it != fv.json().end(); ++it) {
+    const JsonView g(*it, fv.file(), fv.pointer() + "/" + jsonPointerEscape(it.key()));
+    const std::string gen = g.string();
+    if (std::find(generic.begin(), generic.end(), gen) == generic.end()) {
+      std::string list;
+      for (const auto& x : generic)
+        list += (list.empty() ? "" : ", ") + x;
+      g.fail("'" + gen + "' is not a face of a " + shapeKindName(c->shape.kind) + " (its faces: " + list + ")");
+    }
+    if (!used.insert(gen).second)
+      g.fail("generic face '" + gen + "' is named twice");
+    c->faces.emplace_back(it.key(), gen);
+  }
+  for (const auto& g : generic)
+    if (!used.count(g))
+      fv.fail("the " + std::string(shapeKindName(c->shape.kind)) + "'s face '" + g + "' has no class face name");
+  if (auto af = v.optional("attach_face")) {
+    c->attachFace = af->string();
+    if (!c->hasFace(c->attachFace))
+      af->fail("unknown face '" + c->attachFace + "'");
+  }
+  if (auto val = v.optional("validity")) {
+    readValidity(*c, *val);
+    c->validity = val->json();
+  }
+  return c;
+}
+
+FeatureInstance readFeature(const JsonView& v) {
+  v.expectObject({"id", "class", "params", "placement", "attach"});
+  FeatureInstance f;
+  f.id = v["id"].string();
+  if (!isIdentifier(f.id))
+    v["id"].fail("feature id '" + f.id + "' must be an identifier (letters, digits, _)");
+  f.className = v["class"].string();
+  if (auto p = v.optional("params")) {
+    if (!p->isObject())
+      p->fail("expected an object of parameter: number");
+    for (auto it = p->json().begin(); it != p->json().end(); ++it) {
+      const JsonView pv(*it, p->file(), p->pointer() + "/" + jsonPointerEscape(it.key()));
+      f.params.emplace_back(it.key(), pv.number());
+    }
+  }
+  if (v.has("placement") && v.has("attach"))
+    v.fail("feature '" + f.id + "' has both a placement and an attachment");
+  if (auto pl = v.optional("placement")) {
+    pl->expectObject({"origin", "rotation"});
+    Placement P;
+    if (auto o = pl->optional("origin"))
+      P.origin = o->vec3();
+    if (auto r = pl->optional("rotation"))
+      P.rotationDeg = r->vec3();
+    f.placement = P;
+  }
+  if (auto at = v.optional("attach")) {
+    at->expectObject({"to", "at", "at_uv", "rotation"});
+    Attachment A;
+    const std::string to = (*at)["to"].string();
+    const auto dot = to.find('.');
+    if (dot == std::string::npos || dot == 0 || dot + 1 == to.size())
+      (*at)["to"].fail("expected '<feature id>.<face name>', found '" + to + "'");
+    A.toFeature = to.substr(0, dot);
+    A.toFace = to.substr(dot + 1);
+    if (at->has("at") && at->has("at_uv"))
+      at->fail("give only one of 'at' and 'at_uv'");
+    if (auto p = at->optional("at"))
+      A.at = p->vec3();
+    if (auto uv = at->optional("at_uv")) {
+      const auto e = uv->elements(2);
+      if (e.size() != 2)
+        uv->fail("expected [u, v] in [0, 1]");
+      const double u = e[0].number(), w = e[1].number();
+      if (u < 0 || u > 1 || w < 0 || w > 1)
+        uv->fail("at_uv must lie in [0, 1] x [0, 1]");
+      A.atUV = nurbs::Vec2(u, w);
+    }
+    if (!A.at && !A.atUV)
+      at->fail("an attachment needs 'at' or 'at_uv'");
+    if (auto r = at->optional("rotation"))
+      A.rotationDeg = r->number();
+    f.attach = A;
+  }
+  return f;
+}
+
+ModelConstraint readModelConstraint(const JsonView& v) {
+  v.expectObject({"id", "relation", "distance", "value"});
+  ModelConstraint c;
+  c.id = v["id"].string();
+  if (v.has("relation") == v.has("distance"))
+    v.fail("a model constraint needs exactly one of 'relation' and 'distance'");
+  if (auto r = v.optional("relation")) {
+    if (v.has("value"))
+      v["value"].fail("'value' belongs to distance constraints");
+    c.kind = ModelConstraint::Kind::Relation;
+    c.relationText = r->string();
+  } else {
+    c.kind = ModelConstraint::Kind::Distance;
+    const auto e = v["distance"].elements(2);
+    if (e.size() != 2)
+      v["distance"].fail("expected two points [\"<feature>.<point>\", \"<feature>.<point>\"]");
+    c.pointA = e[0].string();
+    c.pointB = e[1].string();
+    const JsonView val = v["value"];
+    c.valueText = val.isNumber() ? formatNumber(val.number()) : val.string();
+  }
+  return c;
+}
+
+struct Reader {
+  JsonLimits limits;
+  std::vector<std::string> stack; // include chain (canonical paths)
+
+  void readDocument(const json& j, const std::string& path, ModelDocument& doc, bool isInclude) {
+    const JsonView root(j, path);
+    if (isInclude)
+      root.expectObject({"semform", "classes", "include"});
+    else
+      root.expectObject({"semform", "units", "include", "sampling", "classes", "features", "model_constraints"});
+    const int version = root["semform"].integer(1, 1000000);
+    if (version != 1)
+      root["semform"].fail("unsupported format version " + std::to_string(version) + " (this semform reads version 1)");
+    if (auto inc = root.optional("include"))
+      for (const auto& e : inc->elements()) {
+        const std::string rel = e.string();
+        const fs::path p = fs::path(path).parent_path() / rel;
+        std::error_code ec;
+        const std::string canon = fs::weakly_canonical(p, ec).string();
+        if (std::find(stack.begin(), stack.end(), canon) != stack.end())
+          e.fail("include cycle: '" + rel + "' includes itself (directly or indirectly)");
+        if (!fs::exists(p))
+          e.fail("cannot find the included file '" + p.string() + "'");
+        stack.push_back(canon);
+        const json inc2 = readJsonFile(p.string(), limits);
+        ModelDocument lib;
+        readDocument(inc2, p.string(), lib, true);
+        stack.pop_back();
+        for (auto& [name, cls] : lib.classes) {
+          if (doc.classes.count(name))
+            e.fail("class '" + name + "' is defined twice (here and in an earlier include)");
+          doc.classes[name] = cls;
+        }
+        if (!isInclude)
+          doc.includes.push_back(rel);
+      }
+    if (auto cls = root.optional("classes")) {
+      if (!cls->isObject())
+        cls->fail("expected an object of class name: class");
+      for (auto it = cls->json().begin(); it != cls->json().end(); ++it) {
+        const JsonView cv(*it, cls->file(), cls->pointer() + "/" + jsonPointerEscape(it.key()));
+        if (doc.classes.count(it.key()))
+          cv.fail("class '" + it.key() + "' is already defined by an include");
+        doc.classes[it.key()] = readClass(it.key(), cv);
+        doc.ownClasses.push_back(it.key());
+      }
+    }
+    if (isInclude)
+      return;
+    if (auto u = root.optional("units")) {
+      doc.units = u->string();
+      static const char* known[] = {"mm", "cm", "m", "in", "ft", "um"};
+      if (std::find(std::begin(known), std::end(known), doc.units) == std::end(known))
+        u->fail("unknown units '" + doc.units + "' (mm, cm, m, um, in, ft)");
+    }
+    if (auto s = root.optional("sampling")) {
+      s->expectObject({"voxel_size", "tolerance", "narrow_band"});
+      doc.samplingGiven = true;
+      if (auto h = s->optional("voxel_size"))
+        doc.sampling.voxelSize = h->positive();
+      if (auto t = s->optional("tolerance"))
+        doc.sampling.tolerance = t->positive();
+      if (auto n = s->optional("narrow_band"))
+        doc.sampling.narrowBand = n->integer(1, 64);
+    }
+    if (auto fl = root.optional("features")) {
+      const auto fs2 = fl->elements();
+      for (std::size_t i = 0; i < fs2.size(); ++i) {
+        FeatureInstance f = readFeature(fs2[i]);
+        validateFeature(doc, f, i, fs2[i].pointer());
+        doc.features.push_back(std::move(f));
+      }
+    }
+    if (auto mc = root.optional("model_constraints")) {
+      std::set<std::string> ids;
+      for (const auto& e : mc->elements()) {
+        ModelConstraint c = readModelConstraint(e);
+        if (!ids.insert(c.id).second)
+          e["id"].fail("duplicate model constraint id '" + c.id + "'");
+        validateModelConstraint(doc, c, e.pointer());
+        doc.modelConstraints.push_back(std::move(c));
+      }
+    }
+  }
+};
+
+} // namespace
+
+void validateFeature(const ModelDocument& doc, const FeatureInstance& f, std::size_t index, const std::string& ptr) {
+  const auto fail = [&](const std::string& sub, const std::string& msg) {
+    throw DocumentError(doc.path, ptr + sub, msg);
+  };
+  for (std::size_t j = 0; j < doc.features.size() && j < index; ++j)
+    if (doc.features[j].id == f.id)
+      fail("/id", "duplicate feature id '" + f.id + "'");
+  const FeatureClass* c = doc.findClass(f.className);
+  if (!c)
+    fail("/class", "unknown class '" + f.className + "'");
+  for (const auto& [name, value] : f.params) {
+    const int pi = c->parameterIndex(name);
+    if (pi < 0)
+      fail("/params/" + jsonPointerEscape(name), "class " + c->name + " has no parameter '" + name + "'");
+  }
+  if (index == 0 && !f.placement)
+    fail("", "the first (base) feature '" + f.id + "' needs a placement");
+  if (!f.placement && !f.attach)
+    fail("", "feature '" + f.id + "' needs a placement or an attachment");
+  if (f.attach) {
+    const int pi = doc.featureIndex(f.attach->toFeature);
+    if (pi < 0 || static_cast<std::size_t>(pi) >= index) {
+      bool later = false;
+      for (const auto& g : doc.features)
+        later = later || g.id == f.attach->toFeature;
+      fail("/attach/to", later || pi >= 0 ? "feature '" + f.id + "' attaches to '" + f.attach->toFeature +
+                                                "', which comes later: attachments may only refer to earlier features"
+                                          : "unknown feature '" + f.attach->toFeature + "'");
+    }
+    const FeatureClass* pc = doc.findClass(doc.features[static_cast<std::size_t>(pi)].className);
+    if (!pc->hasFace(f.attach->toFace))
+      fail("/attach/to",
+           "feature '" + f.attach->toFeature + "' (class " + pc->name + ") has no face '" + f.attach->toFace + "'");
+    if (c->attachFace.empty())
+      fail("/attach", "class " + c->name + " declares no attach_face, so its instances cannot be attached");
+  }
+}
+
+void validateModelConstraint(const ModelDocument& doc, const ModelConstraint& c, const std::string& ptr) {
+  const VariableResolver resolve = [&](const std::string& name) -> std::optional<int> {
+    const auto dot = name.find('.');
+    if (dot == std::string::npos)
+      return std::nullopt;
+    const int fi = doc.featureIndex(name.substr(0, dot));
+    if (fi < 0)
+      return std::nullopt;
+    const FeatureClass* fc = doc.findClass(doc.features[static_cast<std::size_t>(fi)].className);
+    if (fc->parameterIndex(name.substr(dot + 1)) < 0)
+      return std::nullopt;
+    return 0;
+  };
+  try {
+    if (c.kind == ModelConstraint::Kind::Relation) {
+      Relation::parse(c.relationText, resolve, "relation");
+    } else {
+      Expression::parse(c.valueText, resolve, "value");
+      for (const std::string* p : {&c.pointA, &c.pointB}) {
+        const auto dot = p->find('.');
+        const int fi = dot == std::string::npos ? -1 : doc.featureIndex(p->substr(0, dot));
+        if (fi < 0)
+          throw InputError("distance", "unknown feature in '" + *p + "' (expected '<feature>.<point>')");
+        const FeatureClass* fc = doc.findClass(doc.features[static_cast<std::size_t>(fi)].className);
+        if (fc->pointIndex(p->substr(dot + 1)) < 0)
+          throw InputError("distance", "class " + fc->name + " has no point '" + p->substr(dot + 1) + "'");
+      }
+    }
+  } catch (const InputError& e) {
+    throw DocumentError(doc.path, ptr, "model constraint '" + c.id + "': " + e.message());
+  }
+}
+
+ModelDocument parseModel(const std::string& text, const std::string& path, const JsonLimits& limits) {
+  ModelDocument doc;
+  doc.path = path;
+  Reader r{limits, {}};
+  std::error_code ec;
+  r.stack.push_back(fs::weakly_canonical(fs::path(path), ec).string());
+  r.readDocument(parseJsonText(text, path, limits), path, doc, false);
+  return doc;
+}
+
+ModelDocument readModel(const std::string& path, const JsonLimits& limits) {
+  ModelDocument doc;
+  doc.path = path;
+  Reader r{limits, {}};
+  std::error_code ec;
+  r.stack.push_back(fs::weakly_canonical(fs::path(path), ec).string());
+  r.readDocument(readJsonFile(path, limits), path, doc, false);
+  return doc;
+}
+
+nlohmann::ordered_json modelToJson(const ModelDocument& doc) {
+  nlohmann::ordered_json j;
+  j["semform"] = 1;
+  j["units"] = doc.units;
+  if (!doc.includes.empty())
+    j["include"] = doc.includes;
+  if (doc.samplingGiven) {
+    nlohmann::ordered_json s;
+    s["voxel_size"] = doc.sampling.voxelSize;
+    if (doc.sampling.tolerance)
+      s["tolerance"] = *doc.sampling.tolerance;
+    s["narrow_band"] = doc.sampling.narrowBand;
+    j["sampling"] = s;
+  }
+  if (!doc.ownClasses.empty()) {
+    nlohmann::ordered_json cls = nlohmann::ordered_json::object();
+    for (const auto& n : doc.ownClasses)
+      cls[n] = nlohmann::ordered_json::parse(doc.findClass(n)->source.dump());
+    j["classes"] = cls;
+  }
+  nlohmann::ordered_json fs2 = nlohmann::ordered_json::array();
+  const auto vec = [](const Vec3& v) { return nlohmann::ordered_json::array({v.x(), v.y(), v.z()}); };
+  for (const auto& f : doc.features) {
+    nlohmann::ordered_json o;
+    o["id"] = f.id;
+    o["class"] = f.className;
+    if (!f.params.empty()) {
+      nlohmann::ordered_json p = nlohmann::ordered_json::object();
+      for (const auto& [k, v] : f.params)
+        p[k] = v;
+      o["params"] = p;
+    }
+    if (f.placement)
+      o["placement"] = {{"origin", vec(f.placement->origin)}, {"rotation", vec(f.placement->rotationDeg)}};
+    if (f.attach) {
+      nlohmann::ordered_json a;
+      a["to"] = f.attach->toFeature + "." + f.attach->toFace;
+      if (f.attach->at)
+        a["at"] = vec(*f.attach->at);
+      if (f.attach->atUV)
+        a["at_uv"] = {f.attach->atUV->x(), f.attach->atUV->y()};
+      if (f.attach->rotationDeg != 0)
+        a["rotation"] = f.attach->rotationDeg;
+      o["attach"] = a;
+    }
+    fs2.push_back(o);
+  }
+  j["features"] = fs2;
+  if (!doc.modelConstraints.empty()) {
+    nlohmann::ordered_json mc = nlohmann::ordered_json::array();
+    for (const auto& c : doc.modelConstraints) {
+      nlohmann::ordered_json o;
+      o["id"] = c.id;
+      if (c.kind == ModelConstraint::Kind::Relation)
+        o["relation"] = c.relationText;
+      else {
+        o["distance"] = {c.pointA, c.pointB};
+        o["value"] = c.valueText;
+      }
+      mc.push_back(o);
+    }
+    j["model_constraints"] = mc;
+  }
+  return j;
+}
+
+void writeModel(const ModelDocument& doc, const std::string& path) {
+  const std::string text = modelToJson(doc).dump(2) + "\n";
+  writeFileAtomically(path, [&](std::ostream& o) { o << text; });
+}
+
+std::vector<Operation> readOperations(const std::string& path, const ModelDocument& doc) {
+  const json j = readJsonFile(path);
+  const JsonView root(j, path);
+  std::vector<Operation> ops;
+  for (const auto& e : root.elements()) {
+    e.expectObject({"op", "feature", "params", "constraint"});
+    Operation op;
+    op.pointer = e.pointer();
+    const std::string kind = e["op"].string();
+    if (kind == "modify") {
+      op.kind = Operation::Kind::Modify;
+      op.feature = e["feature"].string();
+      const JsonView p = e["params"];
+      if (!p.isObject())
+        p.fail("expected an object of parameter: number");
+      for (auto it = p.json().begin(); it != p.json().end(); ++it)
+        op.params.emplace_back(it.key(), JsonView(*it, path, p.pointer() + "/" + jsonPointerEscape(it.key())).number());
+    } else if (kind == "add") {
+      op.kind = Operation::Kind::Add;
+      op.added = readFeature(e["feature"]);
+    } else if (kind == "remove") {
+      op.kind = Operation::Kind::Remove;
+      op.feature = e["feature"].string();
+    } else if (kind == "add_constraint") {
+      op.kind = Operation::Kind::AddConstraint;
+      op.constraint = readModelConstraint(e["constraint"]);
+    } else if (kind == "remove_constraint") {
+      op.kind = Operation::Kind::RemoveConstraint;
+      op.constraintId = e["constraint"].string();
+    } else {
+      e["op"].fail("unknown operation '" + kind + "' (add, modify, remove, add_constraint, remove_constraint)");
+    }
+    (void)doc;
+    ops.push_back(std::move(op));
+  }
+  return ops;
+}
+
+} // namespace semform
