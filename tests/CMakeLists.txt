@@ -22,8 +22,10 @@ add_executable(kernel_tests
   kernel/test_point_solver.cpp
   kernel/test_expression.cpp
   kernel/test_json_reader.cpp
+  kernel/test_model.cpp
 )
 target_link_libraries(kernel_tests PRIVATE semform::kernel semform_test_common GTest::gtest_main semform_build_flags)
+target_compile_definitions(kernel_tests PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(kernel_tests DISCOVERY_TIMEOUT 60)
 
 # The CLI, run as a user would: real files in, exit codes and JSON out.

@@ -600,9 +600,15 @@ struct Reader {
     }
     if (auto fl = root.optional("features")) {
       const auto fs2 = fl->elements();
+      std::vector<std::string> ids;
+      for (const auto& e : fs2)
+        if (e.isObject() && e.has("id") && e["id"].isString())
+          ids.push_back(e["id"].string());
       for (std::size_t i = 0; i < fs2.size(); ++i) {
         FeatureInstance f = readFeature(fs2[i]);
-        validateFeature(doc, f, i, fs2[i].pointer());
+        validateFeature(doc, f, i, fs2[i].pointer(),
+                        std::vector<std::string>(ids.begin() + static_cast<std::ptrdiff_t>(std::min(i + 1, ids.size())),
+                                                 ids.end()));
         doc.features.push_back(std::move(f));
       }
     }
@@ -621,7 +627,8 @@ struct Reader {
 
 } // namespace
 
-void validateFeature(const ModelDocument& doc, const FeatureInstance& f, std::size_t index, const std::string& ptr) {
+void validateFeature(const ModelDocument& doc, const FeatureInstance& f, std::size_t index, const std::string& ptr,
+                     const std::vector<std::string>& laterIds) {
   const auto fail = [&](const std::string& sub, const std::string& msg) {
     throw DocumentError(doc.path, ptr + sub, msg);
   };
@@ -643,7 +650,7 @@ void validateFeature(const ModelDocument& doc, const FeatureInstance& f, std::si
   if (f.attach) {
     const int pi = doc.featureIndex(f.attach->toFeature);
     if (pi < 0 || static_cast<std::size_t>(pi) >= index) {
-      bool later = false;
+      bool later = std::find(laterIds.begin(), laterIds.end(), f.attach->toFeature) != laterIds.end();
       for (const auto& g : doc.features)
         later = later || g.id == f.attach->toFeature;
       fail("/attach/to", later || pi >= 0 ? "feature '" + f.id + "' attaches to '" + f.attach->toFeature +

@@ -86,7 +86,10 @@ ModelDocument readModel(const std::string& path, const JsonLimits& limits = {});
 ModelDocument parseModel(const std::string& text, const std::string& path, const JsonLimits& limits = {});
 /// Validates a feature instance against the document (class, parameters,
 /// attachment target earlier in the list); `index` is its position.
-void validateFeature(const ModelDocument& doc, const FeatureInstance& f, std::size_t index, const std::string& pointer);
+/// `laterIds` (optional) are the ids that follow in the file, so that a
+/// forward reference is named as such.
+void validateFeature(const ModelDocument& doc, const FeatureInstance& f, std::size_t index, const std::string& pointer,
+                     const std::vector<std::string>& laterIds = {});
 /// Validates a model constraint against the document's features.
 void validateModelConstraint(const ModelDocument& doc, const ModelConstraint& c, const std::string& pointer);
 

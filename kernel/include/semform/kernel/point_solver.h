@@ -34,7 +34,7 @@ struct PointSystem {
 };
 
 struct PointSolveOptions {
-  double tolerance = 1e-10;  ///< residual tolerance, relative to the prototype's size
+  double tolerance = 1e-12;  ///< residual tolerance, relative to the prototype's size
   int maxIterations = 200;   ///< per continuation step
   int continuationSteps = 0; ///< 0: chosen from how far the values move
 };

@@ -1,0 +1,254 @@
+#include "semform/kernel/feature_model.h"
+#include "test_util.h"
+
+#include <filesystem>
+#include <fstream>
+
+using namespace semform;
+using semform::test::kPi;
+using semform::test::nearRel;
+using semform::test::throwsInputError;
+
+namespace {
+const std::string kExamples = std::string(SEMFORM_SOURCE_DIR) + "/examples";
+
+/// A model text around the standard library, written next to it so the include resolves.
+ModelDocument parse(const std::string& featuresAndMore) {
+  const std::string text = R"({"semform": 1, "include": ["classes/standard.json"], )" + featuresAndMore + "}";
+  return parseModel(text, kExamples + "/test_inline.json");
+}
+
+const std::string kBase = R"({"id": "base", "class": "Block", "params": {"length": 100, "width": 60, "height": 20},
+                              "placement": {"origin": [0, 0, 0], "rotation": [0, 0, 0]}})";
+
+/// Enclosed area of a closed planar curve in the xy plane (Green's theorem, dense midpoint rule).
+double greenArea(const nurbs::NurbsCurve& c) {
+  double a = 0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const double u = c.domainStart() + (c.domainEnd() - c.domainStart()) * (i + 0.5) / n;
+    const auto d = c.derivatives(u, 1);
+    a += 0.5 * (d[0].x() * d[1].y() - d[0].y() * d[1].x()) * (c.domainEnd() - c.domainStart()) / n;
+  }
+  return std::abs(a);
+}
+} // namespace
+
+TEST(ModelDocument, RoundTripKeepsTheModel) {
+  for (const char* name :
+       {"freeform_boss.json", "bracket.json", "perforated_plate.json", "revolved_knob.json", "lofted_and_swept.json"}) {
+    const ModelDocument a = readModel(kExamples + "/" + name);
+    const std::string out = kExamples + "/roundtrip_test_" + name;
+    writeModel(a, out);
+    const ModelDocument b = readModel(out);
+    std::filesystem::remove(out);
+    EXPECT_EQ(modelToJson(a).dump(), modelToJson(b).dump()) << name;
+    const FeatureModel ma(a), mb(b);
+    ASSERT_EQ(ma.features().size(), mb.features().size());
+    for (std::size_t i = 0; i < ma.features().size(); ++i)
+      EXPECT_DOUBLE_EQ(ma.features()[i].brep.volume(), mb.features()[i].brep.volume())
+          << name << " " << ma.features()[i].id;
+  }
+}
+
+TEST(ModelDocument, ErrorsNameFilePointerAndItem) {
+  struct Case {
+    std::string body, pointer, text;
+  };
+  const std::vector<Case> cases{
+      {R"("features": [)" + kBase + R"(], "featurs": [])", "#/featurs", "unknown field 'featurs'"},
+      {R"("features": [{"id": "base", "class": "Blok", "placement": {}}])", "#/features/0/class",
+       "unknown class 'Blok'"},
+      {R"("features": [{"id": "base", "class": "Block", "params": {"lenght": 3}, "placement": {}}])",
+       "#/features/0/params/lenght", "no parameter 'lenght'"},
+      {R"("features": [{"id": "base", "class": "Block", "params": {"length": "big"}, "placement": {}}])",
+       "#/features/0/params/length", "expected a number"},
+      {R"("features": [)" + kBase + "," + kBase + "]", "#/features/1/id", "duplicate feature id 'base'"},
+      {R"("features": [)" + kBase + R"(, {"id": "b", "class": "BlindHole", "attach": {"to": "c.top", "at": [1, 1, 1]}},
+          {"id": "c", "class": "CylindricalBoss", "attach": {"to": "base.top", "at": [1, 1, 20]}}])",
+       "#/features/1/attach/to", "comes later"},
+      {R"("features": [)" + kBase +
+           R"(, {"id": "h", "class": "BlindHole", "attach": {"to": "base.lid", "at": [1, 1, 1]}}])",
+       "#/features/1/attach/to", "has no face 'lid'"},
+      {R"("features": [{"id": "h", "class": "BlindHole", "attach": {"to": "x.top", "at": [0, 0, 0]}}])", "#/features/0",
+       "needs a placement"},
+      {R"("features": [)" + kBase +
+           R"(], "model_constraints": [{"id": "m", "relation": "base.length <= hole.radius"}])",
+       "#/model_constraints/0", "unknown name 'hole.radius'"},
+      {R"("sampling": {"voxel_size": -1}, "features": [])", "#/sampling/voxel_size", "expected a number > 0"},
+      {R"("features": [], "units": "furlong")", "#/units", "unknown units"},
+      {R"("classes": {"X": {"nature": "additive", "points": {"a": [0, 0, 0], "b": [1, 0, 0], "c": [1, 1, 0]},
+          "point_constraints": [{"id": "d", "distance": ["a", "q"], "value": 1}],
+          "curves": {"o": {"through": ["a", "b", "c"], "degree": 1, "closed": true}},
+          "shape": {"extrude": {"profile": "o", "distance": 1}}, "faces": {"s": "start", "e": "end", "l": "lateral"}}}, "features": [])",
+       "#/classes/X/point_constraints/0/distance/1", "unknown point 'q'"},
+      {R"("classes": {"X": {"nature": "additive", "parameters": {"h": {"default": 1}}, "points": {"a": [0, 0, 0], "b": [1, 0, 0], "c": [1, 1, 0]},
+          "curves": {"o": {"through": ["a", "b", "c"], "degree": 1, "closed": true}},
+          "shape": {"extrude": {"profile": "o", "distance": "2 * hh"}}, "faces": {"s": "start", "e": "end", "l": "lateral"}}}, "features": [])",
+       "#/classes/X/shape/extrude/distance", "unknown name 'hh' at position 5"},
+      {R"("classes": {"X": {"nature": "additive", "points": {"a": [0, 0, 0], "b": [1, 0, 0], "c": [1, 1, 0]},
+          "curves": {"o": {"through": ["a", "b", "c"], "degree": 1, "closed": true}},
+          "shape": {"extrude": {"profile": "o", "distance": 1}}, "faces": {"s": "start", "e": "end"}}}, "features": [])",
+       "#/classes/X/faces", "'lateral' has no class face name"},
+      {R"("classes": {"X": {"nature": "additive", "points": {"a": [0, 0, 0], "b": [1, 0, 0], "c": [1, 1, 0]},
+          "curves": {"o": {"through": ["a", "b", "c"], "degree": 1, "closed": true}},
+          "shape": {"extrude": {"profile": "o", "distance": 1}}, "faces": {"s": "start", "e": "end", "l": "lateral", "z": "end"}}}, "features": [])",
+       "#/classes/X/faces/z", "named twice"},
+      {R"("classes": {"X": {"nature": "hollow"}}, "features": [])", "#/classes/X/nature",
+       "'additive' or 'subtractive'"},
+      {R"("classes": {"Block": {"nature": "additive"}}, "features": [])", "#/classes/Block",
+       "already defined by an include"},
+  };
+  for (const auto& c : cases)
+    EXPECT_TRUE(throwsInputError([&] { parse(c.body); }, "test_inline.json" + c.pointer, c.text)) << c.body;
+  // Duplicate keys, non-finite numbers, nesting, size.
+  EXPECT_TRUE(throwsInputError([] { parse(R"("features": [], "features": [])"); }, "#/features", "duplicate key"));
+  EXPECT_TRUE(throwsInputError([] { parse(R"("sampling": {"voxel_size": 1e400}, "features": [])"); },
+                               "#/sampling/voxel_size", "overflow"));
+  JsonLimits tiny;
+  tiny.maxBytes = 100;
+  EXPECT_TRUE(throwsInputError([&] { readModel(kExamples + "/bracket.json", tiny); }, "bracket.json", "limit"));
+}
+
+TEST(ModelDocument, IncludesResolveRelativelyAndCyclesAreRefused) {
+  const auto dir = std::filesystem::temp_directory_path() / "semform_include_test";
+  std::filesystem::create_directories(dir / "lib");
+  std::ofstream(dir / "lib" / "a.json") << R"({"semform": 1, "include": ["b.json"], "classes": {}})";
+  std::ofstream(dir / "lib" / "b.json") << R"({"semform": 1, "include": ["a.json"], "classes": {}})";
+  std::ofstream(dir / "m.json") << R"({"semform": 1, "include": ["lib/a.json"], "features": []})";
+  EXPECT_TRUE(throwsInputError([&] { readModel((dir / "m.json").string()); }, "b.json#/include/0", "include cycle"));
+  std::ofstream(dir / "n.json") << R"({"semform": 1, "include": ["lib/missing.json"], "features": []})";
+  EXPECT_TRUE(throwsInputError([&] { readModel((dir / "n.json").string()); }, "n.json#/include/0", "cannot find"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(FeatureSolving, VolumesMatchClosedForms) {
+  const FeatureModel m(readModel(kExamples + "/revolved_knob.json"));
+  EXPECT_TRUE(nearRel(m.find("base")->brep.volume(), 60.0 * 60 * 8, 1e-11));
+  EXPECT_TRUE(nearRel(m.find("cap")->brep.volume(), kPi * 36 * 4, 1e-10));
+  EXPECT_TRUE(nearRel(m.find("bore")->brep.volume(), kPi * 9 * 6, 1e-10));
+  // The revolved knob: polygon profile (0,0)-(20,0)-m-(8,30)-(0,30) revolved,
+  // by Pappus: V = 2π · Σ over the profile triangles of area · centroid radius.
+  const auto* knob = m.find("knob");
+  std::vector<Vec3> prof;
+  for (const char* p : {"a", "b", "m", "t", "e"})
+    for (const auto& [n, q] : knob->points)
+      if (n == p)
+        prof.push_back(knob->frame.inverse() * q);
+  double V = 0;
+  for (std::size_t i = 1; i + 1 < prof.size(); ++i) {
+    const Vec3 &A = prof[0], &B = prof[i], &C = prof[i + 1];
+    const double area = 0.5 * ((B - A).cross(C - A)).y();
+    V += 2 * kPi * area * (A.x() + B.x() + C.x()) / 3;
+  }
+  EXPECT_TRUE(nearRel(knob->brep.volume(), std::abs(V), 1e-9));
+  // The waist point sits 4 inside the b-t line.
+  const Vec3 b = prof[1], t = prof[3], mm = prof[2];
+  EXPECT_NEAR((mm - b).cross(t - b).norm() / (t - b).norm(), 4.0, 1e-8);
+}
+
+TEST(FeatureSolving, FreeformOutlineVolumeIsAreaTimesHeight) {
+  const ModelDocument doc = parse(R"("features": [)" + kBase + R"(, {"id": "boss", "class": "FreeformBoss",
+      "params": {"length": 44, "width": 18, "height": 7, "bulge": 5.5}, "attach": {"to": "base.top", "at": [10, 10, 20]}}])");
+  const FeatureModel m(doc);
+  const auto* boss = m.find("boss");
+  // Rebuild the outline from the solved points and integrate its area independently.
+  std::vector<Vec3> pts;
+  for (const char* p : {"a", "m", "b", "c", "d"})
+    for (const auto& [n, q] : boss->points)
+      if (n == p)
+        pts.push_back(q - Vec3(0, 0, 20));
+  nurbs::InterpolationOptions o;
+  o.closed = true;
+  EXPECT_TRUE(nearRel(boss->brep.volume(), greenArea(nurbs::interpolate(pts, o)) * 7, 1e-7));
+  // Solved dimensions hold in world space.
+  std::map<std::string, Vec3> P(boss->points.begin(), boss->points.end());
+  EXPECT_NEAR((P["b"] - P["a"]).norm(), 44, 1e-8);
+  EXPECT_NEAR((P["c"] - P["b"]).norm(), 18, 1e-8);
+  EXPECT_NEAR((P["m"] - P["a"]).norm(), (P["b"] - P["m"]).norm(), 1e-8);
+  EXPECT_NEAR((P["m"] - P["a"]).cross(P["b"] - P["a"]).norm() / 44, 5.5, 1e-8);
+}
+
+TEST(FeatureSolving, AttachmentFrames) {
+  const FeatureModel m(readModel(kExamples + "/freeform_boss.json"));
+  const auto* boss = m.find("boss");
+  std::map<std::string, Vec3> P(boss->points.begin(), boss->points.end());
+  // at [40, 30, 20] on base.top, rotated 15 degrees: a there, ab along 15 degrees.
+  EXPECT_LT((P["a"] - Vec3(40, 30, 20)).norm(), 1e-9);
+  const Vec3 ab = (P["b"] - P["a"]).normalized();
+  EXPECT_NEAR(ab.x(), std::cos(15 * kPi / 180), 1e-9);
+  EXPECT_NEAR(ab.y(), std::sin(15 * kPi / 180), 1e-9);
+  EXPECT_NEAR(ab.z(), 0, 1e-12);
+  // The boss stands on the base (z >= 20), 10 high.
+  const auto bb = boss->brep.controlBounds();
+  EXPECT_NEAR(bb.lo.z(), 20, 1e-9);
+  EXPECT_NEAR(bb.hi.z(), 30, 1e-9);
+  // The hole goes into the boss from its top (z <= 30), its centre inside the top's outline.
+  const auto* hole = m.find("hole");
+  const auto hb = hole->brep.controlBounds();
+  EXPECT_NEAR(hb.hi.z(), 30, 1e-9);
+  EXPECT_NEAR(hb.lo.z(), 18, 1e-9);
+  std::map<std::string, Vec3> H(hole->points.begin(), hole->points.end());
+  EXPECT_GT(H["c"].x(), 40);
+  EXPECT_LT(H["c"].x(), 75);
+}
+
+TEST(FeatureModel, OperationsAreTransactional) {
+  const FeatureModel m(readModel(kExamples + "/freeform_boss.json"));
+  const std::string before = modelToJson(m.document()).dump();
+  // Modify re-solves dependents: a taller boss lifts the hole.
+  Operation mod;
+  mod.kind = Operation::Kind::Modify;
+  mod.feature = "boss";
+  mod.params = {{"height", 14}};
+  const FeatureModel m2 = m.apply(mod);
+  EXPECT_NEAR(m2.find("hole")->brep.controlBounds().hi.z(), 34, 1e-9);
+  EXPECT_EQ(modelToJson(m.document()).dump(), before);
+  // Removing a feature with dependents is refused and names them.
+  Operation rm;
+  rm.kind = Operation::Kind::Remove;
+  rm.feature = "base";
+  EXPECT_TRUE(throwsInputError([&] { m.apply(rm); }, "#/feature", "boss, hole depend"));
+  rm.feature = "boss";
+  EXPECT_TRUE(throwsInputError([&] { m.apply(rm); }, "#/feature", "hole depend"));
+  EXPECT_EQ(m.dependents("base"), (std::vector<std::string>{"boss", "hole"}));
+  // A removal blocked by a model constraint.
+  rm.feature = "hole";
+  EXPECT_TRUE(throwsInputError([&] { m.apply(rm); }, "#/feature", "model constraint(s) r"));
+  Operation rc;
+  rc.kind = Operation::Kind::RemoveConstraint;
+  rc.constraintId = "r";
+  const FeatureModel m3 = m.apply(rc).apply(rm);
+  EXPECT_EQ(m3.features().size(), 2u);
+  // A modify that cannot be solved leaves the model as it was.
+  Operation bad;
+  bad.kind = Operation::Kind::Modify;
+  bad.feature = "boss";
+  bad.params = {{"width", 1e-9}, {"length", 1e-9}};
+  EXPECT_THROW(m.apply(bad), InputError);
+  bad.params = {{"heigth", 3}};
+  EXPECT_TRUE(throwsInputError([&] { m.apply(bad); }, "#/params/heigth", "no parameter"));
+  EXPECT_EQ(modelToJson(m.document()).dump(), before);
+  // Add with a forward reference is refused.
+  Operation add;
+  add.kind = Operation::Kind::Add;
+  FeatureInstance f;
+  f.id = "x";
+  f.className = "BlindHole";
+  f.attach = Attachment{"nothere", "top", Vec3(0, 0, 0), std::nullopt, 0};
+  add.added = f;
+  EXPECT_TRUE(throwsInputError([&] { m.apply(add); }, "#/feature/attach/to", "unknown feature 'nothere'"));
+  f.attach = Attachment{"boss", "top", Vec3(50, 40, 30), std::nullopt, 0};
+  add.added = f;
+  EXPECT_EQ(m.apply(add).features().size(), 4u);
+}
+
+TEST(FeatureModel, DependencyGraphAndPrecedence) {
+  const FeatureModel m(readModel(kExamples + "/bracket.json"));
+  const auto g = m.dependencyGraph();
+  ASSERT_EQ(g.size(), 6u);
+  EXPECT_EQ(g[1], (std::vector<int>{0}));    // rib on base
+  EXPECT_EQ(g[3], (std::vector<int>{0, 2})); // hole_right: base, and hole_left via the model constraints
+  EXPECT_LT(m.precedence("base"), m.precedence("rib"));
+  EXPECT_EQ(m.constraintsOn("hole_left"), (std::vector<std::string>{"same_holes", "spacing"}));
+}
