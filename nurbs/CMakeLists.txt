@@ -11,6 +11,7 @@ add_library(semform_nurbs
   src/construction.cpp
   src/tessellation.cpp
   src/mesh_io.cpp
+  src/projection.cpp
 )
 add_library(semform::nurbs ALIAS semform_nurbs)
 target_include_directories(semform_nurbs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -3,6 +3,7 @@
 #include "semform/nurbs/construction.h"
 #include "semform/nurbs/interpolation.h"
 #include "semform/nurbs/primitives.h"
+#include "semform/nurbs/projection.h"
 
 #include <algorithm>
 #include <cmath>
@@ -42,7 +43,44 @@ std::vector<double> parameterValues(const FeatureClass& c, const std::vector<std
   return v;
 }
 
-SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& values, const std::string& id) {
+namespace {
+/// True when every control point of S lies within tol of the plane (o, n).
+bool isPlanarAt(const NurbsSurface& S, const Vec3& o, const Vec3& n, double tol) {
+  for (std::size_t i = 0; i < S.countU(); ++i)
+    for (std::size_t j = 0; j < S.countV(); ++j)
+      if (std::abs((S.controlPoint(i, j) - o).dot(n)) > tol)
+        return false;
+  return true;
+}
+
+/// An extrusion placed in the world whose start conforms to `startOn` and
+/// whose end (up_to) lies on `endOn`, when given.
+Brep conformingExtrusion(const NurbsCurve& profile, const Vec3& dir, double distance, double taper,
+                         const NurbsSurface* startOn, const NurbsSurface* endOn, double fitTol, double tol) {
+  NurbsCurve endCurve;
+  NurbsSurface endCap;
+  if (endOn) {
+    endCurve = projectAlong(profile, dir, *endOn, fitTol);
+    endCap = projectAlong(makePlanarCap(profile, tol, "profile"), endCurve, dir, *endOn, fitTol);
+  } else {
+    const Brep nominal = extrude(profile, dir, distance, taper, tol);
+    endCap = nominal.faces()[static_cast<std::size_t>(nominal.findFace("end"))].surface;
+    endCurve = endCap.isoCurveAtV(endCap.vStart());
+  }
+  NurbsCurve startCurve = profile;
+  NurbsSurface startCap = makePlanarCap(profile, tol, "profile");
+  if (startOn) {
+    startCurve = projectAlong(profile, dir, *startOn, fitTol);
+    startCap = projectAlong(startCap, startCurve, dir, *startOn, fitTol);
+  }
+  std::vector<BrepFace> faces{
+      {startCap, "start", false}, {endCap, "end", false}, {makeRuledSurface(startCurve, endCurve), "lateral", false}};
+  return Brep::fromFaces(std::move(faces), tol);
+}
+} // namespace
+
+SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& values, const std::string& id,
+                              const ShapeContext* ctx) {
   SolvedFeature sf;
   sf.id = id;
   sf.className = c.name;
@@ -150,14 +188,32 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
     }
   };
   Brep brep;
+  bool placedInWorld = false;
   try {
     switch (s.kind) {
-    case ShapeDef::Kind::Extrude:
-      if (!s.upTo.empty())
-        throw FeatureError(id, "shape", "extrusion 'up_to' a parent face is resolved at attachment time");
-      brep = extrude(curves[static_cast<std::size_t>(s.profile)], s.direction, evalShape(s.distance, 0, "distance"),
-                     evalShape(s.taper, 0, "taper"), tol);
+    case ShapeDef::Kind::Extrude: {
+      const NurbsCurve& prof = curves[static_cast<std::size_t>(s.profile)];
+      const double taper = evalShape(s.taper, 0, "taper");
+      if (!s.upTo.empty() && (!ctx || !ctx->upToSurface))
+        throw FeatureError(id, "shape",
+                           "the extrusion goes up_to face '" + s.upTo +
+                               "' of its parent, so the feature must be attached");
+      if (!s.upTo.empty() && taper != 0)
+        throw FeatureError(id, "shape", "an up_to extrusion cannot also be tapered");
+      const bool attachedByStart = ctx && ctx->attachSurface && c.attachFace == c.classFaceOf("start");
+      const bool conform = attachedByStart &&
+                           !isPlanarAt(*ctx->attachSurface, ctx->frame.translation(), ctx->frame.linear().col(2), tol);
+      if (ctx && (conform || !s.upTo.empty())) {
+        // Built in world space directly: the parent faces are there.
+        placedInWorld = true;
+        brep = conformingExtrusion(prof.transformed(ctx->frame), ctx->frame.linear() * s.direction,
+                                   evalShape(s.distance, 0, "distance"), taper, conform ? ctx->attachSurface : nullptr,
+                                   s.upTo.empty() ? nullptr : ctx->upToSurface, ctx->fitTolerance, tol);
+      } else {
+        brep = extrude(prof, s.direction, evalShape(s.distance, 0, "distance"), taper, tol);
+      }
       break;
+    }
     case ShapeDef::Kind::Sweep:
       brep = sweep(curves[static_cast<std::size_t>(s.profile)], curves[static_cast<std::size_t>(s.path)],
                    evalShape(s.twist, 0, "twist"), tol);
@@ -199,6 +255,13 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
   sf.brep = Brep::fromFaces(std::move(faces), tol);
   for (std::size_t i = 0; i < P.size(); ++i)
     sf.points.emplace_back(c.pointNames[i], P[i]);
+  if (ctx) {
+    sf.frame = ctx->frame;
+    if (!placedInWorld)
+      sf.brep = sf.brep.transformed(ctx->frame);
+    for (auto& [n, p] : sf.points)
+      p = ctx->frame * p;
+  }
   return sf;
 }
 
@@ -287,12 +350,23 @@ void FeatureModel::solveFrom(std::size_t first) {
   for (std::size_t i = first; i < doc_.features.size(); ++i) {
     const FeatureInstance& f = doc_.features[i];
     const FeatureClass* c = doc_.findClass(f.className);
-    SolvedFeature sf = solveClassShape(*c, parameterValues(*c, f.params), f.id);
-    sf.frame = featureFrame(doc_, i, solved_);
-    sf.brep = sf.brep.transformed(sf.frame);
-    for (auto& [n, p] : sf.points)
-      p = sf.frame * p;
-    solved_.push_back(std::move(sf));
+    ShapeContext ctx;
+    ctx.frame = featureFrame(doc_, i, solved_);
+    ctx.fitTolerance = doc_.sampling.effectiveTolerance();
+    if (f.attach) {
+      const SolvedFeature* parent = find(f.attach->toFeature);
+      ctx.attachSurface =
+          &parent->brep.faces()[static_cast<std::size_t>(parent->brep.findFace(f.attach->toFace))].surface;
+      if (!c->shape.upTo.empty()) {
+        const int ui = parent->brep.findFace(c->shape.upTo);
+        if (ui < 0)
+          throw FeatureError(f.id, "shape",
+                             "up_to names face '" + c->shape.upTo + "', which the parent '" + parent->id +
+                                 "' does not have");
+        ctx.upToSurface = &parent->brep.faces()[static_cast<std::size_t>(ui)].surface;
+      }
+    }
+    solved_.push_back(solveClassShape(*c, parameterValues(*c, f.params), f.id, &ctx));
   }
 }
 

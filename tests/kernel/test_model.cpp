@@ -252,3 +252,74 @@ TEST(FeatureModel, DependencyGraphAndPrecedence) {
   EXPECT_LT(m.precedence("base"), m.precedence("rib"));
   EXPECT_EQ(m.constraintsOn("hole_left"), (std::vector<std::string>{"same_holes", "spacing"}));
 }
+
+TEST(FeatureSolving, AttachFaceConformsToACurvedParent) {
+  // A cylindrical boss on the curved side of a freeform boss, and a blind
+  // hole into the lofted dome's side: their attach faces follow the parent
+  // surface (no gap), the rest of the shape is as designed.
+  const ModelDocument doc = parse(R"("sampling": {"voxel_size": 0.1}, "features": [)" + kBase + R"(,
+      {"id": "boss", "class": "FreeformBoss", "params": {"length": 40, "width": 30, "height": 14, "bulge": 7},
+       "attach": {"to": "base.top", "at": [20, 10, 20]}},
+      {"id": "peg", "class": "CylindricalBoss", "params": {"radius": 6, "height": 5},
+       "attach": {"to": "boss.side", "at": [40, 5, 27]}},
+      {"id": "dome", "class": "LoftedBoss", "params": {"base": 30, "top": 6, "height": 20},
+       "attach": {"to": "base.top", "at": [80, 40, 20]}},
+      {"id": "dimple", "class": "BlindHole", "params": {"radius": 3, "depth": 3},
+       "attach": {"to": "dome.side", "at": [80, 33, 30]}}])");
+  const FeatureModel m(doc);
+  const double tol = doc.sampling.effectiveTolerance();
+  for (const auto& [child, parentFace, face] :
+       std::vector<std::tuple<std::string, std::pair<std::string, std::string>, std::string>>{
+           {"peg", {"boss", "side"}, "bottom"}, {"dimple", {"dome", "side"}, "entrance"}}) {
+    const auto* c = m.find(child);
+    const auto* p = m.find(parentFace.first);
+    const auto& S = p->brep.faces()[static_cast<std::size_t>(p->brep.findFace(parentFace.second))].surface;
+    const auto& F = c->brep.faces()[static_cast<std::size_t>(c->brep.findFace(face))].surface;
+    // Along the attach face's boundary and inside it: on the parent surface.
+    double worst = 0;
+    for (int k = 0; k <= 64; ++k)
+      for (double v : {0.0, 0.5, 0.9}) {
+        const double u = F.uStart() + (F.uEnd() - F.uStart()) * k / 64.0;
+        worst = std::max(worst, S.closestPoint(F.point(u, F.vStart() + v * (F.vEnd() - F.vStart()))).distance);
+      }
+    EXPECT_LE(worst, tol) << child;
+    // And the parent is really curved there: a planar bottom would leave a gap.
+    const Vec3 o = c->frame.translation(), z = c->frame.linear().col(2);
+    double sag = 0;
+    for (int k = 0; k <= 64; ++k) {
+      const double u = F.uStart() + (F.uEnd() - F.uStart()) * k / 64.0;
+      sag = std::max(sag, std::abs((F.point(u, F.vStart()) - o).dot(z)));
+    }
+    EXPECT_GT(sag, 10 * tol) << child;
+    EXPECT_TRUE(nurbs::Brep::checkWatertight(c->brep.faces(), 1e-6).watertight) << child;
+  }
+}
+
+TEST(FeatureSolving, AnOutlineOverhangingACurvedParentIsRefused) {
+  const ModelDocument doc = parse(R"("sampling": {"voxel_size": 0.1}, "features": [)" + kBase + R"(,
+      {"id": "boss", "class": "FreeformBoss", "params": {"length": 40, "width": 30, "height": 14, "bulge": 7},
+       "attach": {"to": "base.top", "at": [20, 10, 20]}},
+      {"id": "peg", "class": "CylindricalBoss", "params": {"radius": 9, "height": 5},
+       "attach": {"to": "boss.side", "at": [40, 5, 27]}}])");
+  EXPECT_TRUE(throwsInputError([&] { FeatureModel m(doc); }, "feature 'peg'", "overhangs"));
+}
+
+TEST(FeatureSolving, UpToAParentFace) {
+  const ModelDocument doc = parse(R"("classes": {"DrillThrough": {"nature": "subtractive",
+      "parameters": {"radius": {"default": 3}},
+      "points": {"c": [0, 0, 0], "r": [3, 0, 0]},
+      "point_constraints": [{"id": "fc", "fix": "c"}, {"id": "rad", "distance": ["c", "r"], "value": "radius"},
+                            {"id": "pl", "plane": ["r"], "normal": [0, 0, 1], "through": [0, 0, 0]}],
+      "curves": {"rim": {"circle": {"center": "c", "through": "r"}}},
+      "shape": {"extrude": {"profile": "rim", "direction": [0, 0, -1], "up_to": "bottom"}},
+      "faces": {"entrance": "start", "exit": "end", "side": "lateral"}, "attach_face": "entrance"}},
+      "features": [)" + kBase + R"(, {"id": "d", "class": "DrillThrough", "params": {"radius": 2.5},
+        "attach": {"to": "base.top", "at": [50, 30, 20]}}])");
+  const FeatureModel m(doc);
+  const auto* d = m.find("d");
+  EXPECT_TRUE(nearRel(d->brep.volume(), kPi * 2.5 * 2.5 * 20, 1e-10));
+  EXPECT_NEAR(d->brep.controlBounds().lo.z(), 0, 1e-9);
+  // Outside the attached state the class cannot be built.
+  EXPECT_TRUE(throwsInputError([&] { solveClassShape(*doc.findClass("DrillThrough"), {2.5}, "x"); }, "feature 'x'",
+                               "must be attached"));
+}

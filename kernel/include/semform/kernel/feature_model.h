@@ -42,9 +42,24 @@ struct SolvedFeature {
 /// Parameter values of an instance: class defaults overridden by `params`.
 std::vector<double> parameterValues(const FeatureClass& c, const std::vector<std::pair<std::string, double>>& params);
 
-/// Solves a class at the given parameter values in its own frame: point
-/// constraints (prototype-driven), curves, construction. Throws FeatureError.
-SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& values, const std::string& featureId);
+/// Where a feature goes: its frame, and the parent faces its shape may have to
+/// reach (MODEL_FORMAT.md: the attach face conforms to the parent face;
+/// `up_to` extrusions end on a parent face). Surfaces are in world space.
+struct ShapeContext {
+  Eigen::Affine3d frame = Eigen::Affine3d::Identity();
+  const nurbs::NurbsSurface* attachSurface = nullptr; ///< the parent face attached to
+  const nurbs::NurbsSurface* upToSurface = nullptr;   ///< the parent face named by up_to
+  double fitTolerance = 0.01;                         ///< conforming faces follow the parent within this
+};
+
+/// Solves a class at the given parameter values: point constraints
+/// (prototype-driven), curves, construction, placed by `ctx` (the class frame
+/// when null). An extrusion attached by its start face conforms to a curved
+/// parent face: its start outline and cap are projected along the extrusion
+/// direction onto it (no gap, and an outline overhanging the face is an
+/// error). Throws FeatureError.
+SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& values, const std::string& featureId,
+                              const ShapeContext* ctx = nullptr);
 
 /// The attachment (or placement) frame of feature `index` (MODEL_FORMAT.md):
 /// origin on the parent face, z along its outward normal, x along the
