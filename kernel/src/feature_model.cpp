@@ -348,25 +348,106 @@ FeatureModel::FeatureModel(ModelDocument doc) : doc_(std::move(doc)) {
 void FeatureModel::solveFrom(std::size_t first) {
   solved_.resize(first);
   for (std::size_t i = first; i < doc_.features.size(); ++i) {
-    const FeatureInstance& f = doc_.features[i];
+    // Distance model constraints whose later feature is this one take
+    // precedence over its attachment position: the attachment point is
+    // moved (on the parent face) until they hold.
+    FeatureInstance f = doc_.features[i];
     const FeatureClass* c = doc_.findClass(f.className);
-    ShapeContext ctx;
-    ctx.frame = featureFrame(doc_, i, solved_);
-    ctx.fitTolerance = doc_.sampling.effectiveTolerance();
-    if (f.attach) {
-      const SolvedFeature* parent = find(f.attach->toFeature);
-      ctx.attachSurface =
-          &parent->brep.faces()[static_cast<std::size_t>(parent->brep.findFace(f.attach->toFace))].surface;
-      if (!c->shape.upTo.empty()) {
-        const int ui = parent->brep.findFace(c->shape.upTo);
-        if (ui < 0)
-          throw FeatureError(f.id, "shape",
-                             "up_to names face '" + c->shape.upTo + "', which the parent '" + parent->id +
-                                 "' does not have");
-        ctx.upToSurface = &parent->brep.faces()[static_cast<std::size_t>(ui)].surface;
+    std::vector<const ModelConstraint*> distances;
+    for (const auto& mc : doc_.modelConstraints) {
+      if (mc.kind != ModelConstraint::Kind::Distance)
+        continue;
+      const int ia = doc_.featureIndex(mc.pointA.substr(0, mc.pointA.find('.')));
+      const int ib = doc_.featureIndex(mc.pointB.substr(0, mc.pointB.find('.')));
+      if (std::max(ia, ib) == static_cast<int>(i) && std::min(ia, ib) >= 0 && ia != ib)
+        distances.push_back(&mc);
+    }
+    SolvedFeature sf;
+    for (int iter = 0;; ++iter) {
+      ModelDocument view = doc_;
+      view.features[i] = f;
+      ShapeContext ctx;
+      ctx.frame = featureFrame(view, i, solved_);
+      ctx.fitTolerance = doc_.sampling.effectiveTolerance();
+      if (f.attach) {
+        const SolvedFeature* parent = find(f.attach->toFeature);
+        ctx.attachSurface =
+            &parent->brep.faces()[static_cast<std::size_t>(parent->brep.findFace(f.attach->toFace))].surface;
+        if (!c->shape.upTo.empty()) {
+          const int ui = parent->brep.findFace(c->shape.upTo);
+          if (ui < 0)
+            throw FeatureError(f.id, "shape",
+                               "up_to names face '" + c->shape.upTo + "', which the parent '" + parent->id +
+                                   "' does not have");
+          ctx.upToSurface = &parent->brep.faces()[static_cast<std::size_t>(ui)].surface;
+        }
+      }
+      sf = solveClassShape(*c, parameterValues(*c, f.params), f.id, &ctx);
+      // The largest violation among the distance constraints, and the move that fixes it.
+      double worst = 0;
+      Vec3 shift = Vec3::Zero();
+      std::string worstId;
+      for (const ModelConstraint* mc : distances) {
+        const bool mineIsB = doc_.featureIndex(mc->pointB.substr(0, mc->pointB.find('.'))) == static_cast<int>(i);
+        const std::string& mineRef = mineIsB ? mc->pointB : mc->pointA;
+        const std::string& otherRef = mineIsB ? mc->pointA : mc->pointB;
+        const auto pointOf = [&](const SolvedFeature& s, const std::string& ref) {
+          const std::string name = ref.substr(ref.find('.') + 1);
+          for (const auto& [n, q] : s.points)
+            if (n == name)
+              return q;
+          throw FeatureError(f.id, "model_constraint", "model constraint '" + mc->id + "': no point '" + ref + "'");
+        };
+        const Vec3 mine = pointOf(sf, mineRef);
+        const Vec3 other = pointOf(*find(otherRef.substr(0, otherRef.find('.'))), otherRef);
+        const double D = modelValue(mc->valueText, mc->id);
+        const double d = (mine - other).norm();
+        const Vec3 dir = d > 0 ? Vec3((mine - other) / d) : Vec3(sf.frame.linear().col(0));
+        if (std::abs(d - D) > worst) {
+          worst = std::abs(d - D);
+          shift = other + D * dir - mine;
+          worstId = mc->id;
+        }
+      }
+      const double tol = 1e-9 * std::max(1.0, sf.brep.controlBounds().diagonal());
+      if (worst <= tol)
+        break;
+      if (iter >= 20)
+        throw FeatureError(f.id, "model_constraint",
+                           "model constraint '" + worstId + "' cannot be met by moving '" + f.id +
+                               "' on its parent face (off by " + formatNumber(worst) + ")");
+      if (f.attach) {
+        f.attach->at = ctx.frame.translation() + shift;
+        f.attach->atUV.reset();
+      } else {
+        f.placement->origin += shift;
       }
     }
-    solved_.push_back(solveClassShape(*c, parameterValues(*c, f.params), f.id, &ctx));
+    solved_.push_back(std::move(sf));
+  }
+}
+
+double FeatureModel::modelValue(const std::string& text, const std::string& constraintId) const {
+  std::vector<double> slots;
+  const VariableResolver resolve = [&](const std::string& name) -> std::optional<int> {
+    const auto dot = name.find('.');
+    if (dot == std::string::npos)
+      return std::nullopt;
+    const SolvedFeature* sf = find(name.substr(0, dot));
+    if (!sf)
+      return std::nullopt;
+    for (const auto& [k, v] : sf->parameters)
+      if (k == name.substr(dot + 1)) {
+        slots.push_back(v);
+        return static_cast<int>(slots.size()) - 1;
+      }
+    return std::nullopt;
+  };
+  try {
+    const Expression e = Expression::parse(text, resolve, "value");
+    return e.evaluate(slots.data());
+  } catch (const InputError& err) {
+    throw FeatureError(constraintId, "model_constraint", "model constraint '" + constraintId + "': " + err.message());
   }
 }
 
@@ -520,6 +601,7 @@ FeatureModel FeatureModel::apply(const Operation& op) const {
         fail("/constraint/id", "duplicate model constraint id '" + c.id + "'");
     validateModelConstraint(m.doc_, c, op.pointer + "/constraint");
     m.doc_.modelConstraints.push_back(c);
+    m.resolveFromConstraint(c);
     break;
   }
   case Operation::Kind::RemoveConstraint: {
@@ -527,11 +609,27 @@ FeatureModel FeatureModel::apply(const Operation& op) const {
                            [&](const auto& c) { return c.id == op.constraintId; });
     if (it == m.doc_.modelConstraints.end())
       fail("/constraint", "unknown model constraint '" + op.constraintId + "'");
+    const ModelConstraint removed = *it;
     m.doc_.modelConstraints.erase(it);
+    m.resolveFromConstraint(removed);
     break;
   }
   }
   return m;
+}
+
+void FeatureModel::resolveFromConstraint(const ModelConstraint& c) {
+  // Distance constraints move features: re-solve from the earliest one involved.
+  if (c.kind != ModelConstraint::Kind::Distance)
+    return;
+  std::size_t first = doc_.features.size();
+  for (const auto& f : featuresOf(c)) {
+    const int i = doc_.featureIndex(f);
+    if (i >= 0)
+      first = std::min(first, static_cast<std::size_t>(i));
+  }
+  if (first < doc_.features.size())
+    solveFrom(first);
 }
 
 } // namespace semform

@@ -243,6 +243,36 @@ TEST(FeatureModel, OperationsAreTransactional) {
   EXPECT_EQ(m.apply(add).features().size(), 4u);
 }
 
+TEST(FeatureModel, DistanceConstraintsTakePrecedenceOverAttachments) {
+  const FeatureModel m(readModel(kExamples + "/bracket.json"));
+  const auto centre = [](const FeatureModel& mm, const std::string& id) {
+    for (const auto& [n, p] : mm.find(id)->points)
+      if (n == "c")
+        return p;
+    return Vec3(Vec3::Constant(NAN));
+  };
+  EXPECT_NEAR((centre(m, "hole_right") - centre(m, "hole_left")).norm(), 90, 1e-8);
+  // Tighten the spacing: the later hole moves towards the earlier one, on the base's top.
+  Operation rc;
+  rc.kind = Operation::Kind::RemoveConstraint;
+  rc.constraintId = "spacing";
+  Operation ac;
+  ac.kind = Operation::Kind::AddConstraint;
+  ModelConstraint c;
+  c.id = "spacing";
+  c.kind = ModelConstraint::Kind::Distance;
+  c.pointA = "hole_left.c";
+  c.pointB = "hole_right.c";
+  c.valueText = "7 * hole_left.radius * 2";
+  ac.constraint = c;
+  const FeatureModel m3 = m.apply(rc).apply(ac);
+  EXPECT_NEAR((centre(m3, "hole_right") - centre(m3, "hole_left")).norm(), 70, 1e-8);
+  EXPECT_NEAR(centre(m3, "hole_right").z(), 12, 1e-9);
+  EXPECT_NEAR(centre(m3, "hole_right").y(), 10, 1e-8);
+  // The document keeps what the user wrote.
+  EXPECT_NEAR(m3.document().features[3].attach->at->x(), 105, 1e-12);
+}
+
 TEST(FeatureModel, DependencyGraphAndPrecedence) {
   const FeatureModel m(readModel(kExamples + "/bracket.json"));
   const auto g = m.dependencyGraph();

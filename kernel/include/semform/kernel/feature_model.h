@@ -71,7 +71,9 @@ Eigen::Affine3d featureFrame(const ModelDocument& doc, std::size_t index, const 
 /// this one as it was.
 class FeatureModel {
 public:
-  /// Solves every feature; throws FeatureError / DocumentError on failure.
+  /// Solves every feature in order; a distance model constraint moves the
+  /// later of its two features (its attachment point, along the parent
+  /// face) until it holds. Throws FeatureError / DocumentError on failure.
   explicit FeatureModel(ModelDocument doc);
 
   const ModelDocument& document() const { return doc_; }
@@ -98,6 +100,9 @@ public:
 private:
   FeatureModel() = default;
   void solveFrom(std::size_t first);
+  void resolveFromConstraint(const ModelConstraint& c);
+  /// Evaluates an expression over `<feature>.<parameter>` of solved features.
+  double modelValue(const std::string& text, const std::string& constraintId) const;
 
   ModelDocument doc_;
   std::vector<SolvedFeature> solved_;
