@@ -16,3 +16,7 @@ if(SEMFORM_BENCH_OCCT)
     message(STATUS "Open CASCADE not found: NURBS benchmarks run without the OCCT comparison")
   endif()
 endif()
+
+add_executable(bench_solver bench_solver.cpp)
+target_link_libraries(bench_solver PRIVATE semform::kernel benchmark::benchmark semform_build_flags)
+target_compile_definitions(bench_solver PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

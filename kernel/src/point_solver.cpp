@@ -104,6 +104,49 @@ double reportedResidual(const PointConstraint& c, const VectorXd& x, double valu
   return m;
 }
 
+/// Exact Jacobian rows for the constraints whose gradients are simple
+/// (fix, distance, equal distance, plane with a normal); false for the rest,
+/// which take central differences.
+bool analyticJacobian(const PointConstraint& c, const VectorXd& x, MatrixXd& J, int row) {
+  const auto& p = c.points;
+  const auto put = [&](int r, int point, const Vec3& g) { J.block<1, 3>(r, 3 * point) += g.transpose(); };
+  switch (c.kind) {
+  case Kind::Fix: J.block<3, 3>(row, 3 * p[0]).setIdentity(); return true;
+  case Kind::Distance: {
+    const Vec3 d = P(x, p[0]) - P(x, p[1]);
+    const double l = d.norm();
+    if (l == 0)
+      return false;
+    put(row, p[0], d / l);
+    put(row, p[1], -d / l);
+    return true;
+  }
+  case Kind::EqualDistance: {
+    const Vec3 d1 = P(x, p[0]) - P(x, p[1]), d2 = P(x, p[2]) - P(x, p[3]);
+    const double l1 = d1.norm(), l2 = d2.norm();
+    if (l1 == 0 || l2 == 0)
+      return false;
+    put(row, p[0], d1 / l1);
+    put(row, p[1], -d1 / l1);
+    put(row, p[2], -d2 / l2);
+    put(row, p[3], d2 / l2);
+    return true;
+  }
+  case Kind::Plane: {
+    if (!c.hasNormal)
+      return false;
+    int r = row;
+    for (std::size_t i = c.hasThrough ? 0 : 1; i < p.size(); ++i, ++r) {
+      put(r, p[i], c.normal);
+      if (!c.hasThrough)
+        put(r, p[0], -c.normal);
+    }
+    return true;
+  }
+  default: return false;
+  }
+}
+
 struct Assembled {
   VectorXd r;
   MatrixXd J;
@@ -128,6 +171,12 @@ Assembled assemble(const PointSystem& sys, const std::vector<double>& values, co
     residuals(c, x, values[ci], A.r.data() + row);
     plus.resize(static_cast<std::size_t>(n));
     minus.resize(static_cast<std::size_t>(n));
+    if (analyticJacobian(c, x, A.J, row)) {
+      for (int e = 0; e < n; ++e)
+        A.rowOwner[static_cast<std::size_t>(row + e)] = static_cast<int>(ci);
+      row += n;
+      continue;
+    }
     // Central differences over the constraint's own points only.
     VectorXd xx = x;
     std::vector<int> pts = c.points;
@@ -150,6 +199,29 @@ Assembled assemble(const PointSystem& sys, const std::vector<double>& values, co
     row += n;
   }
   return A;
+}
+
+/// Residuals only (no Jacobian): for line searches.
+double residualNorm(const PointSystem& sys, const std::vector<double>& values, const VectorXd& x,
+                    bool infinity = false) {
+  double sum = 0, mx = 0;
+  double buf[64];
+  std::vector<double> big;
+  for (std::size_t ci = 0; ci < sys.constraints.size(); ++ci) {
+    const auto& c = sys.constraints[ci];
+    const int n = equationCount(c);
+    double* out = buf;
+    if (n > 64) {
+      big.resize(static_cast<std::size_t>(n));
+      out = big.data();
+    }
+    residuals(c, x, values[ci], out);
+    for (int e = 0; e < n; ++e) {
+      sum += out[e] * out[e];
+      mx = std::max(mx, std::abs(out[e]));
+    }
+  }
+  return infinity ? mx : std::sqrt(sum);
 }
 
 /// Rows that depend linearly on earlier rows (greedy Gram–Schmidt on the
@@ -256,7 +328,7 @@ PointSolveReport solvePoints(const PointSystem& sys, const std::function<std::ve
     for (std::size_t i = 0; i < target.size(); ++i) {
       const auto k = sys.constraints[i].kind;
       const double d = std::abs(target[i] - protoValues[i]);
-      move = std::max(move, k == Kind::Angle ? d / 20.0 : d / std::max(0.05 * scale, std::abs(protoValues[i])) / 0.25);
+      move = std::max(move, k == Kind::Angle ? d / 30.0 : d / std::max(0.05 * scale, std::abs(protoValues[i])) / 0.5);
     }
     steps = std::clamp(static_cast<int>(std::ceil(move)), 1, 32);
   }
@@ -285,7 +357,7 @@ PointSolveReport solvePoints(const PointSystem& sys, const std::function<std::ve
         M.diagonal().array() += lambda * scaleJ;
         const VectorXd dx = -A.J.transpose() * M.ldlt().solve(A.r);
         const VectorXd xn = x + dx;
-        if (dx.allFinite() && assemble(sys, vals, xn, h).r.norm() < res) {
+        if (dx.allFinite() && residualNorm(sys, vals, xn) < res) {
           x = xn;
           moved = true;
           lambda = std::max(1e-15, lambda * 0.1);
@@ -296,8 +368,27 @@ PointSolveReport solvePoints(const PointSystem& sys, const std::function<std::ve
       if (!moved)
         return false;
     }
-    return assemble(sys, vals, x, h).r.lpNorm<Eigen::Infinity>() <= tol;
+    return residualNorm(sys, vals, x, true) <= tol;
   };
+
+  if (opt.plainGaussNewton) {
+    VectorXd x = x0;
+    for (int it = 0; it < opt.maxIterations; ++it) {
+      ++rep.iterations;
+      const Assembled A = assemble(sys, target, x, h);
+      if (A.r.size() == 0 || A.r.lpNorm<Eigen::Infinity>() <= tol)
+        break;
+      Eigen::CompleteOrthogonalDecomposition<MatrixXd> cod(A.J);
+      x -= cod.solve(A.r);
+    }
+    rep.points.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i)
+      rep.points[static_cast<std::size_t>(i)] = P(x, i);
+    const Assembled A = assemble(sys, target, x, h);
+    rep.status = A.r.size() == 0 || A.r.lpNorm<Eigen::Infinity>() <= 10 * tol ? PointSolveStatus::Solved
+                                                                              : PointSolveStatus::NotConverged;
+    return rep;
+  }
 
   VectorXd x = x0;
   std::vector<double> vals(target.size());

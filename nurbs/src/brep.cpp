@@ -166,7 +166,8 @@ Brep Brep::fromFaces(std::vector<BrepFace> faces, double tol) {
   b.faces_ = std::move(faces);
   b.edges_ = std::move(rep.edges);
   b.tol_ = tol;
-  if (b.volume() < 0)
+  // Only the sign matters here: one Gauss-Legendre pass per cell is plenty.
+  if (b.signedVolume(false) < 0)
     for (auto& f : b.faces_)
       f.reversed = !f.reversed;
   return b;
@@ -183,7 +184,8 @@ namespace {
 
 /// Integrates f(S, Su x Sv) over a face with GL16 per knot-span cell,
 /// subdividing each cell k x k (k doubling) until the relative change is small.
-double integrateFace(const NurbsSurface& S, const std::function<double(const Vec3&, const Vec3&)>& f) {
+double integrateFace(const NurbsSurface& S, const std::function<double(const Vec3&, const Vec3&)>& f,
+                     bool refine = true) {
   const auto ku = S.knotsU().distinctInDomain(), kv = S.knotsV().distinctInDomain();
   const double* x = detail::GaussLegendre16::nodes();
   const double* w = detail::GaussLegendre16::weights();
@@ -208,6 +210,8 @@ double integrateFace(const NurbsSurface& S, const std::function<double(const Vec
     return total;
   };
   double prev = rule(1);
+  if (!refine)
+    return prev;
   for (int k = 2; k <= 8; k *= 2) {
     const double cur = rule(k);
     if (std::abs(cur - prev) <= 1e-13 * std::max(std::abs(cur), 1e-300))
@@ -231,12 +235,17 @@ double Brep::area() const {
 }
 
 double Brep::volume() const {
+  return signedVolume(true);
+}
+
+double Brep::signedVolume(bool refine) const {
   const Box3 b = controlBounds();
   const Vec3 c = 0.5 * (b.lo + b.hi);
   double v = 0;
   for (const auto& f : faces_) {
     const double s = f.reversed ? -1.0 : 1.0;
-    v += s * integrateFace(f.surface, [&](const Vec3& p, const Vec3& n) { return (p - c).dot(n); });
+    v += s * integrateFace(
+                 f.surface, [&](const Vec3& p, const Vec3& n) { return (p - c).dot(n); }, refine);
   }
   return v / 3.0;
 }

@@ -131,3 +131,40 @@ TEST(Cli, TessellateWritesAWatertightMesh) {
   EXPECT_FALSE(std::filesystem::exists(out));
   EXPECT_EQ(run("nurbs tessellate " + bad).code, 2); // --out missing
 }
+
+TEST(Cli, SolveReportsWorldPointsAndExactMeasures) {
+  const auto mesh =
+      std::filesystem::temp_directory_path() / ("semform_cli_solve_" + std::to_string(::getpid()) + ".obj");
+  const CliRun r = run("solve " + kSrc + "/examples/freeform_boss.json --json --mesh " + mesh.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["features"].size(), 3u);
+  const auto& base = j["features"][0];
+  EXPECT_EQ(base["id"], "base");
+  EXPECT_EQ(base["class"], "Block");
+  EXPECT_NEAR(base["volume"].get<double>(), 100.0 * 60 * 20, 1e-6);
+  EXPECT_NEAR(base["area"].get<double>(), 2 * (100.0 * 60 + 100 * 20 + 60 * 20), 1e-6);
+  EXPECT_EQ(base["faces"], (nlohmann::json{"bottom", "top", "side"}));
+  const auto& boss = j["features"][1];
+  EXPECT_NEAR(boss["points"]["a"][0].get<double>(), 40, 1e-9);
+  EXPECT_NEAR(boss["points"]["a"][2].get<double>(), 20, 1e-9);
+  EXPECT_NEAR(boss["parameters"]["height"].get<double>(), 10, 0);
+  EXPECT_TRUE(std::filesystem::exists(mesh));
+  std::filesystem::remove(mesh);
+  // Bad model: exit 2, the file and JSON pointer named, nothing on stdout.
+  const auto bad =
+      writeTemp("badmodel.json", R"({"semform": 1, "features": [{"id": "b", "class": "Nope", "placement": {}}]})");
+  const CliRun e = run("solve " + bad + " --json");
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.err.find("#/features/0/class"), std::string::npos) << e.err;
+  EXPECT_TRUE(e.out.empty());
+  // A feature whose shape cannot be built: exit 2 naming the feature and the stage.
+  const std::string text =
+      R"({"semform": 1, "include": [")" + kSrc + R"(/examples/classes/standard.json"], "features": [
+      {"id": "base", "class": "Block", "params": {"length": 0}, "placement": {}}]})";
+  const CliRun s2 = run("solve " + writeTemp("degenerate.json", text));
+  EXPECT_EQ(s2.code, 2);
+  EXPECT_NE(s2.err.find("feature 'base'"), std::string::npos) << s2.err;
+  EXPECT_NE(s2.err.find("[stage: "), std::string::npos) << s2.err;
+  EXPECT_EQ(run("solve").code, 2);
+}

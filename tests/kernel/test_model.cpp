@@ -3,6 +3,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <random>
 
 using namespace semform;
 using semform::test::kPi;
@@ -352,4 +354,27 @@ TEST(FeatureSolving, UpToAParentFace) {
   // Outside the attached state the class cannot be built.
   EXPECT_TRUE(throwsInputError([&] { solveClassShape(*doc.findClass("DrillThrough"), {2.5}, "x"); }, "feature 'x'",
                                "must be attached"));
+}
+
+TEST(FeatureSolving, RandomEditsOfAFreeformClassNeverFlip) {
+  // FreeformBoss's bulge point m could sit on either side of a-b (distance
+  // to a line is unsigned): 200 random parameter sets within the ranges keep
+  // it on the prototype's side (outside the outline).
+  const ModelDocument doc = readModel(kExamples + "/freeform_boss.json");
+  const FeatureClass& c = *doc.findClass("FreeformBoss");
+  std::mt19937 rng(42);
+  for (int k = 0; k < 200; ++k) {
+    std::vector<std::pair<std::string, double>> params;
+    for (const auto& p : c.parameters)
+      params.emplace_back(p.name, std::uniform_real_distribution<double>(p.range->first, p.range->second)(rng));
+    const auto values = parameterValues(c, params);
+    const SolvedFeature sf = solveClassShape(c, values, "boss");
+    std::map<std::string, Vec3> P(sf.points.begin(), sf.points.end());
+    const double bulge = values[static_cast<std::size_t>(c.parameterIndex("bulge"))];
+    const double side = (P["b"] - P["a"]).cross(P["m"] - P["a"]).z();
+    if (bulge > 1e-6) {
+      EXPECT_LT(side, 0) << "flipped at sample " << k;
+    }
+    EXPECT_NEAR((P["b"] - P["a"]).norm(), values[static_cast<std::size_t>(c.parameterIndex("length"))], 1e-8);
+  }
 }

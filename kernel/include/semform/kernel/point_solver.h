@@ -37,6 +37,9 @@ struct PointSolveOptions {
   double tolerance = 1e-12;  ///< residual tolerance, relative to the prototype's size
   int maxIterations = 200;   ///< per continuation step
   int continuationSteps = 0; ///< 0: chosen from how far the values move
+  /// Baseline for benchmarks: plain Gauss–Newton (pseudo-inverse steps from
+  /// the prototype, no damping, continuation or pull to the prototype).
+  bool plainGaussNewton = false;
 };
 
 enum class PointSolveStatus { Solved, Conflicting, NotConverged, MirrorFlip };

@@ -81,6 +81,8 @@ public:
   Brep transformed(const Eigen::Affine3d& T) const;
 
 private:
+  double signedVolume(bool refine) const;
+
   std::vector<BrepFace> faces_;
   std::vector<BrepEdge> edges_;
   double tol_ = 0;
