@@ -231,7 +231,31 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
       brep = skin(secs, s.degree, tol);
       break;
     }
-    case ShapeDef::Kind::Wrap:
+    case ShapeDef::Kind::Wrap: {
+      // The outline, drawn in the class frame, is projected along the
+      // attachment frame's -z onto the parent face (bottom) and onto its
+      // offset by the thickness (top): the volume between them follows the
+      // parent surface. Additive wraps grow outward, subtractive ones inward.
+      if (!ctx || !ctx->attachSurface)
+        throw FeatureError(id, "shape", "a wrap feature must be attached to a parent face");
+      const double thickness = evalShape(s.distance, 0, "thickness");
+      if (!(thickness > 0))
+        throw FeatureError(id, "shape", "the wrap thickness must be positive (got " + formatNumber(thickness) + ")");
+      const double outward = ctx->attachReversed ? -1.0 : 1.0;
+      const double offset = thickness * outward * (c.nature == Nature::Additive ? 1.0 : -1.0);
+      const NurbsCurve outline = curves[static_cast<std::size_t>(s.profile)].transformed(ctx->frame);
+      const Vec3 dir = -ctx->frame.linear().col(2);
+      const NurbsSurface& S = *ctx->attachSurface;
+      const NurbsCurve bottom = projectAlong(outline, dir, S, ctx->fitTolerance);
+      const NurbsCurve top = projectAlong(outline, dir, S, ctx->fitTolerance, offset);
+      const NurbsSurface fan = makePlanarCap(outline, tol, "outline");
+      std::vector<BrepFace> wf{{projectAlong(fan, bottom, dir, S, ctx->fitTolerance), "bottom", false},
+                               {projectAlong(fan, top, dir, S, ctx->fitTolerance, offset), "top", false},
+                               {makeRuledSurface(bottom, top), "side", false}};
+      brep = Brep::fromFaces(std::move(wf), tol);
+      placedInWorld = true;
+      break;
+    }
     case ShapeDef::Kind::Blend:
       throw FeatureError(
           id, "shape",
@@ -371,8 +395,10 @@ void FeatureModel::solveFrom(std::size_t first) {
       ctx.fitTolerance = doc_.sampling.effectiveTolerance();
       if (f.attach) {
         const SolvedFeature* parent = find(f.attach->toFeature);
-        ctx.attachSurface =
-            &parent->brep.faces()[static_cast<std::size_t>(parent->brep.findFace(f.attach->toFace))].surface;
+        const auto& attachFace =
+            parent->brep.faces()[static_cast<std::size_t>(parent->brep.findFace(f.attach->toFace))];
+        ctx.attachSurface = &attachFace.surface;
+        ctx.attachReversed = attachFace.reversed;
         if (!c->shape.upTo.empty()) {
           const int ui = parent->brep.findFace(c->shape.upTo);
           if (ui < 0)

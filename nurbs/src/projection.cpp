@@ -104,7 +104,7 @@ std::vector<double> midSites(const KnotVector& kv) {
 
 } // namespace
 
-NurbsCurve projectAlong(const NurbsCurve& c, const Vec3& dir, const NurbsSurface& S, double tol) {
+NurbsCurve projectAlong(const NurbsCurve& c, const Vec3& dir, const NurbsSurface& S, double tol, double normalOffset) {
   if (!dir.allFinite() || dir.norm() == 0)
     throw InputError("direction", "projection direction must be a finite non-zero vector");
   const auto project = [&](double u) {
@@ -114,12 +114,15 @@ NurbsCurve projectAlong(const NurbsCurve& c, const Vec3& dir, const NurbsSurface
                                          ": the line through " + formatNumber(c.point(u).x()) + ", " +
                                          formatNumber(c.point(u).y()) + ", " + formatNumber(c.point(u).z()) +
                                          " misses it");
-    return hit->point;
+    return normalOffset == 0 ? hit->point : Vec3(hit->point + normalOffset * S.normal(hit->u, hit->v));
   };
   if (const auto T = planarProjection(S, dir)) {
-    const NurbsCurve exact = c.transformed(*T);
-    checkInside(exact, S, dir, tol);
-    return exact;
+    const NurbsCurve onPlane = c.transformed(*T);
+    checkInside(onPlane, S, dir, tol);
+    if (normalOffset == 0)
+      return onPlane;
+    const Vec3 n = S.normal(0.5 * (S.uStart() + S.uEnd()), 0.5 * (S.vStart() + S.vEnd()));
+    return onPlane.transformed(Eigen::Affine3d(Eigen::Translation3d(normalOffset * n)));
   }
   KnotVector kv = c.clamped().knotVector();
   NurbsCurve base = c.clamped();
@@ -147,9 +150,11 @@ NurbsCurve projectAlong(const NurbsCurve& c, const Vec3& dir, const NurbsSurface
 }
 
 NurbsSurface projectAlong(const NurbsSurface& F, const NurbsCurve& uSpace, const Vec3& dir, const NurbsSurface& S,
-                          double tol) {
-  if (const auto T = planarProjection(S, dir))
-    return F.transformed(*T);
+                          double tol, double normalOffset) {
+  if (const auto T = planarProjection(S, dir)) {
+    const Vec3 n = S.normal(0.5 * (S.uStart() + S.uEnd()), 0.5 * (S.vStart() + S.vEnd()));
+    return F.transformed(Eigen::Translation3d(normalOffset * n) * (*T));
+  }
   const KnotVector ku = uSpace.knotVector();
   std::vector<double> vk{0, 0, 0, 0, 0.25, 0.5, 0.75, 1, 1, 1, 1};
   KnotVector kvv(vk, 3);
@@ -163,7 +168,7 @@ NurbsSurface projectAlong(const NurbsSurface& F, const NurbsCurve& uSpace, const
     if (!hit)
       throw InputError("projection",
                        "the surface overhangs the target near (" + formatNumber(uf) + ", " + formatNumber(v) + ")");
-    return hit->point;
+    return normalOffset == 0 ? hit->point : Vec3(hit->point + normalOffset * S.normal(hit->u, hit->v));
   };
   for (int round = 0; round < 6; ++round) {
     const auto gu = ku.greville(), gv = kvv.greville();
@@ -177,9 +182,7 @@ NurbsSurface projectAlong(const NurbsSurface& F, const NurbsCurve& uSpace, const
       }
       if (j == 0) {
         // The boundary row is the projected curve itself (exact match of the shared edge).
-        rows[j] = uSpace.homogeneous();
-        for (auto& h : rows[j])
-          h = Vec4(h.x() / h.w(), h.y() / h.w(), h.z() / h.w(), 1.0);
+        rows[j] = uSpace.homogeneous(); // non-rational: projectAlong on a curve fits with w = 1
       } else {
         rows[j] = detail::solveCollocation(ku, gu, vals, "projection");
       }

@@ -378,3 +378,54 @@ TEST(FeatureSolving, RandomEditsOfAFreeformClassNeverFlip) {
     EXPECT_NEAR((P["b"] - P["a"]).norm(), values[static_cast<std::size_t>(c.parameterIndex("length"))], 1e-8);
   }
 }
+
+TEST(FeatureSolving, WrapFollowsTheParentSurface) {
+  const ModelDocument doc = parse(R"("sampling": {"voxel_size": 0.1}, "features": [)" + kBase + R"(,
+      {"id": "dome", "class": "LoftedBoss", "params": {"base": 40, "top": 10, "height": 20},
+       "attach": {"to": "base.top", "at": [50, 30, 20]}},
+      {"id": "logo", "class": "WrapEmboss", "params": {"size": 6, "thickness": 0.8},
+       "attach": {"to": "dome.side", "at": [50, 18, 28]}},
+      {"id": "flat", "class": "WrapEmboss", "params": {"size": 6, "thickness": 0.8},
+       "attach": {"to": "base.top", "at": [10, 10, 20]}}])");
+  const FeatureModel m(doc);
+  const double tol = doc.sampling.effectiveTolerance();
+  const auto* dome = m.find("dome");
+  const auto& S = dome->brep.faces()[static_cast<std::size_t>(dome->brep.findFace("side"))].surface;
+  const auto* logo = m.find("logo");
+  const auto face = [&](const SolvedFeature* f, const char* n) -> const nurbs::NurbsSurface& {
+    return f->brep.faces()[static_cast<std::size_t>(f->brep.findFace(n))].surface;
+  };
+  double bottomGap = 0, topLo = 1e9, topHi = 0;
+  for (int i = 0; i <= 32; ++i)
+    for (double v : {0.0, 0.4, 0.8}) {
+      const auto& B = face(logo, "bottom");
+      const auto& T = face(logo, "top");
+      const double u = static_cast<double>(i) / 32;
+      bottomGap = std::max(bottomGap, S.closestPoint(B.point(B.uStart() + u * (B.uEnd() - B.uStart()),
+                                                             B.vStart() + v * (B.vEnd() - B.vStart())))
+                                          .distance);
+      const double d =
+          S.closestPoint(T.point(T.uStart() + u * (T.uEnd() - T.uStart()), T.vStart() + v * (T.vEnd() - T.vStart())))
+              .distance;
+      topLo = std::min(topLo, d);
+      topHi = std::max(topHi, d);
+    }
+  EXPECT_LE(bottomGap, tol);
+  EXPECT_NEAR(topLo, 0.8, tol);
+  EXPECT_NEAR(topHi, 0.8, tol);
+  EXPECT_GT(logo->brep.volume(), 0);
+  // On a plane the wrap is an exact extrusion of the outline by the thickness.
+  const auto* flat = m.find("flat");
+  const auto& fb = face(flat, "bottom");
+  EXPECT_TRUE(nearRel(flat->brep.volume(),
+                      std::abs(flat->brep.faceArea(static_cast<std::size_t>(flat->brep.findFace("bottom")))) * 0.8,
+                      1e-9));
+  EXPECT_NEAR(fb.controlBounds().lo.z(), 20, 1e-9);
+  EXPECT_NEAR(face(flat, "top").controlBounds().hi.z(), 20.8, 1e-9);
+  // Not attached: refused.
+  EXPECT_TRUE(throwsInputError(
+      [&] {
+        solveClassShape(*doc.findClass("WrapEmboss"), {6, 1}, "w");
+      },
+      "feature 'w'", "must be attached"));
+}

@@ -22,13 +22,16 @@ std::optional<LineHit> intersectLine(const NurbsSurface& S, const Vec3& p, const
 /// true projection at test points between the collocation sites. Throws
 /// InputError("projection") naming the curve parameter where a line misses
 /// S (the curve overhangs the surface).
-NurbsCurve projectAlong(const NurbsCurve& c, const Vec3& dir, const NurbsSurface& S, double tol);
+/// `normalOffset` moves every projected point by that distance along S's
+/// unit normal Su x Sv there (an offset of the projection, for wrap features).
+NurbsCurve projectAlong(const NurbsCurve& c, const Vec3& dir, const NurbsSurface& S, double tol,
+                        double normalOffset = 0);
 
 /// Projection of a surface along `dir` onto S, fitted on a tensor spline
 /// space whose u knots are those of `uSpace` (a curve projected with
 /// projectAlong, so the v = 0 boundary reproduces it exactly) and whose v
 /// direction is cubic, refined until within `tol`.
 NurbsSurface projectAlong(const NurbsSurface& F, const NurbsCurve& uSpace, const Vec3& dir, const NurbsSurface& S,
-                          double tol);
+                          double tol, double normalOffset = 0);
 
 } // namespace semform::nurbs
