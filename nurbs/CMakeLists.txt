@@ -12,6 +12,7 @@ add_library(semform_nurbs
   src/tessellation.cpp
   src/mesh_io.cpp
   src/projection.cpp
+  src/blend.cpp
 )
 add_library(semform::nurbs ALIAS semform_nurbs)
 target_include_directories(semform_nurbs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

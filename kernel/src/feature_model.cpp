@@ -1,5 +1,6 @@
 #include "semform/kernel/feature_model.h"
 
+#include "semform/nurbs/blend.h"
 #include "semform/nurbs/construction.h"
 #include "semform/nurbs/interpolation.h"
 #include "semform/nurbs/primitives.h"
@@ -256,11 +257,16 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
       placedInWorld = true;
       break;
     }
-    case ShapeDef::Kind::Blend:
-      throw FeatureError(
-          id, "shape",
-          std::string("the '") + shapeKindName(s.kind) +
-              "' construction needs its parent surfaces and is not available in this version of semform");
+    case ShapeDef::Kind::Blend: {
+      if (!ctx || !ctx->blendFaces[0] || !ctx->blendFaces[1])
+        throw FeatureError(id, "shape", "a blend needs the two faces it joins in the model");
+      if (s.blendG2)
+        throw FeatureError(id, "shape", "G2 blends are not available in this version of semform; declare the blend G1");
+      brep = makeCornerBlend(*ctx->blendFaces[0], *ctx->blendFaces[1], evalShape(s.distance, 0, "radius"),
+                             ctx->fitTolerance, tol);
+      placedInWorld = true;
+      break;
+    }
     }
   } catch (const FeatureError&) {
     throw;
@@ -292,6 +298,8 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
 Eigen::Affine3d featureFrame(const ModelDocument& doc, std::size_t index, const std::vector<SolvedFeature>& earlier) {
   const FeatureInstance& f = doc.features[index];
   Eigen::Affine3d T = Eigen::Affine3d::Identity();
+  if (!f.placement && !f.attach)
+    return T; // blends: placed by the faces they join
   if (f.placement) {
     T.linear() = rotationXYZ(f.placement->rotationDeg);
     T.translation() = f.placement->origin;
@@ -393,6 +401,15 @@ void FeatureModel::solveFrom(std::size_t first) {
       ShapeContext ctx;
       ctx.frame = featureFrame(view, i, solved_);
       ctx.fitTolerance = doc_.sampling.effectiveTolerance();
+      for (std::size_t k = 0; k < c->shape.blendFaces.size() && k < 2; ++k) {
+        const SolvedFeature* bf = find(c->shape.blendFaces[k].first);
+        const int fi = bf ? bf->brep.findFace(c->shape.blendFaces[k].second) : -1;
+        if (fi < 0)
+          throw FeatureError(f.id, "shape",
+                             "the blended face '" + c->shape.blendFaces[k].first + "." + c->shape.blendFaces[k].second +
+                                 "' is missing");
+        ctx.blendFaces[k] = &bf->brep.faces()[static_cast<std::size_t>(fi)];
+      }
       if (f.attach) {
         const SolvedFeature* parent = find(f.attach->toFeature);
         const auto& attachFace =
@@ -518,6 +535,9 @@ std::vector<std::vector<int>> FeatureModel::dependencyGraph() const {
   for (std::size_t i = 0; i < doc_.features.size(); ++i)
     if (doc_.features[i].attach)
       g[i].push_back(doc_.featureIndex(doc_.features[i].attach->toFeature));
+  for (std::size_t i = 0; i < doc_.features.size(); ++i)
+    for (const auto& bf : doc_.findClass(doc_.features[i].className)->shape.blendFaces)
+      g[i].push_back(doc_.featureIndex(bf.first));
   for (const auto& c : doc_.modelConstraints) {
     std::vector<int> idx;
     for (const auto& f : featuresOf(c))

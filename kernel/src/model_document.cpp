@@ -222,11 +222,19 @@ void readShape(FeatureClass& c, const JsonView& v) {
     const auto fs = b["faces"].elements(2);
     if (fs.size() != 2)
       b["faces"].fail("expected two faces [\"<feature>.<face>\", \"<feature>.<face>\"]");
+    for (const auto& fv : fs) {
+      const std::string ref = fv.string();
+      const auto dot = ref.find('.');
+      if (dot == std::string::npos || dot == 0 || dot + 1 == ref.size())
+        fv.fail("expected '<feature>.<face>', found '" + ref + "'");
+      s.blendFaces.emplace_back(ref.substr(0, dot), ref.substr(dot + 1));
+    }
     s.distance = expressionAt(b["radius"], resolve);
     if (auto ct = b.optional("continuity")) {
       const std::string cc = ct->string();
       if (cc != "G1" && cc != "G2")
         ct->fail("expected 'G1' or 'G2'");
+      s.blendG2 = cc == "G2";
     }
     s.raw = b.json();
   }
@@ -642,6 +650,21 @@ void validateFeature(const ModelDocument& doc, const FeatureInstance& f, std::si
     const int pi = c->parameterIndex(name);
     if (pi < 0)
       fail("/params/" + jsonPointerEscape(name), "class " + c->name + " has no parameter '" + name + "'");
+  }
+  if (c->shape.kind == ShapeDef::Kind::Blend) {
+    // A blend is placed by the faces it joins, which must be earlier features'.
+    if (f.placement || f.attach)
+      fail("", "a blend feature is positioned by the faces it blends: give it no placement or attachment");
+    for (const auto& [feat, face] : c->shape.blendFaces) {
+      const int pi = doc.featureIndex(feat);
+      if (pi < 0 || static_cast<std::size_t>(pi) >= index)
+        fail("/class",
+             "class " + c->name + " blends '" + feat + "." + face + "', but '" + feat + "' is not an earlier feature");
+      const FeatureClass* pc = doc.findClass(doc.features[static_cast<std::size_t>(pi)].className);
+      if (!pc->hasFace(face))
+        fail("/class", "feature '" + feat + "' (class " + pc->name + ") has no face '" + face + "'");
+    }
+    return;
   }
   if (index == 0 && !f.placement)
     fail("", "the first (base) feature '" + f.id + "' needs a placement");

@@ -429,3 +429,40 @@ TEST(FeatureSolving, WrapFollowsTheParentSurface) {
       },
       "feature 'w'", "must be attached"));
 }
+
+TEST(FeatureSolving, BlendFilletsTheCornerTangentially) {
+  const ModelDocument doc = parse(R"("sampling": {"voxel_size": 0.1}, "features": [)" + kBase + R"(,
+      {"id": "boss", "class": "CylindricalBoss", "params": {"radius": 10, "height": 8}, "attach": {"to": "base.top", "at": [50, 30, 20]}},
+      {"id": "fillet", "class": "Blend", "params": {"radius": 2}}])");
+  const FeatureModel m(doc);
+  const auto* fillet = m.find("fillet");
+  const double r = 2, R = 10;
+  // Pappus: section area r^2 (1 - π/4), centroid r (10 - 3π) / (12 - 3π) from the boss side.
+  const double area = r * r * (1 - kPi / 4), xbar = r * (10 - 3 * kPi) / (12 - 3 * kPi);
+  EXPECT_TRUE(nearRel(fillet->brep.volume(), 2 * kPi * (R + xbar) * area, 1e-4));
+  EXPECT_TRUE(nurbs::Brep::checkWatertight(fillet->brep.faces(), 1e-6).watertight);
+  // Tangent to both faces along its contact edges (G1).
+  const auto& arc = fillet->brep.faces()[static_cast<std::size_t>(fillet->brep.findFace("blend"))];
+  const auto* boss = m.find("boss");
+  const auto& side = boss->brep.faces()[static_cast<std::size_t>(boss->brep.findFace("side"))];
+  for (int k = 0; k <= 16; ++k) {
+    const double u = arc.surface.uStart() + (arc.surface.uEnd() - arc.surface.uStart()) * k / 16.0;
+    const Vec3 p0 = arc.surface.point(u, arc.surface.vStart()), p1 = arc.surface.point(u, arc.surface.vEnd());
+    EXPECT_NEAR(p0.z(), 20, 1e-6);
+    EXPECT_NEAR(std::abs(arc.surface.normal(u, arc.surface.vStart()).z()), 1, 1e-4);
+    const auto cp = side.surface.closestPoint(p1);
+    EXPECT_LE(cp.distance, 1e-3);
+    EXPECT_NEAR(std::abs(arc.surface.normal(u, arc.surface.vEnd()).dot(side.surface.normal(cp.u, cp.v))), 1, 1e-4);
+  }
+  // The blend depends on what it joins.
+  EXPECT_EQ(m.dependents("boss"), (std::vector<std::string>{"fillet"}));
+  // G2 is refused with a clear message.
+  const ModelDocument g2 =
+      parse(R"("classes": {"Fillet2": {"nature": "additive", "parameters": {"radius": {"default": 1}},
+      "shape": {"blend": {"faces": ["base.top", "boss.side"], "radius": "radius", "continuity": "G2"}},
+      "faces": {"blend": "blend", "contact0": "contact0", "contact1": "contact1"}}},
+      "features": [)" +
+            kBase + R"(, {"id": "boss", "class": "CylindricalBoss", "attach": {"to": "base.top", "at": [50, 30, 20]}},
+      {"id": "f", "class": "Fillet2"}])");
+  EXPECT_TRUE(throwsInputError([&] { FeatureModel mm(g2); }, "feature 'f'", "G2 blends"));
+}

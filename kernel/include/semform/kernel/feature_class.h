@@ -60,6 +60,8 @@ struct ShapeDef {
   Vec3 axisPoint = Vec3::Zero(), axisDirection = Vec3::UnitZ(); ///< revolve (class frame)
   int axisPointIndex = -1;                                      ///< revolve: axis through a definition point
   int degree = 3;                                               ///< skin
+  std::vector<std::pair<std::string, std::string>> blendFaces;  ///< blend: (feature, face), twice
+  bool blendG2 = false;                                         ///< blend: G2 asked
   nlohmann::json raw;                                           ///< wrap / blend arguments as written
 };
 
