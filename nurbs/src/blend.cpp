@@ -36,7 +36,8 @@ struct Section {
 } // namespace
 
 Brep makeCornerBlend(const BrepFace& a, const BrepFace& b, double r, double fitTol, double tol) {
-  if (!(std::isfinite(r) && r > 0)) throw InputError("radius", "the blend radius must be positive");
+  if (!(std::isfinite(r) && r > 0))
+    throw InputError("radius", "the blend radius must be positive");
   // 1. The spine: a closed side of b lying on a.
   std::optional<Spine> spine;
   for (int k = 0; k < 4 && !spine; ++k) {
@@ -47,13 +48,18 @@ Brep makeCornerBlend(const BrepFace& a, const BrepFace& b, double r, double fitT
     } catch (const InputError&) {
       continue; // collapsed side
     }
-    if (!c.isClosed(tol)) continue;
+    if (!c.isClosed(tol))
+      continue;
     bool on = true;
     for (int i = 0; i <= 16 && on; ++i)
-      on = a.surface.closestPoint(c.point(c.domainStart() + (c.domainEnd() - c.domainStart()) * i / 16.0)).distance <= tol;
-    if (on) spine = Spine{s, c};
+      on = a.surface.closestPoint(c.point(c.domainStart() + (c.domainEnd() - c.domainStart()) * i / 16.0)).distance <=
+           tol;
+    if (on)
+      spine = Spine{s, c};
   }
-  if (!spine) throw InputError("faces", "the second face has no closed boundary lying on the first face: there is no corner to blend");
+  if (!spine)
+    throw InputError("faces",
+                     "the second face has no closed boundary lying on the first face: there is no corner to blend");
   const NurbsSurface& B = b.surface;
   const bool alongU = spine->side == Side::VMin || spine->side == Side::VMax;
   const double sB = spine->curve.domainStart(), eB = spine->curve.domainEnd();
@@ -70,14 +76,17 @@ Brep makeCornerBlend(const BrepFace& a, const BrepFace& b, double r, double fitT
     Vec3 D[4];
     B.derivatives(u, v, 1, D);
     Vec3 into = alongU ? D[1] : D[2]; // Sv or Su
-    if ((alongU && spine->side == Side::VMax) || (!alongU && spine->side == Side::UMax)) into = -into;
+    if ((alongU && spine->side == Side::VMax) || (!alongU && spine->side == Side::UMax))
+      into = -into;
     Vec3 dd = (into - into.dot(tan) * tan).normalized();
     Vec3 aa = n1 - n1.dot(n0) * n0; // along a, away from b
-    if (aa.norm() < 1e-9) throw InputError("faces", "the faces are tangent along the spine: nothing to blend");
+    if (aa.norm() < 1e-9)
+      throw InputError("faces", "the faces are tangent along the spine: nothing to blend");
     aa.normalize();
     const double phi = std::acos(std::clamp(aa.dot(dd), -1.0, 1.0));
     if (phi < 1e-3 || phi > 3.14159265358979323846 - 1e-3)
-      throw InputError("faces", "the faces meet at " + formatNumber(phi * 180 / 3.14159265358979323846) + " degrees: too open or closed to blend");
+      throw InputError("faces", "the faces meet at " + formatNumber(phi * 180 / 3.14159265358979323846) +
+                                    " degrees: too open or closed to blend");
     const double L = r / std::tan(0.5 * phi);
     return Section{C + L * aa, C, C + L * dd, std::sin(0.5 * phi)};
   };
@@ -114,7 +123,8 @@ Brep makeCornerBlend(const BrepFace& a, const BrepFace& b, double r, double fitT
       const Section sc = section(at(m));
       // Compare the mid-arc point with the exact one.
       const Vec3 exact = (0.25 * sc.p0 + 0.5 * sc.w * sc.corner + 0.25 * sc.p2) / (0.5 + 0.5 * sc.w);
-      err = std::max({err, (arc.point(m, 0) - sc.p0).norm(), (arc.point(m, 1) - sc.p2).norm(), (arc.point(m, 0.5) - exact).norm()});
+      err = std::max({err, (arc.point(m, 0) - sc.p0).norm(), (arc.point(m, 1) - sc.p2).norm(),
+                      (arc.point(m, 0.5) - exact).norm()});
     }
     if (err <= fitTol || round == 7) {
       // The corner row as a curve of its own (the spine, from the fit) and the contact strips.
@@ -126,14 +136,16 @@ Brep makeCornerBlend(const BrepFace& a, const BrepFace& b, double r, double fitT
       }
       const NurbsCurve cornerCurve(ku, corner);
       const NurbsCurve edge0(ku, c0), edge2(ku, c2);
-      std::vector<BrepFace> faces{{arc, "blend", false}, {makeRuledSurface(cornerCurve, edge0), "contact0", false},
+      std::vector<BrepFace> faces{{arc, "blend", false},
+                                  {makeRuledSurface(cornerCurve, edge0), "contact0", false},
                                   {makeRuledSurface(cornerCurve, edge2), "contact1", false}};
       return Brep::fromFaces(std::move(faces), tol);
     }
     // Halve every span.
     std::vector<double> X;
     const auto ks = ku.distinctInDomain();
-    for (std::size_t i = 0; i + 1 < ks.size(); ++i) X.push_back(0.5 * (ks[i] + ks[i + 1]));
+    for (std::size_t i = 0; i + 1 < ks.size(); ++i)
+      X.push_back(0.5 * (ks[i] + ks[i + 1]));
     spineR = spineR.refined(X);
   }
   throw InputError("blend", "could not fit the blend surface");
