@@ -1,4 +1,13 @@
-# semform::implicit — OpenVDB level-set sampling (level-set issue).
-add_library(semform_implicit INTERFACE)
+# semform::implicit — B-reps sampled into OpenVDB level sets (SDF + face-id
+# grids on one shared transform), level-set measures. OpenVDB stays inside
+# src/: no public header includes it.
+list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
+find_package(OpenVDB REQUIRED)
+find_package(TBB REQUIRED)
+
+add_library(semform_implicit STATIC
+  src/level_set.cpp
+)
 add_library(semform::implicit ALIAS semform_implicit)
-target_link_libraries(semform_implicit INTERFACE semform::nurbs)
+target_include_directories(semform_implicit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(semform_implicit PUBLIC semform::nurbs PRIVATE OpenVDB::openvdb TBB::tbb semform_build_flags)

@@ -1,6 +1,6 @@
 # semform::kernel — feature classes, definition-point solver, feature model,
 # and the strict JSON document reader every semform file goes through.
-add_library(semform_kernel
+add_library(semform_kernel STATIC
   src/json_reader.cpp
   src/expression.cpp
   src/point_solver.cpp

@@ -1,4 +1,4 @@
-add_library(semform_nurbs
+add_library(semform_nurbs STATIC
   src/knot_vector.cpp
   src/basis.cpp
   src/fit_internal.cpp

@@ -28,6 +28,12 @@ target_link_libraries(kernel_tests PRIVATE semform::kernel semform_test_common G
 target_compile_definitions(kernel_tests PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(kernel_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(implicit_tests
+  implicit/test_level_set.cpp
+)
+target_link_libraries(implicit_tests PRIVATE semform::implicit semform_test_common GTest::gtest_main semform_build_flags)
+gtest_discover_tests(implicit_tests DISCOVERY_TIMEOUT 60)
+
 # The CLI, run as a user would: real files in, exit codes and JSON out.
 if(TARGET semform)
   add_executable(cli_tests cli/test_cli.cpp)

@@ -1,0 +1,76 @@
+#pragma once
+
+#include "semform/nurbs/brep.h"
+
+#include <cstddef>
+#include <memory>
+#include <string>
+
+namespace semform::implicit {
+
+using nurbs::Vec3;
+
+/// How B-reps are sampled. Lengths in model units.
+struct SamplingOptions {
+  double voxelSize = 0.5;           ///< h: the shared transform's voxel size
+  int narrowBand = 3;               ///< half-width of the narrow band, in voxels
+  double tessellationTolerance = 0; ///< certified mesh error; 0: h / 20
+  std::size_t memoryBudget = 0;     ///< bytes a sampling may use; 0: a quarter of physical memory
+};
+
+/// A feature's narrow-band signed-distance level set (OpenVDB FloatGrid,
+/// negative inside, interior as tiles) and its companion Int32 grid holding,
+/// on the same active voxels, the index of the closest B-rep face. All level
+/// sets made with the same voxel size share one transform (voxel centres at
+/// integer multiples of h in world space). Cheap to copy (shared, immutable).
+class LevelSet {
+public:
+  LevelSet();
+  ~LevelSet();
+  LevelSet(const LevelSet&);
+  LevelSet& operator=(const LevelSet&);
+
+  const std::string& name() const;
+  double voxelSize() const;
+  int narrowBand() const;
+  /// Active (narrow-band) voxels of the distance grid.
+  std::size_t activeVoxelCount() const;
+  /// Bytes held by both grids (OpenVDB memUsage).
+  std::size_t memoryBytes() const;
+  /// Certified error bound of the tessellation the distances were computed from.
+  double tessellationError() const;
+
+  /// Enclosed volume and surface area measured on the level set (model units).
+  double volume() const;
+  double area() const;
+  /// Trilinearly interpolated signed distance at a world point; ±band·h
+  /// (the background) outside the narrow band.
+  double distance(const Vec3& world) const;
+  /// Index of the closest B-rep face at the voxel containing `world`; -1
+  /// outside the narrow band.
+  int faceId(const Vec3& world) const;
+
+  struct Impl;
+  /// For the implicit and cells modules' sources (OpenVDB types inside).
+  const Impl& impl() const { return *impl_; }
+  explicit LevelSet(std::shared_ptr<const Impl> impl);
+
+private:
+  std::shared_ptr<const Impl> impl_;
+};
+
+/// Pre-flight estimate of the bytes sampling `brep` would take (narrow-band
+/// voxels from the exact area, both grids, conversion temporaries).
+std::size_t estimateSamplingBytes(const nurbs::Brep& brep, const SamplingOptions& options);
+
+/// Samples the exact B-rep: certified tessellation (error well below h),
+/// then OpenVDB's mesh-to-volume with the closest-triangle grid mapped to
+/// B-rep faces. Throws InputError naming `voxel_size` for a voxel size that
+/// is not positive and finite or larger than the B-rep, and `memory` (with
+/// the estimate) when the sampling would exceed the budget — before allocating.
+LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& options, const std::string& name);
+
+/// Physical memory of the machine in bytes (0 when unknown).
+std::size_t physicalMemoryBytes();
+
+} // namespace semform::implicit

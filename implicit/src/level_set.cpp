@@ -1,0 +1,147 @@
+#include "level_set_internal.h"
+#include "semform/nurbs/error.h"
+#include "semform/nurbs/tessellation.h"
+
+#include <cmath>
+#include <mutex>
+#include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/LevelSetMeasure.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <unistd.h>
+
+namespace semform::implicit {
+
+namespace {
+void initOpenVdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+/// Mesh adapter for tools::meshToVolume (index-space points, triangles).
+struct MeshAdapter {
+  const nurbs::TriangleMesh& mesh;
+  const openvdb::math::Transform& xform;
+  std::size_t polygonCount() const { return mesh.triangles.size(); }
+  std::size_t pointCount() const { return mesh.vertices.size(); }
+  std::size_t vertexCount(std::size_t) const { return 3; }
+  void getIndexSpacePoint(std::size_t n, std::size_t v, openvdb::Vec3d& pos) const {
+    const Vec3& p = mesh.vertices[static_cast<std::size_t>(mesh.triangles[n][v])];
+    pos = xform.worldToIndex(openvdb::Vec3d(p.x(), p.y(), p.z()));
+  }
+};
+} // namespace
+
+openvdb::math::Transform::Ptr sharedTransform(double h) {
+  return openvdb::math::Transform::createLinearTransform(h);
+}
+
+std::size_t physicalMemoryBytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && size > 0 ? static_cast<std::size_t>(pages) * static_cast<std::size_t>(size) : 0;
+}
+
+LevelSet::LevelSet() : impl_(std::make_shared<Impl>()) {}
+LevelSet::~LevelSet() = default;
+LevelSet::LevelSet(const LevelSet&) = default;
+LevelSet& LevelSet::operator=(const LevelSet&) = default;
+LevelSet::LevelSet(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) {}
+
+const std::string& LevelSet::name() const {
+  return impl_->name;
+}
+double LevelSet::voxelSize() const {
+  return impl_->voxelSize;
+}
+int LevelSet::narrowBand() const {
+  return impl_->narrowBand;
+}
+double LevelSet::tessellationError() const {
+  return impl_->tessellationError;
+}
+std::size_t LevelSet::activeVoxelCount() const {
+  return impl_->sdf ? static_cast<std::size_t>(impl_->sdf->activeVoxelCount()) : 0;
+}
+std::size_t LevelSet::memoryBytes() const {
+  return (impl_->sdf ? static_cast<std::size_t>(impl_->sdf->memUsage()) : 0) +
+         (impl_->faces ? static_cast<std::size_t>(impl_->faces->memUsage()) : 0);
+}
+double LevelSet::volume() const {
+  return impl_->sdf ? openvdb::tools::levelSetVolume(*impl_->sdf) : 0.0;
+}
+double LevelSet::area() const {
+  return impl_->sdf ? openvdb::tools::levelSetArea(*impl_->sdf) : 0.0;
+}
+
+double LevelSet::distance(const Vec3& w) const {
+  if (!impl_->sdf)
+    return 0;
+  const openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> s(*impl_->sdf);
+  return s.wsSample(openvdb::Vec3d(w.x(), w.y(), w.z()));
+}
+
+int LevelSet::faceId(const Vec3& w) const {
+  if (!impl_->faces)
+    return -1;
+  const openvdb::Coord ijk = impl_->faces->transform().worldToIndexCellCentered(openvdb::Vec3d(w.x(), w.y(), w.z()));
+  const auto acc = impl_->faces->getConstAccessor();
+  return acc.isValueOn(ijk) ? acc.getValue(ijk) : -1;
+}
+
+std::size_t estimateSamplingBytes(const nurbs::Brep& brep, const SamplingOptions& o) {
+  const double h = o.voxelSize;
+  // Band voxels ≈ area / h² per layer, 2·band layers (inside and outside);
+  // 4 bytes (float) + 4 (int32) per voxel, leaf masks and the
+  // conversion's temporaries about double that.
+  const double voxels = brep.area() / (h * h) * (2.0 * o.narrowBand + 1.0);
+  return static_cast<std::size_t>(voxels * 24.0) + (1u << 20);
+}
+
+LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& o, const std::string& name) {
+  const double h = o.voxelSize;
+  const nurbs::Box3 box = brep.controlBounds();
+  if (!(std::isfinite(h) && h > 0))
+    throw InputError("voxel_size", "the voxel size must be a positive finite number (got " + formatNumber(h) + ")");
+  const Vec3 ext = box.hi - box.lo;
+  if (h > ext.maxCoeff())
+    throw InputError("voxel_size", "the voxel size " + formatNumber(h) + " is larger than feature '" + name + "' (" +
+                                       formatNumber(ext.maxCoeff()) + " across): nothing would be sampled");
+  if (o.narrowBand < 1 || o.narrowBand > 64)
+    throw InputError("narrow_band", "the narrow band must be 1 to 64 voxels");
+  const std::size_t budget = o.memoryBudget ? o.memoryBudget : physicalMemoryBytes() / 4;
+  const std::size_t need = estimateSamplingBytes(brep, o);
+  if (budget && need > budget)
+    throw InputError("memory", "sampling feature '" + name + "' at voxel size " + formatNumber(h) + " needs about " +
+                                   std::to_string(need >> 20) + " MiB, more than the budget of " +
+                                   std::to_string(budget >> 20) + " MiB; use a larger voxel size");
+  initOpenVdb();
+  nurbs::TessellationOptions to;
+  to.tolerance = o.tessellationTolerance > 0 ? o.tessellationTolerance : h / 20;
+  const nurbs::TriangleMesh mesh = nurbs::tessellate(brep, to);
+  auto xform = sharedTransform(h);
+  auto index = openvdb::Int32Grid::create(-1);
+  const MeshAdapter adapter{mesh, *xform};
+  const float band = static_cast<float>(o.narrowBand);
+  openvdb::FloatGrid::Ptr sdf =
+      openvdb::tools::meshToVolume<openvdb::FloatGrid>(adapter, *xform, band, band, 0, index.get());
+  // Closest triangle -> closest B-rep face.
+  for (auto it = index->beginValueOn(); it; ++it) {
+    const int tri = *it;
+    it.setValue(tri >= 0 && static_cast<std::size_t>(tri) < mesh.faceIds.size()
+                    ? mesh.faceIds[static_cast<std::size_t>(tri)]
+                    : -1);
+  }
+  auto impl = std::make_shared<LevelSet::Impl>();
+  impl->name = name;
+  impl->voxelSize = h;
+  impl->narrowBand = o.narrowBand;
+  impl->tessellationError = mesh.errorBound;
+  sdf->setName(name);
+  sdf->setGridClass(openvdb::GRID_LEVEL_SET);
+  index->setName(name + ".face");
+  index->setTransform(xform);
+  impl->sdf = sdf;
+  impl->faces = index;
+  return LevelSet(std::move(impl));
+}
+
+} // namespace semform::implicit
