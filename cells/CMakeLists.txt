@@ -1,4 +1,11 @@
-# semform::cells — the cellular model (level-set issue).
-add_library(semform_cells INTERFACE)
+# semform::cells — the cellular model built from labelled volume regions.
+list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
+find_package(OpenVDB REQUIRED)
+
+add_library(semform_cells STATIC
+  src/cellular_model.cpp
+)
 add_library(semform::cells ALIAS semform_cells)
-target_link_libraries(semform_cells INTERFACE semform::implicit)
+target_include_directories(semform_cells PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                           PRIVATE ${CMAKE_SOURCE_DIR}/implicit/src)
+target_link_libraries(semform_cells PUBLIC semform::implicit PRIVATE OpenVDB::openvdb semform_build_flags)

@@ -34,6 +34,13 @@ add_executable(implicit_tests
 target_link_libraries(implicit_tests PRIVATE semform::implicit semform_test_common GTest::gtest_main semform_build_flags)
 gtest_discover_tests(implicit_tests DISCOVERY_TIMEOUT 60)
 
+find_package(TBB REQUIRED)
+add_executable(cells_tests
+  cells/test_cellular_model.cpp
+)
+target_link_libraries(cells_tests PRIVATE semform::cells TBB::tbb semform_test_common GTest::gtest_main semform_build_flags)
+gtest_discover_tests(cells_tests DISCOVERY_TIMEOUT 60)
+
 # The CLI, run as a user would: real files in, exit codes and JSON out.
 if(TARGET semform)
   add_executable(cli_tests cli/test_cli.cpp)

@@ -32,7 +32,12 @@ struct MeshAdapter {
 } // namespace
 
 openvdb::math::Transform::Ptr sharedTransform(double h) {
-  return openvdb::math::Transform::createLinearTransform(h);
+  // Voxel centres at (i + 1/2)·h: voxel faces, not centres, lie on the
+  // planes x = k·h, so faces at round coordinates (the common CAD case) are
+  // never ambiguous and boxes aligned with the grid are counted exactly.
+  auto t = openvdb::math::Transform::createLinearTransform(h);
+  t->postTranslate(openvdb::Vec3d(0.5 * h));
+  return t;
 }
 
 std::size_t physicalMemoryBytes() {

@@ -21,8 +21,9 @@ struct SamplingOptions {
 /// A feature's narrow-band signed-distance level set (OpenVDB FloatGrid,
 /// negative inside, interior as tiles) and its companion Int32 grid holding,
 /// on the same active voxels, the index of the closest B-rep face. All level
-/// sets made with the same voxel size share one transform (voxel centres at
-/// integer multiples of h in world space). Cheap to copy (shared, immutable).
+/// sets made with the same voxel size share one transform: voxel i spans
+/// [i·h, (i+1)·h] on each axis (centres at (i + 1/2)·h), so faces at round
+/// coordinates fall between voxels. Cheap to copy (shared, immutable).
 class LevelSet {
 public:
   LevelSet();

@@ -1,0 +1,73 @@
+#pragma once
+
+#include "semform/implicit/level_set.h"
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace semform::cells {
+
+using nurbs::Vec3;
+
+/// A feature as the cellular model sees it: its level set and nature, given
+/// in precedence order (lowest first; DESIGN.md §3).
+struct FeatureInput {
+  std::string id;
+  bool additive = true;
+  implicit::LevelSet levelSet;
+};
+
+/// A cell: a 6-connected region of voxels with one owner list.
+struct Cell {
+  int id = 0;
+  std::vector<int> owners; ///< feature indices, by precedence (lowest first)
+  bool material = false;   ///< the highest-precedence owner is additive
+  std::size_t voxels = 0;
+  double volume = 0;           ///< voxels · h³ (model units cubed)
+  std::vector<int> neighbours; ///< adjacent cells (sorted)
+  bool touchesOutside = false; ///< shares a voxel face with space owned by no feature
+  nurbs::Box3 bounds;          ///< world bounding box of its voxels
+};
+
+struct FeatureVolume {
+  double volume = 0;      ///< all cells it owns
+  double contributed = 0; ///< cells whose state it decides (it is their highest-precedence owner)
+};
+
+struct Overlap {
+  int a = 0, b = 0; ///< feature indices, a < b
+  double volume = 0;
+};
+
+/// The cellular model of a set of features: owner lists interned in a
+/// table, a label grid of owner-list ids, cells (deterministic ids: in the
+/// order of their first voxel in tree order), adjacency and volumes.
+/// Results do not depend on the thread count.
+class CellularModel {
+public:
+  /// Builds the model; all level sets must share one voxel size
+  /// (InputError naming the feature otherwise).
+  static CellularModel build(const std::vector<FeatureInput>& features);
+
+  double voxelSize() const;
+  const std::vector<Cell>& cells() const;
+  /// The owner-list table; entry 0 is the empty list.
+  const std::vector<std::vector<int>>& ownerLists() const;
+  std::vector<FeatureVolume> featureVolumes() const;
+  /// Every pair of features sharing volume, with the shared volume.
+  std::vector<Overlap> overlaps() const;
+  /// The cell at a world point, or -1.
+  int cellAt(const Vec3& world) const;
+  /// A hash of the label grid (coordinates and owner-list ids), for
+  /// determinism checks.
+  std::uint64_t labelHash() const;
+
+  struct Impl;
+
+private:
+  std::shared_ptr<const Impl> impl_;
+};
+
+} // namespace semform::cells

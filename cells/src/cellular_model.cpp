@@ -1,0 +1,234 @@
+#include "semform/cells/cellular_model.h"
+
+#include "level_set_internal.h"
+#include "semform/nurbs/error.h"
+
+#include <algorithm>
+#include <map>
+#include <numeric>
+#include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tree/LeafManager.h>
+#include <unordered_map>
+
+namespace semform::cells {
+
+using openvdb::Coord;
+using openvdb::Int32Grid;
+
+struct CellularModel::Impl {
+  double h = 0;
+  std::vector<std::vector<int>> lists{{}};
+  std::vector<Cell> cells;
+  std::vector<bool> additive;
+  std::size_t featureCount = 0;
+  Int32Grid::Ptr labels;  ///< owner-list id per voxel (0: no owner)
+  Int32Grid::Ptr cellIds; ///< cell id + 1 per voxel
+};
+
+namespace {
+
+/// Union-find with path halving; the smaller index wins, so roots do not
+/// depend on the order of unions.
+struct UnionFind {
+  std::vector<std::uint32_t> parent;
+  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  std::uint32_t find(std::uint32_t x) {
+    while (parent[x] != x)
+      x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a), b = find(b);
+    if (a != b)
+      parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+} // namespace
+
+CellularModel CellularModel::build(const std::vector<FeatureInput>& features) {
+  auto impl = std::make_shared<Impl>();
+  if (features.empty())
+    throw InputError("features", "a cellular model needs at least one feature");
+  impl->h = features[0].levelSet.voxelSize();
+  impl->featureCount = features.size();
+  for (const auto& f : features) {
+    if (f.levelSet.voxelSize() != impl->h)
+      throw InputError("feature '" + f.id + "'", "sampled at voxel size " + formatNumber(f.levelSet.voxelSize()) +
+                                                     ", the model at " + formatNumber(impl->h) +
+                                                     ": all features must share one voxel size");
+    impl->additive.push_back(f.additive);
+  }
+  // 1. Label grid: owner lists interned; transitions (list, feature) cached.
+  auto labels = Int32Grid::create(0);
+  labels->setTransform(implicit::sharedTransform(impl->h));
+  std::map<std::vector<int>, int> intern{{{}, 0}};
+  std::unordered_map<std::uint64_t, int> transition;
+  auto acc = labels->getAccessor();
+  for (std::size_t i = 0; i < features.size(); ++i) {
+    const auto& sdf = *features[i].levelSet.impl().sdf;
+    auto inside = openvdb::tools::sdfInteriorMask(sdf, 0.0f);
+    inside->tree().voxelizeActiveTiles();
+    // sdfInteriorMask also marks the voxels just outside the zero crossing;
+    // a voxel belongs to the feature when its centre is inside (value < 0).
+    const auto sacc = sdf.getConstAccessor();
+    for (auto it = inside->cbeginValueOn(); it; ++it) {
+      const Coord ijk = it.getCoord();
+      if (!(sacc.getValue(ijk) < 0.0f))
+        continue;
+      const int old = acc.getValue(ijk);
+      const std::uint64_t key = (static_cast<std::uint64_t>(old) << 20) | i;
+      auto t = transition.find(key);
+      int next;
+      if (t != transition.end()) {
+        next = t->second;
+      } else {
+        std::vector<int> l = impl->lists[static_cast<std::size_t>(old)];
+        l.push_back(static_cast<int>(i)); // features come in precedence order: stays sorted
+        auto [pos, added] = intern.emplace(l, static_cast<int>(impl->lists.size()));
+        if (added)
+          impl->lists.push_back(l);
+        next = pos->second;
+        transition.emplace(key, next);
+      }
+      acc.setValueOn(ijk, next);
+    }
+  }
+  // 2. Connected components of equal labels (6-neighbour union-find over the leaves).
+  openvdb::tree::LeafManager<openvdb::Int32Tree> leaves(labels->tree());
+  const std::size_t nLeaves = leaves.leafCount();
+  std::unordered_map<Coord, std::size_t> leafIndex;
+  for (std::size_t l = 0; l < nLeaves; ++l)
+    leafIndex.emplace(leaves.leaf(l).origin(), l);
+  constexpr std::uint32_t kLeafSize = openvdb::Int32Tree::LeafNodeType::SIZE;
+  UnionFind uf(nLeaves * kLeafSize);
+  const auto voxelId = [&](const Coord& c) -> std::int64_t {
+    const Coord origin = c & ~(openvdb::Int32Tree::LeafNodeType::DIM - 1);
+    auto it = leafIndex.find(origin);
+    if (it == leafIndex.end())
+      return -1;
+    const auto& leaf = leaves.leaf(it->second);
+    const auto off = openvdb::Int32Tree::LeafNodeType::coordToOffset(c);
+    if (!leaf.isValueOn(off))
+      return -1;
+    return static_cast<std::int64_t>(it->second * kLeafSize + off);
+  };
+  for (std::size_t l = 0; l < nLeaves; ++l)
+    for (auto it = leaves.leaf(l).cbeginValueOn(); it; ++it) {
+      const Coord c = it.getCoord();
+      const auto self = static_cast<std::uint32_t>(l * kLeafSize + it.pos());
+      for (int axis = 0; axis < 3; ++axis) {
+        Coord n = c;
+        n[axis] += 1;
+        const std::int64_t nid = voxelId(n);
+        if (nid >= 0 && acc.getValue(n) == *it)
+          uf.unite(self, static_cast<std::uint32_t>(nid));
+      }
+    }
+  // 3. Cells in order of their first voxel (tree order): deterministic ids.
+  auto cellIds = Int32Grid::create(0);
+  cellIds->setTransform(labels->transformPtr());
+  auto cacc = cellIds->getAccessor();
+  std::unordered_map<std::uint32_t, int> rootCell;
+  const double h3 = impl->h * impl->h * impl->h;
+  for (std::size_t l = 0; l < nLeaves; ++l)
+    for (auto it = leaves.leaf(l).cbeginValueOn(); it; ++it) {
+      const auto root = uf.find(static_cast<std::uint32_t>(l * kLeafSize + it.pos()));
+      auto [pos, added] = rootCell.emplace(root, static_cast<int>(impl->cells.size()));
+      if (added) {
+        Cell cell;
+        cell.id = pos->second;
+        cell.owners = impl->lists[static_cast<std::size_t>(*it)];
+        cell.material = features[static_cast<std::size_t>(cell.owners.back())].additive;
+        impl->cells.push_back(cell);
+      }
+      Cell& cell = impl->cells[static_cast<std::size_t>(pos->second)];
+      ++cell.voxels;
+      const auto w = labels->transform().indexToWorld(it.getCoord());
+      cell.bounds.extend(Vec3(w.x() - 0.5 * impl->h, w.y() - 0.5 * impl->h, w.z() - 0.5 * impl->h));
+      cell.bounds.extend(Vec3(w.x() + 0.5 * impl->h, w.y() + 0.5 * impl->h, w.z() + 0.5 * impl->h));
+      cacc.setValueOn(it.getCoord(), pos->second + 1);
+    }
+  // 4. Adjacency across voxel faces; contact with unowned space.
+  for (std::size_t l = 0; l < nLeaves; ++l)
+    for (auto it = leaves.leaf(l).cbeginValueOn(); it; ++it) {
+      const Coord c = it.getCoord();
+      const int me = cacc.getValue(c) - 1;
+      for (int axis = 0; axis < 3; ++axis)
+        for (int sgn : {-1, 1}) {
+          Coord n = c;
+          n[axis] += sgn;
+          const int other = cacc.isValueOn(n) ? cacc.getValue(n) - 1 : -1;
+          if (other < 0)
+            impl->cells[static_cast<std::size_t>(me)].touchesOutside = true;
+          else if (other != me)
+            impl->cells[static_cast<std::size_t>(me)].neighbours.push_back(other);
+        }
+    }
+  for (auto& cell : impl->cells) {
+    cell.volume = static_cast<double>(cell.voxels) * h3;
+    std::sort(cell.neighbours.begin(), cell.neighbours.end());
+    cell.neighbours.erase(std::unique(cell.neighbours.begin(), cell.neighbours.end()), cell.neighbours.end());
+  }
+  impl->labels = labels;
+  impl->cellIds = cellIds;
+  CellularModel m;
+  m.impl_ = impl;
+  return m;
+}
+
+double CellularModel::voxelSize() const {
+  return impl_->h;
+}
+const std::vector<Cell>& CellularModel::cells() const {
+  return impl_->cells;
+}
+const std::vector<std::vector<int>>& CellularModel::ownerLists() const {
+  return impl_->lists;
+}
+
+std::vector<FeatureVolume> CellularModel::featureVolumes() const {
+  std::vector<FeatureVolume> v(impl_->featureCount);
+  for (const auto& c : impl_->cells) {
+    for (int f : c.owners)
+      v[static_cast<std::size_t>(f)].volume += c.volume;
+    v[static_cast<std::size_t>(c.owners.back())].contributed += c.volume;
+  }
+  return v;
+}
+
+std::vector<Overlap> CellularModel::overlaps() const {
+  std::map<std::pair<int, int>, double> acc;
+  for (const auto& c : impl_->cells)
+    for (std::size_t i = 0; i < c.owners.size(); ++i)
+      for (std::size_t j = i + 1; j < c.owners.size(); ++j)
+        acc[{c.owners[i], c.owners[j]}] += c.volume;
+  std::vector<Overlap> out;
+  for (const auto& [k, v] : acc)
+    out.push_back({k.first, k.second, v});
+  return out;
+}
+
+int CellularModel::cellAt(const Vec3& w) const {
+  const Coord ijk = impl_->cellIds->transform().worldToIndexCellCentered(openvdb::Vec3d(w.x(), w.y(), w.z()));
+  const auto acc = impl_->cellIds->getConstAccessor();
+  return acc.isValueOn(ijk) ? acc.getValue(ijk) - 1 : -1;
+}
+
+std::uint64_t CellularModel::labelHash() const {
+  std::uint64_t hsh = 1469598103934665603ull;
+  const auto mix = [&](std::uint64_t v) {
+    hsh ^= v;
+    hsh *= 1099511628211ull;
+  };
+  for (auto it = impl_->labels->cbeginValueOn(); it; ++it) {
+    const Coord c = it.getCoord();
+    mix(static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.x())));
+    mix(static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.y())));
+    mix(static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.z())));
+    mix(static_cast<std::uint64_t>(*it));
+  }
+  return hsh;
+}
+
+} // namespace semform::cells

@@ -1,0 +1,106 @@
+#include "semform/cells/cellular_model.h"
+#include "semform/nurbs/construction.h"
+#include "semform/nurbs/primitives.h"
+#include "test_util.h"
+
+#include <tbb/global_control.h>
+
+using namespace semform;
+using namespace semform::cells;
+using semform::test::kPi;
+using semform::test::nearRel;
+
+namespace {
+/// A cylinder of radius r along `axis` through the origin, from -L/2 to L/2.
+nurbs::Brep rod(double r, double L, const Vec3& axis) {
+  const Vec3 a = axis.normalized();
+  const nurbs::NurbsCurve c = nurbs::makeCircle(-0.5 * L * a, a, r);
+  return nurbs::extrude(c, a, L, 0, 1e-9);
+}
+FeatureInput feature(const std::string& id, const nurbs::Brep& b, double h, bool additive = true) {
+  return {id, additive, implicit::sampleBrep(b, {h}, id)};
+}
+} // namespace
+
+TEST(CellularModel, SteinmetzBicylinder) {
+  const double r = 1, h = r / 40;
+  const auto m =
+      CellularModel::build({feature("x", rod(r, 4, Vec3::UnitX()), h), feature("y", rod(r, 4, Vec3::UnitY()), h)});
+  // Cells: x only (two arms? no: one connected region around the core), y only, and the shared core.
+  const auto ov = m.overlaps();
+  ASSERT_EQ(ov.size(), 1u);
+  EXPECT_TRUE(nearRel(ov[0].volume, 16.0 / 3.0 * r * r * r, 0.01));
+  int shared = 0;
+  for (const auto& c : m.cells()) {
+    EXPECT_TRUE(c.material);
+    if (c.owners.size() == 2)
+      ++shared;
+  }
+  EXPECT_EQ(shared, 1);
+  // Each rod alone splits into two arms around the core: 2 + 2 + 1 cells.
+  EXPECT_EQ(m.cells().size(), 5u);
+  const auto fv = m.featureVolumes();
+  EXPECT_TRUE(nearRel(fv[0].volume, kPi * r * r * 4, 0.01));
+}
+
+TEST(CellularModel, TricylinderAndLens) {
+  const double r = 1, h = r / 40;
+  const auto m =
+      CellularModel::build({feature("x", rod(r, 3, Vec3::UnitX()), h), feature("y", rod(r, 3, Vec3::UnitY()), h),
+                            feature("z", rod(r, 3, Vec3::UnitZ()), h)});
+  double triple = 0;
+  for (const auto& c : m.cells())
+    if (c.owners.size() == 3)
+      triple += c.volume;
+  EXPECT_TRUE(nearRel(triple, 8 * (2 - std::sqrt(2.0)) * r * r * r, 0.01));
+  // Lens of two unit spheres 1 apart: V = π (4R + d)(2R - d)² / 12.
+  const double R = 1, d = 1;
+  const auto lens = CellularModel::build(
+      {feature("a", nurbs::makeSphere(R, 1e-9), h),
+       feature("b", nurbs::makeSphere(R, 1e-9).transformed(Eigen::Affine3d(Eigen::Translation3d(d, 0, 0))), h)});
+  ASSERT_EQ(lens.overlaps().size(), 1u);
+  EXPECT_TRUE(nearRel(lens.overlaps()[0].volume, kPi * (4 * R + d) * (2 * R - d) * (2 * R - d) / 12, 0.01));
+  EXPECT_EQ(lens.cells().size(), 3u);
+}
+
+TEST(CellularModel, SubtractiveFeatureInsideAnAdditiveOneIsAVoidCell) {
+  const double h = 0.05;
+  const nurbs::Brep block = nurbs::makeBox(Vec3(4, 4, 2), 1e-9);
+  const nurbs::Brep pocket =
+      nurbs::makeBox(Vec3(1, 1, 1), 1e-9).transformed(Eigen::Affine3d(Eigen::Translation3d(1.5, 1.5, 0.5)));
+  const auto m = CellularModel::build({feature("block", block, h), feature("pocket", pocket, h, false)});
+  ASSERT_EQ(m.cells().size(), 2u);
+  const int inner = m.cellAt(Vec3(2, 2, 1)), outer = m.cellAt(Vec3(0.5, 0.5, 0.5));
+  ASSERT_GE(inner, 0);
+  ASSERT_GE(outer, 0);
+  const auto& v = m.cells()[static_cast<std::size_t>(inner)];
+  EXPECT_FALSE(v.material);
+  EXPECT_EQ(v.owners, (std::vector<int>{0, 1}));
+  EXPECT_FALSE(v.touchesOutside); // a closed void
+  EXPECT_EQ(v.neighbours, (std::vector<int>{outer}));
+  EXPECT_TRUE(m.cells()[static_cast<std::size_t>(outer)].material);
+  EXPECT_TRUE(nearRel(v.volume, 1.0, 0.02));
+  EXPECT_TRUE(nearRel(m.cells()[static_cast<std::size_t>(outer)].volume, 32.0 - 1.0, 0.01));
+  EXPECT_EQ(m.cellAt(Vec3(10, 10, 10)), -1);
+  EXPECT_EQ(m.ownerLists().size(), 3u); // {}, {block}, {block, pocket}
+}
+
+TEST(CellularModel, ResultsDoNotDependOnTheThreadCount) {
+  const double h = 0.04;
+  const nurbs::Brep a = rod(1, 3, Vec3::UnitX()), b = rod(0.7, 3, Vec3(1, 1, 0));
+  std::uint64_t hash[3];
+  std::vector<double> vols[3];
+  int k = 0;
+  for (int threads : {1, 2, 8}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+    const auto m = CellularModel::build({feature("a", a, h), feature("b", b, h)});
+    hash[k] = m.labelHash();
+    for (const auto& c : m.cells())
+      vols[k].push_back(c.volume);
+    ++k;
+  }
+  EXPECT_EQ(hash[0], hash[1]);
+  EXPECT_EQ(hash[0], hash[2]);
+  EXPECT_EQ(vols[0], vols[1]);
+  EXPECT_EQ(vols[0], vols[2]);
+}
