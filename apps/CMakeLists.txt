@@ -3,6 +3,8 @@ add_executable(semform
   semform/geometry_json.cpp
   semform/cmd_nurbs.cpp
   semform/cmd_solve.cpp
+  semform/cmd_cells.cpp
 )
 target_include_directories(semform PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/semform)
-target_link_libraries(semform PRIVATE semform::kernel semform::nurbs semform_build_flags)
+find_package(TBB REQUIRED)
+target_link_libraries(semform PRIVATE semform::cells semform::kernel semform::nurbs TBB::tbb semform_build_flags)

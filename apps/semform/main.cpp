@@ -7,6 +7,8 @@
 #include <cstdlib>
 #include <exception>
 #include <iostream>
+#include <memory>
+#include <tbb/global_control.h>
 #include <thread>
 
 namespace semform::cli {
@@ -87,6 +89,7 @@ const char* kUsage =
     "  nurbs eval FILE                      evaluate NURBS curves and surfaces (JSON out)\n"
     "  nurbs tessellate FILE --out MESH     tessellate a B-rep (.obj, .ply, .stl) with a certified error bound\n"
     "  solve MODEL [--mesh FILE]            solve every feature: parameters, points, exact B-reps\n"
+    "  cells MODEL                          cellular model: cells, owners, volumes, overlapping features\n"
     "\n"
     "common options: --json, --quiet, --threads N, --voxel-size H, --help\n"
     "exit codes: 0 success/valid, 1 model invalid, 2 bad input or usage, 3 internal error\n";
@@ -106,10 +109,21 @@ int main(int argc, char** argv) {
     }
     const std::string cmd = args[0];
     args.erase(args.begin());
+    // --threads N limits TBB for the whole run (results do not depend on it).
+    std::unique_ptr<tbb::global_control> threads;
+    for (std::size_t i = 0; i + 1 < args.size(); ++i)
+      if (args[i] == "--threads") {
+        const int n = std::atoi(args[i + 1].c_str());
+        if (n >= 1)
+          threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                          static_cast<std::size_t>(n));
+      }
     if (cmd == "nurbs")
       return runNurbs(std::move(args));
     if (cmd == "solve")
       return runSolve(std::move(args));
+    if (cmd == "cells")
+      return runCells(std::move(args));
     std::cerr << "semform: unknown command '" << cmd << "'\n\n" << kUsage;
     return kExitBadInput;
   } catch (const UsageError& e) {

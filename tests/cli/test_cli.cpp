@@ -168,3 +168,33 @@ TEST(Cli, SolveReportsWorldPointsAndExactMeasures) {
   EXPECT_NE(s2.err.find("[stage: "), std::string::npos) << s2.err;
   EXPECT_EQ(run("solve").code, 2);
 }
+
+TEST(Cli, CellsReportsOverlapsAndVolumes) {
+  const CliRun r = run("cells " + kSrc + "/examples/freeform_boss.json --json --threads 2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_DOUBLE_EQ(j["voxel_size"].get<double>(), 0.5);
+  // base, boss, hole: the 12 deep hole goes through the 10 high boss into the base.
+  ASSERT_EQ(j["features"].size(), 3u);
+  EXPECT_NEAR(j["features"][0]["volume"].get<double>(), 120000, 1e-6); // grid-aligned block: exact
+  const double pi = 3.14159265358979323846;
+  bool baseHole = false;
+  for (const auto& o : j["overlaps"]) {
+    if (o["features"] == nlohmann::json{"base", "hole"}) {
+      baseHole = true;
+      EXPECT_NEAR(o["volume"].get<double>(), pi * 16 * 2, 0.03 * pi * 16 * 2);
+    }
+    EXPECT_NE(o["features"], (nlohmann::json{"base", "boss"})) << "coincident faces must not overlap";
+  }
+  EXPECT_TRUE(baseHole);
+  for (const auto& c : j["cells"]) {
+    const bool holeOwned = c["owners"].back() == "hole";
+    EXPECT_EQ(c["material"].get<bool>(), !holeOwned);
+  }
+  // Same answer with one thread, and a bad voxel size is refused.
+  const CliRun one = run("cells " + kSrc + "/examples/freeform_boss.json --json --threads 1");
+  EXPECT_EQ(one.out, r.out);
+  const CliRun bad = run("cells " + kSrc + "/examples/freeform_boss.json --voxel-size 500");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("larger than feature"), std::string::npos) << bad.err;
+}
