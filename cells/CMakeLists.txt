@@ -4,8 +4,9 @@ find_package(OpenVDB REQUIRED)
 
 add_library(semform_cells STATIC
   src/cellular_model.cpp
+  src/export.cpp
 )
 add_library(semform::cells ALIAS semform_cells)
 target_include_directories(semform_cells PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_SOURCE_DIR}/implicit/src)
-target_link_libraries(semform_cells PUBLIC semform::implicit PRIVATE OpenVDB::openvdb semform_build_flags)
+target_link_libraries(semform_cells PUBLIC semform::implicit PRIVATE OpenVDB::openvdb nlohmann_json::nlohmann_json semform_build_flags)

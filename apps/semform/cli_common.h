@@ -34,5 +34,6 @@ void expectPositionals(const std::vector<std::string>& args, std::size_t n, cons
 int runNurbs(std::vector<std::string> args);
 int runSolve(std::vector<std::string> args);
 int runCells(std::vector<std::string> args);
+int runExport(std::vector<std::string> args);
 
 } // namespace semform::cli

@@ -90,6 +90,7 @@ const char* kUsage =
     "  nurbs tessellate FILE --out MESH     tessellate a B-rep (.obj, .ply, .stl) with a certified error bound\n"
     "  solve MODEL [--mesh FILE]            solve every feature: parameters, points, exact B-reps\n"
     "  cells MODEL                          cellular model: cells, owners, volumes, overlapping features\n"
+    "  export MODEL --out DIR               level sets (.vdb) and the labelled boundary mesh (.ply)\n"
     "\n"
     "common options: --json, --quiet, --threads N, --voxel-size H, --help\n"
     "exit codes: 0 success/valid, 1 model invalid, 2 bad input or usage, 3 internal error\n";
@@ -124,6 +125,8 @@ int main(int argc, char** argv) {
       return runSolve(std::move(args));
     if (cmd == "cells")
       return runCells(std::move(args));
+    if (cmd == "export")
+      return runExport(std::move(args));
     std::cerr << "semform: unknown command '" << cmd << "'\n\n" << kUsage;
     return kExitBadInput;
   } catch (const UsageError& e) {

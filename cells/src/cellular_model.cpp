@@ -1,6 +1,6 @@
 #include "semform/cells/cellular_model.h"
 
-#include "level_set_internal.h"
+#include "cellular_model_internal.h"
 #include "semform/nurbs/error.h"
 
 #include <algorithm>
@@ -14,16 +14,6 @@ namespace semform::cells {
 
 using openvdb::Coord;
 using openvdb::Int32Grid;
-
-struct CellularModel::Impl {
-  double h = 0;
-  std::vector<std::vector<int>> lists{{}};
-  std::vector<Cell> cells;
-  std::vector<bool> additive;
-  std::size_t featureCount = 0;
-  Int32Grid::Ptr labels;  ///< owner-list id per voxel (0: no owner)
-  Int32Grid::Ptr cellIds; ///< cell id + 1 per voxel
-};
 
 namespace {
 

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <sys/wait.h>
@@ -197,4 +198,63 @@ TEST(Cli, CellsReportsOverlapsAndVolumes) {
   const CliRun bad = run("cells " + kSrc + "/examples/freeform_boss.json --voxel-size 500");
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("larger than feature"), std::string::npos) << bad.err;
+}
+
+TEST(Cli, ExportIsReadableBySimulationTools) {
+  const auto dir = std::filesystem::temp_directory_path() / ("semform_cli_export_" + std::to_string(::getpid()));
+  const CliRun r = run("export " + kSrc + "/examples/freeform_boss.json --out " + dir.string() + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["grids"],
+            (nlohmann::json{"base", "base.face", "boss", "boss.face", "hole", "hole.face", "model", "cells"}));
+  // pyopenvdb (the system python3) reads grid names, classes, voxel size and values.
+  const std::string py =
+      "/usr/bin/python3 " + kSrc + "/tests/cli/check_vdb.py " + (dir / "model.vdb").string() + " 0.5 2>&1";
+  FILE* p = ::popen(py.c_str(), "r");
+  std::string pyOut;
+  std::array<char, 512> buf{};
+  while (std::fgets(buf.data(), buf.size(), p))
+    pyOut += buf.data();
+  EXPECT_EQ(::pclose(p), 0) << pyOut;
+  // OpenVDB's own vdb_print lists every grid, the Int32 ones included.
+  FILE* vp = ::popen(("vdb_print -l " + (dir / "model.vdb").string() + " 2>&1").c_str(), "r");
+  std::string vpOut;
+  while (std::fgets(buf.data(), buf.size(), vp))
+    vpOut += buf.data();
+  EXPECT_EQ(::pclose(vp), 0) << vpOut;
+  EXPECT_NE(vpOut.find("Name: cells"), std::string::npos) << vpOut.substr(0, 500);
+  EXPECT_NE(vpOut.find("Tree_int32_5_4_3"), std::string::npos);
+  // The PLY boundary: closed (every edge twice), every triangle labelled with a material cell and a face.
+  std::ifstream ply(dir / "model.ply");
+  std::string line;
+  std::size_t nv = 0, nf = 0, labels = 0;
+  while (std::getline(ply, line) && line != "end_header") {
+    if (line.rfind("element vertex", 0) == 0)
+      nv = std::stoul(line.substr(15));
+    if (line.rfind("element face", 0) == 0)
+      nf = std::stoul(line.substr(13));
+    if (line.rfind("comment face_label", 0) == 0)
+      ++labels;
+  }
+  ASSERT_GT(nf, 1000u);
+  for (std::size_t i = 0; i < nv; ++i)
+    std::getline(ply, line);
+  std::map<std::pair<int, int>, int> edges;
+  std::size_t unlabelled = 0, noCell = 0;
+  for (std::size_t i = 0; i < nf; ++i) {
+    int n, a, b, c, label, cell;
+    ply >> n >> a >> b >> c >> label >> cell;
+    for (auto [x, y] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}})
+      ++edges[{std::min(x, y), std::max(x, y)}];
+    unlabelled += label < 0 || label >= static_cast<int>(labels);
+    noCell += cell < 0;
+  }
+  std::size_t open = 0;
+  for (const auto& [e, count] : edges)
+    open += count != 2;
+  EXPECT_EQ(open, 0u) << "the boundary mesh is not closed";
+  EXPECT_EQ(unlabelled, 0u);
+  EXPECT_LT(noCell, nf / 100) << "triangles whose inner cell was not found";
+  EXPECT_GE(labels, 5u); // base.top, base.side, base.bottom, boss.top, boss.side, hole faces
+  std::filesystem::remove_all(dir);
 }

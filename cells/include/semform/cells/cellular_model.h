@@ -65,6 +65,8 @@ public:
   std::uint64_t labelHash() const;
 
   struct Impl;
+  /// For the cells module's sources (OpenVDB types inside).
+  const Impl& impl() const { return *impl_; }
 
 private:
   std::shared_ptr<const Impl> impl_;

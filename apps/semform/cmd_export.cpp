@@ -1,0 +1,59 @@
+// `semform export MODEL --out DIR` (CLI.md): level sets and labelled volumes for simulation.
+
+#include "cli_common.h"
+#include "semform/cells/export.h"
+#include "semform/kernel/feature_model.h"
+
+#include <iostream>
+
+namespace semform::cli {
+
+std::vector<cells::FeatureInput> sampleModel(const FeatureModel& model, double voxelSize);
+
+namespace {
+const char* kExportUsage = "semform export MODEL --out DIR [--voxel-size H] [--json]";
+}
+
+int runExport(std::vector<std::string> args) {
+  const CommonOptions common = parseCommonOptions(args);
+  if (common.help) {
+    std::cout << "usage: " << kExportUsage
+              << "\n\nWrites DIR/model.vdb (a level set and a closest-face grid per feature, the model level set\n"
+                 "'model', the Int32 label grid 'cells', metadata) and DIR/model.ply (the model boundary, each\n"
+                 "triangle labelled with its cell and the feature face lying there).\n";
+    return kExitOk;
+  }
+  const std::string out = takeOption(args, "--out");
+  if (!takeOption(args, "--slices").empty())
+    throw UsageError{"--slices (OpenEXR slices) is not available in this version of semform"};
+  expectPositionals(args, 1, kExportUsage);
+  if (out.empty())
+    throw UsageError{std::string("--out is required\nusage: ") + kExportUsage};
+  const FeatureModel model(readModel(args[0]));
+  const auto inputs = sampleModel(model, common.voxelSize);
+  const cells::CellularModel cm = cells::CellularModel::build(inputs);
+  std::vector<std::vector<std::string>> faceNames;
+  for (const auto& f : model.features()) {
+    faceNames.emplace_back();
+    for (const auto& face : f.brep.faces())
+      faceNames.back().push_back(face.role);
+  }
+  cells::ExportOptions eo;
+  eo.units = model.document().units;
+  const auto sum = cells::exportModel(out, inputs, cm, faceNames, eo);
+  if (common.json) {
+    nlohmann::ordered_json j;
+    j["vdb"] = sum.vdbPath;
+    j["ply"] = sum.plyPath;
+    j["grids"] = sum.grids;
+    j["boundary_triangles"] = sum.boundaryTriangles;
+    j["voxel_size"] = cm.voxelSize();
+    std::cout << j.dump(2) << "\n";
+  } else if (!common.quiet) {
+    std::cout << "wrote " << sum.vdbPath << " (" << sum.grids.size() << " grids) and " << sum.plyPath << " ("
+              << sum.boundaryTriangles << " boundary triangles)\n";
+  }
+  return kExitOk;
+}
+
+} // namespace semform::cli

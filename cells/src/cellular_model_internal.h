@@ -1,0 +1,20 @@
+#pragma once
+
+// Internal: the grids behind a CellularModel (OpenVDB types inside).
+
+#include "level_set_internal.h"
+#include "semform/cells/cellular_model.h"
+
+namespace semform::cells {
+
+struct CellularModel::Impl {
+  double h = 0;
+  std::vector<std::vector<int>> lists{{}};
+  std::vector<Cell> cells;
+  std::vector<bool> additive;
+  std::size_t featureCount = 0;
+  openvdb::Int32Grid::Ptr labels;  ///< owner-list id per voxel (0: no owner)
+  openvdb::Int32Grid::Ptr cellIds; ///< cell id + 1 per voxel
+};
+
+} // namespace semform::cells

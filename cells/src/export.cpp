@@ -1,0 +1,176 @@
+#include "semform/cells/export.h"
+
+#include "cellular_model_internal.h"
+#include "semform/nurbs/atomic_write.h"
+#include "semform/nurbs/error.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <openvdb/io/File.h>
+#include <openvdb/tools/Composite.h>
+#include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/VolumeToMesh.h>
+#include <random>
+
+namespace semform::cells {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+/// The model level set: additive features united, subtractive removed, in precedence order.
+openvdb::FloatGrid::Ptr modelLevelSet(const std::vector<FeatureInput>& features) {
+  openvdb::FloatGrid::Ptr model;
+  for (const auto& f : features) {
+    const auto& g = *f.levelSet.impl().sdf;
+    if (!model) {
+      model = f.additive ? g.deepCopy() : openvdb::FloatGrid::Ptr();
+      continue;
+    }
+    model = f.additive ? openvdb::tools::csgUnionCopy(*model, g) : openvdb::tools::csgDifferenceCopy(*model, g);
+  }
+  if (!model)
+    throw InputError("features", "the model has no additive feature: there is no material to export");
+  model->setName("model");
+  model->setGridClass(openvdb::GRID_LEVEL_SET);
+  return model;
+}
+
+} // namespace
+
+ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput>& features, const CellularModel& cm,
+                          const std::vector<std::vector<std::string>>& faceNames, const ExportOptions& options) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec)
+    throw InputError(dir, "cannot create the output folder: " + ec.message());
+  ExportSummary sum;
+  const auto& impl = cm.impl();
+  // --- model.vdb ---
+  openvdb::GridPtrVec grids;
+  for (const auto& f : features) {
+    auto sdf = f.levelSet.impl().sdf->deepCopy();
+    sdf->setName(f.id);
+    grids.push_back(sdf);
+    auto faces = f.levelSet.impl().faces->deepCopy();
+    faces->setName(f.id + ".face");
+    grids.push_back(faces);
+  }
+  const auto model = modelLevelSet(features);
+  grids.push_back(model);
+  auto labels = impl.labels->deepCopy();
+  labels->setName("cells");
+  grids.push_back(labels);
+  for (const auto& g : grids)
+    sum.grids.push_back(g->getName());
+  openvdb::MetaMap meta;
+  meta.insertMeta("units", openvdb::StringMetadata(options.units));
+  meta.insertMeta("voxel_size", openvdb::DoubleMetadata(cm.voxelSize()));
+  nlohmann::json table = nlohmann::json::array();
+  for (const auto& l : cm.ownerLists()) {
+    nlohmann::json ids = nlohmann::json::array();
+    for (int i : l)
+      ids.push_back(features[static_cast<std::size_t>(i)].id);
+    table.push_back(ids);
+  }
+  meta.insertMeta("owner_lists", openvdb::StringMetadata(table.dump()));
+  nlohmann::json ids = nlohmann::json::array();
+  for (const auto& f : features)
+    ids.push_back(f.id);
+  meta.insertMeta("features", openvdb::StringMetadata(ids.dump()));
+  // The grid list with value types: Debian's pyopenvdb cannot open Int32
+  // grids, so Python readers find names and types here (vdb_print reads all).
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& g : grids)
+    list.push_back({{"name", g->getName()}, {"type", g->valueType()}});
+  meta.insertMeta("grids", openvdb::StringMetadata(list.dump()));
+  sum.vdbPath = (fs::path(dir) / "model.vdb").string();
+  {
+    std::random_device rd;
+    const std::string tmp = sum.vdbPath + ".tmp-" + std::to_string(rd());
+    try {
+      openvdb::io::File file(tmp);
+      file.write(grids, meta);
+      file.close();
+    } catch (const std::exception& e) {
+      fs::remove(tmp, ec);
+      throw InputError(sum.vdbPath, std::string("writing the level sets failed: ") + e.what());
+    }
+    fs::rename(tmp, sum.vdbPath, ec);
+    if (ec) {
+      fs::remove(tmp, ec);
+      throw InputError(sum.vdbPath, "cannot replace the file: " + ec.message());
+    }
+  }
+  // --- model.ply: boundary mesh labelled by cell and feature face ---
+  std::vector<openvdb::Vec3s> pts;
+  std::vector<openvdb::Vec3I> tris;
+  std::vector<openvdb::Vec4I> quads;
+  openvdb::tools::volumeToMesh(*model, pts, tris, quads, 0.0, 0.0);
+  for (const auto& q : quads) {
+    tris.emplace_back(q[0], q[1], q[2]);
+    tris.emplace_back(q[0], q[2], q[3]);
+  }
+  std::vector<std::string> labelNames;
+  std::map<std::string, int> labelIndex;
+  std::vector<int> triLabel(tris.size(), -1), triCell(tris.size(), -1);
+  const double h = cm.voxelSize();
+  for (std::size_t t = 0; t < tris.size(); ++t) {
+    const openvdb::Vec3d a = pts[tris[t][0]], b = pts[tris[t][1]], c = pts[tris[t][2]];
+    const openvdb::Vec3d cen = (a + b + c) / 3.0;
+    openvdb::Vec3d n = (b - a).cross(c - a);
+    const double len = n.length();
+    if (len > 0)
+      n /= len;
+    // The material cell just inside (volumeToMesh winds outward; try both sides).
+    for (double s : {-0.5, 0.5}) {
+      const openvdb::Vec3d in = cen + s * h * n;
+      const int cell = cm.cellAt(Vec3(in.x(), in.y(), in.z()));
+      if (cell >= 0 && cm.cells()[static_cast<std::size_t>(cell)].material) {
+        triCell[t] = cell;
+        break;
+      }
+    }
+    // The feature face lying there: the feature whose surface is nearest.
+    double best = 1e300;
+    std::string label;
+    for (std::size_t f = 0; f < features.size(); ++f) {
+      const Vec3 p(cen.x(), cen.y(), cen.z());
+      const double d = std::abs(features[f].levelSet.distance(p));
+      const int fid = features[f].levelSet.faceId(p);
+      if (fid >= 0 && d < best) {
+        best = d;
+        const auto& names = faceNames[f];
+        label =
+            features[f].id + "." +
+            (static_cast<std::size_t>(fid) < names.size() ? names[static_cast<std::size_t>(fid)] : std::to_string(fid));
+      }
+    }
+    if (!label.empty()) {
+      auto [it, added] = labelIndex.emplace(label, static_cast<int>(labelNames.size()));
+      if (added)
+        labelNames.push_back(label);
+      triLabel[t] = it->second;
+    }
+  }
+  sum.plyPath = (fs::path(dir) / "model.ply").string();
+  sum.boundaryTriangles = tris.size();
+  writeFileAtomically(sum.plyPath, [&](std::ostream& o) {
+    o << "ply\nformat ascii 1.0\ncomment semform model boundary, voxel size " << h << " " << options.units << "\n";
+    for (std::size_t i = 0; i < labelNames.size(); ++i)
+      o << "comment face_label " << i << " " << labelNames[i] << "\n";
+    o << "element vertex " << pts.size() << "\nproperty float x\nproperty float y\nproperty float z\n";
+    o << "element face " << tris.size()
+      << "\nproperty list uchar int vertex_indices\nproperty int face_label\nproperty int cell\nend_header\n";
+    for (const auto& p : pts)
+      o << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+    for (std::size_t t = 0; t < tris.size(); ++t)
+      o << "3 " << tris[t][0] << ' ' << tris[t][1] << ' ' << tris[t][2] << ' ' << triLabel[t] << ' ' << triCell[t]
+        << '\n';
+  });
+  return sum;
+}
+
+} // namespace semform::cells
