@@ -36,6 +36,122 @@ struct UnionFind {
 
 } // namespace
 
+namespace {
+
+/// Owner-list ids in canonical order (lexicographic by content, the empty
+/// list first), so that ids do not depend on the order voxels were
+/// labelled in: a full build and an incremental update agree exactly.
+void canonicalise(CellularModel::Impl& impl, Int32Grid& labels) {
+  std::vector<int> order(impl.lists.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return impl.lists[static_cast<std::size_t>(a)] < impl.lists[static_cast<std::size_t>(b)];
+  });
+  // Keep only lists still used (updates can orphan some).
+  std::vector<char> used(impl.lists.size(), 0);
+  used[0] = 1;
+  for (auto it = labels.cbeginValueOn(); it; ++it)
+    used[static_cast<std::size_t>(*it)] = 1;
+  std::vector<int> remap(impl.lists.size(), 0);
+  std::vector<std::vector<int>> lists;
+  for (int o : order)
+    if (used[static_cast<std::size_t>(o)]) {
+      remap[static_cast<std::size_t>(o)] = static_cast<int>(lists.size());
+      lists.push_back(impl.lists[static_cast<std::size_t>(o)]);
+    }
+  for (auto it = labels.beginValueOn(); it; ++it)
+    it.setValue(remap[static_cast<std::size_t>(*it)]);
+  impl.lists = std::move(lists);
+}
+
+} // namespace
+
+void finishFromLabels(CellularModel::Impl& implRef, const Int32Grid::Ptr& labels) {
+  using Impl = CellularModel::Impl;
+  Impl* impl = &implRef;
+  canonicalise(*impl, *labels);
+  impl->cells.clear();
+  auto acc = labels->getAccessor();
+  // 2. Connected components of equal labels (6-neighbour union-find over the leaves).
+  openvdb::tree::LeafManager<openvdb::Int32Tree> leaves(labels->tree());
+  const std::size_t nLeaves = leaves.leafCount();
+  std::unordered_map<Coord, std::size_t> leafIndex;
+  for (std::size_t l = 0; l < nLeaves; ++l)
+    leafIndex.emplace(leaves.leaf(l).origin(), l);
+  constexpr std::uint32_t kLeafSize = openvdb::Int32Tree::LeafNodeType::SIZE;
+  UnionFind uf(nLeaves * kLeafSize);
+  const auto voxelId = [&](const Coord& c) -> std::int64_t {
+    const Coord origin = c & ~(openvdb::Int32Tree::LeafNodeType::DIM - 1);
+    auto it = leafIndex.find(origin);
+    if (it == leafIndex.end())
+      return -1;
+    const auto& leaf = leaves.leaf(it->second);
+    const auto off = openvdb::Int32Tree::LeafNodeType::coordToOffset(c);
+    if (!leaf.isValueOn(off))
+      return -1;
+    return static_cast<std::int64_t>(it->second * kLeafSize + off);
+  };
+  for (std::size_t l = 0; l < nLeaves; ++l)
+    for (auto it = leaves.leaf(l).cbeginValueOn(); it; ++it) {
+      const Coord c = it.getCoord();
+      const auto self = static_cast<std::uint32_t>(l * kLeafSize + it.pos());
+      for (int axis = 0; axis < 3; ++axis) {
+        Coord n = c;
+        n[axis] += 1;
+        const std::int64_t nid = voxelId(n);
+        if (nid >= 0 && acc.getValue(n) == *it)
+          uf.unite(self, static_cast<std::uint32_t>(nid));
+      }
+    }
+  // 3. Cells in order of their first voxel (tree order): deterministic ids.
+  auto cellIds = Int32Grid::create(0);
+  cellIds->setTransform(labels->transformPtr());
+  auto cacc = cellIds->getAccessor();
+  std::unordered_map<std::uint32_t, int> rootCell;
+  const double h3 = impl->h * impl->h * impl->h;
+  for (std::size_t l = 0; l < nLeaves; ++l)
+    for (auto it = leaves.leaf(l).cbeginValueOn(); it; ++it) {
+      const auto root = uf.find(static_cast<std::uint32_t>(l * kLeafSize + it.pos()));
+      auto [pos, added] = rootCell.emplace(root, static_cast<int>(impl->cells.size()));
+      if (added) {
+        Cell cell;
+        cell.id = pos->second;
+        cell.owners = impl->lists[static_cast<std::size_t>(*it)];
+        cell.material = impl->additive[static_cast<std::size_t>(cell.owners.back())];
+        impl->cells.push_back(cell);
+      }
+      Cell& cell = impl->cells[static_cast<std::size_t>(pos->second)];
+      ++cell.voxels;
+      const auto w = labels->transform().indexToWorld(it.getCoord());
+      cell.bounds.extend(Vec3(w.x() - 0.5 * impl->h, w.y() - 0.5 * impl->h, w.z() - 0.5 * impl->h));
+      cell.bounds.extend(Vec3(w.x() + 0.5 * impl->h, w.y() + 0.5 * impl->h, w.z() + 0.5 * impl->h));
+      cacc.setValueOn(it.getCoord(), pos->second + 1);
+    }
+  // 4. Adjacency across voxel faces; contact with unowned space.
+  for (std::size_t l = 0; l < nLeaves; ++l)
+    for (auto it = leaves.leaf(l).cbeginValueOn(); it; ++it) {
+      const Coord c = it.getCoord();
+      const int me = cacc.getValue(c) - 1;
+      for (int axis = 0; axis < 3; ++axis)
+        for (int sgn : {-1, 1}) {
+          Coord n = c;
+          n[axis] += sgn;
+          const int other = cacc.isValueOn(n) ? cacc.getValue(n) - 1 : -1;
+          if (other < 0)
+            impl->cells[static_cast<std::size_t>(me)].touchesOutside = true;
+          else if (other != me)
+            impl->cells[static_cast<std::size_t>(me)].neighbours.push_back(other);
+        }
+    }
+  for (auto& cell : impl->cells) {
+    cell.volume = static_cast<double>(cell.voxels) * h3;
+    std::sort(cell.neighbours.begin(), cell.neighbours.end());
+    cell.neighbours.erase(std::unique(cell.neighbours.begin(), cell.neighbours.end()), cell.neighbours.end());
+  }
+  impl->labels = labels;
+  impl->cellIds = cellIds;
+}
+
 CellularModel CellularModel::build(const std::vector<FeatureInput>& features) {
   auto impl = std::make_shared<Impl>();
   if (features.empty())
@@ -84,84 +200,68 @@ CellularModel CellularModel::build(const std::vector<FeatureInput>& features) {
       acc.setValueOn(ijk, next);
     }
   }
-  // 2. Connected components of equal labels (6-neighbour union-find over the leaves).
-  openvdb::tree::LeafManager<openvdb::Int32Tree> leaves(labels->tree());
-  const std::size_t nLeaves = leaves.leafCount();
-  std::unordered_map<Coord, std::size_t> leafIndex;
-  for (std::size_t l = 0; l < nLeaves; ++l)
-    leafIndex.emplace(leaves.leaf(l).origin(), l);
-  constexpr std::uint32_t kLeafSize = openvdb::Int32Tree::LeafNodeType::SIZE;
-  UnionFind uf(nLeaves * kLeafSize);
-  const auto voxelId = [&](const Coord& c) -> std::int64_t {
-    const Coord origin = c & ~(openvdb::Int32Tree::LeafNodeType::DIM - 1);
-    auto it = leafIndex.find(origin);
-    if (it == leafIndex.end())
-      return -1;
-    const auto& leaf = leaves.leaf(it->second);
-    const auto off = openvdb::Int32Tree::LeafNodeType::coordToOffset(c);
-    if (!leaf.isValueOn(off))
-      return -1;
-    return static_cast<std::int64_t>(it->second * kLeafSize + off);
-  };
-  for (std::size_t l = 0; l < nLeaves; ++l)
-    for (auto it = leaves.leaf(l).cbeginValueOn(); it; ++it) {
-      const Coord c = it.getCoord();
-      const auto self = static_cast<std::uint32_t>(l * kLeafSize + it.pos());
-      for (int axis = 0; axis < 3; ++axis) {
-        Coord n = c;
-        n[axis] += 1;
-        const std::int64_t nid = voxelId(n);
-        if (nid >= 0 && acc.getValue(n) == *it)
-          uf.unite(self, static_cast<std::uint32_t>(nid));
-      }
-    }
-  // 3. Cells in order of their first voxel (tree order): deterministic ids.
-  auto cellIds = Int32Grid::create(0);
-  cellIds->setTransform(labels->transformPtr());
-  auto cacc = cellIds->getAccessor();
-  std::unordered_map<std::uint32_t, int> rootCell;
-  const double h3 = impl->h * impl->h * impl->h;
-  for (std::size_t l = 0; l < nLeaves; ++l)
-    for (auto it = leaves.leaf(l).cbeginValueOn(); it; ++it) {
-      const auto root = uf.find(static_cast<std::uint32_t>(l * kLeafSize + it.pos()));
-      auto [pos, added] = rootCell.emplace(root, static_cast<int>(impl->cells.size()));
-      if (added) {
-        Cell cell;
-        cell.id = pos->second;
-        cell.owners = impl->lists[static_cast<std::size_t>(*it)];
-        cell.material = features[static_cast<std::size_t>(cell.owners.back())].additive;
-        impl->cells.push_back(cell);
-      }
-      Cell& cell = impl->cells[static_cast<std::size_t>(pos->second)];
-      ++cell.voxels;
-      const auto w = labels->transform().indexToWorld(it.getCoord());
-      cell.bounds.extend(Vec3(w.x() - 0.5 * impl->h, w.y() - 0.5 * impl->h, w.z() - 0.5 * impl->h));
-      cell.bounds.extend(Vec3(w.x() + 0.5 * impl->h, w.y() + 0.5 * impl->h, w.z() + 0.5 * impl->h));
-      cacc.setValueOn(it.getCoord(), pos->second + 1);
-    }
-  // 4. Adjacency across voxel faces; contact with unowned space.
-  for (std::size_t l = 0; l < nLeaves; ++l)
-    for (auto it = leaves.leaf(l).cbeginValueOn(); it; ++it) {
-      const Coord c = it.getCoord();
-      const int me = cacc.getValue(c) - 1;
-      for (int axis = 0; axis < 3; ++axis)
-        for (int sgn : {-1, 1}) {
-          Coord n = c;
-          n[axis] += sgn;
-          const int other = cacc.isValueOn(n) ? cacc.getValue(n) - 1 : -1;
-          if (other < 0)
-            impl->cells[static_cast<std::size_t>(me)].touchesOutside = true;
-          else if (other != me)
-            impl->cells[static_cast<std::size_t>(me)].neighbours.push_back(other);
-        }
-    }
-  for (auto& cell : impl->cells) {
-    cell.volume = static_cast<double>(cell.voxels) * h3;
-    std::sort(cell.neighbours.begin(), cell.neighbours.end());
-    cell.neighbours.erase(std::unique(cell.neighbours.begin(), cell.neighbours.end()), cell.neighbours.end());
+  for (const auto& f : features)
+    impl->featureBoxes.push_back(f.levelSet.impl().sdf->evalActiveVoxelBoundingBox());
+  finishFromLabels(*impl, labels);
+  CellularModel m;
+  m.impl_ = impl;
+  return m;
+}
+
+CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
+                                     const std::vector<std::size_t>& changed) const {
+  const Impl& old = *impl_;
+  if (features.size() != old.featureCount && features.size() != old.featureCount + 1)
+    throw InputError("features",
+                     "an incremental update takes the same features or one more at the end; rebuild otherwise");
+  auto impl = std::make_shared<Impl>();
+  impl->h = old.h;
+  impl->featureCount = features.size();
+  impl->lists = old.lists;
+  for (const auto& f : features) {
+    if (f.levelSet.voxelSize() != impl->h)
+      throw InputError("feature '" + f.id + "'", "sampled at voxel size " + formatNumber(f.levelSet.voxelSize()) +
+                                                     ", the model at " + formatNumber(impl->h));
+    impl->additive.push_back(f.additive);
+    impl->featureBoxes.push_back(f.levelSet.impl().sdf->evalActiveVoxelBoundingBox());
   }
-  impl->labels = labels;
-  impl->cellIds = cellIds;
+  // The region to re-label: every changed feature's old and new extent.
+  std::vector<openvdb::CoordBBox> region;
+  for (std::size_t i : changed) {
+    if (i >= features.size())
+      throw InputError("changed", "feature index " + std::to_string(i) + " is out of range");
+    if (i < old.featureBoxes.size() && !old.featureBoxes[i].empty())
+      region.push_back(old.featureBoxes[i]);
+    if (!impl->featureBoxes[i].empty())
+      region.push_back(impl->featureBoxes[i]);
+  }
+  auto labels = old.labels->deepCopy();
+  auto acc = labels->getAccessor();
+  std::map<std::vector<int>, int> intern;
+  for (std::size_t k = 0; k < impl->lists.size(); ++k)
+    intern.emplace(impl->lists[k], static_cast<int>(k));
+  std::vector<openvdb::FloatGrid::ConstAccessor> sdf;
+  for (const auto& f : features)
+    sdf.push_back(f.levelSet.impl().sdf->getConstAccessor());
+  std::vector<int> owners;
+  for (const auto& box : region)
+    for (auto c = box.beginXYZ(); c; ++c) {
+      const Coord ijk = *c;
+      owners.clear();
+      for (std::size_t f = 0; f < features.size(); ++f)
+        if (impl->featureBoxes[f].isInside(ijk) && sdf[f].getValue(ijk) < 0.0f)
+          owners.push_back(static_cast<int>(f));
+      if (owners.empty()) {
+        if (acc.isValueOn(ijk))
+          acc.setValueOff(ijk, 0);
+        continue;
+      }
+      auto [pos, added] = intern.emplace(owners, static_cast<int>(impl->lists.size()));
+      if (added)
+        impl->lists.push_back(owners);
+      acc.setValueOn(ijk, pos->second);
+    }
+  finishFromLabels(*impl, labels);
   CellularModel m;
   m.impl_ = impl;
   return m;

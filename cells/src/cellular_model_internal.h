@@ -13,8 +13,9 @@ struct CellularModel::Impl {
   std::vector<Cell> cells;
   std::vector<bool> additive;
   std::size_t featureCount = 0;
-  openvdb::Int32Grid::Ptr labels;  ///< owner-list id per voxel (0: no owner)
-  openvdb::Int32Grid::Ptr cellIds; ///< cell id + 1 per voxel
+  openvdb::Int32Grid::Ptr labels; ///< owner-list id per voxel (0: no owner)
+  openvdb::Int32Grid::Ptr cellIds;
+  std::vector<openvdb::CoordBBox> featureBoxes; ///< index bbox of each feature's narrow band ///< cell id + 1 per voxel
 };
 
 } // namespace semform::cells

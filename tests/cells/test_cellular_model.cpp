@@ -3,6 +3,7 @@
 #include "semform/nurbs/primitives.h"
 #include "test_util.h"
 
+#include <random>
 #include <tbb/global_control.h>
 
 using namespace semform;
@@ -103,4 +104,41 @@ TEST(CellularModel, ResultsDoNotDependOnTheThreadCount) {
   EXPECT_EQ(hash[0], hash[2]);
   EXPECT_EQ(vols[0], vols[1]);
   EXPECT_EQ(vols[0], vols[2]);
+}
+
+TEST(CellularModel, IncrementalUpdatesEqualFullRebuilds) {
+  // A random sequence of edits (moving and resizing features, adding one):
+  // after each, the incrementally updated model equals a full rebuild.
+  const double h = 0.1;
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> U(-1, 1);
+  const auto sphereAt = [&](const Vec3& c, double r) {
+    return nurbs::makeSphere(r, 1e-9).transformed(Eigen::Affine3d(Eigen::Translation3d(c)));
+  };
+  std::vector<FeatureInput> feats{feature("block", nurbs::makeBox(Vec3(4, 3, 2), 1e-9), h),
+                                  feature("ball", sphereAt(Vec3(2, 1.5, 2), 1.0), h),
+                                  feature("cut", sphereAt(Vec3(1, 1, 1), 0.6), h, false)};
+  CellularModel m = CellularModel::build(feats);
+  for (int step = 0; step < 6; ++step) {
+    std::vector<std::size_t> changed;
+    if (step == 3) {
+      feats.push_back(feature("extra", sphereAt(Vec3(3, 2, 1), 0.7), h));
+      changed.push_back(feats.size() - 1);
+    } else {
+      const std::size_t i = 1 + static_cast<std::size_t>(step % 2);
+      const Vec3 c(2 + U(rng), 1.5 + 0.5 * U(rng), 1 + 0.5 * U(rng));
+      feats[i] = feature(feats[i].id, sphereAt(c, 0.6 + 0.3 * std::abs(U(rng))), h, feats[i].additive);
+      changed.push_back(i);
+    }
+    m = m.updated(feats, changed);
+    const CellularModel full = CellularModel::build(feats);
+    EXPECT_EQ(m.labelHash(), full.labelHash()) << "step " << step;
+    ASSERT_EQ(m.cells().size(), full.cells().size()) << "step " << step;
+    for (std::size_t k = 0; k < full.cells().size(); ++k) {
+      EXPECT_EQ(m.cells()[k].owners, full.cells()[k].owners);
+      EXPECT_EQ(m.cells()[k].voxels, full.cells()[k].voxels);
+      EXPECT_EQ(m.cells()[k].neighbours, full.cells()[k].neighbours);
+    }
+    EXPECT_EQ(m.ownerLists(), full.ownerLists());
+  }
 }

@@ -51,6 +51,14 @@ public:
   /// (InputError naming the feature otherwise).
   static CellularModel build(const std::vector<FeatureInput>& features);
 
+  /// The model after some features changed, re-labelling only the voxels
+  /// of the region they cover before and after (their narrow bands'
+  /// bounding boxes). `features` is the whole new list in the same order,
+  /// of the same length or one longer (a feature added at the end);
+  /// `changed` lists the indices whose level sets differ (an added feature
+  /// included). The result is identical to build(features).
+  CellularModel updated(const std::vector<FeatureInput>& features, const std::vector<std::size_t>& changed) const;
+
   double voxelSize() const;
   const std::vector<Cell>& cells() const;
   /// The owner-list table; entry 0 is the empty list.
