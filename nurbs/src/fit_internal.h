@@ -34,3 +34,16 @@ void refineKnots(const std::vector<double>& U, int p, const std::vector<Vec4>& P
                  std::vector<double>& Ubar, std::vector<Vec4>& Qw);
 
 } // namespace semform::nurbs::detail
+
+namespace semform::nurbs {
+class NurbsSurface;
+}
+
+namespace semform::nurbs::detail {
+
+/// Newton on S(u, v) - (p + t·d) = 0 from (u, v, t), clamped to S's domain;
+/// d must be unit. Returns true when |S - (p + t d)| <= 1e-13 · scale.
+bool lineSurfaceNewton(const NurbsSurface& S, const Vec3& p, const Vec3& d, double& u, double& v, double& t,
+                       int maxIterations, double scale);
+
+} // namespace semform::nurbs::detail

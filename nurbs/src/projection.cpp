@@ -9,29 +9,35 @@
 
 namespace semform::nurbs {
 
-std::optional<LineHit> intersectLine(const NurbsSurface& S, const Vec3& p, const Vec3& dirIn, double tol) {
-  const Vec3 d = dirIn.normalized();
-  const auto cp = S.closestPoint(p);
-  double u = cp.u, v = cp.v, t = (cp.point - p).dot(d);
+bool detail::lineSurfaceNewton(const NurbsSurface& S, const Vec3& p, const Vec3& d, double& u, double& v, double& t,
+                               int maxIt, double scale) {
   Vec3 D[4];
-  const double scale = std::max(1.0, S.controlBounds().diagonal());
-  for (int it = 0; it < 60; ++it) {
+  for (int it = 0; it < maxIt; ++it) {
     S.derivatives(u, v, 1, D);
     const Vec3 F = D[0] - p - t * d;
     if (F.norm() <= 1e-13 * scale)
-      break;
+      return true;
     Eigen::Matrix3d J;
     J.col(0) = D[2];
     J.col(1) = D[1];
     J.col(2) = -d;
     const Eigen::FullPivLU<Eigen::Matrix3d> lu(J);
     if (!lu.isInvertible())
-      break;
+      return false;
     const Vec3 step = lu.solve(F);
     u = std::clamp(u - step.x(), S.uStart(), S.uEnd());
     v = std::clamp(v - step.y(), S.vStart(), S.vEnd());
     t -= step.z();
   }
+  S.derivatives(u, v, 1, D);
+  return (D[0] - p - t * d).norm() <= 1e-13 * scale;
+}
+
+std::optional<LineHit> intersectLine(const NurbsSurface& S, const Vec3& p, const Vec3& dirIn, double tol) {
+  const Vec3 d = dirIn.normalized();
+  const auto cp = S.closestPoint(p);
+  double u = cp.u, v = cp.v, t = (cp.point - p).dot(d);
+  detail::lineSurfaceNewton(S, p, d, u, v, t, 60, std::max(1.0, S.controlBounds().diagonal()));
   const Vec3 q = S.point(u, v);
   // A hit is a surface point on the line (clamping to the domain leaves a
   // gap when the line passes outside the face).

@@ -1,5 +1,6 @@
 #include "semform/nurbs/tessellation.h"
 
+#include "fit_internal.h"
 #include "semform/nurbs/error.h"
 
 #include <Eigen/Dense>
@@ -478,27 +479,8 @@ std::optional<RayHit> intersectRay(const Brep& brep, const TriangleMesh& m, cons
   // Newton on S(u, v) - (o + t d) = 0 from the mesh hit.
   const NurbsSurface& S = brep.faces()[static_cast<std::size_t>(hit.face)].surface;
   double u = st.x(), v = st.y(), t = bestT;
-  Vec3 D[4];
   const double scale = std::max(1.0, brep.controlBounds().diagonal());
-  for (int it = 0; it < 30; ++it) {
-    S.derivatives(u, v, 1, D);
-    const Vec3 F = D[0] - origin - t * d;
-    if (F.norm() <= 1e-13 * scale) {
-      hit.refined = t >= 0;
-      break;
-    }
-    Eigen::Matrix3d J;
-    J.col(0) = D[2];
-    J.col(1) = D[1];
-    J.col(2) = -d;
-    const Eigen::FullPivLU<Eigen::Matrix3d> lu(J);
-    if (!lu.isInvertible())
-      break;
-    const Vec3 step = lu.solve(F);
-    u = std::clamp(u - step.x(), S.uStart(), S.uEnd());
-    v = std::clamp(v - step.y(), S.vStart(), S.vEnd());
-    t -= step.z();
-  }
+  hit.refined = detail::lineSurfaceNewton(S, origin, d, u, v, t, 30, scale) && t >= 0;
   if (hit.refined && std::abs(t - bestT) <= 10 * m.errorBound + 1e-9 * scale) {
     hit.t = t;
     hit.u = u;
