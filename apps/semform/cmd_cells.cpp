@@ -58,6 +58,21 @@ int runCells(std::vector<std::string> args) {
                             {"neighbours", c.neighbours},
                             {"touches_outside", c.touchesOutside}});
   }
+  out["cell_faces"] = json::array();
+  for (const auto& cf : cm.cellFaces()) {
+    json faces = json::array();
+    for (const auto& [f, id] : cf.featureFaces) {
+      const auto& brep = model.features()[static_cast<std::size_t>(f)].brep;
+      faces.push_back(inputs[static_cast<std::size_t>(f)].id + "." +
+                      (static_cast<std::size_t>(id) < brep.faces().size()
+                           ? brep.faces()[static_cast<std::size_t>(id)].role
+                           : std::to_string(id)));
+    }
+    out["cell_faces"].push_back({{"cells", {cf.cellA, cf.cellB >= 0 ? json(cf.cellB) : json(nullptr)}},
+                                 {"area", cf.area},
+                                 {"feature_faces", faces},
+                                 {"model_boundary", cf.onModelBoundary}});
+  }
   out["features"] = json::array();
   const auto fv = cm.featureVolumes();
   for (std::size_t i = 0; i < inputs.size(); ++i)

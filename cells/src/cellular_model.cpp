@@ -8,6 +8,7 @@
 #include <numeric>
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tree/LeafManager.h>
+#include <set>
 #include <unordered_map>
 
 namespace semform::cells {
@@ -127,7 +128,16 @@ void finishFromLabels(CellularModel::Impl& implRef, const Int32Grid::Ptr& labels
       cell.bounds.extend(Vec3(w.x() + 0.5 * impl->h, w.y() + 0.5 * impl->h, w.z() + 0.5 * impl->h));
       cacc.setValueOn(it.getCoord(), pos->second + 1);
     }
-  // 4. Adjacency across voxel faces; contact with unowned space.
+  // 4. Adjacency and cell faces across voxel faces; contact with unowned space.
+  struct FaceAcc {
+    std::size_t count = 0;
+    std::set<std::pair<int, int>> faces;
+  };
+  std::map<std::pair<int, int>, FaceAcc> faceAcc;
+  std::vector<openvdb::Int32Grid::ConstAccessor> fgrid;
+  for (const auto& g : impl->faceGrids)
+    fgrid.push_back(g->getConstAccessor());
+  const std::vector<int> none;
   for (std::size_t l = 0; l < nLeaves; ++l)
     for (auto it = leaves.leaf(l).cbeginValueOn(); it; ++it) {
       const Coord c = it.getCoord();
@@ -137,12 +147,48 @@ void finishFromLabels(CellularModel::Impl& implRef, const Int32Grid::Ptr& labels
           Coord n = c;
           n[axis] += sgn;
           const int other = cacc.isValueOn(n) ? cacc.getValue(n) - 1 : -1;
+          if (other == me)
+            continue;
           if (other < 0)
             impl->cells[static_cast<std::size_t>(me)].touchesOutside = true;
-          else if (other != me)
+          else
             impl->cells[static_cast<std::size_t>(me)].neighbours.push_back(other);
+          if (other >= 0 && other < me)
+            continue; // each interface once (from its lower cell)
+          FaceAcc& fa = faceAcc[{me, other}];
+          ++fa.count;
+          // The features whose membership changes here, and their faces.
+          const auto& A = impl->cells[static_cast<std::size_t>(me)].owners;
+          const auto& B = other >= 0 ? impl->cells[static_cast<std::size_t>(other)].owners : none;
+          std::vector<int> diff;
+          std::set_symmetric_difference(A.begin(), A.end(), B.begin(), B.end(), std::back_inserter(diff));
+          for (int f : diff) {
+            if (static_cast<std::size_t>(f) >= fgrid.size())
+              continue;
+            auto& fg = fgrid[static_cast<std::size_t>(f)];
+            const int id = fg.isValueOn(c) ? fg.getValue(c) : fg.isValueOn(n) ? fg.getValue(n) : -1;
+            if (id >= 0)
+              fa.faces.insert({f, id});
+          }
         }
     }
+  impl->cellFaces.clear();
+  const double h2 = impl->h * impl->h;
+  for (const auto& [key, fa] : faceAcc) {
+    CellFace cf;
+    cf.cellA = key.second < 0 ? key.first : std::min(key.first, key.second);
+    cf.cellB = key.second < 0 ? -1 : std::max(key.first, key.second);
+    cf.voxelFaces = fa.count;
+    cf.area = static_cast<double>(fa.count) * h2;
+    cf.featureFaces.assign(fa.faces.begin(), fa.faces.end());
+    const bool ma = impl->cells[static_cast<std::size_t>(cf.cellA)].material;
+    const bool mb = cf.cellB >= 0 && impl->cells[static_cast<std::size_t>(cf.cellB)].material;
+    cf.onModelBoundary = ma != mb;
+    impl->cellFaces.push_back(std::move(cf));
+  }
+  std::sort(impl->cellFaces.begin(), impl->cellFaces.end(), [](const CellFace& x, const CellFace& y) {
+    return std::make_pair(x.cellA, x.cellB) < std::make_pair(y.cellA, y.cellB);
+  });
   for (auto& cell : impl->cells) {
     cell.volume = static_cast<double>(cell.voxels) * h3;
     std::sort(cell.neighbours.begin(), cell.neighbours.end());
@@ -200,8 +246,10 @@ CellularModel CellularModel::build(const std::vector<FeatureInput>& features) {
       acc.setValueOn(ijk, next);
     }
   }
-  for (const auto& f : features)
+  for (const auto& f : features) {
     impl->featureBoxes.push_back(f.levelSet.impl().sdf->evalActiveVoxelBoundingBox());
+    impl->faceGrids.push_back(f.levelSet.impl().faces);
+  }
   finishFromLabels(*impl, labels);
   CellularModel m;
   m.impl_ = impl;
@@ -224,6 +272,7 @@ CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
                                                      ", the model at " + formatNumber(impl->h));
     impl->additive.push_back(f.additive);
     impl->featureBoxes.push_back(f.levelSet.impl().sdf->evalActiveVoxelBoundingBox());
+    impl->faceGrids.push_back(f.levelSet.impl().faces);
   }
   // The region to re-label: every changed feature's old and new extent.
   std::vector<openvdb::CoordBBox> region;
@@ -272,6 +321,9 @@ double CellularModel::voxelSize() const {
 }
 const std::vector<Cell>& CellularModel::cells() const {
   return impl_->cells;
+}
+const std::vector<CellFace>& CellularModel::cellFaces() const {
+  return impl_->cellFaces;
 }
 const std::vector<std::vector<int>>& CellularModel::ownerLists() const {
   return impl_->lists;

@@ -15,7 +15,9 @@ struct CellularModel::Impl {
   std::size_t featureCount = 0;
   openvdb::Int32Grid::Ptr labels; ///< owner-list id per voxel (0: no owner)
   openvdb::Int32Grid::Ptr cellIds;
-  std::vector<openvdb::CoordBBox> featureBoxes; ///< index bbox of each feature's narrow band ///< cell id + 1 per voxel
+  std::vector<openvdb::CoordBBox> featureBoxes;        ///< index bbox of each feature's narrow band
+  std::vector<openvdb::Int32Grid::ConstPtr> faceGrids; ///< each feature's closest-face grid
+  std::vector<CellFace> cellFaces;                     ///< cell id + 1 per voxel
 };
 
 } // namespace semform::cells

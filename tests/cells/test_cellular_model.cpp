@@ -142,3 +142,42 @@ TEST(CellularModel, IncrementalUpdatesEqualFullRebuilds) {
     EXPECT_EQ(m.ownerLists(), full.ownerLists());
   }
 }
+
+TEST(CellularModel, CellFacesCarryTheFeatureFacesAndTheModelBoundary) {
+  // A block with a blind pocket from its top: the pocket's entrance lies on
+  // the block's top and is not on the model boundary; its walls and floor are.
+  const double h = 0.05;
+  const nurbs::Brep block = nurbs::makeBox(Vec3(4, 4, 2), 1e-9);
+  const nurbs::Brep pocket =
+      nurbs::makeBox(Vec3(1, 1, 1), 1e-9).transformed(Eigen::Affine3d(Eigen::Translation3d(1.5, 1.5, 1)));
+  const auto m = CellularModel::build({feature("block", block, h), feature("pocket", pocket, h, false)});
+  ASSERT_EQ(m.cells().size(), 2u);
+  const int solid = m.cellAt(Vec3(0.5, 0.5, 0.5)), hole = m.cellAt(Vec3(2, 2, 1.5));
+  const auto find = [&](int a, int b) -> const CellFace* {
+    for (const auto& f : m.cellFaces())
+      if ((f.cellA == a && f.cellB == b) || (f.cellA == b && f.cellB == a))
+        return &f;
+    return nullptr;
+  };
+  const CellFace* skin = find(solid, -1);
+  const CellFace* walls = find(std::min(solid, hole), std::max(solid, hole));
+  const CellFace* entrance = find(hole, -1);
+  ASSERT_TRUE(skin && walls && entrance);
+  EXPECT_TRUE(skin->onModelBoundary);
+  EXPECT_TRUE(walls->onModelBoundary);
+  EXPECT_FALSE(entrance->onModelBoundary); // void against unowned space
+  // Areas (grid-aligned faces: exact): block skin less the entrance, pocket walls + floor, entrance.
+  EXPECT_NEAR(skin->area, 2 * (16 + 8 + 8) - 1, 1e-9);
+  EXPECT_NEAR(walls->area, 4 * 1 + 1, 1e-9);
+  EXPECT_NEAR(entrance->area, 1, 1e-9);
+  // Feature faces: the entrance is the pocket's top ("end") and the block's top ("end").
+  const auto has = [](const CellFace* f, int feat, int face) {
+    return std::find(f->featureFaces.begin(), f->featureFaces.end(), std::make_pair(feat, face)) !=
+           f->featureFaces.end();
+  };
+  EXPECT_TRUE(has(entrance, 1, pocket.findFace("end")));
+  EXPECT_TRUE(has(entrance, 0, block.findFace("end")));
+  EXPECT_TRUE(has(walls, 1, pocket.findFace("lateral")));
+  EXPECT_TRUE(has(walls, 1, pocket.findFace("start")));
+  EXPECT_FALSE(has(walls, 0, block.findFace("end")));
+}

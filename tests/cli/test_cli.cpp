@@ -192,6 +192,16 @@ TEST(Cli, CellsReportsOverlapsAndVolumes) {
     const bool holeOwned = c["owners"].back() == "hole";
     EXPECT_EQ(c["material"].get<bool>(), !holeOwned);
   }
+  // Cell faces name the feature faces lying on them; the hole's entrance on
+  // the boss top is not on the model boundary.
+  bool entrance = false;
+  for (const auto& cf : j["cell_faces"])
+    for (const auto& f : cf["feature_faces"])
+      if (f == "hole.entrance" && cf["cells"][1].is_null()) {
+        entrance = true;
+        EXPECT_FALSE(cf["model_boundary"].get<bool>());
+      }
+  EXPECT_TRUE(entrance);
   // Same answer with one thread, and a bad voxel size is refused.
   const CliRun one = run("cells " + kSrc + "/examples/freeform_boss.json --json --threads 1");
   EXPECT_EQ(one.out, r.out);

@@ -31,6 +31,19 @@ struct Cell {
   nurbs::Box3 bounds;          ///< world bounding box of its voxels
 };
 
+/// The interface between two adjacent cells, or between a cell and space
+/// no feature owns, with the feature faces lying there.
+struct CellFace {
+  int cellA = 0;              ///< the lower cell id
+  int cellB = -1;             ///< the other cell, or -1 for unowned space
+  std::size_t voxelFaces = 0; ///< voxel faces between them
+  double area = 0;            ///< voxelFaces · h² (a staircase: an upper estimate on slanted faces)
+  /// (feature index, B-rep face index) of the faces of the features whose
+  /// membership changes across the interface (read from their face grids).
+  std::vector<std::pair<int, int>> featureFaces;
+  bool onModelBoundary = false; ///< between material and non-material (unowned space is non-material)
+};
+
 struct FeatureVolume {
   double volume = 0;      ///< all cells it owns
   double contributed = 0; ///< cells whose state it decides (it is their highest-precedence owner)
@@ -64,6 +77,8 @@ public:
   /// The owner-list table; entry 0 is the empty list.
   const std::vector<std::vector<int>>& ownerLists() const;
   std::vector<FeatureVolume> featureVolumes() const;
+  /// Cell faces, sorted by (cellA, cellB) with unowned space first.
+  const std::vector<CellFace>& cellFaces() const;
   /// Every pair of features sharing volume, with the shared volume.
   std::vector<Overlap> overlaps() const;
   /// The cell at a world point, or -1.
