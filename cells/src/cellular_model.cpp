@@ -4,6 +4,7 @@
 #include "semform/nurbs/error.h"
 
 #include <algorithm>
+#include <array>
 #include <map>
 #include <numeric>
 #include <openvdb/tools/LevelSetUtil.h>
@@ -81,29 +82,44 @@ void finishFromLabels(CellularModel::Impl& implRef, const Int32Grid::Ptr& labels
     leafIndex.emplace(leaves.leaf(l).origin(), l);
   constexpr std::uint32_t kLeafSize = openvdb::Int32Tree::LeafNodeType::SIZE;
   UnionFind uf(nLeaves * kLeafSize);
-  const auto voxelId = [&](const Coord& c) -> std::int64_t {
-    const Coord origin = c & ~(openvdb::Int32Tree::LeafNodeType::DIM - 1);
-    auto it = leafIndex.find(origin);
-    if (it == leafIndex.end())
-      return -1;
-    const auto& leaf = leaves.leaf(it->second);
-    const auto off = openvdb::Int32Tree::LeafNodeType::coordToOffset(c);
-    if (!leaf.isValueOn(off))
-      return -1;
-    return static_cast<std::int64_t>(it->second * kLeafSize + off);
-  };
+  // Neighbour leaves along +x, +y, +z, found once per leaf.
+  using Leaf = openvdb::Int32Tree::LeafNodeType;
+  constexpr int kDim = static_cast<int>(Leaf::DIM);
+  std::vector<std::array<std::int64_t, 3>> nextLeaf(nLeaves, {-1, -1, -1});
   for (std::size_t l = 0; l < nLeaves; ++l)
-    for (auto it = leaves.leaf(l).cbeginValueOn(); it; ++it) {
-      const Coord c = it.getCoord();
-      const auto self = static_cast<std::uint32_t>(l * kLeafSize + it.pos());
+    for (int axis = 0; axis < 3; ++axis) {
+      Coord o = leaves.leaf(l).origin();
+      o[axis] += kDim;
+      auto it = leafIndex.find(o);
+      if (it != leafIndex.end())
+        nextLeaf[l][static_cast<std::size_t>(axis)] = static_cast<std::int64_t>(it->second);
+    }
+  // Offsets in a leaf: x * 64 + y * 8 + z.
+  constexpr std::uint32_t kStride[3] = {kDim * kDim, kDim, 1};
+  for (std::size_t l = 0; l < nLeaves; ++l) {
+    const Leaf& leaf = leaves.leaf(l);
+    for (auto it = leaf.cbeginValueOn(); it; ++it) {
+      const std::uint32_t off = static_cast<std::uint32_t>(it.pos());
+      const auto self = static_cast<std::uint32_t>(l * kLeafSize + off);
+      const int label = *it;
+      const std::uint32_t local[3] = {off >> 6, (off >> 3) & 7u, off & 7u};
       for (int axis = 0; axis < 3; ++axis) {
-        Coord n = c;
-        n[axis] += 1;
-        const std::int64_t nid = voxelId(n);
-        if (nid >= 0 && acc.getValue(n) == *it)
-          uf.unite(self, static_cast<std::uint32_t>(nid));
+        const Leaf* nl = &leaf;
+        std::size_t nli = l;
+        std::uint32_t noff = off + kStride[axis];
+        if (local[axis] == kDim - 1) {
+          const std::int64_t nx = nextLeaf[l][static_cast<std::size_t>(axis)];
+          if (nx < 0)
+            continue;
+          nli = static_cast<std::size_t>(nx);
+          nl = &leaves.leaf(nli);
+          noff = off - (kDim - 1) * kStride[axis];
+        }
+        if (nl->isValueOn(noff) && nl->getValue(noff) == label)
+          uf.unite(self, static_cast<std::uint32_t>(nli * kLeafSize + noff));
       }
     }
+  }
   // 3. Cells in order of their first voxel (tree order): deterministic ids.
   auto cellIds = Int32Grid::create(0);
   cellIds->setTransform(labels->transformPtr());
@@ -215,35 +231,42 @@ CellularModel CellularModel::build(const std::vector<FeatureInput>& features) {
   auto labels = Int32Grid::create(0);
   labels->setTransform(implicit::sharedTransform(impl->h));
   std::map<std::vector<int>, int> intern{{{}, 0}};
-  std::unordered_map<std::uint64_t, int> transition;
-  auto acc = labels->getAccessor();
+  auto& ltree = labels->tree();
   for (std::size_t i = 0; i < features.size(); ++i) {
     const auto& sdf = *features[i].levelSet.impl().sdf;
     auto inside = openvdb::tools::sdfInteriorMask(sdf, 0.0f);
     inside->tree().voxelizeActiveTiles();
-    // sdfInteriorMask also marks the voxels just outside the zero crossing;
-    // a voxel belongs to the feature when its centre is inside (value < 0).
+    // Transitions old list -> old list + {i}, by old id (features come in
+    // precedence order, so appending keeps lists sorted).
+    std::vector<int> next(impl->lists.size(), -1);
     const auto sacc = sdf.getConstAccessor();
-    for (auto it = inside->cbeginValueOn(); it; ++it) {
-      const Coord ijk = it.getCoord();
-      if (!(sacc.getValue(ijk) < 0.0f))
-        continue;
-      const int old = acc.getValue(ijk);
-      const std::uint64_t key = (static_cast<std::uint64_t>(old) << 20) | i;
-      auto t = transition.find(key);
-      int next;
-      if (t != transition.end()) {
-        next = t->second;
-      } else {
-        std::vector<int> l = impl->lists[static_cast<std::size_t>(old)];
-        l.push_back(static_cast<int>(i)); // features come in precedence order: stays sorted
-        auto [pos, added] = intern.emplace(l, static_cast<int>(impl->lists.size()));
-        if (added)
-          impl->lists.push_back(l);
-        next = pos->second;
-        transition.emplace(key, next);
+    // Leaf by leaf: one label leaf and one distance leaf per mask leaf, then
+    // plain offsets (no per-voxel tree look-ups).
+    for (auto leafIt = inside->tree().cbeginLeaf(); leafIt; ++leafIt) {
+      const auto& mleaf = *leafIt;
+      auto* lleaf = ltree.touchLeaf(mleaf.origin());
+      const auto* sleaf = sdf.tree().probeConstLeaf(mleaf.origin());
+      const float tile = sleaf ? 0.0f : sacc.getValue(mleaf.origin());
+      for (auto it = mleaf.cbeginValueOn(); it; ++it) {
+        const auto off = it.pos();
+        // sdfInteriorMask also marks the voxels just outside the zero
+        // crossing: a voxel belongs to the feature when its centre is inside.
+        if (!((sleaf ? sleaf->getValue(off) : tile) < 0.0f))
+          continue;
+        const int old = lleaf->isValueOn(off) ? lleaf->getValue(off) : 0;
+        if (static_cast<std::size_t>(old) >= next.size())
+          next.resize(impl->lists.size(), -1);
+        int& t = next[static_cast<std::size_t>(old)];
+        if (t < 0) {
+          std::vector<int> l = impl->lists[static_cast<std::size_t>(old)];
+          l.push_back(static_cast<int>(i));
+          auto [pos, added] = intern.emplace(l, static_cast<int>(impl->lists.size()));
+          if (added)
+            impl->lists.push_back(l);
+          t = pos->second;
+        }
+        lleaf->setValueOn(off, t);
       }
-      acc.setValueOn(ijk, next);
     }
   }
   for (const auto& f : features) {
