@@ -5,6 +5,7 @@ add_executable(semform
   semform/cmd_solve.cpp
   semform/cmd_cells.cpp
   semform/cmd_export.cpp
+  semform/cmd_render.cpp
 )
 target_include_directories(semform PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/semform)
 find_package(TBB REQUIRED)

@@ -35,5 +35,6 @@ int runNurbs(std::vector<std::string> args);
 int runSolve(std::vector<std::string> args);
 int runCells(std::vector<std::string> args);
 int runExport(std::vector<std::string> args);
+int runRender(std::vector<std::string> args);
 
 } // namespace semform::cli

@@ -91,6 +91,7 @@ const char* kUsage =
     "  solve MODEL [--mesh FILE]            solve every feature: parameters, points, exact B-reps\n"
     "  cells MODEL                          cellular model: cells, owners, volumes, overlapping features\n"
     "  export MODEL --out DIR               level sets (.vdb) and the labelled boundary mesh (.ply)\n"
+    "  render MODEL --out FILE.png          a picture of the model, cells coloured by owner list\n"
     "\n"
     "common options: --json, --quiet, --threads N, --voxel-size H, --help\n"
     "exit codes: 0 success/valid, 1 model invalid, 2 bad input or usage, 3 internal error\n";
@@ -127,6 +128,8 @@ int main(int argc, char** argv) {
       return runCells(std::move(args));
     if (cmd == "export")
       return runExport(std::move(args));
+    if (cmd == "render")
+      return runRender(std::move(args));
     std::cerr << "semform: unknown command '" << cmd << "'\n\n" << kUsage;
     return kExitBadInput;
   } catch (const UsageError& e) {

@@ -20,4 +20,8 @@ struct CellularModel::Impl {
   std::vector<CellFace> cellFaces;                     ///< cell id + 1 per voxel
 };
 
+/// The model level set: additive features united, subtractive ones removed,
+/// in precedence order (export.cpp). Throws InputError when nothing is additive.
+openvdb::FloatGrid::Ptr modelLevelSet(const std::vector<FeatureInput>& features);
+
 } // namespace semform::cells

@@ -18,9 +18,6 @@ namespace semform::cells {
 
 namespace fs = std::filesystem;
 
-namespace {
-
-/// The model level set: additive features united, subtractive removed, in precedence order.
 openvdb::FloatGrid::Ptr modelLevelSet(const std::vector<FeatureInput>& features) {
   openvdb::FloatGrid::Ptr model;
   for (const auto& f : features) {
@@ -37,8 +34,6 @@ openvdb::FloatGrid::Ptr modelLevelSet(const std::vector<FeatureInput>& features)
   model->setGridClass(openvdb::GRID_LEVEL_SET);
   return model;
 }
-
-} // namespace
 
 ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput>& features, const CellularModel& cm,
                           const std::vector<std::vector<std::string>>& faceNames, const ExportOptions& options) {

@@ -268,3 +268,30 @@ TEST(Cli, ExportIsReadableBySimulationTools) {
   EXPECT_GE(labels, 5u); // base.top, base.side, base.bottom, boss.top, boss.side, hole faces
   std::filesystem::remove_all(dir);
 }
+
+TEST(Cli, RenderWritesAPictureWithALegend) {
+  const auto png =
+      std::filesystem::temp_directory_path() / ("semform_cli_render_" + std::to_string(::getpid()) + ".png");
+  const CliRun r =
+      run("render " + kSrc + "/examples/freeform_boss.json --out " + png.string() + " --size 320x240 --view top");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("base"), std::string::npos);
+  EXPECT_NE(r.out.find("boss"), std::string::npos);
+  std::ifstream in(png, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  ASSERT_GT(bytes.size(), 100u);
+  EXPECT_EQ(bytes.substr(1, 3), "PNG");
+  // IHDR: width and height (big endian) right after the signature and chunk header.
+  const auto be32 = [&](std::size_t at) {
+    return (static_cast<unsigned>(static_cast<unsigned char>(bytes[at])) << 24) |
+           (static_cast<unsigned>(static_cast<unsigned char>(bytes[at + 1])) << 16) |
+           (static_cast<unsigned>(static_cast<unsigned char>(bytes[at + 2])) << 8) |
+           static_cast<unsigned>(static_cast<unsigned char>(bytes[at + 3]));
+  };
+  EXPECT_EQ(be32(16), 320u);
+  EXPECT_GT(be32(20), 240u); // the picture plus the legend strip
+  EXPECT_NE(bytes.find("semform-legend"), std::string::npos);
+  std::filesystem::remove(png);
+  EXPECT_EQ(run("render " + kSrc + "/examples/freeform_boss.json --out " + png.string() + " --view sideways").code, 2);
+  EXPECT_FALSE(std::filesystem::exists(png));
+}

@@ -1,0 +1,54 @@
+// `semform render MODEL --out FILE.png` (CLI.md): a picture of the model.
+
+#include "cli_common.h"
+#include "semform/cells/render.h"
+#include "semform/kernel/feature_model.h"
+
+#include <cstdio>
+#include <iostream>
+
+namespace semform::cli {
+
+std::vector<cells::FeatureInput> sampleModel(const FeatureModel& model, double voxelSize);
+
+namespace {
+const char* kRenderUsage =
+    "semform render MODEL --out FILE.png [--view iso|top|bottom|front|back|left|right|AZ,EL] [--size WxH]";
+}
+
+int runRender(std::vector<std::string> args) {
+  const CommonOptions common = parseCommonOptions(args);
+  if (common.help) {
+    std::cout << "usage: " << kRenderUsage
+              << "\n\nRay-casts the model boundary, coloured by the owner list of the cell behind it, with a legend\n"
+                 "strip (also stored in the PNG's 'semform-legend' text chunk and printed here).\n";
+    return kExitOk;
+  }
+  const std::string out = takeOption(args, "--out");
+  const std::string view = takeOption(args, "--view");
+  const std::string size = takeOption(args, "--size");
+  expectPositionals(args, 1, kRenderUsage);
+  if (out.empty())
+    throw UsageError{std::string("--out is required\nusage: ") + kRenderUsage};
+  cells::RenderOptions ro;
+  if (!view.empty())
+    ro.view = view;
+  if (!size.empty() && std::sscanf(size.c_str(), "%dx%d", &ro.width, &ro.height) != 2)
+    throw UsageError{"--size expects WxH, e.g. 800x600"};
+  const FeatureModel model(readModel(args[0]));
+  const auto inputs = sampleModel(model, common.voxelSize);
+  const cells::CellularModel cm = cells::CellularModel::build(inputs);
+  const auto sum = cells::renderModel(out, inputs, cm, ro);
+  if (!common.quiet) {
+    std::cout << "wrote " << out << "\n";
+    for (const auto& [list, col] : sum.legend) {
+      std::string names;
+      for (int f : list)
+        names += (names.empty() ? "" : " + ") + inputs[static_cast<std::size_t>(f)].id;
+      std::printf("  #%02x%02x%02x  %s\n", col[0], col[1], col[2], names.c_str());
+    }
+  }
+  return kExitOk;
+}
+
+} // namespace semform::cli

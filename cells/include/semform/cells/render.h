@@ -1,0 +1,33 @@
+#pragma once
+
+#include "semform/cells/cellular_model.h"
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace semform::cells {
+
+struct RenderOptions {
+  int width = 800, height = 600;
+  /// Camera: "iso" (default), "top", "bottom", "front", "back", "left",
+  /// "right", or "AZ,EL" in degrees (azimuth about +z from +x, elevation).
+  std::string view = "iso";
+  /// Cells to highlight (e.g. where violations are), drawn in red.
+  std::vector<int> highlightCells;
+};
+
+/// What was drawn: the colour of every owner list seen, for a legend.
+struct RenderSummary {
+  std::vector<std::pair<std::vector<int>, std::array<unsigned char, 3>>> legend; ///< owner list -> RGB
+};
+
+/// Ray-casts the model boundary (OpenVDB's level-set ray intersector on the
+/// model level set), shades it, colours each hit by the owner list of the
+/// material cell behind it, draws a legend strip (one swatch per owner list,
+/// in table order) and writes a PNG (libpng) atomically. Throws InputError
+/// for a bad view, size or path.
+RenderSummary renderModel(const std::string& pngPath, const std::vector<FeatureInput>& features,
+                          const CellularModel& model, const RenderOptions& options = {});
+
+} // namespace semform::cells

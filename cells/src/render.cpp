@@ -1,0 +1,198 @@
+#include "semform/cells/render.h"
+
+#include "cellular_model_internal.h"
+#include "semform/nurbs/atomic_write.h"
+#include "semform/nurbs/error.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <openvdb/tools/RayIntersector.h>
+#include <png.h>
+#include <sstream>
+
+namespace semform::cells {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+/// Distinct, deterministic colours (golden-angle hues).
+std::array<unsigned char, 3> colourOf(int index) {
+  if (index <= 0)
+    return {200, 200, 200};
+  const double hue = std::fmod(index * 137.508, 360.0) / 60.0;
+  const double c = 0.75, x = c * (1 - std::abs(std::fmod(hue, 2.0) - 1)), m = 0.2;
+  double r = 0, g = 0, b = 0;
+  switch (static_cast<int>(hue)) {
+  case 0: r = c, g = x; break;
+  case 1: r = x, g = c; break;
+  case 2: g = c, b = x; break;
+  case 3: g = x, b = c; break;
+  case 4: r = x, b = c; break;
+  default: r = c, b = x; break;
+  }
+  return {static_cast<unsigned char>(255 * (r + m)), static_cast<unsigned char>(255 * (g + m)),
+          static_cast<unsigned char>(255 * (b + m))};
+}
+
+Vec3 viewDirection(const std::string& view) {
+  double az = -45, el = 30;
+  if (view == "iso") {
+  } else if (view == "top") {
+    az = -90, el = 89.9;
+  } else if (view == "bottom") {
+    az = -90, el = -89.9;
+  } else if (view == "front") {
+    az = -90, el = 0;
+  } else if (view == "back") {
+    az = 90, el = 0;
+  } else if (view == "left") {
+    az = 180, el = 0;
+  } else if (view == "right") {
+    az = 0, el = 0;
+  } else {
+    const auto comma = view.find(',');
+    char* end = nullptr;
+    if (comma == std::string::npos)
+      throw InputError("view",
+                       "expected iso, top, bottom, front, back, left, right or AZ,EL (degrees), got '" + view + "'");
+    az = std::strtod(view.substr(0, comma).c_str(), &end);
+    if (*end)
+      throw InputError("view", "azimuth is not a number in '" + view + "'");
+    el = std::strtod(view.substr(comma + 1).c_str(), &end);
+    if (*end || std::abs(el) > 90)
+      throw InputError("view", "elevation must be a number in [-90, 90] in '" + view + "'");
+  }
+  const double a = az * kPi / 180, e = el * kPi / 180;
+  // Direction from the model towards the camera.
+  return Vec3(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
+}
+
+void pngWrite(png_structp png, png_bytep data, png_size_t len) {
+  auto* out = static_cast<std::ostream*>(png_get_io_ptr(png));
+  out->write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(len));
+}
+void pngFlush(png_structp) {}
+
+} // namespace
+
+RenderSummary renderModel(const std::string& path, const std::vector<FeatureInput>& features, const CellularModel& cm,
+                          const RenderOptions& o) {
+  if (o.width < 16 || o.height < 16 || o.width > 8192 || o.height > 8192)
+    throw InputError("size", "the picture must be 16 to 8192 pixels a side");
+  const Vec3 toCam = viewDirection(o.view);
+  const auto model = modelLevelSet(features);
+  const openvdb::CoordBBox ib = model->evalActiveVoxelBoundingBox();
+  const auto lo = model->transform().indexToWorld(ib.min()), hi = model->transform().indexToWorld(ib.max());
+  const Vec3 lo3(lo.x(), lo.y(), lo.z()), hi3(hi.x(), hi.y(), hi.z());
+  const Vec3 centre = 0.5 * (lo3 + hi3);
+  const double radius = 0.5 * (hi3 - lo3).norm();
+  // Orthographic camera looking along -toCam.
+  const Vec3 up0 = std::abs(toCam.z()) > 0.99 ? Vec3::UnitY() : Vec3::UnitZ();
+  const Vec3 right = up0.cross(toCam).normalized(), up = toCam.cross(right);
+  const double aspect = static_cast<double>(o.width) / o.height;
+  const double halfH = 1.1 * radius, halfW = halfH * aspect;
+  const int legendH = std::max(12, o.height / 20);
+  const int W = o.width, H = o.height + legendH;
+  std::vector<unsigned char> img(static_cast<std::size_t>(W * H * 3), 255);
+  openvdb::tools::LevelSetRayIntersector<openvdb::FloatGrid> ray(*model);
+  const Vec3 light = (toCam + 0.5 * up + 0.3 * right).normalized();
+  std::vector<int> used;
+  for (int py = 0; py < o.height; ++py)
+    for (int px = 0; px < W; ++px) {
+      const double sx = ((px + 0.5) / W * 2 - 1) * halfW, sy = (1 - (py + 0.5) / o.height * 2) * halfH;
+      const Vec3 origin = centre + sx * right + sy * up + 2 * radius * toCam;
+      const openvdb::math::Ray<double> r(openvdb::Vec3d(origin.x(), origin.y(), origin.z()),
+                                         openvdb::Vec3d(-toCam.x(), -toCam.y(), -toCam.z()));
+      openvdb::Vec3d hit, normal;
+      unsigned char* pix = &img[static_cast<std::size_t>((py * W + px) * 3)];
+      if (!ray.intersectsWS(r, hit, normal)) {
+        pix[0] = pix[1] = pix[2] = 245;
+        continue;
+      }
+      Vec3 n(normal.x(), normal.y(), normal.z());
+      if (n.norm() > 0)
+        n.normalize();
+      if (n.dot(toCam) < 0)
+        n = -n;
+      const double shade = 0.35 + 0.65 * std::max(0.0, n.dot(light));
+      // The material cell just behind the boundary.
+      const Vec3 p(hit.x(), hit.y(), hit.z());
+      int cell = -1;
+      for (double s : {0.5, 1.0, 1.5}) {
+        const int c = cm.cellAt(p - s * cm.voxelSize() * n);
+        if (c >= 0 && cm.cells()[static_cast<std::size_t>(c)].material) {
+          cell = c;
+          break;
+        }
+      }
+      int listId = 0;
+      if (cell >= 0) {
+        const auto& owners = cm.cells()[static_cast<std::size_t>(cell)].owners;
+        const auto& lists = cm.ownerLists();
+        listId = static_cast<int>(std::find(lists.begin(), lists.end(), owners) - lists.begin());
+        if (std::find(used.begin(), used.end(), listId) == used.end())
+          used.push_back(listId);
+      }
+      std::array<unsigned char, 3> col = colourOf(listId);
+      if (cell >= 0 && std::find(o.highlightCells.begin(), o.highlightCells.end(), cell) != o.highlightCells.end())
+        col = {230, 30, 30};
+      for (int k = 0; k < 3; ++k)
+        pix[k] = static_cast<unsigned char>(std::min(255.0, col[static_cast<std::size_t>(k)] * shade));
+    }
+  // Legend strip: one swatch per owner list drawn, in table order.
+  std::sort(used.begin(), used.end());
+  RenderSummary sum;
+  const int sw = used.empty() ? W : std::max(1, W / static_cast<int>(used.size()));
+  for (std::size_t k = 0; k < used.size(); ++k) {
+    const auto col = colourOf(used[k]);
+    sum.legend.emplace_back(cm.ownerLists()[static_cast<std::size_t>(used[k])], col);
+    for (int py = o.height + 2; py < H - 2; ++py)
+      for (int px = static_cast<int>(k) * sw + 2; px < std::min(W, static_cast<int>(k + 1) * sw) - 2; ++px)
+        for (int c = 0; c < 3; ++c)
+          img[static_cast<std::size_t>((py * W + px) * 3 + c)] = col[static_cast<std::size_t>(c)];
+  }
+  // The legend also goes into a PNG text chunk, for tools and tests.
+  std::string legendText;
+  for (const auto& [list, col] : sum.legend) {
+    std::string names;
+    for (int f : list)
+      names += (names.empty() ? "" : "+") + features[static_cast<std::size_t>(f)].id;
+    char buf[16];
+    std::snprintf(buf, sizeof buf, "#%02x%02x%02x", col[0], col[1], col[2]);
+    legendText += std::string(buf) + " " + names + "\n";
+  }
+  // PNG via libpng, written atomically. (Nothing with a destructor lives
+  // between setjmp and the end of encoding.)
+  writeFileAtomically(
+      path,
+      [&](std::ostream& out) {
+        png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+        png_infop info = png ? png_create_info_struct(png) : nullptr;
+        if (!png || !info)
+          throw InputError(path, "cannot start the PNG encoder");
+        if (setjmp(png_jmpbuf(png))) {
+          png_destroy_write_struct(&png, &info);
+          throw InputError(path, "PNG encoding failed");
+        }
+        png_set_write_fn(png, &out, pngWrite, pngFlush);
+        png_set_IHDR(png, info, static_cast<png_uint_32>(W), static_cast<png_uint_32>(H), 8, PNG_COLOR_TYPE_RGB,
+                     PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+        png_text text[1];
+        text[0].compression = PNG_TEXT_COMPRESSION_NONE;
+        text[0].key = const_cast<char*>("semform-legend");
+        text[0].text = const_cast<char*>(legendText.c_str());
+        png_set_text(png, info, text, 1);
+        png_write_info(png, info);
+        for (int y = 0; y < H; ++y)
+          png_write_row(png, &img[static_cast<std::size_t>(y * W * 3)]);
+        png_write_end(png, nullptr);
+        png_destroy_write_struct(&png, &info);
+      },
+      true);
+  return sum;
+}
+
+} // namespace semform::cells
