@@ -2,6 +2,7 @@
 list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
 find_package(OpenVDB REQUIRED)
 find_package(PNG REQUIRED)
+find_package(OpenEXR REQUIRED CONFIG)
 
 add_library(semform_cells STATIC
   src/cellular_model.cpp
@@ -11,4 +12,4 @@ add_library(semform_cells STATIC
 add_library(semform::cells ALIAS semform_cells)
 target_include_directories(semform_cells PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_SOURCE_DIR}/implicit/src)
-target_link_libraries(semform_cells PUBLIC semform::implicit PRIVATE OpenVDB::openvdb PNG::PNG nlohmann_json::nlohmann_json semform_build_flags)
+target_link_libraries(semform_cells PUBLIC semform::implicit PRIVATE OpenVDB::openvdb PNG::PNG OpenEXR::OpenEXR nlohmann_json::nlohmann_json semform_build_flags)

@@ -11,7 +11,7 @@ namespace semform::cli {
 std::vector<cells::FeatureInput> sampleModel(const FeatureModel& model, double voxelSize);
 
 namespace {
-const char* kExportUsage = "semform export MODEL --out DIR [--voxel-size H] [--json]";
+const char* kExportUsage = "semform export MODEL --out DIR [--slices x|y|z] [--voxel-size H] [--json]";
 }
 
 int runExport(std::vector<std::string> args) {
@@ -24,8 +24,9 @@ int runExport(std::vector<std::string> args) {
     return kExitOk;
   }
   const std::string out = takeOption(args, "--out");
-  if (!takeOption(args, "--slices").empty())
-    throw UsageError{"--slices (OpenEXR slices) is not available in this version of semform"};
+  const std::string slices = takeOption(args, "--slices");
+  if (!slices.empty() && (slices.size() != 1 || std::string("xyz").find(slices) == std::string::npos))
+    throw UsageError{"--slices expects an axis: x, y or z"};
   expectPositionals(args, 1, kExportUsage);
   if (out.empty())
     throw UsageError{std::string("--out is required\nusage: ") + kExportUsage};
@@ -40,6 +41,7 @@ int runExport(std::vector<std::string> args) {
   }
   cells::ExportOptions eo;
   eo.units = model.document().units;
+  eo.slicesAxis = slices.empty() ? 0 : slices[0];
   const auto sum = cells::exportModel(out, inputs, cm, faceNames, eo);
   if (common.json) {
     nlohmann::ordered_json j;
@@ -48,6 +50,7 @@ int runExport(std::vector<std::string> args) {
     j["grids"] = sum.grids;
     j["boundary_triangles"] = sum.boundaryTriangles;
     j["voxel_size"] = cm.voxelSize();
+    j["slices"] = sum.slices;
     std::cout << j.dump(2) << "\n";
   } else if (!common.quiet) {
     std::cout << "wrote " << sum.vdbPath << " (" << sum.grids.size() << " grids) and " << sum.plyPath << " ("

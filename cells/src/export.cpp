@@ -4,6 +4,10 @@
 #include "semform/nurbs/atomic_write.h"
 #include "semform/nurbs/error.h"
 
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfOutputFile.h>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -97,6 +101,58 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
     if (ec) {
       fs::remove(tmp, ec);
       throw InputError(sum.vdbPath, "cannot replace the file: " + ec.message());
+    }
+  }
+  // --- EXR slices across one axis ---
+  if (options.slicesAxis) {
+    const int ax = options.slicesAxis == 'x' ? 0 : options.slicesAxis == 'y' ? 1 : options.slicesAxis == 'z' ? 2 : -1;
+    if (ax < 0)
+      throw InputError("slices", std::string("the slice axis must be x, y or z, got '") + options.slicesAxis + "'");
+    const fs::path sliceDir = fs::path(dir) / "slices";
+    fs::create_directories(sliceDir, ec);
+    if (ec)
+      throw InputError(sliceDir.string(), "cannot create the slices folder: " + ec.message());
+    openvdb::CoordBBox box = model->evalActiveVoxelBoundingBox();
+    const int u = (ax + 1) % 3, v = (ax + 2) % 3; // image axes
+    const int W = box.dim()[u], H = box.dim()[v];
+    std::vector<float> dist(static_cast<std::size_t>(W * H));
+    std::vector<unsigned int> lab(static_cast<std::size_t>(W * H));
+    const auto macc = model->getConstAccessor();
+    const auto lacc = impl.labels->getConstAccessor();
+    for (int k = box.min()[ax]; k <= box.max()[ax]; ++k) {
+      for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) {
+          openvdb::Coord c;
+          c[ax] = k;
+          c[u] = box.min()[u] + i;
+          c[v] = box.max()[v] - j; // image rows top to bottom
+          dist[static_cast<std::size_t>(j * W + i)] = macc.getValue(c);
+          lab[static_cast<std::size_t>(j * W + i)] = static_cast<unsigned int>(std::max(0, lacc.getValue(c)));
+        }
+      char name[64];
+      std::snprintf(name, sizeof name, "slice_%c_%05d.exr", options.slicesAxis, k - box.min()[ax]);
+      const std::string finalPath = (sliceDir / name).string();
+      const std::string tmp = finalPath + ".tmp.exr";
+      try {
+        Imf::Header header(W, H);
+        header.channels().insert("distance", Imf::Channel(Imf::FLOAT));
+        header.channels().insert("label", Imf::Channel(Imf::UINT));
+        Imf::OutputFile file(tmp.c_str(), header);
+        Imf::FrameBuffer fb;
+        fb.insert("distance", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(dist.data()), sizeof(float),
+                                         sizeof(float) * static_cast<std::size_t>(W)));
+        fb.insert("label", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(lab.data()), sizeof(unsigned int),
+                                      sizeof(unsigned int) * static_cast<std::size_t>(W)));
+        file.setFrameBuffer(fb);
+        file.writePixels(H);
+      } catch (const std::exception& e) {
+        fs::remove(tmp, ec);
+        throw InputError(finalPath, std::string("writing the slice failed: ") + e.what());
+      }
+      fs::rename(tmp, finalPath, ec);
+      if (ec)
+        throw InputError(finalPath, "cannot replace the file: " + ec.message());
+      ++sum.slices;
     }
   }
   // --- model.ply: boundary mesh labelled by cell and feature face ---

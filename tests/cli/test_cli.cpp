@@ -3,6 +3,10 @@
 
 #include "test_util.h"
 
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -294,4 +298,36 @@ TEST(Cli, RenderWritesAPictureWithALegend) {
   std::filesystem::remove(png);
   EXPECT_EQ(run("render " + kSrc + "/examples/freeform_boss.json --out " + png.string() + " --view sideways").code, 2);
   EXPECT_FALSE(std::filesystem::exists(png));
+}
+
+TEST(Cli, ExportSlicesAsOpenExr) {
+  const auto dir = std::filesystem::temp_directory_path() / ("semform_cli_slices_" + std::to_string(::getpid()));
+  const CliRun r = run("export " + kSrc + "/examples/freeform_boss.json --out " + dir.string() + " --slices z --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  // The base is 20 high and the boss 10 more, at h = 0.5 plus the narrow band: about 66 layers.
+  EXPECT_GE(j["slices"].get<int>(), 60);
+  // A slice through the base (z index 20 of the model box starting 3 voxels below z = 0: z ≈ 8.75).
+  Imf::InputFile in((dir / "slices" / "slice_z_00020.exr").string().c_str());
+  const auto dw = in.header().dataWindow();
+  const int W = dw.max.x - dw.min.x + 1, H = dw.max.y - dw.min.y + 1;
+  EXPECT_NE(in.header().channels().findChannel("distance"), nullptr);
+  EXPECT_NE(in.header().channels().findChannel("label"), nullptr);
+  std::vector<float> dist(static_cast<std::size_t>(W * H));
+  std::vector<unsigned int> lab(static_cast<std::size_t>(W * H));
+  Imf::FrameBuffer fb;
+  fb.insert("distance", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(dist.data()), sizeof(float),
+                                   sizeof(float) * static_cast<std::size_t>(W)));
+  fb.insert("label", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(lab.data()), sizeof(unsigned int),
+                                sizeof(unsigned int) * static_cast<std::size_t>(W)));
+  in.setFrameBuffer(fb);
+  in.readPixels(dw.min.y, dw.max.y);
+  EXPECT_EQ(W, 206); // 100 mm / 0.5 + 2 x 3 band voxels
+  const std::size_t centre = static_cast<std::size_t>((H / 2) * W + W / 2);
+  EXPECT_LT(dist[centre], 0); // inside the base
+  EXPECT_EQ(lab[centre], 1u); // owner list 1: {base}
+  EXPECT_GT(dist[0], 0);      // the corner of the box is outside
+  EXPECT_EQ(lab[0], 0u);
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(run("export " + kSrc + "/examples/freeform_boss.json --out " + dir.string() + " --slices w").code, 2);
 }

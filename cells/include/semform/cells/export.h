@@ -9,6 +9,11 @@ namespace semform::cells {
 
 struct ExportOptions {
   std::string units = "mm";
+  /// 'x', 'y' or 'z': also write OpenEXR slices across that axis, one per
+  /// voxel layer of the model (DIR/slices/slice_<axis>_<index>.exr, channels
+  /// `distance` (FLOAT, model level set) and `label` (UINT, owner-list id));
+  /// 0: none.
+  char slicesAxis = 0;
 };
 
 /// What an export wrote.
@@ -16,6 +21,7 @@ struct ExportSummary {
   std::string vdbPath, plyPath;
   std::size_t boundaryTriangles = 0;
   std::vector<std::string> grids; ///< names in the .vdb, in order
+  std::size_t slices = 0;         ///< EXR slices written
 };
 
 /// Writes `dir/model.vdb` — one FloatGrid level set per feature (named by
