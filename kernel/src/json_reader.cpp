@@ -242,6 +242,15 @@ std::optional<JsonView> JsonView::optional(const char* key) const {
   return JsonView(*it, file_, pointer_ + "/" + jsonPointerEscape(key));
 }
 
+std::vector<std::pair<std::string, JsonView>> JsonView::members() const {
+  if (!v_->is_object())
+    fail("expected an object, found " + typeName(*v_));
+  std::vector<std::pair<std::string, JsonView>> out;
+  for (auto it = v_->begin(); it != v_->end(); ++it)
+    out.emplace_back(it.key(), JsonView(*it, file_, pointer_ + "/" + jsonPointerEscape(it.key())));
+  return out;
+}
+
 std::vector<JsonView> JsonView::elements(std::size_t minSize) const {
   if (!v_->is_array())
     fail("expected an array, found " + typeName(*v_));

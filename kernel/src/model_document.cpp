@@ -259,9 +259,8 @@ void readValidity(const FeatureClass& c, const JsonView& v) {
   if (auto b = v.optional("boundary")) {
     if (!b->isObject())
       b->fail("expected an object of face: constraint");
-    for (auto it = b->json().begin(); it != b->json().end(); ++it) {
-      const JsonView fv((*it), b->file(), b->pointer() + "/" + jsonPointerEscape(it.key()));
-      face(fv, it.key());
+    for (const auto& [key, fv] : b->members()) {
+      face(fv, key);
       const std::string k = fv.string();
       if (std::find(std::begin(kBoundaryKinds), std::end(kBoundaryKinds), k) == std::end(kBoundaryKinds))
         fv.fail("unknown boundary constraint '" + k +
@@ -277,9 +276,8 @@ void readValidity(const FeatureClass& c, const JsonView& v) {
   if (auto cu = v.optional("curvature")) {
     if (!cu->isObject())
       cu->fail("expected an object of face: {max, min}");
-    for (auto it = cu->json().begin(); it != cu->json().end(); ++it) {
-      const JsonView fv((*it), cu->file(), cu->pointer() + "/" + jsonPointerEscape(it.key()));
-      face(fv, it.key());
+    for (const auto& [key, fv] : cu->members()) {
+      face(fv, key);
       fv.expectObject({"max", "min"});
       if (!fv.has("max") && !fv.has("min"))
         fv.fail("give 'max' and/or 'min'");
@@ -292,9 +290,7 @@ void readValidity(const FeatureClass& c, const JsonView& v) {
   if (auto co = v.optional("continuity")) {
     if (!co->isObject())
       co->fail("expected an object of face or \"a|b\": G0/G1/G2");
-    for (auto it = co->json().begin(); it != co->json().end(); ++it) {
-      const JsonView fv((*it), co->file(), co->pointer() + "/" + jsonPointerEscape(it.key()));
-      const std::string key = it.key();
+    for (const auto& [key, fv] : co->members()) {
       const auto bar = key.find('|');
       if (bar == std::string::npos)
         face(fv, key);
@@ -327,13 +323,12 @@ std::shared_ptr<FeatureClass> readClass(const std::string& name, const JsonView&
   if (auto ps = v.optional("parameters")) {
     if (!ps->isObject())
       ps->fail("expected an object of parameter: {default, range}");
-    for (auto it = ps->json().begin(); it != ps->json().end(); ++it) {
-      const JsonView pv(*it, ps->file(), ps->pointer() + "/" + jsonPointerEscape(it.key()));
-      if (!isIdentifier(it.key()))
-        pv.fail("parameter name '" + it.key() + "' must be an identifier");
+    for (const auto& [key, pv] : ps->members()) {
+      if (!isIdentifier(key))
+        pv.fail("parameter name '" + key + "' must be an identifier");
       pv.expectObject({"default", "range"});
       ParameterDef p;
-      p.name = it.key();
+      p.name = key;
       p.defaultValue = pv["default"].number();
       if (auto r = pv.optional("range")) {
         const auto e = r->elements(2);
@@ -363,11 +358,10 @@ std::shared_ptr<FeatureClass> readClass(const std::string& name, const JsonView&
   if (auto pts = v.optional("points")) {
     if (!pts->isObject())
       pts->fail("expected an object of point name: [x, y, z]");
-    for (auto it = pts->json().begin(); it != pts->json().end(); ++it) {
-      const JsonView pv(*it, pts->file(), pts->pointer() + "/" + jsonPointerEscape(it.key()));
-      if (!isIdentifier(it.key()))
-        pv.fail("point name '" + it.key() + "' must be an identifier");
-      c->pointNames.push_back(it.key());
+    for (const auto& [key, pv] : pts->members()) {
+      if (!isIdentifier(key))
+        pv.fail("point name '" + key + "' must be an identifier");
+      c->pointNames.push_back(key);
       c->prototype.push_back(pv.vec3());
     }
   }
@@ -381,10 +375,9 @@ std::shared_ptr<FeatureClass> readClass(const std::string& name, const JsonView&
   if (auto cv = v.optional("curves")) {
     if (!cv->isObject())
       cv->fail("expected an object of curve name: {through, degree, closed}");
-    for (auto it = cv->json().begin(); it != cv->json().end(); ++it) {
-      const JsonView d(*it, cv->file(), cv->pointer() + "/" + jsonPointerEscape(it.key()));
+    for (const auto& [key, d] : cv->members()) {
       CurveDef cd;
-      cd.name = it.key();
+      cd.name = key;
       if (d.has("circle")) {
         d.expectObject({"circle"});
         const JsonView ci = d["circle"];
@@ -432,8 +425,7 @@ std::shared_ptr<FeatureClass> readClass(const std::string& name, const JsonView&
                       !(c->shape.angle->isConstant() && c->shape.angle->evaluate(nullptr) >= 360));
   const auto generic = genericFaces(c->shape.kind, full);
   std::set<std::string> used;
-  for (auto it = fv.json().begin(); it != fv.json().end(); ++it) {
-    const JsonView g(*it, fv.file(), fv.pointer() + "/" + jsonPointerEscape(it.key()));
+  for (const auto& [key, g] : fv.members()) {
     const std::string gen = g.string();
     if (std::find(generic.begin(), generic.end(), gen) == generic.end()) {
       std::string list;
@@ -443,7 +435,7 @@ std::shared_ptr<FeatureClass> readClass(const std::string& name, const JsonView&
     }
     if (!used.insert(gen).second)
       g.fail("generic face '" + gen + "' is named twice");
-    c->faces.emplace_back(it.key(), gen);
+    c->faces.emplace_back(key, gen);
   }
   for (const auto& g : generic)
     if (!used.count(g))
@@ -470,9 +462,8 @@ FeatureInstance readFeature(const JsonView& v) {
   if (auto p = v.optional("params")) {
     if (!p->isObject())
       p->fail("expected an object of parameter: number");
-    for (auto it = p->json().begin(); it != p->json().end(); ++it) {
-      const JsonView pv(*it, p->file(), p->pointer() + "/" + jsonPointerEscape(it.key()));
-      f.params.emplace_back(it.key(), pv.number());
+    for (const auto& [key, pv] : p->members()) {
+      f.params.emplace_back(key, pv.number());
     }
   }
   if (v.has("placement") && v.has("attach"))
@@ -580,12 +571,11 @@ struct Reader {
     if (auto cls = root.optional("classes")) {
       if (!cls->isObject())
         cls->fail("expected an object of class name: class");
-      for (auto it = cls->json().begin(); it != cls->json().end(); ++it) {
-        const JsonView cv(*it, cls->file(), cls->pointer() + "/" + jsonPointerEscape(it.key()));
-        if (doc.classes.count(it.key()))
-          cv.fail("class '" + it.key() + "' is already defined by an include");
-        doc.classes[it.key()] = readClass(it.key(), cv);
-        doc.ownClasses.push_back(it.key());
+      for (const auto& [key, cv] : cls->members()) {
+        if (doc.classes.count(key))
+          cv.fail("class '" + key + "' is already defined by an include");
+        doc.classes[key] = readClass(key, cv);
+        doc.ownClasses.push_back(key);
       }
     }
     if (isInclude)
@@ -828,8 +818,8 @@ std::vector<Operation> readOperations(const std::string& path, const ModelDocume
       const JsonView p = e["params"];
       if (!p.isObject())
         p.fail("expected an object of parameter: number");
-      for (auto it = p.json().begin(); it != p.json().end(); ++it)
-        op.params.emplace_back(it.key(), JsonView(*it, path, p.pointer() + "/" + jsonPointerEscape(it.key())).number());
+      for (const auto& [key, pv] : p.members())
+        op.params.emplace_back(key, pv.number());
     } else if (kind == "add") {
       op.kind = Operation::Kind::Add;
       op.added = readFeature(e["feature"]);

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace semform {
@@ -65,6 +66,8 @@ public:
   JsonView operator[](const char* key) const;
   /// Member when present.
   std::optional<JsonView> optional(const char* key) const;
+  /// Object members as (key, view) pairs, in document order (requires an object).
+  std::vector<std::pair<std::string, JsonView>> members() const;
   /// Array element views (requires an array; `minSize` checked).
   std::vector<JsonView> elements(std::size_t minSize = 0) const;
   std::size_t size() const;
