@@ -56,19 +56,18 @@ PointSystem chain(int n, double scale) {
   return s;
 }
 
-std::vector<double> prototypeValues(const PointSystem& edited, int n) {
+std::vector<double> prototypeValues(int n) {
   const PointSystem proto = chain(n, 1.0);
   std::vector<double> v;
   for (const auto& c : proto.constraints)
     v.push_back(c.value);
-  (void)edited;
   return v;
 }
 
 void BM_SolvePoints_prototypeDriven(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const PointSystem s = chain(n, 1.3);
-  const auto pv = prototypeValues(s, n);
+  const auto pv = prototypeValues(n);
   for (auto _ : state) {
     const auto r = solvePoints(s, pv);
     if (r.status != PointSolveStatus::Solved)
@@ -81,7 +80,7 @@ void BM_SolvePoints_prototypeDriven(benchmark::State& state) {
 void BM_SolvePoints_plainGaussNewton(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const PointSystem s = chain(n, 1.3);
-  const auto pv = prototypeValues(s, n);
+  const auto pv = prototypeValues(n);
   PointSolveOptions o;
   o.plainGaussNewton = true;
   for (auto _ : state) {

@@ -2,6 +2,9 @@
 
 // Shared pieces of the semform command line: options, exit codes, output.
 
+#include "semform/cells/cellular_model.h"
+#include "semform/kernel/feature_model.h"
+
 #include <string>
 #include <vector>
 
@@ -23,6 +26,19 @@ struct CommonOptions {
   int threads = 0;      ///< 0: all cores
   double voxelSize = 0; ///< 0: the model's
 };
+
+/// Prints "usage: <usage><description>" when --help was given; returns whether it was.
+bool printHelp(const CommonOptions& common, const char* usage, const char* description);
+
+/// A model read, solved, sampled on the shared transform (voxel size from
+/// the model unless `voxelSize` > 0) and cut into cells: what `cells`,
+/// `export` and `render` start from.
+struct VoxelModel {
+  FeatureModel model;
+  std::vector<cells::FeatureInput> features;
+  cells::CellularModel cells;
+};
+VoxelModel buildVoxelModel(const std::string& modelPath, double voxelSize);
 
 /// Removes the common options from args (throws UsageError on bad values).
 CommonOptions parseCommonOptions(std::vector<std::string>& args);

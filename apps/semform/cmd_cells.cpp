@@ -14,8 +14,8 @@ const char* kCellsUsage = "semform cells MODEL [--json] [--voxel-size H] [--thre
 using json = nlohmann::ordered_json;
 } // namespace
 
-/// Samples every solved feature of the model on the shared transform.
-std::vector<cells::FeatureInput> sampleModel(const FeatureModel& model, double voxelSize) {
+VoxelModel buildVoxelModel(const std::string& path, double voxelSize) {
+  FeatureModel model(readModel(path));
   const ModelDocument& doc = model.document();
   implicit::SamplingOptions o;
   o.voxelSize = voxelSize > 0 ? voxelSize : doc.sampling.voxelSize;
@@ -29,21 +29,21 @@ std::vector<cells::FeatureInput> sampleModel(const FeatureModel& model, double v
       throw InputError("feature '" + f.id + "'", e.what());
     }
   }
-  return in;
+  cells::CellularModel cm = cells::CellularModel::build(in);
+  return VoxelModel{std::move(model), std::move(in), std::move(cm)};
 }
 
 int runCells(std::vector<std::string> args) {
   const CommonOptions common = parseCommonOptions(args);
-  if (common.help) {
-    std::cout << "usage: " << kCellsUsage
-              << "\n\nSamples the features, builds the cellular model and prints its cells, per-feature volumes and\n"
-                 "every overlapping pair of features with the volume they share (model units cubed).\n";
+  if (printHelp(common, kCellsUsage,
+                "\n\nSamples the features, builds the cellular model and prints its cells, per-feature volumes and\n"
+                "every overlapping pair of features with the volume they share (model units cubed).\n"))
     return kExitOk;
-  }
   expectPositionals(args, 1, kCellsUsage);
-  const FeatureModel model(readModel(args[0]));
-  const auto inputs = sampleModel(model, common.voxelSize);
-  const cells::CellularModel cm = cells::CellularModel::build(inputs);
+  const VoxelModel vm = buildVoxelModel(args[0], common.voxelSize);
+  const FeatureModel& model = vm.model;
+  const auto& inputs = vm.features;
+  const cells::CellularModel& cm = vm.cells;
   json out;
   out["voxel_size"] = cm.voxelSize();
   out["cells"] = json::array();

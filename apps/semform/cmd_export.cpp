@@ -8,21 +8,17 @@
 
 namespace semform::cli {
 
-std::vector<cells::FeatureInput> sampleModel(const FeatureModel& model, double voxelSize);
-
 namespace {
 const char* kExportUsage = "semform export MODEL --out DIR [--slices x|y|z] [--voxel-size H] [--json]";
 }
 
 int runExport(std::vector<std::string> args) {
   const CommonOptions common = parseCommonOptions(args);
-  if (common.help) {
-    std::cout << "usage: " << kExportUsage
-              << "\n\nWrites DIR/model.vdb (a level set and a closest-face grid per feature, the model level set\n"
-                 "'model', the Int32 label grid 'cells', metadata) and DIR/model.ply (the model boundary, each\n"
-                 "triangle labelled with its cell and the feature face lying there).\n";
+  if (printHelp(common, kExportUsage,
+                "\n\nWrites DIR/model.vdb (a level set and a closest-face grid per feature, the model level set\n"
+                "'model', the Int32 label grid 'cells', metadata) and DIR/model.ply (the model boundary, each\n"
+                "triangle labelled with its cell and the feature face lying there).\n"))
     return kExitOk;
-  }
   const std::string out = takeOption(args, "--out");
   const std::string slices = takeOption(args, "--slices");
   if (!slices.empty() && (slices.size() != 1 || std::string("xyz").find(slices) == std::string::npos))
@@ -30,9 +26,10 @@ int runExport(std::vector<std::string> args) {
   expectPositionals(args, 1, kExportUsage);
   if (out.empty())
     throw UsageError{std::string("--out is required\nusage: ") + kExportUsage};
-  const FeatureModel model(readModel(args[0]));
-  const auto inputs = sampleModel(model, common.voxelSize);
-  const cells::CellularModel cm = cells::CellularModel::build(inputs);
+  const VoxelModel vm = buildVoxelModel(args[0], common.voxelSize);
+  const FeatureModel& model = vm.model;
+  const auto& inputs = vm.features;
+  const cells::CellularModel& cm = vm.cells;
   std::vector<std::vector<std::string>> faceNames;
   for (const auto& f : model.features()) {
     faceNames.emplace_back();

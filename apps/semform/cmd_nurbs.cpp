@@ -38,100 +38,103 @@ void checkParam(const JsonView& at, const std::string& what, const std::string& 
   }
 }
 
+/// Evaluates every entry of `key` (curves or surfaces): each must be an
+/// object; its geometry is read by `read` (errors then name the entry's id)
+/// and `evaluate(geometry, entry, id, order)` gives its results.
+template <class Read, class Eval>
+json evaluateEntries(const JsonView& root, const char* key, const char* what, Read&& read, Eval&& evaluate) {
+  json out = json::array();
+  const auto entries = root.optional(key);
+  if (!entries)
+    return out;
+  const auto list = entries->elements();
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const JsonView& entry = list[i];
+    if (!entry.isObject())
+      entry.fail(std::string("expected a ") + what + " object");
+    const std::string id = idOf(entry, key, i);
+    decltype(read(entry)) geometry;
+    try {
+      geometry = read(entry);
+    } catch (const DocumentError& e) {
+      throw DocumentError(e.file(), e.pointer(), std::string(what) + " \"" + id + "\": " + e.message());
+    }
+    const int order = entry.has("derivatives") ? entry["derivatives"].integer(0, 10) : 0;
+    out.push_back({{"id", id}, {"results", evaluate(geometry, entry, id, order)}});
+  }
+  return out;
+}
+
 int runEval(std::vector<std::string> args) {
   const CommonOptions common = parseCommonOptions(args);
-  if (common.help) {
-    std::cout << "usage: " << kEvalUsage << "\n\nEvaluates NURBS curves and surfaces; JSON on stdout (see CLI.md).\n";
+  if (printHelp(common, kEvalUsage, "\n\nEvaluates NURBS curves and surfaces; JSON on stdout (see CLI.md).\n"))
     return kExitOk;
-  }
   expectPositionals(args, 1, kEvalUsage);
   const nlohmann::json doc = readJsonFile(args[0]);
   const JsonView root(doc, args[0]);
   root.expectObject({"curves", "surfaces"});
   json out = json::object();
-  out["curves"] = json::array();
-  out["surfaces"] = json::array();
-  if (auto curves = root.optional("curves")) {
-    const auto list = curves->elements();
-    for (std::size_t i = 0; i < list.size(); ++i) {
-      const JsonView& cv = list[i];
-      if (!cv.isObject())
-        cv.fail("expected a curve object");
-      const std::string id = idOf(cv, "curves", i);
-      NurbsCurve c;
-      try {
-        c = readNurbsCurve(cv, {"id", "evaluate", "derivatives"});
-      } catch (const DocumentError& e) {
-        throw DocumentError(e.file(), e.pointer(), "curve \"" + id + "\": " + e.message());
-      }
-      const int order = cv.has("derivatives") ? cv["derivatives"].integer(0, 10) : 0;
-      json results = json::array();
-      if (auto ev = cv.optional("evaluate"))
-        for (const auto& uv : ev->elements()) {
-          const double u = uv.number();
-          checkParam(uv, "curve", id, [&] { c.checkParameter(u); });
-          const auto d = c.derivatives(u, order);
-          json r = {{"u", u}, {"point", vec(d[0])}};
-          json ders = json::array();
-          for (const auto& x : d)
-            ders.push_back(vec(x));
-          r["derivatives"] = ders;
-          results.push_back(r);
-        }
-      out["curves"].push_back({{"id", id}, {"results", results}});
-    }
-  }
-  if (auto surfaces = root.optional("surfaces")) {
-    const auto list = surfaces->elements();
-    for (std::size_t i = 0; i < list.size(); ++i) {
-      const JsonView& sv = list[i];
-      if (!sv.isObject())
-        sv.fail("expected a surface object");
-      const std::string id = idOf(sv, "surfaces", i);
-      NurbsSurface s;
-      try {
-        s = readNurbsSurface(sv, {"id", "evaluate", "derivatives"});
-      } catch (const DocumentError& e) {
-        throw DocumentError(e.file(), e.pointer(), "surface \"" + id + "\": " + e.message());
-      }
-      const int order = sv.has("derivatives") ? sv["derivatives"].integer(0, 10) : 0;
-      json results = json::array();
-      if (auto ev = sv.optional("evaluate"))
-        for (const auto& pv : ev->elements()) {
-          if (!pv.isArray() || pv.size() != 2)
-            pv.fail("surface \"" + id + "\": expected a parameter pair [u, v]");
-          const auto uv = pv.elements();
-          const double u = uv[0].number(), v = uv[1].number();
-          checkParam(pv, "surface", id, [&] { s.checkParameters(u, v); });
-          // derivatives[k][l] for 0 <= k, l <= order (a full square, so that
-          // the mixed S_uv of CLI.md's order-1 example is present).
-          const int D = 2 * order + 1;
-          std::vector<Vec3> d(static_cast<std::size_t>(D * D));
-          s.derivatives(u, v, 2 * order, d.data());
-          json ders = json::array();
-          for (int k = 0; k <= order; ++k) {
-            json row = json::array();
-            for (int l = 0; l <= order; ++l)
-              row.push_back(vec(d[static_cast<std::size_t>(k * D + l)]));
-            ders.push_back(row);
+  out["curves"] = evaluateEntries(
+      root, "curves", "curve",
+      [](const JsonView& e) {
+        return readNurbsCurve(e, {"id", "evaluate", "derivatives"});
+      },
+      [&](const NurbsCurve& c, const JsonView& entry, const std::string& id, int order) {
+        json results = json::array();
+        if (auto ev = entry.optional("evaluate"))
+          for (const auto& uv : ev->elements()) {
+            const double u = uv.number();
+            checkParam(uv, "curve", id, [&] { c.checkParameter(u); });
+            const auto d = c.derivatives(u, order);
+            json r = {{"u", u}, {"point", vec(d[0])}};
+            json ders = json::array();
+            for (const auto& x : d)
+              ders.push_back(vec(x));
+            r["derivatives"] = ders;
+            results.push_back(r);
           }
-          results.push_back({{"u", u}, {"v", v}, {"point", vec(d[0])}, {"derivatives", ders}});
-        }
-      out["surfaces"].push_back({{"id", id}, {"results", results}});
-    }
-  }
+        return results;
+      });
+  out["surfaces"] = evaluateEntries(
+      root, "surfaces", "surface",
+      [](const JsonView& e) {
+        return readNurbsSurface(e, {"id", "evaluate", "derivatives"});
+      },
+      [&](const NurbsSurface& s, const JsonView& entry, const std::string& id, int order) {
+        json results = json::array();
+        if (auto ev = entry.optional("evaluate"))
+          for (const auto& pv : ev->elements()) {
+            if (!pv.isArray() || pv.size() != 2)
+              pv.fail("surface \"" + id + "\": expected a parameter pair [u, v]");
+            const auto uv = pv.elements();
+            const double u = uv[0].number(), v = uv[1].number();
+            checkParam(pv, "surface", id, [&] { s.checkParameters(u, v); });
+            // derivatives[k][l] for 0 <= k, l <= order (a full square, so that
+            // the mixed S_uv of CLI.md's order-1 example is present).
+            const int D = 2 * order + 1;
+            std::vector<Vec3> d(static_cast<std::size_t>(D * D));
+            s.derivatives(u, v, 2 * order, d.data());
+            json ders = json::array();
+            for (int k = 0; k <= order; ++k) {
+              json row = json::array();
+              for (int l = 0; l <= order; ++l)
+                row.push_back(vec(d[static_cast<std::size_t>(k * D + l)]));
+              ders.push_back(row);
+            }
+            results.push_back({{"u", u}, {"v", v}, {"point", vec(d[0])}, {"derivatives", ders}});
+          }
+        return results;
+      });
   std::cout << out.dump(2) << "\n";
   return kExitOk;
 }
 
 int runTessellate(std::vector<std::string> args) {
   const CommonOptions common = parseCommonOptions(args);
-  if (common.help) {
-    std::cout << "usage: " << kTessUsage
-              << "\n\nTessellates a B-rep described in JSON (docs/formats.md) into a watertight mesh whose\n"
-                 "deviation from the exact surfaces is certified below the tolerance.\n";
+  if (printHelp(common, kTessUsage,
+                "\n\nTessellates a B-rep described in JSON (docs/formats.md) into a watertight mesh whose\n"
+                "deviation from the exact surfaces is certified below the tolerance.\n"))
     return kExitOk;
-  }
   const std::string outPath = takeOption(args, "--out");
   const std::string tolArg = takeOption(args, "--tolerance");
   expectPositionals(args, 1, kTessUsage);

@@ -9,8 +9,6 @@
 
 namespace semform::cli {
 
-std::vector<cells::FeatureInput> sampleModel(const FeatureModel& model, double voxelSize);
-
 namespace {
 const char* kRenderUsage =
     "semform render MODEL --out FILE.png [--view iso|top|bottom|front|back|left|right|AZ,EL] [--size WxH]";
@@ -18,12 +16,10 @@ const char* kRenderUsage =
 
 int runRender(std::vector<std::string> args) {
   const CommonOptions common = parseCommonOptions(args);
-  if (common.help) {
-    std::cout << "usage: " << kRenderUsage
-              << "\n\nRay-casts the model boundary, coloured by the owner list of the cell behind it, with a legend\n"
-                 "strip (also stored in the PNG's 'semform-legend' text chunk and printed here).\n";
+  if (printHelp(common, kRenderUsage,
+                "\n\nRay-casts the model boundary, coloured by the owner list of the cell behind it, with a legend\n"
+                "strip (also stored in the PNG's 'semform-legend' text chunk and printed here).\n"))
     return kExitOk;
-  }
   const std::string out = takeOption(args, "--out");
   const std::string view = takeOption(args, "--view");
   const std::string size = takeOption(args, "--size");
@@ -35,9 +31,9 @@ int runRender(std::vector<std::string> args) {
     ro.view = view;
   if (!size.empty() && std::sscanf(size.c_str(), "%dx%d", &ro.width, &ro.height) != 2)
     throw UsageError{"--size expects WxH, e.g. 800x600"};
-  const FeatureModel model(readModel(args[0]));
-  const auto inputs = sampleModel(model, common.voxelSize);
-  const cells::CellularModel cm = cells::CellularModel::build(inputs);
+  const VoxelModel vm = buildVoxelModel(args[0], common.voxelSize);
+  const auto& inputs = vm.features;
+  const cells::CellularModel& cm = vm.cells;
   const auto sum = cells::renderModel(out, inputs, cm, ro);
   if (!common.quiet) {
     std::cout << "wrote " << out << "\n";

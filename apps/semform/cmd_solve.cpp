@@ -21,12 +21,10 @@ json vec(const Vec3& p) {
 
 int runSolve(std::vector<std::string> args) {
   const CommonOptions common = parseCommonOptions(args);
-  if (common.help) {
-    std::cout << "usage: " << kSolveUsage
-              << "\n\nSolves every feature (parameters, definition points, attachments) and builds its exact B-rep.\n"
-                 "Points are in world coordinates; volume and area are computed on the exact B-rep.\n";
+  if (printHelp(common, kSolveUsage,
+                "\n\nSolves every feature (parameters, definition points, attachments) and builds its exact B-rep.\n"
+                "Points are in world coordinates; volume and area are computed on the exact B-rep.\n"))
     return kExitOk;
-  }
   const std::string meshPath = takeOption(args, "--mesh");
   expectPositionals(args, 1, kSolveUsage);
   if (!meshPath.empty())

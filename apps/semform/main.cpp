@@ -71,6 +71,12 @@ CommonOptions parseCommonOptions(std::vector<std::string>& args) {
   return o;
 }
 
+bool printHelp(const CommonOptions& common, const char* usage, const char* description) {
+  if (common.help)
+    std::cout << "usage: " << usage << description;
+  return common.help;
+}
+
 void expectPositionals(const std::vector<std::string>& args, std::size_t n, const char* usage) {
   for (const auto& a : args)
     if (a.size() > 1 && a[0] == '-')

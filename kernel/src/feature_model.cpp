@@ -91,7 +91,6 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
   PointSystem sys;
   sys.names = c.pointNames;
   sys.prototype = c.prototype;
-  std::vector<double> protoValues;
   std::vector<double> defaults;
   for (const auto& p : c.parameters)
     defaults.push_back(p.defaultValue);
@@ -121,7 +120,6 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
                          "constraint '" + d.id + "' asks for a negative distance (" + formatNumber(pc.value) + ")",
                          {d.id});
     sys.constraints.push_back(pc);
-    protoValues.push_back(evalAt(d.value, defaults, d.id));
   }
   // Continuation in parameter space: every constraint value follows the
   // parameters from their defaults (where the prototype holds) to `values`.
@@ -133,7 +131,6 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
       out.push_back(evalAt(d.value, params, d.id));
     return out;
   };
-  (void)protoValues;
   sf.solve = solvePoints(sys, valuesAt);
   if (sf.solve.status != PointSolveStatus::Solved) {
     std::vector<std::string> ids = sf.solve.conflicting;

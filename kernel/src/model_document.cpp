@@ -214,7 +214,6 @@ void readShape(FeatureClass& c, const JsonView& v) {
     s.kind = ShapeDef::Kind::Wrap;
     s.profile = curveRef(c, (*wr)["outline"]);
     s.distance = expressionAt((*wr)["thickness"], resolve);
-    s.raw = wr->json();
   } else {
     const JsonView b = v["blend"];
     b.expectObject({"faces", "radius", "continuity"});
@@ -236,7 +235,6 @@ void readShape(FeatureClass& c, const JsonView& v) {
         ct->fail("expected 'G1' or 'G2'");
       s.blendG2 = cc == "G2";
     }
-    s.raw = b.json();
   }
   // Profiles and sections must be closed curves.
   const auto mustBeClosed = [&](int ci, const char* what) {
@@ -803,7 +801,7 @@ void writeModel(const ModelDocument& doc, const std::string& path) {
   writeFileAtomically(path, [&](std::ostream& o) { o << text; });
 }
 
-std::vector<Operation> readOperations(const std::string& path, const ModelDocument& doc) {
+std::vector<Operation> readOperations(const std::string& path) {
   const json j = readJsonFile(path);
   const JsonView root(j, path);
   std::vector<Operation> ops;
@@ -835,7 +833,6 @@ std::vector<Operation> readOperations(const std::string& path, const ModelDocume
     } else {
       e["op"].fail("unknown operation '" + kind + "' (add, modify, remove, add_constraint, remove_constraint)");
     }
-    (void)doc;
     ops.push_back(std::move(op));
   }
   return ops;

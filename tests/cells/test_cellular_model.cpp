@@ -21,6 +21,18 @@ nurbs::Brep rod(double r, double L, const Vec3& axis) {
 FeatureInput feature(const std::string& id, const nurbs::Brep& b, double h, bool additive = true) {
   return {id, additive, implicit::sampleBrep(b, {h}, id)};
 }
+/// The unit cube with its minimum corner at `at`.
+nurbs::Brep unitBoxAt(const Vec3& at) {
+  return nurbs::makeBox(Vec3(1, 1, 1), 1e-9).transformed(Eigen::Affine3d(Eigen::Translation3d(at)));
+}
+/// A 4 x 4 x 2 block with the unit cube at (1.5, 1.5, z0) subtracted, sampled at h.
+CellularModel pocketedBlock(double z0, double h, nurbs::Brep* pocketOut = nullptr) {
+  const nurbs::Brep block = nurbs::makeBox(Vec3(4, 4, 2), 1e-9);
+  const nurbs::Brep pocket = unitBoxAt(Vec3(1.5, 1.5, z0));
+  if (pocketOut)
+    *pocketOut = pocket;
+  return CellularModel::build({feature("block", block, h), feature("pocket", pocket, h, false)});
+}
 } // namespace
 
 TEST(CellularModel, SteinmetzBicylinder) {
@@ -65,11 +77,7 @@ TEST(CellularModel, TricylinderAndLens) {
 }
 
 TEST(CellularModel, SubtractiveFeatureInsideAnAdditiveOneIsAVoidCell) {
-  const double h = 0.05;
-  const nurbs::Brep block = nurbs::makeBox(Vec3(4, 4, 2), 1e-9);
-  const nurbs::Brep pocket =
-      nurbs::makeBox(Vec3(1, 1, 1), 1e-9).transformed(Eigen::Affine3d(Eigen::Translation3d(1.5, 1.5, 0.5)));
-  const auto m = CellularModel::build({feature("block", block, h), feature("pocket", pocket, h, false)});
+  const auto m = pocketedBlock(0.5, 0.05); // fully inside
   ASSERT_EQ(m.cells().size(), 2u);
   const int inner = m.cellAt(Vec3(2, 2, 1)), outer = m.cellAt(Vec3(0.5, 0.5, 0.5));
   ASSERT_GE(inner, 0);
@@ -146,11 +154,9 @@ TEST(CellularModel, IncrementalUpdatesEqualFullRebuilds) {
 TEST(CellularModel, CellFacesCarryTheFeatureFacesAndTheModelBoundary) {
   // A block with a blind pocket from its top: the pocket's entrance lies on
   // the block's top and is not on the model boundary; its walls and floor are.
-  const double h = 0.05;
+  nurbs::Brep pocket;
+  const auto m = pocketedBlock(1.0, 0.05, &pocket); // opening in the top
   const nurbs::Brep block = nurbs::makeBox(Vec3(4, 4, 2), 1e-9);
-  const nurbs::Brep pocket =
-      nurbs::makeBox(Vec3(1, 1, 1), 1e-9).transformed(Eigen::Affine3d(Eigen::Translation3d(1.5, 1.5, 1)));
-  const auto m = CellularModel::build({feature("block", block, h), feature("pocket", pocket, h, false)});
   ASSERT_EQ(m.cells().size(), 2u);
   const int solid = m.cellAt(Vec3(0.5, 0.5, 0.5)), hole = m.cellAt(Vec3(2, 2, 1.5));
   const auto find = [&](int a, int b) -> const CellFace* {

@@ -466,3 +466,31 @@ TEST(FeatureSolving, BlendFilletsTheCornerTangentially) {
       {"id": "f", "class": "Fillet2"}])");
   EXPECT_TRUE(throwsInputError([&] { FeatureModel mm(g2); }, "feature 'f'", "G2 blends"));
 }
+
+TEST(ModelDocument, OperationListsAreReadStrictly) {
+  const auto path = std::filesystem::temp_directory_path() / ("semform_ops_" + std::to_string(::getpid()) + ".json");
+  std::ofstream(path) << R"([
+    {"op": "modify", "feature": "hole", "params": {"depth": 30}},
+    {"op": "add", "feature": {"id": "rib", "class": "Rib", "attach": {"to": "base.top", "at": [10, 5, 20]}}},
+    {"op": "remove", "feature": "boss"},
+    {"op": "add_constraint", "constraint": {"id": "c1", "relation": "rib.height == boss.height"}},
+    {"op": "remove_constraint", "constraint": "c1"}])";
+  const auto ops = readOperations(path.string());
+  ASSERT_EQ(ops.size(), 5u);
+  EXPECT_EQ(ops[0].kind, Operation::Kind::Modify);
+  EXPECT_EQ(ops[0].params, (std::vector<std::pair<std::string, double>>{{"depth", 30}}));
+  EXPECT_EQ(ops[1].added->attach->toFace, "top");
+  EXPECT_EQ(ops[2].feature, "boss");
+  EXPECT_EQ(ops[3].constraint->relationText, "rib.height == boss.height");
+  EXPECT_EQ(ops[4].constraintId, "c1");
+  EXPECT_EQ(ops[4].pointer, "/4");
+  // Applied to the example model in order: the model follows.
+  FeatureModel m(readModel(kExamples + "/freeform_boss.json"));
+  m = m.apply(ops[0]);
+  EXPECT_NEAR(m.find("hole")->brep.controlBounds().lo.z(), 0, 1e-9); // 30 deep from z = 30
+  std::ofstream(path) << R"([{"op": "rename", "feature": "hole"}])";
+  EXPECT_TRUE(throwsInputError([&] { readOperations(path.string()); }, "#/0/op", "unknown operation 'rename'"));
+  std::ofstream(path) << R"([{"op": "modify", "feature": "hole", "parms": {}}])";
+  EXPECT_TRUE(throwsInputError([&] { readOperations(path.string()); }, "#/0/parms", "unknown field"));
+  std::filesystem::remove(path);
+}

@@ -62,7 +62,6 @@ struct ShapeDef {
   int degree = 3;                                               ///< skin
   std::vector<std::pair<std::string, std::string>> blendFaces;  ///< blend: (feature, face), twice
   bool blendG2 = false;                                         ///< blend: G2 asked
-  nlohmann::json raw;                                           ///< wrap / blend arguments as written
 };
 
 /// The generic faces a construction produces (MODEL_FORMAT.md).

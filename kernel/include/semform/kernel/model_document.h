@@ -99,6 +99,6 @@ nlohmann::ordered_json modelToJson(const ModelDocument& doc);
 void writeModel(const ModelDocument& doc, const std::string& path);
 
 /// Reads an operations list for `semform edit`.
-std::vector<Operation> readOperations(const std::string& path, const ModelDocument& doc);
+std::vector<Operation> readOperations(const std::string& path);
 
 } // namespace semform
