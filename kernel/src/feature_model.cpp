@@ -271,15 +271,15 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
     throw FeatureError(id, "shape", "class " + c.name + ", " + shapeKindName(s.kind) + " " + e.what());
   }
   // 4. Class face names on the generic faces.
-  std::vector<BrepFace> faces = brep.faces();
-  for (auto& f : faces) {
-    const std::string name = c.classFaceOf(f.role);
-    if (name.empty())
+  // (Renaming keeps the edges and orientation: no second watertightness pass.)
+  std::vector<std::string> roles;
+  for (const auto& f : brep.faces()) {
+    roles.push_back(c.classFaceOf(f.role));
+    if (roles.back().empty())
       throw FeatureError(id, "shape",
                          "the construction produced face '" + f.role + "', which class " + c.name + " does not name");
-    f.role = name;
   }
-  sf.brep = Brep::fromFaces(std::move(faces), tol);
+  sf.brep = brep.withRoles(roles);
   for (std::size_t i = 0; i < P.size(); ++i)
     sf.points.emplace_back(c.pointNames[i], P[i]);
   if (ctx) {

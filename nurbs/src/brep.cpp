@@ -260,6 +260,14 @@ Box3 Brep::controlBounds() const {
   return b;
 }
 
+Brep Brep::withRoles(const std::vector<std::string>& roles) const {
+  SEMFORM_ASSERT(roles.size() == faces_.size());
+  Brep b = *this;
+  for (std::size_t i = 0; i < roles.size() && i < b.faces_.size(); ++i)
+    b.faces_[i].role = roles[i];
+  return b;
+}
+
 Brep Brep::transformed(const Eigen::Affine3d& T) const {
   Brep b = *this;
   for (auto& f : b.faces_)

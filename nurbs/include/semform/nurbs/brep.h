@@ -79,6 +79,8 @@ public:
   Box3 controlBounds() const;
 
   Brep transformed(const Eigen::Affine3d& T) const;
+  /// The same B-rep with its faces' roles replaced (one per face, in order).
+  Brep withRoles(const std::vector<std::string>& roles) const;
 
 private:
   double signedVolume(bool refine) const;
