@@ -2,7 +2,7 @@
 // plain tools::meshToLevelSet on the same tessellation, and a dense-array
 // union-find labelling over the same region.
 
-#include "level_set_internal.h"
+#include "cellular_model_internal.h"
 #include "semform/cells/cellular_model.h"
 #include "semform/nurbs/construction.h"
 #include "semform/nurbs/primitives.h"
@@ -65,23 +65,55 @@ std::vector<cells::FeatureInput> rods(double h) {
           {"z", true, implicit::sampleBrep(rod(1, 4, nurbs::Vec3::UnitZ()), {h}, "z")}};
 }
 
+nurbs::Brep boxAt(const nurbs::Vec3& size, const nurbs::Vec3& at) {
+  return nurbs::makeBox(size, 1e-9).transformed(Eigen::Affine3d(Eigen::Translation3d(at)));
+}
+
+/// Large solids whose interiors are tiles: two overlapping blocks and a
+/// pocket in both, 8 × 6 × 4 in all.
+std::vector<cells::FeatureInput> blocks(double h) {
+  return {{"base", true, implicit::sampleBrep(boxAt({6, 6, 4}, {0, 0, 0}), {h}, "base")},
+          {"wing", true, implicit::sampleBrep(boxAt({4, 4, 4}, {4, 1, 0}), {h}, "wing")},
+          {"pocket", false, implicit::sampleBrep(boxAt({3, 2, 2}, {3.5, 2, 2.5}), {h}, "pocket")}};
+}
+
+std::vector<cells::FeatureInput> scene(int which, double h) {
+  return which == 0 ? rods(h) : blocks(h);
+}
+
+/// The cellular model of scene range(0) (0: three rods, 1: blocks) at
+/// h = 1 / range(1): voxels labelled per second, and the label grid's bytes
+/// per active voxel (tiles count their voxels, as in OpenVDB).
 void BM_Cells_semform(benchmark::State& state) {
-  const auto in = rods(1.0 / static_cast<double>(state.range(0)));
-  std::size_t voxels = 0;
+  const auto in = scene(static_cast<int>(state.range(0)), 1.0 / static_cast<double>(state.range(1)));
+  std::size_t voxels = 0, bytes = 0, active = 0;
   for (auto _ : state) {
     const auto m = cells::CellularModel::build(in);
     voxels = 0;
     for (const auto& c : m.cells())
       voxels += c.voxels;
+    benchmark::DoNotOptimize(m.cellFaces().data());
+    state.PauseTiming();
+    const auto g = cells::labelGrid(m.impl());
+    bytes = static_cast<std::size_t>(g->memUsage());
+    active = static_cast<std::size_t>(g->activeVoxelCount());
+    state.ResumeTiming();
+  }
+  std::size_t sdfBytes = 0, sdfActive = 0;
+  for (const auto& f : in) {
+    sdfBytes += static_cast<std::size_t>(f.levelSet.impl().sdf->memUsage());
+    sdfActive += static_cast<std::size_t>(f.levelSet.impl().sdf->activeVoxelCount());
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * voxels));
   state.counters["labelled_voxels"] = static_cast<double>(voxels);
+  state.counters["label_bytes_per_voxel"] = static_cast<double>(bytes) / static_cast<double>(active);
+  state.counters["sdf_bytes_per_active_voxel"] = static_cast<double>(sdfBytes) / static_cast<double>(sdfActive);
 }
 
 /// Baseline: a dense array over the features' bounding box, labelled voxel by
 /// voxel from the distance grids, then a dense 6-neighbour union-find.
 void BM_Cells_denseUnionFind(benchmark::State& state) {
-  const auto in = rods(1.0 / static_cast<double>(state.range(0)));
+  const auto in = scene(static_cast<int>(state.range(0)), 1.0 / static_cast<double>(state.range(1)));
   openvdb::CoordBBox box;
   for (const auto& f : in)
     box.expand(f.levelSet.impl().sdf->evalActiveVoxelBoundingBox());
@@ -130,31 +162,92 @@ void BM_Cells_denseUnionFind(benchmark::State& state) {
   state.counters["labelled_voxels"] = static_cast<double>(voxels);
 }
 
-void BM_Cells_featureCount(benchmark::State& state) {
-  // N small rods scattered in a slab, h = 0.1.
-  const int N = static_cast<int>(state.range(0));
+/// N small rods (every other one subtractive) scattered in a slab, h = 0.1.
+std::vector<cells::FeatureInput> slabWithRods(int N) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> U(0, 20);
+  std::vector<nurbs::Brep> breps{nurbs::makeBox(nurbs::Vec3(20, 20, 2), 1e-9)};
+  for (int i = 0; i < N; ++i)
+    breps.push_back(rod(0.3, 3, nurbs::Vec3::UnitZ(), nurbs::Vec3(U(rng), U(rng), 1)));
+  std::vector<implicit::SampleItem> items;
+  for (std::size_t i = 0; i < breps.size(); ++i)
+    items.push_back({&breps[i], i == 0 ? "slab" : "r" + std::to_string(i)});
+  const auto sets = implicit::sampleBreps(items, {0.1});
   std::vector<cells::FeatureInput> in;
-  in.push_back({"slab", true, implicit::sampleBrep(nurbs::makeBox(nurbs::Vec3(20, 20, 2), 1e-9), {0.1}, "slab")});
-  for (int i = 0; i < N; ++i) {
-    const nurbs::Vec3 at(U(rng), U(rng), 1);
-    in.push_back({"r" + std::to_string(i), i % 2 == 0,
-                  implicit::sampleBrep(rod(0.3, 3, nurbs::Vec3::UnitZ(), at), {0.1}, "r" + std::to_string(i))});
-  }
+  for (std::size_t i = 0; i < sets.size(); ++i)
+    in.push_back({items[i].name, i == 0 || i % 2 == 1, sets[i]});
+  return in;
+}
+
+void BM_Cells_featureCount(benchmark::State& state) {
+  const auto in = slabWithRods(static_cast<int>(state.range(0)));
+  std::size_t cellCount = 0;
   for (auto _ : state) {
     const auto m = cells::CellularModel::build(in);
-    benchmark::DoNotOptimize(m.cells().data());
+    cellCount = m.cells().size();
+    benchmark::DoNotOptimize(m.cellFaces().data());
   }
-  state.counters["features"] = N + 1;
+  state.counters["features"] = static_cast<double>(in.size());
+  state.counters["cells"] = static_cast<double>(cellCount);
+}
+
+/// Re-labelling after one rod of the slab moved, against a full rebuild
+/// (BM_Cells_featureCount) of the same model.
+void BM_Cells_incrementalUpdate(benchmark::State& state) {
+  auto in = slabWithRods(static_cast<int>(state.range(0)));
+  const auto m = cells::CellularModel::build(in);
+  const nurbs::Brep moved = rod(0.3, 3, nurbs::Vec3::UnitZ(), nurbs::Vec3(10.05, 10.05, 1));
+  in[1].levelSet = implicit::sampleBrep(moved, {0.1}, in[1].id);
+  for (auto _ : state) {
+    const auto u = m.updated(in, {1});
+    benchmark::DoNotOptimize(u.cells().data());
+  }
+}
+
+/// Sampling many features: in parallel (sampleBreps) against one by one.
+void BM_Sample_features(benchmark::State& state) {
+  std::vector<nurbs::Brep> breps;
+  for (int i = 0; i < 32; ++i)
+    breps.push_back(rod(0.3, 3, nurbs::Vec3::UnitZ(), nurbs::Vec3(i, 0, 0)));
+  std::vector<implicit::SampleItem> items;
+  for (std::size_t i = 0; i < breps.size(); ++i)
+    items.push_back({&breps[i], "r" + std::to_string(i)});
+  for (auto _ : state) {
+    if (state.range(0)) {
+      benchmark::DoNotOptimize(implicit::sampleBreps(items, {0.05}).data());
+    } else {
+      for (const auto& it : items)
+        benchmark::DoNotOptimize(implicit::sampleBrep(*it.brep, {0.05}, it.name).activeVoxelCount());
+    }
+  }
 }
 
 } // namespace
 
 BENCHMARK(BM_Sample_semform)->Arg(25)->Arg(50)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Sample_meshToLevelSet)->Arg(25)->Arg(50)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Cells_semform)->Arg(20)->Arg(40)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Cells_denseUnionFind)->Arg(20)->Arg(40)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Cells_featureCount)->Arg(10)->Arg(100)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Sample_features)->ArgName("parallel")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Cells_semform)
+    ->ArgNames({"scene", "inv_h"})
+    ->Args({0, 20})
+    ->Args({0, 40})
+    ->Args({0, 80})
+    ->Args({1, 16})
+    ->Args({1, 32})
+    ->Args({1, 64})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_Cells_denseUnionFind)
+    ->ArgNames({"scene", "inv_h"})
+    ->Args({0, 20})
+    ->Args({0, 40})
+    ->Args({0, 80})
+    ->Args({1, 16})
+    ->Args({1, 32})
+    ->Args({1, 64})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_Cells_featureCount)->Arg(10)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Cells_incrementalUpdate)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_MAIN();

@@ -4,6 +4,7 @@
 #include "semform/cells/cellular_model.h"
 #include "semform/kernel/feature_model.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 
@@ -20,14 +21,14 @@ VoxelModel buildVoxelModel(const std::string& path, double voxelSize) {
   implicit::SamplingOptions o;
   o.voxelSize = voxelSize > 0 ? voxelSize : doc.sampling.voxelSize;
   o.narrowBand = doc.sampling.narrowBand;
+  std::vector<implicit::SampleItem> items;
+  for (const auto& f : model.features())
+    items.push_back({&f.brep, f.id});
+  const std::vector<implicit::LevelSet> sets = implicit::sampleBreps(items, o);
   std::vector<cells::FeatureInput> in;
-  for (const auto& f : model.features()) {
-    const FeatureClass* c = doc.findClass(f.className);
-    try {
-      in.push_back({f.id, c->nature == Nature::Additive, implicit::sampleBrep(f.brep, o, f.id)});
-    } catch (const InputError& e) {
-      throw InputError("feature '" + f.id + "'", e.what());
-    }
+  for (std::size_t i = 0; i < sets.size(); ++i) {
+    const auto& f = model.features()[i];
+    in.push_back({f.id, doc.findClass(f.className)->nature == Nature::Additive, sets[i]});
   }
   cells::CellularModel cm = cells::CellularModel::build(in);
   return VoxelModel{std::move(model), std::move(in), std::move(cm)};
@@ -76,8 +77,20 @@ int runCells(std::vector<std::string> args) {
   out["features"] = json::array();
   const auto fv = cm.featureVolumes();
   for (std::size_t i = 0; i < inputs.size(); ++i)
-    out["features"].push_back(
-        {{"id", inputs[i].id}, {"volume", fv[i].volume}, {"contributed_volume", fv[i].contributed}});
+    out["features"].push_back({{"id", inputs[i].id},
+                               {"volume", fv[i].volume},
+                               {"contributed_volume", fv[i].contributed},
+                               {"level_set_volume", inputs[i].levelSet.volume()},
+                               {"level_set_area", inputs[i].levelSet.area()}});
+  double material = 0;
+  for (const auto& c : cm.cells())
+    material += c.material ? c.volume : 0.0;
+  out["model"] = {{"material_volume", material}};
+  if (std::any_of(inputs.begin(), inputs.end(), [](const auto& f) { return f.additive; })) {
+    const cells::ModelMeasures mm = cells::measureModel(inputs);
+    out["model"]["level_set_volume"] = mm.volume;
+    out["model"]["level_set_area"] = mm.area;
+  }
   out["overlaps"] = json::array();
   for (const auto& o : cm.overlaps())
     out["overlaps"].push_back(
@@ -104,6 +117,11 @@ int runCells(std::vector<std::string> args) {
   for (const auto& f : out["features"])
     std::printf("%-16s %14.6g %14.6g\n", f["id"].get<std::string>().c_str(), f["volume"].get<double>(),
                 f["contributed_volume"].get<double>());
+  std::printf("\nmodel: material volume %.6g", out["model"]["material_volume"].get<double>());
+  if (out["model"].contains("level_set_area"))
+    std::printf(", level-set volume %.6g, area %.6g", out["model"]["level_set_volume"].get<double>(),
+                out["model"]["level_set_area"].get<double>());
+  std::printf("\n");
   if (!out["overlaps"].empty()) {
     std::printf("\n%-33s %14s\n", "overlapping features", "shared volume");
     for (const auto& o : out["overlaps"])

@@ -4,13 +4,22 @@
 #include "semform/nurbs/error.h"
 
 #include <algorithm>
-#include <array>
 #include <map>
 #include <numeric>
-#include <openvdb/tools/LevelSetUtil.h>
-#include <openvdb/tree/LeafManager.h>
+#include <optional>
 #include <set>
-#include <unordered_map>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
+
+// The labelling works on its own block-sparse arrays rather than on an
+// OpenVDB tree: an owner list per voxel is a transition function of the
+// features' interiors, and OpenVDB has no operation that combines N trees'
+// tiles and leaves into such lists, nor a connected-components tool for
+// multi-valued grids. Blocks are OpenVDB's leaf regions, so interior tiles
+// stay one element each (a whole block is labelled and joined with a single
+// operation) and the export turns the result back into a pruned Int32Grid.
 
 namespace semform::cells {
 
@@ -19,8 +28,25 @@ using openvdb::Int32Grid;
 
 namespace {
 
-/// Union-find with path halving; the smaller index wins, so roots do not
-/// depend on the order of unions.
+constexpr int kKeyBits = 21;
+constexpr std::int64_t kKeyBias = std::int64_t{1} << (kKeyBits - 1);
+constexpr BlockKey kKeyMask = (BlockKey{1} << kKeyBits) - 1;
+/// Key steps to the next block along x, y, z.
+constexpr BlockKey kKeyStep[3] = {BlockKey{1} << (2 * kKeyBits), BlockKey{1} << kKeyBits, 1};
+/// Offset steps to the next voxel along x, y, z inside a block.
+constexpr int kOffStep[3] = {64, 8, 1};
+constexpr std::uint16_t kNoComp = 0xffff;
+
+int local(int off, int axis) {
+  return (off / kOffStep[axis]) & 7;
+}
+
+bool maskBit(const BlockMask& m, int off) {
+  return (m[static_cast<std::size_t>(off >> 6)] >> (off & 63)) & 1u;
+}
+
+/// Union-find with path halving; the smaller index wins, so each root is
+/// its component's smallest element whatever the order of unions.
 struct UnionFind {
   std::vector<std::uint32_t> parent;
   explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
@@ -36,24 +62,184 @@ struct UnionFind {
   }
 };
 
-} // namespace
+std::size_t indexOf(const std::vector<BlockKey>& keys, BlockKey k) {
+  const auto it = std::lower_bound(keys.begin(), keys.end(), k);
+  return it != keys.end() && *it == k ? static_cast<std::size_t>(it - keys.begin()) : keys.size();
+}
 
-namespace {
+/// One feature's interior by blocks, read from its distance grid: leaves
+/// give partial blocks (voxel centres with a negative distance), interior
+/// tiles give whole blocks without being voxelised.
+FeatureBlocks blocksOf(const openvdb::FloatGrid& sdf, const std::string& id) {
+  std::vector<std::pair<BlockKey, std::int32_t>> entries;
+  FeatureBlocks fb;
+  for (auto leaf = sdf.tree().cbeginLeaf(); leaf; ++leaf) {
+    BlockMask m{};
+    int count = 0;
+    for (int off = 0; off < kBlockVoxels; ++off)
+      if (leaf->getValue(static_cast<openvdb::Index>(off)) < 0.0f) {
+        m[static_cast<std::size_t>(off >> 6)] |= std::uint64_t{1} << (off & 63);
+        ++count;
+      }
+    if (count == 0)
+      continue;
+    const BlockKey k = blockKey(leaf->origin());
+    if (count == kBlockVoxels) {
+      entries.emplace_back(k, -1);
+    } else {
+      entries.emplace_back(k, static_cast<std::int32_t>(fb.masks.size()));
+      fb.masks.push_back(m);
+    }
+  }
+  auto tile = sdf.tree().cbeginValueAll();
+  tile.setMaxDepth(openvdb::FloatTree::ValueAllCIter::LEAF_DEPTH - 1); // tiles only
+  for (; tile; ++tile) {
+    if (!(*tile < 0.0f))
+      continue;
+    openvdb::CoordBBox b;
+    tile.getBoundingBox(b);
+    const double blocks = static_cast<double>(b.volume()) / kBlockVoxels;
+    if (blocks > 1e8)
+      throw InputError("feature '" + id + "'",
+                       "its interior spans " + formatNumber(blocks) + " blocks of 8³ voxels; use a larger voxel size");
+    for (int x = b.min().x(); x <= b.max().x(); x += kBlockDim)
+      for (int y = b.min().y(); y <= b.max().y(); y += kBlockDim)
+        for (int z = b.min().z(); z <= b.max().z(); z += kBlockDim)
+          entries.emplace_back(blockKey(Coord(x, y, z)), -1);
+  }
+  std::sort(entries.begin(), entries.end());
+  for (const auto& [k, m] : entries) {
+    fb.keys.push_back(k);
+    fb.mask.push_back(m);
+  }
+  return fb;
+}
 
-/// Owner-list ids in canonical order (lexicographic by content, the empty
-/// list first), so that ids do not depend on the order voxels were
-/// labelled in: a full build and an incremental update agree exactly.
-void canonicalise(CellularModel::Impl& impl, Int32Grid& labels) {
+/// Owner lists of one block, from the features covering it: local lists
+/// (labels 1..n index them) and 512 local labels, or none for a uniform block.
+struct LocalBlock {
+  BlockKey key = 0;
+  std::vector<std::vector<int>> lists;
+  std::vector<std::uint16_t> label; ///< empty: uniform (lists[0] everywhere)
+};
+
+struct Entry {
+  BlockKey key;
+  std::int32_t feature;
+  std::int32_t mask;
+  bool operator<(const Entry& o) const { return key != o.key ? key < o.key : feature < o.feature; }
+};
+
+LocalBlock labelBlock(const Entry* e, std::size_t k, const std::vector<FeatureBlocks>& fb) {
+  LocalBlock out;
+  out.key = e[0].key;
+  bool whole = true;
+  for (std::size_t j = 0; j < k; ++j)
+    whole = whole && e[j].mask < 0;
+  if (whole) {
+    std::vector<int> l;
+    for (std::size_t j = 0; j < k; ++j)
+      l.push_back(e[j].feature);
+    out.lists.push_back(std::move(l));
+    return out;
+  }
+  // Per voxel a signature: bit j for the j-th covering feature.
+  const std::size_t W = (k + 63) / 64;
+  std::vector<std::uint64_t> sig(kBlockVoxels * W, 0);
+  for (std::size_t j = 0; j < k; ++j) {
+    const std::uint64_t bit = std::uint64_t{1} << (j & 63);
+    const std::size_t w = j >> 6;
+    if (e[j].mask < 0) {
+      for (int v = 0; v < kBlockVoxels; ++v)
+        sig[static_cast<std::size_t>(v) * W + w] |= bit;
+      continue;
+    }
+    const BlockMask& m = fb[static_cast<std::size_t>(e[j].feature)].masks[static_cast<std::size_t>(e[j].mask)];
+    for (int v = 0; v < kBlockVoxels; ++v)
+      if (maskBit(m, v))
+        sig[static_cast<std::size_t>(v) * W + w] |= bit;
+  }
+  std::vector<std::size_t> seen; // voxel whose signature is local list i
+  out.label.assign(kBlockVoxels, 0);
+  std::size_t last = 0;
+  for (int v = 0; v < kBlockVoxels; ++v) {
+    const std::uint64_t* s = &sig[static_cast<std::size_t>(v) * W];
+    if (std::all_of(s, s + W, [](std::uint64_t x) { return x == 0; }))
+      continue;
+    const auto same = [&](std::size_t i) { return std::equal(s, s + W, &sig[seen[i] * W]); };
+    std::size_t i = last < seen.size() && same(last) ? last : seen.size();
+    for (std::size_t t = 0; i == seen.size() && t < seen.size(); ++t)
+      if (same(t))
+        i = t;
+    if (i == seen.size()) {
+      seen.push_back(static_cast<std::size_t>(v));
+      std::vector<int> l;
+      for (std::size_t j = 0; j < k; ++j)
+        if ((s[j >> 6] >> (j & 63)) & 1u)
+          l.push_back(e[j].feature);
+      out.lists.push_back(std::move(l));
+    }
+    last = i;
+    out.label[static_cast<std::size_t>(v)] = static_cast<std::uint16_t>(i + 1);
+  }
+  return out;
+}
+
+/// Labels the blocks of `entries` (sorted), in parallel over blocks.
+std::vector<LocalBlock> labelBlocks(const std::vector<Entry>& entries, const std::vector<FeatureBlocks>& fb) {
+  std::vector<std::size_t> starts;
+  for (std::size_t i = 0; i < entries.size(); ++i)
+    if (i == 0 || entries[i].key != entries[i - 1].key)
+      starts.push_back(i);
+  starts.push_back(entries.size());
+  std::vector<LocalBlock> out(starts.size() - 1);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, out.size(), 64), [&](const auto& r) {
+    for (std::size_t b = r.begin(); b != r.end(); ++b)
+      out[b] = labelBlock(&entries[starts[b]], starts[b + 1] - starts[b], fb);
+  });
+  return out;
+}
+
+/// Appends local blocks to `labels` with their lists interned in `lists`.
+void internBlocks(std::vector<LocalBlock>& blocks, std::vector<std::vector<int>>& lists,
+                  std::map<std::vector<int>, int>& intern, std::vector<std::pair<BlockKey, std::vector<int>>>& out) {
+  for (auto& b : blocks) {
+    std::vector<int> ids;
+    for (auto& l : b.lists) {
+      auto [pos, added] = intern.emplace(l, static_cast<int>(lists.size()));
+      if (added)
+        lists.push_back(std::move(l));
+      ids.push_back(pos->second);
+    }
+    std::vector<int> v;
+    if (b.label.empty()) {
+      v.push_back(ids[0]);
+    } else {
+      v.resize(kBlockVoxels);
+      for (int o = 0; o < kBlockVoxels; ++o) {
+        const auto l = b.label[static_cast<std::size_t>(o)];
+        v[static_cast<std::size_t>(o)] = l ? ids[l - 1u] : 0;
+      }
+    }
+    out.emplace_back(b.key, std::move(v));
+  }
+}
+
+/// Sorted (key, labels) pairs -> LabelBlocks with owner-list ids in
+/// canonical order (lexicographic by content, the empty list first, unused
+/// lists dropped), so ids do not depend on how the labels were reached:
+/// a full build and an incremental update agree exactly.
+void storeLabels(CellularModel::Impl& impl, std::vector<std::pair<BlockKey, std::vector<int>>>& blocks) {
+  std::vector<char> used(impl.lists.size(), 0);
+  used[0] = 1;
+  for (const auto& [k, v] : blocks)
+    for (int l : v)
+      used[static_cast<std::size_t>(l)] = 1;
   std::vector<int> order(impl.lists.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](int a, int b) {
     return impl.lists[static_cast<std::size_t>(a)] < impl.lists[static_cast<std::size_t>(b)];
   });
-  // Keep only lists still used (updates can orphan some).
-  std::vector<char> used(impl.lists.size(), 0);
-  used[0] = 1;
-  for (auto it = labels.cbeginValueOn(); it; ++it)
-    used[static_cast<std::size_t>(*it)] = 1;
   std::vector<int> remap(impl.lists.size(), 0);
   std::vector<std::vector<int>> lists;
   for (int o : order)
@@ -61,219 +247,418 @@ void canonicalise(CellularModel::Impl& impl, Int32Grid& labels) {
       remap[static_cast<std::size_t>(o)] = static_cast<int>(lists.size());
       lists.push_back(impl.lists[static_cast<std::size_t>(o)]);
     }
-  for (auto it = labels.beginValueOn(); it; ++it)
-    it.setValue(remap[static_cast<std::size_t>(*it)]);
   impl.lists = std::move(lists);
+  LabelBlocks& lb = impl.labels;
+  lb = {};
+  for (auto& [k, v] : blocks) {
+    for (int& l : v)
+      l = remap[static_cast<std::size_t>(l)];
+    const bool allSame = std::all_of(v.begin(), v.end(), [&](int l) { return l == v[0]; });
+    if (allSame && v[0] == 0)
+      continue;
+    lb.keys.push_back(k);
+    if (allSame) {
+      lb.uniform.push_back(v[0]);
+      lb.dense.push_back(0);
+    } else {
+      lb.uniform.push_back(-1);
+      lb.dense.push_back(static_cast<std::uint32_t>(lb.voxels.size()));
+      lb.voxels.insert(lb.voxels.end(), v.begin(), v.end());
+    }
+  }
+}
+
+/// Accumulated interfaces between cells (or a cell and unowned space).
+struct FaceAcc {
+  std::size_t count = 0;
+  std::vector<int> diff; ///< features whose membership changes across it
+  std::set<std::pair<int, int>> faces;
+};
+using FaceMap = std::map<std::pair<int, int>, FaceAcc>;
+
+/// Cells, adjacency and cell faces from the labels.
+class Finisher {
+public:
+  explicit Finisher(CellularModel::Impl& impl) : impl_(impl), lb_(impl.labels) {}
+
+  void run() {
+    const std::size_t n = lb_.keys.size();
+    // Neighbour blocks along -x, +x, -y, +y, -z, +z.
+    nbr_.assign(n, {});
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& r) {
+      for (std::size_t b = r.begin(); b != r.end(); ++b)
+        for (int a = 0; a < 3; ++a) {
+          const BlockKey k = lb_.keys[b];
+          nbr_[b][static_cast<std::size_t>(2 * a)] = indexOf(lb_.keys, k - kKeyStep[a]);
+          nbr_[b][static_cast<std::size_t>(2 * a + 1)] = indexOf(lb_.keys, k + kKeyStep[a]);
+        }
+    });
+    components();
+    cellsFromComponents();
+    interfaces();
+  }
+
+private:
+  int labelAt(std::size_t b, int off) const {
+    return lb_.uniform[b] >= 0 ? lb_.uniform[b] : lb_.voxels[lb_.dense[b] + static_cast<std::size_t>(off)];
+  }
+  /// Component of a voxel (global index), or -1 for an unowned voxel.
+  std::int64_t compAt(std::size_t b, int off) const {
+    if (lb_.uniform[b] >= 0)
+      return impl_.compBase[b];
+    const std::uint16_t c = impl_.compOf[lb_.dense[b] + static_cast<std::size_t>(off)];
+    return c == kNoComp ? -1 : static_cast<std::int64_t>(impl_.compBase[b] + c);
+  }
+  int cellAt(std::size_t b, int off) const {
+    const std::int64_t c = compAt(b, off);
+    return c < 0 ? -1 : impl_.cellOfComp[static_cast<std::size_t>(c)];
+  }
+
+  /// Components inside each block (in parallel), then joined across block
+  /// faces (edges found in parallel, united serially; roots are minima, so
+  /// the result does not depend on the order).
+  void components() {
+    const std::size_t n = lb_.keys.size();
+    impl_.compOf.assign(lb_.voxels.size(), kNoComp);
+    std::vector<std::uint32_t> count(n, 1);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
+      std::vector<std::uint16_t> parent(kBlockVoxels);
+      for (std::size_t b = r.begin(); b != r.end(); ++b) {
+        if (lb_.uniform[b] >= 0)
+          continue;
+        const std::int32_t* lab = &lb_.voxels[lb_.dense[b]];
+        std::iota(parent.begin(), parent.end(), std::uint16_t{0});
+        const auto find = [&](std::uint16_t x) {
+          while (parent[x] != x)
+            x = parent[x] = parent[parent[x]];
+          return x;
+        };
+        for (int off = 0; off < kBlockVoxels; ++off) {
+          if (!lab[off])
+            continue;
+          for (int a = 0; a < 3; ++a)
+            if (local(off, a) < kBlockDim - 1 && lab[off + kOffStep[a]] == lab[off]) {
+              const auto x = find(static_cast<std::uint16_t>(off)),
+                         y = find(static_cast<std::uint16_t>(off + kOffStep[a]));
+              if (x != y)
+                parent[std::max(x, y)] = std::min(x, y);
+            }
+        }
+        std::uint16_t* comp = &impl_.compOf[lb_.dense[b]];
+        std::uint16_t next = 0;
+        for (int off = 0; off < kBlockVoxels; ++off) {
+          if (!lab[off])
+            continue;
+          const auto root = find(static_cast<std::uint16_t>(off));
+          comp[off] = root == off ? next++ : comp[root];
+        }
+        count[b] = next;
+      }
+    });
+    impl_.compBase.assign(n, 0);
+    std::uint32_t total = 0;
+    for (std::size_t b = 0; b < n; ++b) {
+      impl_.compBase[b] = total;
+      total += count[b];
+    }
+    comps_ = total;
+    std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> edges(n);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& r) {
+      for (std::size_t b = r.begin(); b != r.end(); ++b) {
+        auto& e = edges[b];
+        for (int a = 0; a < 3; ++a) {
+          const std::size_t nb = nbr_[b][static_cast<std::size_t>(2 * a + 1)];
+          if (nb == n)
+            continue;
+          const bool uniform = lb_.uniform[b] >= 0 && lb_.uniform[nb] >= 0;
+          for (int u = 0; u < (uniform ? 1 : 64); ++u) {
+            // The face voxel: local[a] = 7 here, 0 in the neighbour.
+            const int p = faceOffset(a, u, kBlockDim - 1), q = faceOffset(a, u, 0);
+            const int lp = labelAt(b, p);
+            if (lp && lp == labelAt(nb, q))
+              e.emplace_back(static_cast<std::uint32_t>(compAt(b, p)), static_cast<std::uint32_t>(compAt(nb, q)));
+          }
+        }
+        std::sort(e.begin(), e.end());
+        e.erase(std::unique(e.begin(), e.end()), e.end());
+      }
+    });
+    uf_.emplace(total);
+    for (const auto& e : edges)
+      for (const auto& [x, y] : e)
+        uf_->unite(x, y);
+  }
+
+  /// The voxel of face index u (0..63) at depth d along axis a.
+  static int faceOffset(int a, int u, int d) {
+    const int s = u >> 3, t = u & 7; // the two other axes, in order
+    int c[3];
+    c[a] = d;
+    c[(a + 1) % 3 < (a + 2) % 3 ? (a + 1) % 3 : (a + 2) % 3] = s;
+    c[(a + 1) % 3 < (a + 2) % 3 ? (a + 2) % 3 : (a + 1) % 3] = t;
+    return c[0] * 64 + c[1] * 8 + c[2];
+  }
+
+  /// Cell ids in order of each cell's first voxel (block key order, then
+  /// offset): its root component is its first component.
+  void cellsFromComponents() {
+    auto& cells = impl_.cells;
+    cells.clear();
+    impl_.cellOfComp.assign(comps_, -1);
+    for (std::uint32_t c = 0; c < comps_; ++c) {
+      const std::uint32_t root = uf_->find(c);
+      impl_.cellOfComp[c] = root == c ? static_cast<int>(cells.size()) : impl_.cellOfComp[root];
+      if (root == c) {
+        Cell cell;
+        cell.id = static_cast<int>(cells.size());
+        cells.push_back(cell);
+      }
+    }
+    // Per-cell label, voxel count and index bounds, block by block.
+    std::vector<Coord> lo(cells.size(), Coord::max()), hi(cells.size(), Coord::min());
+    std::vector<int> label(cells.size(), 0);
+    const std::size_t n = lb_.keys.size();
+    for (std::size_t b = 0; b < n; ++b) {
+      const Coord o = blockOrigin(lb_.keys[b]);
+      if (lb_.uniform[b] >= 0) {
+        const auto c = static_cast<std::size_t>(impl_.cellOfComp[impl_.compBase[b]]);
+        cells[c].voxels += kBlockVoxels;
+        label[c] = lb_.uniform[b];
+        lo[c].minComponent(o);
+        hi[c].maxComponent(o.offsetBy(kBlockDim - 1));
+        continue;
+      }
+      for (int off = 0; off < kBlockVoxels; ++off) {
+        const int cid = cellAt(b, off);
+        if (cid < 0)
+          continue;
+        const auto c = static_cast<std::size_t>(cid);
+        ++cells[c].voxels;
+        label[c] = labelAt(b, off);
+        const Coord p = o.offsetBy(local(off, 0), local(off, 1), local(off, 2));
+        lo[c].minComponent(p);
+        hi[c].maxComponent(p);
+      }
+    }
+    const double h = impl_.h, h3 = h * h * h;
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      Cell& cell = cells[c];
+      cell.owners = impl_.lists[static_cast<std::size_t>(label[c])];
+      cell.material = impl_.additive[static_cast<std::size_t>(cell.owners.back())];
+      cell.volume = static_cast<double>(cell.voxels) * h3;
+      // Voxel i spans [i·h, (i+1)·h] on the shared transform.
+      cell.bounds.extend(Vec3(lo[c].x() * h, lo[c].y() * h, lo[c].z() * h));
+      cell.bounds.extend(Vec3((hi[c].x() + 1) * h, (hi[c].y() + 1) * h, (hi[c].z() + 1) * h));
+    }
+  }
+
+  /// Interfaces, in parallel over blocks; every voxel face once (from the
+  /// block on its lower side, or from the only block when the other side
+  /// has none).
+  struct Body {
+    const Finisher& f;
+    FaceMap faces;
+    std::vector<std::optional<Int32Grid::ConstAccessor>> acc;
+    Body(const Finisher& fin) : f(fin), acc(fin.impl_.faceGrids.size()) {}
+    Body(Body& o, tbb::split) : f(o.f), acc(o.f.impl_.faceGrids.size()) {}
+    void join(Body& o) {
+      for (auto& [k, v] : o.faces) {
+        FaceAcc& m = faces[k];
+        if (m.count == 0)
+          m.diff = v.diff;
+        m.count += v.count;
+        m.faces.insert(v.faces.begin(), v.faces.end());
+      }
+    }
+    /// The voxel face between (b, p) and the voxel at index coordinate qc
+    /// (in block nb, or none when nb == n).
+    void face(std::size_t b, int p, std::size_t nb, int q, const Coord& pc, const Coord& qc) {
+      const std::size_t n = f.lb_.keys.size();
+      const int cp = f.cellAt(b, p), cq = nb == n ? -1 : f.cellAt(nb, q);
+      if (cp == cq)
+        return;
+      const bool swap = cp < 0 || (cq >= 0 && cq < cp);
+      const int lower = swap ? cq : cp, upper = swap ? cp : cq;
+      FaceAcc& fa = faces[{lower, upper}];
+      if (fa.count++ == 0) {
+        const auto& cells = f.impl_.cells;
+        static const std::vector<int> none;
+        const auto& A = cells[static_cast<std::size_t>(lower)].owners;
+        const auto& B = upper >= 0 ? cells[static_cast<std::size_t>(upper)].owners : none;
+        std::set_symmetric_difference(A.begin(), A.end(), B.begin(), B.end(), std::back_inserter(fa.diff));
+      }
+      for (int feat : fa.diff) {
+        const auto fi = static_cast<std::size_t>(feat);
+        if (fi >= acc.size() || !f.impl_.faceGrids[fi])
+          continue;
+        if (!acc[fi])
+          acc[fi].emplace(f.impl_.faceGrids[fi]->getConstAccessor());
+        auto& g = *acc[fi];
+        const int id = g.isValueOn(pc) ? g.getValue(pc) : g.isValueOn(qc) ? g.getValue(qc) : -1;
+        if (id >= 0)
+          fa.faces.insert({feat, id});
+      }
+    }
+    void operator()(const tbb::blocked_range<std::size_t>& r) {
+      const std::size_t n = f.lb_.keys.size();
+      for (std::size_t b = r.begin(); b != r.end(); ++b) {
+        const Coord o = blockOrigin(f.lb_.keys[b]);
+        const bool uniform = f.lb_.uniform[b] >= 0;
+        for (int a = 0; a < 3; ++a) {
+          Coord step(0, 0, 0);
+          step[a] = 1;
+          // Inside a mixed block.
+          if (!uniform)
+            for (int p = 0; p < kBlockVoxels; ++p)
+              if (local(p, a) < kBlockDim - 1) {
+                const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
+                if (f.cellAt(b, p) != f.cellAt(b, p + kOffStep[a]))
+                  face(b, p, b, p + kOffStep[a], pc, pc + step);
+              }
+          // Across the +a face, and the -a face when no block is there.
+          const std::size_t up = f.nbr_[b][static_cast<std::size_t>(2 * a + 1)];
+          const std::size_t down = f.nbr_[b][static_cast<std::size_t>(2 * a)];
+          for (int u = 0; u < 64; ++u) {
+            const int p = faceOffset(a, u, kBlockDim - 1), q = faceOffset(a, u, 0);
+            const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
+            if (up != n || f.labelAt(b, p))
+              face(b, p, up, q, pc, pc + step);
+            if (down == n && f.labelAt(b, q)) {
+              const Coord qc = o.offsetBy(local(q, 0), local(q, 1), local(q, 2));
+              face(b, q, n, 0, qc, qc - step);
+            }
+          }
+        }
+      }
+    }
+  };
+
+  void interfaces() {
+    const std::size_t n = lb_.keys.size();
+    Body body(*this);
+    tbb::parallel_reduce(tbb::blocked_range<std::size_t>(0, n, 32), body);
+    auto& cells = impl_.cells;
+    impl_.cellFaces.clear();
+    const double h2 = impl_.h * impl_.h;
+    for (const auto& [key, fa] : body.faces) {
+      CellFace cf;
+      cf.cellA = key.first;
+      cf.cellB = key.second;
+      cf.voxelFaces = fa.count;
+      cf.area = static_cast<double>(fa.count) * h2;
+      cf.featureFaces.assign(fa.faces.begin(), fa.faces.end());
+      Cell& a = cells[static_cast<std::size_t>(cf.cellA)];
+      const bool mb = cf.cellB >= 0 && cells[static_cast<std::size_t>(cf.cellB)].material;
+      cf.onModelBoundary = a.material != mb;
+      if (cf.cellB < 0) {
+        a.touchesOutside = true;
+      } else {
+        a.neighbours.push_back(cf.cellB);
+        cells[static_cast<std::size_t>(cf.cellB)].neighbours.push_back(cf.cellA);
+      }
+      impl_.cellFaces.push_back(std::move(cf));
+    }
+    // Unowned space (-1) sorts first for each cell.
+    for (auto& c : cells)
+      std::sort(c.neighbours.begin(), c.neighbours.end());
+  }
+
+  CellularModel::Impl& impl_;
+  const LabelBlocks& lb_;
+  std::vector<std::array<std::size_t, 6>> nbr_;
+  std::uint32_t comps_ = 0;
+  std::optional<UnionFind> uf_;
+};
+
+/// Each feature's interior blocks, in parallel across features.
+std::vector<FeatureBlocks> featureBlocks(const std::vector<FeatureInput>& features,
+                                         const std::vector<std::size_t>& which) {
+  std::vector<FeatureBlocks> out(which.size());
+  tbb::parallel_for(std::size_t{0}, which.size(), [&](std::size_t i) {
+    const auto& f = features[which[i]];
+    out[i] = blocksOf(*f.levelSet.impl().sdf, f.id);
+  });
+  return out;
+}
+
+void checkVoxelSizes(const std::vector<FeatureInput>& features, double h) {
+  for (const auto& f : features)
+    if (f.levelSet.voxelSize() != h)
+      throw InputError("feature '" + f.id + "'", "sampled at voxel size " + formatNumber(f.levelSet.voxelSize()) +
+                                                     ", the model at " + formatNumber(h) +
+                                                     ": all features must share one voxel size");
 }
 
 } // namespace
 
-void finishFromLabels(CellularModel::Impl& implRef, const Int32Grid::Ptr& labels) {
-  using Impl = CellularModel::Impl;
-  Impl* impl = &implRef;
-  canonicalise(*impl, *labels);
-  impl->cells.clear();
-  auto acc = labels->getAccessor();
-  // 2. Connected components of equal labels (6-neighbour union-find over the leaves).
-  openvdb::tree::LeafManager<openvdb::Int32Tree> leaves(labels->tree());
-  const std::size_t nLeaves = leaves.leafCount();
-  std::unordered_map<Coord, std::size_t> leafIndex;
-  for (std::size_t l = 0; l < nLeaves; ++l)
-    leafIndex.emplace(leaves.leaf(l).origin(), l);
-  constexpr std::uint32_t kLeafSize = openvdb::Int32Tree::LeafNodeType::SIZE;
-  UnionFind uf(nLeaves * kLeafSize);
-  // Neighbour leaves along +x, +y, +z, found once per leaf.
-  using Leaf = openvdb::Int32Tree::LeafNodeType;
-  constexpr int kDim = static_cast<int>(Leaf::DIM);
-  std::vector<std::array<std::int64_t, 3>> nextLeaf(nLeaves, {-1, -1, -1});
-  for (std::size_t l = 0; l < nLeaves; ++l)
-    for (int axis = 0; axis < 3; ++axis) {
-      Coord o = leaves.leaf(l).origin();
-      o[axis] += kDim;
-      auto it = leafIndex.find(o);
-      if (it != leafIndex.end())
-        nextLeaf[l][static_cast<std::size_t>(axis)] = static_cast<std::int64_t>(it->second);
-    }
-  // Offsets in a leaf: x * 64 + y * 8 + z.
-  constexpr std::uint32_t kStride[3] = {kDim * kDim, kDim, 1};
-  for (std::size_t l = 0; l < nLeaves; ++l) {
-    const Leaf& leaf = leaves.leaf(l);
-    for (auto it = leaf.cbeginValueOn(); it; ++it) {
-      const std::uint32_t off = static_cast<std::uint32_t>(it.pos());
-      const auto self = static_cast<std::uint32_t>(l * kLeafSize + off);
-      const int label = *it;
-      const std::uint32_t local[3] = {off >> 6, (off >> 3) & 7u, off & 7u};
-      for (int axis = 0; axis < 3; ++axis) {
-        const Leaf* nl = &leaf;
-        std::size_t nli = l;
-        std::uint32_t noff = off + kStride[axis];
-        if (local[axis] == kDim - 1) {
-          const std::int64_t nx = nextLeaf[l][static_cast<std::size_t>(axis)];
-          if (nx < 0)
-            continue;
-          nli = static_cast<std::size_t>(nx);
-          nl = &leaves.leaf(nli);
-          noff = off - (kDim - 1) * kStride[axis];
-        }
-        if (nl->isValueOn(noff) && nl->getValue(noff) == label)
-          uf.unite(self, static_cast<std::uint32_t>(nli * kLeafSize + noff));
-      }
-    }
+BlockKey blockKey(const Coord& o) {
+  BlockKey k = 0;
+  for (int a = 0; a < 3; ++a) {
+    const std::int64_t b = (static_cast<std::int64_t>(o[a]) >> 3) + kKeyBias;
+    if (b < 1 || b >= (std::int64_t{1} << kKeyBits) - 1)
+      throw InputError("voxel_size", "the model spans more than 2^" + std::to_string(kKeyBits + 2) +
+                                         " voxels along an axis; use a larger voxel size");
+    k = (k << kKeyBits) | static_cast<BlockKey>(b);
   }
-  // 3. Cells in order of their first voxel (tree order): deterministic ids.
-  auto cellIds = Int32Grid::create(0);
-  cellIds->setTransform(labels->transformPtr());
-  auto cacc = cellIds->getAccessor();
-  std::unordered_map<std::uint32_t, int> rootCell;
-  const double h3 = impl->h * impl->h * impl->h;
-  for (std::size_t l = 0; l < nLeaves; ++l)
-    for (auto it = leaves.leaf(l).cbeginValueOn(); it; ++it) {
-      const auto root = uf.find(static_cast<std::uint32_t>(l * kLeafSize + it.pos()));
-      auto [pos, added] = rootCell.emplace(root, static_cast<int>(impl->cells.size()));
-      if (added) {
-        Cell cell;
-        cell.id = pos->second;
-        cell.owners = impl->lists[static_cast<std::size_t>(*it)];
-        cell.material = impl->additive[static_cast<std::size_t>(cell.owners.back())];
-        impl->cells.push_back(cell);
-      }
-      Cell& cell = impl->cells[static_cast<std::size_t>(pos->second)];
-      ++cell.voxels;
-      const auto w = labels->transform().indexToWorld(it.getCoord());
-      cell.bounds.extend(Vec3(w.x() - 0.5 * impl->h, w.y() - 0.5 * impl->h, w.z() - 0.5 * impl->h));
-      cell.bounds.extend(Vec3(w.x() + 0.5 * impl->h, w.y() + 0.5 * impl->h, w.z() + 0.5 * impl->h));
-      cacc.setValueOn(it.getCoord(), pos->second + 1);
-    }
-  // 4. Adjacency and cell faces across voxel faces; contact with unowned space.
-  struct FaceAcc {
-    std::size_t count = 0;
-    std::set<std::pair<int, int>> faces;
+  return k;
+}
+
+Coord blockOrigin(BlockKey k) {
+  const auto axis = [&](int shift) {
+    return static_cast<int>((static_cast<std::int64_t>((k >> shift) & kKeyMask) - kKeyBias) * kBlockDim);
   };
-  std::map<std::pair<int, int>, FaceAcc> faceAcc;
-  std::vector<openvdb::Int32Grid::ConstAccessor> fgrid;
-  for (const auto& g : impl->faceGrids)
-    fgrid.push_back(g->getConstAccessor());
-  const std::vector<int> none;
-  for (std::size_t l = 0; l < nLeaves; ++l)
-    for (auto it = leaves.leaf(l).cbeginValueOn(); it; ++it) {
-      const Coord c = it.getCoord();
-      const int me = cacc.getValue(c) - 1;
-      for (int axis = 0; axis < 3; ++axis)
-        for (int sgn : {-1, 1}) {
-          Coord n = c;
-          n[axis] += sgn;
-          const int other = cacc.isValueOn(n) ? cacc.getValue(n) - 1 : -1;
-          if (other == me)
-            continue;
-          if (other < 0)
-            impl->cells[static_cast<std::size_t>(me)].touchesOutside = true;
-          else
-            impl->cells[static_cast<std::size_t>(me)].neighbours.push_back(other);
-          if (other >= 0 && other < me)
-            continue; // each interface once (from its lower cell)
-          FaceAcc& fa = faceAcc[{me, other}];
-          ++fa.count;
-          // The features whose membership changes here, and their faces.
-          const auto& A = impl->cells[static_cast<std::size_t>(me)].owners;
-          const auto& B = other >= 0 ? impl->cells[static_cast<std::size_t>(other)].owners : none;
-          std::vector<int> diff;
-          std::set_symmetric_difference(A.begin(), A.end(), B.begin(), B.end(), std::back_inserter(diff));
-          for (int f : diff) {
-            if (static_cast<std::size_t>(f) >= fgrid.size())
-              continue;
-            auto& fg = fgrid[static_cast<std::size_t>(f)];
-            const int id = fg.isValueOn(c) ? fg.getValue(c) : fg.isValueOn(n) ? fg.getValue(n) : -1;
-            if (id >= 0)
-              fa.faces.insert({f, id});
-          }
-        }
+  return Coord(axis(2 * kKeyBits), axis(kKeyBits), axis(0));
+}
+
+openvdb::Int32Grid::Ptr labelGrid(const CellularModel::Impl& impl) {
+  auto grid = Int32Grid::create(0);
+  grid->setTransform(implicit::sharedTransform(impl.h));
+  auto& tree = grid->tree();
+  const LabelBlocks& lb = impl.labels;
+  for (std::size_t b = 0; b < lb.keys.size(); ++b) {
+    const Coord o = blockOrigin(lb.keys[b]);
+    if (lb.uniform[b] >= 0) {
+      tree.addTile(1, o, lb.uniform[b], true);
+      continue;
     }
-  impl->cellFaces.clear();
-  const double h2 = impl->h * impl->h;
-  for (const auto& [key, fa] : faceAcc) {
-    CellFace cf;
-    cf.cellA = key.second < 0 ? key.first : std::min(key.first, key.second);
-    cf.cellB = key.second < 0 ? -1 : std::max(key.first, key.second);
-    cf.voxelFaces = fa.count;
-    cf.area = static_cast<double>(fa.count) * h2;
-    cf.featureFaces.assign(fa.faces.begin(), fa.faces.end());
-    const bool ma = impl->cells[static_cast<std::size_t>(cf.cellA)].material;
-    const bool mb = cf.cellB >= 0 && impl->cells[static_cast<std::size_t>(cf.cellB)].material;
-    cf.onModelBoundary = ma != mb;
-    impl->cellFaces.push_back(std::move(cf));
+    auto* leaf = new openvdb::Int32Tree::LeafNodeType(o, 0, false);
+    for (int off = 0; off < kBlockVoxels; ++off)
+      if (const int l = lb.voxels[lb.dense[b] + static_cast<std::size_t>(off)])
+        leaf->setValueOn(static_cast<openvdb::Index>(off), l);
+    tree.addLeaf(leaf);
   }
-  std::sort(impl->cellFaces.begin(), impl->cellFaces.end(), [](const CellFace& x, const CellFace& y) {
-    return std::make_pair(x.cellA, x.cellB) < std::make_pair(y.cellA, y.cellB);
-  });
-  for (auto& cell : impl->cells) {
-    cell.volume = static_cast<double>(cell.voxels) * h3;
-    std::sort(cell.neighbours.begin(), cell.neighbours.end());
-    cell.neighbours.erase(std::unique(cell.neighbours.begin(), cell.neighbours.end()), cell.neighbours.end());
-  }
-  impl->labels = labels;
-  impl->cellIds = cellIds;
+  tree.prune();
+  grid->setName("cells");
+  return grid;
 }
 
 CellularModel CellularModel::build(const std::vector<FeatureInput>& features) {
-  auto impl = std::make_shared<Impl>();
   if (features.empty())
     throw InputError("features", "a cellular model needs at least one feature");
+  auto impl = std::make_shared<Impl>();
   impl->h = features[0].levelSet.voxelSize();
+  checkVoxelSizes(features, impl->h);
   impl->featureCount = features.size();
+  std::vector<std::size_t> all(features.size());
+  std::iota(all.begin(), all.end(), std::size_t{0});
+  impl->featureBlocks = featureBlocks(features, all);
   for (const auto& f : features) {
-    if (f.levelSet.voxelSize() != impl->h)
-      throw InputError("feature '" + f.id + "'", "sampled at voxel size " + formatNumber(f.levelSet.voxelSize()) +
-                                                     ", the model at " + formatNumber(impl->h) +
-                                                     ": all features must share one voxel size");
     impl->additive.push_back(f.additive);
-  }
-  // 1. Label grid: owner lists interned; transitions (list, feature) cached.
-  auto labels = Int32Grid::create(0);
-  labels->setTransform(implicit::sharedTransform(impl->h));
-  std::map<std::vector<int>, int> intern{{{}, 0}};
-  auto& ltree = labels->tree();
-  for (std::size_t i = 0; i < features.size(); ++i) {
-    const auto& sdf = *features[i].levelSet.impl().sdf;
-    auto inside = openvdb::tools::sdfInteriorMask(sdf, 0.0f);
-    inside->tree().voxelizeActiveTiles();
-    // Transitions old list -> old list + {i}, by old id (features come in
-    // precedence order, so appending keeps lists sorted).
-    std::vector<int> next(impl->lists.size(), -1);
-    const auto sacc = sdf.getConstAccessor();
-    // Leaf by leaf: one label leaf and one distance leaf per mask leaf, then
-    // plain offsets (no per-voxel tree look-ups).
-    for (auto leafIt = inside->tree().cbeginLeaf(); leafIt; ++leafIt) {
-      const auto& mleaf = *leafIt;
-      auto* lleaf = ltree.touchLeaf(mleaf.origin());
-      const auto* sleaf = sdf.tree().probeConstLeaf(mleaf.origin());
-      const float tile = sleaf ? 0.0f : sacc.getValue(mleaf.origin());
-      for (auto it = mleaf.cbeginValueOn(); it; ++it) {
-        const auto off = it.pos();
-        // sdfInteriorMask also marks the voxels just outside the zero
-        // crossing: a voxel belongs to the feature when its centre is inside.
-        if (!((sleaf ? sleaf->getValue(off) : tile) < 0.0f))
-          continue;
-        const int old = lleaf->isValueOn(off) ? lleaf->getValue(off) : 0;
-        if (static_cast<std::size_t>(old) >= next.size())
-          next.resize(impl->lists.size(), -1);
-        int& t = next[static_cast<std::size_t>(old)];
-        if (t < 0) {
-          std::vector<int> l = impl->lists[static_cast<std::size_t>(old)];
-          l.push_back(static_cast<int>(i));
-          auto [pos, added] = intern.emplace(l, static_cast<int>(impl->lists.size()));
-          if (added)
-            impl->lists.push_back(l);
-          t = pos->second;
-        }
-        lleaf->setValueOn(off, t);
-      }
-    }
-  }
-  for (const auto& f : features) {
-    impl->featureBoxes.push_back(f.levelSet.impl().sdf->evalActiveVoxelBoundingBox());
     impl->faceGrids.push_back(f.levelSet.impl().faces);
   }
-  finishFromLabels(*impl, labels);
+  std::vector<Entry> entries;
+  for (std::size_t f = 0; f < features.size(); ++f) {
+    const auto& fb = impl->featureBlocks[f];
+    for (std::size_t i = 0; i < fb.keys.size(); ++i)
+      entries.push_back({fb.keys[i], static_cast<std::int32_t>(f), fb.mask[i]});
+  }
+  tbb::parallel_sort(entries.begin(), entries.end());
+  auto local = labelBlocks(entries, impl->featureBlocks);
+  std::map<std::vector<int>, int> intern{{{}, 0}};
+  std::vector<std::pair<BlockKey, std::vector<int>>> blocks;
+  internBlocks(local, impl->lists, intern, blocks);
+  storeLabels(*impl, blocks);
+  Finisher(*impl).run();
   CellularModel m;
   m.impl_ = impl;
   return m;
@@ -285,55 +670,69 @@ CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
   if (features.size() != old.featureCount && features.size() != old.featureCount + 1)
     throw InputError("features",
                      "an incremental update takes the same features or one more at the end; rebuild otherwise");
+  for (std::size_t i : changed)
+    if (i >= features.size())
+      throw InputError("changed", "feature index " + std::to_string(i) + " is out of range");
+  if (features.size() == old.featureCount + 1 &&
+      std::find(changed.begin(), changed.end(), features.size() - 1) == changed.end())
+    throw InputError("changed", "the feature added at the end must be listed as changed");
   auto impl = std::make_shared<Impl>();
   impl->h = old.h;
+  checkVoxelSizes(features, impl->h);
   impl->featureCount = features.size();
   impl->lists = old.lists;
   for (const auto& f : features) {
-    if (f.levelSet.voxelSize() != impl->h)
-      throw InputError("feature '" + f.id + "'", "sampled at voxel size " + formatNumber(f.levelSet.voxelSize()) +
-                                                     ", the model at " + formatNumber(impl->h));
     impl->additive.push_back(f.additive);
-    impl->featureBoxes.push_back(f.levelSet.impl().sdf->evalActiveVoxelBoundingBox());
     impl->faceGrids.push_back(f.levelSet.impl().faces);
   }
-  // The region to re-label: every changed feature's old and new extent.
-  std::vector<openvdb::CoordBBox> region;
-  for (std::size_t i : changed) {
-    if (i >= features.size())
-      throw InputError("changed", "feature index " + std::to_string(i) + " is out of range");
-    if (i < old.featureBoxes.size() && !old.featureBoxes[i].empty())
-      region.push_back(old.featureBoxes[i]);
-    if (!impl->featureBoxes[i].empty())
-      region.push_back(impl->featureBoxes[i]);
+  // Re-sample the changed features' interiors; the others are kept.
+  impl->featureBlocks = old.featureBlocks;
+  impl->featureBlocks.resize(features.size());
+  std::vector<std::size_t> which(changed);
+  std::sort(which.begin(), which.end());
+  which.erase(std::unique(which.begin(), which.end()), which.end());
+  auto fresh = featureBlocks(features, which);
+  // The region to re-label: the blocks the changed features cover, before and after.
+  std::vector<BlockKey> region;
+  for (std::size_t i = 0; i < which.size(); ++i) {
+    const std::size_t f = which[i];
+    if (f < old.featureBlocks.size())
+      region.insert(region.end(), old.featureBlocks[f].keys.begin(), old.featureBlocks[f].keys.end());
+    region.insert(region.end(), fresh[i].keys.begin(), fresh[i].keys.end());
+    impl->featureBlocks[f] = std::move(fresh[i]);
   }
-  auto labels = old.labels->deepCopy();
-  auto acc = labels->getAccessor();
+  std::sort(region.begin(), region.end());
+  region.erase(std::unique(region.begin(), region.end()), region.end());
+  std::vector<Entry> entries;
+  for (std::size_t f = 0; f < features.size(); ++f) {
+    const auto& fb = impl->featureBlocks[f];
+    if (region.empty() || fb.keys.empty() || fb.keys.back() < region.front() || fb.keys.front() > region.back())
+      continue;
+    for (std::size_t i = 0; i < fb.keys.size(); ++i)
+      if (std::binary_search(region.begin(), region.end(), fb.keys[i]))
+        entries.push_back({fb.keys[i], static_cast<std::int32_t>(f), fb.mask[i]});
+  }
+  tbb::parallel_sort(entries.begin(), entries.end());
+  auto local = labelBlocks(entries, impl->featureBlocks);
   std::map<std::vector<int>, int> intern;
   for (std::size_t k = 0; k < impl->lists.size(); ++k)
     intern.emplace(impl->lists[k], static_cast<int>(k));
-  std::vector<openvdb::FloatGrid::ConstAccessor> sdf;
-  for (const auto& f : features)
-    sdf.push_back(f.levelSet.impl().sdf->getConstAccessor());
-  std::vector<int> owners;
-  for (const auto& box : region)
-    for (auto c = box.beginXYZ(); c; ++c) {
-      const Coord ijk = *c;
-      owners.clear();
-      for (std::size_t f = 0; f < features.size(); ++f)
-        if (impl->featureBoxes[f].isInside(ijk) && sdf[f].getValue(ijk) < 0.0f)
-          owners.push_back(static_cast<int>(f));
-      if (owners.empty()) {
-        if (acc.isValueOn(ijk))
-          acc.setValueOff(ijk, 0);
-        continue;
-      }
-      auto [pos, added] = intern.emplace(owners, static_cast<int>(impl->lists.size()));
-      if (added)
-        impl->lists.push_back(owners);
-      acc.setValueOn(ijk, pos->second);
-    }
-  finishFromLabels(*impl, labels);
+  std::vector<std::pair<BlockKey, std::vector<int>>> blocks;
+  internBlocks(local, impl->lists, intern, blocks);
+  // Blocks outside the region keep their labels.
+  const LabelBlocks& ol = old.labels;
+  for (std::size_t b = 0; b < ol.keys.size(); ++b) {
+    if (std::binary_search(region.begin(), region.end(), ol.keys[b]))
+      continue;
+    if (ol.uniform[b] >= 0)
+      blocks.emplace_back(ol.keys[b], std::vector<int>{ol.uniform[b]});
+    else
+      blocks.emplace_back(ol.keys[b], std::vector<int>(ol.voxels.begin() + ol.dense[b],
+                                                       ol.voxels.begin() + ol.dense[b] + kBlockVoxels));
+  }
+  std::sort(blocks.begin(), blocks.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  storeLabels(*impl, blocks);
+  Finisher(*impl).run();
   CellularModel m;
   m.impl_ = impl;
   return m;
@@ -375,9 +774,29 @@ std::vector<Overlap> CellularModel::overlaps() const {
 }
 
 int CellularModel::cellAt(const Vec3& w) const {
-  const Coord ijk = impl_->cellIds->transform().worldToIndexCellCentered(openvdb::Vec3d(w.x(), w.y(), w.z()));
-  const auto acc = impl_->cellIds->getConstAccessor();
-  return acc.isValueOn(ijk) ? acc.getValue(ijk) - 1 : -1;
+  const double h = impl_->h;
+  const Coord ijk(static_cast<int>(std::floor(w.x() / h)), static_cast<int>(std::floor(w.y() / h)),
+                  static_cast<int>(std::floor(w.z() / h)));
+  const Coord o(ijk.x() & ~7, ijk.y() & ~7, ijk.z() & ~7);
+  const LabelBlocks& lb = impl_->labels;
+  BlockKey key = 0;
+  try {
+    key = blockKey(o);
+  } catch (const InputError&) {
+    return -1; // beyond any grid
+  }
+  const std::size_t b = indexOf(lb.keys, key);
+  if (b == lb.keys.size())
+    return -1;
+  const int off = (ijk.x() - o.x()) * 64 + (ijk.y() - o.y()) * 8 + (ijk.z() - o.z());
+  std::uint32_t comp = impl_->compBase[b];
+  if (lb.uniform[b] < 0) {
+    const std::uint16_t c = impl_->compOf[lb.dense[b] + static_cast<std::size_t>(off)];
+    if (c == kNoComp)
+      return -1;
+    comp += c;
+  }
+  return impl_->cellOfComp[comp];
 }
 
 std::uint64_t CellularModel::labelHash() const {
@@ -386,12 +805,16 @@ std::uint64_t CellularModel::labelHash() const {
     hsh ^= v;
     hsh *= 1099511628211ull;
   };
-  for (auto it = impl_->labels->cbeginValueOn(); it; ++it) {
-    const Coord c = it.getCoord();
-    mix(static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.x())));
-    mix(static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.y())));
-    mix(static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.z())));
-    mix(static_cast<std::uint64_t>(*it));
+  const LabelBlocks& lb = impl_->labels;
+  for (std::size_t b = 0; b < lb.keys.size(); ++b) {
+    mix(lb.keys[b]);
+    if (lb.uniform[b] >= 0) {
+      mix(static_cast<std::uint64_t>(lb.uniform[b]));
+      continue;
+    }
+    for (int off = 0; off < kBlockVoxels; ++off)
+      mix(static_cast<std::uint64_t>(
+          static_cast<std::uint32_t>(lb.voxels[lb.dense[b] + static_cast<std::size_t>(off)])));
   }
   return hsh;
 }

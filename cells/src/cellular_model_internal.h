@@ -1,11 +1,40 @@
 #pragma once
 
-// Internal: the grids behind a CellularModel (OpenVDB types inside).
+// Internal: the block-sparse label storage behind a CellularModel (OpenVDB
+// types inside).
 
 #include "level_set_internal.h"
 #include "semform/cells/cellular_model.h"
 
+#include <array>
+#include <cstdint>
+
 namespace semform::cells {
+
+/// Blocks are the 8³ regions of OpenVDB's leaf nodes, keyed by their origin
+/// packed into 21 bits per axis (x, y, z, so keys sort lexicographically).
+/// Voxel offsets inside a block follow LeafNode: x·64 + y·8 + z.
+constexpr int kBlockDim = 8;
+constexpr int kBlockVoxels = 512;
+using BlockKey = std::uint64_t;
+using BlockMask = std::array<std::uint64_t, 8>; ///< one bit per voxel offset
+
+/// Where one feature's interior lies, block by block: whole blocks
+/// (interior tiles of its distance grid, never voxelised) and partial ones.
+struct FeatureBlocks {
+  std::vector<BlockKey> keys;     ///< sorted
+  std::vector<std::int32_t> mask; ///< index into masks, or -1 for a whole block
+  std::vector<BlockMask> masks;
+};
+
+/// The labelled voxels: per block either one owner-list id (a uniform
+/// block) or 512 of them (0: no owner).
+struct LabelBlocks {
+  std::vector<BlockKey> keys;        ///< sorted, only blocks with an owner
+  std::vector<std::int32_t> uniform; ///< the block's owner-list id, or -1 for a mixed block
+  std::vector<std::uint32_t> dense;  ///< mixed: index of its 512 labels in `voxels`
+  std::vector<std::int32_t> voxels;
+};
 
 struct CellularModel::Impl {
   double h = 0;
@@ -13,12 +42,21 @@ struct CellularModel::Impl {
   std::vector<Cell> cells;
   std::vector<bool> additive;
   std::size_t featureCount = 0;
-  openvdb::Int32Grid::Ptr labels; ///< owner-list id per voxel (0: no owner)
-  openvdb::Int32Grid::Ptr cellIds;
-  std::vector<openvdb::CoordBBox> featureBoxes;        ///< index bbox of each feature's narrow band
+  std::vector<FeatureBlocks> featureBlocks;            ///< each feature's interior, for updates
   std::vector<openvdb::Int32Grid::ConstPtr> faceGrids; ///< each feature's closest-face grid
-  std::vector<CellFace> cellFaces;                     ///< cell id + 1 per voxel
+  LabelBlocks labels;
+  std::vector<std::int32_t> cellOfComp; ///< cell of each component (see compBase)
+  std::vector<std::uint32_t> compBase;  ///< per block: its first component
+  std::vector<std::uint16_t> compOf;    ///< mixed blocks: component per voxel (0xffff: none), like `dense`
+  std::vector<CellFace> cellFaces;
 };
+
+BlockKey blockKey(const openvdb::Coord& origin);
+openvdb::Coord blockOrigin(BlockKey key);
+
+/// The owner-list ids as an OpenVDB Int32Grid (uniform blocks as tiles,
+/// pruned), on the shared transform: for export and memory figures.
+openvdb::Int32Grid::Ptr labelGrid(const CellularModel::Impl& impl);
 
 /// The model level set: additive features united, subtractive ones removed,
 /// in precedence order (export.cpp). Throws InputError when nothing is additive.

@@ -15,6 +15,7 @@
 #include <openvdb/io/File.h>
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/VolumeToMesh.h>
 #include <random>
 
@@ -39,6 +40,11 @@ openvdb::FloatGrid::Ptr modelLevelSet(const std::vector<FeatureInput>& features)
   return model;
 }
 
+ModelMeasures measureModel(const std::vector<FeatureInput>& features) {
+  const auto model = modelLevelSet(features);
+  return {openvdb::tools::levelSetVolume(*model), openvdb::tools::levelSetArea(*model)};
+}
+
 ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput>& features, const CellularModel& cm,
                           const std::vector<std::vector<std::string>>& faceNames, const ExportOptions& options) {
   std::error_code ec;
@@ -59,8 +65,7 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
   }
   const auto model = modelLevelSet(features);
   grids.push_back(model);
-  auto labels = impl.labels->deepCopy();
-  labels->setName("cells");
+  auto labels = labelGrid(impl);
   grids.push_back(labels);
   for (const auto& g : grids)
     sum.grids.push_back(g->getName());
@@ -118,7 +123,7 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
     std::vector<float> dist(static_cast<std::size_t>(W * H));
     std::vector<unsigned int> lab(static_cast<std::size_t>(W * H));
     const auto macc = model->getConstAccessor();
-    const auto lacc = impl.labels->getConstAccessor();
+    const auto lacc = labels->getConstAccessor();
     for (int k = box.min()[ax]; k <= box.max()[ax]; ++k) {
       for (int j = 0; j < H; ++j)
         for (int i = 0; i < W; ++i) {

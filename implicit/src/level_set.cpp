@@ -3,10 +3,12 @@
 #include "semform/nurbs/tessellation.h"
 
 #include <cmath>
+#include <exception>
 #include <mutex>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/MeshToVolume.h>
+#include <tbb/parallel_for.h>
 #include <unistd.h>
 
 namespace semform::implicit {
@@ -147,6 +149,37 @@ LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& o, const std
   impl->sdf = sdf;
   impl->faces = index;
   return LevelSet(std::move(impl));
+}
+
+std::vector<LevelSet> sampleBreps(const std::vector<SampleItem>& items, const SamplingOptions& o) {
+  const std::size_t budget = o.memoryBudget ? o.memoryBudget : physicalMemoryBytes() / 4;
+  double need = 0;
+  for (const auto& it : items)
+    need += static_cast<double>(estimateSamplingBytes(*it.brep, o));
+  if (budget && need > static_cast<double>(budget))
+    throw InputError("memory", "sampling the " + std::to_string(items.size()) + " features at voxel size " +
+                                   formatNumber(o.voxelSize) + " needs about " +
+                                   std::to_string(static_cast<std::size_t>(need) >> 20) +
+                                   " MiB, more than the budget of " + std::to_string(budget >> 20) +
+                                   " MiB; use a larger voxel size");
+  std::vector<LevelSet> out(items.size());
+  std::vector<std::exception_ptr> error(items.size());
+  tbb::parallel_for(std::size_t{0}, items.size(), [&](std::size_t i) {
+    try {
+      out[i] = sampleBrep(*items[i].brep, o, items[i].name);
+    } catch (...) {
+      error[i] = std::current_exception();
+    }
+  });
+  for (std::size_t i = 0; i < items.size(); ++i)
+    if (error[i]) {
+      try {
+        std::rethrow_exception(error[i]);
+      } catch (const InputError& e) {
+        throw InputError("feature '" + items[i].name + "'", e.what());
+      }
+    }
+  return out;
 }
 
 } // namespace semform::implicit

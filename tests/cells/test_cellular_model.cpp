@@ -5,6 +5,7 @@
 
 #include <random>
 #include <tbb/global_control.h>
+#include <tuple>
 
 using namespace semform;
 using namespace semform::cells;
@@ -99,6 +100,7 @@ TEST(CellularModel, ResultsDoNotDependOnTheThreadCount) {
   const nurbs::Brep a = rod(1, 3, Vec3::UnitX()), b = rod(0.7, 3, Vec3(1, 1, 0));
   std::uint64_t hash[3];
   std::vector<double> vols[3];
+  std::vector<std::tuple<int, int, std::size_t, std::vector<std::pair<int, int>>>> faces[3];
   int k = 0;
   for (int threads : {1, 2, 8}) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
@@ -106,12 +108,17 @@ TEST(CellularModel, ResultsDoNotDependOnTheThreadCount) {
     hash[k] = m.labelHash();
     for (const auto& c : m.cells())
       vols[k].push_back(c.volume);
+    for (const auto& f : m.cellFaces())
+      faces[k].emplace_back(f.cellA, f.cellB, f.voxelFaces, f.featureFaces);
     ++k;
   }
   EXPECT_EQ(hash[0], hash[1]);
   EXPECT_EQ(hash[0], hash[2]);
   EXPECT_EQ(vols[0], vols[1]);
   EXPECT_EQ(vols[0], vols[2]);
+  EXPECT_FALSE(faces[0].empty());
+  EXPECT_EQ(faces[0], faces[1]);
+  EXPECT_EQ(faces[0], faces[2]);
 }
 
 TEST(CellularModel, IncrementalUpdatesEqualFullRebuilds) {
@@ -186,4 +193,21 @@ TEST(CellularModel, CellFacesCarryTheFeatureFacesAndTheModelBoundary) {
   EXPECT_TRUE(has(walls, 1, pocket.findFace("lateral")));
   EXPECT_TRUE(has(walls, 1, pocket.findFace("start")));
   EXPECT_FALSE(has(walls, 0, block.findFace("end")));
+}
+
+TEST(CellularModel, ModelMeasuresMatchTheClosedForm) {
+  // A 4 x 4 x 2 block with a pocket 1 x 1 and 0.75 deep, open at the top
+  // face: volume 32 - 0.75, area 64 - 1 (the opening) + 1 (the floor) +
+  // 4 · 0.75 (the walls) = 67.
+  const double h = 0.05;
+  const std::vector<FeatureInput> in{feature("block", nurbs::makeBox(Vec3(4, 4, 2), 1e-9), h),
+                                     feature("pocket", unitBoxAt(Vec3(1.5, 1.5, 1.25)), h, false)};
+  const ModelMeasures mm = measureModel(in);
+  EXPECT_TRUE(nearRel(mm.volume, 31.25, 0.005)) << mm.volume;
+  EXPECT_TRUE(nearRel(mm.area, 67.0, 0.02)) << mm.area;
+  // Level-set measures of one feature.
+  EXPECT_TRUE(nearRel(in[0].levelSet.volume(), 32.0, 0.005));
+  EXPECT_TRUE(nearRel(in[0].levelSet.area(), 64.0, 0.02));
+  // No additive feature: no material, a clear error.
+  EXPECT_THROW(measureModel({in[1]}), InputError);
 }

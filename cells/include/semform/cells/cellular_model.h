@@ -95,4 +95,13 @@ private:
   std::shared_ptr<const Impl> impl_;
 };
 
+/// Level-set measures of the whole model: the CSG of the features in
+/// precedence order (additive united, subtractive removed).
+struct ModelMeasures {
+  double volume = 0; ///< enclosed by the model level set (model units cubed)
+  double area = 0;   ///< of its zero surface (model units squared)
+};
+/// Throws InputError when no feature is additive (there is no material).
+ModelMeasures measureModel(const std::vector<FeatureInput>& features);
+
 } // namespace semform::cells

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace semform::implicit {
 
@@ -70,6 +71,18 @@ std::size_t estimateSamplingBytes(const nurbs::Brep& brep, const SamplingOptions
 /// is not positive and finite or larger than the B-rep, and `memory` (with
 /// the estimate) when the sampling would exceed the budget — before allocating.
 LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& options, const std::string& name);
+
+/// A B-rep to sample, with the name its level set gets.
+struct SampleItem {
+  const nurbs::Brep* brep = nullptr;
+  std::string name;
+};
+
+/// Samples several B-reps in parallel (TBB, across the items and within
+/// each), with one memory pre-flight for all of them together. The result is
+/// the same as sampling them one by one; when several fail, the error of the
+/// first failing item (in order) is thrown, prefixed with its name.
+std::vector<LevelSet> sampleBreps(const std::vector<SampleItem>& items, const SamplingOptions& options);
 
 /// Physical memory of the machine in bytes (0 when unknown).
 std::size_t physicalMemoryBytes();
