@@ -6,7 +6,8 @@ add_executable(semform
   semform/cmd_cells.cpp
   semform/cmd_export.cpp
   semform/cmd_render.cpp
+  semform/cmd_check.cpp
 )
 target_include_directories(semform PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/semform)
 find_package(TBB REQUIRED)
-target_link_libraries(semform PRIVATE semform::cells semform::kernel semform::nurbs TBB::tbb semform_build_flags)
+target_link_libraries(semform PRIVATE semform::validity semform::cells semform::kernel semform::nurbs TBB::tbb semform_build_flags)

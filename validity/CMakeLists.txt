@@ -1,4 +1,14 @@
-# semform::validity — operation pipeline and checks (validity issue).
-add_library(semform_validity INTERFACE)
+# semform::validity — the operation pipeline, checks, exact confirmation and recovery.
+find_package(CGAL REQUIRED)
+find_package(TBB REQUIRED)
+
+add_library(semform_validity STATIC
+  src/exact_solid.cpp
+  src/checks.cpp
+  src/pipeline.cpp
+  src/report.cpp
+)
 add_library(semform::validity ALIAS semform_validity)
-target_link_libraries(semform_validity INTERFACE semform::kernel semform::cells)
+target_include_directories(semform_validity PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(semform_validity PUBLIC semform::kernel semform::cells
+                      PRIVATE CGAL::CGAL TBB::tbb nlohmann_json::nlohmann_json semform_build_flags)

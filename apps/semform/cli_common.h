@@ -52,5 +52,7 @@ int runSolve(std::vector<std::string> args);
 int runCells(std::vector<std::string> args);
 int runExport(std::vector<std::string> args);
 int runRender(std::vector<std::string> args);
+int runCheck(std::vector<std::string> args);
+int runEdit(std::vector<std::string> args);
 
 } // namespace semform::cli

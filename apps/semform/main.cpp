@@ -98,6 +98,8 @@ const char* kUsage =
     "  cells MODEL                          cellular model: cells, owners, volumes, overlapping features\n"
     "  export MODEL --out DIR               level sets (.vdb) and the labelled boundary mesh (.ply)\n"
     "  render MODEL --out FILE.png          a picture of the model, cells coloured by owner list\n"
+    "  check MODEL                          validity maintenance on the model as it stands (exit 1: invalid)\n"
+    "  edit MODEL OPS [--out FILE]          apply operations with validity maintenance; refused ones roll back\n"
     "\n"
     "common options: --json, --quiet, --threads N, --voxel-size H, --help\n"
     "exit codes: 0 success/valid, 1 model invalid, 2 bad input or usage, 3 internal error\n";
@@ -136,6 +138,10 @@ int main(int argc, char** argv) {
       return runExport(std::move(args));
     if (cmd == "render")
       return runRender(std::move(args));
+    if (cmd == "check")
+      return runCheck(std::move(args));
+    if (cmd == "edit")
+      return runEdit(std::move(args));
     std::cerr << "semform: unknown command '" << cmd << "'\n\n" << kUsage;
     return kExitBadInput;
   } catch (const UsageError& e) {

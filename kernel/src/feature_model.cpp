@@ -163,6 +163,15 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
     std::vector<Vec3> pts;
     for (int i : cd.through)
       pts.push_back(P[static_cast<std::size_t>(i)]);
+    // Consecutive points the solver put (numerically) on top of each other:
+    // interpolation would succeed on the round-off and build a degenerate shape.
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      const std::size_t next = k + 1 < pts.size() ? k + 1 : (cd.options.closed ? 0 : k);
+      if (next != k && (pts[next] - pts[k]).norm() <= tol)
+        throw FeatureError(id, "shape",
+                           "curve '" + cd.name + "': points '" + c.pointNames[static_cast<std::size_t>(cd.through[k])] +
+                               "' and '" + c.pointNames[static_cast<std::size_t>(cd.through[next])] + "' coincide");
+    }
     try {
       curves.push_back(interpolate(pts, cd.options));
     } catch (const InputError& e) {
@@ -488,6 +497,34 @@ double FeatureModel::modelValue(const std::string& text, const std::string& cons
     return e.evaluate(slots.data());
   } catch (const InputError& err) {
     throw FeatureError(constraintId, "model_constraint", "model constraint '" + constraintId + "': " + err.message());
+  }
+}
+
+FeatureModel::RelationValue FeatureModel::evaluateRelation(const ModelConstraint& c) const {
+  std::vector<double> slots;
+  const VariableResolver resolve = [&](const std::string& name) -> std::optional<int> {
+    const auto dot = name.find('.');
+    if (dot == std::string::npos)
+      return std::nullopt;
+    const SolvedFeature* sf = find(name.substr(0, dot));
+    if (!sf)
+      return std::nullopt;
+    for (const auto& [k, v] : sf->parameters)
+      if (k == name.substr(dot + 1)) {
+        slots.push_back(v);
+        return static_cast<int>(slots.size()) - 1;
+      }
+    return std::nullopt;
+  };
+  try {
+    const Relation r = Relation::parse(c.relationText, resolve, "relation");
+    RelationValue out;
+    out.lhs = r.lhs().evaluate(slots.data());
+    out.rhs = r.rhs().evaluate(slots.data());
+    out.holds = r.holds(slots.data(), 1e-9 * std::max({1.0, std::abs(out.lhs), std::abs(out.rhs)}));
+    return out;
+  } catch (const InputError& err) {
+    throw FeatureError(c.id, "model_constraint", "model constraint '" + c.id + "': " + err.message());
   }
 }
 

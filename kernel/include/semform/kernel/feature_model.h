@@ -94,6 +94,16 @@ public:
   /// independent features keep creation order. Lower runs first.
   int precedence(const std::string& id) const;
 
+  /// A relation model constraint evaluated over the solved features'
+  /// parameters: both sides and whether it holds (`==` within 1e-9 of the
+  /// larger side). Throws FeatureError (stage `model_constraint`) when the
+  /// relation cannot be evaluated.
+  struct RelationValue {
+    bool holds = true;
+    double lhs = 0, rhs = 0;
+  };
+  RelationValue evaluateRelation(const ModelConstraint& c) const;
+
   /// Applies one operation, returning the new model (re-solving the changed
   /// feature and its dependents). Throws DocumentError / FeatureError naming
   /// the operation's item; `*this` is untouched either way.

@@ -1,0 +1,110 @@
+// `semform check MODEL` and `semform edit MODEL OPS` (CLI.md): validity
+// maintenance on a model as it stands, and operations run one by one
+// through the whole pipeline.
+
+#include "cli_common.h"
+#include "semform/validity/checker.h"
+
+#include <cstdio>
+#include <iostream>
+
+namespace semform::cli {
+
+namespace {
+const char* kCheckUsage = "semform check MODEL [--json] [--voxel-size H] [--voxel-only] [--threads N]";
+const char* kEditUsage =
+    "semform edit MODEL OPS [--out FILE] [--accept] [--no-hints] [--json] [--voxel-size H] [--threads N]";
+
+bool takeFlag(std::vector<std::string>& args, const std::string& name) {
+  for (auto it = args.begin(); it != args.end(); ++it)
+    if (*it == name) {
+      args.erase(it);
+      return true;
+    }
+  return false;
+}
+
+void print(const validity::Report& r, const CommonOptions& common, nlohmann::ordered_json extra = {}) {
+  if (common.json) {
+    auto j = validity::toJson(r);
+    for (auto& [k, v] : extra.items())
+      j[k] = v;
+    std::cout << j.dump(2) << "\n";
+  } else if (!common.quiet) {
+    std::cout << validity::describe(r);
+  }
+}
+} // namespace
+
+int runCheck(std::vector<std::string> args) {
+  const CommonOptions common = parseCommonOptions(args);
+  const bool voxelOnly = takeFlag(args, "--voxel-only");
+  if (printHelp(common, kCheckUsage,
+                "\n\nRuns full validity maintenance on the model as it stands: parameter ranges and relations, model\n"
+                "constraints, solving, curvature and continuity, boundary constraints and the nine interactions\n"
+                "(voxel candidates confirmed on the exact geometry; --voxel-only skips the confirmation, for\n"
+                "diagnosis). Exit code 0 when valid, 1 when not.\n"))
+    return kExitOk;
+  expectPositionals(args, 1, kCheckUsage);
+  validity::CheckOptions o;
+  o.voxelSize = common.voxelSize;
+  o.exact = !voxelOnly;
+  validity::Checker checker(o);
+  const validity::Report r = validity::checkDocument(readModel(args[0]), checker);
+  print(r, common);
+  return r.valid() ? kExitOk : kExitInvalid;
+}
+
+int runEdit(std::vector<std::string> args) {
+  const CommonOptions common = parseCommonOptions(args);
+  const std::string out = takeOption(args, "--out");
+  const bool accept = takeFlag(args, "--accept");
+  const bool noHints = takeFlag(args, "--no-hints");
+  if (printHelp(common, kEditUsage,
+                "\n\nApplies the operations in OPS one by one with validity maintenance. Each operation that leaves\n"
+                "the model valid is committed; the first that does not is reported (with \"operation\": N, from 0)\n"
+                "and the model stays at its last valid state (--accept keeps the invalid state instead and goes\n"
+                "on). --out FILE writes the resulting model atomically. Exit code 0 when every operation was\n"
+                "committed valid, 1 otherwise.\n"))
+    return kExitOk;
+  expectPositionals(args, 2, kEditUsage);
+  const ModelDocument doc = readModel(args[0]);
+  const std::vector<Operation> ops = readOperations(args[1]);
+  validity::CheckOptions o;
+  o.voxelSize = common.voxelSize;
+  o.hints = !noHints;
+  validity::Checker checker(o);
+  // The starting state must be solvable; its own violations are reported but do not stop the edit.
+  std::shared_ptr<const FeatureModel> model;
+  try {
+    model = std::make_shared<const FeatureModel>(doc);
+  } catch (const FeatureError&) {
+    const validity::Report r = validity::checkDocument(doc, checker);
+    print(r, common, {{"committed", 0}});
+    return kExitInvalid;
+  }
+  validity::Report last;
+  int committed = 0;
+  bool allValid = true;
+  for (std::size_t k = 0; k < ops.size(); ++k) {
+    validity::EditOutcome e = validity::applyOperation(model, ops[k], checker, accept);
+    if (!e.report.valid()) {
+      allValid = false;
+      last = e.report;
+      last.operation = static_cast<int>(k);
+    }
+    if (e.committed) {
+      model = e.model;
+      ++committed;
+    }
+    if (!e.report.valid() && !accept)
+      break;
+  }
+  if (!out.empty())
+    writeModel(model->document(), out);
+  last.committed = committed;
+  print(last, common, {{"committed", committed}, {"operations", ops.size()}});
+  return allValid ? kExitOk : kExitInvalid;
+}
+
+} // namespace semform::cli

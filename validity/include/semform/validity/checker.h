@@ -1,0 +1,80 @@
+#pragma once
+
+#include "semform/kernel/feature_model.h"
+#include "semform/validity/report.h"
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace semform::validity {
+
+struct CheckOptions {
+  double voxelSize = 0; ///< 0: the model's `sampling.voxel_size`
+  /// Decide candidates on the exact geometry (DESIGN.md §4). Off: report
+  /// what the voxel stage alone finds (`confirmed: "voxel"`), for diagnosis.
+  bool exact = true;
+  int samplesPerFace = 10; ///< boundary samples per face and parameter direction
+  bool hints = true;       ///< search parameter intervals (semform edit)
+};
+
+/// Runs the checks of DESIGN.md §1 steps 3–9 on solved models. Keeps the
+/// level sets and exact solids of features whose B-rep did not change
+/// between calls (an editing session re-samples only what changed).
+/// Not thread-safe itself (its checks run in parallel inside).
+class Checker {
+public:
+  explicit Checker(CheckOptions options = {});
+  ~Checker();
+  Checker(Checker&&) noexcept;
+  Checker& operator=(Checker&&) noexcept;
+
+  const CheckOptions& options() const;
+
+  /// Every check on every feature. Parameter, constraint and geometric
+  /// checks run for the features in `scope` (empty: all); the cellular
+  /// model always covers the whole model; boundary and interaction checks
+  /// run for `scope`.
+  Report check(const FeatureModel& model, const std::vector<std::string>& scope = {});
+
+  struct Impl;
+
+private:
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Solves and checks a model document as it stands (semform check):
+/// solver failures become `solver` / `model_constraint` violations.
+/// Throws DocumentError for documents that cannot be read at all.
+Report checkDocument(const ModelDocument& doc, Checker& checker);
+
+/// The outcome of one operation run through the whole pipeline.
+struct EditOutcome {
+  std::shared_ptr<const FeatureModel> model; ///< the new state if committed, else the one given
+  bool committed = false;
+  Report report; ///< the violations of the new state (empty when committed cleanly)
+};
+
+/// DESIGN.md §1 for one operation: dependency analysis, interaction scope,
+/// solving, checks, commit or recovery. A refused operation returns the
+/// model it was given, untouched; with `accept` an invalid (but solvable)
+/// state is committed anyway. Hints: the interval of a modified parameter
+/// that keeps the model valid (by bracketing and bisection through this
+/// same pipeline, to the model tolerance), replace_class for a
+/// transmutation, remove_feature for absorption, the dependents blocking a
+/// removal. Throws DocumentError for an operation that is malformed
+/// (unknown feature or parameter): that is bad input, not a violation.
+EditOutcome applyOperation(const std::shared_ptr<const FeatureModel>& model, const Operation& op, Checker& checker,
+                           bool accept = false);
+
+/// The features an operation can affect (DESIGN.md §1 step 2): the
+/// changed feature, its dependents and the features whose bounding boxes
+/// meet theirs before or after.
+std::vector<std::string> interactionScope(const FeatureModel& before, const FeatureModel& after, const Operation& op);
+
+/// A hash of a model's state (its document as written and every solved
+/// B-rep's control points), to show that a refused operation changed nothing.
+std::uint64_t modelStateHash(const FeatureModel& model);
+
+} // namespace semform::validity

@@ -1,0 +1,37 @@
+#pragma once
+
+// Internal: what a Checker keeps between calls, and the checks it runs.
+
+#include "exact_solid.h"
+#include "semform/cells/cellular_model.h"
+#include "semform/validity/checker.h"
+
+#include <map>
+#include <memory>
+#include <optional>
+
+namespace semform::validity {
+
+/// A feature's sampled and exact forms, kept while its B-rep is unchanged.
+struct CachedFeature {
+  std::uint64_t fingerprint = 0;
+  double voxelSize = 0;
+  std::optional<implicit::LevelSet> levelSet;
+  std::shared_ptr<const ExactSolid> exact;
+  double exactTolerance = 0;
+};
+
+struct Checker::Impl {
+  CheckOptions options;
+  std::map<std::string, CachedFeature> cache;
+  /// The previous cellular model and its inputs (for incremental updates).
+  std::optional<cells::CellularModel> cells;
+  std::vector<std::string> cellIds;
+  std::vector<std::uint64_t> cellFingerprints;
+  std::vector<bool> cellNatures;
+};
+
+/// A fingerprint of a B-rep's exact geometry (faces, roles, orientation).
+std::uint64_t brepFingerprint(const nurbs::Brep& brep);
+
+} // namespace semform::validity

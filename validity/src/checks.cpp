@@ -1,0 +1,1094 @@
+// The checks of DESIGN.md §1 steps 3–9: parameters and constraints,
+// geometric properties on the exact NURBS, sampling and the cellular model,
+// boundary constraints and the nine interactions (voxel candidates, then
+// exact confirmation).
+
+#include "checker_internal.h"
+#include "semform/nurbs/continuity.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <set>
+#include <sstream>
+#include <tbb/parallel_for.h>
+
+namespace semform::validity {
+
+namespace {
+
+std::string fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
+std::string fmtPoint(const Vec3& p) {
+  return "(" + fmt(p.x()) + ", " + fmt(p.y()) + ", " + fmt(p.z()) + ")";
+}
+
+bool inBox(const nurbs::Box3& b, const Vec3& p, double grow = 0) {
+  return !b.empty() && (p.array() >= b.lo.array() - grow).all() && (p.array() <= b.hi.array() + grow).all();
+}
+bool boxesMeet(const nurbs::Box3& a, const nurbs::Box3& b, double grow = 0) {
+  return !a.empty() && !b.empty() && (a.lo.array() <= b.hi.array() + grow).all() &&
+         (b.lo.array() <= a.hi.array() + grow).all();
+}
+
+/// A point on a feature face with its outward normal.
+struct Sample {
+  Vec3 p, n;
+};
+
+std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n) {
+  std::vector<Sample> out;
+  const auto& s = bf.surface;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const double u = s.uStart() + (i + 0.5) / n * (s.uEnd() - s.uStart());
+      const double v = s.vStart() + (j + 0.5) / n * (s.vEnd() - s.vStart());
+      const Vec3 nn = bf.outwardNormal(u, v);
+      if (!nn.allFinite() || nn.squaredNorm() < 0.25)
+        continue; // a degenerate point (pole, collapsed side)
+      out.push_back({s.point(u, v), nn});
+    }
+  return out;
+}
+
+/// How much of a face (all B-rep faces of one class face) lies on the model boundary.
+struct RoleStatus {
+  int on = 0, off = 0;
+  int decidedExactly = 0;
+  nurbs::Box3 onBox, offBox;
+  std::vector<Vec3> onPoints, offPoints; // a few, for cells and messages
+};
+
+bool boundaryHolds(const std::string& kind, const RoleStatus& s) {
+  if (s.on + s.off == 0)
+    return true; // nothing to judge (a fully degenerate face)
+  if (kind == "on_boundary")
+    return s.off == 0;
+  if (kind == "partly_on_boundary")
+    return s.on > 0;
+  if (kind == "not_on_boundary")
+    return s.on == 0;
+  return s.off > 0; // partly_not_on_boundary
+}
+
+std::string boundaryWords(const std::string& kind) {
+  if (kind == "on_boundary")
+    return "must lie entirely on the model boundary";
+  if (kind == "partly_on_boundary")
+    return "must lie at least partly on the model boundary";
+  if (kind == "not_on_boundary")
+    return "must not lie on the model boundary";
+  return "must lie at least partly off the model boundary";
+}
+
+/// One check run over a solved model.
+class Run {
+public:
+  Run(Checker::Impl& impl, const FeatureModel& model, std::vector<std::size_t> scope)
+      : impl_(impl), o_(impl.options), model_(model), doc_(model.document()), scope_(std::move(scope)) {
+    const auto& fs = model_.features();
+    for (const auto& f : fs) {
+      const FeatureClass* c = doc_.findClass(f.className);
+      cls_.push_back(c);
+      additive_.push_back(c->nature == Nature::Additive);
+      nurbs::Box3 b = f.brep.controlBounds();
+      bounds_.push_back(b);
+    }
+    h_ = o_.voxelSize > 0 ? o_.voxelSize : doc_.sampling.voxelSize;
+    tol_ = doc_.sampling.effectiveTolerance();
+    eps_ = tol_ / 2;
+  }
+
+  Report run() {
+    std::vector<std::vector<Violation>> per(scope_.size());
+    tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { parameterChecks(scope_[k], per[k]); });
+    std::vector<Violation> modelLevel;
+    modelConstraintChecks(modelLevel);
+    std::vector<std::vector<Violation>> geo(scope_.size());
+    tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { geometryChecks(scope_[k], geo[k]); });
+    sampleAndBuildCells();
+    prepareExact();
+    std::vector<std::vector<Violation>> inter(scope_.size());
+    tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { interactionChecks(scope_[k], inter[k]); });
+    Report r;
+    for (std::size_t k = 0; k < scope_.size(); ++k)
+      r.violations.insert(r.violations.end(), per[k].begin(), per[k].end());
+    r.violations.insert(r.violations.end(), modelLevel.begin(), modelLevel.end());
+    for (std::size_t k = 0; k < scope_.size(); ++k) {
+      r.violations.insert(r.violations.end(), geo[k].begin(), geo[k].end());
+      r.violations.insert(r.violations.end(), inter[k].begin(), inter[k].end());
+    }
+    return r;
+  }
+
+private:
+  const SolvedFeature& feat(std::size_t i) const { return model_.features()[i]; }
+
+  Violation base(std::size_t i, const std::string& kind, const std::string& stage) const {
+    Violation v;
+    v.kind = kind;
+    v.feature = feat(i).id;
+    v.className = feat(i).className;
+    v.stage = stage;
+    return v;
+  }
+
+  // ---- step 3: dimension and algebraic constraints ----
+  void parameterChecks(std::size_t i, std::vector<Violation>& out) const {
+    const FeatureClass& c = *cls_[i];
+    const SolvedFeature& f = feat(i);
+    std::vector<double> values;
+    for (const auto& [n, v] : f.parameters)
+      values.push_back(v);
+    for (std::size_t k = 0; k < c.parameters.size() && k < values.size(); ++k) {
+      const auto& p = c.parameters[k];
+      if (!p.range || (values[k] >= p.range->first && values[k] <= p.range->second))
+        continue;
+      Violation v = base(i, "dimension", "dimension");
+      v.message = f.id + " (" + c.name + "): " + p.name + " = " + fmt(values[k]) + " is outside its range [" +
+                  fmt(p.range->first) + ", " + fmt(p.range->second) + "]";
+      v.hints.push_back({"set_parameter", f.id, p.name, *p.range, "", {}});
+      out.push_back(std::move(v));
+    }
+    for (const Relation& r : c.algebraic) {
+      if (r.holds(values.data(), 1e-9))
+        continue;
+      Violation v = base(i, "algebraic", "algebraic");
+      v.message = f.id + " (" + c.name + "): the relation " + r.text() + " fails (" +
+                  fmt(r.lhs().evaluate(values.data())) + " against " + fmt(r.rhs().evaluate(values.data())) + ")";
+      out.push_back(std::move(v));
+    }
+  }
+
+  void modelConstraintChecks(std::vector<Violation>& out) const {
+    for (const auto& mc : doc_.modelConstraints) {
+      if (mc.kind != ModelConstraint::Kind::Relation)
+        continue; // distance constraints are met by solving (or fail there)
+      const auto r = model_.evaluateRelation(mc);
+      if (r.holds)
+        continue;
+      Violation v;
+      v.kind = "model_constraint";
+      v.stage = "model_constraint";
+      v.constraints = {mc.id};
+      v.message =
+          "model constraint '" + mc.id + "' (" + mc.relationText + ") fails: " + fmt(r.lhs) + " against " + fmt(r.rhs);
+      // The first feature it names.
+      const auto dot = mc.relationText.find('.');
+      if (dot != std::string::npos) {
+        std::size_t s = dot;
+        while (s > 0 && (std::isalnum(static_cast<unsigned char>(mc.relationText[s - 1])) ||
+                         mc.relationText[s - 1] == '_' || mc.relationText[s - 1] == '-'))
+          --s;
+        v.feature = mc.relationText.substr(s, dot - s);
+        if (const SolvedFeature* sf = model_.find(v.feature))
+          v.className = sf->className;
+      }
+      out.push_back(std::move(v));
+    }
+  }
+
+  // ---- step 5: geometric properties on the exact NURBS ----
+  void geometryChecks(std::size_t i, std::vector<Violation>& out) const {
+    const FeatureClass& c = *cls_[i];
+    const SolvedFeature& f = feat(i);
+    const auto& val = c.validity;
+    if (val.is_object() && val.contains("curvature"))
+      for (const auto& [role, lim] : val["curvature"].items())
+        curvatureCheck(i, role, lim, out);
+    if (val.is_object() && val.contains("continuity"))
+      for (const auto& [key, order] : val["continuity"].items()) {
+        const std::string want = order.get<std::string>();
+        const int required = want == "G2" ? 2 : want == "G1" ? 1 : 0;
+        continuityCheck(i, key, required, out);
+      }
+    (void)f;
+  }
+
+  void curvatureCheck(std::size_t i, const std::string& role, const nlohmann::json& lim,
+                      std::vector<Violation>& out) const {
+    const SolvedFeature& f = feat(i);
+    const double maxK = lim.contains("max") ? lim["max"].get<double>() : std::numeric_limits<double>::infinity();
+    const double minK = lim.contains("min") ? lim["min"].get<double>() : -1;
+    double worstHi = -1, worstLo = std::numeric_limits<double>::infinity();
+    Vec3 atHi = Vec3::Zero(), atLo = Vec3::Zero();
+    for (const auto& bf : f.brep.faces()) {
+      if (bf.role != role)
+        continue;
+      const auto& s = bf.surface;
+      const auto kAt = [&](double u, double v) {
+        const auto k = s.curvature(u, v);
+        return std::max(std::abs(k.k1), std::abs(k.k2));
+      };
+      // A grid over the face, then two zooms around the worst point.
+      const auto scan = [&](double u0, double u1, double v0, double v1, int n, bool hi, double& worst, Vec3& at,
+                            double& bu, double& bv) {
+        for (int a = 0; a <= n; ++a)
+          for (int b = 0; b <= n; ++b) {
+            const double u = u0 + (u1 - u0) * a / n, v = v0 + (v1 - v0) * b / n;
+            const double k = kAt(u, v);
+            if (!std::isfinite(k))
+              continue;
+            if (hi ? k > worst : k < worst) {
+              worst = k;
+              at = s.point(u, v);
+              bu = u, bv = v;
+            }
+          }
+      };
+      for (bool hi : {true, false}) {
+        if (hi && !std::isfinite(maxK))
+          continue;
+        if (!hi && minK < 0)
+          continue;
+        double& worst = hi ? worstHi : worstLo;
+        Vec3& at = hi ? atHi : atLo;
+        double bu = s.uStart(), bv = s.vStart();
+        double du = s.uEnd() - s.uStart(), dv = s.vEnd() - s.vStart();
+        scan(s.uStart(), s.uEnd(), s.vStart(), s.vEnd(), 32, hi, worst, at, bu, bv);
+        for (int zoom = 0; zoom < 3; ++zoom) {
+          du /= 16, dv /= 16;
+          const double cu = bu, cv = bv;
+          scan(std::max(s.uStart(), cu - du), std::min(s.uEnd(), cu + du), std::max(s.vStart(), cv - dv),
+               std::min(s.vEnd(), cv + dv), 8, hi, worst, at, bu, bv);
+        }
+      }
+    }
+    const auto report = [&](bool hi, double worst, const Vec3& at, double limit) {
+      Violation v = base(i, "curvature", "geometry");
+      v.faces = {role};
+      v.location = at;
+      v.evidence = "curvature " + fmt(worst) + " at " + fmtPoint(at);
+      v.message = f.id + " (" + f.className + "): face " + role + (hi ? " curves too sharply: " : " is too flat: ") +
+                  fmt(worst) + " /" + doc_.units + " at " + fmtPoint(at) + (hi ? ", above" : ", below") +
+                  " its limit " + fmt(limit) + " (radius " + fmt(worst > 0 ? 1 / worst : INFINITY) + ")";
+      out.push_back(std::move(v));
+    };
+    if (worstHi > maxK * (1 + 1e-9))
+      report(true, worstHi, atHi, maxK);
+    if (minK >= 0 && std::isfinite(worstLo) && worstLo < minK * (1 - 1e-9))
+      report(false, worstLo, atLo, minK);
+  }
+
+  nurbs::ContinuityTolerances continuityTolerances() const {
+    nurbs::ContinuityTolerances t;
+    t.position = tol_;
+    t.angle = 1e-2;     // about 0.57°
+    t.curvature = 5e-2; // relative to max(1, |k|)
+    return t;
+  }
+
+  void continuityCheck(std::size_t i, const std::string& key, int required, std::vector<Violation>& out) const {
+    const SolvedFeature& f = feat(i);
+    const auto bar = key.find('|');
+    const std::string a = key.substr(0, bar), b = bar == std::string::npos ? a : key.substr(bar + 1);
+    const auto tol = continuityTolerances();
+    int worst = 3;
+    Vec3 at = Vec3::Zero();
+    std::string what;
+    const auto consider = [&](const nurbs::ContinuityReport& r, const std::string& where) {
+      const int got = static_cast<int>(r.achieved);
+      if (got >= required || got >= worst)
+        return;
+      worst = got;
+      at = got < 0 ? r.gapPoint : got == 0 ? r.anglePoint : r.curvaturePoint;
+      what = where + ": gap " + fmt(r.maxGap) + ", normal angle " + fmt(r.maxAngle * 180 / M_PI) +
+             "°, curvature jump " + fmt(r.maxCurvatureDiff);
+    };
+    // Between faces (and between B-rep faces of one class face).
+    for (const auto& e : f.brep.edges()) {
+      const auto& r0 = f.brep.faces()[static_cast<std::size_t>(e.face0)].role;
+      const auto& r1 = f.brep.faces()[static_cast<std::size_t>(e.face1)].role;
+      if ((r0 == a && r1 == b) || (r0 == b && r1 == a))
+        consider(nurbs::edgeContinuity(f.brep, e, 33, tol), "along the edge " + r0 + "|" + r1);
+    }
+    // Within a face: across interior knots and closed seams, on iso-curves.
+    if (bar == std::string::npos)
+      for (const auto& bf : f.brep.faces()) {
+        if (bf.role != a)
+          continue;
+        const auto& s = bf.surface;
+        for (int dir = 0; dir < 2; ++dir) {
+          const auto& kv = dir == 0 ? s.knotsU() : s.knotsV();
+          const int p = dir == 0 ? s.degreeU() : s.degreeV();
+          auto knots = kv.distinctInDomain();
+          for (int j = 0; j <= 8; ++j) {
+            const double t = dir == 0 ? s.vStart() + (s.vEnd() - s.vStart()) * j / 8.0
+                                      : s.uStart() + (s.uEnd() - s.uStart()) * j / 8.0;
+            const nurbs::NurbsCurve iso = dir == 0 ? s.isoCurveAtV(t) : s.isoCurveAtU(t);
+            if (iso.isClosed(tol.position))
+              consider(nurbs::curveKnotContinuity(iso, knots.front(), tol), "across the seam of " + a);
+            for (std::size_t k = 1; k + 1 < knots.size(); ++k)
+              if (p - kv.multiplicity(knots[k]) < required)
+                consider(nurbs::curveKnotContinuity(iso, knots[k], tol), "across a knot line of " + a);
+          }
+        }
+      }
+    if (worst == 3)
+      return;
+    Violation v = base(i, "continuity", "geometry");
+    v.faces = bar == std::string::npos ? std::vector<std::string>{a} : std::vector<std::string>{a, b};
+    v.location = at;
+    v.evidence = what;
+    v.message = f.id + " (" + f.className + "): " + (bar == std::string::npos ? "face " + a : "faces " + a + "|" + b) +
+                " must join with G" + std::to_string(required) + " continuity but reach only " +
+                (worst < 0 ? std::string("a gap") : "G" + std::to_string(worst)) + " near " + fmtPoint(at) + " (" +
+                what + ")";
+    out.push_back(std::move(v));
+  }
+
+  // ---- steps 6–7: sampling and the cellular model ----
+  void sampleAndBuildCells() {
+    const auto& fs = model_.features();
+    std::vector<std::uint64_t> fp(fs.size());
+    std::vector<std::size_t> todo;
+    for (std::size_t i = 0; i < fs.size(); ++i) {
+      fp[i] = brepFingerprint(fs[i].brep);
+      auto it = impl_.cache.find(fs[i].id);
+      if (it == impl_.cache.end() || it->second.fingerprint != fp[i] || it->second.voxelSize != h_ ||
+          !it->second.levelSet) {
+        CachedFeature& c = impl_.cache[fs[i].id];
+        if (c.fingerprint != fp[i])
+          c.exact.reset();
+        c.fingerprint = fp[i];
+        c.voxelSize = h_;
+        c.levelSet.reset();
+        todo.push_back(i);
+      }
+    }
+    std::vector<implicit::SampleItem> items;
+    for (std::size_t i : todo)
+      items.push_back({&fs[i].brep, fs[i].id});
+    implicit::SamplingOptions so;
+    so.voxelSize = h_;
+    so.narrowBand = doc_.sampling.narrowBand;
+    const auto sets = implicit::sampleBreps(items, so);
+    for (std::size_t k = 0; k < todo.size(); ++k)
+      impl_.cache[fs[todo[k]].id].levelSet = sets[k];
+    inputs_.clear();
+    std::vector<std::string> ids;
+    for (std::size_t i = 0; i < fs.size(); ++i) {
+      inputs_.push_back({fs[i].id, additive_[i], *impl_.cache[fs[i].id].levelSet});
+      ids.push_back(fs[i].id);
+    }
+    // Incremental when the feature list is the same (or one longer) and
+    // features kept their nature; a full build otherwise.
+    bool incremental = impl_.cells && (ids.size() == impl_.cellIds.size() || ids.size() == impl_.cellIds.size() + 1) &&
+                       impl_.cells->voxelSize() == h_;
+    std::vector<std::size_t> changed;
+    for (std::size_t i = 0; incremental && i < ids.size(); ++i) {
+      if (i >= impl_.cellIds.size()) {
+        changed.push_back(i);
+        continue;
+      }
+      if (ids[i] != impl_.cellIds[i] || additive_[i] != impl_.cellNatures[i])
+        incremental = false;
+      else if (fp[i] != impl_.cellFingerprints[i])
+        changed.push_back(i);
+    }
+    if (incremental)
+      impl_.cells = changed.empty() ? *impl_.cells : impl_.cells->updated(inputs_, changed);
+    else
+      impl_.cells = cells::CellularModel::build(inputs_);
+    impl_.cellIds = ids;
+    impl_.cellFingerprints = fp;
+    impl_.cellNatures = additive_;
+    cm_ = &*impl_.cells;
+  }
+
+  /// Exact solids of the features near the scope (cached).
+  void prepareExact() {
+    const auto& fs = model_.features();
+    exact_.assign(fs.size(), nullptr);
+    if (!o_.exact)
+      return;
+    nurbs::Box3 region;
+    for (std::size_t i : scope_) {
+      region.extend(bounds_[i].lo);
+      region.extend(bounds_[i].hi);
+    }
+    std::vector<std::size_t> todo;
+    const double tessTol = tol_ / 4;
+    for (std::size_t i = 0; i < fs.size(); ++i) {
+      if (!boxesMeet(bounds_[i], region, 3 * h_))
+        continue;
+      CachedFeature& c = impl_.cache[fs[i].id];
+      if (!c.exact || c.exactTolerance != tessTol)
+        todo.push_back(i);
+    }
+    std::vector<std::shared_ptr<const ExactSolid>> made(todo.size());
+    tbb::parallel_for(std::size_t{0}, todo.size(),
+                      [&](std::size_t k) { made[k] = std::make_shared<ExactSolid>(fs[todo[k]].brep, tessTol); });
+    for (std::size_t k = 0; k < todo.size(); ++k) {
+      CachedFeature& c = impl_.cache[fs[todo[k]].id];
+      c.exact = made[k];
+      c.exactTolerance = tessTol;
+    }
+    for (std::size_t i = 0; i < fs.size(); ++i)
+      if (boxesMeet(bounds_[i], region, 3 * h_))
+        exact_[i] = impl_.cache[fs[i].id].exact.get();
+  }
+
+  // ---- material: from the cells, or exactly ----
+  bool materialVoxel(const Vec3& q) const {
+    const int c = cm_->cellAt(q);
+    return c >= 0 && cm_->cells()[static_cast<std::size_t>(c)].material;
+  }
+  /// Material at q on the exact solids: the last feature (in precedence
+  /// order) containing q decides; `skip` is left out.
+  bool materialExact(const Vec3& q, std::size_t skip = SIZE_MAX) const {
+    bool m = false;
+    for (std::size_t g = 0; g < exact_.size(); ++g)
+      if (g != skip && exact_[g] && inBox(bounds_[g], q, tol_) && exact_[g]->contains(q))
+        m = additive_[g];
+    return m;
+  }
+  /// Inside some additive feature (exactly): not outside the stock.
+  bool insideAnyAdditive(const Vec3& q) const {
+    for (std::size_t g = 0; g < exact_.size(); ++g)
+      if (additive_[g] && exact_[g] && inBox(bounds_[g], q, tol_) && exact_[g]->contains(q))
+        return true;
+    return false;
+  }
+  /// Another feature's surface passes close to p: the voxels cannot be
+  /// trusted there (DESIGN.md §4: margin within the voxel size).
+  bool nearOtherSurface(const Vec3& p, std::size_t f) const {
+    const double margin = 2.6 * h_;
+    for (std::size_t g = 0; g < inputs_.size(); ++g)
+      if (g != f && inBox(bounds_[g], p, margin) && std::abs(inputs_[g].levelSet.distance(p)) < margin)
+        return true;
+    return false;
+  }
+
+  std::map<std::string, RoleStatus> boundaryStatus(std::size_t f, bool allExact) const {
+    std::map<std::string, RoleStatus> st;
+    const SolvedFeature& sf = feat(f);
+    const double delta = 1.5 * h_;
+    for (const auto& bf : sf.brep.faces()) {
+      RoleStatus& rs = st[bf.role];
+      for (const Sample& s : faceSamples(bf, o_.samplesPerFace)) {
+        bool on;
+        const bool exact = o_.exact && exact_[f] && (allExact || nearOtherSurface(s.p, f));
+        if (exact)
+          on = materialExact(s.p + eps_ * s.n) != materialExact(s.p - eps_ * s.n);
+        else
+          on = materialVoxel(s.p + delta * s.n) != materialVoxel(s.p - delta * s.n);
+        rs.decidedExactly += exact ? 1 : 0;
+        (on ? rs.on : rs.off)++;
+        (on ? rs.onBox : rs.offBox).extend(s.p);
+        auto& pts = on ? rs.onPoints : rs.offPoints;
+        if (pts.size() < 16)
+          pts.push_back(s.p - delta * s.n);
+      }
+    }
+    return st;
+  }
+
+  std::vector<int> cellsAt(const std::vector<Vec3>& pts) const {
+    std::set<int> c;
+    for (const auto& p : pts)
+      if (const int id = cm_->cellAt(p); id >= 0)
+        c.insert(id);
+    return {c.begin(), c.end()};
+  }
+
+  bool forbids(std::size_t i, const std::string& kind) const {
+    const auto& v = cls_[i]->validity;
+    if (!v.is_object() || !v.contains("forbid"))
+      return false;
+    for (const auto& k : v["forbid"])
+      if (k.get<std::string>() == kind)
+        return true;
+    return false;
+  }
+
+  /// Classes of the same nature and construction whose boundary
+  /// constraints the feature's imprint satisfies (faces matched through
+  /// their generic faces).
+  std::vector<std::string> matchingClasses(std::size_t i, const std::map<std::string, RoleStatus>& st) const {
+    const FeatureClass& own = *cls_[i];
+    std::map<std::string, const RoleStatus*> byGeneric;
+    for (const auto& [cf, g] : own.faces)
+      if (auto it = st.find(cf); it != st.end())
+        byGeneric[g] = &it->second;
+    std::vector<std::string> out;
+    for (const auto& [name, c] : doc_.classes) {
+      if (name == own.name || c->nature != own.nature || c->shape.kind != own.shape.kind)
+        continue;
+      const auto& v = c->validity;
+      if (!v.is_object() || !v.contains("boundary"))
+        continue;
+      // As specific as the feature's own class: it constrains (at least)
+      // every generic face the own class constrains.
+      const auto genericOf = [](const FeatureClass& k, const std::string& face) {
+        for (const auto& [cf, gg] : k.faces)
+          if (cf == face)
+            return gg;
+        return std::string();
+      };
+      bool covers = true;
+      if (own.validity.is_object() && own.validity.contains("boundary"))
+        for (const auto& [face, kind] : own.validity["boundary"].items()) {
+          const std::string g = genericOf(own, face);
+          bool found = false;
+          for (const auto& [f2, k2] : v["boundary"].items())
+            found = found || genericOf(*c, f2) == g;
+          covers = covers && found;
+        }
+      if (!covers)
+        continue;
+      bool all = true, any = false;
+      for (const auto& [face, kind] : v["boundary"].items()) {
+        const std::string g = [&] {
+          for (const auto& [cf, gg] : c->faces)
+            if (cf == face)
+              return gg;
+          return std::string();
+        }();
+        auto it = byGeneric.find(g);
+        if (it == byGeneric.end()) {
+          all = false;
+          break;
+        }
+        any = true;
+        all = all && boundaryHolds(kind.get<std::string>(), *it->second);
+      }
+      if (all && any)
+        out.push_back(name);
+    }
+    return out;
+  }
+
+  // ---- steps 8–9: boundary constraints and interactions ----
+  void interactionChecks(std::size_t i, std::vector<Violation>& out) const {
+    const FeatureClass& c = *cls_[i];
+    const SolvedFeature& sf = feat(i);
+    const auto& val = c.validity;
+    const std::string stage = "interaction";
+    auto st = boundaryStatus(i, false);
+    // Boundary constraints, read against the voxel (or near-surface exact) status.
+    struct Broken {
+      std::string face, kind;
+    };
+    const auto brokenOf = [&](const std::map<std::string, RoleStatus>& s) {
+      std::vector<Broken> b;
+      if (val.is_object() && val.contains("boundary"))
+        for (const auto& [face, kind] : val["boundary"].items())
+          if (auto it = s.find(face); it != s.end() && !boundaryHolds(kind.get<std::string>(), it->second))
+            b.push_back({face, kind.get<std::string>()});
+      return b;
+    };
+    const auto absorbedOf = [&](const std::map<std::string, RoleStatus>& s) {
+      int on = 0, total = 0;
+      for (const auto& [r, rs] : s)
+        on += rs.on, total += rs.on + rs.off;
+      return total > 0 && on == 0;
+    };
+    auto broken = brokenOf(st);
+    bool absorbed = absorbedOf(st);
+    std::string voxelEvidence;
+    if ((!broken.empty() || (absorbed && forbids(i, "absorption"))) && o_.exact && exact_[i]) {
+      // Candidates: decide every sample of this feature on the exact solids.
+      std::ostringstream ev;
+      ev << "voxels:";
+      for (const auto& [r, rs] : st)
+        ev << " " << r << " " << rs.on << "/" << rs.on + rs.off << " on the boundary;";
+      voxelEvidence = ev.str();
+      st = boundaryStatus(i, true);
+      broken = brokenOf(st);
+      absorbed = absorbedOf(st);
+    }
+    const std::string confirmed = o_.exact && exact_[i] ? "exact" : "voxel";
+    const auto evidenceOf = [&](const std::vector<std::string>& faces) {
+      std::ostringstream ev;
+      for (const auto& r : faces)
+        if (auto it = st.find(r); it != st.end())
+          ev << r << ": " << it->second.on << " of " << it->second.on + it->second.off
+             << " samples on the model boundary (" << it->second.decidedExactly << " decided exactly); ";
+      std::string s = ev.str();
+      if (!voxelEvidence.empty())
+        s += voxelEvidence;
+      return s;
+    };
+    const auto where = [&](const std::vector<std::string>& faces, bool onSide) {
+      nurbs::Box3 b;
+      std::vector<Vec3> pts;
+      for (const auto& r : faces)
+        if (auto it = st.find(r); it != st.end()) {
+          const auto& bx = onSide ? it->second.onBox : it->second.offBox;
+          if (!bx.empty()) {
+            b.extend(bx.lo);
+            b.extend(bx.hi);
+          }
+          const auto& p = onSide ? it->second.onPoints : it->second.offPoints;
+          pts.insert(pts.end(), p.begin(), p.end());
+        }
+      return std::make_pair(b, pts);
+    };
+    if (absorbed) {
+      Violation v = base(i, "absorption", stage);
+      v.confirmed = confirmed;
+      v.evidence = evidenceOf([&] {
+        std::vector<std::string> r;
+        for (const auto& [k, x] : st)
+          r.push_back(k);
+        return r;
+      }());
+      v.message = sf.id + " (" + c.name +
+                  ") no longer contributes to the model's shape: none of its faces lies on "
+                  "the model boundary";
+      v.hints.push_back({"remove_feature", sf.id, "", std::nullopt, "", {}});
+      if (forbids(i, "absorption") || !broken.empty())
+        out.push_back(std::move(v));
+    } else if (!broken.empty()) {
+      const auto matches = matchingClasses(i, st);
+      std::vector<std::string> faces;
+      for (const auto& b : broken)
+        faces.push_back(b.face);
+      if (!matches.empty()) {
+        Violation v = base(i, "transmutation", stage);
+        v.faces = faces;
+        v.confirmed = confirmed;
+        v.evidence = evidenceOf(faces);
+        std::string what;
+        for (const auto& b : broken)
+          what += (what.empty() ? "" : "; ") + b.face + " " + boundaryWords(b.kind);
+        v.message = sf.id + " (" + c.name + ") has become a " + matches[0] + ": " + what +
+                    ", but its boundary now matches " + matches[0];
+        for (const auto& m : matches)
+          v.hints.push_back({"replace_class", sf.id, "", std::nullopt, m, {}});
+        const auto [b, pts] = where(faces, true);
+        if (!b.empty())
+          v.bbox = b;
+        v.cells = cellsAt(pts);
+        out.push_back(std::move(v));
+      } else {
+        for (const auto& b : broken) {
+          const bool clearance =
+              c.nature == Nature::Subtractive && (b.kind == "not_on_boundary" || b.kind == "partly_not_on_boundary");
+          Violation v = base(i, clearance ? "boundary_clearance" : "boundary", clearance ? stage : "boundary");
+          if (!clearance && forbids(i, "topologic"))
+            v.kind = "topologic", v.stage = stage;
+          v.faces = {b.face};
+          v.confirmed = confirmed;
+          v.evidence = evidenceOf({b.face});
+          const bool onSide = b.kind == "not_on_boundary" || b.kind == "partly_not_on_boundary";
+          const auto [bx, pts] = where({b.face}, onSide);
+          if (!bx.empty())
+            v.bbox = bx;
+          v.cells = cellsAt(pts);
+          const auto& rs = st.at(b.face);
+          v.message = sf.id + " (" + c.name + "): face " + b.face + " " + boundaryWords(b.kind) + ", but " +
+                      fmt(100.0 * rs.on / std::max(1, rs.on + rs.off)) + " % of it lies on the model boundary" +
+                      (bx.empty() ? "" : " (around " + fmtPoint(0.5 * (bx.lo + bx.hi)) + ")");
+          out.push_back(std::move(v));
+        }
+      }
+    }
+    if (c.nature == Nature::Subtractive && forbids(i, "volume_clearance"))
+      volumeClearance(i, out);
+    if (c.nature == Nature::Subtractive && forbids(i, "closure"))
+      closure(i, out);
+    if (c.nature == Nature::Additive && forbids(i, "disconnection"))
+      disconnection(i, out);
+    if (forbids(i, "splitting"))
+      splitting(i, out);
+    if (forbids(i, "geometric"))
+      geometric(i, out);
+  }
+
+  /// Points spread over a cell's voxels (voxel centres on a coarse lattice
+  /// of its bounding box that fall in the cell).
+  std::vector<Vec3> pointsInCell(int cell, int n = 6) const {
+    const auto& cb = cm_->cells()[static_cast<std::size_t>(cell)].bounds;
+    std::vector<Vec3> pts;
+    for (int a = 0; a < n; ++a)
+      for (int b = 0; b < n; ++b)
+        for (int d = 0; d < n; ++d) {
+          const Vec3 t((a + 0.5) / n, (b + 0.5) / n, (d + 0.5) / n);
+          Vec3 p = cb.lo + t.cwiseProduct(cb.hi - cb.lo);
+          p = ((p / h_).array().floor() + 0.5).matrix() * h_; // the voxel centre
+          if (cm_->cellAt(p) == cell)
+            pts.push_back(p);
+        }
+    return pts;
+  }
+
+  void volumeClearance(std::size_t i, std::vector<Violation>& out) const {
+    const int fi = static_cast<int>(i);
+    double vol = 0;
+    std::vector<int> cells;
+    std::set<std::string> fillers;
+    for (const auto& cell : cm_->cells())
+      if (cell.material && std::binary_search(cell.owners.begin(), cell.owners.end(), fi)) {
+        vol += cell.volume;
+        cells.push_back(cell.id);
+        fillers.insert(feat(static_cast<std::size_t>(cell.owners.back())).id);
+      }
+    if (cells.empty())
+      return;
+    nurbs::Box3 box;
+    bool confirmed = !o_.exact || !exact_[i];
+    for (int c : cells) {
+      const auto& b = cm_->cells()[static_cast<std::size_t>(c)].bounds;
+      box.extend(b.lo);
+      box.extend(b.hi);
+      if (!confirmed)
+        for (const Vec3& p : pointsInCell(c))
+          if (exact_[i]->contains(p) && materialExact(p)) {
+            confirmed = true;
+            break;
+          }
+    }
+    if (!confirmed)
+      return; // the voxels overlapped, the exact solids do not
+    Violation v = base(i, "volume_clearance", "interaction");
+    v.cells = cells;
+    v.bbox = box;
+    v.confirmed = o_.exact && exact_[i] ? "exact" : "voxel";
+    std::string by;
+    for (const auto& s : fillers)
+      by += (by.empty() ? "" : ", ") + s;
+    v.evidence = fmt(vol) + " " + doc_.units + "³ of material in " + std::to_string(cells.size()) + " cell(s)";
+    v.message =
+        sf(i) + ": part of its volume (" + fmt(vol) + " " + doc_.units + "³) is filled with material again by " + by;
+    out.push_back(std::move(v));
+  }
+  std::string sf(std::size_t i) const { return feat(i).id + " (" + feat(i).className + ")"; }
+
+  /// Connected groups of cells of one kind (material or not), with whether
+  /// a group touches unowned space.
+  std::vector<int> cellGroups(bool material, std::vector<char>* open = nullptr) const {
+    const auto& cs = cm_->cells();
+    std::vector<int> g(cs.size(), -1);
+    int next = 0;
+    for (std::size_t s = 0; s < cs.size(); ++s) {
+      if (cs[s].material != material || g[s] >= 0)
+        continue;
+      std::vector<std::size_t> stack{s};
+      g[s] = next;
+      bool touches = false;
+      while (!stack.empty()) {
+        const std::size_t c = stack.back();
+        stack.pop_back();
+        touches = touches || cs[c].touchesOutside;
+        for (int n : cs[c].neighbours) {
+          const auto ni = static_cast<std::size_t>(n);
+          if (cs[ni].material == material && g[ni] < 0) {
+            g[ni] = next;
+            stack.push_back(ni);
+          }
+        }
+      }
+      if (open)
+        open->push_back(touches ? 1 : 0);
+      ++next;
+    }
+    return g;
+  }
+
+  /// Subtractive features whose void reaches the outside, exactly: one of
+  /// its faces has no material-bearing feature beyond it, or it overlaps
+  /// such a feature.
+  bool voidOpenExactly(std::size_t f) const {
+    std::vector<std::size_t> subs;
+    for (std::size_t g = 0; g < exact_.size(); ++g)
+      if (!additive_[g] && exact_[g])
+        subs.push_back(g);
+    const auto opens = [&](std::size_t g) {
+      for (const auto& bf : feat(g).brep.faces())
+        for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
+          if (!insideAnyAdditive(s.p + eps_ * s.n))
+            return true;
+      return false;
+    };
+    const auto overlap = [&](std::size_t a, std::size_t b) {
+      if (!boxesMeet(bounds_[a], bounds_[b], tol_))
+        return false;
+      for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}})
+        for (const auto& bf : feat(x).brep.faces())
+          for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
+            if (exact_[y]->contains(s.p - eps_ * s.n) || exact_[y]->contains(s.p + eps_ * s.n))
+              return true; // overlapping, or touching along a face
+      return false;
+    };
+    std::vector<char> seen(exact_.size(), 0);
+    std::vector<std::size_t> stack{f};
+    seen[f] = 1;
+    while (!stack.empty()) {
+      const std::size_t g = stack.back();
+      stack.pop_back();
+      if (opens(g))
+        return true;
+      for (std::size_t k : subs)
+        if (!seen[k] && overlap(g, k)) {
+          seen[k] = 1;
+          stack.push_back(k);
+        }
+    }
+    return false;
+  }
+
+  void closure(std::size_t i, std::vector<Violation>& out) const {
+    const int fi = static_cast<int>(i);
+    std::vector<char> open;
+    const auto group = cellGroups(false, &open);
+    std::vector<int> closed;
+    double vol = 0;
+    nurbs::Box3 box;
+    for (const auto& cell : cm_->cells())
+      if (!cell.material && std::binary_search(cell.owners.begin(), cell.owners.end(), fi) &&
+          !open[static_cast<std::size_t>(group[static_cast<std::size_t>(cell.id)])]) {
+        closed.push_back(cell.id);
+        vol += cell.volume;
+        box.extend(cell.bounds.lo);
+        box.extend(cell.bounds.hi);
+      }
+    if (closed.empty())
+      return;
+    const bool exact = o_.exact && exact_[i];
+    if (exact && voidOpenExactly(i))
+      return; // a passage thinner than the voxels keeps it open
+    Violation v = base(i, "closure", "interaction");
+    v.cells = closed;
+    v.bbox = box;
+    v.confirmed = exact ? "exact" : "voxel";
+    v.evidence = fmt(vol) + " " + doc_.units + "³ of void in " + std::to_string(closed.size()) +
+                 " cell(s) not connected to the outside";
+    v.message = sf(i) + ": its void is closed inside the model (" + fmt(vol) + " " + doc_.units +
+                "³ not connected to the outside)";
+    out.push_back(std::move(v));
+  }
+
+  /// Additive features connected to the base, exactly: overlapping or
+  /// touching (within the model tolerance), through additive features only.
+  bool connectedToBaseExactly(std::size_t f) const {
+    const auto touch = [&](std::size_t a, std::size_t b) {
+      if (!boxesMeet(bounds_[a], bounds_[b], tol_))
+        return false;
+      for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}})
+        for (const auto& bf : feat(x).brep.faces())
+          for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
+            if (exact_[y]->contains(s.p) || exact_[y]->distance(s.p) <= tol_ + exact_[y]->errorBound())
+              return true;
+      return false;
+    };
+    std::vector<char> seen(exact_.size(), 0);
+    std::vector<std::size_t> stack{0};
+    seen[0] = 1;
+    while (!stack.empty()) {
+      const std::size_t g = stack.back();
+      stack.pop_back();
+      if (g == f)
+        return true;
+      for (std::size_t k = 0; k < exact_.size(); ++k)
+        if (!seen[k] && additive_[k] && exact_[k] && touch(g, k)) {
+          seen[k] = 1;
+          stack.push_back(k);
+        }
+    }
+    return false;
+  }
+
+  void disconnection(std::size_t i, std::vector<Violation>& out) const {
+    if (i == 0)
+      return; // the base itself
+    const int fi = static_cast<int>(i);
+    const auto group = cellGroups(true);
+    std::set<int> baseGroups;
+    for (const auto& cell : cm_->cells())
+      if (cell.material && cell.owners.front() == 0)
+        baseGroups.insert(group[static_cast<std::size_t>(cell.id)]);
+    std::vector<int> loose;
+    nurbs::Box3 box;
+    for (const auto& cell : cm_->cells())
+      if (cell.material && std::binary_search(cell.owners.begin(), cell.owners.end(), fi) &&
+          !baseGroups.count(group[static_cast<std::size_t>(cell.id)])) {
+        loose.push_back(cell.id);
+        box.extend(cell.bounds.lo);
+        box.extend(cell.bounds.hi);
+      }
+    const bool voxelSays = !loose.empty();
+    std::string confirmed = "voxel";
+    bool report = voxelSays;
+    std::string evidence = voxelSays
+                               ? "voxels: " + std::to_string(loose.size()) + " material cell(s) apart from the base"
+                               : "voxels: connected to the base";
+    if (o_.exact && exact_[i] && exact_[0]) {
+      const bool linked = connectedToBaseExactly(i);
+      evidence += linked ? "; exact: it touches or overlaps features connected to the base"
+                         : "; exact: no chain of touching or overlapping features reaches the base";
+      if (!linked) {
+        report = true;
+        confirmed = "exact";
+      } else if (voxelSays) {
+        // Connected through additive features; only a subtractive feature
+        // could still cut it off, which the exact stage does not decide.
+        bool cut = false;
+        for (std::size_t g = 0; g < additive_.size(); ++g)
+          cut = cut || (!additive_[g] && boxesMeet(bounds_[g], bounds_[i], tol_));
+        report = cut;
+      }
+    }
+    if (!report)
+      return;
+    Violation v = base(i, "disconnection", "interaction");
+    v.cells = loose;
+    if (!box.empty())
+      v.bbox = box;
+    else
+      v.bbox = bounds_[i];
+    v.confirmed = confirmed;
+    v.evidence = evidence;
+    v.message = sf(i) + " is not connected to the material of the base feature " + feat(0).id;
+    out.push_back(std::move(v));
+  }
+
+  void splitting(std::size_t i, std::vector<Violation>& out) const {
+    // The feature's own material (cells it owns that are material) in
+    // several pieces, connected only through its own cells.
+    const int fi = static_cast<int>(i);
+    const auto& cs = cm_->cells();
+    std::vector<int> mine;
+    for (const auto& c : cs)
+      if (c.material && std::binary_search(c.owners.begin(), c.owners.end(), fi))
+        mine.push_back(c.id);
+    if (mine.size() < 2)
+      return;
+    std::map<int, int> g;
+    int pieces = 0;
+    for (int s : mine) {
+      if (g.count(s))
+        continue;
+      std::vector<int> stack{s};
+      g[s] = pieces;
+      while (!stack.empty()) {
+        const int c = stack.back();
+        stack.pop_back();
+        for (int n : cs[static_cast<std::size_t>(c)].neighbours)
+          if (!g.count(n) && std::binary_search(mine.begin(), mine.end(), n)) {
+            g[n] = pieces;
+            stack.push_back(n);
+          }
+      }
+      ++pieces;
+    }
+    if (pieces < 2)
+      return;
+    Violation v = base(i, "splitting", "interaction");
+    v.cells = mine;
+    v.bbox = bounds_[i];
+    v.confirmed = "voxel";
+    v.evidence = "voxels: its material falls into " + std::to_string(pieces) + " pieces";
+    v.message = sf(i) + " has been split into " + std::to_string(pieces) + " separate pieces";
+    out.push_back(std::move(v));
+  }
+
+  /// Nominal depth against the measured one, for subtractive extrusions
+  /// whose distance is a parameter (a hole's or a pocket's depth).
+  void geometric(std::size_t i, std::vector<Violation>& out) const {
+    const FeatureClass& c = *cls_[i];
+    const SolvedFeature& f = feat(i);
+    if (c.nature != Nature::Subtractive || c.shape.kind != ShapeDef::Kind::Extrude || !c.shape.distance || !o_.exact ||
+        !exact_[i])
+      return;
+    const std::string param = c.shape.distance->text();
+    double depth = -1;
+    for (const auto& [n, v] : f.parameters)
+      if (n == param)
+        depth = v;
+    if (depth <= 0)
+      return;
+    const Vec3 o = f.frame.translation();
+    const Vec3 d = (f.frame.linear() * c.shape.direction).normalized();
+    // Where the material (without this feature) begins along the axis.
+    const int steps = std::max(16, static_cast<int>(std::ceil(depth / (2 * tol_))));
+    double t0 = -1;
+    for (int k = 0; k <= steps; ++k) {
+      const double t = depth * k / steps;
+      if (materialExact(o + t * d + eps_ * d, i)) {
+        t0 = t;
+        break;
+      }
+    }
+    if (t0 < 0)
+      return; // no material at all along the axis: another interaction's business
+    if (t0 <= tol_)
+      return;
+    Violation v = base(i, "geometric", "interaction");
+    v.confirmed = "exact";
+    v.location = o + t0 * d;
+    v.evidence = "exact: the material starts " + fmt(t0) + " along the axis";
+    v.message = sf(i) + ": its " + param + " is " + fmt(depth) + " but it is only " + fmt(depth - t0) +
+                " deep in the material (the material starts " + fmt(t0) + " below its entrance)";
+    out.push_back(std::move(v));
+  }
+
+  Checker::Impl& impl_;
+  const CheckOptions& o_;
+  const FeatureModel& model_;
+  const ModelDocument& doc_;
+  std::vector<std::size_t> scope_;
+  std::vector<const FeatureClass*> cls_;
+  std::vector<bool> additive_;
+  std::vector<nurbs::Box3> bounds_;
+  double h_ = 0, tol_ = 0, eps_ = 0;
+  std::vector<cells::FeatureInput> inputs_;
+  const cells::CellularModel* cm_ = nullptr;
+  std::vector<const ExactSolid*> exact_;
+};
+
+} // namespace
+
+std::uint64_t brepFingerprint(const nurbs::Brep& brep) {
+  std::uint64_t h = 1469598103934665603ull;
+  const auto mix = [&](const void* data, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (std::size_t k = 0; k < n; ++k) {
+      h ^= b[k];
+      h *= 1099511628211ull;
+    }
+  };
+  for (const auto& f : brep.faces()) {
+    mix(f.role.data(), f.role.size());
+    mix(&f.reversed, sizeof f.reversed);
+    for (const auto& c : f.surface.homogeneous())
+      mix(c.data(), sizeof(double) * 4);
+    for (double k : f.surface.knotsU().knots())
+      mix(&k, sizeof k);
+    for (double k : f.surface.knotsV().knots())
+      mix(&k, sizeof k);
+  }
+  return h;
+}
+
+Checker::Checker(CheckOptions options) : impl_(std::make_unique<Impl>()) {
+  impl_->options = options;
+}
+Checker::~Checker() = default;
+Checker::Checker(Checker&&) noexcept = default;
+Checker& Checker::operator=(Checker&&) noexcept = default;
+const CheckOptions& Checker::options() const {
+  return impl_->options;
+}
+
+Report Checker::check(const FeatureModel& model, const std::vector<std::string>& scope) {
+  std::vector<std::size_t> idx;
+  const auto& fs = model.features();
+  if (scope.empty()) {
+    idx.resize(fs.size());
+    std::iota(idx.begin(), idx.end(), std::size_t{0});
+  } else {
+    for (std::size_t i = 0; i < fs.size(); ++i)
+      if (std::find(scope.begin(), scope.end(), fs[i].id) != scope.end())
+        idx.push_back(i);
+  }
+  if (fs.empty())
+    return {};
+  return Run(*impl_, model, idx).run();
+}
+
+} // namespace semform::validity

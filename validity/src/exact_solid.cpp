@@ -1,0 +1,107 @@
+// The one translation unit that includes CGAL.
+
+#include "exact_solid.h"
+
+#include <CGAL/AABB_face_graph_triangle_primitive.h>
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Side_of_triangle_mesh.h>
+#include <CGAL/Surface_mesh.h>
+#include <cmath>
+#include <optional>
+
+namespace semform::validity {
+
+namespace {
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = K::Point_3;
+using Mesh = CGAL::Surface_mesh<Point>;
+using Primitive = CGAL::AABB_face_graph_triangle_primitive<Mesh>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
+using Side = CGAL::Side_of_triangle_mesh<Mesh, K, CGAL::Default, Tree>;
+} // namespace
+
+struct ExactSolid::Impl {
+  nurbs::Brep brep;
+  nurbs::TriangleMesh tri;
+  Mesh mesh;
+  std::vector<int> faceOf; ///< B-rep face per CGAL face index
+  std::optional<Tree> tree;
+  std::optional<Side> side; ///< null when the mesh is not a closed manifold
+  nurbs::Box3 bounds;
+};
+
+ExactSolid::ExactSolid(const nurbs::Brep& brep, double tolerance) : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.brep = brep;
+  m.tri = nurbs::tessellate(brep, {tolerance});
+  std::vector<Mesh::Vertex_index> v;
+  for (const auto& p : m.tri.vertices) {
+    v.push_back(m.mesh.add_vertex(Point(p.x(), p.y(), p.z())));
+    m.bounds.extend(p);
+  }
+  m.bounds.lo -= Vec3::Constant(m.tri.errorBound);
+  m.bounds.hi += Vec3::Constant(m.tri.errorBound);
+  bool manifold = nurbs::isClosedManifold(m.tri);
+  for (std::size_t t = 0; t < m.tri.triangles.size() && manifold; ++t) {
+    const auto& tr = m.tri.triangles[t];
+    const auto f = m.mesh.add_face(v[static_cast<std::size_t>(tr[0])], v[static_cast<std::size_t>(tr[1])],
+                                   v[static_cast<std::size_t>(tr[2])]);
+    if (f == Mesh::null_face())
+      manifold = false;
+    else
+      m.faceOf.push_back(m.tri.faceIds[t]);
+  }
+  if (!manifold)
+    return; // windingNumber on the mesh decides instead (slower, still certified away from the surface)
+  m.tree.emplace(faces(m.mesh).first, faces(m.mesh).second, m.mesh);
+  m.tree->build();
+  m.tree->accelerate_distance_queries();
+  m.side.emplace(*m.tree);
+  // Build everything lazy now, so that concurrent queries only read.
+  (void)m.tree->squared_distance(Point(0, 0, 0));
+  (void)(*m.side)(Point(0, 0, 0));
+}
+
+ExactSolid::~ExactSolid() = default;
+
+double ExactSolid::distance(const Vec3& p) const {
+  const Impl& m = *impl_;
+  if (!m.tree)
+    return nurbs::distanceToMesh(m.tri, p);
+  return std::sqrt(m.tree->squared_distance(Point(p.x(), p.y(), p.z())));
+}
+
+bool ExactSolid::contains(const Vec3& p) const {
+  const Impl& m = *impl_;
+  const nurbs::Box3& b = m.bounds;
+  if ((p.array() < b.lo.array()).any() || (p.array() > b.hi.array()).any())
+    return false;
+  if (!m.tree)
+    return nurbs::containsPoint(m.tri, p);
+  const Point q(p.x(), p.y(), p.z());
+  const auto [closest, face] = m.tree->closest_point_and_primitive(q);
+  const double d = std::sqrt(CGAL::squared_distance(q, closest));
+  if (d > 2 * m.tri.errorBound + 1e-12)
+    return (*m.side)(q) == CGAL::ON_BOUNDED_SIDE;
+  // Within the tessellation's error band: ask the exact face.
+  const auto& bf = m.brep.faces()[static_cast<std::size_t>(m.faceOf[static_cast<std::size_t>(face.idx())])];
+  const auto cp = bf.surface.closestPoint(p);
+  return (p - cp.point).dot(bf.outwardNormal(cp.u, cp.v)) < 0;
+}
+
+double ExactSolid::errorBound() const {
+  return impl_->tri.errorBound;
+}
+const nurbs::Brep& ExactSolid::brep() const {
+  return impl_->brep;
+}
+const nurbs::TriangleMesh& ExactSolid::mesh() const {
+  return impl_->tri;
+}
+const nurbs::Box3& ExactSolid::bounds() const {
+  return impl_->bounds;
+}
+
+} // namespace semform::validity

@@ -1,0 +1,268 @@
+// DESIGN.md §1 for one operation: dependency analysis, interaction scope,
+// solving, checks, commit or recovery (with hints).
+
+#include "checker_internal.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+namespace semform::validity {
+
+namespace {
+
+Violation fromFeatureError(const ModelDocument& doc, const FeatureError& e) {
+  Violation v;
+  v.kind = e.stage() == "model_constraint" ? "model_constraint" : "solver";
+  v.stage = e.stage();
+  v.feature = e.feature();
+  const int i = doc.featureIndex(e.feature());
+  if (i >= 0)
+    v.className = doc.features[static_cast<std::size_t>(i)].className;
+  v.constraints = e.constraints();
+  v.message = e.feature() + (v.className.empty() ? "" : " (" + v.className + ")") + ": " + e.message();
+  return v;
+}
+
+nurbs::Box3 boundsOf(const FeatureModel& m, const std::string& id) {
+  const SolvedFeature* f = m.find(id);
+  return f ? f->brep.controlBounds() : nurbs::Box3{};
+}
+
+bool meet(const nurbs::Box3& a, const nurbs::Box3& b, double grow) {
+  return !a.empty() && !b.empty() && (a.lo.array() <= b.hi.array() + grow).all() &&
+         (b.lo.array() <= a.hi.array() + grow).all();
+}
+
+/// Features an operation changes directly (before its dependents).
+std::vector<std::string> touched(const FeatureModel& before, const Operation& op) {
+  switch (op.kind) {
+  case Operation::Kind::Modify:
+  case Operation::Kind::Remove: return {op.feature};
+  case Operation::Kind::Add: return {op.added->id};
+  case Operation::Kind::AddConstraint:
+  case Operation::Kind::RemoveConstraint: {
+    std::vector<std::string> out;
+    const auto scan = [&](const ModelConstraint& c) {
+      const std::string text =
+          c.kind == ModelConstraint::Kind::Relation ? c.relationText : c.pointA + " " + c.pointB + " " + c.valueText;
+      for (const auto& f : before.document().features)
+        if (text.find(f.id + ".") != std::string::npos)
+          out.push_back(f.id);
+    };
+    if (op.constraint)
+      scan(*op.constraint);
+    for (const auto& c : before.document().modelConstraints)
+      if (c.id == op.constraintId)
+        scan(c);
+    return out;
+  }
+  }
+  return {};
+}
+
+/// The model after `op` with parameter `param` of the modified feature set to `x`.
+Operation withValue(const Operation& op, const std::string& param, double x) {
+  Operation o = op;
+  for (auto& [n, v] : o.params)
+    if (n == param)
+      v = x;
+  return o;
+}
+
+} // namespace
+
+std::vector<std::string> interactionScope(const FeatureModel& before, const FeatureModel& after, const Operation& op) {
+  std::set<std::string> changed;
+  for (const auto& id : touched(before, op)) {
+    changed.insert(id);
+    for (const auto& d : after.dependents(id))
+      changed.insert(d);
+  }
+  // Features whose B-rep changed (dependents re-solved, constraints moved).
+  for (const auto& f : after.features()) {
+    const SolvedFeature* old = before.find(f.id);
+    if (!old || brepFingerprint(old->brep) != brepFingerprint(f.brep))
+      changed.insert(f.id);
+  }
+  const double grow = after.document().sampling.voxelSize * 3;
+  std::vector<nurbs::Box3> regions;
+  for (const auto& id : changed) {
+    regions.push_back(boundsOf(before, id));
+    regions.push_back(boundsOf(after, id));
+  }
+  std::vector<std::string> out;
+  for (const auto& f : after.features()) {
+    bool in = changed.count(f.id) > 0;
+    const nurbs::Box3 b = f.brep.controlBounds();
+    for (const auto& r : regions)
+      in = in || meet(b, r, grow);
+    if (in)
+      out.push_back(f.id);
+  }
+  return out;
+}
+
+Report checkDocument(const ModelDocument& doc, Checker& checker) {
+  try {
+    const FeatureModel m(doc);
+    return checker.check(m);
+  } catch (const FeatureError& e) {
+    Report r;
+    r.violations.push_back(fromFeatureError(doc, e));
+    return r;
+  }
+}
+
+namespace {
+
+/// The operation run through the pipeline without hints: the new model
+/// when it solved, and its violations.
+struct Trial {
+  std::shared_ptr<const FeatureModel> model;
+  Report report;
+};
+
+Trial trial(const FeatureModel& before, const Operation& op, Checker& checker) {
+  Trial t;
+  // 1. Dependency analysis: a removal must not orphan dependents.
+  if (op.kind == Operation::Kind::Remove && before.find(op.feature)) {
+    const auto deps = before.dependents(op.feature);
+    const auto cons = before.constraintsOn(op.feature);
+    if (!deps.empty() || !cons.empty()) {
+      Violation v;
+      v.kind = "topologic";
+      v.stage = "dependency";
+      v.feature = op.feature;
+      v.className = before.find(op.feature)->className;
+      v.constraints = cons;
+      std::string list;
+      for (const auto& d : deps)
+        list += (list.empty() ? "" : ", ") + d;
+      v.message = op.feature + " cannot be removed: " + (deps.empty() ? std::string() : list + " depend(s) on it") +
+                  (deps.empty() || cons.empty() ? "" : "; ") +
+                  (cons.empty() ? std::string() : std::to_string(cons.size()) + " model constraint(s) refer to it");
+      if (!deps.empty())
+        v.hints.push_back({"remove_dependents", op.feature, "", std::nullopt, "", deps});
+      t.report.violations.push_back(std::move(v));
+      return t;
+    }
+  }
+  // 3–4. Solving and shape (FeatureError: a violation; DocumentError: bad input, thrown on).
+  try {
+    t.model = std::make_shared<const FeatureModel>(before.apply(op));
+  } catch (const FeatureError& e) {
+    t.report.violations.push_back(fromFeatureError(before.document(), e));
+    return t;
+  }
+  // 2, 5–9. The checks over the interaction scope.
+  t.report = checker.check(*t.model, interactionScope(before, *t.model, op));
+  return t;
+}
+
+/// The interval of `param` around its current value in which the operation
+/// keeps the model valid: bisection towards the refused value, bracketing
+/// (doubling steps) then bisection on the other side, each probe a full
+/// pipeline run; ends accurate to the model tolerance, each end valid.
+std::optional<std::pair<double, double>> validInterval(const FeatureModel& before, const Operation& op,
+                                                       const std::string& param, double current, double refused,
+                                                       Checker& checker) {
+  const double tol = before.document().sampling.effectiveTolerance();
+  const SolvedFeature* sf = before.find(op.feature);
+  const FeatureClass* c = before.document().findClass(sf->className);
+  double lo = -1e300, hi = 1e300;
+  for (const auto& p : c->parameters)
+    if (p.name == param && p.range)
+      lo = p.range->first, hi = p.range->second;
+  const auto valid = [&](double x) {
+    try {
+      return trial(before, withValue(op, param, x), checker).report.valid();
+    } catch (const InputError&) {
+      return false;
+    }
+  };
+  if (!valid(current))
+    return std::nullopt;
+  const auto bisect = [&](double good, double bad) {
+    for (int k = 0; k < 60 && std::abs(bad - good) > tol; ++k) {
+      const double mid = 0.5 * (good + bad);
+      (valid(mid) ? good : bad) = mid;
+    }
+    return good;
+  };
+  const double dir = refused > current ? 1.0 : -1.0;
+  const double towards = bisect(current, refused);
+  // The other side: double the step until invalid or past the range.
+  double step = std::max(std::abs(refused - current), 4 * tol), good = current, away = current;
+  bool bounded = false;
+  for (int k = 0; k < 20; ++k) {
+    const double x = current - dir * step;
+    const double clamped = std::clamp(x, lo, hi);
+    if (!valid(clamped)) {
+      away = bisect(good, clamped);
+      bounded = true;
+      break;
+    }
+    good = clamped;
+    if (clamped != x)
+      break; // the range end is valid
+    step *= 2;
+  }
+  if (!bounded)
+    away = good;
+  return dir > 0 ? std::make_pair(away, towards) : std::make_pair(towards, away);
+}
+
+} // namespace
+
+EditOutcome applyOperation(const std::shared_ptr<const FeatureModel>& model, const Operation& op, Checker& checker,
+                           bool accept) {
+  EditOutcome out;
+  out.model = model;
+  Trial t = trial(*model, op, checker);
+  out.report = std::move(t.report);
+  if (out.report.valid()) {
+    out.model = t.model;
+    out.committed = true;
+    return out;
+  }
+  // 10. Recovery: hints for the parameters this operation changed.
+  if (checker.options().hints && op.kind == Operation::Kind::Modify) {
+    const SolvedFeature* sf = model->find(op.feature);
+    for (const auto& [param, value] : op.params) {
+      double current = value;
+      for (const auto& [n, v] : sf->parameters)
+        if (n == param)
+          current = v;
+      if (current == value)
+        continue;
+      const auto iv = validInterval(*model, op, param, current, value, checker);
+      if (!iv)
+        continue;
+      Hint h{"set_parameter", op.feature, param, *iv, "", {}};
+      for (auto& v : out.report.violations)
+        v.hints.insert(v.hints.begin(), h);
+    }
+  }
+  if (accept && t.model) {
+    out.model = t.model;
+    out.committed = true;
+  }
+  return out;
+}
+
+std::uint64_t modelStateHash(const FeatureModel& model) {
+  const std::string text = modelToJson(model.document()).dump();
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char ch : text) {
+    h ^= ch;
+    h *= 1099511628211ull;
+  }
+  for (const auto& f : model.features()) {
+    h ^= brepFingerprint(f.brep);
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+} // namespace semform::validity
