@@ -41,6 +41,13 @@ add_executable(cells_tests
 target_link_libraries(cells_tests PRIVATE semform::cells TBB::tbb semform_test_common GTest::gtest_main semform_build_flags)
 gtest_discover_tests(cells_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(validity_tests
+  validity/test_validity.cpp
+)
+target_link_libraries(validity_tests PRIVATE semform::validity nlohmann_json::nlohmann_json semform_test_common GTest::gtest_main semform_build_flags)
+target_compile_definitions(validity_tests PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(validity_tests DISCOVERY_TIMEOUT 60)
+
 # The CLI, run as a user would: real files in, exit codes and JSON out.
 if(TARGET semform)
   add_executable(cli_tests cli/test_cli.cpp)

@@ -628,27 +628,28 @@ private:
         }
       return std::make_pair(b, pts);
     };
-    if (absorbed) {
+    if (absorbed && forbids(i, "absorption")) {
       Violation v = base(i, "absorption", stage);
       v.confirmed = confirmed;
-      v.evidence = evidenceOf([&] {
-        std::vector<std::string> r;
-        for (const auto& [k, x] : st)
-          r.push_back(k);
-        return r;
-      }());
+      std::vector<std::string> all;
+      for (const auto& [k, x] : st)
+        all.push_back(k);
+      v.evidence = evidenceOf(all);
+      v.bbox = bounds_[i];
       v.message = sf.id + " (" + c.name +
                   ") no longer contributes to the model's shape: none of its faces lies on "
                   "the model boundary";
       v.hints.push_back({"remove_feature", sf.id, "", std::nullopt, "", {}});
-      if (forbids(i, "absorption") || !broken.empty())
-        out.push_back(std::move(v));
+      out.push_back(std::move(v));
     } else if (!broken.empty()) {
       const auto matches = matchingClasses(i, st);
+      std::vector<Hint> replace;
+      for (const auto& m : matches)
+        replace.push_back({"replace_class", sf.id, "", std::nullopt, m, {}});
       std::vector<std::string> faces;
       for (const auto& b : broken)
         faces.push_back(b.face);
-      if (!matches.empty()) {
+      if (!matches.empty() && forbids(i, "transmutation")) {
         Violation v = base(i, "transmutation", stage);
         v.faces = faces;
         v.confirmed = confirmed;
@@ -658,8 +659,7 @@ private:
           what += (what.empty() ? "" : "; ") + b.face + " " + boundaryWords(b.kind);
         v.message = sf.id + " (" + c.name + ") has become a " + matches[0] + ": " + what +
                     ", but its boundary now matches " + matches[0];
-        for (const auto& m : matches)
-          v.hints.push_back({"replace_class", sf.id, "", std::nullopt, m, {}});
+        v.hints = replace;
         const auto [b, pts] = where(faces, true);
         if (!b.empty())
           v.bbox = b;
@@ -667,16 +667,17 @@ private:
         out.push_back(std::move(v));
       } else {
         for (const auto& b : broken) {
-          const bool clearance =
-              c.nature == Nature::Subtractive && (b.kind == "not_on_boundary" || b.kind == "partly_not_on_boundary");
-          Violation v = base(i, clearance ? "boundary_clearance" : "boundary", clearance ? stage : "boundary");
-          if (!clearance && forbids(i, "topologic"))
+          const bool offKind = b.kind == "not_on_boundary" || b.kind == "partly_not_on_boundary";
+          const bool clearance = c.nature == Nature::Subtractive && offKind && forbids(i, "boundary_clearance");
+          Violation v = base(i, "boundary", "boundary");
+          if (clearance)
+            v.kind = "boundary_clearance", v.stage = stage;
+          else if (forbids(i, "topologic"))
             v.kind = "topologic", v.stage = stage;
           v.faces = {b.face};
           v.confirmed = confirmed;
           v.evidence = evidenceOf({b.face});
-          const bool onSide = b.kind == "not_on_boundary" || b.kind == "partly_not_on_boundary";
-          const auto [bx, pts] = where({b.face}, onSide);
+          const auto [bx, pts] = where({b.face}, offKind);
           if (!bx.empty())
             v.bbox = bx;
           v.cells = cellsAt(pts);
@@ -684,6 +685,9 @@ private:
           v.message = sf.id + " (" + c.name + "): face " + b.face + " " + boundaryWords(b.kind) + ", but " +
                       fmt(100.0 * rs.on / std::max(1, rs.on + rs.off)) + " % of it lies on the model boundary" +
                       (bx.empty() ? "" : " (around " + fmtPoint(0.5 * (bx.lo + bx.hi)) + ")");
+          v.hints = replace;
+          if (absorbed)
+            v.hints.push_back({"remove_feature", sf.id, "", std::nullopt, "", {}});
           out.push_back(std::move(v));
         }
       }

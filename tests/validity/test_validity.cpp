@@ -1,0 +1,448 @@
+// Validity maintenance against small models where the answer is known: each
+// interaction next to a near-identical valid model, the boundary-constraint
+// kinds, geometric properties, the exactness cases, hints and rollback.
+
+#include "semform/validity/checker.h"
+#include "test_util.h"
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+
+using namespace semform;
+using namespace semform::validity;
+using json = nlohmann::json;
+
+namespace {
+
+const std::string kLibrary = std::string(SEMFORM_SOURCE_DIR) + "/examples/classes/standard.json";
+
+json standardClass(const std::string& name) {
+  std::ifstream in(kLibrary);
+  return json::parse(in)["classes"][name];
+}
+
+/// A model with the standard library, optional own classes, and features.
+FeatureModel makeModel(const json& features, const json& classes = json::object(), double voxel = 0.5) {
+  json doc = {{"semform", 1},
+              {"units", "mm"},
+              {"include", {kLibrary}},
+              {"sampling", {{"voxel_size", voxel}}},
+              {"features", features}};
+  if (!classes.empty())
+    doc["classes"] = classes;
+  return FeatureModel(parseModel(doc.dump(), std::string(SEMFORM_SOURCE_DIR) + "/tests/model.json"));
+}
+
+json block(double l, double w, double h, const std::string& id = "base") {
+  return {{"id", id},
+          {"class", "Block"},
+          {"params", {{"length", l}, {"width", w}, {"height", h}}},
+          {"placement", {{"origin", {0, 0, 0}}, {"rotation", {0, 0, 0}}}}};
+}
+json attached(const std::string& id, const std::string& cls, const json& params, const std::string& to,
+              const std::vector<double>& at) {
+  return {{"id", id}, {"class", cls}, {"params", params}, {"attach", {{"to", to}, {"at", at}}}};
+}
+json placed(const std::string& id, const std::string& cls, const json& params, const std::vector<double>& origin,
+            const std::vector<double>& rotation = {0, 0, 0}) {
+  return {{"id", id}, {"class", cls}, {"params", params}, {"placement", {{"origin", origin}, {"rotation", rotation}}}};
+}
+
+Report check(const FeatureModel& m, bool exact = true) {
+  CheckOptions o;
+  o.exact = exact;
+  Checker c(o);
+  return c.check(m);
+}
+
+const Violation* find(const Report& r, const std::string& kind, const std::string& feature = "") {
+  for (const auto& v : r.violations)
+    if (v.kind == kind && (feature.empty() || v.feature == feature))
+      return &v;
+  return nullptr;
+}
+
+std::string kinds(const Report& r) {
+  std::string s;
+  for (const auto& v : r.violations)
+    s += v.kind + "(" + v.feature + ") ";
+  return s.empty() ? "none" : s;
+}
+
+Operation modify(const std::string& feature, const std::string& param, double value) {
+  Operation op;
+  op.kind = Operation::Kind::Modify;
+  op.feature = feature;
+  op.params = {{param, value}};
+  op.pointer = "/operations/0";
+  return op;
+}
+
+} // namespace
+
+TEST(Validity, ExampleModelsAreValid) {
+  for (const char* name : {"freeform_boss", "bracket", "revolved_knob", "lofted_and_swept"}) {
+    const FeatureModel m(readModel(std::string(SEMFORM_SOURCE_DIR) + "/examples/" + name + ".json"));
+    const Report r = check(m);
+    EXPECT_TRUE(r.valid()) << name << ": " << describe(r);
+  }
+}
+
+TEST(Validity, DimensionAlgebraicAndModelConstraints) {
+  // depth 1 < radius / 2 = 2.5 (algebraic), radius 150 outside [0.2, 100] (dimension).
+  const FeatureModel m = makeModel(
+      {block(40, 30, 10), attached("hole", "BlindHole", {{"radius", 5}, {"depth", 1}}, "base.top", {20, 15, 10}),
+       attached("h2", "BlindHole", {{"radius", 150}, {"depth", 100}}, "base.top", {20, 15, 10})});
+  const Report r = check(m);
+  const Violation* alg = find(r, "algebraic", "hole");
+  ASSERT_NE(alg, nullptr) << kinds(r);
+  EXPECT_NE(alg->message.find("depth >= radius / 2"), std::string::npos) << alg->message;
+  const Violation* dim = find(r, "dimension", "h2");
+  ASSERT_NE(dim, nullptr) << kinds(r);
+  ASSERT_FALSE(dim->hints.empty());
+  EXPECT_EQ(dim->hints[0].action, "set_parameter");
+  EXPECT_EQ(dim->hints[0].parameter, "radius");
+  EXPECT_EQ(*dim->hints[0].interval, std::make_pair(0.2, 100.0));
+  EXPECT_EQ(find(r, "dimension", "hole"), nullptr);
+  // A model constraint relation.
+  json doc = {{"semform", 1},
+              {"include", {kLibrary}},
+              {"sampling", {{"voxel_size", 0.5}}},
+              {"features",
+               {block(40, 30, 10), attached("a", "BlindHole", {{"radius", 3}, {"depth", 4}}, "base.top", {10, 15, 10}),
+                attached("b", "BlindHole", {{"radius", 4}, {"depth", 4}}, "base.top", {30, 15, 10})}},
+              {"model_constraints", {{{"id", "same"}, {"relation", "a.radius == b.radius"}}}}};
+  const FeatureModel m2(parseModel(doc.dump(), std::string(SEMFORM_SOURCE_DIR) + "/tests/m.json"));
+  const Report r2 = check(m2);
+  const Violation* mc = find(r2, "model_constraint");
+  ASSERT_NE(mc, nullptr) << kinds(r2);
+  EXPECT_EQ(mc->constraints, std::vector<std::string>{"same"});
+  EXPECT_EQ(mc->feature, "a");
+}
+
+TEST(Validity, TransmutationOfABlindHoleIntoAThroughHoleWithHints) {
+  const auto m = std::make_shared<const FeatureModel>(makeModel(
+      {block(40, 30, 10), attached("hole", "BlindHole", {{"radius", 3}, {"depth", 6}}, "base.top", {20, 15, 10})}));
+  ASSERT_TRUE(check(*m).valid()) << describe(check(*m));
+  Checker checker;
+  const std::uint64_t before = modelStateHash(*m);
+  const EditOutcome e = applyOperation(m, modify("hole", "depth", 14), checker);
+  EXPECT_FALSE(e.committed);
+  EXPECT_EQ(e.model.get(), m.get());
+  EXPECT_EQ(modelStateHash(*e.model), before);
+  const Violation* t = find(e.report, "transmutation", "hole");
+  ASSERT_NE(t, nullptr) << describe(e.report);
+  EXPECT_EQ(t->confirmed, "exact");
+  // The bottom is off the boundary, and the part of the side below the block.
+  EXPECT_EQ(t->faces, (std::vector<std::string>{"bottom", "side"}));
+  const Hint* replace = nullptr;
+  const Hint* interval = nullptr;
+  for (const auto& h : t->hints) {
+    if (h.action == "replace_class")
+      replace = &h;
+    if (h.action == "set_parameter")
+      interval = &h;
+  }
+  ASSERT_NE(replace, nullptr);
+  EXPECT_EQ(replace->className, "ThroughHole");
+  ASSERT_NE(interval, nullptr);
+  ASSERT_TRUE(interval->interval);
+  const auto [lo, hi] = *interval->interval;
+  const double tol = m->document().sampling.effectiveTolerance();
+  // Valid depths: from radius / 2 (the algebraic constraint) to the block's height.
+  EXPECT_NEAR(lo, 1.5, 2 * tol);
+  EXPECT_NEAR(hi, 10.0, 2 * tol);
+  // The ends just inside are valid, just outside are not.
+  for (auto [value, valid] :
+       {std::pair{lo, true}, std::pair{hi, true}, std::pair{lo - 2 * tol, false}, std::pair{hi + 2 * tol, false}}) {
+    CheckOptions o;
+    o.hints = false;
+    Checker c(o);
+    const EditOutcome probe = applyOperation(m, modify("hole", "depth", value), c);
+    EXPECT_EQ(probe.report.valid(), valid) << "depth " << value << ": " << describe(probe.report);
+  }
+  // Replacing the class as hinted gives a valid model.
+  json doc = modelToJson(m->document());
+  doc["features"][1]["class"] = "ThroughHole";
+  doc["features"][1]["params"]["depth"] = 10;
+  const FeatureModel through(parseModel(doc.dump(), m->document().path));
+  EXPECT_TRUE(check(through).valid()) << describe(check(through));
+}
+
+TEST(Validity, AbsorptionAndItsValidTwin) {
+  const json boss = attached("boss", "CylindricalBoss", {{"radius", 3}, {"height", 4}}, "base.top", {20, 15, 10});
+  // A later block swallows the boss.
+  const FeatureModel bad = makeModel(
+      {block(40, 30, 10), boss, placed("cover", "Block", {{"length", 20}, {"width", 20}, {"height", 10}}, {10, 5, 8})});
+  const Report r = check(bad);
+  const Violation* v = find(r, "absorption", "boss");
+  ASSERT_NE(v, nullptr) << kinds(r);
+  EXPECT_EQ(v->confirmed, "exact");
+  ASSERT_FALSE(v->hints.empty());
+  EXPECT_EQ(v->hints[0].action, "remove_feature");
+  const FeatureModel ok = makeModel(
+      {block(40, 30, 10), boss, placed("cover", "Block", {{"length", 8}, {"width", 8}, {"height", 10}}, {30, 20, 8})});
+  const Report r2 = check(ok);
+  EXPECT_EQ(find(r2, "absorption"), nullptr) << kinds(r2);
+}
+
+TEST(Validity, VolumeClearanceAndBoundaryClearance) {
+  const json hole = attached("hole", "BlindHole", {{"radius", 4}, {"depth", 6}}, "base.top", {20, 15, 10});
+  // A boss standing in the hole fills part of its volume.
+  const FeatureModel filled = makeModel(
+      {block(40, 30, 10), hole, placed("plug", "CylindricalBoss", {{"radius", 2}, {"height", 5}}, {20, 15, 6})});
+  const Report r = check(filled);
+  EXPECT_NE(find(r, "volume_clearance", "hole"), nullptr) << kinds(r);
+  // A boss covering the hole's entrance: the entrance is on the boundary.
+  const FeatureModel covered = makeModel(
+      {block(40, 30, 10), hole, placed("lid", "CylindricalBoss", {{"radius", 6}, {"height", 3}}, {20, 15, 10})});
+  const Report r2 = check(covered);
+  const Violation* bc = find(r2, "boundary_clearance", "hole");
+  ASSERT_NE(bc, nullptr) << kinds(r2);
+  EXPECT_EQ(bc->faces, std::vector<std::string>{"entrance"});
+  EXPECT_EQ(find(r2, "volume_clearance", "hole"), nullptr) << kinds(r2); // touching, not overlapping
+  // The same boss beside the hole: valid.
+  const FeatureModel beside = makeModel(
+      {block(40, 30, 10), hole, placed("lid", "CylindricalBoss", {{"radius", 3}, {"height", 3}}, {6, 6, 10})});
+  const Report r3 = check(beside);
+  EXPECT_TRUE(r3.valid()) << describe(r3);
+}
+
+namespace {
+/// A subtractive cylinder meant to stay open: all its faces on the
+/// boundary, the entrance partly (a channel may meet it), closure forbidden.
+json cavityClass() {
+  json c = standardClass("BlindHole");
+  c["validity"] = {
+      {"boundary", {{"bottom", "on_boundary"}, {"side", "on_boundary"}, {"entrance", "partly_on_boundary"}}},
+      {"forbid", {"closure"}}};
+  return c;
+}
+} // namespace
+
+TEST(Validity, ClosureAndANarrowChannelThatKeepsItOpen) {
+  const json classes = {{"Cavity", cavityClass()}};
+  // A cavity inside the block: a closed void.
+  const json cavity = placed("cavity", "Cavity", {{"radius", 4}, {"depth", 4}}, {20, 15, 7});
+  const FeatureModel closed = makeModel({block(40, 30, 10), cavity}, classes);
+  const Report r = check(closed);
+  const Violation* v = find(r, "closure", "cavity");
+  ASSERT_NE(v, nullptr) << kinds(r);
+  EXPECT_EQ(v->confirmed, "exact");
+  // A channel of diameter 0.4 (< h = 0.5) from the top face down to the
+  // cavity, its axis on voxel corners: no voxel centre lies in it, so the
+  // voxels alone see a closed void; the exact geometry sees it open.
+  const json channel = attached("channel", "ThroughHole", {{"radius", 0.2}, {"depth", 3}}, "base.top", {20, 15, 10});
+  const FeatureModel open = makeModel({block(40, 30, 10), cavity, channel}, classes);
+  const Report voxelOnly = check(open, false);
+  EXPECT_NE(find(voxelOnly, "closure", "cavity"), nullptr) << "voxels alone: " << kinds(voxelOnly);
+  const Report exact = check(open);
+  EXPECT_EQ(find(exact, "closure", "cavity"), nullptr) << describe(exact);
+  EXPECT_TRUE(exact.valid()) << describe(exact);
+}
+
+TEST(Validity, DisconnectionAndTouchingFaces) {
+  const json params = {{"radius", 3}, {"height", 4}};
+  // Touching the top face exactly (on a voxel face and off one): connected.
+  for (double top : {10.0, 10.3}) {
+    const FeatureModel touching =
+        makeModel({block(40, 30, top), placed("boss", "CylindricalBoss", params, {20, 15, top})});
+    const Report r = check(touching);
+    EXPECT_TRUE(r.valid()) << "top " << top << ": " << describe(r);
+  }
+  // Floating 0.1 above it (a fifth of a voxel): the voxels see the two
+  // touching, the exact geometry sees a gap.
+  const FeatureModel gap = makeModel({block(40, 30, 10.3), placed("boss", "CylindricalBoss", params, {20, 15, 10.4})});
+  const Report voxelOnly = check(gap, false);
+  EXPECT_EQ(find(voxelOnly, "disconnection", "boss"), nullptr) << "voxels alone: " << kinds(voxelOnly);
+  const Report exact = check(gap);
+  const Violation* v = find(exact, "disconnection", "boss");
+  ASSERT_NE(v, nullptr) << kinds(exact);
+  EXPECT_EQ(v->confirmed, "exact");
+  // Far above it: disconnected by any measure.
+  const FeatureModel far = makeModel({block(40, 30, 10), placed("boss", "CylindricalBoss", params, {20, 15, 20})});
+  EXPECT_NE(find(check(far), "disconnection", "boss"), nullptr);
+}
+
+TEST(Validity, ThinWallDecidedExactly) {
+  // A blind hole leaving a floor of 0.1 (a fifth of a voxel): the voxels
+  // see through it (a through hole), the exact geometry sees the floor.
+  const FeatureModel thin = makeModel(
+      {block(40, 30, 10), attached("hole", "BlindHole", {{"radius", 3}, {"depth", 9.9}}, "base.top", {20, 15, 10})});
+  const Report voxelOnly = check(thin, false);
+  EXPECT_NE(find(voxelOnly, "transmutation", "hole"), nullptr) << "voxels alone: " << kinds(voxelOnly);
+  const Report exact = check(thin);
+  EXPECT_TRUE(exact.valid()) << describe(exact);
+}
+
+TEST(Validity, SplittingAndGeometric) {
+  // A slot deeper than the boss, right across it, cuts it in two.
+  const json boss =
+      attached("boss", "FreeformBoss", {{"length", 30}, {"width", 20}, {"height", 6}}, "base.top", {5, 5, 10});
+  const auto slot = [](double depth) {
+    return placed("slot", "Slot", {{"length", 30}, {"width", 4}, {"depth", depth}}, {20, 15, 16}, {0, 0, 90});
+  };
+  const Report split = check(makeModel({block(40, 30, 10), boss, slot(8)}));
+  EXPECT_NE(find(split, "splitting", "boss"), nullptr) << kinds(split);
+  const Report whole = check(makeModel({block(40, 30, 10), boss, slot(3)}));
+  EXPECT_EQ(find(whole, "splitting"), nullptr) << kinds(whole);
+  // A pocket cut around a hole's entrance: the hole is shallower than its depth says.
+  const json hole = attached("hole", "BlindHole", {{"radius", 2}, {"depth", 6}}, "base.top", {20, 15, 10});
+  const json pocket =
+      attached("pocket", "Pocket", {{"length", 10}, {"width", 10}, {"depth", 2}}, "base.top", {20, 15, 10});
+  const Report g = check(makeModel({block(40, 30, 10), hole, pocket}));
+  const Violation* v = find(g, "geometric", "hole");
+  ASSERT_NE(v, nullptr) << kinds(g);
+  EXPECT_NE(v->message.find("only 4 deep"), std::string::npos) << v->message;
+  json far = pocket;
+  far["attach"]["at"] = {8, 8, 10};
+  const Report g2 = check(makeModel({block(40, 30, 10), hole, far}));
+  EXPECT_TRUE(g2.valid()) << describe(g2);
+}
+
+TEST(Validity, TheFourBoundaryConstraintKinds) {
+  // A cylindrical boss whose faces carry each kind in turn.
+  const auto bossClass = [](const std::string& face, const std::string& kind) {
+    json c = standardClass("CylindricalBoss");
+    c["validity"] = {{"boundary", {{face, kind}}}};
+    return c;
+  };
+  struct Case {
+    std::string face, kind;
+    bool coverTop; // a later block lying on part of the boss top
+    bool valid;
+  };
+  const Case cases[] = {{"top", "on_boundary", false, true},           {"top", "on_boundary", true, false},
+                        {"top", "partly_not_on_boundary", true, true}, {"top", "partly_not_on_boundary", false, false},
+                        {"bottom", "not_on_boundary", false, true},    {"side", "partly_on_boundary", false, true}};
+  for (const Case& k : cases) {
+    json feats = {block(40, 30, 10), attached("boss", "B", {{"radius", 4}, {"height", 4}}, "base.top", {20, 15, 10})};
+    if (k.coverTop)
+      feats.push_back(placed("cover", "Block", {{"length", 4}, {"width", 4}, {"height", 2}}, {19, 14, 14}));
+    const Report r = check(makeModel(feats, {{"B", bossClass(k.face, k.kind)}}));
+    const Violation* v = find(r, "boundary", "boss");
+    EXPECT_EQ(v == nullptr, k.valid) << k.face << " " << k.kind << " cover " << k.coverTop << ": " << describe(r);
+    if (v) {
+      EXPECT_EQ(v->faces, std::vector<std::string>{k.face});
+    }
+  }
+  // not_on_boundary broken: the boss floats, its bottom is on the boundary;
+  // partly_on_boundary broken: the side is buried in a later block.
+  const Report floating =
+      check(makeModel({block(40, 30, 10), placed("boss", "B", {{"radius", 4}, {"height", 4}}, {20, 15, 12})},
+                      {{"B", bossClass("bottom", "not_on_boundary")}}));
+  EXPECT_NE(find(floating, "boundary", "boss"), nullptr) << kinds(floating);
+  const Report buried = check(
+      makeModel({block(40, 30, 10), attached("boss", "B", {{"radius", 4}, {"height", 4}}, "base.top", {20, 15, 10}),
+                 placed("sleeve", "Block", {{"length", 12}, {"width", 12}, {"height", 4}}, {14, 9, 10})},
+                {{"B", bossClass("side", "partly_on_boundary")}}));
+  EXPECT_NE(find(buried, "boundary", "boss"), nullptr) << kinds(buried);
+}
+
+TEST(Validity, CurvatureLimitOfAFreeformBossBulge) {
+  const auto boss = [](double bulge) {
+    return attached("boss", "FreeformBoss", {{"length", 10}, {"width", 10}, {"height", 4}, {"bulge", bulge}},
+                    "base.top", {10, 5, 10});
+  };
+  const Report ok = check(makeModel({block(40, 30, 10), boss(2)}));
+  EXPECT_EQ(find(ok, "curvature"), nullptr) << describe(ok);
+  const Report bad = check(makeModel({block(40, 30, 10), boss(8)}));
+  const Violation* v = find(bad, "curvature", "boss");
+  ASSERT_NE(v, nullptr) << kinds(bad);
+  EXPECT_EQ(v->faces, std::vector<std::string>{"side"});
+  ASSERT_TRUE(v->location);
+  EXPECT_NE(v->message.find("above its limit 0.5"), std::string::npos) << v->message;
+}
+
+TEST(Validity, ContinuityG1JoinAgainstG2AndG2JoinAccepted) {
+  // The lofted-and-swept example has a rolling-ball blend (G1 to the faces
+  // it joins) and a swept rib whose side must be G2 within itself.
+  json doc = json::parse(std::ifstream(std::string(SEMFORM_SOURCE_DIR) + "/examples/lofted_and_swept.json"));
+  const std::string path = std::string(SEMFORM_SOURCE_DIR) + "/examples/lofted_and_swept.json";
+  const FeatureModel g1(parseModel(doc.dump(), path));
+  const Report r = check(g1);
+  EXPECT_EQ(find(r, "continuity"), nullptr) << describe(r);
+  // The same blend held to G2: flagged, with where.
+  json strict = standardClass("Blend");
+  strict["validity"]["continuity"] = {{"blend|contact0", "G2"}};
+  doc["classes"] = {{"StrictBlend", strict}};
+  bool replaced = false;
+  for (auto& f : doc["features"])
+    if (f["class"] == "Blend") {
+      f["class"] = "StrictBlend";
+      replaced = true;
+    }
+  ASSERT_TRUE(replaced);
+  const Report r2 = check(FeatureModel(parseModel(doc.dump(), path)));
+  const Violation* v = find(r2, "continuity");
+  ASSERT_NE(v, nullptr) << kinds(r2);
+  EXPECT_EQ(v->faces, (std::vector<std::string>{"blend", "contact0"}));
+  EXPECT_NE(v->message.find("reach only G1"), std::string::npos) << v->message;
+}
+
+TEST(Validity, SolverFailuresAndBlockedRemovalsAreViolations) {
+  const auto m = std::make_shared<const FeatureModel>(makeModel(
+      {block(40, 30, 10), attached("hole", "BlindHole", {{"radius", 3}, {"depth", 6}}, "base.top", {20, 15, 10})}));
+  CheckOptions o;
+  o.hints = false;
+  Checker checker(o);
+  const EditOutcome e = applyOperation(m, modify("base", "length", 0), checker);
+  EXPECT_FALSE(e.committed);
+  const Violation* v = find(e.report, "solver", "base");
+  ASSERT_NE(v, nullptr) << describe(e.report);
+  EXPECT_EQ(v->stage, "shape");
+  Operation rm;
+  rm.kind = Operation::Kind::Remove;
+  rm.feature = "base";
+  const EditOutcome e2 = applyOperation(m, rm, checker);
+  EXPECT_FALSE(e2.committed);
+  const Violation* d = find(e2.report, "topologic", "base");
+  ASSERT_NE(d, nullptr) << describe(e2.report);
+  EXPECT_EQ(d->stage, "dependency");
+  ASSERT_FALSE(d->hints.empty());
+  EXPECT_EQ(d->hints[0].action, "remove_dependents");
+  EXPECT_EQ(d->hints[0].features, std::vector<std::string>{"hole"});
+  // Malformed operations are bad input, not violations.
+  EXPECT_THROW(applyOperation(m, modify("nope", "depth", 1), checker), InputError);
+}
+
+TEST(Validity, RollbackLeavesTheModelUnchangedOver200RandomEdits) {
+  auto model = std::make_shared<const FeatureModel>(makeModel(
+      {block(40, 30, 10), attached("boss", "CylindricalBoss", {{"radius", 5}, {"height", 4}}, "base.top", {12, 15, 10}),
+       attached("hole", "BlindHole", {{"radius", 2}, {"depth", 5}}, "boss.top", {12, 15, 14})},
+      json::object(), 1.0));
+  CheckOptions o;
+  o.hints = false;
+  Checker checker(o);
+  std::mt19937 rng(2026);
+  const std::vector<std::pair<std::string, std::string>> params = {
+      {"base", "height"}, {"boss", "radius"}, {"boss", "height"}, {"hole", "radius"}, {"hole", "depth"}};
+  std::uniform_int_distribution<std::size_t> pick(0, params.size() - 1);
+  std::uniform_real_distribution<double> scale(0.3, 2.2);
+  int refused = 0, committed = 0;
+  for (int k = 0; k < 200; ++k) {
+    const auto& [f, p] = params[pick(rng)];
+    double current = 0;
+    for (const auto& [n, v] : model->find(f)->parameters)
+      if (n == p)
+        current = v;
+    const std::uint64_t before = modelStateHash(*model);
+    const EditOutcome e = applyOperation(model, modify(f, p, current * scale(rng)), checker);
+    if (e.committed) {
+      ++committed;
+      EXPECT_TRUE(e.report.valid());
+      model = e.model;
+    } else {
+      ++refused;
+      EXPECT_FALSE(e.report.valid());
+      EXPECT_EQ(modelStateHash(*e.model), before) << "edit " << k;
+      EXPECT_EQ(modelStateHash(*model), before) << "edit " << k;
+    }
+  }
+  // Both outcomes occur (the sequence exercises rollback and commit).
+  EXPECT_GT(refused, 20);
+  EXPECT_GT(committed, 20);
+  // The last valid state checks valid from scratch.
+  EXPECT_TRUE(check(*model).valid()) << describe(check(*model));
+}
