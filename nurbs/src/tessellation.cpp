@@ -157,6 +157,55 @@ CellBound cellBound(const FaceGrid& g, std::size_t iu, std::size_t iv) {
       maxC = std::max(maxC, c.norm());
     }
   CellBound cb;
+  // A planar cell (every control point in one plane; weights positive)
+  // lies in that plane, inside the region its boundary curves enclose: its
+  // distance to the two triangles is at most its boundary curves' distance
+  // from their chords (convex hull property), however different the
+  // parametrisations are. Planar caps then need no refinement towards
+  // their collapsed or straight sides.
+  {
+    Vec3 c = Vec3::Zero();
+    for (int i = 0; i <= p; ++i)
+      for (int j = 0; j <= q; ++j)
+        c += at(i, j).head<3>() / at(i, j).w();
+    c /= static_cast<double>((p + 1) * (q + 1));
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    double size = 0;
+    for (int i = 0; i <= p; ++i)
+      for (int j = 0; j <= q; ++j) {
+        const Vec3 d = at(i, j).head<3>() / at(i, j).w() - c;
+        cov += d * d.transpose();
+        size = std::max(size, d.norm());
+      }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    const Vec3 n = es.eigenvectors().col(0);
+    double off = 0;
+    for (int i = 0; i <= p; ++i)
+      for (int j = 0; j <= q; ++j)
+        off = std::max(off, std::abs((at(i, j).head<3>() / at(i, j).w() - c).dot(n)));
+    if (size > 0 && off <= 1e-12 * size && minW > 0) {
+      const auto chordDev = [&](bool alongU, int fixed) {
+        const int n1 = alongU ? p : q;
+        const auto P0 = [&](int k) {
+          const Vec4& h = alongU ? at(k, fixed) : at(fixed, k);
+          return Vec3(h.head<3>() / h.w());
+        };
+        const Vec3 a0 = P0(0), a1 = P0(n1), d = a1 - a0;
+        const double L2 = d.squaredNorm();
+        double dev = 0;
+        for (int k = 1; k < n1; ++k) {
+          const Vec3 x = P0(k) - a0;
+          const double t = L2 > 0 ? std::clamp(x.dot(d) / L2, 0.0, 1.0) : 0.0;
+          dev = std::max(dev, (x - t * d).norm());
+        }
+        return dev;
+      };
+      cb.eu = std::max(chordDev(true, 0), chordDev(true, q));
+      cb.ev = std::max(chordDev(false, 0), chordDev(false, p));
+      cb.bound = std::max(cb.eu, cb.ev);
+      return cb;
+    }
+  }
   const Vec3 twist = corner[0][0] - corner[1][0] + corner[1][1] - corner[0][1];
   cb.bound = maxC / minW + 0.25 * twist.norm();
   const auto pt = [&](int i, int j) { return Vec3(at(i, j).head<3>() / at(i, j).w()); };

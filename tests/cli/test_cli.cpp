@@ -331,3 +331,86 @@ TEST(Cli, ExportSlicesAsOpenExr) {
   std::filesystem::remove_all(dir);
   EXPECT_EQ(run("export " + kSrc + "/examples/freeform_boss.json --out " + dir.string() + " --slices w").code, 2);
 }
+
+TEST(Cli, CheckReportsValidityWithExitCodes) {
+  const CliRun ok = run("check " + kSrc + "/examples/freeform_boss.json --json");
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  const auto j = nlohmann::json::parse(ok.out);
+  EXPECT_TRUE(j["valid"].get<bool>());
+  EXPECT_TRUE(j["violations"].empty());
+  // A blind hole deeper than the boss and the base: transmuted into a through hole.
+  const std::string text = R"({"semform": 1, "include": [")" + kSrc + R"(/examples/classes/standard.json"],
+    "sampling": {"voxel_size": 0.5},
+    "features": [
+      {"id": "base", "class": "Block", "params": {"length": 40, "width": 30, "height": 10}, "placement": {}},
+      {"id": "hole", "class": "BlindHole", "params": {"radius": 3, "depth": 14}, "attach": {"to": "base.top", "at": [20, 15, 10]}}]})";
+  const CliRun bad = run("check " + writeTemp("through.json", text) + " --json");
+  EXPECT_EQ(bad.code, 1) << bad.err;
+  const auto b = nlohmann::json::parse(bad.out);
+  EXPECT_FALSE(b["valid"].get<bool>());
+  ASSERT_EQ(b["violations"].size(), 1u) << bad.out;
+  const auto& v = b["violations"][0];
+  for (const char* field :
+       {"kind", "feature", "class", "faces", "cells", "bbox", "stage", "confirmed", "message", "hints"})
+    EXPECT_TRUE(v.contains(field)) << field;
+  EXPECT_EQ(v["kind"], "transmutation");
+  EXPECT_EQ(v["feature"], "hole");
+  EXPECT_EQ(v["class"], "BlindHole");
+  EXPECT_EQ(v["stage"], "interaction");
+  EXPECT_EQ(v["confirmed"], "exact");
+  EXPECT_EQ(v["hints"][0]["action"], "replace_class");
+  EXPECT_EQ(v["hints"][0]["class"], "ThroughHole");
+  // Human output names it too; bad input is exit 2.
+  const CliRun human = run("check " + writeTemp("through.json", text));
+  EXPECT_EQ(human.code, 1);
+  EXPECT_NE(human.out.find("transmutation"), std::string::npos) << human.out;
+  EXPECT_EQ(run("check /nonexistent.json").code, 2);
+}
+
+TEST(Cli, EditCommitsValidOperationsAndRollsBackTheFirstInvalidOne) {
+  const std::string model = kSrc + "/examples/freeform_boss.json";
+  const std::string ops = writeTemp("ops.json", R"([
+    {"op": "modify", "feature": "hole", "params": {"radius": 3}},
+    {"op": "modify", "feature": "hole", "params": {"depth": 40}},
+    {"op": "modify", "feature": "hole", "params": {"radius": 2}}])");
+  const auto out = std::filesystem::temp_directory_path() / ("semform_edit_" + std::to_string(::getpid()) + ".json");
+  const CliRun r = run("edit " + model + " " + ops + " --out " + out.string() + " --json");
+  EXPECT_EQ(r.code, 1) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["valid"].get<bool>());
+  EXPECT_EQ(j["operation"], 1);
+  EXPECT_EQ(j["committed"], 1);
+  ASSERT_FALSE(j["violations"].empty());
+  bool interval = false;
+  for (const auto& h : j["violations"][0]["hints"])
+    if (h["action"] == "set_parameter" && h["parameter"] == "depth") {
+      interval = true;
+      EXPECT_LT(h["interval"][0].get<double>(), 12.0);
+      EXPECT_GT(h["interval"][1].get<double>(), 12.0);
+      EXPECT_LT(h["interval"][1].get<double>(), 40.0);
+    }
+  EXPECT_TRUE(interval) << r.out;
+  // The written model is the last valid state: radius 3 committed, depth unchanged.
+  const auto doc = nlohmann::json::parse(std::ifstream(out));
+  EXPECT_EQ(doc["features"][2]["params"]["radius"], 3);
+  EXPECT_EQ(doc["features"][2]["params"]["depth"], 12);
+  std::filesystem::remove(out);
+  // --accept keeps the invalid state and goes on.
+  const CliRun a = run("edit " + model + " " + ops + " --accept --no-hints --out " + out.string() + " --json");
+  EXPECT_EQ(a.code, 1) << a.err;
+  const auto doc2 = nlohmann::json::parse(std::ifstream(out));
+  EXPECT_EQ(doc2["features"][2]["params"]["depth"], 40);
+  EXPECT_EQ(doc2["features"][2]["params"]["radius"], 2);
+  std::filesystem::remove(out);
+  // All valid: exit 0.
+  const std::string fine =
+      writeTemp("fine.json", R"([{"op": "modify", "feature": "hole", "params": {"radius": 3.5}}])");
+  EXPECT_EQ(run("edit " + model + " " + fine + " --json").code, 0);
+  // A malformed operation list: exit 2, nothing written.
+  const std::string broken =
+      writeTemp("broken.json", R"([{"op": "modify", "feature": "nope", "params": {"depth": 1}}])");
+  const CliRun e = run("edit " + model + " " + broken + " --out " + out.string());
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.err.find("nope"), std::string::npos) << e.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}

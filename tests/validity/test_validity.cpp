@@ -446,3 +446,18 @@ TEST(Validity, RollbackLeavesTheModelUnchangedOver200RandomEdits) {
   // The last valid state checks valid from scratch.
   EXPECT_TRUE(check(*model).valid()) << describe(check(*model));
 }
+
+TEST(Validity, SelfIntersectingSweepIsFlagged) {
+  const auto rib = [](double rise) {
+    return attached("rib", "SweptRib", {{"radius", 2.4}, {"span", 10}, {"rise", rise}}, "base.top", {10, 15, 10});
+  };
+  // A tube of radius 2.4 round a hairpin bend much tighter than that.
+  const Report bad = check(makeModel({block(40, 30, 10), rib(20)}));
+  const Violation* v = find(bad, "self_intersection", "rib");
+  ASSERT_NE(v, nullptr) << kinds(bad);
+  EXPECT_EQ(v->stage, "geometry");
+  ASSERT_TRUE(v->location);
+  // A gentle arch: no self-intersection.
+  const Report ok = check(makeModel({block(40, 30, 10), rib(2)}));
+  EXPECT_EQ(find(ok, "self_intersection"), nullptr) << describe(ok);
+}

@@ -111,6 +111,7 @@ public:
     tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { geometryChecks(scope_[k], geo[k]); });
     sampleAndBuildCells();
     prepareExact();
+    tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { selfIntersection(scope_[k], geo[k]); });
     std::vector<std::vector<Violation>> inter(scope_.size());
     tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { interactionChecks(scope_[k], inter[k]); });
     Report r;
@@ -337,6 +338,23 @@ private:
                 " must join with G" + std::to_string(required) + " continuity but reach only " +
                 (worst < 0 ? std::string("a gap") : "G" + std::to_string(worst)) + " near " + fmtPoint(at) + " (" +
                 what + ")";
+    out.push_back(std::move(v));
+  }
+
+  /// A B-rep whose faces cut through each other (on the certified
+  /// tessellation, CGAL's exact predicates).
+  void selfIntersection(std::size_t i, std::vector<Violation>& out) const {
+    if (!exact_[i])
+      return;
+    Vec3 at = Vec3::Zero();
+    if (!exact_[i]->selfIntersects(&at))
+      return;
+    Violation v = base(i, "self_intersection", "geometry");
+    v.location = at;
+    v.bbox = bounds_[i];
+    v.evidence = "exact: intersecting triangles of the certified tessellation (error bound " +
+                 fmt(exact_[i]->errorBound()) + ")";
+    v.message = sf(i) + ": its shape intersects itself near " + fmtPoint(at);
     out.push_back(std::move(v));
   }
 

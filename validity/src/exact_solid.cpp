@@ -6,6 +6,7 @@
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Side_of_triangle_mesh.h>
 #include <CGAL/Surface_mesh.h>
 #include <cmath>
@@ -89,6 +90,28 @@ bool ExactSolid::contains(const Vec3& p) const {
   const auto& bf = m.brep.faces()[static_cast<std::size_t>(m.faceOf[static_cast<std::size_t>(face.idx())])];
   const auto cp = bf.surface.closestPoint(p);
   return (p - cp.point).dot(bf.outwardNormal(cp.u, cp.v)) < 0;
+}
+
+bool ExactSolid::selfIntersects(Vec3* where) const {
+  const Impl& m = *impl_;
+  if (!m.tree)
+    return false; // no closed manifold mesh to test (the B-rep check reported it)
+  namespace PMP = CGAL::Polygon_mesh_processing;
+  if (!PMP::does_self_intersect(m.mesh))
+    return false;
+  if (where) {
+    std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
+    PMP::self_intersections(faces(m.mesh), m.mesh, std::back_inserter(pairs));
+    if (!pairs.empty()) {
+      Vec3 c = Vec3::Zero();
+      for (auto v : vertices_around_face(m.mesh.halfedge(pairs[0].first), m.mesh)) {
+        const Point& p = m.mesh.point(v);
+        c += Vec3(p.x(), p.y(), p.z()) / 3.0;
+      }
+      *where = c;
+    }
+  }
+  return true;
 }
 
 double ExactSolid::errorBound() const {

@@ -29,6 +29,10 @@ public:
   /// Distance from p to the solid's surface (through the tessellation, so
   /// within errorBound() of the exact distance).
   double distance(const Vec3& p) const;
+  /// Whether the tessellation intersects itself (CGAL's exact
+  /// self-intersection test over non-adjacent triangles); `where` gets a
+  /// point of the first intersecting pair found.
+  bool selfIntersects(Vec3* where = nullptr) const;
   double errorBound() const;
   const nurbs::Brep& brep() const;
   const nurbs::TriangleMesh& mesh() const;

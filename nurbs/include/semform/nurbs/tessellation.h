@@ -17,10 +17,12 @@ struct TriangleMesh {
   std::vector<int> faceIds;                  ///< per triangle: index into the B-rep's faces
   std::vector<std::array<Vec2, 3>> cornerUV; ///< per triangle: surface parameters of its corners
   std::vector<std::string> faceRoles;        ///< per B-rep face
-  /// Certified bound (model units): for every face and parameter (u, v),
-  /// |S(u, v) - T(u, v)| <= errorBound, where T is the mesh's piecewise-linear
-  /// map over the same parameter grid. It bounds the distance from every
-  /// surface point to the mesh and from every mesh point to the surface
+  /// Certified bound (model units) on the distance from every surface point
+  /// to the mesh and from every mesh point to the surface. On curved cells
+  /// it is parametric — |S(u, v) - T(u, v)| <= errorBound, T the mesh's
+  /// piecewise-linear map over the same parameter grid; on planar cells it
+  /// is geometric only (the boundary curves' distance from their chords),
+  /// so that planar caps are not refined towards their collapsed sides
   /// (points of collapsed parts of a face, such as a profile segment lying on
   /// a revolution axis, are not on the boundary: their triangles collapse
   /// and are dropped).
