@@ -7,6 +7,7 @@ add_library(semform_validity STATIC
   src/checks.cpp
   src/pipeline.cpp
   src/report.cpp
+  src/class_validation.cpp
 )
 add_library(semform::validity ALIAS semform_validity)
 target_include_directories(semform_validity PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

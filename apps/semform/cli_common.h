@@ -54,5 +54,6 @@ int runExport(std::vector<std::string> args);
 int runRender(std::vector<std::string> args);
 int runCheck(std::vector<std::string> args);
 int runEdit(std::vector<std::string> args);
+int runValidateClass(std::vector<std::string> args);
 
 } // namespace semform::cli

@@ -4,6 +4,7 @@
 
 #include "cli_common.h"
 #include "semform/validity/checker.h"
+#include "semform/validity/class_validation.h"
 
 #include <cstdio>
 #include <iostream>
@@ -105,6 +106,41 @@ int runEdit(std::vector<std::string> args) {
   last.committed = committed;
   print(last, common, {{"committed", committed}, {"operations", ops.size()}});
   return allValid ? kExitOk : kExitInvalid;
+}
+
+int runValidateClass(std::vector<std::string> args) {
+  const CommonOptions common = parseCommonOptions(args);
+  const std::string n = takeOption(args, "--samples");
+  const std::string seed = takeOption(args, "--seed");
+  const char* usage = "semform validate-class LIBRARY CLASS [--samples N] [--seed S] [--json] [--threads N]";
+  if (printHelp(common, usage,
+                "\n\nSamples the class's parameter space (within its ranges and algebraic constraints, a fixed seed)\n"
+                "and reports where the class itself fails — solver, self-intersection, curvature, continuity —\n"
+                "with the parameter regions the failures concentrate in. Exit code 0 when every sample is valid.\n"))
+    return kExitOk;
+  expectPositionals(args, 2, usage);
+  int samples = 64;
+  if (!n.empty()) {
+    try {
+      samples = std::stoi(n);
+    } catch (const std::exception&) {
+      throw UsageError{"--samples takes a whole number, got '" + n + "'"};
+    }
+  }
+  std::uint64_t s = 1;
+  if (!seed.empty()) {
+    try {
+      s = std::stoull(seed);
+    } catch (const std::exception&) {
+      throw UsageError{"--seed takes a whole number, got '" + seed + "'"};
+    }
+  }
+  const validity::ClassValidation v = validity::validateClass(readModel(args[0]), args[1], samples, s);
+  if (common.json)
+    std::cout << validity::toJson(v).dump(2) << "\n";
+  else if (!common.quiet)
+    std::cout << validity::describe(v);
+  return v.valid == v.samples ? kExitOk : kExitInvalid;
 }
 
 } // namespace semform::cli

@@ -100,6 +100,7 @@ const char* kUsage =
     "  render MODEL --out FILE.png          a picture of the model, cells coloured by owner list\n"
     "  check MODEL                          validity maintenance on the model as it stands (exit 1: invalid)\n"
     "  edit MODEL OPS [--out FILE]          apply operations with validity maintenance; refused ones roll back\n"
+    "  validate-class LIBRARY CLASS         sample a class's parameter space; where does the class itself fail\n"
     "\n"
     "common options: --json, --quiet, --threads N, --voxel-size H, --help\n"
     "exit codes: 0 success/valid, 1 model invalid, 2 bad input or usage, 3 internal error\n";
@@ -142,6 +143,8 @@ int main(int argc, char** argv) {
       return runCheck(std::move(args));
     if (cmd == "edit")
       return runEdit(std::move(args));
+    if (cmd == "validate-class")
+      return runValidateClass(std::move(args));
     std::cerr << "semform: unknown command '" << cmd << "'\n\n" << kUsage;
     return kExitBadInput;
   } catch (const UsageError& e) {

@@ -3,14 +3,17 @@
 // kinds, geometric properties, the exactness cases, hints and rollback.
 
 #include "semform/validity/checker.h"
+#include "semform/validity/class_validation.h"
 #include "test_util.h"
 
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <tbb/global_control.h>
 
 using namespace semform;
 using namespace semform::validity;
+using semform::test::throwsInputError;
 using json = nlohmann::json;
 
 namespace {
@@ -460,4 +463,42 @@ TEST(Validity, SelfIntersectingSweepIsFlagged) {
   // A gentle arch: no self-intersection.
   const Report ok = check(makeModel({block(40, 30, 10), rib(2)}));
   EXPECT_EQ(find(ok, "self_intersection"), nullptr) << describe(ok);
+}
+
+TEST(Validity, ValidateClassFindsWhereAClassFails) {
+  // The freeform boss held to a tighter curvature limit: small, strongly
+  // bulged bosses break it.
+  json tight = standardClass("FreeformBoss");
+  tight["validity"]["curvature"]["side"]["max"] = 0.25;
+  const json lib = {{"semform", 1}, {"classes", {{"TightBoss", tight}, {"Blend", standardClass("Blend")}}}};
+  const ModelDocument doc = parseModel(lib.dump(), std::string(SEMFORM_SOURCE_DIR) + "/tests/lib.json");
+  ClassValidation one, two;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one = validateClass(doc, "TightBoss", 96, 7);
+  }
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+    two = validateClass(doc, "TightBoss", 96, 7);
+  }
+  EXPECT_EQ(toJson(one).dump(), toJson(two).dump()); // independent of the thread count
+  EXPECT_EQ(one.samples, 96);
+  ASSERT_GT(one.failures["curvature"], 0);
+  EXPECT_GT(one.valid, 0);
+  EXPECT_EQ(one.failures.size(), 1u) << toJson(one).dump();
+  ASSERT_FALSE(one.examples.empty());
+  for (const auto& e : one.examples) {
+    ASSERT_FALSE(e.violations.empty());
+    EXPECT_EQ(e.violations[0].kind, "curvature");
+  }
+  // An example, rebuilt as a model, fails the same way.
+  json params = json::object();
+  for (const auto& [n, x] : one.examples[0].parameters)
+    params[n] = x;
+  json m = lib;
+  m["features"] = {placed("b", "TightBoss", params, {0, 0, 0})};
+  const Report r = check(FeatureModel(parseModel(m.dump(), std::string(SEMFORM_SOURCE_DIR) + "/tests/lib.json")));
+  EXPECT_NE(find(r, "curvature", "b"), nullptr) << kinds(r);
+  EXPECT_TRUE(throwsInputError([&] { validateClass(doc, "Blend", 8); }, "class 'Blend'", "cannot be sampled"));
+  EXPECT_TRUE(throwsInputError([&] { validateClass(doc, "Nope", 8); }, "class 'Nope'"));
 }

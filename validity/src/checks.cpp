@@ -109,11 +109,13 @@ public:
     modelConstraintChecks(modelLevel);
     std::vector<std::vector<Violation>> geo(scope_.size());
     tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { geometryChecks(scope_[k], geo[k]); });
-    sampleAndBuildCells();
+    if (!o_.geometryOnly)
+      sampleAndBuildCells();
     prepareExact();
     tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { selfIntersection(scope_[k], geo[k]); });
     std::vector<std::vector<Violation>> inter(scope_.size());
-    tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { interactionChecks(scope_[k], inter[k]); });
+    if (!o_.geometryOnly)
+      tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { interactionChecks(scope_[k], inter[k]); });
     Report r;
     for (std::size_t k = 0; k < scope_.size(); ++k)
       r.violations.insert(r.violations.end(), per[k].begin(), per[k].end());

@@ -17,6 +17,10 @@ struct CheckOptions {
   bool exact = true;
   int samplesPerFace = 10; ///< boundary samples per face and parameter direction
   bool hints = true;       ///< search parameter intervals (semform edit)
+  /// Only the checks of the features on their own (parameters, solving,
+  /// curvature, continuity, self-intersection): no sampling, cells or
+  /// interactions (class validation).
+  bool geometryOnly = false;
 };
 
 /// Runs the checks of DESIGN.md §1 steps 3–9 on solved models. Keeps the

@@ -1,0 +1,52 @@
+#pragma once
+
+#include "semform/kernel/model_document.h"
+#include "semform/validity/report.h"
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace semform::validity {
+
+/// One sampled parameter combination that the class itself cannot honour.
+struct ClassFailure {
+  std::vector<std::pair<std::string, double>> parameters;
+  std::vector<Violation> violations; ///< solver, self_intersection, curvature, continuity
+};
+
+/// Where in parameter space one kind of failure concentrates: a threshold
+/// on one parameter separating failing from passing samples.
+struct FailureRegion {
+  std::string kind, parameter;
+  bool above = true; ///< failures where parameter > threshold (else <)
+  double threshold = 0;
+  int failingInside = 0, failingTotal = 0; ///< failing samples on that side / all failing samples of the kind
+  int passingInside = 0;                   ///< passing samples on that side
+};
+
+struct ClassValidation {
+  std::string className;
+  int samples = 0, valid = 0;
+  std::map<std::string, int> failures; ///< kind -> failing samples
+  std::vector<FailureRegion> regions;  ///< per kind, the best separating parameter (when it separates well)
+  std::vector<ClassFailure> examples;  ///< the first failing samples, in sample order
+};
+
+/// Samples the parameter space of `className` (uniform within the ranges,
+/// a ±50 % band around the default where no range is given, rejecting
+/// samples that break the algebraic constraints; sample k uses its own
+/// generator seeded with (seed, k), so results do not depend on the thread
+/// count), solves and shapes each sample in the class frame and checks it
+/// on its own — solver, self-intersection, curvature, continuity — in
+/// parallel. Throws InputError for an unknown class or samples < 1.
+ClassValidation validateClass(const ModelDocument& library, const std::string& className, int samples,
+                              std::uint64_t seed = 1);
+
+nlohmann::ordered_json toJson(const ClassValidation& v);
+/// A summary a class designer can act on (thesis §5.3): failure rates and
+/// the parameter regions where they occur.
+std::string describe(const ClassValidation& v);
+
+} // namespace semform::validity
