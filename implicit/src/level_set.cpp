@@ -99,7 +99,20 @@ std::size_t estimateSamplingBytes(const nurbs::Brep& brep, const SamplingOptions
   // Band voxels ≈ area / h² per layer, 2·band layers (inside and outside);
   // 4 bytes (float) + 4 (int32) per voxel, leaf masks and the
   // conversion's temporaries about double that.
-  const double voxels = brep.area() / (h * h) * (2.0 * o.narrowBand + 1.0);
+  // The control nets' area stands in for the exact area: as large or
+  // larger for the shapes features make, and cheap (the exact quadrature
+  // cost more than the sampling of small features).
+  double area = 0;
+  for (const auto& f : brep.faces()) {
+    const auto& s = f.surface;
+    for (std::size_t i = 0; i + 1 < s.countU(); ++i)
+      for (std::size_t j = 0; j + 1 < s.countV(); ++j) {
+        const Vec3 a = s.controlPoint(i, j), b = s.controlPoint(i + 1, j), c = s.controlPoint(i + 1, j + 1),
+                   d = s.controlPoint(i, j + 1);
+        area += 0.5 * ((c - a).cross(d - b)).norm();
+      }
+  }
+  const double voxels = area / (h * h) * (2.0 * o.narrowBand + 1.0);
   return static_cast<std::size_t>(voxels * 24.0) + (1u << 20);
 }
 

@@ -383,9 +383,20 @@ FeatureModel::FeatureModel(ModelDocument doc) : doc_(std::move(doc)) {
   solveFrom(0);
 }
 
-void FeatureModel::solveFrom(std::size_t first) {
+void FeatureModel::solveFrom(std::size_t first, const std::vector<char>* keep) {
+  // Features the change cannot reach keep their solution (same order, so
+  // the old list lines up with the new one).
+  std::vector<SolvedFeature> old;
+  if (keep)
+    old = std::move(solved_);
   solved_.resize(first);
+  if (keep)
+    std::move(old.begin(), old.begin() + static_cast<std::ptrdiff_t>(first), solved_.begin());
   for (std::size_t i = first; i < doc_.features.size(); ++i) {
+    if (keep && i < keep->size() && (*keep)[i] && i < old.size()) {
+      solved_.push_back(std::move(old[i]));
+      continue;
+    }
     // Distance model constraints whose later feature is this one take
     // precedence over its attachment position: the attachment point is
     // moved (on the parent face) until they hold.
@@ -402,10 +413,17 @@ void FeatureModel::solveFrom(std::size_t first) {
     }
     SolvedFeature sf;
     for (int iter = 0;; ++iter) {
-      ModelDocument view = doc_;
-      view.features[i] = f;
       ShapeContext ctx;
-      ctx.frame = featureFrame(view, i, solved_);
+      {
+        // The frame of the instance as moved so far (without copying the document).
+        std::swap(doc_.features[i], f);
+        struct Restore {
+          FeatureInstance& a;
+          FeatureInstance& b;
+          ~Restore() { std::swap(a, b); }
+        } restore{doc_.features[i], f};
+        ctx.frame = featureFrame(doc_, i, solved_);
+      }
       ctx.fitTolerance = doc_.sampling.effectiveTolerance();
       for (std::size_t k = 0; k < c->shape.blendFaces.size() && k < 2; ++k) {
         const SolvedFeature* bf = find(c->shape.blendFaces[k].first);
@@ -647,8 +665,24 @@ FeatureModel FeatureModel::apply(const Operation& op) const {
       else
         it->second = value;
     }
-    // Re-solve the feature and everything after it (its dependents among them).
-    m.solveFrom(static_cast<std::size_t>(i));
+    // Re-solve the feature and what depends on it (attachments, distance
+    // constraints, blends of its faces); the others keep their solution.
+    const auto g = m.dependencyGraph();
+    std::vector<char> hit(g.size(), 0), keep(g.size(), 1);
+    hit[static_cast<std::size_t>(i)] = 1;
+    for (std::size_t j = static_cast<std::size_t>(i); j < g.size(); ++j) {
+      bool h = hit[j] != 0;
+      for (int d : g[j])
+        h = h || hit[static_cast<std::size_t>(d)];
+      const FeatureClass* cj = m.doc_.findClass(m.doc_.features[j].className);
+      for (const auto& [bf, face] : cj->shape.blendFaces) {
+        const int bi = m.doc_.featureIndex(bf);
+        h = h || (bi >= 0 && hit[static_cast<std::size_t>(bi)]);
+      }
+      hit[j] = h ? 1 : 0;
+      keep[j] = h ? 0 : 1;
+    }
+    m.solveFrom(static_cast<std::size_t>(i), &keep);
     break;
   }
   case Operation::Kind::Add: {

@@ -494,3 +494,44 @@ TEST(ModelDocument, OperationListsAreReadStrictly) {
   EXPECT_TRUE(throwsInputError([&] { readOperations(path.string()); }, "#/0/parms", "unknown field"));
   std::filesystem::remove(path);
 }
+
+TEST(FeatureModel, ModifyResolvesOnlyWhatDependsOnTheFeatureAndMatchesAFullSolve) {
+  // Attachments (bracket: base → holes, slot, pocket; a distance constraint
+  // between the holes) and a blend of two features' faces (lofted_and_swept).
+  for (const char* name : {"bracket", "lofted_and_swept", "freeform_boss"}) {
+    FeatureModel m(readModel(kExamples + "/" + name + ".json"));
+    std::mt19937 rng(11);
+    for (int step = 0; step < 6; ++step) {
+      const auto& f = m.features()[static_cast<std::size_t>(rng() % m.features().size())];
+      const FeatureClass* c = m.document().findClass(f.className);
+      const auto& p = c->parameters[rng() % c->parameters.size()];
+      double v = 0;
+      for (const auto& [n, x] : f.parameters)
+        if (n == p.name)
+          v = x;
+      Operation op;
+      op.kind = Operation::Kind::Modify;
+      op.feature = f.id;
+      op.params = {{p.name, v * (0.9 + 0.2 * std::uniform_real_distribution<double>(0, 1)(rng))}};
+      FeatureModel next = [&] {
+        try {
+          return m.apply(op);
+        } catch (const InputError&) {
+          return m; // an edit the shape cannot take: try another
+        }
+      }();
+      const FeatureModel full(next.document());
+      ASSERT_EQ(next.features().size(), full.features().size());
+      for (std::size_t i = 0; i < full.features().size(); ++i) {
+        const auto& a = next.features()[i];
+        const auto& b = full.features()[i];
+        ASSERT_EQ(a.points.size(), b.points.size());
+        for (std::size_t k = 0; k < a.points.size(); ++k)
+          EXPECT_LT((a.points[k].second - b.points[k].second).norm(), 1e-9)
+              << name << " step " << step << " " << a.id << "." << a.points[k].first;
+        EXPECT_NEAR(a.brep.volume(), b.brep.volume(), 1e-9 * std::max(1.0, b.brep.volume())) << name << " " << a.id;
+      }
+      m = next;
+    }
+  }
+}

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <numeric>
 #include <set>
 #include <sstream>
@@ -100,6 +101,12 @@ public:
     h_ = o_.voxelSize > 0 ? o_.voxelSize : doc_.sampling.voxelSize;
     tol_ = doc_.sampling.effectiveTolerance();
     eps_ = tol_ / 2;
+    near_.resize(fs.size());
+    tbb::parallel_for(std::size_t{0}, fs.size(), [&](std::size_t i) {
+      for (std::size_t g = 0; g < fs.size(); ++g)
+        if (boxesMeet(bounds_[i], bounds_[g], 3 * h_))
+          near_[i].push_back(g);
+    });
   }
 
   Report run() {
@@ -459,16 +466,18 @@ private:
   }
   /// Material at q on the exact solids: the last feature (in precedence
   /// order) containing q decides; `skip` is left out.
-  bool materialExact(const Vec3& q, std::size_t skip = SIZE_MAX) const {
+  /// q lies near feature `f` (within its bounds grown by 3h), so only f's
+  /// neighbours can contain it.
+  bool materialExact(const Vec3& q, std::size_t f, std::size_t skip = SIZE_MAX) const {
     bool m = false;
-    for (std::size_t g = 0; g < exact_.size(); ++g)
+    for (std::size_t g : near_[f]) // in precedence order
       if (g != skip && exact_[g] && inBox(bounds_[g], q, tol_) && exact_[g]->contains(q))
         m = additive_[g];
     return m;
   }
   /// Inside some additive feature (exactly): not outside the stock.
-  bool insideAnyAdditive(const Vec3& q) const {
-    for (std::size_t g = 0; g < exact_.size(); ++g)
+  bool insideAnyAdditive(const Vec3& q, std::size_t f) const {
+    for (std::size_t g : near_[f])
       if (additive_[g] && exact_[g] && inBox(bounds_[g], q, tol_) && exact_[g]->contains(q))
         return true;
     return false;
@@ -477,7 +486,7 @@ private:
   /// trusted there (DESIGN.md §4: margin within the voxel size).
   bool nearOtherSurface(const Vec3& p, std::size_t f) const {
     const double margin = 2.6 * h_;
-    for (std::size_t g = 0; g < inputs_.size(); ++g)
+    for (std::size_t g : near_[f])
       if (g != f && inBox(bounds_[g], p, margin) && std::abs(inputs_[g].levelSet.distance(p)) < margin)
         return true;
     return false;
@@ -493,7 +502,7 @@ private:
         bool on;
         const bool exact = o_.exact && exact_[f] && (allExact || nearOtherSurface(s.p, f));
         if (exact)
-          on = materialExact(s.p + eps_ * s.n) != materialExact(s.p - eps_ * s.n);
+          on = materialExact(s.p + eps_ * s.n, f) != materialExact(s.p - eps_ * s.n, f);
         else
           on = materialVoxel(s.p + delta * s.n) != materialVoxel(s.p - delta * s.n);
         rs.decidedExactly += exact ? 1 : 0;
@@ -762,7 +771,7 @@ private:
       box.extend(b.hi);
       if (!confirmed)
         for (const Vec3& p : pointsInCell(c))
-          if (exact_[i]->contains(p) && materialExact(p)) {
+          if (exact_[i]->contains(p) && materialExact(p, i)) {
             confirmed = true;
             break;
           }
@@ -815,45 +824,56 @@ private:
   }
 
   /// Subtractive features whose void reaches the outside, exactly: one of
-  /// its faces has no material-bearing feature beyond it, or it overlaps
-  /// such a feature.
+  /// its faces has no material-bearing feature beyond it, or it overlaps or
+  /// touches such a feature. Computed once per run, for all of them.
   bool voidOpenExactly(std::size_t f) const {
-    std::vector<std::size_t> subs;
-    for (std::size_t g = 0; g < exact_.size(); ++g)
-      if (!additive_[g] && exact_[g])
-        subs.push_back(g);
-    const auto opens = [&](std::size_t g) {
-      for (const auto& bf : feat(g).brep.faces())
-        for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
-          if (!insideAnyAdditive(s.p + eps_ * s.n))
-            return true;
-      return false;
-    };
-    const auto overlap = [&](std::size_t a, std::size_t b) {
-      if (!boxesMeet(bounds_[a], bounds_[b], tol_))
-        return false;
-      for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}})
-        for (const auto& bf : feat(x).brep.faces())
+    std::call_once(openOnce_, [&] {
+      const std::size_t n = exact_.size();
+      std::vector<char> opens(n, 0);
+      tbb::parallel_for(std::size_t{0}, n, [&](std::size_t g) {
+        if (additive_[g] || !exact_[g])
+          return;
+        for (const auto& bf : feat(g).brep.faces())
           for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
-            if (exact_[y]->contains(s.p - eps_ * s.n) || exact_[y]->contains(s.p + eps_ * s.n))
-              return true; // overlapping, or touching along a face
-      return false;
-    };
-    std::vector<char> seen(exact_.size(), 0);
-    std::vector<std::size_t> stack{f};
-    seen[f] = 1;
-    while (!stack.empty()) {
-      const std::size_t g = stack.back();
-      stack.pop_back();
-      if (opens(g))
-        return true;
-      for (std::size_t k : subs)
-        if (!seen[k] && overlap(g, k)) {
-          seen[k] = 1;
-          stack.push_back(k);
+            if (!insideAnyAdditive(s.p + eps_ * s.n, g)) {
+              opens[g] = 1;
+              return;
+            }
+      });
+      const auto overlap = [&](std::size_t a, std::size_t b) {
+        if (!boxesMeet(bounds_[a], bounds_[b], tol_))
+          return false;
+        for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}})
+          for (const auto& bf : feat(x).brep.faces())
+            for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
+              if (exact_[y]->contains(s.p - eps_ * s.n) || exact_[y]->contains(s.p + eps_ * s.n))
+                return true; // overlapping, or touching along a face
+        return false;
+      };
+      openVoid_.assign(n, 0);
+      std::vector<char> seen(n, 0);
+      for (std::size_t start = 0; start < n; ++start) {
+        if (seen[start] || additive_[start] || !exact_[start])
+          continue;
+        std::vector<std::size_t> comp, stack{start};
+        seen[start] = 1;
+        bool open = false;
+        while (!stack.empty()) {
+          const std::size_t g = stack.back();
+          stack.pop_back();
+          comp.push_back(g);
+          open = open || opens[g];
+          for (std::size_t k : near_[g])
+            if (!seen[k] && !additive_[k] && exact_[k] && overlap(g, k)) {
+              seen[k] = 1;
+              stack.push_back(k);
+            }
         }
-    }
-    return false;
+        for (std::size_t g : comp)
+          openVoid_[g] = open ? 1 : 0;
+      }
+    });
+    return openVoid_[f] != 0;
   }
 
   void closure(std::size_t i, std::vector<Violation>& out) const {
@@ -889,32 +909,35 @@ private:
 
   /// Additive features connected to the base, exactly: overlapping or
   /// touching (within the model tolerance), through additive features only.
+  /// Computed once per run.
   bool connectedToBaseExactly(std::size_t f) const {
-    const auto touch = [&](std::size_t a, std::size_t b) {
-      if (!boxesMeet(bounds_[a], bounds_[b], tol_))
+    std::call_once(baseOnce_, [&] {
+      const auto touch = [&](std::size_t a, std::size_t b) {
+        if (!boxesMeet(bounds_[a], bounds_[b], tol_))
+          return false;
+        for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}})
+          for (const auto& bf : feat(x).brep.faces())
+            for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
+              if (exact_[y]->contains(s.p) || exact_[y]->distance(s.p) <= tol_ + exact_[y]->errorBound())
+                return true;
         return false;
-      for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}})
-        for (const auto& bf : feat(x).brep.faces())
-          for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
-            if (exact_[y]->contains(s.p) || exact_[y]->distance(s.p) <= tol_ + exact_[y]->errorBound())
-              return true;
-      return false;
-    };
-    std::vector<char> seen(exact_.size(), 0);
-    std::vector<std::size_t> stack{0};
-    seen[0] = 1;
-    while (!stack.empty()) {
-      const std::size_t g = stack.back();
-      stack.pop_back();
-      if (g == f)
-        return true;
-      for (std::size_t k = 0; k < exact_.size(); ++k)
-        if (!seen[k] && additive_[k] && exact_[k] && touch(g, k)) {
-          seen[k] = 1;
-          stack.push_back(k);
-        }
-    }
-    return false;
+      };
+      baseLinked_.assign(exact_.size(), 0);
+      if (exact_.empty() || !exact_[0])
+        return;
+      std::vector<std::size_t> stack{0};
+      baseLinked_[0] = 1;
+      while (!stack.empty()) {
+        const std::size_t g = stack.back();
+        stack.pop_back();
+        for (std::size_t k : near_[g])
+          if (!baseLinked_[k] && additive_[k] && exact_[k] && touch(g, k)) {
+            baseLinked_[k] = 1;
+            stack.push_back(k);
+          }
+      }
+    });
+    return baseLinked_[f] != 0;
   }
 
   void disconnection(std::size_t i, std::vector<Violation>& out) const {
@@ -1033,7 +1056,7 @@ private:
     double t0 = -1;
     for (int k = 0; k <= steps; ++k) {
       const double t = depth * k / steps;
-      if (materialExact(o + t * d + eps_ * d, i)) {
+      if (materialExact(o + t * d + eps_ * d, i, i)) {
         t0 = t;
         break;
       }
@@ -1063,6 +1086,10 @@ private:
   std::vector<cells::FeatureInput> inputs_;
   const cells::CellularModel* cm_ = nullptr;
   std::vector<const ExactSolid*> exact_;
+  std::vector<std::vector<std::size_t>>
+      near_; ///< per feature: features whose bounds meet its own (grown by 3h), in order
+  mutable std::once_flag openOnce_, baseOnce_;
+  mutable std::vector<char> openVoid_, baseLinked_;
 };
 
 } // namespace

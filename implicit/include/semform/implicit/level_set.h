@@ -62,7 +62,7 @@ private:
 };
 
 /// Pre-flight estimate of the bytes sampling `brep` would take (narrow-band
-/// voxels from the exact area, both grids, conversion temporaries).
+/// voxels from the control nets' area, both grids, conversion temporaries).
 std::size_t estimateSamplingBytes(const nurbs::Brep& brep, const SamplingOptions& options);
 
 /// Samples the exact B-rep: certified tessellation (error well below h),

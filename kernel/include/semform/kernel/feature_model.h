@@ -111,7 +111,9 @@ public:
 
 private:
   FeatureModel() = default;
-  void solveFrom(std::size_t first);
+  /// Re-solves features from `first` on; those marked in `keep` keep their
+  /// current solution.
+  void solveFrom(std::size_t first, const std::vector<char>* keep = nullptr);
   void resolveFromConstraint(const ModelConstraint& c);
   /// Evaluates an expression over `<feature>.<parameter>` of solved features.
   double modelValue(const std::string& text, const std::string& constraintId) const;

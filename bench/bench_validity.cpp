@@ -1,0 +1,279 @@
+// Validity maintenance: full checks of generated models (10, 100, 500
+// features), the latency of re-checking one parameter edit, and the
+// cellular decomposition against Open CASCADE's BOPAlgo_CellsBuilder on the
+// same shapes (time and which feature pairs overlap), in the same run.
+
+#include "semform/cells/cellular_model.h"
+#include "semform/validity/checker.h"
+
+#include <benchmark/benchmark.h>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#ifdef SEMFORM_HAVE_OCCT
+#include <BOPAlgo_CellsBuilder.hxx>
+#include <BRepPrimAPI_MakeBox.hxx>
+#include <BRepPrimAPI_MakeCylinder.hxx>
+#include <TopExp_Explorer.hxx>
+#include <TopTools_IndexedDataMapOfShapeListOfShape.hxx>
+#include <TopTools_ListOfShape.hxx>
+#include <gp_Ax2.hxx>
+#endif
+
+using namespace semform;
+using json = nlohmann::json;
+
+namespace {
+
+/// One generated feature, also described as a primitive for OCCT.
+struct Prim {
+  bool cylinder = false;
+  double x = 0, y = 0, z = 0; ///< cylinder: base centre; box: min corner
+  double a = 0, b = 0, c = 0; ///< cylinder: radius, height (c unused); box: sizes
+};
+
+/// A plate with N features on a 10 mm grid — bosses, blind holes, ribs and
+/// pockets in turn — a valid model; and the same solids as primitives.
+struct Generated {
+  std::shared_ptr<const FeatureModel> model;
+  std::vector<Prim> prims;
+};
+
+Generated plate(int n) {
+  const int cols = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n))));
+  const int rows = (n + cols - 1) / cols;
+  const double L = 10.0 * cols, W = 10.0 * rows, H = 10;
+  json feats = json::array();
+  feats.push_back({{"id", "plate"},
+                   {"class", "Block"},
+                   {"params", {{"length", L}, {"width", W}, {"height", H}}},
+                   {"placement", {{"origin", {0, 0, 0}}, {"rotation", {0, 0, 0}}}}});
+  std::vector<Prim> prims{{false, 0, 0, 0, L, W, H}};
+  for (int k = 0; k < n; ++k) {
+    const double x = 10.0 * (k % cols) + 5, y = 10.0 * (k / cols) + 5;
+    const std::string id = "f" + std::to_string(k);
+    const auto at = [&](double px, double py) { return json{{"to", "plate.top"}, {"at", {px, py, H}}}; };
+    switch (k % 4) {
+    case 0:
+      feats.push_back(
+          {{"id", id}, {"class", "CylindricalBoss"}, {"params", {{"radius", 2}, {"height", 4}}}, {"attach", at(x, y)}});
+      prims.push_back({true, x, y, H, 2, 4, 0});
+      break;
+    case 1:
+      feats.push_back(
+          {{"id", id}, {"class", "BlindHole"}, {"params", {{"radius", 1.5}, {"depth", 5}}}, {"attach", at(x, y)}});
+      prims.push_back({true, x, y, H - 5, 1.5, 5, 0});
+      break;
+    case 2:
+      feats.push_back({{"id", id},
+                       {"class", "Rib"},
+                       {"params", {{"length", 6}, {"thickness", 1.5}, {"height", 4}}},
+                       {"attach", at(x - 3, y)}});
+      prims.push_back({false, x - 3, y - 0.75, H, 6, 1.5, 4});
+      break;
+    default:
+      feats.push_back({{"id", id},
+                       {"class", "Pocket"},
+                       {"params", {{"length", 5}, {"width", 4}, {"depth", 3}}},
+                       {"attach", at(x, y)}});
+      prims.push_back({false, x - 2.5, y - 2, H - 3, 5, 4, 3});
+    }
+  }
+  const json doc = {{"semform", 1},
+                    {"units", "mm"},
+                    {"include", {std::string(SEMFORM_SOURCE_DIR) + "/examples/classes/standard.json"}},
+                    {"sampling", {{"voxel_size", 0.5}}},
+                    {"features", feats}};
+  Generated g;
+  g.model = std::make_shared<const FeatureModel>(
+      parseModel(doc.dump(), std::string(SEMFORM_SOURCE_DIR) + "/bench/generated.json"));
+  g.prims = prims;
+  return g;
+}
+
+void BM_Check_full(benchmark::State& state) {
+  const Generated g = plate(static_cast<int>(state.range(0)));
+  bool valid = false;
+  for (auto _ : state) {
+    validity::Checker checker; // nothing cached: sampling, exact solids, cells, every check
+    const validity::Report r = checker.check(*g.model);
+    valid = r.valid();
+    benchmark::DoNotOptimize(r.violations.data());
+  }
+  state.counters["features"] = static_cast<double>(g.model->features().size());
+  state.counters["valid"] = valid ? 1 : 0;
+}
+
+/// One parameter edit on a checked model: re-solve, re-sample the changed
+/// feature, update the cells, check the interaction scope.
+void BM_Check_editLatency(benchmark::State& state) {
+  const Generated g = plate(static_cast<int>(state.range(0)));
+  validity::CheckOptions o;
+  o.hints = false;
+  validity::Checker checker(o);
+  checker.check(*g.model);
+  auto model = g.model;
+  bool deeper = true, allValid = true;
+  for (auto _ : state) {
+    Operation op;
+    op.kind = Operation::Kind::Modify;
+    op.feature = "f1"; // a blind hole
+    op.params = {{"depth", deeper ? 5.5 : 5.0}};
+    deeper = !deeper;
+    const validity::EditOutcome e = validity::applyOperation(model, op, checker);
+    allValid = allValid && e.committed;
+    model = e.model;
+  }
+  state.counters["features"] = static_cast<double>(g.model->features().size());
+  state.counters["all_committed"] = allValid ? 1 : 0;
+}
+
+/// semform's cellular decomposition of the solved features (sampling + cells).
+std::set<std::pair<int, int>> semformOverlaps(const FeatureModel& m) {
+  std::vector<implicit::SampleItem> items;
+  for (const auto& f : m.features())
+    items.push_back({&f.brep, f.id});
+  const auto sets = implicit::sampleBreps(items, {0.5});
+  std::vector<cells::FeatureInput> in;
+  for (std::size_t i = 0; i < sets.size(); ++i)
+    in.push_back(
+        {items[i].name, m.document().findClass(m.features()[i].className)->nature == Nature::Additive, sets[i]});
+  const auto cm = cells::CellularModel::build(in);
+  std::set<std::pair<int, int>> out;
+  for (const auto& o : cm.overlaps())
+    out.insert({o.a, o.b});
+  return out;
+}
+
+void BM_Cells_semformDecomposition(benchmark::State& state) {
+  const Generated g = plate(static_cast<int>(state.range(0)));
+  std::size_t pairs = 0;
+  for (auto _ : state)
+    pairs = semformOverlaps(*g.model).size();
+  state.counters["features"] = static_cast<double>(g.prims.size());
+  state.counters["overlapping_pairs"] = static_cast<double>(pairs);
+}
+
+/// The interactive case: one feature changed, its level set re-sampled and
+/// the cellular model updated (the others are kept), against OCCT's full
+/// decomposition (it has no incremental mode) in BM_Cells_occtCellsBuilder.
+void BM_Cells_semformAfterOneEdit(benchmark::State& state) {
+  const Generated g = plate(static_cast<int>(state.range(0)));
+  const FeatureModel& m = *g.model;
+  std::vector<implicit::SampleItem> items;
+  for (const auto& f : m.features())
+    items.push_back({&f.brep, f.id});
+  const auto sets = implicit::sampleBreps(items, {0.5});
+  std::vector<cells::FeatureInput> in;
+  for (std::size_t i = 0; i < sets.size(); ++i)
+    in.push_back(
+        {items[i].name, m.document().findClass(m.features()[i].className)->nature == Nature::Additive, sets[i]});
+  cells::CellularModel cm = cells::CellularModel::build(in);
+  // The blind hole f1, 5 or 5.5 deep.
+  const FeatureModel deeper = m.apply([] {
+    Operation op;
+    op.kind = Operation::Kind::Modify;
+    op.feature = "f1";
+    op.params = {{"depth", 5.5}};
+    return op;
+  }());
+  const nurbs::Brep* shapes[2] = {&m.find("f1")->brep, &deeper.find("f1")->brep};
+  int k = 0;
+  std::size_t pairs = 0;
+  for (auto _ : state) {
+    in[2].levelSet = implicit::sampleBrep(*shapes[++k % 2], {0.5}, "f1");
+    cm = cm.updated(in, {2});
+    pairs = cm.overlaps().size();
+  }
+  state.counters["features"] = static_cast<double>(in.size());
+  state.counters["overlapping_pairs"] = static_cast<double>(pairs);
+}
+BENCHMARK(BM_Cells_semformAfterOneEdit)
+    ->Arg(10)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(500)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+#ifdef SEMFORM_HAVE_OCCT
+TopoDS_Shape occtShape(const Prim& p) {
+  if (p.cylinder)
+    return BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(p.x, p.y, p.z), gp_Dir(0, 0, 1)), p.a, p.b).Shape();
+  return BRepPrimAPI_MakeBox(gp_Pnt(p.x, p.y, p.z), p.a, p.b, p.c).Shape();
+}
+
+/// Open CASCADE's exact cellular decomposition (General Fuse cells), and
+/// the pairs of arguments sharing a solid part.
+std::set<std::pair<int, int>> occtOverlaps(const std::vector<TopoDS_Shape>& shapes) {
+  BOPAlgo_CellsBuilder cb;
+  TopTools_ListOfShape args;
+  for (const auto& s : shapes)
+    args.Append(s);
+  cb.SetArguments(args);
+  cb.SetRunParallel(Standard_True);
+  cb.Perform();
+  // Each part (solid) and the arguments it came from.
+  TopTools_IndexedDataMapOfShapeListOfShape owners;
+  std::vector<std::vector<int>> ownersOf;
+  const auto addPart = [&](const TopoDS_Shape& part, int arg) {
+    int idx = owners.FindIndex(part);
+    if (idx == 0) {
+      idx = owners.Add(part, TopTools_ListOfShape());
+      ownersOf.emplace_back();
+    }
+    ownersOf[static_cast<std::size_t>(idx - 1)].push_back(arg);
+  };
+  for (std::size_t i = 0; i < shapes.size(); ++i)
+    for (TopExp_Explorer ex(shapes[i], TopAbs_SOLID); ex.More(); ex.Next()) {
+      if (!cb.Images().IsBound(ex.Current())) {
+        addPart(ex.Current(), static_cast<int>(i)); // not split
+        continue;
+      }
+      for (const auto& part : cb.Images().Find(ex.Current()))
+        addPart(part, static_cast<int>(i));
+    }
+  std::set<std::pair<int, int>> out;
+  for (const auto& o : ownersOf)
+    for (std::size_t a = 0; a < o.size(); ++a)
+      for (std::size_t b = a + 1; b < o.size(); ++b)
+        out.insert({std::min(o[a], o[b]), std::max(o[a], o[b])});
+  return out;
+}
+
+void BM_Cells_occtCellsBuilder(benchmark::State& state) {
+  const Generated g = plate(static_cast<int>(state.range(0)));
+  std::vector<TopoDS_Shape> shapes;
+  for (const auto& p : g.prims)
+    shapes.push_back(occtShape(p));
+  std::set<std::pair<int, int>> pairs;
+  for (auto _ : state)
+    pairs = occtOverlaps(shapes);
+  state.counters["features"] = static_cast<double>(g.prims.size());
+  state.counters["overlapping_pairs"] = static_cast<double>(pairs.size());
+  // The same answer as semform's?
+  state.counters["same_pairs_as_semform"] = pairs == semformOverlaps(*g.model) ? 1 : 0;
+}
+BENCHMARK(BM_Cells_occtCellsBuilder)
+    ->Arg(10)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(500)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+#endif
+
+} // namespace
+
+BENCHMARK(BM_Check_full)->Arg(10)->Arg(100)->Arg(500)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Check_editLatency)->Arg(100)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Cells_semformDecomposition)
+    ->Arg(10)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(500)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+BENCHMARK_MAIN();
