@@ -279,7 +279,11 @@ using FaceMap = std::map<std::pair<int, int>, FaceAcc>;
 /// Cells, adjacency and cell faces from the labels.
 class Finisher {
 public:
-  explicit Finisher(CellularModel::Impl& impl) : impl_(impl), lb_(impl.labels) {}
+  /// `old` and `region` (sorted): an update's previous model and the blocks
+  /// it re-labelled; blocks outside keep their components.
+  explicit Finisher(CellularModel::Impl& impl, const CellularModel::Impl* old = nullptr,
+                    const std::vector<BlockKey>* region = nullptr)
+      : impl_(impl), lb_(impl.labels), old_(old), region_(region) {}
 
   void run() {
     const std::size_t n = lb_.keys.size();
@@ -326,6 +330,18 @@ private:
       for (std::size_t b = r.begin(); b != r.end(); ++b) {
         if (lb_.uniform[b] >= 0)
           continue;
+        if (old_ && !std::binary_search(region_->begin(), region_->end(), lb_.keys[b])) {
+          // Labels unchanged up to renumbering: so are the block's components.
+          const LabelBlocks& ol = old_->labels;
+          const std::size_t ob = indexOf(ol.keys, lb_.keys[b]);
+          if (ob < ol.keys.size() && ol.uniform[ob] < 0) {
+            std::copy_n(&old_->compOf[ol.dense[ob]], kBlockVoxels, &impl_.compOf[lb_.dense[b]]);
+            const std::uint32_t end =
+                ob + 1 < ol.keys.size() ? old_->compBase[ob + 1] : static_cast<std::uint32_t>(old_->cellOfComp.size());
+            count[b] = end - old_->compBase[ob];
+            continue;
+          }
+        }
         const std::int32_t* lab = &lb_.voxels[lb_.dense[b]];
         std::iota(parent.begin(), parent.end(), std::uint16_t{0});
         const auto find = [&](std::uint16_t x) {
@@ -459,6 +475,8 @@ private:
     const Finisher& f;
     FaceMap faces;
     std::vector<std::optional<Int32Grid::ConstAccessor>> acc;
+    std::pair<int, int> lastKey{0, 0};
+    FaceAcc* last = nullptr; // std::map nodes stay put
     Body(const Finisher& fin) : f(fin), acc(fin.impl_.faceGrids.size()) {}
     Body(Body& o, tbb::split) : f(o.f), acc(o.f.impl_.faceGrids.size()) {}
     void join(Body& o) {
@@ -479,7 +497,11 @@ private:
         return;
       const bool swap = cp < 0 || (cq >= 0 && cq < cp);
       const int lower = swap ? cq : cp, upper = swap ? cp : cq;
-      FaceAcc& fa = faces[{lower, upper}];
+      if (!last || lastKey != std::make_pair(lower, upper)) { // runs of voxel faces share their pair
+        lastKey = {lower, upper};
+        last = &faces[lastKey];
+      }
+      FaceAcc& fa = *last;
       if (fa.count++ == 0) {
         const auto& cells = f.impl_.cells;
         static const std::vector<int> none;
@@ -508,16 +530,20 @@ private:
           Coord step(0, 0, 0);
           step[a] = 1;
           // Inside a mixed block.
-          if (!uniform)
+          if (!uniform) {
+            const std::uint16_t* comp = &f.impl_.compOf[f.lb_.dense[b]];
             for (int p = 0; p < kBlockVoxels; ++p)
-              if (local(p, a) < kBlockDim - 1) {
+              if (local(p, a) < kBlockDim - 1 && comp[p] != comp[p + kOffStep[a]]) { // same component: same cell
                 const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
                 if (f.cellAt(b, p) != f.cellAt(b, p + kOffStep[a]))
                   face(b, p, b, p + kOffStep[a], pc, pc + step);
               }
+          }
           // Across the +a face, and the -a face when no block is there.
           const std::size_t up = f.nbr_[b][static_cast<std::size_t>(2 * a + 1)];
           const std::size_t down = f.nbr_[b][static_cast<std::size_t>(2 * a)];
+          if (uniform && up != n && f.lb_.uniform[up] >= 0 && down != n && f.cellAt(b, 0) == f.cellAt(up, 0))
+            continue; // two uniform blocks of one cell: no interface here
           for (int u = 0; u < 64; ++u) {
             const int p = faceOffset(a, u, kBlockDim - 1), q = faceOffset(a, u, 0);
             const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
@@ -565,6 +591,8 @@ private:
 
   CellularModel::Impl& impl_;
   const LabelBlocks& lb_;
+  const CellularModel::Impl* old_ = nullptr;
+  const std::vector<BlockKey>* region_ = nullptr;
   std::vector<std::array<std::size_t, 6>> nbr_;
   std::uint32_t comps_ = 0;
   std::optional<UnionFind> uf_;
@@ -732,7 +760,7 @@ CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
   }
   std::sort(blocks.begin(), blocks.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
   storeLabels(*impl, blocks);
-  Finisher(*impl).run();
+  Finisher(*impl, &old, &region).run();
   CellularModel m;
   m.impl_ = impl;
   return m;
