@@ -105,6 +105,9 @@ int runEdit(std::vector<std::string> args) {
     writeModel(model->document(), out);
   last.committed = committed;
   print(last, common, {{"committed", committed}, {"operations", ops.size()}});
+  if (!common.json && !common.quiet)
+    std::cout << committed << " of " << ops.size() << " operation(s) committed"
+              << (out.empty() ? "" : "; the model is written to " + out) << "\n";
   return allValid ? kExitOk : kExitInvalid;
 }
 
