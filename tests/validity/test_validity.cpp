@@ -502,3 +502,39 @@ TEST(Validity, ValidateClassFindsWhereAClassFails) {
   EXPECT_TRUE(throwsInputError([&] { validateClass(doc, "Blend", 8); }, "class 'Blend'", "cannot be sampled"));
   EXPECT_TRUE(throwsInputError([&] { validateClass(doc, "Nope", 8); }, "class 'Nope'"));
 }
+
+TEST(Validity, TopologicWhenTheClassForbidsIt) {
+  json strict = standardClass("CylindricalBoss");
+  strict["validity"] = {{"boundary", {{"bottom", "not_on_boundary"}}}, {"forbid", {"topologic"}}};
+  const json classes = {{"StrictBoss", strict}};
+  const json params = {{"radius", 3}, {"height", 4}};
+  const Report floating =
+      check(makeModel({block(40, 30, 10), placed("boss", "StrictBoss", params, {20, 15, 12})}, classes));
+  const Violation* v = find(floating, "topologic", "boss");
+  ASSERT_NE(v, nullptr) << kinds(floating);
+  EXPECT_EQ(v->faces, std::vector<std::string>{"bottom"});
+  EXPECT_EQ(v->stage, "interaction");
+  const Report standing =
+      check(makeModel({block(40, 30, 10), attached("boss", "StrictBoss", params, "base.top", {20, 15, 10})}, classes));
+  EXPECT_TRUE(standing.valid()) << describe(standing);
+}
+
+TEST(Validity, ReportsDoNotDependOnTheThreadCount) {
+  // An invalid model with several kinds of violation.
+  const FeatureModel m = makeModel(
+      {block(40, 30, 10), attached("hole", "BlindHole", {{"radius", 3}, {"depth", 14}}, "base.top", {10, 15, 10}),
+       placed("boss", "CylindricalBoss", {{"radius", 3}, {"height", 4}}, {30, 15, 20}),
+       attached("plugged", "BlindHole", {{"radius", 4}, {"depth", 6}}, "base.top", {25, 15, 10}),
+       placed("plug", "CylindricalBoss", {{"radius", 2}, {"height", 5}}, {25, 15, 6})});
+  std::string out[3];
+  int k = 0;
+  for (int threads : {1, 2, 8}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+    out[k++] = toJson(check(m)).dump();
+  }
+  EXPECT_NE(out[0].find("transmutation"), std::string::npos) << out[0];
+  EXPECT_NE(out[0].find("disconnection"), std::string::npos) << out[0];
+  EXPECT_NE(out[0].find("volume_clearance"), std::string::npos) << out[0];
+  EXPECT_EQ(out[0], out[1]);
+  EXPECT_EQ(out[0], out[2]);
+}
