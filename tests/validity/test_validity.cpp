@@ -197,6 +197,15 @@ TEST(Validity, VolumeClearanceAndBoundaryClearance) {
       {block(40, 30, 10), hole, placed("plug", "CylindricalBoss", {{"radius", 2}, {"height", 5}}, {20, 15, 6})});
   const Report r = check(filled);
   EXPECT_NE(find(r, "volume_clearance", "hole"), nullptr) << kinds(r);
+  // A disc 0.2 thick (less than h = 0.5) on the hole's floor: no voxel
+  // centre lies in it, the exact solids see it.
+  const FeatureModel thin = makeModel(
+      {block(40, 30, 10), hole, placed("shim", "CylindricalBoss", {{"radius", 2}, {"height", 0.6}}, {20, 15, 3.6})});
+  EXPECT_EQ(find(check(thin, false), "volume_clearance", "hole"), nullptr) << "voxels alone";
+  const Report rt = check(thin);
+  const Violation* vt = find(rt, "volume_clearance", "hole");
+  ASSERT_NE(vt, nullptr) << kinds(rt);
+  EXPECT_EQ(vt->confirmed, "exact");
   // A boss covering the hole's entrance: the entrance is on the boundary.
   const FeatureModel covered = makeModel(
       {block(40, 30, 10), hole, placed("lid", "CylindricalBoss", {{"radius", 6}, {"height", 3}}, {20, 15, 10})});

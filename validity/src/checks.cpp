@@ -761,8 +761,10 @@ private:
         cells.push_back(cell.id);
         fillers.insert(feat(static_cast<std::size_t>(cell.owners.back())).id);
       }
-    if (cells.empty())
+    if (cells.empty()) {
+      thinVolumeClearance(i, out);
       return;
+    }
     nurbs::Box3 box;
     bool confirmed = !o_.exact || !exact_[i];
     for (int c : cells) {
@@ -790,6 +792,41 @@ private:
         sf(i) + ": part of its volume (" + fmt(vol) + " " + doc_.units + "³) is filled with material again by " + by;
     out.push_back(std::move(v));
   }
+  /// Material inside the subtractive feature that no voxel centre sees (an
+  /// overlap thinner than h): probed on the exact solids just inside the
+  /// faces of the later additive features near it, and of the feature itself.
+  void thinVolumeClearance(std::size_t i, std::vector<Violation>& out) const {
+    if (!o_.exact || !exact_[i])
+      return;
+    nurbs::Box3 box;
+    std::set<std::string> fillers;
+    for (std::size_t g : near_[i]) {
+      if (g <= i || !additive_[g] || !exact_[g] || !boxesMeet(bounds_[g], bounds_[i], tol_))
+        continue;
+      for (auto [x, y] : {std::pair{g, i}, std::pair{i, g}})
+        for (const auto& bf : feat(x).brep.faces())
+          for (const Sample& s : faceSamples(bf, o_.samplesPerFace)) {
+            const Vec3 q = s.p - eps_ * s.n; // just inside x
+            if (exact_[y]->contains(q) && materialExact(q, i)) {
+              box.extend(q);
+              fillers.insert(feat(g).id);
+            }
+          }
+    }
+    if (box.empty())
+      return;
+    Violation v = base(i, "volume_clearance", "interaction");
+    v.bbox = box;
+    v.confirmed = "exact";
+    std::string by;
+    for (const auto& f : fillers)
+      by += (by.empty() ? "" : ", ") + f;
+    v.evidence = "voxels: no material cell in it; exact: material inside it near " + fmtPoint(0.5 * (box.lo + box.hi));
+    v.message = sf(i) + ": part of its volume is filled with material again by " + by +
+                " (a layer thinner than the voxels, around " + fmtPoint(0.5 * (box.lo + box.hi)) + ")";
+    out.push_back(std::move(v));
+  }
+
   std::string sf(std::size_t i) const { return feat(i).id + " (" + feat(i).className + ")"; }
 
   /// Connected groups of cells of one kind (material or not), with whether
