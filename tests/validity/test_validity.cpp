@@ -289,16 +289,25 @@ TEST(Validity, ThinWallDecidedExactly) {
 }
 
 TEST(Validity, SplittingAndGeometric) {
-  // A slot deeper than the boss, right across it, cuts it in two.
+  // A slot deeper than the boss, right across it, cuts it in two (the
+  // boss's interpolated outline overshoots its points a little: 40 long
+  // clears it; a slot 30 long leaves a thin bridge at one end, which the
+  // exact stage finds).
   const json boss =
       attached("boss", "FreeformBoss", {{"length", 30}, {"width", 20}, {"height", 6}}, "base.top", {5, 5, 10});
   const auto slot = [](double depth) {
-    return placed("slot", "Slot", {{"length", 30}, {"width", 4}, {"depth", depth}}, {20, 15, 16}, {0, 0, 90});
+    return placed("slot", "Slot", {{"length", 40}, {"width", 4}, {"depth", depth}}, {20, 15, 16}, {0, 0, 90});
   };
   const Report split = check(makeModel({block(40, 30, 10), boss, slot(8)}));
   EXPECT_NE(find(split, "splitting", "boss"), nullptr) << kinds(split);
+  EXPECT_EQ(find(split, "splitting", "boss")->confirmed, "exact");
   const Report whole = check(makeModel({block(40, 30, 10), boss, slot(3)}));
   EXPECT_EQ(find(whole, "splitting"), nullptr) << kinds(whole);
+  // A slot 5.8 deep leaves 0.2 of the boss under it (less than h = 0.5):
+  // the voxels see two pieces, the exact geometry the layer joining them.
+  const FeatureModel sliver = makeModel({block(40, 30, 10), boss, slot(5.8)});
+  EXPECT_NE(find(check(sliver, false), "splitting", "boss"), nullptr) << "voxels alone";
+  EXPECT_EQ(find(check(sliver), "splitting", "boss"), nullptr) << kinds(check(sliver));
   // A pocket cut around a hole's entrance: the hole is shallower than its depth says.
   const json hole = attached("hole", "BlindHole", {{"radius", 2}, {"depth", 6}}, "base.top", {20, 15, 10});
   const json pocket =

@@ -1042,19 +1042,19 @@ private:
         mine.push_back(c.id);
     if (mine.size() < 2)
       return;
-    std::map<int, int> g;
+    std::map<int, int> pieceOf;
     int pieces = 0;
     for (int s : mine) {
-      if (g.count(s))
+      if (pieceOf.count(s))
         continue;
       std::vector<int> stack{s};
-      g[s] = pieces;
+      pieceOf[s] = pieces;
       while (!stack.empty()) {
         const int c = stack.back();
         stack.pop_back();
         for (int n : cs[static_cast<std::size_t>(c)].neighbours)
-          if (!g.count(n) && std::binary_search(mine.begin(), mine.end(), n)) {
-            g[n] = pieces;
+          if (!pieceOf.count(n) && std::binary_search(mine.begin(), mine.end(), n)) {
+            pieceOf[n] = pieces;
             stack.push_back(n);
           }
       }
@@ -1062,11 +1062,41 @@ private:
     }
     if (pieces < 2)
       return;
+    // Exactly: only later subtractive features can cut the feature apart;
+    // look just beyond their faces for the feature's material that no voxel
+    // of its pieces is near (a layer thinner than h that may still join them).
+    std::string confirmed = "voxel";
+    if (o_.exact && exact_[i]) {
+      confirmed = "exact";
+      const auto inMine = [&](const Vec3& q) {
+        const int c = cm_->cellAt(q);
+        return c >= 0 && std::binary_search(mine.begin(), mine.end(), c);
+      };
+      for (std::size_t g : near_[i]) {
+        if (g <= i || additive_[g] || !exact_[g])
+          continue;
+        for (const auto& bf : feat(g).brep.faces())
+          for (const Sample& s : faceSamples(bf, o_.samplesPerFace)) {
+            const Vec3 q = s.p + eps_ * s.n;
+            if (!inBox(bounds_[i], q) || !exact_[i]->contains(q) || !materialExact(q, i))
+              continue;
+            // Next to one of its pieces (within a voxel, any direction)?
+            bool attached = false;
+            for (int dx = -1; dx <= 1 && !attached; ++dx)
+              for (int dy = -1; dy <= 1 && !attached; ++dy)
+                for (int dz = -1; dz <= 1 && !attached; ++dz)
+                  attached = inMine(q + h_ * Vec3(dx, dy, dz));
+            if (!attached)
+              return; // a layer of it the voxels do not see, away from the pieces: it may join them
+          }
+      }
+    }
     Violation v = base(i, "splitting", "interaction");
     v.cells = mine;
     v.bbox = bounds_[i];
-    v.confirmed = "voxel";
-    v.evidence = "voxels: its material falls into " + std::to_string(pieces) + " pieces";
+    v.confirmed = confirmed;
+    v.evidence = "voxels: its material falls into " + std::to_string(pieces) + " pieces" +
+                 (confirmed == "exact" ? "; exact: no layer of it thinner than the voxels joins them" : "");
     v.message = sf(i) + " has been split into " + std::to_string(pieces) + " separate pieces";
     out.push_back(std::move(v));
   }
