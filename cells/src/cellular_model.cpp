@@ -273,6 +273,7 @@ struct FaceAcc {
   std::size_t count = 0;
   std::vector<int> diff; ///< features whose membership changes across it
   std::set<std::pair<int, int>> faces;
+  std::pair<int, int> lastFace{-1, -1}; ///< the last one inserted (runs of voxel faces repeat it)
 };
 using FaceMap = std::map<std::pair<int, int>, FaceAcc>;
 
@@ -516,9 +517,13 @@ private:
         if (!acc[fi])
           acc[fi].emplace(f.impl_.faceGrids[fi]->getConstAccessor());
         auto& g = *acc[fi];
-        const int id = g.isValueOn(pc) ? g.getValue(pc) : g.isValueOn(qc) ? g.getValue(qc) : -1;
-        if (id >= 0)
-          fa.faces.insert({feat, id});
+        int id = -1;
+        if (!g.probeValue(pc, id) && !g.probeValue(qc, id))
+          id = -1;
+        if (id >= 0 && fa.lastFace != std::make_pair(feat, id)) {
+          fa.lastFace = {feat, id};
+          fa.faces.insert(fa.lastFace);
+        }
       }
     }
     void operator()(const tbb::blocked_range<std::size_t>& r) {

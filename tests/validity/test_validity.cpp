@@ -400,6 +400,22 @@ TEST(Validity, ContinuityG1JoinAgainstG2AndG2JoinAccepted) {
   ASSERT_NE(v, nullptr) << kinds(r2);
   EXPECT_EQ(v->faces, (std::vector<std::string>{"blend", "contact0"}));
   EXPECT_NE(v->message.find("reach only G1"), std::string::npos) << v->message;
+  // A G2 join measured and accepted: the exact circle of a cylindrical boss
+  // has double knots (only C1 in its parameters) where its arcs meet, yet
+  // its curvature is the same on both sides; likewise its closed seam.
+  json round = standardClass("CylindricalBoss");
+  round["validity"]["continuity"] = {{"side", "G2"}};
+  const Report r3 = check(makeModel(
+      {block(40, 30, 10), attached("boss", "RoundBoss", {{"radius", 4}, {"height", 5}}, "base.top", {20, 15, 10})},
+      {{"RoundBoss", round}}));
+  EXPECT_EQ(find(r3, "continuity"), nullptr) << describe(r3);
+  // ... while a square-cornered block side held to G1 is not.
+  json sharp = standardClass("Block");
+  sharp["validity"]["continuity"] = {{"side", "G1"}};
+  json sharpBlock = block(10, 10, 4, "pad");
+  sharpBlock["class"] = "SharpBlock";
+  const Report r4 = check(makeModel({block(40, 30, 10), sharpBlock}, {{"SharpBlock", sharp}}));
+  EXPECT_NE(find(r4, "continuity", "pad"), nullptr) << kinds(r4);
 }
 
 TEST(Validity, SolverFailuresAndBlockedRemovalsAreViolations) {
