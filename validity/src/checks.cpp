@@ -684,10 +684,12 @@ private:
         v.confirmed = confirmed;
         v.evidence = evidenceOf(faces);
         std::string what;
-        for (const auto& b : broken)
-          what += (what.empty() ? "" : "; ") + b.face + " " + boundaryWords(b.kind);
-        v.message = sf.id + " (" + c.name + ") has become a " + matches[0] + ": " + what +
-                    ", but its boundary now matches " + matches[0];
+        for (const auto& b : broken) {
+          const auto& rs = st.at(b.face);
+          what += (what.empty() ? "" : "; ") + b.face + " " + boundaryWords(b.kind) + ", " +
+                  fmt(100.0 * rs.on / std::max(1, rs.on + rs.off)) + " % of it is";
+        }
+        v.message = sf.id + " (" + c.name + ") now has the boundary of a " + matches[0] + ": " + what;
         v.hints = replace;
         const auto [b, pts] = where(faces, true);
         if (!b.empty())

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <set>
 
 namespace semform::validity {
@@ -215,6 +216,36 @@ std::optional<std::pair<double, double>> validInterval(const FeatureModel& befor
 
 } // namespace
 
+namespace {
+std::string describeOperation(const FeatureModel& m, const Operation& op) {
+  const auto num = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.6g", v);
+    return std::string(b);
+  };
+  switch (op.kind) {
+  case Operation::Kind::Modify: {
+    std::string s;
+    const SolvedFeature* f = m.find(op.feature);
+    for (const auto& [n, v] : op.params) {
+      std::string before = "?";
+      if (f)
+        for (const auto& [k, x] : f->parameters)
+          if (k == n)
+            before = num(x);
+      s += (s.empty() ? "" : ", ") + op.feature + "." + n + " " + before + " -> " + num(v);
+    }
+    return "after " + s;
+  }
+  case Operation::Kind::Add: return "after adding " + op.added->id + " (" + op.added->className + ")";
+  case Operation::Kind::Remove: return "removing " + op.feature;
+  case Operation::Kind::AddConstraint: return "after adding model constraint " + op.constraint->id;
+  case Operation::Kind::RemoveConstraint: return "after removing model constraint " + op.constraintId;
+  }
+  return "";
+}
+} // namespace
+
 EditOutcome applyOperation(const std::shared_ptr<const FeatureModel>& model, const Operation& op, Checker& checker,
                            bool accept) {
   EditOutcome out;
@@ -226,6 +257,10 @@ EditOutcome applyOperation(const std::shared_ptr<const FeatureModel>& model, con
     out.committed = true;
     return out;
   }
+  // Say what changed, in front of each message.
+  const std::string what = describeOperation(*model, op);
+  for (auto& v : out.report.violations)
+    v.message = what + ": " + v.message;
   // 10. Recovery: hints for the parameters this operation changed.
   if (checker.options().hints && op.kind == Operation::Kind::Modify) {
     const SolvedFeature* sf = model->find(op.feature);
