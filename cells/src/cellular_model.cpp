@@ -10,8 +10,8 @@
 #include <set>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
 #include <tbb/parallel_sort.h>
+#include <tuple>
 
 // The labelling works on its own block-sparse arrays rather than on an
 // OpenVDB tree: an owner list per voxel is a transition function of the
@@ -36,6 +36,7 @@ constexpr BlockKey kKeyStep[3] = {BlockKey{1} << (2 * kKeyBits), BlockKey{1} << 
 /// Offset steps to the next voxel along x, y, z inside a block.
 constexpr int kOffStep[3] = {64, 8, 1};
 constexpr std::uint16_t kNoComp = 0xffff;
+constexpr std::uint8_t kSelf = 6, kUnowned = 7; // FaceRecord::dir besides the six neighbours
 
 int local(int off, int axis) {
   return (off / kOffStep[axis]) & 7;
@@ -268,15 +269,6 @@ void storeLabels(CellularModel::Impl& impl, std::vector<std::pair<BlockKey, std:
   }
 }
 
-/// Accumulated interfaces between cells (or a cell and unowned space).
-struct FaceAcc {
-  std::size_t count = 0;
-  std::vector<int> diff; ///< features whose membership changes across it
-  std::set<std::pair<int, int>> faces;
-  std::pair<int, int> lastFace{-1, -1}; ///< the last one inserted (runs of voxel faces repeat it)
-};
-using FaceMap = std::map<std::pair<int, int>, FaceAcc>;
-
 /// Cells, adjacency and cell faces from the labels.
 class Finisher {
 public:
@@ -469,115 +461,142 @@ private:
     }
   }
 
-  /// Interfaces, in parallel over blocks; every voxel face once (from the
-  /// block on its lower side, or from the only block when the other side
-  /// has none).
-  struct Body {
-    const Finisher& f;
-    FaceMap faces;
-    std::vector<std::optional<Int32Grid::ConstAccessor>> acc;
-    std::pair<int, int> lastKey{0, 0};
-    FaceAcc* last = nullptr; // std::map nodes stay put
-    Body(const Finisher& fin) : f(fin), acc(fin.impl_.faceGrids.size()) {}
-    Body(Body& o, tbb::split) : f(o.f), acc(o.f.impl_.faceGrids.size()) {}
-    void join(Body& o) {
-      for (auto& [k, v] : o.faces) {
-        FaceAcc& m = faces[k];
-        if (m.count == 0)
-          m.diff = v.diff;
-        m.count += v.count;
-        m.faces.insert(v.faces.begin(), v.faces.end());
-      }
-    }
-    /// The voxel face between (b, p) and the voxel at index coordinate qc
-    /// (in block nb, or none when nb == n).
-    void face(std::size_t b, int p, std::size_t nb, int q, const Coord& pc, const Coord& qc) {
-      const std::size_t n = f.lb_.keys.size();
-      const int cp = f.cellAt(b, p), cq = nb == n ? -1 : f.cellAt(nb, q);
-      if (cp == cq)
+  /// One block's interfaces in component terms (FaceRecord): every voxel
+  /// face once — inside the block, across its +x/+y/+z faces, and across
+  /// the -x/-y/-z faces that have no block beyond. Feature faces are read
+  /// from the face grids of the features whose membership changes there.
+  std::vector<FaceRecord> blockRecords(std::size_t b, std::vector<std::optional<Int32Grid::ConstAccessor>>& acc) const {
+    const std::size_t n = lb_.keys.size();
+    std::vector<FaceRecord> recs;
+    std::map<std::tuple<std::uint16_t, std::uint8_t, std::uint16_t>, std::size_t> index;
+    std::map<std::pair<int, int>, std::vector<int>> diffs; // label pair -> features changing
+    const Coord o = blockOrigin(lb_.keys[b]);
+    const auto localComp = [&](std::size_t blk, int off) -> std::uint16_t {
+      if (lb_.uniform[blk] >= 0)
+        return 0;
+      return impl_.compOf[lb_.dense[blk] + static_cast<std::size_t>(off)];
+    };
+    // A voxel face between (b, p) and (nb, q) (nb: a neighbour direction,
+    // kSelf, or kUnowned), at index coordinates pc and qc.
+    const auto add = [&](int p, std::uint8_t dir, std::size_t nb, int q, const Coord& pc, const Coord& qc) {
+      const std::uint16_t cp = localComp(b, p);
+      const std::uint16_t cq = dir == kUnowned ? kNoComp : localComp(nb, q);
+      const int lp = labelAt(b, p), lq = dir == kUnowned ? 0 : labelAt(nb, q);
+      if (lp == 0 && lq == 0)
         return;
-      const bool swap = cp < 0 || (cq >= 0 && cq < cp);
-      const int lower = swap ? cq : cp, upper = swap ? cp : cq;
-      if (!last || lastKey != std::make_pair(lower, upper)) { // runs of voxel faces share their pair
-        lastKey = {lower, upper};
-        last = &faces[lastKey];
+      if (dir == kSelf && cp == cq)
+        return;
+      const auto key = std::make_tuple(cp, dir, cq);
+      auto [it, added] = index.emplace(key, recs.size());
+      if (added)
+        recs.push_back({cp, cq, dir, 0, {}});
+      FaceRecord& r = recs[it->second];
+      ++r.count;
+      auto [dit, fresh] = diffs.try_emplace({lp, lq});
+      if (fresh) {
+        const auto& A = impl_.lists[static_cast<std::size_t>(lp)];
+        const auto& B = impl_.lists[static_cast<std::size_t>(lq)];
+        std::set_symmetric_difference(A.begin(), A.end(), B.begin(), B.end(), std::back_inserter(dit->second));
       }
-      FaceAcc& fa = *last;
-      if (fa.count++ == 0) {
-        const auto& cells = f.impl_.cells;
-        static const std::vector<int> none;
-        const auto& A = cells[static_cast<std::size_t>(lower)].owners;
-        const auto& B = upper >= 0 ? cells[static_cast<std::size_t>(upper)].owners : none;
-        std::set_symmetric_difference(A.begin(), A.end(), B.begin(), B.end(), std::back_inserter(fa.diff));
-      }
-      for (int feat : fa.diff) {
+      for (int feat : dit->second) {
         const auto fi = static_cast<std::size_t>(feat);
-        if (fi >= acc.size() || !f.impl_.faceGrids[fi])
+        if (fi >= acc.size() || !impl_.faceGrids[fi])
           continue;
         if (!acc[fi])
-          acc[fi].emplace(f.impl_.faceGrids[fi]->getConstAccessor());
-        auto& g = *acc[fi];
+          acc[fi].emplace(impl_.faceGrids[fi]->getConstAccessor());
         int id = -1;
-        if (!g.probeValue(pc, id) && !g.probeValue(qc, id))
+        if (!acc[fi]->probeValue(pc, id) && !acc[fi]->probeValue(qc, id))
           id = -1;
-        if (id >= 0 && fa.lastFace != std::make_pair(feat, id)) {
-          fa.lastFace = {feat, id};
-          fa.faces.insert(fa.lastFace);
-        }
+        if (id >= 0 && (r.faces.empty() || r.faces.back() != std::make_pair(feat, id)))
+          r.faces.emplace_back(feat, id);
       }
-    }
-    void operator()(const tbb::blocked_range<std::size_t>& r) {
-      const std::size_t n = f.lb_.keys.size();
-      for (std::size_t b = r.begin(); b != r.end(); ++b) {
-        const Coord o = blockOrigin(f.lb_.keys[b]);
-        const bool uniform = f.lb_.uniform[b] >= 0;
-        for (int a = 0; a < 3; ++a) {
-          Coord step(0, 0, 0);
-          step[a] = 1;
-          // Inside a mixed block.
-          if (!uniform) {
-            const std::uint16_t* comp = &f.impl_.compOf[f.lb_.dense[b]];
-            for (int p = 0; p < kBlockVoxels; ++p)
-              if (local(p, a) < kBlockDim - 1 && comp[p] != comp[p + kOffStep[a]]) { // same component: same cell
-                const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
-                if (f.cellAt(b, p) != f.cellAt(b, p + kOffStep[a]))
-                  face(b, p, b, p + kOffStep[a], pc, pc + step);
-              }
-          }
-          // Across the +a face, and the -a face when no block is there.
-          const std::size_t up = f.nbr_[b][static_cast<std::size_t>(2 * a + 1)];
-          const std::size_t down = f.nbr_[b][static_cast<std::size_t>(2 * a)];
-          if (uniform && up != n && f.lb_.uniform[up] >= 0 && down != n && f.cellAt(b, 0) == f.cellAt(up, 0))
-            continue; // two uniform blocks of one cell: no interface here
-          for (int u = 0; u < 64; ++u) {
-            const int p = faceOffset(a, u, kBlockDim - 1), q = faceOffset(a, u, 0);
+    };
+    const bool uniform = lb_.uniform[b] >= 0;
+    for (int a = 0; a < 3; ++a) {
+      Coord step(0, 0, 0);
+      step[a] = 1;
+      if (!uniform) {
+        const std::uint16_t* comp = &impl_.compOf[lb_.dense[b]];
+        for (int p = 0; p < kBlockVoxels; ++p)
+          if (local(p, a) < kBlockDim - 1 && comp[p] != comp[p + kOffStep[a]]) {
             const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
-            if (up != n || f.labelAt(b, p))
-              face(b, p, up, q, pc, pc + step);
-            if (down == n && f.labelAt(b, q)) {
-              const Coord qc = o.offsetBy(local(q, 0), local(q, 1), local(q, 2));
-              face(b, q, n, 0, qc, qc - step);
-            }
+            add(p, kSelf, b, p + kOffStep[a], pc, pc + step);
           }
+      }
+      const std::size_t up = nbr_[b][static_cast<std::size_t>(2 * a + 1)];
+      const std::size_t down = nbr_[b][static_cast<std::size_t>(2 * a)];
+      if (uniform && up != n && lb_.uniform[up] >= 0 && down != n && cellAt(b, 0) == cellAt(up, 0))
+        continue; // two uniform blocks of one cell: no interface here
+      for (int u = 0; u < 64; ++u) {
+        const int p = faceOffset(a, u, kBlockDim - 1), q = faceOffset(a, u, 0);
+        const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
+        if (up != n)
+          add(p, static_cast<std::uint8_t>(2 * a + 1), up, q, pc, pc + step);
+        else if (labelAt(b, p))
+          add(p, kUnowned, n, 0, pc, pc + step);
+        if (down == n && labelAt(b, q)) {
+          const Coord qc = o.offsetBy(local(q, 0), local(q, 1), local(q, 2));
+          add(q, kUnowned, n, 0, qc, qc - step);
         }
       }
     }
-  };
+    for (auto& r : recs) {
+      std::sort(r.faces.begin(), r.faces.end());
+      r.faces.erase(std::unique(r.faces.begin(), r.faces.end()), r.faces.end());
+    }
+    return recs;
+  }
 
+  /// Interfaces: per-block records (in parallel; an update reuses those of
+  /// blocks whose own and neighbouring labels it did not touch), then
+  /// gathered by cell pair.
   void interfaces() {
     const std::size_t n = lb_.keys.size();
-    Body body(*this);
-    tbb::parallel_reduce(tbb::blocked_range<std::size_t>(0, n, 32), body);
+    impl_.faceRecords.assign(n, {});
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
+      std::vector<std::optional<Int32Grid::ConstAccessor>> acc(impl_.faceGrids.size());
+      for (std::size_t b = r.begin(); b != r.end(); ++b) {
+        if (old_ && reusable(b)) {
+          const std::size_t ob = indexOf(old_->labels.keys, lb_.keys[b]);
+          if (ob < old_->faceRecords.size()) {
+            impl_.faceRecords[b] = old_->faceRecords[ob];
+            continue;
+          }
+        }
+        impl_.faceRecords[b] = blockRecords(b, acc);
+      }
+    });
+    struct Acc {
+      std::size_t count = 0;
+      std::vector<std::pair<int, int>> faces;
+    };
+    std::map<std::pair<int, int>, Acc> faces;
+    for (std::size_t b = 0; b < n; ++b)
+      for (const FaceRecord& r : impl_.faceRecords[b]) {
+        const auto cellOf = [&](std::size_t blk, std::uint16_t c) {
+          return c == kNoComp ? -1 : impl_.cellOfComp[impl_.compBase[blk] + c];
+        };
+        const int ca = cellOf(b, r.a);
+        const int cb = r.dir == kUnowned ? -1 : cellOf(r.dir == kSelf ? b : nbr_[b][r.dir], r.b);
+        if (ca == cb)
+          continue;
+        const bool swap = ca < 0 || (cb >= 0 && cb < ca);
+        Acc& fa = faces[{swap ? cb : ca, swap ? ca : cb}];
+        fa.count += r.count;
+        fa.faces.insert(fa.faces.end(), r.faces.begin(), r.faces.end());
+      }
     auto& cells = impl_.cells;
     impl_.cellFaces.clear();
     const double h2 = impl_.h * impl_.h;
-    for (const auto& [key, fa] : body.faces) {
+    for (auto& [key, fa] : faces) {
       CellFace cf;
       cf.cellA = key.first;
       cf.cellB = key.second;
       cf.voxelFaces = fa.count;
       cf.area = static_cast<double>(fa.count) * h2;
-      cf.featureFaces.assign(fa.faces.begin(), fa.faces.end());
+      std::sort(fa.faces.begin(), fa.faces.end());
+      fa.faces.erase(std::unique(fa.faces.begin(), fa.faces.end()), fa.faces.end());
+      cf.featureFaces = std::move(fa.faces);
       Cell& a = cells[static_cast<std::size_t>(cf.cellA)];
       const bool mb = cf.cellB >= 0 && cells[static_cast<std::size_t>(cf.cellB)].material;
       cf.onModelBoundary = a.material != mb;
@@ -589,9 +608,22 @@ private:
       }
       impl_.cellFaces.push_back(std::move(cf));
     }
-    // Unowned space (-1) sorts first for each cell.
-    for (auto& c : cells)
+    for (auto& c : cells) {
       std::sort(c.neighbours.begin(), c.neighbours.end());
+      c.neighbours.erase(std::unique(c.neighbours.begin(), c.neighbours.end()), c.neighbours.end());
+    }
+  }
+
+  /// Neither the block nor any of its six neighbours was re-labelled.
+  bool reusable(std::size_t b) const {
+    const BlockKey k = lb_.keys[b];
+    if (std::binary_search(region_->begin(), region_->end(), k))
+      return false;
+    for (int a = 0; a < 3; ++a)
+      if (std::binary_search(region_->begin(), region_->end(), k + kKeyStep[a]) ||
+          std::binary_search(region_->begin(), region_->end(), k - kKeyStep[a]))
+        return false;
+    return true;
   }
 
   CellularModel::Impl& impl_;

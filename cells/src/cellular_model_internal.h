@@ -36,6 +36,17 @@ struct LabelBlocks {
   std::vector<std::int32_t> voxels;
 };
 
+/// Voxel faces of one block between two of its components, or a component
+/// and one of a neighbour block's, or a component and unowned space: in
+/// component terms, so that an update can keep the records of blocks it did
+/// not touch.
+struct FaceRecord {
+  std::uint16_t a = 0, b = 0; ///< local components (0xffff: an unowned voxel)
+  std::uint8_t dir = 0;       ///< b's block: 0..5 the neighbour (-x, +x, -y, +y, -z, +z), 6 this one, 7 none
+  std::uint32_t count = 0;    ///< voxel faces
+  std::vector<std::pair<int, int>> faces; ///< (feature, face) lying there, sorted
+};
+
 struct CellularModel::Impl {
   double h = 0;
   std::vector<std::vector<int>> lists{{}};
@@ -49,6 +60,7 @@ struct CellularModel::Impl {
   std::vector<std::uint32_t> compBase;  ///< per block: its first component
   std::vector<std::uint16_t> compOf;    ///< mixed blocks: component per voxel (0xffff: none), like `dense`
   std::vector<CellFace> cellFaces;
+  std::vector<std::vector<FaceRecord>> faceRecords; ///< per block, like labels.keys
 };
 
 BlockKey blockKey(const openvdb::Coord& origin);

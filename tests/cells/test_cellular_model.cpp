@@ -34,6 +34,18 @@ CellularModel pocketedBlock(double z0, double h, nurbs::Brep* pocketOut = nullpt
     *pocketOut = pocket;
   return CellularModel::build({feature("block", block, h), feature("pocket", pocket, h, false)});
 }
+void expectSameCellFaces(const CellularModel& a, const CellularModel& b) {
+  ASSERT_EQ(a.cellFaces().size(), b.cellFaces().size());
+  for (std::size_t k = 0; k < a.cellFaces().size(); ++k) {
+    const auto& x = a.cellFaces()[k];
+    const auto& y = b.cellFaces()[k];
+    EXPECT_EQ(x.cellA, y.cellA) << k;
+    EXPECT_EQ(x.cellB, y.cellB) << k;
+    EXPECT_EQ(x.voxelFaces, y.voxelFaces) << k;
+    EXPECT_EQ(x.featureFaces, y.featureFaces) << k;
+    EXPECT_EQ(x.onModelBoundary, y.onModelBoundary) << k;
+  }
+}
 } // namespace
 
 TEST(CellularModel, SteinmetzBicylinder) {
@@ -155,6 +167,32 @@ TEST(CellularModel, IncrementalUpdatesEqualFullRebuilds) {
       EXPECT_EQ(m.cells()[k].neighbours, full.cells()[k].neighbours);
     }
     EXPECT_EQ(m.ownerLists(), full.ownerLists());
+    expectSameCellFaces(m, full);
+  }
+}
+
+TEST(CellularModel, UpdatesFarFromMostBlocksKeepTheRestExactly) {
+  // A long bar with a ball at each end; only one ball moves, so most blocks
+  // (and their interface records) are kept from the previous model.
+  const double h = 0.1;
+  const auto sphereAt = [&](const Vec3& c, double r) {
+    return nurbs::makeSphere(r, 1e-9).transformed(Eigen::Affine3d(Eigen::Translation3d(c)));
+  };
+  std::vector<FeatureInput> feats{feature("bar", nurbs::makeBox(Vec3(12, 2, 2), 1e-9), h),
+                                  feature("left", sphereAt(Vec3(1, 1, 2), 0.8), h),
+                                  feature("right", sphereAt(Vec3(11, 1, 2), 0.8), h, false)};
+  CellularModel m = CellularModel::build(feats);
+  for (int step = 0; step < 4; ++step) {
+    feats[2] = feature("right", sphereAt(Vec3(11 - 0.13 * step, 1 + 0.07 * step, 2 - 0.1 * step), 0.8), h, false);
+    m = m.updated(feats, {2});
+    const CellularModel full = CellularModel::build(feats);
+    EXPECT_EQ(m.labelHash(), full.labelHash()) << "step " << step;
+    ASSERT_EQ(m.cells().size(), full.cells().size());
+    for (std::size_t k = 0; k < full.cells().size(); ++k) {
+      EXPECT_EQ(m.cells()[k].neighbours, full.cells()[k].neighbours);
+      EXPECT_EQ(m.cells()[k].touchesOutside, full.cells()[k].touchesOutside);
+    }
+    expectSameCellFaces(m, full);
   }
 }
 
