@@ -122,7 +122,7 @@ LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& o, const std
   if (!(std::isfinite(h) && h > 0))
     throw InputError("voxel_size", "the voxel size must be a positive finite number (got " + formatNumber(h) + ")");
   const Vec3 ext = box.hi - box.lo;
-  if (h > ext.maxCoeff())
+  if (o.refuseCoarse && h > ext.maxCoeff())
     throw InputError("voxel_size", "the voxel size " + formatNumber(h) + " is larger than feature '" + name + "' (" +
                                        formatNumber(ext.maxCoeff()) + " across): nothing would be sampled");
   if (o.narrowBand < 1 || o.narrowBand > 64)

@@ -572,3 +572,17 @@ TEST(Validity, ReportsDoNotDependOnTheThreadCount) {
   EXPECT_EQ(out[0], out[1]);
   EXPECT_EQ(out[0], out[2]);
 }
+
+TEST(Validity, FeaturesSmallerThanAVoxelAreStillChecked) {
+  // A 0.4 mm pin (h = 0.5) standing on the block, and one floating above it.
+  json pinClass = standardClass("CylindricalBoss");
+  pinClass["parameters"]["radius"]["range"] = {0.05, 10};
+  pinClass["parameters"]["height"]["range"] = {0.05, 10};
+  const json classes = {{"Pin", pinClass}};
+  const json pin = {{"radius", 0.2}, {"height", 0.4}};
+  const Report standing =
+      check(makeModel({block(40, 30, 10), attached("pin", "Pin", pin, "base.top", {20, 15, 10})}, classes));
+  EXPECT_TRUE(standing.valid()) << describe(standing);
+  const Report floating = check(makeModel({block(40, 30, 10), placed("pin", "Pin", pin, {20, 15, 11})}, classes));
+  EXPECT_NE(find(floating, "disconnection", "pin"), nullptr) << kinds(floating);
+}

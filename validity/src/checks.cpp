@@ -392,6 +392,7 @@ private:
     implicit::SamplingOptions so;
     so.voxelSize = h_;
     so.narrowBand = doc_.sampling.narrowBand;
+    so.refuseCoarse = false;
     const auto sets = implicit::sampleBreps(items, so);
     for (std::size_t k = 0; k < todo.size(); ++k)
       impl_.cache[fs[todo[k]].id].levelSet = sets[k];

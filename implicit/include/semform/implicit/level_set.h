@@ -17,6 +17,10 @@ struct SamplingOptions {
   int narrowBand = 3;               ///< half-width of the narrow band, in voxels
   double tessellationTolerance = 0; ///< certified mesh error; 0: h / 20
   std::size_t memoryBudget = 0;     ///< bytes a sampling may use; 0: a quarter of physical memory
+  /// Refuse a voxel size larger than the B-rep (a user's mistake in `cells`
+  /// or `export`); validity maintenance samples such small features anyway
+  /// and decides them on the exact geometry.
+  bool refuseCoarse = true;
 };
 
 /// A feature's narrow-band signed-distance level set (OpenVDB FloatGrid,
