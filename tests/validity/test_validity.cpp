@@ -272,6 +272,14 @@ TEST(Validity, DisconnectionAndTouchingFaces) {
   const Violation* v = find(exact, "disconnection", "boss");
   ASSERT_NE(v, nullptr) << kinds(exact);
   EXPECT_EQ(v->confirmed, "exact");
+  // Standing on the block, but a later pocket took the material under it.
+  const FeatureModel undercut = makeModel(
+      {block(40, 30, 10), attached("boss", "CylindricalBoss", params, "base.top", {20, 15, 10}),
+       attached("pocket", "Pocket", {{"length", 10}, {"width", 10}, {"depth", 2}}, "base.top", {20, 15, 10})});
+  const Report u = check(undercut);
+  const Violation* vu = find(u, "disconnection", "boss");
+  ASSERT_NE(vu, nullptr) << kinds(u);
+  EXPECT_EQ(vu->confirmed, "exact");
   // Far above it: disconnected by any measure.
   const FeatureModel far = makeModel({block(40, 30, 10), placed("boss", "CylindricalBoss", params, {20, 15, 20})});
   EXPECT_NE(find(check(far), "disconnection", "boss"), nullptr);

@@ -948,7 +948,9 @@ private:
   }
 
   /// Additive features connected to the base, exactly: overlapping or
-  /// touching (within the model tolerance), through additive features only.
+  /// touching (within the model tolerance) where material remains on both
+  /// sides of the contact (a later subtractive feature may have cut it),
+  /// through additive features only.
   /// Computed once per run.
   bool connectedToBaseExactly(std::size_t f) const {
     std::call_once(baseOnce_, [&] {
@@ -958,8 +960,9 @@ private:
         for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}})
           for (const auto& bf : feat(x).brep.faces())
             for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
-              if (exact_[y]->contains(s.p) || exact_[y]->distance(s.p) <= tol_ + exact_[y]->errorBound())
-                return true;
+              if ((exact_[y]->contains(s.p) || exact_[y]->distance(s.p) <= tol_ + exact_[y]->errorBound()) &&
+                  materialExact(s.p - eps_ * s.n, x) && materialExact(s.p + eps_ * s.n, x))
+                return true; // a contact with material on both sides (no later cut removed it)
         return false;
       };
       baseLinked_.assign(exact_.size(), 0);
@@ -1008,17 +1011,8 @@ private:
       const bool linked = connectedToBaseExactly(i);
       evidence += linked ? "; exact: it touches or overlaps features connected to the base"
                          : "; exact: no chain of touching or overlapping features reaches the base";
-      if (!linked) {
-        report = true;
-        confirmed = "exact";
-      } else if (voxelSays) {
-        // Connected through additive features; only a subtractive feature
-        // could still cut it off, which the exact stage does not decide.
-        bool cut = false;
-        for (std::size_t g = 0; g < additive_.size(); ++g)
-          cut = cut || (!additive_[g] && boxesMeet(bounds_[g], bounds_[i], tol_));
-        report = cut;
-      }
+      report = !linked;
+      confirmed = "exact";
     }
     if (!report)
       return;
