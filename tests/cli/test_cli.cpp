@@ -49,6 +49,21 @@ std::string writeTemp(const std::string& name, const std::string& text) {
 
 const std::string kSrc = SEMFORM_SOURCE_DIR;
 
+/// Removes what this test process left in the temporary folder (files and
+/// folders named semform_*_<pid>*), whatever the tests did.
+struct TempCleanup : ::testing::Environment {
+  void TearDown() override {
+    const std::string pid = "_" + std::to_string(::getpid());
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(std::filesystem::temp_directory_path(), ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind("semform_", 0) == 0 && name.find(pid) != std::string::npos)
+        std::filesystem::remove_all(e.path(), ec);
+    }
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kCleanup = ::testing::AddGlobalTestEnvironment(new TempCleanup);
+
 } // namespace
 
 TEST(Cli, EvalCliMdExample) {
