@@ -437,6 +437,10 @@ TEST(Validity, SolverFailuresAndBlockedRemovalsAreViolations) {
   const Violation* v = find(e.report, "solver", "base");
   ASSERT_NE(v, nullptr) << describe(e.report);
   EXPECT_EQ(v->stage, "shape");
+  // The range it breaks is reported with it, though nothing could be solved.
+  const Violation* dim = find(e.report, "dimension", "base");
+  ASSERT_NE(dim, nullptr) << describe(e.report);
+  EXPECT_EQ(dim->hints[0].parameter, "length");
   Operation rm;
   rm.kind = Operation::Kind::Remove;
   rm.feature = "base";

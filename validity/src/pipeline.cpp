@@ -25,6 +25,45 @@ Violation fromFeatureError(const ModelDocument& doc, const FeatureError& e) {
   return v;
 }
 
+/// Parameter ranges and algebraic relations read from the document alone,
+/// for models that did not solve (the checker's own checks need a solved model).
+std::vector<Violation> documentParameterViolations(const ModelDocument& doc, const std::string& only = "") {
+  std::vector<Violation> out;
+  for (const auto& f : doc.features) {
+    if (!only.empty() && f.id != only)
+      continue;
+    const FeatureClass* c = doc.findClass(f.className);
+    if (!c)
+      continue;
+    const std::vector<double> v = parameterValues(*c, f.params);
+    for (std::size_t k = 0; k < c->parameters.size() && k < v.size(); ++k) {
+      const auto& p = c->parameters[k];
+      if (!p.range || (v[k] >= p.range->first && v[k] <= p.range->second))
+        continue;
+      Violation x;
+      x.kind = x.stage = "dimension";
+      x.feature = f.id;
+      x.className = c->name;
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s = %.6g is outside its range [%.6g, %.6g]", p.name.c_str(), v[k],
+                    p.range->first, p.range->second);
+      x.message = f.id + " (" + c->name + "): " + buf;
+      x.hints.push_back({"set_parameter", f.id, p.name, *p.range, "", {}});
+      out.push_back(std::move(x));
+    }
+    for (const Relation& r : c->algebraic)
+      if (!r.holds(v.data(), 1e-9)) {
+        Violation x;
+        x.kind = x.stage = "algebraic";
+        x.feature = f.id;
+        x.className = c->name;
+        x.message = f.id + " (" + c->name + "): the relation " + r.text() + " fails";
+        out.push_back(std::move(x));
+      }
+  }
+  return out;
+}
+
 nurbs::Box3 boundsOf(const FeatureModel& m, const std::string& id) {
   const SolvedFeature* f = m.find(id);
   return f ? f->brep.controlBounds() : nurbs::Box3{};
@@ -110,6 +149,7 @@ Report checkDocument(const ModelDocument& doc, Checker& checker) {
     return checker.check(m);
   } catch (const FeatureError& e) {
     Report r;
+    r.violations = documentParameterViolations(doc);
     r.violations.push_back(fromFeatureError(doc, e));
     return r;
   }
@@ -153,6 +193,22 @@ Trial trial(const FeatureModel& before, const Operation& op, Checker& checker) {
   try {
     t.model = std::make_shared<const FeatureModel>(before.apply(op));
   } catch (const FeatureError& e) {
+    // The parameters the operation set may already be out of range.
+    if (op.kind == Operation::Kind::Modify || op.kind == Operation::Kind::Add) {
+      ModelDocument d = before.document();
+      if (op.kind == Operation::Kind::Add)
+        d.features.push_back(*op.added);
+      else if (const int i = d.featureIndex(op.feature); i >= 0)
+        for (const auto& [n, v] : op.params) {
+          auto& ps = d.features[static_cast<std::size_t>(i)].params;
+          auto it = std::find_if(ps.begin(), ps.end(), [&](const auto& q) { return q.first == n; });
+          if (it == ps.end())
+            ps.emplace_back(n, v);
+          else
+            it->second = v;
+        }
+      t.report.violations = documentParameterViolations(d, op.kind == Operation::Kind::Add ? op.added->id : op.feature);
+    }
     t.report.violations.push_back(fromFeatureError(before.document(), e));
     return t;
   }
