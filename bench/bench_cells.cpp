@@ -227,26 +227,17 @@ void BM_Sample_features(benchmark::State& state) {
 BENCHMARK(BM_Sample_semform)->Arg(25)->Arg(50)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Sample_meshToLevelSet)->Arg(25)->Arg(50)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Sample_features)->ArgName("parallel")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Cells_semform)
-    ->ArgNames({"scene", "inv_h"})
-    ->Args({0, 20})
-    ->Args({0, 40})
-    ->Args({0, 80})
-    ->Args({1, 16})
-    ->Args({1, 32})
-    ->Args({1, 64})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK(BM_Cells_denseUnionFind)
-    ->ArgNames({"scene", "inv_h"})
-    ->Args({0, 20})
-    ->Args({0, 40})
-    ->Args({0, 80})
-    ->Args({1, 16})
-    ->Args({1, 32})
-    ->Args({1, 64})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+/// The same scenes and voxel sizes for semform and its baseline.
+void sceneArgs(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"scene", "inv_h"});
+  for (int invH : {20, 40, 80})
+    b->Args({0, invH});
+  for (int invH : {16, 32, 64})
+    b->Args({1, invH});
+  b->Unit(benchmark::kMillisecond)->UseRealTime();
+}
+BENCHMARK(BM_Cells_semform)->Apply(sceneArgs);
+BENCHMARK(BM_Cells_denseUnionFind)->Apply(sceneArgs);
 BENCHMARK(BM_Cells_featureCount)->Arg(10)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Cells_incrementalUpdate)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
 

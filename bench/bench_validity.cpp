@@ -131,14 +131,7 @@ void BM_Check_editLatency(benchmark::State& state) {
 
 /// semform's cellular decomposition of the solved features (sampling + cells).
 std::set<std::pair<int, int>> semformOverlaps(const FeatureModel& m) {
-  std::vector<implicit::SampleItem> items;
-  for (const auto& f : m.features())
-    items.push_back({&f.brep, f.id});
-  const auto sets = implicit::sampleBreps(items, {0.5});
-  std::vector<cells::FeatureInput> in;
-  for (std::size_t i = 0; i < sets.size(); ++i)
-    in.push_back(
-        {items[i].name, m.document().findClass(m.features()[i].className)->nature == Nature::Additive, sets[i]});
+  const auto in = validity::sampleFeatures(m, {0.5});
   const auto cm = cells::CellularModel::build(in);
   std::set<std::pair<int, int>> out;
   for (const auto& o : cm.overlaps())
@@ -161,14 +154,7 @@ void BM_Cells_semformDecomposition(benchmark::State& state) {
 void BM_Cells_semformAfterOneEdit(benchmark::State& state) {
   const Generated g = plate(static_cast<int>(state.range(0)));
   const FeatureModel& m = *g.model;
-  std::vector<implicit::SampleItem> items;
-  for (const auto& f : m.features())
-    items.push_back({&f.brep, f.id});
-  const auto sets = implicit::sampleBreps(items, {0.5});
-  std::vector<cells::FeatureInput> in;
-  for (std::size_t i = 0; i < sets.size(); ++i)
-    in.push_back(
-        {items[i].name, m.document().findClass(m.features()[i].className)->nature == Nature::Additive, sets[i]});
+  auto in = validity::sampleFeatures(m, {0.5});
   cells::CellularModel cm = cells::CellularModel::build(in);
   // The blind hole f1, 5 or 5.5 deep.
   const FeatureModel deeper = m.apply([] {

@@ -3,6 +3,7 @@
 #include "cli_common.h"
 #include "semform/cells/cellular_model.h"
 #include "semform/kernel/feature_model.h"
+#include "semform/validity/checker.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -21,15 +22,7 @@ VoxelModel buildVoxelModel(const std::string& path, double voxelSize) {
   implicit::SamplingOptions o;
   o.voxelSize = voxelSize > 0 ? voxelSize : doc.sampling.voxelSize;
   o.narrowBand = doc.sampling.narrowBand;
-  std::vector<implicit::SampleItem> items;
-  for (const auto& f : model.features())
-    items.push_back({&f.brep, f.id});
-  const std::vector<implicit::LevelSet> sets = implicit::sampleBreps(items, o);
-  std::vector<cells::FeatureInput> in;
-  for (std::size_t i = 0; i < sets.size(); ++i) {
-    const auto& f = model.features()[i];
-    in.push_back({f.id, doc.findClass(f.className)->nature == Nature::Additive, sets[i]});
-  }
+  std::vector<cells::FeatureInput> in = validity::sampleFeatures(model, o);
   cells::CellularModel cm = cells::CellularModel::build(in);
   return VoxelModel{std::move(model), std::move(in), std::move(cm)};
 }

@@ -7,7 +7,6 @@
 #include <map>
 #include <numeric>
 #include <optional>
-#include <set>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
@@ -131,7 +130,7 @@ struct Entry {
   bool operator<(const Entry& o) const { return key != o.key ? key < o.key : feature < o.feature; }
 };
 
-LocalBlock labelBlock(const Entry* e, std::size_t k, const std::vector<FeatureBlocks>& fb) {
+LocalBlock labelBlock(const Entry* e, std::size_t k, const std::vector<FeatureBlocksPtr>& fb) {
   LocalBlock out;
   out.key = e[0].key;
   bool whole = true;
@@ -155,7 +154,7 @@ LocalBlock labelBlock(const Entry* e, std::size_t k, const std::vector<FeatureBl
         sig[static_cast<std::size_t>(v) * W + w] |= bit;
       continue;
     }
-    const BlockMask& m = fb[static_cast<std::size_t>(e[j].feature)].masks[static_cast<std::size_t>(e[j].mask)];
+    const BlockMask& m = fb[static_cast<std::size_t>(e[j].feature)]->masks[static_cast<std::size_t>(e[j].mask)];
     for (int v = 0; v < kBlockVoxels; ++v)
       if (maskBit(m, v))
         sig[static_cast<std::size_t>(v) * W + w] |= bit;
@@ -187,7 +186,7 @@ LocalBlock labelBlock(const Entry* e, std::size_t k, const std::vector<FeatureBl
 }
 
 /// Labels the blocks of `entries` (sorted), in parallel over blocks.
-std::vector<LocalBlock> labelBlocks(const std::vector<Entry>& entries, const std::vector<FeatureBlocks>& fb) {
+std::vector<LocalBlock> labelBlocks(const std::vector<Entry>& entries, const std::vector<FeatureBlocksPtr>& fb) {
   std::vector<std::size_t> starts;
   for (std::size_t i = 0; i < entries.size(); ++i)
     if (i == 0 || entries[i].key != entries[i - 1].key)
@@ -636,12 +635,12 @@ private:
 };
 
 /// Each feature's interior blocks, in parallel across features.
-std::vector<FeatureBlocks> featureBlocks(const std::vector<FeatureInput>& features,
-                                         const std::vector<std::size_t>& which) {
-  std::vector<FeatureBlocks> out(which.size());
+std::vector<FeatureBlocksPtr> featureBlocks(const std::vector<FeatureInput>& features,
+                                            const std::vector<std::size_t>& which) {
+  std::vector<FeatureBlocksPtr> out(which.size());
   tbb::parallel_for(std::size_t{0}, which.size(), [&](std::size_t i) {
     const auto& f = features[which[i]];
-    out[i] = blocksOf(*f.levelSet.impl().sdf, f.id);
+    out[i] = std::make_shared<const FeatureBlocks>(blocksOf(*f.levelSet.impl().sdf, f.id));
   });
   return out;
 }
@@ -713,7 +712,7 @@ CellularModel CellularModel::build(const std::vector<FeatureInput>& features) {
   }
   std::vector<Entry> entries;
   for (std::size_t f = 0; f < features.size(); ++f) {
-    const auto& fb = impl->featureBlocks[f];
+    const FeatureBlocks& fb = *impl->featureBlocks[f];
     for (std::size_t i = 0; i < fb.keys.size(); ++i)
       entries.push_back({fb.keys[i], static_cast<std::int32_t>(f), fb.mask[i]});
   }
@@ -751,8 +750,8 @@ CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
     impl->faceGrids.push_back(f.levelSet.impl().faces);
   }
   // Re-sample the changed features' interiors; the others are kept.
-  impl->featureBlocks = old.featureBlocks;
-  impl->featureBlocks.resize(features.size());
+  impl->featureBlocks = old.featureBlocks; // shared: only the changed ones are replaced
+  impl->featureBlocks.resize(features.size(), std::make_shared<const FeatureBlocks>());
   std::vector<std::size_t> which(changed);
   std::sort(which.begin(), which.end());
   which.erase(std::unique(which.begin(), which.end()), which.end());
@@ -762,15 +761,15 @@ CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
   for (std::size_t i = 0; i < which.size(); ++i) {
     const std::size_t f = which[i];
     if (f < old.featureBlocks.size())
-      region.insert(region.end(), old.featureBlocks[f].keys.begin(), old.featureBlocks[f].keys.end());
-    region.insert(region.end(), fresh[i].keys.begin(), fresh[i].keys.end());
+      region.insert(region.end(), old.featureBlocks[f]->keys.begin(), old.featureBlocks[f]->keys.end());
+    region.insert(region.end(), fresh[i]->keys.begin(), fresh[i]->keys.end());
     impl->featureBlocks[f] = std::move(fresh[i]);
   }
   std::sort(region.begin(), region.end());
   region.erase(std::unique(region.begin(), region.end()), region.end());
   std::vector<Entry> entries;
   for (std::size_t f = 0; f < features.size(); ++f) {
-    const auto& fb = impl->featureBlocks[f];
+    const FeatureBlocks& fb = *impl->featureBlocks[f];
     if (region.empty() || fb.keys.empty() || fb.keys.back() < region.front() || fb.keys.front() > region.back())
       continue;
     for (std::size_t i = 0; i < fb.keys.size(); ++i)

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 
 namespace semform::cells {
 
@@ -26,6 +27,8 @@ struct FeatureBlocks {
   std::vector<std::int32_t> mask; ///< index into masks, or -1 for a whole block
   std::vector<BlockMask> masks;
 };
+
+using FeatureBlocksPtr = std::shared_ptr<const FeatureBlocks>;
 
 /// The labelled voxels: per block either one owner-list id (a uniform
 /// block) or 512 of them (0: no owner).
@@ -53,7 +56,7 @@ struct CellularModel::Impl {
   std::vector<Cell> cells;
   std::vector<bool> additive;
   std::size_t featureCount = 0;
-  std::vector<FeatureBlocks> featureBlocks;            ///< each feature's interior, for updates
+  std::vector<FeatureBlocksPtr> featureBlocks;         ///< each feature's interior, for updates (shared between models)
   std::vector<openvdb::Int32Grid::ConstPtr> faceGrids; ///< each feature's closest-face grid
   LabelBlocks labels;
   std::vector<std::int32_t> cellOfComp; ///< cell of each component (see compBase)

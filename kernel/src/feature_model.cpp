@@ -494,9 +494,8 @@ void FeatureModel::solveFrom(std::size_t first, const std::vector<char>* keep) {
   }
 }
 
-double FeatureModel::modelValue(const std::string& text, const std::string& constraintId) const {
-  std::vector<double> slots;
-  const VariableResolver resolve = [&](const std::string& name) -> std::optional<int> {
+VariableResolver FeatureModel::parameterResolver(std::vector<double>& slots) const {
+  return [this, &slots](const std::string& name) -> std::optional<int> {
     const auto dot = name.find('.');
     if (dot == std::string::npos)
       return std::nullopt;
@@ -510,6 +509,11 @@ double FeatureModel::modelValue(const std::string& text, const std::string& cons
       }
     return std::nullopt;
   };
+}
+
+double FeatureModel::modelValue(const std::string& text, const std::string& constraintId) const {
+  std::vector<double> slots;
+  const VariableResolver resolve = parameterResolver(slots);
   try {
     const Expression e = Expression::parse(text, resolve, "value");
     return e.evaluate(slots.data());
@@ -520,20 +524,7 @@ double FeatureModel::modelValue(const std::string& text, const std::string& cons
 
 FeatureModel::RelationValue FeatureModel::evaluateRelation(const ModelConstraint& c) const {
   std::vector<double> slots;
-  const VariableResolver resolve = [&](const std::string& name) -> std::optional<int> {
-    const auto dot = name.find('.');
-    if (dot == std::string::npos)
-      return std::nullopt;
-    const SolvedFeature* sf = find(name.substr(0, dot));
-    if (!sf)
-      return std::nullopt;
-    for (const auto& [k, v] : sf->parameters)
-      if (k == name.substr(dot + 1)) {
-        slots.push_back(v);
-        return static_cast<int>(slots.size()) - 1;
-      }
-    return std::nullopt;
-  };
+  const VariableResolver resolve = parameterResolver(slots);
   try {
     const Relation r = Relation::parse(c.relationText, resolve, "relation");
     RelationValue out;
@@ -553,8 +544,6 @@ const SolvedFeature* FeatureModel::find(const std::string& id) const {
   return nullptr;
 }
 
-namespace {
-/// Features a model constraint mentions.
 std::vector<std::string> featuresOf(const ModelConstraint& c) {
   std::vector<std::string> out;
   const auto add = [&](const std::string& ref) {
@@ -580,7 +569,6 @@ std::vector<std::string> featuresOf(const ModelConstraint& c) {
   }
   return out;
 }
-} // namespace
 
 std::vector<std::vector<int>> FeatureModel::dependencyGraph() const {
   std::vector<std::vector<int>> g(doc_.features.size());
@@ -665,23 +653,13 @@ FeatureModel FeatureModel::apply(const Operation& op) const {
       else
         it->second = value;
     }
-    // Re-solve the feature and what depends on it (attachments, distance
-    // constraints, blends of its faces); the others keep their solution.
-    const auto g = m.dependencyGraph();
-    std::vector<char> hit(g.size(), 0), keep(g.size(), 1);
-    hit[static_cast<std::size_t>(i)] = 1;
-    for (std::size_t j = static_cast<std::size_t>(i); j < g.size(); ++j) {
-      bool h = hit[j] != 0;
-      for (int d : g[j])
-        h = h || hit[static_cast<std::size_t>(d)];
-      const FeatureClass* cj = m.doc_.findClass(m.doc_.features[j].className);
-      for (const auto& [bf, face] : cj->shape.blendFaces) {
-        const int bi = m.doc_.featureIndex(bf);
-        h = h || (bi >= 0 && hit[static_cast<std::size_t>(bi)]);
-      }
-      hit[j] = h ? 1 : 0;
-      keep[j] = h ? 0 : 1;
-    }
+    // Re-solve the feature and what depends on it (the dependency graph:
+    // attachments, model constraints, blends of its faces); the others keep
+    // their solution.
+    std::vector<char> keep(m.doc_.features.size(), 1);
+    keep[static_cast<std::size_t>(i)] = 0;
+    for (const auto& d : dependents(op.feature))
+      keep[static_cast<std::size_t>(m.doc_.featureIndex(d))] = 0;
     m.solveFrom(static_cast<std::size_t>(i), &keep);
     break;
   }

@@ -34,4 +34,13 @@ struct Checker::Impl {
 /// A fingerprint of a B-rep's exact geometry (faces, roles, orientation).
 std::uint64_t brepFingerprint(const nurbs::Brep& brep);
 
+/// A number in a message (%.6g).
+std::string shortNumber(double v);
+
+/// Dimension (range) and algebraic violations of a feature's parameter
+/// values, in class parameter order; used on solved models and on
+/// documents that did not solve.
+std::vector<Violation> parameterViolations(const FeatureClass& c, const std::string& featureId,
+                                           const std::vector<double>& values);
+
 } // namespace semform::validity

@@ -116,8 +116,10 @@ public:
     modelConstraintChecks(modelLevel);
     std::vector<std::vector<Violation>> geo(scope_.size());
     tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { geometryChecks(scope_[k], geo[k]); });
-    if (!o_.geometryOnly)
+    if (!o_.geometryOnly) {
       sampleAndBuildCells();
+      groupCells();
+    }
     prepareExact();
     tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { selfIntersection(scope_[k], geo[k]); });
     std::vector<std::vector<Violation>> inter(scope_.size());
@@ -148,29 +150,10 @@ private:
 
   // ---- step 3: dimension and algebraic constraints ----
   void parameterChecks(std::size_t i, std::vector<Violation>& out) const {
-    const FeatureClass& c = *cls_[i];
-    const SolvedFeature& f = feat(i);
     std::vector<double> values;
-    for (const auto& [n, v] : f.parameters)
+    for (const auto& [n, v] : feat(i).parameters)
       values.push_back(v);
-    for (std::size_t k = 0; k < c.parameters.size() && k < values.size(); ++k) {
-      const auto& p = c.parameters[k];
-      if (!p.range || (values[k] >= p.range->first && values[k] <= p.range->second))
-        continue;
-      Violation v = base(i, "dimension", "dimension");
-      v.message = f.id + " (" + c.name + "): " + p.name + " = " + fmt(values[k]) + " is outside its range [" +
-                  fmt(p.range->first) + ", " + fmt(p.range->second) + "]";
-      v.hints.push_back({"set_parameter", f.id, p.name, *p.range, "", {}});
-      out.push_back(std::move(v));
-    }
-    for (const Relation& r : c.algebraic) {
-      if (r.holds(values.data(), 1e-9))
-        continue;
-      Violation v = base(i, "algebraic", "algebraic");
-      v.message = f.id + " (" + c.name + "): the relation " + r.text() + " fails (" +
-                  fmt(r.lhs().evaluate(values.data())) + " against " + fmt(r.rhs().evaluate(values.data())) + ")";
-      out.push_back(std::move(v));
-    }
+    out = parameterViolations(*cls_[i], feat(i).id, values);
   }
 
   void modelConstraintChecks(std::vector<Violation>& out) const {
@@ -203,9 +186,7 @@ private:
 
   // ---- step 5: geometric properties on the exact NURBS ----
   void geometryChecks(std::size_t i, std::vector<Violation>& out) const {
-    const FeatureClass& c = *cls_[i];
-    const SolvedFeature& f = feat(i);
-    const auto& val = c.validity;
+    const auto& val = cls_[i]->validity;
     if (val.is_object() && val.contains("curvature"))
       for (const auto& [role, lim] : val["curvature"].items())
         curvatureCheck(i, role, lim, out);
@@ -215,7 +196,6 @@ private:
         const int required = want == "G2" ? 2 : want == "G1" ? 1 : 0;
         continuityCheck(i, key, required, out);
       }
-    (void)f;
   }
 
   void curvatureCheck(std::size_t i, const std::string& role, const nlohmann::json& lim,
@@ -371,7 +351,7 @@ private:
   void sampleAndBuildCells() {
     const auto& fs = model_.features();
     std::vector<std::uint64_t> fp(fs.size());
-    std::vector<std::size_t> todo;
+    std::vector<std::size_t> stale;
     for (std::size_t i = 0; i < fs.size(); ++i) {
       fp[i] = brepFingerprint(fs[i].brep);
       auto it = impl_.cache.find(fs[i].id);
@@ -383,19 +363,19 @@ private:
         c.fingerprint = fp[i];
         c.voxelSize = h_;
         c.levelSet.reset();
-        todo.push_back(i);
+        stale.push_back(i);
       }
     }
     std::vector<implicit::SampleItem> items;
-    for (std::size_t i : todo)
+    for (std::size_t i : stale)
       items.push_back({&fs[i].brep, fs[i].id});
     implicit::SamplingOptions so;
     so.voxelSize = h_;
     so.narrowBand = doc_.sampling.narrowBand;
     so.refuseCoarse = false;
     const auto sets = implicit::sampleBreps(items, so);
-    for (std::size_t k = 0; k < todo.size(); ++k)
-      impl_.cache[fs[todo[k]].id].levelSet = sets[k];
+    for (std::size_t k = 0; k < stale.size(); ++k)
+      impl_.cache[fs[stale[k]].id].levelSet = sets[k];
     inputs_.clear();
     std::vector<std::string> ids;
     for (std::size_t i = 0; i < fs.size(); ++i) {
@@ -438,20 +418,20 @@ private:
       region.extend(bounds_[i].lo);
       region.extend(bounds_[i].hi);
     }
-    std::vector<std::size_t> todo;
+    std::vector<std::size_t> stale;
     const double tessTol = tol_ / 4;
     for (std::size_t i = 0; i < fs.size(); ++i) {
       if (!boxesMeet(bounds_[i], region, 3 * h_))
         continue;
       CachedFeature& c = impl_.cache[fs[i].id];
       if (!c.exact || c.exactTolerance != tessTol)
-        todo.push_back(i);
+        stale.push_back(i);
     }
-    std::vector<std::shared_ptr<const ExactSolid>> made(todo.size());
-    tbb::parallel_for(std::size_t{0}, todo.size(),
-                      [&](std::size_t k) { made[k] = std::make_shared<ExactSolid>(fs[todo[k]].brep, tessTol); });
-    for (std::size_t k = 0; k < todo.size(); ++k) {
-      CachedFeature& c = impl_.cache[fs[todo[k]].id];
+    std::vector<std::shared_ptr<const ExactSolid>> made(stale.size());
+    tbb::parallel_for(std::size_t{0}, stale.size(),
+                      [&](std::size_t k) { made[k] = std::make_shared<ExactSolid>(fs[stale[k]].brep, tessTol); });
+    for (std::size_t k = 0; k < stale.size(); ++k) {
+      CachedFeature& c = impl_.cache[fs[stale[k]].id];
       c.exact = made[k];
       c.exactTolerance = tessTol;
     }
@@ -832,9 +812,21 @@ private:
 
   std::string sf(std::size_t i) const { return feat(i).id + " (" + feat(i).className + ")"; }
 
+  /// Once per run: the connected groups of material cells (and which hold
+  /// base material) and of non-material cells (and which touch unowned space).
+  void groupCells() {
+    voidGroup_ = cellGroups(false, &voidOpen_);
+    std::vector<char> unused;
+    materialGroup_ = cellGroups(true, &unused);
+    baseGroup_.assign(unused.size(), 0);
+    for (const auto& cell : cm_->cells())
+      if (cell.material && cell.owners.front() == 0)
+        baseGroup_[static_cast<std::size_t>(materialGroup_[static_cast<std::size_t>(cell.id)])] = 1;
+  }
+
   /// Connected groups of cells of one kind (material or not), with whether
   /// a group touches unowned space.
-  std::vector<int> cellGroups(bool material, std::vector<char>* open = nullptr) const {
+  std::vector<int> cellGroups(bool material, std::vector<char>* open) const {
     const auto& cs = cm_->cells();
     std::vector<int> g(cs.size(), -1);
     int next = 0;
@@ -856,8 +848,7 @@ private:
           }
         }
       }
-      if (open)
-        open->push_back(touches ? 1 : 0);
+      open->push_back(touches ? 1 : 0);
       ++next;
     }
     return g;
@@ -918,14 +909,12 @@ private:
 
   void closure(std::size_t i, std::vector<Violation>& out) const {
     const int fi = static_cast<int>(i);
-    std::vector<char> open;
-    const auto group = cellGroups(false, &open);
     std::vector<int> closed;
     double vol = 0;
     nurbs::Box3 box;
     for (const auto& cell : cm_->cells())
       if (!cell.material && std::binary_search(cell.owners.begin(), cell.owners.end(), fi) &&
-          !open[static_cast<std::size_t>(group[static_cast<std::size_t>(cell.id)])]) {
+          !voidOpen_[static_cast<std::size_t>(voidGroup_[static_cast<std::size_t>(cell.id)])]) {
         closed.push_back(cell.id);
         vol += cell.volume;
         box.extend(cell.bounds.lo);
@@ -987,16 +976,11 @@ private:
     if (i == 0)
       return; // the base itself
     const int fi = static_cast<int>(i);
-    const auto group = cellGroups(true);
-    std::set<int> baseGroups;
-    for (const auto& cell : cm_->cells())
-      if (cell.material && cell.owners.front() == 0)
-        baseGroups.insert(group[static_cast<std::size_t>(cell.id)]);
     std::vector<int> loose;
     nurbs::Box3 box;
     for (const auto& cell : cm_->cells())
       if (cell.material && std::binary_search(cell.owners.begin(), cell.owners.end(), fi) &&
-          !baseGroups.count(group[static_cast<std::size_t>(cell.id)])) {
+          !baseGroup_[static_cast<std::size_t>(materialGroup_[static_cast<std::size_t>(cell.id)])]) {
         loose.push_back(cell.id);
         box.extend(cell.bounds.lo);
         box.extend(cell.bounds.hi);
@@ -1152,11 +1136,52 @@ private:
   std::vector<const ExactSolid*> exact_;
   std::vector<std::vector<std::size_t>>
       near_; ///< per feature: features whose bounds meet its own (grown by 3h), in order
+  std::vector<int> voidGroup_, materialGroup_; ///< per cell: its group (-1: other kind)
+  std::vector<char> voidOpen_,
+      baseGroup_; ///< per void group: touches unowned space; per material group: holds the base
   mutable std::once_flag openOnce_, baseOnce_;
   mutable std::vector<char> openVoid_, baseLinked_;
 };
 
 } // namespace
+
+std::string shortNumber(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
+std::vector<Violation> parameterViolations(const FeatureClass& c, const std::string& featureId,
+                                           const std::vector<double>& values) {
+  std::vector<Violation> out;
+  const auto violation = [&](const char* kind) {
+    Violation v;
+    v.kind = v.stage = kind;
+    v.feature = featureId;
+    v.className = c.name;
+    return v;
+  };
+  for (std::size_t k = 0; k < c.parameters.size() && k < values.size(); ++k) {
+    const auto& p = c.parameters[k];
+    if (!p.range || (values[k] >= p.range->first && values[k] <= p.range->second))
+      continue;
+    Violation v = violation("dimension");
+    v.message = featureId + " (" + c.name + "): " + p.name + " = " + shortNumber(values[k]) +
+                " is outside its range [" + shortNumber(p.range->first) + ", " + shortNumber(p.range->second) + "]";
+    v.hints.push_back({"set_parameter", featureId, p.name, *p.range, "", {}});
+    out.push_back(std::move(v));
+  }
+  for (const Relation& r : c.algebraic) {
+    if (r.holds(values.data(), 1e-9))
+      continue;
+    Violation v = violation("algebraic");
+    v.message = featureId + " (" + c.name + "): the relation " + r.text() + " fails (" +
+                shortNumber(r.lhs().evaluate(values.data())) + " against " +
+                shortNumber(r.rhs().evaluate(values.data())) + ")";
+    out.push_back(std::move(v));
+  }
+  return out;
+}
 
 std::uint64_t brepFingerprint(const nurbs::Brep& brep) {
   std::uint64_t h = 1469598103934665603ull;

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <set>
 
 namespace semform::validity {
@@ -29,38 +28,11 @@ Violation fromFeatureError(const ModelDocument& doc, const FeatureError& e) {
 /// for models that did not solve (the checker's own checks need a solved model).
 std::vector<Violation> documentParameterViolations(const ModelDocument& doc, const std::string& only = "") {
   std::vector<Violation> out;
-  for (const auto& f : doc.features) {
-    if (!only.empty() && f.id != only)
-      continue;
-    const FeatureClass* c = doc.findClass(f.className);
-    if (!c)
-      continue;
-    const std::vector<double> v = parameterValues(*c, f.params);
-    for (std::size_t k = 0; k < c->parameters.size() && k < v.size(); ++k) {
-      const auto& p = c->parameters[k];
-      if (!p.range || (v[k] >= p.range->first && v[k] <= p.range->second))
-        continue;
-      Violation x;
-      x.kind = x.stage = "dimension";
-      x.feature = f.id;
-      x.className = c->name;
-      char buf[160];
-      std::snprintf(buf, sizeof buf, "%s = %.6g is outside its range [%.6g, %.6g]", p.name.c_str(), v[k],
-                    p.range->first, p.range->second);
-      x.message = f.id + " (" + c->name + "): " + buf;
-      x.hints.push_back({"set_parameter", f.id, p.name, *p.range, "", {}});
-      out.push_back(std::move(x));
+  for (const auto& f : doc.features)
+    if (const FeatureClass* c = doc.findClass(f.className); c && (only.empty() || f.id == only)) {
+      auto v = parameterViolations(*c, f.id, parameterValues(*c, f.params));
+      out.insert(out.end(), v.begin(), v.end());
     }
-    for (const Relation& r : c->algebraic)
-      if (!r.holds(v.data(), 1e-9)) {
-        Violation x;
-        x.kind = x.stage = "algebraic";
-        x.feature = f.id;
-        x.className = c->name;
-        x.message = f.id + " (" + c->name + "): the relation " + r.text() + " fails";
-        out.push_back(std::move(x));
-      }
-  }
   return out;
 }
 
@@ -82,20 +54,12 @@ std::vector<std::string> touched(const FeatureModel& before, const Operation& op
   case Operation::Kind::Add: return {op.added->id};
   case Operation::Kind::AddConstraint:
   case Operation::Kind::RemoveConstraint: {
-    std::vector<std::string> out;
-    const auto scan = [&](const ModelConstraint& c) {
-      const std::string text =
-          c.kind == ModelConstraint::Kind::Relation ? c.relationText : c.pointA + " " + c.pointB + " " + c.valueText;
-      for (const auto& f : before.document().features)
-        if (text.find(f.id + ".") != std::string::npos)
-          out.push_back(f.id);
-    };
     if (op.constraint)
-      scan(*op.constraint);
+      return featuresOf(*op.constraint);
     for (const auto& c : before.document().modelConstraints)
       if (c.id == op.constraintId)
-        scan(c);
-    return out;
+        return featuresOf(c);
+    return {};
   }
   }
   return {};
@@ -274,11 +238,6 @@ std::optional<std::pair<double, double>> validInterval(const FeatureModel& befor
 
 namespace {
 std::string describeOperation(const FeatureModel& m, const Operation& op) {
-  const auto num = [](double v) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%.6g", v);
-    return std::string(b);
-  };
   switch (op.kind) {
   case Operation::Kind::Modify: {
     std::string s;
@@ -288,8 +247,8 @@ std::string describeOperation(const FeatureModel& m, const Operation& op) {
       if (f)
         for (const auto& [k, x] : f->parameters)
           if (k == n)
-            before = num(x);
-      s += (s.empty() ? "" : ", ") + op.feature + "." + n + " " + before + " -> " + num(v);
+            before = shortNumber(x);
+      s += (s.empty() ? "" : ", ") + op.feature + "." + n + " " + before + " -> " + shortNumber(v);
     }
     return "after " + s;
   }
@@ -340,6 +299,18 @@ EditOutcome applyOperation(const std::shared_ptr<const FeatureModel>& model, con
     out.committed = true;
   }
   return out;
+}
+
+std::vector<cells::FeatureInput> sampleFeatures(const FeatureModel& model, const implicit::SamplingOptions& options) {
+  std::vector<implicit::SampleItem> items;
+  for (const auto& f : model.features())
+    items.push_back({&f.brep, f.id});
+  const auto sets = implicit::sampleBreps(items, options);
+  std::vector<cells::FeatureInput> in;
+  for (std::size_t i = 0; i < sets.size(); ++i)
+    in.push_back({items[i].name, model.document().findClass(model.features()[i].className)->nature == Nature::Additive,
+                  sets[i]});
+  return in;
 }
 
 std::uint64_t modelStateHash(const FeatureModel& model) {

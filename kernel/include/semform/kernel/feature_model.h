@@ -68,6 +68,10 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
 /// parent frame's x projected onto the tangent plane, turned by `rotation`.
 Eigen::Affine3d featureFrame(const ModelDocument& doc, std::size_t index, const std::vector<SolvedFeature>& earlier);
 
+/// The features a model constraint mentions (`<feature>.<name>` in its
+/// relation, points or value), in the order they appear.
+std::vector<std::string> featuresOf(const ModelConstraint& c);
+
 /// A feature model: the document and every feature solved, in creation
 /// (= dependency) order. Immutable: operations return a new model and leave
 /// this one as it was.
@@ -117,6 +121,8 @@ private:
   void resolveFromConstraint(const ModelConstraint& c);
   /// Evaluates an expression over `<feature>.<parameter>` of solved features.
   double modelValue(const std::string& text, const std::string& constraintId) const;
+  /// Resolves `<feature>.<parameter>` names to slots filled from the solved features.
+  VariableResolver parameterResolver(std::vector<double>& slots) const;
 
   ModelDocument doc_;
   std::vector<SolvedFeature> solved_;

@@ -1,5 +1,6 @@
 #pragma once
 
+#include "semform/cells/cellular_model.h"
 #include "semform/kernel/feature_model.h"
 #include "semform/validity/report.h"
 
@@ -76,6 +77,11 @@ EditOutcome applyOperation(const std::shared_ptr<const FeatureModel>& model, con
 /// changed feature, its dependents and the features whose bounding boxes
 /// meet theirs before or after.
 std::vector<std::string> interactionScope(const FeatureModel& before, const FeatureModel& after, const Operation& op);
+
+/// Every solved feature sampled (in parallel) as the cellular model takes
+/// it: id, nature from its class, level set. InputError names the feature
+/// that cannot be sampled.
+std::vector<cells::FeatureInput> sampleFeatures(const FeatureModel& model, const implicit::SamplingOptions& options);
 
 /// A hash of a model's state (its document as written and every solved
 /// B-rep's control points), to show that a refused operation changed nothing.
