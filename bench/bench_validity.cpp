@@ -92,6 +92,13 @@ Generated plate(int n) {
   return g;
 }
 
+/// The model sizes the decompositions are compared at (semform and OCCT alike).
+void featureCounts(benchmark::internal::Benchmark* b) {
+  for (int n : {10, 50, 100, 500})
+    b->Arg(n);
+  b->Unit(benchmark::kMillisecond)->UseRealTime();
+}
+
 void BM_Check_full(benchmark::State& state) {
   const Generated g = plate(static_cast<int>(state.range(0)));
   bool valid = false;
@@ -175,13 +182,7 @@ void BM_Cells_semformAfterOneEdit(benchmark::State& state) {
   state.counters["features"] = static_cast<double>(in.size());
   state.counters["overlapping_pairs"] = static_cast<double>(pairs);
 }
-BENCHMARK(BM_Cells_semformAfterOneEdit)
-    ->Arg(10)
-    ->Arg(50)
-    ->Arg(100)
-    ->Arg(500)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_Cells_semformAfterOneEdit)->Apply(featureCounts);
 
 #ifdef SEMFORM_HAVE_OCCT
 TopoDS_Shape occtShape(const Prim& p) {
@@ -241,25 +242,13 @@ void BM_Cells_occtCellsBuilder(benchmark::State& state) {
   // The same answer as semform's?
   state.counters["same_pairs_as_semform"] = pairs == semformOverlaps(*g.model) ? 1 : 0;
 }
-BENCHMARK(BM_Cells_occtCellsBuilder)
-    ->Arg(10)
-    ->Arg(50)
-    ->Arg(100)
-    ->Arg(500)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_Cells_occtCellsBuilder)->Apply(featureCounts);
 #endif
 
 } // namespace
 
 BENCHMARK(BM_Check_full)->Arg(10)->Arg(100)->Arg(500)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Check_editLatency)->Arg(100)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Cells_semformDecomposition)
-    ->Arg(10)
-    ->Arg(50)
-    ->Arg(100)
-    ->Arg(500)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_Cells_semformDecomposition)->Apply(featureCounts);
 
 BENCHMARK_MAIN();
