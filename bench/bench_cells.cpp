@@ -101,8 +101,8 @@ void BM_Cells_semform(benchmark::State& state) {
   }
   std::size_t sdfBytes = 0, sdfActive = 0;
   for (const auto& f : in) {
-    sdfBytes += static_cast<std::size_t>(f.levelSet.impl().sdf->memUsage());
-    sdfActive += static_cast<std::size_t>(f.levelSet.impl().sdf->activeVoxelCount());
+    sdfBytes += static_cast<std::size_t>(f.levelSet.impl().sdf()->memUsage());
+    sdfActive += static_cast<std::size_t>(f.levelSet.impl().sdf()->activeVoxelCount());
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * voxels));
   state.counters["labelled_voxels"] = static_cast<double>(voxels);
@@ -116,7 +116,7 @@ void BM_Cells_denseUnionFind(benchmark::State& state) {
   const auto in = scene(static_cast<int>(state.range(0)), 1.0 / static_cast<double>(state.range(1)));
   openvdb::CoordBBox box;
   for (const auto& f : in)
-    box.expand(f.levelSet.impl().sdf->evalActiveVoxelBoundingBox());
+    box.expand(f.levelSet.impl().sdf()->evalActiveVoxelBoundingBox());
   const openvdb::Coord dim = box.dim();
   const std::size_t n =
       static_cast<std::size_t>(dim.x()) * static_cast<std::size_t>(dim.y()) * static_cast<std::size_t>(dim.z());
@@ -125,7 +125,7 @@ void BM_Cells_denseUnionFind(benchmark::State& state) {
     std::vector<std::uint8_t> label(n, 0);
     std::vector<openvdb::FloatGrid::ConstAccessor> acc;
     for (const auto& f : in)
-      acc.push_back(f.levelSet.impl().sdf->getConstAccessor());
+      acc.push_back(f.levelSet.impl().sdf()->getConstAccessor());
     std::size_t k = 0;
     for (int x = box.min().x(); x <= box.max().x(); ++x)
       for (int y = box.min().y(); y <= box.max().y(); ++y)

@@ -4,17 +4,22 @@
 // same shapes (time and which feature pairs overlap), in the same run.
 
 #include "semform/cells/cellular_model.h"
+#include "semform/cells/overlaps.h"
 #include "semform/validity/checker.h"
 
 #include <benchmark/benchmark.h>
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <set>
 
 #ifdef SEMFORM_HAVE_OCCT
 #include <BOPAlgo_CellsBuilder.hxx>
+#include <BRepGProp.hxx>
 #include <BRepPrimAPI_MakeBox.hxx>
 #include <BRepPrimAPI_MakeCylinder.hxx>
+#include <GProp_GProps.hxx>
 #include <TopExp_Explorer.hxx>
 #include <TopTools_IndexedDataMapOfShapeListOfShape.hxx>
 #include <TopTools_ListOfShape.hxx>
@@ -91,6 +96,79 @@ Generated plate(int n) {
   g.prims = prims;
   return g;
 }
+
+/// A rod of the overlap scene: axis (0 x, 1 y, 2 z), start of the axis, length.
+struct Rod {
+  int axis = 2;
+  double x = 0, y = 0, z = 0, len = 0;
+};
+
+/// The overlap scene: a block 200 x 200 x 20 and n rods of radius 5, length
+/// 40-120, along x, y or z, centred at random in the block's footprint with
+/// z from -10 to 60 (seed 9), as a model document.
+struct RodScene {
+  std::string document;
+  std::vector<Rod> rods;
+};
+RodScene rodScene(int n) {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> U(0, 1);
+  RodScene sc;
+  json feats = json::array();
+  feats.push_back({{"id", "base"},
+                   {"class", "Block"},
+                   {"params", {{"length", 200}, {"width", 200}, {"height", 20}}},
+                   {"placement", {{"origin", {0, 0, 0}}, {"rotation", {0, 0, 0}}}}});
+  const json rot[3] = {{0, 90, 0}, {-90, 0, 0}, {0, 0, 0}}; // the class's z axis onto x, y, z
+  for (int k = 0; k < n; ++k) {
+    Rod r;
+    r.axis = static_cast<int>(U(rng) * 3) % 3;
+    r.len = 40 + 80 * U(rng);
+    double c[3] = {200 * U(rng), 200 * U(rng), -10 + 70 * U(rng)};
+    c[r.axis] -= r.len / 2;
+    r.x = c[0], r.y = c[1], r.z = c[2];
+    sc.rods.push_back(r);
+    feats.push_back({{"id", "rod" + std::to_string(k)},
+                     {"class", "CylindricalBoss"},
+                     {"params", {{"radius", 5}, {"height", r.len}}},
+                     {"placement", {{"origin", {r.x, r.y, r.z}}, {"rotation", rot[r.axis]}}}});
+  }
+  sc.document = json{
+      {"semform", 1},
+      {"units", "mm"},
+      {"include", {std::string(SEMFORM_SOURCE_DIR) + "/examples/classes/standard.json"}},
+      {"sampling", {{"voxel_size", 0.5}}},
+      {"features",
+       feats}}.dump();
+  return sc;
+}
+
+/// semform from the document to the cells and the exact overlaps (what `semform cells` does).
+std::vector<cells::ExactOverlap> semformRodOverlaps(const std::string& document) {
+  const FeatureModel m(parseModel(document, std::string(SEMFORM_SOURCE_DIR) + "/bench/rods.json"));
+  implicit::SamplingOptions o;
+  o.voxelSize = 0.5;
+  o.tessellationTolerance = 0.5 * implicit::kExactTierTolerance;
+  const auto in = validity::sampleFeatures(m, o);
+  const auto cm = cells::CellularModel::build(in);
+  benchmark::DoNotOptimize(cm.cells().data());
+  return cells::exactOverlaps(in);
+}
+
+void rodCounts(benchmark::internal::Benchmark* b) {
+  for (int n : {50, 100, 200, 1000})
+    b->Arg(n);
+  b->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(1);
+}
+
+void BM_Overlaps_rods_semform(benchmark::State& state) {
+  const RodScene sc = rodScene(static_cast<int>(state.range(0)));
+  std::size_t pairs = 0;
+  for (auto _ : state)
+    pairs = semformRodOverlaps(sc.document).size();
+  state.counters["overlapping_pairs"] = static_cast<double>(pairs);
+}
+BENCHMARK(BM_Overlaps_rods_semform)->Apply(rodCounts);
 
 /// The model sizes the decompositions are compared at (semform and OCCT alike).
 void featureCounts(benchmark::internal::Benchmark* b) {
@@ -192,8 +270,10 @@ TopoDS_Shape occtShape(const Prim& p) {
 }
 
 /// Open CASCADE's exact cellular decomposition (General Fuse cells), and
-/// the pairs of arguments sharing a solid part.
-std::set<std::pair<int, int>> occtOverlaps(const std::vector<TopoDS_Shape>& shapes) {
+/// the pairs of arguments sharing a solid part (with the shared volume when
+/// `volumes` is given).
+std::set<std::pair<int, int>> occtOverlaps(const std::vector<TopoDS_Shape>& shapes,
+                                           std::map<std::pair<int, int>, double>* volumes = nullptr) {
   BOPAlgo_CellsBuilder cb;
   TopTools_ListOfShape args;
   for (const auto& s : shapes)
@@ -222,12 +302,81 @@ std::set<std::pair<int, int>> occtOverlaps(const std::vector<TopoDS_Shape>& shap
         addPart(part, static_cast<int>(i));
     }
   std::set<std::pair<int, int>> out;
-  for (const auto& o : ownersOf)
+  for (std::size_t p = 0; p < ownersOf.size(); ++p) {
+    const auto& o = ownersOf[p];
+    double vol = 0;
+    if (volumes && o.size() > 1) {
+      GProp_GProps g;
+      BRepGProp::VolumeProperties(owners.FindKey(static_cast<int>(p) + 1), g);
+      vol = g.Mass();
+    }
     for (std::size_t a = 0; a < o.size(); ++a)
-      for (std::size_t b = a + 1; b < o.size(); ++b)
-        out.insert({std::min(o[a], o[b]), std::max(o[a], o[b])});
+      for (std::size_t b = a + 1; b < o.size(); ++b) {
+        const std::pair<int, int> k{std::min(o[a], o[b]), std::max(o[a], o[b])};
+        out.insert(k);
+        if (volumes)
+          (*volumes)[k] += vol;
+      }
+  }
   return out;
 }
+
+std::vector<TopoDS_Shape> occtRodShapes(const RodScene& sc) {
+  std::vector<TopoDS_Shape> shapes{BRepPrimAPI_MakeBox(gp_Pnt(0, 0, 0), 200, 200, 20).Shape()};
+  for (const auto& r : sc.rods) {
+    const gp_Dir d(r.axis == 0 ? 1 : 0, r.axis == 1 ? 1 : 0, r.axis == 2 ? 1 : 0);
+    shapes.push_back(BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(r.x, r.y, r.z), d), 5, r.len).Shape());
+  }
+  return shapes;
+}
+
+/// OCCT's General Fuse cells on the same solids (analytic box and
+/// cylinders: its best case), and how semform's answer compares: the same
+/// pairs, the largest volume difference relative to OCCT's (beyond 0.02 mm³),
+/// and whether each OCCT volume lies inside semform's bound.
+void BM_Overlaps_rods_occt(benchmark::State& state) {
+  const RodScene sc = rodScene(static_cast<int>(state.range(0)));
+  const auto shapes = occtRodShapes(sc);
+  std::map<std::pair<int, int>, double> vol;
+  std::set<std::pair<int, int>> pairs;
+  for (auto _ : state) {
+    vol.clear();
+    pairs = occtOverlaps(shapes, &vol);
+  }
+  const auto ours = semformRodOverlaps(sc.document);
+  std::set<std::pair<int, int>> ourPairs;
+  double worst = 0, outside = 0, within = 0;
+  for (const auto& o : ours) {
+    ourPairs.insert({o.a, o.b});
+    const auto it = vol.find({o.a, o.b});
+    if (it == vol.end())
+      continue;
+    const double d = std::abs(o.volume - it->second);
+    if (d > 0.02)
+      worst = std::max(worst, d / it->second);
+    if (d > o.bound)
+      ++outside;
+    if (d <= std::max(0.005 * it->second, 0.02))
+      ++within;
+  }
+  state.counters["overlapping_pairs"] = static_cast<double>(pairs.size());
+  state.counters["same_pairs_as_semform"] = pairs == ourPairs ? 1 : 0;
+  state.counters["pairs_only_occt"] =
+      static_cast<double>(std::count_if(pairs.begin(), pairs.end(), [&](const auto& p) { return !ourPairs.count(p); }));
+  state.counters["pairs_only_semform"] = static_cast<double>(
+      std::count_if(ourPairs.begin(), ourPairs.end(), [&](const auto& p) { return !pairs.count(p); }));
+  state.counters["worst_volume_rel_diff"] = worst;
+  state.counters["volumes_within_target"] = within;
+  state.counters["occt_outside_bound"] = outside;
+}
+BENCHMARK(BM_Overlaps_rods_occt)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(200)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1)
+    ->Repetitions(1);
 
 void BM_Cells_occtCellsBuilder(benchmark::State& state) {
   const Generated g = plate(static_cast<int>(state.range(0)));

@@ -6,6 +6,7 @@ find_package(OpenEXR REQUIRED CONFIG)
 
 add_library(semform_cells STATIC
   src/cellular_model.cpp
+  src/overlaps.cpp
   src/export.cpp
   src/render.cpp
 )

@@ -7,6 +7,7 @@ find_package(TBB REQUIRED)
 
 add_library(semform_implicit STATIC
   src/level_set.cpp
+  src/occupancy.cpp
 )
 add_library(semform::implicit ALIAS semform_implicit)
 target_include_directories(semform_implicit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

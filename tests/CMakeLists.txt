@@ -37,6 +37,7 @@ gtest_discover_tests(implicit_tests DISCOVERY_TIMEOUT 60)
 find_package(TBB REQUIRED)
 add_executable(cells_tests
   cells/test_cellular_model.cpp
+  cells/test_overlaps.cpp
 )
 target_link_libraries(cells_tests PRIVATE semform::cells TBB::tbb semform_test_common GTest::gtest_main semform_build_flags)
 gtest_discover_tests(cells_tests DISCOVERY_TIMEOUT 60)

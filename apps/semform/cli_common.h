@@ -38,7 +38,8 @@ struct VoxelModel {
   std::vector<cells::FeatureInput> features;
   cells::CellularModel cells;
 };
-VoxelModel buildVoxelModel(const std::string& modelPath, double voxelSize);
+/// `exactTier`: tessellate at kExactTierTolerance·h, for exact overlap volumes.
+VoxelModel buildVoxelModel(const std::string& modelPath, double voxelSize, bool exactTier = false);
 
 /// Removes the common options from args (throws UsageError on bad values).
 CommonOptions parseCommonOptions(std::vector<std::string>& args);

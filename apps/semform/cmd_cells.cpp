@@ -2,6 +2,7 @@
 
 #include "cli_common.h"
 #include "semform/cells/cellular_model.h"
+#include "semform/cells/overlaps.h"
 #include "semform/kernel/feature_model.h"
 #include "semform/validity/checker.h"
 
@@ -12,16 +13,26 @@
 namespace semform::cli {
 
 namespace {
-const char* kCellsUsage = "semform cells MODEL [--json] [--voxel-size H] [--threads N]";
+const char* kCellsUsage = "semform cells MODEL [--json] [--voxel-only] [--measures] [--voxel-size H] [--threads N]";
+
+bool takeFlag(std::vector<std::string>& args, const std::string& name) {
+  const auto it = std::find(args.begin(), args.end(), name);
+  if (it == args.end())
+    return false;
+  args.erase(it);
+  return true;
+}
 using json = nlohmann::ordered_json;
 } // namespace
 
-VoxelModel buildVoxelModel(const std::string& path, double voxelSize) {
+VoxelModel buildVoxelModel(const std::string& path, double voxelSize, bool exactTier) {
   FeatureModel model(readModel(path));
   const ModelDocument& doc = model.document();
   implicit::SamplingOptions o;
   o.voxelSize = voxelSize > 0 ? voxelSize : doc.sampling.voxelSize;
   o.narrowBand = doc.sampling.narrowBand;
+  if (exactTier)
+    o.tessellationTolerance = o.voxelSize * implicit::kExactTierTolerance;
   std::vector<cells::FeatureInput> in = validity::sampleFeatures(model, o);
   cells::CellularModel cm = cells::CellularModel::build(in);
   return VoxelModel{std::move(model), std::move(in), std::move(cm)};
@@ -31,16 +42,32 @@ int runCells(std::vector<std::string> args) {
   const CommonOptions common = parseCommonOptions(args);
   if (printHelp(common, kCellsUsage,
                 "\n\nSamples the features, builds the cellular model and prints its cells, per-feature volumes and\n"
-                "every overlapping pair of features with the volume they share (model units cubed).\n"))
+                "every overlapping pair of features with the volume they share (model units cubed).\n\n"
+                "Overlaps come from the exact tier (exact z intervals of the certified tessellations, integrated\n"
+                "over refined columns): every pair whose solids share volume, however thin, with a bound on the\n"
+                "volume's error; touching is not overlapping. Cell volumes are voxel counts, their bound the\n"
+                "voxel faces on the cell's boundary times h^3.\n"
+                "  --voxel-only   overlaps from the voxels alone (pairs sharing a voxel centre; no bound)\n"
+                "  --measures     also the level-set volume and area of each feature and of the model\n"
+                "                 (builds the narrow-band distance grids)\n"))
     return kExitOk;
+  const bool voxelOnly = takeFlag(args, "--voxel-only");
+  const bool measures = takeFlag(args, "--measures");
   expectPositionals(args, 1, kCellsUsage);
-  const VoxelModel vm = buildVoxelModel(args[0], common.voxelSize);
+  const VoxelModel vm = buildVoxelModel(args[0], common.voxelSize, !voxelOnly);
   const FeatureModel& model = vm.model;
   const auto& inputs = vm.features;
   const cells::CellularModel& cm = vm.cells;
   json out;
   out["voxel_size"] = cm.voxelSize();
   out["cells"] = json::array();
+  const double h3 = cm.voxelSize() * cm.voxelSize() * cm.voxelSize();
+  std::vector<double> boundaryFaces(cm.cells().size(), 0.0);
+  for (const auto& cf : cm.cellFaces()) {
+    boundaryFaces[static_cast<std::size_t>(cf.cellA)] += static_cast<double>(cf.voxelFaces);
+    if (cf.cellB >= 0)
+      boundaryFaces[static_cast<std::size_t>(cf.cellB)] += static_cast<double>(cf.voxelFaces);
+  }
   for (const auto& c : cm.cells()) {
     json owners = json::array();
     for (int o : c.owners)
@@ -49,6 +76,7 @@ int runCells(std::vector<std::string> args) {
                             {"owners", owners},
                             {"material", c.material},
                             {"volume", c.volume},
+                            {"volume_bound", boundaryFaces[static_cast<std::size_t>(c.id)] * h3},
                             {"neighbours", c.neighbours},
                             {"touches_outside", c.touchesOutside}});
   }
@@ -69,42 +97,52 @@ int runCells(std::vector<std::string> args) {
   }
   out["features"] = json::array();
   const auto fv = cm.featureVolumes();
-  for (std::size_t i = 0; i < inputs.size(); ++i)
-    out["features"].push_back({{"id", inputs[i].id},
-                               {"volume", fv[i].volume},
-                               {"contributed_volume", fv[i].contributed},
-                               {"level_set_volume", inputs[i].levelSet.volume()},
-                               {"level_set_area", inputs[i].levelSet.area()}});
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    json f = {{"id", inputs[i].id}, {"volume", fv[i].volume}, {"contributed_volume", fv[i].contributed}};
+    if (measures) {
+      f["level_set_volume"] = inputs[i].levelSet.volume();
+      f["level_set_area"] = inputs[i].levelSet.area();
+    }
+    out["features"].push_back(std::move(f));
+  }
   double material = 0;
   for (const auto& c : cm.cells())
     material += c.material ? c.volume : 0.0;
   out["model"] = {{"material_volume", material}};
-  if (std::any_of(inputs.begin(), inputs.end(), [](const auto& f) { return f.additive; })) {
+  if (measures && std::any_of(inputs.begin(), inputs.end(), [](const auto& f) { return f.additive; })) {
     const cells::ModelMeasures mm = cells::measureModel(inputs);
     out["model"]["level_set_volume"] = mm.volume;
     out["model"]["level_set_area"] = mm.area;
   }
   out["overlaps"] = json::array();
-  for (const auto& o : cm.overlaps())
-    out["overlaps"].push_back(
-        {{"features", {inputs[static_cast<std::size_t>(o.a)].id, inputs[static_cast<std::size_t>(o.b)].id}},
-         {"volume", o.volume}});
+  const auto pairName = [&](int a, int b) {
+    return json::array({inputs[static_cast<std::size_t>(a)].id, inputs[static_cast<std::size_t>(b)].id});
+  };
+  if (voxelOnly) {
+    for (const auto& o : cm.overlaps())
+      out["overlaps"].push_back({{"features", pairName(o.a, o.b)}, {"volume", o.volume}, {"volume_bound", nullptr}});
+  } else {
+    for (const auto& o : cells::exactOverlaps(inputs))
+      out["overlaps"].push_back(
+          {{"features", pairName(o.a, o.b)}, {"volume", o.volume}, {"volume_bound", o.bound}, {"depth", o.depth}});
+  }
   if (common.json) {
     std::cout << out.dump(2) << "\n";
     return kExitOk;
   }
   if (common.quiet)
     return kExitOk;
-  std::printf("voxel size %g, %zu cells\n\n%5s  %-9s %14s  %-24s %s\n", cm.voxelSize(), cm.cells().size(), "cell",
-              "state", "volume", "neighbours", "owners (by precedence)");
+  std::printf("voxel size %g, %zu cells\n\n%5s  %-9s %14s %12s  %-24s %s\n", cm.voxelSize(), cm.cells().size(), "cell",
+              "state", "volume", "± bound", "neighbours", "owners (by precedence)");
   for (const auto& c : out["cells"]) {
     std::string owners, nb;
     for (const auto& o : c["owners"])
       owners += (owners.empty() ? "" : ", ") + o.get<std::string>();
     for (const auto& n : c["neighbours"])
       nb += (nb.empty() ? "" : " ") + std::to_string(n.get<int>());
-    std::printf("%5d  %-9s %14.6g  %-24s %s\n", c["id"].get<int>(), c["material"].get<bool>() ? "material" : "void",
-                c["volume"].get<double>(), nb.c_str(), owners.c_str());
+    std::printf("%5d  %-9s %14.6g %12.3g  %-24s %s\n", c["id"].get<int>(),
+                c["material"].get<bool>() ? "material" : "void", c["volume"].get<double>(),
+                c["volume_bound"].get<double>(), nb.c_str(), owners.c_str());
   }
   std::printf("\n%-16s %14s %14s\n", "feature", "volume", "contributed");
   for (const auto& f : out["features"])
@@ -116,11 +154,18 @@ int runCells(std::vector<std::string> args) {
                 out["model"]["level_set_area"].get<double>());
   std::printf("\n");
   if (!out["overlaps"].empty()) {
-    std::printf("\n%-33s %14s\n", "overlapping features", "shared volume");
-    for (const auto& o : out["overlaps"])
-      std::printf("%-33s %14.6g\n",
+    std::printf("\n%-33s %14s %12s%s\n", "overlapping features", "shared volume", "± bound",
+                voxelOnly ? "   (voxel counts)" : "");
+    for (const auto& o : out["overlaps"]) {
+      const std::string bound = o["volume_bound"].is_null() ? std::string("-") : [&] {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.3g", o["volume_bound"].get<double>());
+        return std::string(b);
+      }();
+      std::printf("%-33s %14.6g %12s\n",
                   (o["features"][0].get<std::string>() + " & " + o["features"][1].get<std::string>()).c_str(),
-                  o["volume"].get<double>());
+                  o["volume"].get<double>(), bound.c_str());
+    }
   }
   return kExitOk;
 }

@@ -67,54 +67,6 @@ std::size_t indexOf(const std::vector<BlockKey>& keys, BlockKey k) {
   return it != keys.end() && *it == k ? static_cast<std::size_t>(it - keys.begin()) : keys.size();
 }
 
-/// One feature's interior by blocks, read from its distance grid: leaves
-/// give partial blocks (voxel centres with a negative distance), interior
-/// tiles give whole blocks without being voxelised.
-FeatureBlocks blocksOf(const openvdb::FloatGrid& sdf, const std::string& id) {
-  std::vector<std::pair<BlockKey, std::int32_t>> entries;
-  FeatureBlocks fb;
-  for (auto leaf = sdf.tree().cbeginLeaf(); leaf; ++leaf) {
-    BlockMask m{};
-    int count = 0;
-    for (int off = 0; off < kBlockVoxels; ++off)
-      if (leaf->getValue(static_cast<openvdb::Index>(off)) < 0.0f) {
-        m[static_cast<std::size_t>(off >> 6)] |= std::uint64_t{1} << (off & 63);
-        ++count;
-      }
-    if (count == 0)
-      continue;
-    const BlockKey k = blockKey(leaf->origin());
-    if (count == kBlockVoxels) {
-      entries.emplace_back(k, -1);
-    } else {
-      entries.emplace_back(k, static_cast<std::int32_t>(fb.masks.size()));
-      fb.masks.push_back(m);
-    }
-  }
-  auto tile = sdf.tree().cbeginValueAll();
-  tile.setMaxDepth(openvdb::FloatTree::ValueAllCIter::LEAF_DEPTH - 1); // tiles only
-  for (; tile; ++tile) {
-    if (!(*tile < 0.0f))
-      continue;
-    openvdb::CoordBBox b;
-    tile.getBoundingBox(b);
-    const double blocks = static_cast<double>(b.volume()) / kBlockVoxels;
-    if (blocks > 1e8)
-      throw InputError("feature '" + id + "'",
-                       "its interior spans " + formatNumber(blocks) + " blocks of 8³ voxels; use a larger voxel size");
-    for (int x = b.min().x(); x <= b.max().x(); x += kBlockDim)
-      for (int y = b.min().y(); y <= b.max().y(); y += kBlockDim)
-        for (int z = b.min().z(); z <= b.max().z(); z += kBlockDim)
-          entries.emplace_back(blockKey(Coord(x, y, z)), -1);
-  }
-  std::sort(entries.begin(), entries.end());
-  for (const auto& [k, m] : entries) {
-    fb.keys.push_back(k);
-    fb.mask.push_back(m);
-  }
-  return fb;
-}
-
 /// Owner lists of one block, from the features covering it: local lists
 /// (labels 1..n index them) and 512 local labels, or none for a uniform block.
 struct LocalBlock {
@@ -464,7 +416,7 @@ private:
   /// face once — inside the block, across its +x/+y/+z faces, and across
   /// the -x/-y/-z faces that have no block beyond. Feature faces are read
   /// from the face grids of the features whose membership changes there.
-  std::vector<FaceRecord> blockRecords(std::size_t b, std::vector<std::optional<Int32Grid::ConstAccessor>>& acc) const {
+  std::vector<FaceRecord> blockRecords(std::size_t b) const {
     const std::size_t n = lb_.keys.size();
     std::vector<FaceRecord> recs;
     std::map<std::tuple<std::uint16_t, std::uint8_t, std::uint16_t>, std::size_t> index;
@@ -477,7 +429,7 @@ private:
     };
     // A voxel face between (b, p) and (nb, q) (nb: a neighbour direction,
     // kSelf, or kUnowned), at index coordinates pc and qc.
-    const auto add = [&](int p, std::uint8_t dir, std::size_t nb, int q, const Coord& pc, const Coord& qc) {
+    const auto add = [&](int p, std::uint8_t dir, std::size_t nb, int q, const Coord& pc, const Coord& qc, int axis) {
       const std::uint16_t cp = localComp(b, p);
       const std::uint16_t cq = dir == kUnowned ? kNoComp : localComp(nb, q);
       const int lp = labelAt(b, p), lq = dir == kUnowned ? 0 : labelAt(nb, q);
@@ -497,15 +449,14 @@ private:
         const auto& B = impl_.lists[static_cast<std::size_t>(lq)];
         std::set_symmetric_difference(A.begin(), A.end(), B.begin(), B.end(), std::back_inserter(dit->second));
       }
+      // The lower of the two voxels along the axis: the face crossed between their centres.
+      const Coord& low = pc[axis] < qc[axis] ? pc : qc;
+      const int lowIjk[3] = {low.x(), low.y(), low.z()};
       for (int feat : dit->second) {
         const auto fi = static_cast<std::size_t>(feat);
-        if (fi >= acc.size() || !impl_.faceGrids[fi])
+        if (fi >= impl_.occupancy.size() || !impl_.occupancy[fi])
           continue;
-        if (!acc[fi])
-          acc[fi].emplace(impl_.faceGrids[fi]->getConstAccessor());
-        int id = -1;
-        if (!acc[fi]->probeValue(pc, id) && !acc[fi]->probeValue(qc, id))
-          id = -1;
+        const int id = implicit::faceBetween(*impl_.occupancy[fi], lowIjk, axis);
         if (id >= 0 && (r.faces.empty() || r.faces.back() != std::make_pair(feat, id)))
           r.faces.emplace_back(feat, id);
       }
@@ -519,7 +470,7 @@ private:
         for (int p = 0; p < kBlockVoxels; ++p)
           if (local(p, a) < kBlockDim - 1 && comp[p] != comp[p + kOffStep[a]]) {
             const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
-            add(p, kSelf, b, p + kOffStep[a], pc, pc + step);
+            add(p, kSelf, b, p + kOffStep[a], pc, pc + step, a);
           }
       }
       const std::size_t up = nbr_[b][static_cast<std::size_t>(2 * a + 1)];
@@ -530,12 +481,12 @@ private:
         const int p = faceOffset(a, u, kBlockDim - 1), q = faceOffset(a, u, 0);
         const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
         if (up != n)
-          add(p, static_cast<std::uint8_t>(2 * a + 1), up, q, pc, pc + step);
+          add(p, static_cast<std::uint8_t>(2 * a + 1), up, q, pc, pc + step, a);
         else if (labelAt(b, p))
-          add(p, kUnowned, n, 0, pc, pc + step);
+          add(p, kUnowned, n, 0, pc, pc + step, a);
         if (down == n && labelAt(b, q)) {
           const Coord qc = o.offsetBy(local(q, 0), local(q, 1), local(q, 2));
-          add(q, kUnowned, n, 0, qc, qc - step);
+          add(q, kUnowned, n, 0, qc, qc - step, a);
         }
       }
     }
@@ -553,7 +504,6 @@ private:
     const std::size_t n = lb_.keys.size();
     impl_.faceRecords.assign(n, {});
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
-      std::vector<std::optional<Int32Grid::ConstAccessor>> acc(impl_.faceGrids.size());
       for (std::size_t b = r.begin(); b != r.end(); ++b) {
         if (old_ && reusable(b)) {
           const std::size_t ob = indexOf(old_->labels.keys, lb_.keys[b]);
@@ -562,7 +512,7 @@ private:
             continue;
           }
         }
-        impl_.faceRecords[b] = blockRecords(b, acc);
+        impl_.faceRecords[b] = blockRecords(b);
       }
     });
     struct Acc {
@@ -638,10 +588,12 @@ private:
 std::vector<FeatureBlocksPtr> featureBlocks(const std::vector<FeatureInput>& features,
                                             const std::vector<std::size_t>& which) {
   std::vector<FeatureBlocksPtr> out(which.size());
-  tbb::parallel_for(std::size_t{0}, which.size(), [&](std::size_t i) {
-    const auto& f = features[which[i]];
-    out[i] = std::make_shared<const FeatureBlocks>(blocksOf(*f.levelSet.impl().sdf, f.id));
-  });
+  for (std::size_t i = 0; i < which.size(); ++i) {
+    const auto& occ = features[which[i]].levelSet.impl().occupancy;
+    if (!occ)
+      throw InputError("feature '" + features[which[i]].id + "'", "has not been sampled");
+    out[i] = FeatureBlocksPtr(occ, &occ->blocks); // shares the level set's scan
+  }
   return out;
 }
 
@@ -656,15 +608,7 @@ void checkVoxelSizes(const std::vector<FeatureInput>& features, double h) {
 } // namespace
 
 BlockKey blockKey(const Coord& o) {
-  BlockKey k = 0;
-  for (int a = 0; a < 3; ++a) {
-    const std::int64_t b = (static_cast<std::int64_t>(o[a]) >> 3) + kKeyBias;
-    if (b < 1 || b >= (std::int64_t{1} << kKeyBits) - 1)
-      throw InputError("voxel_size", "the model spans more than 2^" + std::to_string(kKeyBits + 2) +
-                                         " voxels along an axis; use a larger voxel size");
-    k = (k << kKeyBits) | static_cast<BlockKey>(b);
-  }
-  return k;
+  return implicit::blockKeyOf(o.x(), o.y(), o.z());
 }
 
 Coord blockOrigin(BlockKey k) {
@@ -708,7 +652,7 @@ CellularModel CellularModel::build(const std::vector<FeatureInput>& features) {
   impl->featureBlocks = featureBlocks(features, all);
   for (const auto& f : features) {
     impl->additive.push_back(f.additive);
-    impl->faceGrids.push_back(f.levelSet.impl().faces);
+    impl->occupancy.push_back(f.levelSet.impl().occupancy);
   }
   std::vector<Entry> entries;
   for (std::size_t f = 0; f < features.size(); ++f) {
@@ -747,7 +691,7 @@ CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
   impl->lists = old.lists;
   for (const auto& f : features) {
     impl->additive.push_back(f.additive);
-    impl->faceGrids.push_back(f.levelSet.impl().faces);
+    impl->occupancy.push_back(f.levelSet.impl().occupancy);
   }
   // Re-sample the changed features' interiors; the others are kept.
   impl->featureBlocks = old.featureBlocks; // shared: only the changed ones are replaced

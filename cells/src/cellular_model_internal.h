@@ -12,23 +12,12 @@
 
 namespace semform::cells {
 
-/// Blocks are the 8³ regions of OpenVDB's leaf nodes, keyed by their origin
-/// packed into 21 bits per axis (x, y, z, so keys sort lexicographically).
-/// Voxel offsets inside a block follow LeafNode: x·64 + y·8 + z.
-constexpr int kBlockDim = 8;
-constexpr int kBlockVoxels = 512;
-using BlockKey = std::uint64_t;
-using BlockMask = std::array<std::uint64_t, 8>; ///< one bit per voxel offset
-
-/// Where one feature's interior lies, block by block: whole blocks
-/// (interior tiles of its distance grid, never voxelised) and partial ones.
-struct FeatureBlocks {
-  std::vector<BlockKey> keys;     ///< sorted
-  std::vector<std::int32_t> mask; ///< index into masks, or -1 for a whole block
-  std::vector<BlockMask> masks;
-};
-
-using FeatureBlocksPtr = std::shared_ptr<const FeatureBlocks>;
+using implicit::BlockKey;
+using implicit::BlockMask;
+using implicit::FeatureBlocks;
+using implicit::FeatureBlocksPtr;
+using implicit::kBlockDim;
+using implicit::kBlockVoxels;
 
 /// The labelled voxels: per block either one owner-list id (a uniform
 /// block) or 512 of them (0: no owner).
@@ -56,8 +45,8 @@ struct CellularModel::Impl {
   std::vector<Cell> cells;
   std::vector<bool> additive;
   std::size_t featureCount = 0;
-  std::vector<FeatureBlocksPtr> featureBlocks;         ///< each feature's interior, for updates (shared between models)
-  std::vector<openvdb::Int32Grid::ConstPtr> faceGrids; ///< each feature's closest-face grid
+  std::vector<FeatureBlocksPtr> featureBlocks; ///< each feature's interior, for updates (shared between models)
+  std::vector<std::shared_ptr<const implicit::Occupancy>> occupancy; ///< each feature's scan conversion (face lookups)
   LabelBlocks labels;
   std::vector<std::int32_t> cellOfComp; ///< cell of each component (see compBase)
   std::vector<std::uint32_t> compBase;  ///< per block: its first component

@@ -26,7 +26,7 @@ namespace fs = std::filesystem;
 openvdb::FloatGrid::Ptr modelLevelSet(const std::vector<FeatureInput>& features) {
   openvdb::FloatGrid::Ptr model;
   for (const auto& f : features) {
-    const auto& g = *f.levelSet.impl().sdf;
+    const auto& g = *f.levelSet.impl().sdf();
     if (!model) {
       model = f.additive ? g.deepCopy() : openvdb::FloatGrid::Ptr();
       continue;
@@ -56,10 +56,10 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
   // --- model.vdb ---
   openvdb::GridPtrVec grids;
   for (const auto& f : features) {
-    auto sdf = f.levelSet.impl().sdf->deepCopy();
+    auto sdf = f.levelSet.impl().sdf()->deepCopy();
     sdf->setName(f.id);
     grids.push_back(sdf);
-    auto faces = f.levelSet.impl().faces->deepCopy();
+    auto faces = f.levelSet.impl().faces()->deepCopy();
     faces->setName(f.id + ".face");
     grids.push_back(faces);
   }

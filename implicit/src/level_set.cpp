@@ -66,32 +66,78 @@ double LevelSet::tessellationError() const {
   return impl_->tessellationError;
 }
 std::size_t LevelSet::activeVoxelCount() const {
-  return impl_->sdf ? static_cast<std::size_t>(impl_->sdf->activeVoxelCount()) : 0;
+  return impl_->occupancy ? static_cast<std::size_t>(impl_->sdf()->activeVoxelCount()) : 0;
 }
 std::size_t LevelSet::memoryBytes() const {
-  return (impl_->sdf ? static_cast<std::size_t>(impl_->sdf->memUsage()) : 0) +
-         (impl_->faces ? static_cast<std::size_t>(impl_->faces->memUsage()) : 0);
+  return impl_->occupancy
+             ? static_cast<std::size_t>(impl_->sdf()->memUsage()) + static_cast<std::size_t>(impl_->faces()->memUsage())
+             : 0;
 }
 double LevelSet::volume() const {
-  return impl_->sdf ? openvdb::tools::levelSetVolume(*impl_->sdf) : 0.0;
+  return impl_->occupancy ? openvdb::tools::levelSetVolume(*impl_->sdf()) : 0.0;
 }
 double LevelSet::area() const {
-  return impl_->sdf ? openvdb::tools::levelSetArea(*impl_->sdf) : 0.0;
+  return impl_->occupancy ? openvdb::tools::levelSetArea(*impl_->sdf()) : 0.0;
 }
 
 double LevelSet::distance(const Vec3& w) const {
-  if (!impl_->sdf)
+  if (!impl_->occupancy)
     return 0;
-  const openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> s(*impl_->sdf);
+  const openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> s(*impl_->sdf());
   return s.wsSample(openvdb::Vec3d(w.x(), w.y(), w.z()));
 }
 
 int LevelSet::faceId(const Vec3& w) const {
-  if (!impl_->faces)
+  if (!impl_->occupancy)
     return -1;
-  const openvdb::Coord ijk = impl_->faces->transform().worldToIndexCellCentered(openvdb::Vec3d(w.x(), w.y(), w.z()));
-  const auto acc = impl_->faces->getConstAccessor();
+  const auto& faces = impl_->faces();
+  const openvdb::Coord ijk = faces->transform().worldToIndexCellCentered(openvdb::Vec3d(w.x(), w.y(), w.z()));
+  const auto acc = faces->getConstAccessor();
   return acc.isValueOn(ijk) ? acc.getValue(ijk) : -1;
+}
+
+int LevelSet::faceBetween(const std::array<int, 3>& voxel, int axis) const {
+  if (!impl_->occupancy || axis < 0 || axis > 2)
+    return -1;
+  return implicit::faceBetween(*impl_->occupancy, voxel.data(), axis);
+}
+
+std::shared_ptr<const Occupancy> LevelSet::occupancy() const {
+  return impl_->occupancy;
+}
+
+const openvdb::FloatGrid::Ptr& LevelSet::Impl::sdf() const {
+  std::call_once(once_, [this] { build(); });
+  return sdf_;
+}
+const openvdb::Int32Grid::Ptr& LevelSet::Impl::faces() const {
+  std::call_once(once_, [this] { build(); });
+  return faces_;
+}
+
+void LevelSet::Impl::build() const {
+  initOpenVdb();
+  const nurbs::TriangleMesh& mesh = occupancy->mesh;
+  auto xform = sharedTransform(voxelSize);
+  auto index = openvdb::Int32Grid::create(-1);
+  const MeshAdapter adapter{mesh, *xform};
+  const float band = static_cast<float>(narrowBand);
+  openvdb::FloatGrid::Ptr grid =
+      openvdb::tools::meshToVolume<openvdb::FloatGrid>(adapter, *xform, band, band, 0, index.get());
+  // Closest triangle -> closest B-rep face.
+  for (auto it = index->beginValueOn(); it; ++it) {
+    const int tri = *it;
+    it.setValue(tri >= 0 && static_cast<std::size_t>(tri) < mesh.faceIds.size()
+                    ? mesh.faceIds[static_cast<std::size_t>(tri)]
+                    : -1);
+  }
+  grid->setName(name);
+  grid->setGridClass(openvdb::GRID_LEVEL_SET);
+  index->setName(name + ".face");
+  index->setTransform(xform);
+  sdf_ = grid;
+  faces_ = index;
+  built_ = true;
 }
 
 std::size_t estimateSamplingBytes(const nurbs::Brep& brep, const SamplingOptions& o) {
@@ -133,34 +179,15 @@ LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& o, const std
     throw InputError("memory", "sampling feature '" + name + "' at voxel size " + formatNumber(h) + " needs about " +
                                    std::to_string(need >> 20) + " MiB, more than the budget of " +
                                    std::to_string(budget >> 20) + " MiB; use a larger voxel size");
-  initOpenVdb();
   nurbs::TessellationOptions to;
   to.tolerance = o.tessellationTolerance > 0 ? o.tessellationTolerance : h / 20;
-  const nurbs::TriangleMesh mesh = nurbs::tessellate(brep, to);
-  auto xform = sharedTransform(h);
-  auto index = openvdb::Int32Grid::create(-1);
-  const MeshAdapter adapter{mesh, *xform};
-  const float band = static_cast<float>(o.narrowBand);
-  openvdb::FloatGrid::Ptr sdf =
-      openvdb::tools::meshToVolume<openvdb::FloatGrid>(adapter, *xform, band, band, 0, index.get());
-  // Closest triangle -> closest B-rep face.
-  for (auto it = index->beginValueOn(); it; ++it) {
-    const int tri = *it;
-    it.setValue(tri >= 0 && static_cast<std::size_t>(tri) < mesh.faceIds.size()
-                    ? mesh.faceIds[static_cast<std::size_t>(tri)]
-                    : -1);
-  }
+  nurbs::TriangleMesh mesh = nurbs::tessellate(brep, to);
   auto impl = std::make_shared<LevelSet::Impl>();
   impl->name = name;
   impl->voxelSize = h;
   impl->narrowBand = o.narrowBand;
   impl->tessellationError = mesh.errorBound;
-  sdf->setName(name);
-  sdf->setGridClass(openvdb::GRID_LEVEL_SET);
-  index->setName(name + ".face");
-  index->setTransform(xform);
-  impl->sdf = sdf;
-  impl->faces = index;
+  impl->occupancy = scanConvert(std::move(mesh), h);
   return LevelSet(std::move(impl));
 }
 

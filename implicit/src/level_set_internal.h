@@ -1,21 +1,39 @@
 #pragma once
 
-// Internal: the OpenVDB grids behind a LevelSet. Only implicit/ and cells/
-// sources include this (it pulls in OpenVDB).
+// Internal: the grids behind a LevelSet. Only implicit/ and cells/ sources
+// include this (it pulls in OpenVDB).
 
+#include "occupancy.h"
 #include "semform/implicit/level_set.h"
 
+#include <mutex>
 #include <openvdb/openvdb.h>
 
 namespace semform::implicit {
 
+/// A sampled feature: its occupancy (scan conversion of the certified
+/// tessellation, always present) and, made on first use, the narrow-band
+/// signed-distance grid and closest-face grid (OpenVDB mesh-to-volume on the
+/// same mesh) that measures, probes, rendering and export need.
 struct LevelSet::Impl {
   std::string name;
   double voxelSize = 0;
   int narrowBand = 3;
   double tessellationError = 0;
-  openvdb::FloatGrid::Ptr sdf;
-  openvdb::Int32Grid::Ptr faces;
+  std::shared_ptr<const Occupancy> occupancy;
+
+  /// The distance grid (negative inside, interior as tiles); built on first use, thread-safe.
+  const openvdb::FloatGrid::Ptr& sdf() const;
+  /// The closest-face grid on the distance grid's active voxels; built with it.
+  const openvdb::Int32Grid::Ptr& faces() const;
+  bool hasDistanceGrid() const { return built_.load(); }
+
+private:
+  void build() const;
+  mutable std::once_flag once_;
+  mutable std::atomic<bool> built_{false};
+  mutable openvdb::FloatGrid::Ptr sdf_;
+  mutable openvdb::Int32Grid::Ptr faces_;
 };
 
 /// The transform every semform grid of voxel size h uses.

@@ -2,6 +2,7 @@
 
 #include "semform/nurbs/brep.h"
 
+#include <array>
 #include <cstddef>
 #include <memory>
 #include <string>
@@ -11,11 +12,18 @@ namespace semform::implicit {
 
 using nurbs::Vec3;
 
+struct Occupancy; // scan conversion (implicit/src/occupancy.h; no OpenVDB inside)
+
+/// The tessellation tolerance, as a fraction of h, that the exact overlap
+/// tier samples at (cells::exactOverlaps): fine enough that a lens 0.1 h
+/// deep is measured within 0.5 %.
+constexpr double kExactTierTolerance = 1.0 / 1000;
+
 /// How B-reps are sampled. Lengths in model units.
 struct SamplingOptions {
   double voxelSize = 0.5;           ///< h: the shared transform's voxel size
   int narrowBand = 3;               ///< half-width of the narrow band, in voxels
-  double tessellationTolerance = 0; ///< certified mesh error; 0: h / 20
+  double tessellationTolerance = 0; ///< certified mesh error; 0: h / 20 (kExactTierTolerance for overlap volumes)
   std::size_t memoryBudget = 0;     ///< bytes a sampling may use; 0: a quarter of physical memory
   /// Refuse a voxel size larger than the B-rep (a user's mistake in `cells`
   /// or `export`); validity maintenance samples such small features anyway
@@ -23,9 +31,14 @@ struct SamplingOptions {
   bool refuseCoarse = true;
 };
 
-/// A feature's narrow-band signed-distance level set (OpenVDB FloatGrid,
-/// negative inside, interior as tiles) and its companion Int32 grid holding,
-/// on the same active voxels, the index of the closest B-rep face. All level
+/// A sampled feature: its occupancy at the voxel centres (exact scan
+/// conversion of its certified tessellation: the crossings of the rays
+/// through the voxel centres along x, y and z, and the 8³ blocks its
+/// interior covers) and, made on first use by the members that need it
+/// (distance, faceId, volume, area, export), a narrow-band signed-distance
+/// level set (OpenVDB FloatGrid, negative inside, interior as tiles) with a
+/// companion Int32 grid holding, on the same active voxels, the index of the
+/// closest B-rep face. All level
 /// sets made with the same voxel size share one transform: voxel i spans
 /// [i·h, (i+1)·h] on each axis (centres at (i + 1/2)·h), so faces at round
 /// coordinates fall between voxels. Cheap to copy (shared, immutable).
@@ -55,6 +68,14 @@ public:
   /// Index of the closest B-rep face at the voxel containing `world`; -1
   /// outside the narrow band.
   int faceId(const Vec3& world) const;
+  /// The B-rep face the mesh crosses between the centres of voxel `voxel`
+  /// (index space of the shared transform) and of its neighbour along
+  /// +axis (0 x, 1 y, 2 z), from the scan conversion; -1 when none. O(log n).
+  int faceBetween(const std::array<int, 3>& voxel, int axis) const;
+
+  /// The scan conversion, for the cells module's sources (null for a
+  /// default-constructed level set).
+  std::shared_ptr<const Occupancy> occupancy() const;
 
   struct Impl;
   /// For the implicit and cells modules' sources (OpenVDB types inside).
@@ -70,8 +91,9 @@ private:
 std::size_t estimateSamplingBytes(const nurbs::Brep& brep, const SamplingOptions& options);
 
 /// Samples the exact B-rep: certified tessellation (error well below h),
-/// then OpenVDB's mesh-to-volume with the closest-triangle grid mapped to
-/// B-rep faces. Throws InputError naming `voxel_size` for a voxel size that
+/// then its scan conversion along x, y and z (cost: the triangles plus one
+/// crossing per boundary voxel face); the distance and closest-face grids
+/// follow on first use (OpenVDB mesh-to-volume). Throws InputError naming `voxel_size` for a voxel size that
 /// is not positive and finite or larger than the B-rep, and `memory` (with
 /// the estimate) when the sampling would exceed the budget — before allocating.
 LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& options, const std::string& name);

@@ -1,0 +1,341 @@
+#include "semform/cells/overlaps.h"
+
+#include "occupancy.h"
+#include "semform/nurbs/error.h"
+
+#include <algorithm>
+#include <cmath>
+#include <tbb/parallel_for.h>
+
+// The exact tier of overlap analysis: the shared volume of two features is
+// the integral over the (x, y) plane of the length their z intervals share.
+// The intervals are exact on the certified tessellations (the same rays the
+// scan conversion shot through the voxel centres); the integral is the
+// midpoint rule on the voxel columns, refined by quadtree where the shape of
+// the overlap changes inside a column square (its interval ends move from
+// one face to another) or a steep face crosses it (a wall, a silhouette:
+// where the length jumps). No OpenVDB here: this file compiles in seconds.
+
+namespace semform::cells {
+
+namespace {
+
+using implicit::Box2;
+using implicit::Crossing;
+using implicit::Occupancy;
+
+struct Sample {
+  double len = 0;        ///< length of the shared z intervals
+  double depth = 0;      ///< the longest of them
+  std::uint64_t sig = 0; ///< which faces start and end them (0: none shared)
+  bool hasA = false, hasB = false;
+};
+
+void mix(std::uint64_t& h, std::uint64_t v) {
+  h ^= v + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+}
+
+Sample overlapOf(const Crossing* a, const Crossing* ae, const Crossing* b, const Crossing* be) {
+  Sample s;
+  s.hasA = a != ae;
+  s.hasB = b != be;
+  int wa = 0, wb = 0;
+  bool in = false;
+  double start = 0;
+  std::uint64_t h = 0;
+  while (a != ae || b != be) {
+    // At equal t, exits first: faces that only touch share no length.
+    const bool takeA = b == be || (a != ae && (a->t < b->t || (a->t == b->t && a->dir < b->dir)));
+    const Crossing& c = takeA ? *a++ : *b++;
+    (takeA ? wa : wb) += c.dir;
+    const bool now = wa > 0 && wb > 0;
+    if (now == in)
+      continue;
+    if (now) {
+      start = c.t;
+    } else {
+      const double l = c.t - start;
+      s.len += l;
+      s.depth = std::max(s.depth, l);
+    }
+    mix(h, (static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.face)) << 2) | (takeA ? 1u : 2u));
+    in = now;
+  }
+  s.sig = h;
+  return s;
+}
+
+struct Feature {
+  const Occupancy* occ = nullptr;
+  double lo[3], hi[3];
+  std::vector<std::array<float, 6>> triBox; ///< per triangle: lo xyz, hi xyz
+  std::vector<double> triArea;
+};
+
+Feature prepare(const FeatureInput& f) {
+  Feature x;
+  auto occ = f.levelSet.occupancy();
+  if (!occ)
+    throw InputError("feature '" + f.id + "'", "has not been sampled");
+  x.occ = occ.get();
+  for (int a = 0; a < 3; ++a) {
+    x.lo[a] = occ->boundsLo[a];
+    x.hi[a] = occ->boundsHi[a];
+  }
+  const auto& m = occ->mesh;
+  x.triBox.resize(m.triangles.size());
+  x.triArea.resize(m.triangles.size());
+  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+    const auto& p = m.vertices[static_cast<std::size_t>(m.triangles[t][0])];
+    const auto& q = m.vertices[static_cast<std::size_t>(m.triangles[t][1])];
+    const auto& r = m.vertices[static_cast<std::size_t>(m.triangles[t][2])];
+    for (int a = 0; a < 3; ++a) {
+      x.triBox[t][static_cast<std::size_t>(a)] = static_cast<float>(std::min({p[a], q[a], r[a]}));
+      x.triBox[t][static_cast<std::size_t>(a + 3)] = static_cast<float>(std::max({p[a], q[a], r[a]}));
+    }
+    x.triArea[t] = 0.5 * (q - p).cross(r - p).norm();
+  }
+  return x;
+}
+
+/// Area of X's mesh triangles whose boxes meet the box [lo, hi].
+double areaNear(const Feature& x, const double lo[3], const double hi[3]) {
+  double a = 0;
+  for (std::size_t t = 0; t < x.triBox.size(); ++t) {
+    const auto& b = x.triBox[t];
+    bool meets = true;
+    for (int k = 0; k < 3 && meets; ++k)
+      meets = b[static_cast<std::size_t>(k)] <= hi[k] + 1e-9 && b[static_cast<std::size_t>(k + 3)] >= lo[k] - 1e-9;
+    if (meets)
+      a += x.triArea[t];
+  }
+  return a;
+}
+
+bool boxesMeet(const Feature& a, const Feature& b) {
+  for (int k = 0; k < 3; ++k)
+    if (a.lo[k] > b.hi[k] || b.lo[k] > a.hi[k])
+      return false;
+  return true;
+}
+
+bool overlapsBox(const std::vector<Box2>& boxes, double x0, double y0, double x1, double y1) {
+  for (const auto& b : boxes)
+    if (b.lo[0] <= x1 && b.hi[0] >= x0 && b.lo[1] <= y1 && b.hi[1] >= y0)
+      return true;
+  return false;
+}
+
+/// One pair's column integration.
+class PairIntegrator {
+public:
+  PairIntegrator(const Feature& a, const Feature& b, int maxDepth) : A_(a), B_(b), maxDepth_(maxDepth) {}
+
+  ExactOverlap run() {
+    const double h = A_.occ->h;
+    double lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::max(A_.lo[k], B_.lo[k]);
+      hi[k] = std::min(A_.hi[k], B_.hi[k]);
+    }
+    ExactOverlap out;
+    const int i0 = static_cast<int>(std::floor(lo[0] / h)), i1 = static_cast<int>(std::floor(hi[0] / h));
+    const int j0 = static_cast<int>(std::floor(lo[1] / h)), j1 = static_cast<int>(std::floor(hi[1] / h));
+    const int ni = i1 - i0 + 1, nj = j1 - j0 + 1;
+    std::vector<Sample> grid(static_cast<std::size_t>(ni) * static_cast<std::size_t>(nj));
+    const auto at = [&](int i, int j) -> Sample& {
+      return grid[static_cast<std::size_t>(i - i0) * static_cast<std::size_t>(nj) + static_cast<std::size_t>(j - j0)];
+    };
+    for (int i = i0; i <= i1; ++i)
+      for (int j = j0; j <= j1; ++j) {
+        const auto [a, ae] = A_.occ->scans[2].column(i, j);
+        const auto [b, be] = B_.occ->scans[2].column(i, j);
+        at(i, j) = overlapOf(a, ae, b, be);
+      }
+    const Sample none;
+    const auto sigAt = [&](int i, int j) { return i < i0 || i > i1 || j < j0 || j > j1 ? none.sig : at(i, j).sig; };
+    double volume = 0, depth = 0;
+    unc_ = 0;
+    for (int i = i0; i <= i1; ++i)
+      for (int j = j0; j <= j1; ++j) {
+        const Sample& s = at(i, j);
+        bool steepA = false, steepB = false;
+        const bool inA = implicit::bucketHas(*A_.occ, i, j, &steepA);
+        const bool inB = implicit::bucketHas(*B_.occ, i, j, &steepB);
+        const bool changes = s.sig != sigAt(i - 1, j) || s.sig != sigAt(i + 1, j) || s.sig != sigAt(i, j - 1) ||
+                             s.sig != sigAt(i, j + 1);
+        depth = std::max(depth, s.depth);
+        if (!changes && !(steepA && inB) && !(steepB && inA)) {
+          volume += s.len * h * h;
+          if (s.sig != none.sig && i > i0 && i < i1 && j > j0 && j < j1) {
+            // The overlap's shape is the same in the four neighbours: the
+            // length is smooth here, and the midpoint rule's h²/24·ΔL term
+            // (its error on a curved length, e.g. a cylinder's bottom)
+            // corrects it to fourth order; the correction also bounds what remains.
+            const double corr =
+                (at(i - 1, j).len + at(i + 1, j).len + at(i, j - 1).len + at(i, j + 1).len - 4 * s.len) / 24 * h * h;
+            volume += corr;
+            unc_ += std::abs(corr);
+          }
+          continue;
+        }
+        boxesA_.clear();
+        boxesB_.clear();
+        implicit::steepBoxes(*A_.occ, i, j, boxesA_);
+        implicit::steepBoxes(*B_.occ, i, j, boxesB_);
+        depthSeen_ = 0;
+        volume += refine(i * h, j * h, h, 0);
+        depth = std::max(depth, depthSeen_);
+      }
+    out.volume = volume;
+    out.depth = depth;
+    const double tess =
+        A_.occ->mesh.errorBound * areaNear(A_, B_.lo, B_.hi) + B_.occ->mesh.errorBound * areaNear(B_, A_.lo, A_.hi);
+    out.bound = tess + unc_;
+    return out;
+  }
+
+private:
+  Sample sampleAt(double x, double y) {
+    implicit::castZ(*A_.occ, x, y, ca_);
+    implicit::castZ(*B_.occ, x, y, cb_);
+    return overlapOf(ca_.data(), ca_.data() + ca_.size(), cb_.data(), cb_.data() + cb_.size());
+  }
+
+  /// The square [x0, x0+s] × [y0, y0+s] split in four, each sampled at its
+  /// centre and split again while its shape is unresolved.
+  double refine(double x0, double y0, double s, int level) {
+    const double q = 0.5 * s;
+    Sample sub[4];
+    for (int k = 0; k < 4; ++k)
+      sub[k] = sampleAt(x0 + ((k >> 1) + 0.5) * q, y0 + ((k & 1) + 0.5) * q);
+    bool same = true;
+    double mn = sub[0].len, mx = sub[0].len;
+    for (int k = 1; k < 4; ++k) {
+      same = same && sub[k].sig == sub[0].sig;
+      mn = std::min(mn, sub[k].len);
+      mx = std::max(mx, sub[k].len);
+    }
+    double v = 0;
+    for (int k = 0; k < 4; ++k) {
+      const double sx = x0 + (k >> 1) * q, sy = y0 + (k & 1) * q;
+      depthSeen_ = std::max(depthSeen_, sub[k].depth);
+      const bool wa = overlapsBox(boxesA_, sx, sy, sx + q, sy + q);
+      const bool wb = overlapsBox(boxesB_, sx, sy, sx + q, sy + q);
+      const bool want = !same || (wa && (sub[k].hasB || wb)) || (wb && (sub[k].hasA || wa));
+      if (want && level + 1 < maxDepth_) {
+        v += refine(sx, sy, q, level + 1);
+      } else {
+        v += sub[k].len * q * q;
+        if (want)
+          unc_ += (mx - mn) * q * q;
+      }
+    }
+    return v;
+  }
+
+  const Feature& A_;
+  const Feature& B_;
+  int maxDepth_;
+  std::vector<Crossing> ca_, cb_;
+  std::vector<Box2> boxesA_, boxesB_;
+  double unc_ = 0, depthSeen_ = 0;
+};
+
+std::vector<ExactOverlap> decide(const std::vector<Feature>& feats, const std::vector<std::pair<int, int>>& pairs,
+                                 const OverlapOptions& o) {
+  std::vector<ExactOverlap> result(pairs.size());
+  tbb::parallel_for(std::size_t{0}, pairs.size(), [&](std::size_t k) {
+    const auto [a, b] = pairs[k];
+    PairIntegrator pi(feats[static_cast<std::size_t>(a)], feats[static_cast<std::size_t>(b)], o.maxRefinement);
+    result[k] = pi.run();
+    result[k].a = a;
+    result[k].b = b;
+  });
+  std::vector<ExactOverlap> out;
+  // Listed when some ray shares more than twice the tessellations' error
+  // with both: a segment certainly inside both exact solids.
+  for (std::size_t k = 0; k < result.size(); ++k) {
+    const auto& r = result[k];
+    const double eps = std::max(feats[static_cast<std::size_t>(r.a)].occ->mesh.errorBound,
+                                feats[static_cast<std::size_t>(r.b)].occ->mesh.errorBound);
+    if (r.volume > 0 && r.depth > 2 * eps + 1e-12)
+      out.push_back(r);
+  }
+  return out;
+}
+
+std::vector<Feature> prepareAll(const std::vector<FeatureInput>& features) {
+  std::vector<Feature> feats(features.size());
+  double h = 0;
+  for (std::size_t i = 0; i < features.size(); ++i) {
+    const double hi = features[i].levelSet.voxelSize();
+    if (i == 0)
+      h = hi;
+    else if (hi != h)
+      throw InputError("feature '" + features[i].id + "'", "sampled at voxel size " + formatNumber(hi) +
+                                                               ", the model at " + formatNumber(h) +
+                                                               ": all features must share one voxel size");
+  }
+  tbb::parallel_for(std::size_t{0}, features.size(), [&](std::size_t i) { feats[i] = prepare(features[i]); });
+  return feats;
+}
+
+/// Pairs whose boxes meet (sweep over x), with a first feature in `only` when given.
+std::vector<std::pair<int, int>> candidates(const std::vector<Feature>& feats, const std::vector<char>* only) {
+  std::vector<int> order(feats.size());
+  for (std::size_t i = 0; i < order.size(); ++i)
+    order[i] = static_cast<int>(i);
+  std::sort(order.begin(), order.end(), [&](int x, int y) {
+    return feats[static_cast<std::size_t>(x)].lo[0] != feats[static_cast<std::size_t>(y)].lo[0]
+               ? feats[static_cast<std::size_t>(x)].lo[0] < feats[static_cast<std::size_t>(y)].lo[0]
+               : x < y;
+  });
+  std::vector<std::pair<int, int>> out;
+  for (std::size_t p = 0; p < order.size(); ++p) {
+    const Feature& fa = feats[static_cast<std::size_t>(order[p])];
+    for (std::size_t q = p + 1; q < order.size(); ++q) {
+      const Feature& fb = feats[static_cast<std::size_t>(order[q])];
+      if (fb.lo[0] > fa.hi[0])
+        break;
+      const int a = std::min(order[p], order[q]), b = std::max(order[p], order[q]);
+      if (only && !(*only)[static_cast<std::size_t>(a)] && !(*only)[static_cast<std::size_t>(b)])
+        continue;
+      if (boxesMeet(fa, fb))
+        out.emplace_back(a, b);
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+} // namespace
+
+std::vector<ExactOverlap> exactOverlaps(const std::vector<FeatureInput>& features, const OverlapOptions& o) {
+  const auto feats = prepareAll(features);
+  return decide(feats, candidates(feats, nullptr), o);
+}
+
+std::vector<ExactOverlap> updatedOverlaps(const std::vector<ExactOverlap>& previous,
+                                          const std::vector<FeatureInput>& features,
+                                          const std::vector<std::size_t>& changed, const OverlapOptions& o) {
+  std::vector<char> isChanged(features.size(), 0);
+  for (std::size_t c : changed) {
+    if (c >= features.size())
+      throw InputError("changed", "feature index " + std::to_string(c) + " is out of range");
+    isChanged[c] = 1;
+  }
+  const auto feats = prepareAll(features);
+  std::vector<ExactOverlap> out;
+  for (const auto& p : previous)
+    if (static_cast<std::size_t>(p.b) < features.size() && !isChanged[static_cast<std::size_t>(p.a)] &&
+        !isChanged[static_cast<std::size_t>(p.b)])
+      out.push_back(p);
+  const auto fresh = decide(feats, candidates(feats, &isChanged), o);
+  out.insert(out.end(), fresh.begin(), fresh.end());
+  std::sort(out.begin(), out.end(),
+            [](const ExactOverlap& x, const ExactOverlap& y) { return x.a != y.a ? x.a < y.a : x.b < y.b; });
+  return out;
+}
+
+} // namespace semform::cells

@@ -1,0 +1,430 @@
+#include "occupancy.h"
+
+#include "semform/nurbs/error.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+// Scan conversion by hand: OpenVDB's mesh-to-volume computes a narrow band
+// of distances (and needs it to find the inside), which costs a band of
+// voxels on every side of every surface; inside / outside at voxel centres
+// needs only the ray crossings, one per boundary voxel face. No library
+// here offers a watertight parity rasteriser over a column grid.
+
+namespace semform::implicit {
+
+namespace {
+
+constexpr int kKeyBits = 21;
+constexpr std::int64_t kKeyBias = std::int64_t{1} << (kKeyBits - 1);
+
+struct P2 {
+  double x, y;
+};
+
+bool lexLess(const P2& a, const P2& b) {
+  return a.x < b.x || (a.x == b.x && a.y < b.y);
+}
+
+double orient(const P2& u, const P2& v, const P2& p) {
+  return (v.x - u.x) * (p.y - u.y) - (v.y - u.y) * (p.x - u.x);
+}
+
+/// The side of p w.r.t. the directed edge (u, v): +1 left, -1 right, never 0.
+/// Computed on the lexicographically ordered edge, so the two triangles
+/// sharing an edge see exactly opposite values; a point on the edge takes
+/// the side of p + δ·(1, δ) for an infinitesimal δ.
+int side(const P2& u, const P2& v, const P2& p, double& value) {
+  const bool flip = lexLess(v, u);
+  const P2& a = flip ? v : u;
+  const P2& b = flip ? u : v;
+  double e = orient(a, b, p);
+  int s = 0;
+  if (e > 0)
+    s = 1;
+  else if (e < 0)
+    s = -1;
+  else if (b.y != a.y) // d/dδ orient(a, b, p + δ(1, δ)) = (b.x - a.x)·δ - (b.y - a.y)
+    s = b.y > a.y ? -1 : 1;
+  else
+    s = b.x > a.x ? 1 : -1;
+  if (flip) {
+    e = -e;
+    s = -s;
+  }
+  value = e;
+  return s;
+}
+
+/// One triangle projected along an axis.
+struct Projected {
+  P2 v[3];
+  double t[3];
+  double area = 0; ///< orient(v0, v1, v2); > 0: the normal points along +axis
+  double cosine = 1;
+  bool valid = false;
+};
+
+Projected project(const nurbs::TriangleMesh& m, std::size_t tri, int axis) {
+  const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+  Projected p;
+  for (int k = 0; k < 3; ++k) {
+    const nurbs::Vec3& q = m.vertices[static_cast<std::size_t>(m.triangles[tri][static_cast<std::size_t>(k)])];
+    p.v[k] = {q[a1], q[a2]};
+    p.t[k] = q[axis];
+  }
+  p.area = orient(p.v[0], p.v[1], p.v[2]);
+  const nurbs::Vec3 a = m.vertices[static_cast<std::size_t>(m.triangles[tri][0])];
+  const nurbs::Vec3 n = (m.vertices[static_cast<std::size_t>(m.triangles[tri][1])] - a)
+                            .cross(m.vertices[static_cast<std::size_t>(m.triangles[tri][2])] - a);
+  const double len = n.norm();
+  p.cosine = len > 0 ? static_cast<float>(std::abs(n[axis]) / len) : 0.0f;
+  p.valid = p.area != 0 && std::isfinite(p.area);
+  return p;
+}
+
+Projected fromStored(const ProjectedTriangle& s) {
+  Projected p;
+  for (int k = 0; k < 3; ++k) {
+    p.v[k] = {s.x[k], s.y[k]};
+    p.t[k] = s.z[k];
+  }
+  p.area = s.area;
+  p.cosine = s.cosine;
+  p.valid = s.area != 0 && std::isfinite(s.area);
+  return p;
+}
+
+/// Whether the ray at q crosses the projected triangle, and where.
+bool crosses(const Projected& p, const P2& q, double& t) {
+  const int sigma = p.area > 0 ? 1 : -1;
+  double e0 = 0, e1 = 0, e2 = 0;
+  if (side(p.v[1], p.v[2], q, e0) != sigma || side(p.v[2], p.v[0], q, e1) != sigma ||
+      side(p.v[0], p.v[1], q, e2) != sigma)
+    return false;
+  const double l0 = e0 / p.area, l1 = e1 / p.area, l2 = e2 / p.area;
+  t = l0 * p.t[0] + l1 * p.t[1] + l2 * p.t[2];
+  t = std::clamp(t, std::min({p.t[0], p.t[1], p.t[2]}), std::max({p.t[0], p.t[1], p.t[2]}));
+  return true;
+}
+
+int floorDiv(int a, int b) {
+  return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
+
+/// Index range of the voxel centres (i + 1/2)·h inside [lo, hi].
+std::pair<int, int> centreRange(double lo, double hi, double h) {
+  return {static_cast<int>(std::ceil(lo / h - 0.5)), static_cast<int>(std::floor(hi / h - 0.5))};
+}
+
+void checkIndex(double v) {
+  if (!(std::abs(v) < static_cast<double>(kKeyBias) * kBlockDim - 16))
+    throw InputError("voxel_size", "the model spans more than 2^" + std::to_string(kKeyBits + 2) +
+                                       " voxels along an axis; use a larger voxel size");
+}
+
+AxisScan scanAxis(const nurbs::TriangleMesh& m, const Occupancy& occ, int axis) {
+  const double h = occ.h;
+  const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+  AxisScan s;
+  s.axis = axis;
+  const auto [i0, i1] = centreRange(occ.boundsLo[a1], occ.boundsHi[a1], h);
+  const auto [j0, j1] = centreRange(occ.boundsLo[a2], occ.boundsHi[a2], h);
+  s.i0 = i0;
+  s.j0 = j0;
+  s.ni = std::max(0, i1 - i0 + 1);
+  s.nj = std::max(0, j1 - j0 + 1);
+  std::vector<std::pair<std::uint32_t, Crossing>> hits;
+  for (std::size_t tri = 0; tri < m.triangles.size(); ++tri) {
+    const Projected p = project(m, tri, axis);
+    if (!p.valid)
+      continue;
+    const auto [xi0, xi1] =
+        centreRange(std::min({p.v[0].x, p.v[1].x, p.v[2].x}), std::max({p.v[0].x, p.v[1].x, p.v[2].x}), h);
+    const auto [yj0, yj1] =
+        centreRange(std::min({p.v[0].y, p.v[1].y, p.v[2].y}), std::max({p.v[0].y, p.v[1].y, p.v[2].y}), h);
+    for (int i = std::max(xi0, i0); i <= std::min(xi1, i1); ++i)
+      for (int j = std::max(yj0, j0); j <= std::min(yj1, j1); ++j) {
+        double t = 0;
+        if (!crosses(p, {(i + 0.5) * h, (j + 0.5) * h}, t))
+          continue;
+        Crossing c;
+        c.t = t;
+        c.face = m.faceIds[tri];
+        c.dir = p.area > 0 ? -1 : 1;
+        c.cosine = static_cast<float>(p.cosine);
+        hits.emplace_back(static_cast<std::uint32_t>((i - i0) * s.nj + (j - j0)), c);
+      }
+  }
+  const std::size_t cols = static_cast<std::size_t>(s.ni) * static_cast<std::size_t>(s.nj);
+  s.start.assign(cols + 1, 0);
+  for (const auto& [c, x] : hits)
+    ++s.start[c + 1];
+  for (std::size_t c = 0; c < cols; ++c)
+    s.start[c + 1] += s.start[c];
+  s.items.resize(hits.size());
+  std::vector<std::uint32_t> fill(s.start.begin(), s.start.end() - 1);
+  for (const auto& [c, x] : hits)
+    s.items[fill[c]++] = x;
+  for (std::size_t c = 0; c < cols; ++c)
+    std::sort(s.items.begin() + s.start[c], s.items.begin() + s.start[c + 1],
+              [](const Crossing& a, const Crossing& b) { return a.t != b.t ? a.t < b.t : a.dir < b.dir; });
+  return s;
+}
+
+ColumnBuckets bucketsOf(const nurbs::TriangleMesh& m, const Occupancy& occ) {
+  const double h = occ.h;
+  ColumnBuckets b;
+  b.i0 = static_cast<int>(std::floor(occ.boundsLo[0] / h));
+  b.j0 = static_cast<int>(std::floor(occ.boundsLo[1] / h));
+  b.ni = static_cast<int>(std::floor(occ.boundsHi[0] / h)) - b.i0 + 1;
+  b.nj = static_cast<int>(std::floor(occ.boundsHi[1] / h)) - b.j0 + 1;
+  const std::size_t cols = static_cast<std::size_t>(b.ni) * static_cast<std::size_t>(b.nj);
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> entries;
+  b.steep.assign(cols, 0);
+  for (std::size_t tri = 0; tri < m.triangles.size(); ++tri) {
+    const Projected p = project(m, tri, 2);
+    const int x0 = static_cast<int>(std::floor(std::min({p.v[0].x, p.v[1].x, p.v[2].x}) / h)) - b.i0;
+    const int x1 = static_cast<int>(std::floor(std::max({p.v[0].x, p.v[1].x, p.v[2].x}) / h)) - b.i0;
+    const int y0 = static_cast<int>(std::floor(std::min({p.v[0].y, p.v[1].y, p.v[2].y}) / h)) - b.j0;
+    const int y1 = static_cast<int>(std::floor(std::max({p.v[0].y, p.v[1].y, p.v[2].y}) / h)) - b.j0;
+    const bool steep = p.cosine < kSteep;
+    for (int i = std::max(x0, 0); i <= std::min(x1, b.ni - 1); ++i)
+      for (int j = std::max(y0, 0); j <= std::min(y1, b.nj - 1); ++j) {
+        const std::size_t c =
+            static_cast<std::size_t>(i) * static_cast<std::size_t>(b.nj) + static_cast<std::size_t>(j);
+        if (steep)
+          b.steep[c] = 1;
+        entries.emplace_back(static_cast<std::uint32_t>(c), static_cast<std::uint32_t>(tri));
+      }
+  }
+  b.start.assign(cols + 1, 0);
+  for (const auto& e : entries)
+    ++b.start[e.first + 1];
+  for (std::size_t c = 0; c < cols; ++c)
+    b.start[c + 1] += b.start[c];
+  b.items.resize(entries.size());
+  std::vector<std::uint32_t> fill(b.start.begin(), b.start.end() - 1);
+  for (const auto& e : entries)
+    b.items[fill[e.first]++] = e.second;
+  return b;
+}
+
+/// Interior blocks from the z scan: per block column, the voxels whose
+/// centres lie where the winding count is positive.
+FeatureBlocks blocksOf(const Occupancy& occ, double maxBlocks) {
+  const AxisScan& s = occ.scans[2];
+  const double h = occ.h;
+  FeatureBlocks fb;
+  if (s.ni == 0 || s.nj == 0)
+    return fb;
+  const auto [k0, k1] = centreRange(occ.boundsLo[2], occ.boundsHi[2], h);
+  if (k1 < k0)
+    return fb;
+  const int bx0 = floorDiv(s.i0, kBlockDim), bx1 = floorDiv(s.i0 + s.ni - 1, kBlockDim);
+  const int by0 = floorDiv(s.j0, kBlockDim), by1 = floorDiv(s.j0 + s.nj - 1, kBlockDim);
+  const int bz0 = floorDiv(k0, kBlockDim), bz1 = floorDiv(k1, kBlockDim);
+  const double blocks = double(bx1 - bx0 + 1) * double(by1 - by0 + 1) * double(bz1 - bz0 + 1);
+  if (blocks > maxBlocks)
+    throw InputError("voxel_size",
+                     "the feature spans " + formatNumber(blocks) + " blocks of 8³ voxels; use a larger voxel size");
+  const std::size_t nbz = static_cast<std::size_t>(bz1 - bz0 + 1);
+  std::vector<BlockMask> col(nbz);
+  std::vector<int> counts(nbz);
+  for (int bx = bx0; bx <= bx1; ++bx)
+    for (int by = by0; by <= by1; ++by) {
+      std::fill(col.begin(), col.end(), BlockMask{});
+      bool any = false;
+      for (int lx = 0; lx < kBlockDim; ++lx)
+        for (int ly = 0; ly < kBlockDim; ++ly) {
+          const auto [b, e] = s.column(bx * kBlockDim + lx, by * kBlockDim + ly);
+          int wind = 0;
+          double enter = 0;
+          for (const Crossing* c = b; c != e; ++c) {
+            const int before = wind;
+            wind += c->dir;
+            if (before <= 0 && wind > 0)
+              enter = c->t;
+            if (before > 0 && wind <= 0) {
+              // Voxels k with (k + 1/2)·h in [enter, c->t).
+              const int ka = std::max(static_cast<int>(std::ceil(enter / h - 0.5)), k0);
+              const int kb = std::min(static_cast<int>(std::ceil(c->t / h - 0.5)) - 1, k1);
+              for (int k = ka; k <= kb;) {
+                const int bz = floorDiv(k, kBlockDim);
+                const int lz0 = k - bz * kBlockDim, lz1 = std::min(kb - bz * kBlockDim, kBlockDim - 1);
+                const std::uint64_t bits = ((std::uint64_t{1} << (lz1 - lz0 + 1)) - 1) << lz0;
+                col[static_cast<std::size_t>(bz - bz0)][static_cast<std::size_t>(lx)] |= bits << (ly * kBlockDim);
+                any = true;
+                k = (bz + 1) * kBlockDim;
+              }
+            }
+          }
+        }
+      if (!any)
+        continue;
+      for (std::size_t z = 0; z < nbz; ++z) {
+        const BlockMask& m = col[z];
+        int count = 0;
+        for (std::uint64_t w : m)
+          count += __builtin_popcountll(w);
+        if (count == 0)
+          continue;
+        fb.keys.push_back(blockKeyOf(bx * kBlockDim, by * kBlockDim, (bz0 + static_cast<int>(z)) * kBlockDim));
+        if (count == kBlockVoxels) {
+          fb.mask.push_back(-1);
+        } else {
+          fb.mask.push_back(static_cast<std::int32_t>(fb.masks.size()));
+          fb.masks.push_back(m);
+        }
+      }
+    }
+  return fb;
+}
+
+} // namespace
+
+BlockKey blockKeyOf(int x, int y, int z) {
+  BlockKey k = 0;
+  for (int v : {x, y, z}) {
+    const std::int64_t b = (static_cast<std::int64_t>(v) >> 3) + kKeyBias;
+    if (b < 1 || b >= (std::int64_t{1} << kKeyBits) - 1)
+      throw InputError("voxel_size", "the model spans more than 2^" + std::to_string(kKeyBits + 2) +
+                                         " voxels along an axis; use a larger voxel size");
+    k = (k << kKeyBits) | static_cast<BlockKey>(b);
+  }
+  return k;
+}
+
+std::pair<const Crossing*, const Crossing*> AxisScan::column(int i, int j) const {
+  if (i < i0 || j < j0 || i >= i0 + ni || j >= j0 + nj)
+    return {nullptr, nullptr};
+  const std::size_t c =
+      static_cast<std::size_t>(i - i0) * static_cast<std::size_t>(nj) + static_cast<std::size_t>(j - j0);
+  return {items.data() + start[c], items.data() + start[c + 1]};
+}
+
+std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h, double maxBlocks) {
+  auto occ = std::make_shared<Occupancy>();
+  occ->h = h;
+  for (int a = 0; a < 3; ++a) {
+    occ->boundsLo[a] = std::numeric_limits<double>::infinity();
+    occ->boundsHi[a] = -std::numeric_limits<double>::infinity();
+  }
+  for (const auto& v : mesh.vertices)
+    for (int a = 0; a < 3; ++a) {
+      occ->boundsLo[a] = std::min(occ->boundsLo[a], v[a]);
+      occ->boundsHi[a] = std::max(occ->boundsHi[a], v[a]);
+    }
+  if (mesh.vertices.empty())
+    for (int a = 0; a < 3; ++a)
+      occ->boundsLo[a] = occ->boundsHi[a] = 0;
+  for (int a = 0; a < 3; ++a) {
+    checkIndex(occ->boundsLo[a] / h);
+    checkIndex(occ->boundsHi[a] / h);
+  }
+  const double cols = (occ->boundsHi[0] - occ->boundsLo[0]) / h * (occ->boundsHi[1] - occ->boundsLo[1]) / h +
+                      (occ->boundsHi[1] - occ->boundsLo[1]) / h * (occ->boundsHi[2] - occ->boundsLo[2]) / h +
+                      (occ->boundsHi[2] - occ->boundsLo[2]) / h * (occ->boundsHi[0] - occ->boundsLo[0]) / h;
+  if (cols > 64.0 * maxBlocks)
+    throw InputError("voxel_size",
+                     "the feature spans " + formatNumber(cols) + " voxel columns; use a larger voxel size");
+  for (int a = 0; a < 3; ++a)
+    occ->scans[static_cast<std::size_t>(a)] = scanAxis(mesh, *occ, a);
+  occ->buckets = bucketsOf(mesh, *occ);
+  occ->projected.resize(mesh.triangles.size());
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const Projected p = project(mesh, t, 2);
+    ProjectedTriangle& q = occ->projected[t];
+    for (int k = 0; k < 3; ++k) {
+      q.x[k] = p.v[k].x;
+      q.y[k] = p.v[k].y;
+      q.z[k] = p.t[k];
+    }
+    q.lo[0] = std::min({q.x[0], q.x[1], q.x[2]});
+    q.hi[0] = std::max({q.x[0], q.x[1], q.x[2]});
+    q.lo[1] = std::min({q.y[0], q.y[1], q.y[2]});
+    q.hi[1] = std::max({q.y[0], q.y[1], q.y[2]});
+    q.area = p.valid ? p.area : 0.0;
+    q.cosine = static_cast<float>(p.cosine);
+  }
+  occ->blocks = blocksOf(*occ, maxBlocks);
+  occ->mesh = std::move(mesh);
+  return occ;
+}
+
+void castZ(const Occupancy& occ, double x, double y, std::vector<Crossing>& out) {
+  out.clear();
+  const ColumnBuckets& b = occ.buckets;
+  const int i = static_cast<int>(std::floor(x / occ.h)) - b.i0, j = static_cast<int>(std::floor(y / occ.h)) - b.j0;
+  if (i < 0 || j < 0 || i >= b.ni || j >= b.nj)
+    return;
+  const std::size_t c = static_cast<std::size_t>(i) * static_cast<std::size_t>(b.nj) + static_cast<std::size_t>(j);
+  for (std::uint32_t k = b.start[c]; k < b.start[c + 1]; ++k) {
+    const std::size_t tri = b.items[k];
+    const ProjectedTriangle& pt = occ.projected[tri];
+    if (pt.area == 0 || x < pt.lo[0] || x > pt.hi[0] || y < pt.lo[1] || y > pt.hi[1])
+      continue;
+    const Projected p = fromStored(pt);
+    double t = 0;
+    if (!p.valid || !crosses(p, {x, y}, t))
+      continue;
+    Crossing cr;
+    cr.t = t;
+    cr.face = occ.mesh.faceIds[tri];
+    cr.dir = p.area > 0 ? -1 : 1;
+    cr.cosine = static_cast<float>(p.cosine);
+    out.push_back(cr);
+  }
+  std::sort(out.begin(), out.end(),
+            [](const Crossing& a, const Crossing& b2) { return a.t != b2.t ? a.t < b2.t : a.dir < b2.dir; });
+}
+
+namespace {
+std::ptrdiff_t bucketOf(const ColumnBuckets& b, int i, int j) {
+  i -= b.i0;
+  j -= b.j0;
+  if (i < 0 || j < 0 || i >= b.ni || j >= b.nj)
+    return -1;
+  return static_cast<std::ptrdiff_t>(i) * b.nj + j;
+}
+} // namespace
+
+void steepBoxes(const Occupancy& occ, int i, int j, std::vector<Box2>& out) {
+  const std::ptrdiff_t c = bucketOf(occ.buckets, i, j);
+  if (c < 0 || !occ.buckets.steep[static_cast<std::size_t>(c)])
+    return;
+  const auto& b = occ.buckets;
+  for (std::uint32_t k = b.start[static_cast<std::size_t>(c)]; k < b.start[static_cast<std::size_t>(c) + 1]; ++k) {
+    const ProjectedTriangle& t = occ.projected[b.items[k]];
+    if (t.cosine >= static_cast<float>(kSteep))
+      continue;
+    out.push_back({{t.lo[0], t.lo[1]}, {t.hi[0], t.hi[1]}});
+  }
+}
+
+bool bucketHas(const Occupancy& occ, int i, int j, bool* steep) {
+  const std::ptrdiff_t c = bucketOf(occ.buckets, i, j);
+  if (steep)
+    *steep = c >= 0 && occ.buckets.steep[static_cast<std::size_t>(c)];
+  return c >= 0 && occ.buckets.start[static_cast<std::size_t>(c) + 1] > occ.buckets.start[static_cast<std::size_t>(c)];
+}
+
+int faceBetween(const Occupancy& occ, const int ijk[3], int axis) {
+  const AxisScan& s = occ.scans[static_cast<std::size_t>(axis)];
+  const auto [b, e] = s.column(ijk[(axis + 1) % 3], ijk[(axis + 2) % 3]);
+  if (b == e)
+    return -1;
+  const double lo = (ijk[axis] + 0.5) * occ.h, hi = lo + occ.h, mid = lo + 0.5 * occ.h;
+  const Crossing* c = std::lower_bound(b, e, lo, [](const Crossing& x, double v) { return x.t < v; });
+  int best = -1;
+  double dist = 0;
+  for (; c != e && c->t <= hi; ++c)
+    if (best < 0 || std::abs(c->t - mid) < dist) {
+      best = c->face;
+      dist = std::abs(c->t - mid);
+    }
+  return best;
+}
+
+} // namespace semform::implicit

@@ -1,0 +1,118 @@
+#pragma once
+
+// Internal: a feature's occupancy by exact scan conversion of its certified
+// tessellation — the crossings of the rays through the voxel centres along
+// each axis, and the 8³ blocks its interior covers. No OpenVDB here.
+
+#include "semform/nurbs/tessellation.h"
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace semform::implicit {
+
+/// Blocks are the 8³ regions of OpenVDB's leaf nodes, keyed by their origin
+/// packed into 21 bits per axis (x, y, z, so keys sort lexicographically).
+/// Voxel offsets inside a block follow LeafNode: x·64 + y·8 + z.
+constexpr int kBlockDim = 8;
+constexpr int kBlockVoxels = 512;
+using BlockKey = std::uint64_t;
+using BlockMask = std::array<std::uint64_t, 8>; ///< one bit per voxel offset
+
+/// Where one feature's interior lies, block by block: whole blocks and
+/// partial ones (a bit per voxel whose centre is inside).
+struct FeatureBlocks {
+  std::vector<BlockKey> keys;     ///< sorted
+  std::vector<std::int32_t> mask; ///< index into masks, or -1 for a whole block
+  std::vector<BlockMask> masks;
+};
+using FeatureBlocksPtr = std::shared_ptr<const FeatureBlocks>;
+
+/// Throws InputError naming `voxel_size` when a block index leaves the key range.
+BlockKey blockKeyOf(int x, int y, int z);
+
+/// A ray crossing of the mesh: ray parameter (the world coordinate along the
+/// ray's axis), the B-rep face, and whether the ray enters (+1) or leaves (-1).
+struct Crossing {
+  double t = 0;
+  std::int32_t face = -1;
+  std::int32_t dir = 0;
+  /// |n_axis| / |n| of the crossed triangle (1: the surface is perpendicular to the ray).
+  float cosine = 1;
+};
+
+/// The crossings of the rays along axis `axis` through the voxel centres
+/// (i + 1/2)·h of the other two axes a1 = axis+1, a2 = axis+2 (mod 3), over
+/// the columns i0 <= i < i0+ni, j0 <= j < j0+nj, sorted by t per column.
+struct AxisScan {
+  int axis = 2;
+  int i0 = 0, j0 = 0, ni = 0, nj = 0;
+  std::vector<std::uint32_t> start; ///< ni·nj + 1 offsets into items (column (i, j) at (i - i0)·nj + (j - j0))
+  std::vector<Crossing> items;
+
+  /// The crossings of column (i, j) as [begin, end); empty outside the range.
+  std::pair<const Crossing*, const Crossing*> column(int i, int j) const;
+};
+
+/// For rays at arbitrary positions (the exact tier refines columns): the
+/// triangles whose projection along z may contain a point of each column
+/// square [i·h, (i+1)·h] × [j·h, (j+1)·h], on the z scan's column range,
+/// and whether a steep triangle (|n_z| < kSteep·|n|: walls, silhouettes)
+/// touches the square.
+struct ColumnBuckets {
+  int i0 = 0, j0 = 0, ni = 0, nj = 0; ///< squares i0 <= i < i0+ni, j0 <= j < j0+nj
+  std::vector<std::uint32_t> start;   ///< ni·nj + 1 offsets into items
+  std::vector<std::uint32_t> items;
+  std::vector<std::uint8_t> steep;
+};
+constexpr double kSteep = 0.35;
+
+/// A mesh triangle projected along z (for rays at arbitrary positions).
+struct ProjectedTriangle {
+  double x[3], y[3], z[3];
+  double lo[2], hi[2]; ///< projected bounding box
+  double area = 0;     ///< signed projected area ×2; 0: vertical
+  float cosine = 1;    ///< |n_z| / |n|
+};
+
+/// A feature's scan conversion at voxel size h.
+struct Occupancy {
+  double h = 0;
+  nurbs::TriangleMesh mesh;
+  std::array<AxisScan, 3> scans;                           ///< along x, y, z
+  ColumnBuckets buckets;                                   ///< for the z scan's columns
+  std::vector<ProjectedTriangle> projected;                ///< the mesh's triangles projected along z
+  FeatureBlocks blocks;                                    ///< interior blocks from the z scan
+  double boundsLo[3] = {0, 0, 0}, boundsHi[3] = {0, 0, 0}; ///< the mesh's bounding box (world)
+};
+
+/// Scan-converts a closed, outward-wound mesh: rays through every voxel
+/// centre along x, y and z; a voxel is inside when its centre lies where the
+/// z ray's winding count (entries minus exits below it) is positive. Points
+/// on a shared edge or vertex of the projected mesh belong to exactly one
+/// triangle (a symbolic perturbation of the ray by (+δ, +δ²) in the column
+/// plane), so a watertight mesh has as many entries as exits on every ray.
+/// Throws InputError when the interior spans more than `maxBlocks` blocks.
+std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h, double maxBlocks = 1e8);
+
+/// The crossings of a z ray at any (x, y) (world), sorted by z, from the
+/// triangles bucketed at its column square (same tie rule as the scan).
+void castZ(const Occupancy& occ, double x, double y, std::vector<Crossing>& out);
+
+/// A projected (x, y) box.
+struct Box2 {
+  double lo[2], hi[2];
+};
+/// The (x, y) boxes of the steep triangles (|n_z| < kSteep·|n|) bucketed at
+/// column square (i, j) (absolute square indices), appended to `out`.
+void steepBoxes(const Occupancy& occ, int i, int j, std::vector<Box2>& out);
+/// Whether any triangle is bucketed at column square (i, j); and whether a steep one is.
+bool bucketHas(const Occupancy& occ, int i, int j, bool* steep = nullptr);
+
+/// The B-rep face crossed between the centre of voxel `ijk` and the centre
+/// of its neighbour along +axis, or -1 when the ray does not cross there.
+int faceBetween(const Occupancy& occ, const int ijk[3], int axis);
+
+} // namespace semform::implicit

@@ -1,0 +1,209 @@
+// The exact overlap tier against closed forms: a rod lying d deep in a
+// block, touching and barely overlapping rods, Steinmetz solids, pair sets
+// of random rod models against closed-form cylinder/box predicates, thread
+// counts and incremental updates.
+
+#include "semform/cells/overlaps.h"
+#include "semform/nurbs/construction.h"
+#include "semform/nurbs/primitives.h"
+#include "test_util.h"
+
+#include <cmath>
+#include <random>
+#include <set>
+#include <tbb/global_control.h>
+
+using namespace semform;
+using namespace semform::cells;
+using semform::test::kPi;
+
+namespace {
+
+constexpr double kH = 0.5;
+
+/// A cylinder of radius r along axis (0 x, 1 y, 2 z) from `start` over length L.
+nurbs::Brep rodAt(const Vec3& start, int axis, double r, double L) {
+  Vec3 a = Vec3::Zero();
+  a[axis] = 1;
+  return nurbs::extrude(nurbs::makeCircle(start, a, r), a, L, 0, 1e-9);
+}
+nurbs::Brep boxAt(const Vec3& lo, const Vec3& size) {
+  return nurbs::makeBox(size, 1e-9).transformed(Eigen::Affine3d(Eigen::Translation3d(lo)));
+}
+FeatureInput sampled(const std::string& id, const nurbs::Brep& b) {
+  implicit::SamplingOptions o;
+  o.voxelSize = kH;
+  o.tessellationTolerance = kH * implicit::kExactTierTolerance;
+  return {id, true, implicit::sampleBrep(b, o, id)};
+}
+const ExactOverlap* findPair(const std::vector<ExactOverlap>& v, int a, int b) {
+  for (const auto& o : v)
+    if (o.a == a && o.b == b)
+      return &o;
+  return nullptr;
+}
+
+} // namespace
+
+// A rod of radius r lying d deep in a block's top: the overlap is a
+// circular segment of the rod's section times its length.
+TEST(ExactOverlaps, RodLyingInBlockMatchesCircularSegment) {
+  const double r = 5, L = 100;
+  for (double d : {0.1, 0.3, 2.0}) {
+    SCOPED_TRACE("d = " + std::to_string(d));
+    const nurbs::Brep block = boxAt(Vec3(0, 0, 0), Vec3(200, 200, 20));
+    const nurbs::Brep rod = rodAt(Vec3(50.3, 73.7, 20 + r - d), 0, r, L);
+    const auto ov = exactOverlaps({sampled("block", block), sampled("rod", rod)});
+    const ExactOverlap* o = findPair(ov, 0, 1);
+    ASSERT_NE(o, nullptr) << "the pair is found at every depth";
+    const double exact = L * (r * r * std::acos((r - d) / r) - (r - d) * std::sqrt(2 * r * d - d * d));
+    EXPECT_NEAR(o->volume, exact, 0.005 * exact);
+    EXPECT_LE(std::abs(o->volume - exact), o->bound) << "the exact value lies inside the bound";
+    EXPECT_NEAR(o->depth, d, 0.01);
+  }
+}
+
+TEST(ExactOverlaps, TouchingIsNotOverlapping) {
+  const double r = 5;
+  // Parallel vertical rods whose axes are 2r apart: the surfaces touch along a line.
+  const auto touch = exactOverlaps(
+      {sampled("a", rodAt(Vec3(20.1, 30.2, 0), 2, r, 40)), sampled("b", rodAt(Vec3(30.1, 30.2, 0), 2, r, 40))});
+  EXPECT_TRUE(touch.empty());
+  // A rod standing on the block's top (coincident faces): no shared volume.
+  const auto standing = exactOverlaps({sampled("block", boxAt(Vec3(0, 0, 0), Vec3(60, 60, 20))),
+                                       sampled("rod", rodAt(Vec3(30.3, 30.1, 20), 2, r, 30))});
+  EXPECT_TRUE(standing.empty());
+  // 0.05 closer: a lens 0.05 wide, far thinner than a voxel.
+  const auto over = exactOverlaps(
+      {sampled("a", rodAt(Vec3(20.1, 30.2, 0), 2, r, 40)), sampled("b", rodAt(Vec3(30.05, 30.2, 0), 2, r, 40))});
+  ASSERT_EQ(over.size(), 1u);
+  // Lens of two circles of radius r at distance D, times the height.
+  const double D = 9.95;
+  const double lens = 2 * r * r * std::acos(D / (2 * r)) - 0.5 * D * std::sqrt(4 * r * r - D * D);
+  EXPECT_LE(std::abs(over[0].volume - 40 * lens), over[0].bound);
+  // Resolved at h / 16 across a lens 0.1 h wide: coarse, but inside its bound.
+  EXPECT_NEAR(over[0].volume, 40 * lens, 0.15 * 40 * lens);
+}
+
+TEST(ExactOverlaps, SteinmetzSolids) {
+  const double r = 5, L = 30;
+  const auto two = exactOverlaps(
+      {sampled("x", rodAt(Vec3(-L / 2, 0.1, 0.2), 0, r, L)), sampled("y", rodAt(Vec3(0.1, -L / 2, 0.2), 1, r, L))});
+  ASSERT_EQ(two.size(), 1u);
+  const double v2 = 16.0 / 3.0 * r * r * r;
+  EXPECT_NEAR(two[0].volume, v2, 0.001 * v2);
+  EXPECT_LE(std::abs(two[0].volume - v2), two[0].bound);
+  // Three perpendicular cylinders: every pair is a two-cylinder Steinmetz solid.
+  const auto three = exactOverlaps({sampled("x", rodAt(Vec3(-L / 2, 0.1, 0.2), 0, r, L)),
+                                    sampled("y", rodAt(Vec3(0.1, -L / 2, 0.2), 1, r, L)),
+                                    sampled("z", rodAt(Vec3(0.1, 0.1, -L / 2 + 0.2), 2, r, L))});
+  ASSERT_EQ(three.size(), 3u);
+  for (const auto& o : three)
+    EXPECT_NEAR(o.volume, v2, 0.001 * v2) << o.a << "," << o.b;
+}
+
+namespace {
+struct RodSpec {
+  Vec3 start;
+  int axis;
+  double len;
+};
+/// Closed form: do two axis-aligned rods of radius r (or the block) share volume?
+bool rodsOverlap(const RodSpec& p, const RodSpec& q, double r) {
+  const auto range = [&](const RodSpec& s, int k) {
+    return s.axis == k ? std::make_pair(s.start[k], s.start[k] + s.len)
+                       : std::make_pair(s.start[k] - r, s.start[k] + r);
+  };
+  for (int k = 0; k < 3; ++k) {
+    const auto a = range(p, k), b = range(q, k);
+    if (a.first >= b.second || b.first >= a.second)
+      return false;
+  }
+  if (p.axis == q.axis) { // parallel: the sections' discs must overlap
+    const int u = (p.axis + 1) % 3, v = (p.axis + 2) % 3;
+    return std::hypot(p.start[u] - q.start[u], p.start[v] - q.start[v]) < 2 * r;
+  }
+  // Perpendicular: along the third axis the two axes must be closer than 2r.
+  const int w = 3 - p.axis - q.axis;
+  return std::abs(p.start[w] - q.start[w]) < 2 * r;
+}
+bool rodInBlock(const RodSpec& p, double r, const Vec3& lo, const Vec3& hi) {
+  for (int k = 0; k < 3; ++k) {
+    const double a = p.axis == k ? p.start[k] : p.start[k] - r;
+    const double b = p.axis == k ? p.start[k] + p.len : p.start[k] + r;
+    if (a >= hi[k] || b <= lo[k])
+      return false;
+  }
+  return true; // a box and a rod whose boxes overlap share volume (the rod's box is its hull along its axis only)
+}
+} // namespace
+
+TEST(ExactOverlaps, RandomRodPairsMatchClosedForm) {
+  const double r = 2;
+  std::mt19937 rng(20261215);
+  std::uniform_real_distribution<double> U(0, 1);
+  std::vector<RodSpec> rods;
+  std::vector<FeatureInput> in;
+  const Vec3 lo(0, 0, 0), hi(40, 40, 6);
+  in.push_back(sampled("block", boxAt(lo, hi - lo)));
+  for (int k = 0; k < 24; ++k) {
+    RodSpec s{Vec3(40 * U(rng), 40 * U(rng), -4 + 16 * U(rng)), static_cast<int>(3 * U(rng)) % 3, 8 + 12 * U(rng)};
+    s.start[s.axis] -= s.len / 2;
+    rods.push_back(s);
+    in.push_back(sampled("rod" + std::to_string(k), rodAt(s.start, s.axis, r, s.len)));
+  }
+  std::set<std::pair<int, int>> want, got;
+  for (std::size_t a = 0; a < rods.size(); ++a) {
+    // A rod meets the block when its section reaches into it: check the
+    // section's disc against the block across the axis.
+    const RodSpec& s = rods[a];
+    bool meets = rodInBlock(s, r, lo, hi);
+    if (meets) {
+      const int u = (s.axis + 1) % 3, v = (s.axis + 2) % 3;
+      const double du = std::max({lo[u] - s.start[u], 0.0, s.start[u] - hi[u]});
+      const double dv = std::max({lo[v] - s.start[v], 0.0, s.start[v] - hi[v]});
+      meets = std::hypot(du, dv) < r;
+    }
+    if (meets)
+      want.insert({0, static_cast<int>(a) + 1});
+    for (std::size_t b = a + 1; b < rods.size(); ++b)
+      if (rodsOverlap(rods[a], rods[b], r))
+        want.insert({static_cast<int>(a) + 1, static_cast<int>(b) + 1});
+  }
+  for (const auto& o : exactOverlaps(in))
+    got.insert({o.a, o.b});
+  EXPECT_EQ(got, want);
+  EXPECT_GT(want.size(), 10u);
+}
+
+TEST(ExactOverlaps, ThreadCountAndIncrementalUpdate) {
+  std::vector<FeatureInput> in{sampled("block", boxAt(Vec3(0, 0, 0), Vec3(40, 40, 10)))};
+  for (int k = 0; k < 8; ++k)
+    in.push_back(sampled("r" + std::to_string(k), rodAt(Vec3(3.1 + 4.3 * k, -2, 8.7 - 0.9 * k), 1, 3, 44)));
+  std::vector<ExactOverlap> ref;
+  for (int threads : {1, 2, 8}) {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+    const auto ov = exactOverlaps(in);
+    if (ref.empty()) {
+      ref = ov;
+      continue;
+    }
+    ASSERT_EQ(ov.size(), ref.size());
+    for (std::size_t i = 0; i < ov.size(); ++i) {
+      EXPECT_EQ(ov[i].a, ref[i].a);
+      EXPECT_EQ(ov[i].b, ref[i].b);
+      EXPECT_EQ(ov[i].volume, ref[i].volume);
+      EXPECT_EQ(ov[i].bound, ref[i].bound);
+    }
+  }
+  // Move one rod away from the others and deeper into the block.
+  in[3] = sampled("r2", rodAt(Vec3(25.2, -2, 2.5), 0, 3, 10));
+  const auto upd = updatedOverlaps(ref, in, {3});
+  const auto full = exactOverlaps(in);
+  ASSERT_EQ(upd.size(), full.size());
+  for (std::size_t i = 0; i < upd.size(); ++i) {
+    EXPECT_EQ(upd[i].a, full[i].a);
+    EXPECT_EQ(upd[i].b, full[i].b);
+    EXPECT_EQ(upd[i].volume, full[i].volume);
+  }
+}
