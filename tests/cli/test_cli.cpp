@@ -189,6 +189,19 @@ TEST(Cli, SolveReportsWorldPointsAndExactMeasures) {
   EXPECT_EQ(run("solve").code, 2);
 }
 
+TEST(Cli, CellsVoxelOnlyHasNoBound) {
+  const CliRun r = run("cells " + kSrc + "/examples/freeform_boss.json --json --voxel-only");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_FALSE(j["overlaps"].empty());
+  for (const auto& o : j["overlaps"])
+    EXPECT_TRUE(o["volume_bound"].is_null());
+  EXPECT_FALSE(j["features"][0].contains("level_set_volume")) << "measures only with --measures";
+  const CliRun m = run("cells " + kSrc + "/examples/freeform_boss.json --json --measures");
+  ASSERT_EQ(m.code, 0) << m.err;
+  EXPECT_NEAR(nlohmann::json::parse(m.out)["features"][0]["level_set_volume"].get<double>(), 120000, 0.01 * 120000);
+}
+
 TEST(Cli, CellsReportsOverlapsAndVolumes) {
   const CliRun r = run("cells " + kSrc + "/examples/freeform_boss.json --json --threads 2");
   ASSERT_EQ(r.code, 0) << r.err;
@@ -202,7 +215,10 @@ TEST(Cli, CellsReportsOverlapsAndVolumes) {
   for (const auto& o : j["overlaps"]) {
     if (o["features"] == nlohmann::json{"base", "hole"}) {
       baseHole = true;
-      EXPECT_NEAR(o["volume"].get<double>(), pi * 16 * 2, 0.03 * pi * 16 * 2);
+      // The exact tier: the hole's 2 mm inside the base, r = 4, within its bound.
+      const double exact = pi * 16 * 2;
+      EXPECT_NEAR(o["volume"].get<double>(), exact, 0.005 * exact);
+      EXPECT_LE(std::abs(o["volume"].get<double>() - exact), o["volume_bound"].get<double>());
     }
     EXPECT_NE(o["features"], (nlohmann::json{"base", "boss"})) << "coincident faces must not overlap";
   }
