@@ -45,6 +45,8 @@ VoxelModel buildVoxelModel(const std::string& modelPath, double voxelSize, bool 
 CommonOptions parseCommonOptions(std::vector<std::string>& args);
 /// Takes `--name VALUE` out of args; empty when absent.
 std::string takeOption(std::vector<std::string>& args, const std::string& name);
+/// Takes the flag `name` out of args; whether it was there.
+bool takeFlag(std::vector<std::string>& args, const std::string& name);
 /// Rejects leftover `--options` and checks the number of positional args.
 void expectPositionals(const std::vector<std::string>& args, std::size_t n, const char* usage);
 

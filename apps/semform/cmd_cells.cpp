@@ -15,13 +15,6 @@ namespace semform::cli {
 namespace {
 const char* kCellsUsage = "semform cells MODEL [--json] [--voxel-only] [--measures] [--voxel-size H] [--threads N]";
 
-bool takeFlag(std::vector<std::string>& args, const std::string& name) {
-  const auto it = std::find(args.begin(), args.end(), name);
-  if (it == args.end())
-    return false;
-  args.erase(it);
-  return true;
-}
 using json = nlohmann::ordered_json;
 } // namespace
 

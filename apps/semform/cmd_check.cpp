@@ -16,15 +16,6 @@ const char* kCheckUsage = "semform check MODEL [--json] [--voxel-size H] [--voxe
 const char* kEditUsage =
     "semform edit MODEL OPS [--out FILE] [--accept] [--no-hints] [--json] [--voxel-size H] [--threads N]";
 
-bool takeFlag(std::vector<std::string>& args, const std::string& name) {
-  for (auto it = args.begin(); it != args.end(); ++it)
-    if (*it == name) {
-      args.erase(it);
-      return true;
-    }
-  return false;
-}
-
 void print(const validity::Report& r, const CommonOptions& common, nlohmann::ordered_json extra = {}) {
   if (common.json) {
     auto j = validity::toJson(r);

@@ -31,7 +31,6 @@ std::string takeOption(std::vector<std::string>& args, const std::string& name) 
   return "";
 }
 
-namespace {
 bool takeFlag(std::vector<std::string>& args, const std::string& name) {
   for (std::size_t i = 0; i < args.size(); ++i)
     if (args[i] == name) {
@@ -40,6 +39,8 @@ bool takeFlag(std::vector<std::string>& args, const std::string& name) {
     }
   return false;
 }
+
+namespace {
 
 double parseNumber(const std::string& s, const std::string& option) {
   char* end = nullptr;

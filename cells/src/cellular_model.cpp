@@ -1,6 +1,7 @@
 #include "semform/cells/cellular_model.h"
 
 #include "cellular_model_internal.h"
+#include "features_internal.h"
 #include "semform/nurbs/error.h"
 
 #include <algorithm>
@@ -597,6 +598,8 @@ std::vector<FeatureBlocksPtr> featureBlocks(const std::vector<FeatureInput>& fea
   return out;
 }
 
+} // namespace
+
 void checkVoxelSizes(const std::vector<FeatureInput>& features, double h) {
   for (const auto& f : features)
     if (f.levelSet.voxelSize() != h)
@@ -604,8 +607,6 @@ void checkVoxelSizes(const std::vector<FeatureInput>& features, double h) {
                                                      ", the model at " + formatNumber(h) +
                                                      ": all features must share one voxel size");
 }
-
-} // namespace
 
 BlockKey blockKey(const Coord& o) {
   return implicit::blockKeyOf(o.x(), o.y(), o.z());

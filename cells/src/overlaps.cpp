@@ -1,5 +1,6 @@
 #include "semform/cells/overlaps.h"
 
+#include "features_internal.h"
 #include "occupancy.h"
 #include "semform/nurbs/error.h"
 
@@ -68,7 +69,7 @@ Sample overlapOf(const Crossing* a, const Crossing* ae, const Crossing* b, const
 struct Feature {
   const Occupancy* occ = nullptr;
   double lo[3], hi[3];
-  std::vector<std::array<float, 6>> triBox; ///< per triangle: lo xyz, hi xyz
+  std::vector<std::array<float, 6>> triBox; ///< per triangle: lo xyz, hi xyz (only for features in a pair)
   std::vector<double> triArea;
 };
 
@@ -82,7 +83,12 @@ Feature prepare(const FeatureInput& f) {
     x.lo[a] = occ->boundsLo[a];
     x.hi[a] = occ->boundsHi[a];
   }
-  const auto& m = occ->mesh;
+  return x;
+}
+
+/// The triangle boxes and areas the tessellation bound needs.
+void prepareTriangles(Feature& x) {
+  const auto& m = x.occ->mesh;
   x.triBox.resize(m.triangles.size());
   x.triArea.resize(m.triangles.size());
   for (std::size_t t = 0; t < m.triangles.size(); ++t) {
@@ -95,7 +101,6 @@ Feature prepare(const FeatureInput& f) {
     }
     x.triArea[t] = 0.5 * (q - p).cross(r - p).norm();
   }
-  return x;
 }
 
 /// Area of X's mesh triangles whose boxes meet the box [lo, hi].
@@ -242,8 +247,15 @@ private:
   double unc_ = 0, depthSeen_ = 0;
 };
 
-std::vector<ExactOverlap> decide(const std::vector<Feature>& feats, const std::vector<std::pair<int, int>>& pairs,
+std::vector<ExactOverlap> decide(std::vector<Feature>& feats, const std::vector<std::pair<int, int>>& pairs,
                                  const OverlapOptions& o) {
+  std::vector<char> inPair(feats.size(), 0);
+  for (const auto& [a, b] : pairs)
+    inPair[static_cast<std::size_t>(a)] = inPair[static_cast<std::size_t>(b)] = 1;
+  tbb::parallel_for(std::size_t{0}, feats.size(), [&](std::size_t i) {
+    if (inPair[i])
+      prepareTriangles(feats[i]);
+  });
   std::vector<ExactOverlap> result(pairs.size());
   tbb::parallel_for(std::size_t{0}, pairs.size(), [&](std::size_t k) {
     const auto [a, b] = pairs[k];
@@ -266,18 +278,11 @@ std::vector<ExactOverlap> decide(const std::vector<Feature>& feats, const std::v
 }
 
 std::vector<Feature> prepareAll(const std::vector<FeatureInput>& features) {
-  std::vector<Feature> feats(features.size());
-  double h = 0;
-  for (std::size_t i = 0; i < features.size(); ++i) {
-    const double hi = features[i].levelSet.voxelSize();
-    if (i == 0)
-      h = hi;
-    else if (hi != h)
-      throw InputError("feature '" + features[i].id + "'", "sampled at voxel size " + formatNumber(hi) +
-                                                               ", the model at " + formatNumber(h) +
-                                                               ": all features must share one voxel size");
-  }
-  tbb::parallel_for(std::size_t{0}, features.size(), [&](std::size_t i) { feats[i] = prepare(features[i]); });
+  if (!features.empty())
+    checkVoxelSizes(features, features[0].levelSet.voxelSize());
+  std::vector<Feature> feats;
+  for (const auto& f : features)
+    feats.push_back(prepare(f));
   return feats;
 }
 
@@ -312,8 +317,9 @@ std::vector<std::pair<int, int>> candidates(const std::vector<Feature>& feats, c
 } // namespace
 
 std::vector<ExactOverlap> exactOverlaps(const std::vector<FeatureInput>& features, const OverlapOptions& o) {
-  const auto feats = prepareAll(features);
-  return decide(feats, candidates(feats, nullptr), o);
+  auto feats = prepareAll(features);
+  const auto pairs = candidates(feats, nullptr);
+  return decide(feats, pairs, o);
 }
 
 std::vector<ExactOverlap> updatedOverlaps(const std::vector<ExactOverlap>& previous,
@@ -325,13 +331,14 @@ std::vector<ExactOverlap> updatedOverlaps(const std::vector<ExactOverlap>& previ
       throw InputError("changed", "feature index " + std::to_string(c) + " is out of range");
     isChanged[c] = 1;
   }
-  const auto feats = prepareAll(features);
+  auto feats = prepareAll(features);
   std::vector<ExactOverlap> out;
   for (const auto& p : previous)
     if (static_cast<std::size_t>(p.b) < features.size() && !isChanged[static_cast<std::size_t>(p.a)] &&
         !isChanged[static_cast<std::size_t>(p.b)])
       out.push_back(p);
-  const auto fresh = decide(feats, candidates(feats, &isChanged), o);
+  const auto pairs = candidates(feats, &isChanged);
+  const auto fresh = decide(feats, pairs, o);
   out.insert(out.end(), fresh.begin(), fresh.end());
   std::sort(out.begin(), out.end(),
             [](const ExactOverlap& x, const ExactOverlap& y) { return x.a != y.a ? x.a < y.a : x.b < y.b; });

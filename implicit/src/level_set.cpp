@@ -63,7 +63,7 @@ int LevelSet::narrowBand() const {
   return impl_->narrowBand;
 }
 double LevelSet::tessellationError() const {
-  return impl_->tessellationError;
+  return impl_->occupancy ? impl_->occupancy->mesh.errorBound : 0.0;
 }
 std::size_t LevelSet::activeVoxelCount() const {
   return impl_->occupancy ? static_cast<std::size_t>(impl_->sdf()->activeVoxelCount()) : 0;
@@ -94,12 +94,6 @@ int LevelSet::faceId(const Vec3& w) const {
   const openvdb::Coord ijk = faces->transform().worldToIndexCellCentered(openvdb::Vec3d(w.x(), w.y(), w.z()));
   const auto acc = faces->getConstAccessor();
   return acc.isValueOn(ijk) ? acc.getValue(ijk) : -1;
-}
-
-int LevelSet::faceBetween(const std::array<int, 3>& voxel, int axis) const {
-  if (!impl_->occupancy || axis < 0 || axis > 2)
-    return -1;
-  return implicit::faceBetween(*impl_->occupancy, voxel.data(), axis);
 }
 
 std::shared_ptr<const Occupancy> LevelSet::occupancy() const {
@@ -137,7 +131,6 @@ void LevelSet::Impl::build() const {
   index->setTransform(xform);
   sdf_ = grid;
   faces_ = index;
-  built_ = true;
 }
 
 std::size_t estimateSamplingBytes(const nurbs::Brep& brep, const SamplingOptions& o) {
@@ -186,7 +179,6 @@ LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& o, const std
   impl->name = name;
   impl->voxelSize = h;
   impl->narrowBand = o.narrowBand;
-  impl->tessellationError = mesh.errorBound;
   impl->occupancy = scanConvert(std::move(mesh), h);
   return LevelSet(std::move(impl));
 }

@@ -19,19 +19,16 @@ struct LevelSet::Impl {
   std::string name;
   double voxelSize = 0;
   int narrowBand = 3;
-  double tessellationError = 0;
   std::shared_ptr<const Occupancy> occupancy;
 
   /// The distance grid (negative inside, interior as tiles); built on first use, thread-safe.
   const openvdb::FloatGrid::Ptr& sdf() const;
   /// The closest-face grid on the distance grid's active voxels; built with it.
   const openvdb::Int32Grid::Ptr& faces() const;
-  bool hasDistanceGrid() const { return built_.load(); }
 
 private:
   void build() const;
   mutable std::once_flag once_;
-  mutable std::atomic<bool> built_{false};
   mutable openvdb::FloatGrid::Ptr sdf_;
   mutable openvdb::Int32Grid::Ptr faces_;
 };

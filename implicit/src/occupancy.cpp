@@ -118,10 +118,15 @@ std::pair<int, int> centreRange(double lo, double hi, double h) {
   return {static_cast<int>(std::ceil(lo / h - 0.5)), static_cast<int>(std::floor(hi / h - 0.5))};
 }
 
+InputError keyRangeError() {
+  return InputError("voxel_size", "the model spans more than 2^" + std::to_string(kKeyBits + 2) +
+                                      " voxels along an axis; use a larger voxel size");
+}
+
+/// Before anything is allocated: voxel index v must fit the block keys.
 void checkIndex(double v) {
   if (!(std::abs(v) < static_cast<double>(kKeyBias) * kBlockDim - 16))
-    throw InputError("voxel_size", "the model spans more than 2^" + std::to_string(kKeyBits + 2) +
-                                       " voxels along an axis; use a larger voxel size");
+    throw keyRangeError();
 }
 
 AxisScan scanAxis(const nurbs::TriangleMesh& m, const Occupancy& occ, int axis) {
@@ -173,7 +178,8 @@ AxisScan scanAxis(const nurbs::TriangleMesh& m, const Occupancy& occ, int axis) 
   return s;
 }
 
-ColumnBuckets bucketsOf(const nurbs::TriangleMesh& m, const Occupancy& occ) {
+/// Buckets of the triangles projected along z (occ.projected) over the column squares.
+ColumnBuckets bucketsOf(const Occupancy& occ) {
   const double h = occ.h;
   ColumnBuckets b;
   b.i0 = static_cast<int>(std::floor(occ.boundsLo[0] / h));
@@ -183,13 +189,13 @@ ColumnBuckets bucketsOf(const nurbs::TriangleMesh& m, const Occupancy& occ) {
   const std::size_t cols = static_cast<std::size_t>(b.ni) * static_cast<std::size_t>(b.nj);
   std::vector<std::pair<std::uint32_t, std::uint32_t>> entries;
   b.steep.assign(cols, 0);
-  for (std::size_t tri = 0; tri < m.triangles.size(); ++tri) {
-    const Projected p = project(m, tri, 2);
-    const int x0 = static_cast<int>(std::floor(std::min({p.v[0].x, p.v[1].x, p.v[2].x}) / h)) - b.i0;
-    const int x1 = static_cast<int>(std::floor(std::max({p.v[0].x, p.v[1].x, p.v[2].x}) / h)) - b.i0;
-    const int y0 = static_cast<int>(std::floor(std::min({p.v[0].y, p.v[1].y, p.v[2].y}) / h)) - b.j0;
-    const int y1 = static_cast<int>(std::floor(std::max({p.v[0].y, p.v[1].y, p.v[2].y}) / h)) - b.j0;
-    const bool steep = p.cosine < kSteep;
+  for (std::size_t tri = 0; tri < occ.projected.size(); ++tri) {
+    const ProjectedTriangle& p = occ.projected[tri];
+    const int x0 = static_cast<int>(std::floor(p.lo[0] / h)) - b.i0;
+    const int x1 = static_cast<int>(std::floor(p.hi[0] / h)) - b.i0;
+    const int y0 = static_cast<int>(std::floor(p.lo[1] / h)) - b.j0;
+    const int y1 = static_cast<int>(std::floor(p.hi[1] / h)) - b.j0;
+    const bool steep = p.cosine < static_cast<float>(kSteep);
     for (int i = std::max(x0, 0); i <= std::min(x1, b.ni - 1); ++i)
       for (int j = std::max(y0, 0); j <= std::min(y1, b.nj - 1); ++j) {
         const std::size_t c =
@@ -289,8 +295,7 @@ BlockKey blockKeyOf(int x, int y, int z) {
   for (int v : {x, y, z}) {
     const std::int64_t b = (static_cast<std::int64_t>(v) >> 3) + kKeyBias;
     if (b < 1 || b >= (std::int64_t{1} << kKeyBits) - 1)
-      throw InputError("voxel_size", "the model spans more than 2^" + std::to_string(kKeyBits + 2) +
-                                         " voxels along an axis; use a larger voxel size");
+      throw keyRangeError();
     k = (k << kKeyBits) | static_cast<BlockKey>(b);
   }
   return k;
@@ -331,7 +336,6 @@ std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h,
                      "the feature spans " + formatNumber(cols) + " voxel columns; use a larger voxel size");
   for (int a = 0; a < 3; ++a)
     occ->scans[static_cast<std::size_t>(a)] = scanAxis(mesh, *occ, a);
-  occ->buckets = bucketsOf(mesh, *occ);
   occ->projected.resize(mesh.triangles.size());
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     const Projected p = project(mesh, t, 2);
@@ -348,6 +352,7 @@ std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h,
     q.area = p.valid ? p.area : 0.0;
     q.cosine = static_cast<float>(p.cosine);
   }
+  occ->buckets = bucketsOf(*occ);
   occ->blocks = blocksOf(*occ, maxBlocks);
   occ->mesh = std::move(mesh);
   return occ;

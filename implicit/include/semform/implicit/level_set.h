@@ -2,7 +2,6 @@
 
 #include "semform/nurbs/brep.h"
 
-#include <array>
 #include <cstddef>
 #include <memory>
 #include <string>
@@ -35,7 +34,7 @@ struct SamplingOptions {
 /// conversion of its certified tessellation: the crossings of the rays
 /// through the voxel centres along x, y and z, and the 8³ blocks its
 /// interior covers) and, made on first use by the members that need it
-/// (distance, faceId, volume, area, export), a narrow-band signed-distance
+/// (distance, faceId, volume, area, activeVoxelCount, memoryBytes, export), a narrow-band signed-distance
 /// level set (OpenVDB FloatGrid, negative inside, interior as tiles) with a
 /// companion Int32 grid holding, on the same active voxels, the index of the
 /// closest B-rep face. All level
@@ -52,9 +51,9 @@ public:
   const std::string& name() const;
   double voxelSize() const;
   int narrowBand() const;
-  /// Active (narrow-band) voxels of the distance grid.
+  /// Active (narrow-band) voxels of the distance grid (builds it).
   std::size_t activeVoxelCount() const;
-  /// Bytes held by both grids (OpenVDB memUsage).
+  /// Bytes held by the distance and closest-face grids (OpenVDB memUsage; builds them).
   std::size_t memoryBytes() const;
   /// Certified error bound of the tessellation the distances were computed from.
   double tessellationError() const;
@@ -68,11 +67,6 @@ public:
   /// Index of the closest B-rep face at the voxel containing `world`; -1
   /// outside the narrow band.
   int faceId(const Vec3& world) const;
-  /// The B-rep face the mesh crosses between the centres of voxel `voxel`
-  /// (index space of the shared transform) and of its neighbour along
-  /// +axis (0 x, 1 y, 2 z), from the scan conversion; -1 when none. O(log n).
-  int faceBetween(const std::array<int, 3>& voxel, int axis) const;
-
   /// The scan conversion, for the cells module's sources (null for a
   /// default-constructed level set).
   std::shared_ptr<const Occupancy> occupancy() const;
