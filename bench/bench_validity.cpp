@@ -9,6 +9,9 @@
 
 #include <benchmark/benchmark.h>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -170,6 +173,113 @@ void BM_Overlaps_rods_semform(benchmark::State& state) {
 }
 BENCHMARK(BM_Overlaps_rods_semform)->Apply(rodCounts);
 
+/// How semform's answer compares with a peer's on the same solids: the same
+/// pairs, the largest volume difference relative to the peer's (beyond
+/// 0.02 mm³), how many volumes agree within max(0.5 %, 0.02 mm³), and how many
+/// peer volumes lie outside semform's bound.
+void compareWithSemform(benchmark::State& state, const std::set<std::pair<int, int>>& pairs,
+                        const std::map<std::pair<int, int>, double>& vol,
+                        const std::vector<cells::ExactOverlap>& ours) {
+  std::set<std::pair<int, int>> ourPairs;
+  double worst = 0, outside = 0, within = 0;
+  for (const auto& o : ours) {
+    ourPairs.insert({o.a, o.b});
+    const auto it = vol.find({o.a, o.b});
+    if (it == vol.end())
+      continue;
+    const double d = std::abs(o.volume - it->second);
+    if (d > 0.02)
+      worst = std::max(worst, d / it->second);
+    if (d > o.bound)
+      ++outside;
+    if (d <= std::max(0.005 * it->second, 0.02))
+      ++within;
+    if ((d > o.bound || d > std::max(0.005 * it->second, 0.02)) && std::getenv("SEMFORM_BENCH_VERBOSE"))
+      std::fprintf(stderr, "pair %d %d: semform %.4f ± %.4f (depth %.4f), peer %.4f\n", o.a, o.b, o.volume, o.bound,
+                   o.depth, it->second);
+  }
+  state.counters["overlapping_pairs"] = static_cast<double>(pairs.size());
+  state.counters["same_pairs_as_semform"] = pairs == ourPairs ? 1 : 0;
+  state.counters["pairs_only_peer"] =
+      static_cast<double>(std::count_if(pairs.begin(), pairs.end(), [&](const auto& p) { return !ourPairs.count(p); }));
+  state.counters["pairs_only_semform"] = static_cast<double>(
+      std::count_if(ourPairs.begin(), ourPairs.end(), [&](const auto& p) { return !pairs.count(p); }));
+  state.counters["worst_volume_rel_diff"] = worst;
+  state.counters["volumes_within_target"] = within;
+  state.counters["peer_outside_bound"] = outside;
+}
+
+/// Manifold (manifold-3d from npm, WASM, one thread) on the same solids as
+/// mesh solids, 128 segments per circle: a box prefilter, then
+/// intersect().volume() for each pair. scripts/bench installs it and names
+/// its folder in SEMFORM_MANIFOLD_DIR; the time is the node program's own
+/// (from the scene to the answers), without node's start-up.
+void BM_Overlaps_rods_manifold(benchmark::State& state) {
+  const char* dir = std::getenv("SEMFORM_MANIFOLD_DIR");
+  if (!dir || !*dir) {
+    state.SkipWithError("SEMFORM_MANIFOLD_DIR is not set (scripts/bench installs manifold-3d and sets it)");
+    return;
+  }
+  const int n = static_cast<int>(state.range(0));
+  const RodScene sc = rodScene(n);
+  json scene{{"block", {200, 200, 20}}, {"radius", 5}, {"tolerance", 1e-9}, {"rods", json::array()}};
+  for (const auto& r : sc.rods)
+    scene["rods"].push_back({{"axis", r.axis}, {"x", r.x}, {"y", r.y}, {"z", r.z}, {"len", r.len}});
+  const std::string base = std::string(dir) + "/rods_" + std::to_string(n);
+  std::ofstream(base + ".scene.json") << scene.dump();
+  std::ofstream(base + ".semform.json") << sc.document; // the same model for `semform cells`
+  std::set<std::pair<int, int>> pairs;
+  std::map<std::pair<int, int>, double> vol;
+  for (auto _ : state) {
+    const std::string cmd = "node '" + std::string(dir) + "/overlaps.mjs' '" + base + ".scene.json'";
+    FILE* p = popen(cmd.c_str(), "r");
+    std::string out;
+    char buf[4096];
+    while (p && std::fgets(buf, sizeof buf, p))
+      out += buf;
+    if (!p || pclose(p) != 0) {
+      state.SkipWithError(("the Manifold peer failed: " + cmd).c_str());
+      return;
+    }
+    const json r = json::parse(out);
+    pairs.clear();
+    vol.clear();
+    for (const auto& q : r.at("pairs")) {
+      const std::pair<int, int> k{q[0].get<int>(), q[1].get<int>()};
+      pairs.insert(k);
+      vol[k] = q[2].get<double>();
+    }
+    state.SetIterationTime(r.at("ms").get<double>() / 1000);
+  }
+  compareWithSemform(state, pairs, vol, semformRodOverlaps(sc.document));
+}
+BENCHMARK(BM_Overlaps_rods_manifold)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(200)
+    ->Arg(1000)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->Iterations(1)
+    ->Repetitions(1);
+
+/// `semform solve` of the rods scene in process: the document read, every
+/// feature's points solved and B-rep built, and its exact area and volume
+/// (one quadrature pass per face). OCCT's BRepGProp on the same analytic
+/// solids is the baseline (BM_Measures_rods_occt).
+void BM_Solve_rods_semform(benchmark::State& state) {
+  const RodScene sc = rodScene(static_cast<int>(state.range(0)));
+  double volume = 0;
+  for (auto _ : state) {
+    const FeatureModel m(parseModel(sc.document, std::string(SEMFORM_SOURCE_DIR) + "/bench/rods.json"));
+    volume = 0;
+    for (const auto& f : m.features())
+      volume += f.brep.measures().volume;
+  }
+  state.counters["total_volume"] = volume;
+}
+BENCHMARK(BM_Solve_rods_semform)->Arg(100)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 /// The model sizes the decompositions are compared at (semform and OCCT alike).
 void featureCounts(benchmark::internal::Benchmark* b) {
   for (int n : {10, 50, 100, 500})
@@ -307,7 +417,7 @@ std::set<std::pair<int, int>> occtOverlaps(const std::vector<TopoDS_Shape>& shap
     double vol = 0;
     if (volumes && o.size() > 1) {
       GProp_GProps g;
-      BRepGProp::VolumeProperties(owners.FindKey(static_cast<int>(p) + 1), g);
+      BRepGProp::VolumeProperties(owners.FindKey(static_cast<int>(p) + 1), g, 1e-9); // adaptive: 1e-9 relative
       vol = g.Mass();
     }
     for (std::size_t a = 0; a < o.size(); ++a)
@@ -343,31 +453,7 @@ void BM_Overlaps_rods_occt(benchmark::State& state) {
     vol.clear();
     pairs = occtOverlaps(shapes, &vol);
   }
-  const auto ours = semformRodOverlaps(sc.document);
-  std::set<std::pair<int, int>> ourPairs;
-  double worst = 0, outside = 0, within = 0;
-  for (const auto& o : ours) {
-    ourPairs.insert({o.a, o.b});
-    const auto it = vol.find({o.a, o.b});
-    if (it == vol.end())
-      continue;
-    const double d = std::abs(o.volume - it->second);
-    if (d > 0.02)
-      worst = std::max(worst, d / it->second);
-    if (d > o.bound)
-      ++outside;
-    if (d <= std::max(0.005 * it->second, 0.02))
-      ++within;
-  }
-  state.counters["overlapping_pairs"] = static_cast<double>(pairs.size());
-  state.counters["same_pairs_as_semform"] = pairs == ourPairs ? 1 : 0;
-  state.counters["pairs_only_occt"] =
-      static_cast<double>(std::count_if(pairs.begin(), pairs.end(), [&](const auto& p) { return !ourPairs.count(p); }));
-  state.counters["pairs_only_semform"] = static_cast<double>(
-      std::count_if(ourPairs.begin(), ourPairs.end(), [&](const auto& p) { return !pairs.count(p); }));
-  state.counters["worst_volume_rel_diff"] = worst;
-  state.counters["volumes_within_target"] = within;
-  state.counters["occt_outside_bound"] = outside;
+  compareWithSemform(state, pairs, vol, semformRodOverlaps(sc.document));
 }
 BENCHMARK(BM_Overlaps_rods_occt)
     ->Arg(50)
@@ -377,6 +463,24 @@ BENCHMARK(BM_Overlaps_rods_occt)
     ->UseRealTime()
     ->Iterations(1)
     ->Repetitions(1);
+
+/// OCCT's exact area and volume of the rods scene's solids (the baseline of BM_Solve_rods_semform).
+void BM_Measures_rods_occt(benchmark::State& state) {
+  const auto shapes = occtRodShapes(rodScene(static_cast<int>(state.range(0))));
+  double volume = 0;
+  for (auto _ : state) {
+    volume = 0;
+    for (const auto& s : shapes) {
+      GProp_GProps v, a;
+      BRepGProp::VolumeProperties(s, v, 1e-9);
+      BRepGProp::SurfaceProperties(s, a, 1e-9);
+      volume += v.Mass();
+      benchmark::DoNotOptimize(a.Mass());
+    }
+  }
+  state.counters["total_volume"] = volume;
+}
+BENCHMARK(BM_Measures_rods_occt)->Arg(100)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Cells_occtCellsBuilder(benchmark::State& state) {
   const Generated g = plate(static_cast<int>(state.range(0)));

@@ -7,6 +7,7 @@ find_package(OpenEXR REQUIRED CONFIG)
 add_library(semform_cells STATIC
   src/cellular_model.cpp
   src/overlaps.cpp
+  src/shared_volume.cpp
   src/export.cpp
   src/render.cpp
 )

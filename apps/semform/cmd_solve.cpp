@@ -48,8 +48,9 @@ int runSolve(std::vector<std::string> args) {
     for (const auto& face : f.brep.faces())
       faces.push_back(face.role);
     jf["faces"] = faces;
-    jf["volume"] = f.brep.volume();
-    jf["area"] = f.brep.area();
+    const auto m = f.brep.measures();
+    jf["volume"] = m.volume;
+    jf["area"] = m.area;
     if (!f.warnings.empty())
       jf["warnings"] = f.warnings;
     jf["degrees_of_freedom"] = f.solve.degreesOfFreedom;

@@ -153,41 +153,49 @@ std::vector<LocalBlock> labelBlocks(const std::vector<Entry>& entries, const std
   return out;
 }
 
-/// Appends local blocks to `labels` with their lists interned in `lists`.
+/// A block on its way into LabelBlocks: labelled locally (its own lists,
+/// interned as `ids`), or kept from a previous model (its voxels' list ids).
+struct PendingBlock {
+  BlockKey key = 0;
+  std::vector<int> ids;               ///< local list i + 1 -> interned list id
+  std::vector<std::uint16_t> label;   ///< local labels (0: unowned); empty: ids[0] everywhere
+  const std::int32_t* kept = nullptr; ///< a kept mixed block's 512 list ids
+  std::int32_t keptUniform = -1;      ///< a kept uniform block's list id
+};
+
+/// Interns the local blocks' lists in `lists`.
 void internBlocks(std::vector<LocalBlock>& blocks, std::vector<std::vector<int>>& lists,
-                  std::map<std::vector<int>, int>& intern, std::vector<std::pair<BlockKey, std::vector<int>>>& out) {
+                  std::map<std::vector<int>, int>& intern, std::vector<PendingBlock>& out) {
   for (auto& b : blocks) {
-    std::vector<int> ids;
+    PendingBlock p;
+    p.key = b.key;
     for (auto& l : b.lists) {
       auto [pos, added] = intern.emplace(l, static_cast<int>(lists.size()));
       if (added)
         lists.push_back(std::move(l));
-      ids.push_back(pos->second);
+      p.ids.push_back(pos->second);
     }
-    std::vector<int> v;
-    if (b.label.empty()) {
-      v.push_back(ids[0]);
-    } else {
-      v.resize(kBlockVoxels);
-      for (int o = 0; o < kBlockVoxels; ++o) {
-        const auto l = b.label[static_cast<std::size_t>(o)];
-        v[static_cast<std::size_t>(o)] = l ? ids[l - 1u] : 0;
-      }
-    }
-    out.emplace_back(b.key, std::move(v));
+    p.label = std::move(b.label);
+    out.push_back(std::move(p));
   }
 }
 
-/// Sorted (key, labels) pairs -> LabelBlocks with owner-list ids in
+/// Pending blocks (sorted by key) -> LabelBlocks with owner-list ids in
 /// canonical order (lexicographic by content, the empty list first, unused
 /// lists dropped), so ids do not depend on how the labels were reached:
 /// a full build and an incremental update agree exactly.
-void storeLabels(CellularModel::Impl& impl, std::vector<std::pair<BlockKey, std::vector<int>>>& blocks) {
+void storeLabels(CellularModel::Impl& impl, const std::vector<PendingBlock>& blocks) {
   std::vector<char> used(impl.lists.size(), 0);
   used[0] = 1;
-  for (const auto& [k, v] : blocks)
-    for (int l : v)
+  for (const auto& b : blocks) {
+    for (int l : b.ids)
       used[static_cast<std::size_t>(l)] = 1;
+    if (b.keptUniform >= 0)
+      used[static_cast<std::size_t>(b.keptUniform)] = 1;
+    if (b.kept)
+      for (int o = 0; o < kBlockVoxels; ++o)
+        used[static_cast<std::size_t>(b.kept[o])] = 1;
+  }
   std::vector<int> order(impl.lists.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](int a, int b) {
@@ -201,24 +209,51 @@ void storeLabels(CellularModel::Impl& impl, std::vector<std::pair<BlockKey, std:
       lists.push_back(impl.lists[static_cast<std::size_t>(o)]);
     }
   impl.lists = std::move(lists);
+  // Per block: uniform list (remapped), -1 for mixed, or -2 for unowned (dropped).
+  std::vector<std::int32_t> uni(blocks.size());
+  tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t i) {
+    const PendingBlock& b = blocks[i];
+    if (b.keptUniform >= 0) {
+      uni[i] = remap[static_cast<std::size_t>(b.keptUniform)];
+    } else if (b.kept) {
+      const bool same = std::all_of(b.kept, b.kept + kBlockVoxels, [&](std::int32_t l) { return l == b.kept[0]; });
+      uni[i] = same ? (b.kept[0] == 0 ? -2 : remap[static_cast<std::size_t>(b.kept[0])]) : -1;
+    } else if (b.label.empty()) {
+      uni[i] = remap[static_cast<std::size_t>(b.ids[0])];
+    } else {
+      const auto l0 = b.label[0];
+      const bool same = std::all_of(b.label.begin(), b.label.end(), [&](std::uint16_t l) { return l == l0; });
+      uni[i] = same ? (l0 == 0 ? -2 : remap[static_cast<std::size_t>(b.ids[l0 - 1u])]) : -1;
+    }
+  });
   LabelBlocks& lb = impl.labels;
   lb = {};
-  for (auto& [k, v] : blocks) {
-    for (int& l : v)
-      l = remap[static_cast<std::size_t>(l)];
-    const bool allSame = std::all_of(v.begin(), v.end(), [&](int l) { return l == v[0]; });
-    if (allSame && v[0] == 0)
+  std::vector<std::size_t> where; // pending index of each stored mixed block
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    if (uni[i] == -2)
       continue;
-    lb.keys.push_back(k);
-    if (allSame) {
-      lb.uniform.push_back(v[0]);
+    lb.keys.push_back(blocks[i].key);
+    lb.uniform.push_back(uni[i]);
+    if (uni[i] >= 0) {
       lb.dense.push_back(0);
     } else {
-      lb.uniform.push_back(-1);
-      lb.dense.push_back(static_cast<std::uint32_t>(lb.voxels.size()));
-      lb.voxels.insert(lb.voxels.end(), v.begin(), v.end());
+      lb.dense.push_back(static_cast<std::uint32_t>(where.size() * kBlockVoxels));
+      where.push_back(i);
     }
   }
+  lb.voxels.resize(where.size() * kBlockVoxels);
+  tbb::parallel_for(std::size_t{0}, where.size(), [&](std::size_t d) {
+    const PendingBlock& b = blocks[where[d]];
+    std::int32_t* v = &lb.voxels[d * kBlockVoxels];
+    for (int o = 0; o < kBlockVoxels; ++o) {
+      if (b.kept) {
+        v[o] = remap[static_cast<std::size_t>(b.kept[o])];
+      } else {
+        const auto l = b.label[static_cast<std::size_t>(o)];
+        v[o] = l ? remap[static_cast<std::size_t>(b.ids[l - 1u])] : 0;
+      }
+    }
+  });
 }
 
 /// Cells, adjacency and cell faces from the labels.
@@ -664,7 +699,7 @@ CellularModel CellularModel::build(const std::vector<FeatureInput>& features) {
   tbb::parallel_sort(entries.begin(), entries.end());
   auto local = labelBlocks(entries, impl->featureBlocks);
   std::map<std::vector<int>, int> intern{{{}, 0}};
-  std::vector<std::pair<BlockKey, std::vector<int>>> blocks;
+  std::vector<PendingBlock> blocks;
   internBlocks(local, impl->lists, intern, blocks);
   storeLabels(*impl, blocks);
   Finisher(*impl).run();
@@ -726,20 +761,22 @@ CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
   std::map<std::vector<int>, int> intern;
   for (std::size_t k = 0; k < impl->lists.size(); ++k)
     intern.emplace(impl->lists[k], static_cast<int>(k));
-  std::vector<std::pair<BlockKey, std::vector<int>>> blocks;
+  std::vector<PendingBlock> blocks;
   internBlocks(local, impl->lists, intern, blocks);
   // Blocks outside the region keep their labels.
   const LabelBlocks& ol = old.labels;
   for (std::size_t b = 0; b < ol.keys.size(); ++b) {
     if (std::binary_search(region.begin(), region.end(), ol.keys[b]))
       continue;
+    PendingBlock p;
+    p.key = ol.keys[b];
     if (ol.uniform[b] >= 0)
-      blocks.emplace_back(ol.keys[b], std::vector<int>{ol.uniform[b]});
+      p.keptUniform = ol.uniform[b];
     else
-      blocks.emplace_back(ol.keys[b], std::vector<int>(ol.voxels.begin() + ol.dense[b],
-                                                       ol.voxels.begin() + ol.dense[b] + kBlockVoxels));
+      p.kept = &ol.voxels[ol.dense[b]];
+    blocks.push_back(std::move(p));
   }
-  std::sort(blocks.begin(), blocks.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  std::sort(blocks.begin(), blocks.end(), [](const auto& x, const auto& y) { return x.key < y.key; });
   storeLabels(*impl, blocks);
   Finisher(*impl, &old, &region).run();
   CellularModel m;

@@ -3,31 +3,31 @@
 #include "features_internal.h"
 #include "occupancy.h"
 #include "semform/nurbs/error.h"
+#include "shared_volume.h"
 
 #include <algorithm>
 #include <cmath>
 #include <tbb/parallel_for.h>
 
-// The exact tier of overlap analysis: the shared volume of two features is
-// the integral over the (x, y) plane of the length their z intervals share.
-// The intervals are exact on the certified tessellations (the same rays the
-// scan conversion shot through the voxel centres); the integral is the
-// midpoint rule on the voxel columns, refined by quadtree where the shape of
-// the overlap changes inside a column square (its interval ends move from
-// one face to another) or a steep face crosses it (a wall, a silhouette:
-// where the length jumps). No OpenVDB here: this file compiles in seconds.
+// The exact tier of overlap analysis. Candidate pairs are the features
+// whose boxes meet; a pair overlaps when some z ray shares more than twice
+// the tessellations' error with both (the rays through the voxel centres
+// first — the scan conversion's own crossings — then refined rays where a
+// sliver thinner than a voxel can hide); its volume is that of the two
+// certified tessellations' intersection, computed on the meshes
+// (shared_volume.h), with the tessellations' error over the surface near
+// the other feature as its bound. No OpenVDB here: this file compiles in seconds.
 
 namespace semform::cells {
 
 namespace {
 
-using implicit::Box2;
 using implicit::Crossing;
 using implicit::Occupancy;
+using implicit::Segment2;
 
 struct Sample {
-  double len = 0;        ///< length of the shared z intervals
-  double depth = 0;      ///< the longest of them
+  double depth = 0;      ///< the longest shared z interval
   std::uint64_t sig = 0; ///< which faces start and end them (0: none shared)
   bool hasA = false, hasB = false;
 };
@@ -55,9 +55,7 @@ Sample overlapOf(const Crossing* a, const Crossing* ae, const Crossing* b, const
     if (now) {
       start = c.t;
     } else {
-      const double l = c.t - start;
-      s.len += l;
-      s.depth = std::max(s.depth, l);
+      s.depth = std::max(s.depth, c.t - start);
     }
     mix(h, (static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.face)) << 2) | (takeA ? 1u : 2u));
     in = now;
@@ -124,81 +122,81 @@ bool boxesMeet(const Feature& a, const Feature& b) {
   return true;
 }
 
-bool overlapsBox(const std::vector<Box2>& boxes, double x0, double y0, double x1, double y1) {
-  for (const auto& b : boxes)
-    if (b.lo[0] <= x1 && b.hi[0] >= x0 && b.lo[1] <= y1 && b.hi[1] >= y0)
+bool meets(const std::vector<Segment2>& folds, double x0, double y0, double x1, double y1) {
+  for (const auto& f : folds)
+    if (implicit::segmentMeetsBox(f, x0, y0, x1, y1))
       return true;
   return false;
 }
 
-/// One pair's column integration.
-class PairIntegrator {
+/// One pair: decided on rays, measured on the meshes.
+///
+/// The decision looks for a z ray that shares more than twice the
+/// tessellations' error with both solids (a segment certainly inside both
+/// exact solids): first the rays through the voxel centres (their crossings
+/// are the scan's), then, if none does, rays refined by quadtree down to
+/// h / 2^maxRefinement where the overlap's shape changes inside a column
+/// square or a fold edge of either mesh crosses it — where a sliver thinner
+/// than a voxel can hide. `depth` is the longest shared interval seen.
+/// The volume of a listed pair is that of the two meshes' intersection
+/// (sharedVolume), whose error is bounded by the tessellations' bounds over
+/// the triangles near the other feature.
+class PairDecider {
 public:
-  PairIntegrator(const Feature& a, const Feature& b, int maxDepth) : A_(a), B_(b), maxDepth_(maxDepth) {}
+  PairDecider(const Feature& a, const Feature& b, int maxDepth) : A_(a), B_(b), maxDepth_(maxDepth) {}
 
   ExactOverlap run() {
     const double h = A_.occ->h;
-    double lo[3], hi[3];
     for (int k = 0; k < 3; ++k) {
-      lo[k] = std::max(A_.lo[k], B_.lo[k]);
-      hi[k] = std::min(A_.hi[k], B_.hi[k]);
+      lo_[k] = std::max(A_.lo[k], B_.lo[k]);
+      hi_[k] = std::min(A_.hi[k], B_.hi[k]);
     }
+    eps_ = std::max(A_.occ->mesh.errorBound, B_.occ->mesh.errorBound);
     ExactOverlap out;
-    const int i0 = static_cast<int>(std::floor(lo[0] / h)), i1 = static_cast<int>(std::floor(hi[0] / h));
-    const int j0 = static_cast<int>(std::floor(lo[1] / h)), j1 = static_cast<int>(std::floor(hi[1] / h));
+    const int i0 = static_cast<int>(std::floor(lo_[0] / h)), i1 = static_cast<int>(std::floor(hi_[0] / h));
+    const int j0 = static_cast<int>(std::floor(lo_[1] / h)), j1 = static_cast<int>(std::floor(hi_[1] / h));
     const int ni = i1 - i0 + 1, nj = j1 - j0 + 1;
-    std::vector<Sample> grid(static_cast<std::size_t>(ni) * static_cast<std::size_t>(nj));
-    const auto at = [&](int i, int j) -> Sample& {
-      return grid[static_cast<std::size_t>(i - i0) * static_cast<std::size_t>(nj) + static_cast<std::size_t>(j - j0)];
+    std::vector<std::uint64_t> sig(static_cast<std::size_t>(ni) * static_cast<std::size_t>(nj));
+    const auto at = [&](int i, int j) -> std::uint64_t& {
+      return sig[static_cast<std::size_t>(i - i0) * static_cast<std::size_t>(nj) + static_cast<std::size_t>(j - j0)];
     };
     for (int i = i0; i <= i1; ++i)
       for (int j = j0; j <= j1; ++j) {
         const auto [a, ae] = A_.occ->scans[2].column(i, j);
         const auto [b, be] = B_.occ->scans[2].column(i, j);
-        at(i, j) = overlapOf(a, ae, b, be);
+        const Sample s = overlapOf(a, ae, b, be);
+        at(i, j) = s.sig;
+        depth_ = std::max(depth_, s.depth);
       }
-    const Sample none;
-    const auto sigAt = [&](int i, int j) { return i < i0 || i > i1 || j < j0 || j > j1 ? none.sig : at(i, j).sig; };
-    double volume = 0, depth = 0;
-    unc_ = 0;
-    for (int i = i0; i <= i1; ++i)
-      for (int j = j0; j <= j1; ++j) {
-        const Sample& s = at(i, j);
-        bool steepA = false, steepB = false;
-        const bool inA = implicit::bucketHas(*A_.occ, i, j, &steepA);
-        const bool inB = implicit::bucketHas(*B_.occ, i, j, &steepB);
-        const bool changes = s.sig != sigAt(i - 1, j) || s.sig != sigAt(i + 1, j) || s.sig != sigAt(i, j - 1) ||
-                             s.sig != sigAt(i, j + 1);
-        depth = std::max(depth, s.depth);
-        if (!changes && !(steepA && inB) && !(steepB && inA)) {
-          volume += s.len * h * h;
-          if (s.sig != none.sig && i > i0 && i < i1 && j > j0 && j < j1) {
-            // The overlap's shape is the same in the four neighbours: the
-            // length is smooth here, and the midpoint rule's h²/24·ΔL term
-            // (its error on a curved length, e.g. a cylinder's bottom)
-            // corrects it to fourth order; the correction also bounds what remains.
-            const double corr =
-                (at(i - 1, j).len + at(i + 1, j).len + at(i, j - 1).len + at(i, j + 1).len - 4 * s.len) / 24 * h * h;
-            volume += corr;
-            unc_ += std::abs(corr);
-          }
+    const auto sigAt = [&](int i, int j) { return i < i0 || i > i1 || j < j0 || j > j1 ? 0 : at(i, j); };
+    for (int i = i0; i <= i1 && !found(); ++i)
+      for (int j = j0; j <= j1 && !found(); ++j) {
+        const std::uint64_t s = at(i, j);
+        bool foldA = false, foldB = false;
+        const bool inA = implicit::bucketHas(*A_.occ, i, j, &foldA);
+        const bool inB = implicit::bucketHas(*B_.occ, i, j, &foldB);
+        const bool changes =
+            s != sigAt(i - 1, j) || s != sigAt(i + 1, j) || s != sigAt(i, j - 1) || s != sigAt(i, j + 1);
+        if (!changes && !(foldA && inB) && !(foldB && inA))
           continue;
-        }
-        boxesA_.clear();
-        boxesB_.clear();
-        implicit::steepBoxes(*A_.occ, i, j, boxesA_);
-        implicit::steepBoxes(*B_.occ, i, j, boxesB_);
-        depthSeen_ = 0;
-        volume += refine(i * h, j * h, h, 0);
-        depth = std::max(depth, depthSeen_);
+        foldsA_.clear();
+        foldsB_.clear();
+        implicit::foldsAt(*A_.occ, i, j, foldsA_);
+        implicit::foldsAt(*B_.occ, i, j, foldsB_);
+        search(i * h, j * h, h, 0);
       }
-    out.volume = volume;
-    out.depth = depth;
-    const double tess =
-        A_.occ->mesh.errorBound * areaNear(A_, B_.lo, B_.hi) + B_.occ->mesh.errorBound * areaNear(B_, A_.lo, A_.hi);
-    out.bound = tess + unc_;
+    out.depth = depth_;
+    if (!found())
+      return out;
+    const detail::SharedVolume v = detail::sharedVolume(*A_.occ, *B_.occ, lo_, hi_);
+    out.volume = v.volume;
+    out.bound = A_.occ->mesh.errorBound * areaNear(A_, B_.lo, B_.hi) +
+                B_.occ->mesh.errorBound * areaNear(B_, A_.lo, A_.hi) + v.unresolved;
     return out;
   }
+
+  /// Some ray shares a segment certainly inside both exact solids.
+  bool found() const { return depth_ > 2 * eps_ + 1e-12; }
 
 private:
   Sample sampleAt(double x, double y) {
@@ -209,42 +207,33 @@ private:
 
   /// The square [x0, x0+s] × [y0, y0+s] split in four, each sampled at its
   /// centre and split again while its shape is unresolved.
-  double refine(double x0, double y0, double s, int level) {
+  void search(double x0, double y0, double s, int level) {
     const double q = 0.5 * s;
     Sample sub[4];
-    for (int k = 0; k < 4; ++k)
-      sub[k] = sampleAt(x0 + ((k >> 1) + 0.5) * q, y0 + ((k & 1) + 0.5) * q);
     bool same = true;
-    double mn = sub[0].len, mx = sub[0].len;
-    for (int k = 1; k < 4; ++k) {
-      same = same && sub[k].sig == sub[0].sig;
-      mn = std::min(mn, sub[k].len);
-      mx = std::max(mx, sub[k].len);
-    }
-    double v = 0;
     for (int k = 0; k < 4; ++k) {
-      const double sx = x0 + (k >> 1) * q, sy = y0 + (k & 1) * q;
-      depthSeen_ = std::max(depthSeen_, sub[k].depth);
-      const bool wa = overlapsBox(boxesA_, sx, sy, sx + q, sy + q);
-      const bool wb = overlapsBox(boxesB_, sx, sy, sx + q, sy + q);
-      const bool want = !same || (wa && (sub[k].hasB || wb)) || (wb && (sub[k].hasA || wa));
-      if (want && level + 1 < maxDepth_) {
-        v += refine(sx, sy, q, level + 1);
-      } else {
-        v += sub[k].len * q * q;
-        if (want)
-          unc_ += (mx - mn) * q * q;
-      }
+      sub[k] = sampleAt(x0 + ((k >> 1) + 0.5) * q, y0 + ((k & 1) + 0.5) * q);
+      same = same && sub[k].sig == sub[0].sig;
+      depth_ = std::max(depth_, sub[k].depth);
     }
-    return v;
+    if (found() || level + 1 >= maxDepth_)
+      return;
+    for (int k = 0; k < 4 && !found(); ++k) {
+      const double sx = x0 + (k >> 1) * q, sy = y0 + (k & 1) * q;
+      const bool wa = meets(foldsA_, sx, sy, sx + q, sy + q);
+      const bool wb = meets(foldsB_, sx, sy, sx + q, sy + q);
+      if (!same || (wa && (sub[k].hasB || wb)) || (wb && (sub[k].hasA || wa)))
+        search(sx, sy, q, level + 1);
+    }
   }
 
   const Feature& A_;
   const Feature& B_;
   int maxDepth_;
+  double lo_[3] = {0, 0, 0}, hi_[3] = {0, 0, 0};
+  double eps_ = 0, depth_ = 0;
   std::vector<Crossing> ca_, cb_;
-  std::vector<Box2> boxesA_, boxesB_;
-  double unc_ = 0, depthSeen_ = 0;
+  std::vector<Segment2> foldsA_, foldsB_;
 };
 
 std::vector<ExactOverlap> decide(std::vector<Feature>& feats, const std::vector<std::pair<int, int>>& pairs,
@@ -259,8 +248,8 @@ std::vector<ExactOverlap> decide(std::vector<Feature>& feats, const std::vector<
   std::vector<ExactOverlap> result(pairs.size());
   tbb::parallel_for(std::size_t{0}, pairs.size(), [&](std::size_t k) {
     const auto [a, b] = pairs[k];
-    PairIntegrator pi(feats[static_cast<std::size_t>(a)], feats[static_cast<std::size_t>(b)], o.maxRefinement);
-    result[k] = pi.run();
+    PairDecider pd(feats[static_cast<std::size_t>(a)], feats[static_cast<std::size_t>(b)], o.maxRefinement);
+    result[k] = pd.run();
     result[k].a = a;
     result[k].b = b;
   });
@@ -271,7 +260,7 @@ std::vector<ExactOverlap> decide(std::vector<Feature>& feats, const std::vector<
     const auto& r = result[k];
     const double eps = std::max(feats[static_cast<std::size_t>(r.a)].occ->mesh.errorBound,
                                 feats[static_cast<std::size_t>(r.b)].occ->mesh.errorBound);
-    if (r.volume > 0 && r.depth > 2 * eps + 1e-12)
+    if (r.depth > 2 * eps + 1e-12)
       out.push_back(r);
   }
   return out;

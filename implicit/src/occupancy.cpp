@@ -34,8 +34,8 @@ double orient(const P2& u, const P2& v, const P2& p) {
 /// The side of p w.r.t. the directed edge (u, v): +1 left, -1 right, never 0.
 /// Computed on the lexicographically ordered edge, so the two triangles
 /// sharing an edge see exactly opposite values; a point on the edge takes
-/// the side of p + δ·(1, δ) for an infinitesimal δ.
-int side(const P2& u, const P2& v, const P2& p, double& value) {
+/// the side of p + σ·δ·(1, δ) for an infinitesimal δ (σ = ±1).
+int side(const P2& u, const P2& v, const P2& p, double& value, int sigma = 1) {
   const bool flip = lexLess(v, u);
   const P2& a = flip ? v : u;
   const P2& b = flip ? u : v;
@@ -45,10 +45,10 @@ int side(const P2& u, const P2& v, const P2& p, double& value) {
     s = 1;
   else if (e < 0)
     s = -1;
-  else if (b.y != a.y) // d/dδ orient(a, b, p + δ(1, δ)) = (b.x - a.x)·δ - (b.y - a.y)
-    s = b.y > a.y ? -1 : 1;
+  else if (b.y != a.y) // orient(a, b, p + σδ(1, δ)) = σ((b.x - a.x)·δ² - (b.y - a.y)·δ)
+    s = b.y > a.y ? -sigma : sigma;
   else
-    s = b.x > a.x ? 1 : -1;
+    s = b.x > a.x ? sigma : -sigma;
   if (flip) {
     e = -e;
     s = -s;
@@ -62,7 +62,6 @@ struct Projected {
   P2 v[3];
   double t[3];
   double area = 0; ///< orient(v0, v1, v2); > 0: the normal points along +axis
-  double cosine = 1;
   bool valid = false;
 };
 
@@ -75,11 +74,6 @@ Projected project(const nurbs::TriangleMesh& m, std::size_t tri, int axis) {
     p.t[k] = q[axis];
   }
   p.area = orient(p.v[0], p.v[1], p.v[2]);
-  const nurbs::Vec3 a = m.vertices[static_cast<std::size_t>(m.triangles[tri][0])];
-  const nurbs::Vec3 n = (m.vertices[static_cast<std::size_t>(m.triangles[tri][1])] - a)
-                            .cross(m.vertices[static_cast<std::size_t>(m.triangles[tri][2])] - a);
-  const double len = n.norm();
-  p.cosine = len > 0 ? static_cast<float>(std::abs(n[axis]) / len) : 0.0f;
   p.valid = p.area != 0 && std::isfinite(p.area);
   return p;
 }
@@ -91,17 +85,16 @@ Projected fromStored(const ProjectedTriangle& s) {
     p.t[k] = s.z[k];
   }
   p.area = s.area;
-  p.cosine = s.cosine;
   p.valid = s.area != 0 && std::isfinite(s.area);
   return p;
 }
 
 /// Whether the ray at q crosses the projected triangle, and where.
-bool crosses(const Projected& p, const P2& q, double& t) {
+bool crosses(const Projected& p, const P2& q, double& t, int perturbation = 1) {
   const int sigma = p.area > 0 ? 1 : -1;
   double e0 = 0, e1 = 0, e2 = 0;
-  if (side(p.v[1], p.v[2], q, e0) != sigma || side(p.v[2], p.v[0], q, e1) != sigma ||
-      side(p.v[0], p.v[1], q, e2) != sigma)
+  if (side(p.v[1], p.v[2], q, e0, perturbation) != sigma || side(p.v[2], p.v[0], q, e1, perturbation) != sigma ||
+      side(p.v[0], p.v[1], q, e2, perturbation) != sigma)
     return false;
   const double l0 = e0 / p.area, l1 = e1 / p.area, l2 = e2 / p.area;
   t = l0 * p.t[0] + l1 * p.t[1] + l2 * p.t[2];
@@ -158,7 +151,6 @@ AxisScan scanAxis(const nurbs::TriangleMesh& m, const Occupancy& occ, int axis) 
         c.t = t;
         c.face = m.faceIds[tri];
         c.dir = p.area > 0 ? -1 : 1;
-        c.cosine = static_cast<float>(p.cosine);
         hits.emplace_back(static_cast<std::uint32_t>((i - i0) * s.nj + (j - j0)), c);
       }
   }
@@ -178,7 +170,51 @@ AxisScan scanAxis(const nurbs::TriangleMesh& m, const Occupancy& occ, int axis) 
   return s;
 }
 
-/// Buckets of the triangles projected along z (occ.projected) over the column squares.
+/// The fold edges of the mesh projected along z (see ColumnBuckets): edges
+/// whose triangles' projected orientations differ (a vertical triangle, of
+/// zero projected area, differs from every other), edges with one triangle,
+/// and every edge of a vertical triangle (its projection is where a wall
+/// stands). Edges projecting to a point are left out.
+std::vector<Segment2> foldsOf(const nurbs::TriangleMesh& m, const std::vector<ProjectedTriangle>& projected) {
+  const auto orientation = [&](std::size_t t) {
+    const double a = projected[t].area;
+    return a > 0 ? 1 : a < 0 ? -1 : 0;
+  };
+  // Edges as (low vertex, high vertex, triangle), sorted: the triangles of an edge are adjacent.
+  struct E {
+    std::int32_t a, b;
+    std::uint32_t tri;
+  };
+  std::vector<E> edges;
+  edges.reserve(3 * m.triangles.size());
+  for (std::size_t t = 0; t < m.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const std::int32_t p = m.triangles[t][static_cast<std::size_t>(k)];
+      const std::int32_t q = m.triangles[t][static_cast<std::size_t>((k + 1) % 3)];
+      edges.push_back({std::min(p, q), std::max(p, q), static_cast<std::uint32_t>(t)});
+    }
+  std::sort(edges.begin(), edges.end(), [](const E& x, const E& y) {
+    return x.a != y.a ? x.a < y.a : x.b != y.b ? x.b < y.b : x.tri < y.tri;
+  });
+  std::vector<Segment2> out;
+  for (std::size_t k = 0; k < edges.size();) {
+    std::size_t e = k + 1;
+    while (e < edges.size() && edges[e].a == edges[k].a && edges[e].b == edges[k].b)
+      ++e;
+    bool fold = e - k != 2;
+    for (std::size_t r = k; r < e && !fold; ++r)
+      fold = orientation(edges[r].tri) == 0 || orientation(edges[r].tri) != orientation(edges[k].tri);
+    const auto& p = m.vertices[static_cast<std::size_t>(edges[k].a)];
+    const auto& q = m.vertices[static_cast<std::size_t>(edges[k].b)];
+    if (fold && (p[0] != q[0] || p[1] != q[1]))
+      out.push_back({p[0], p[1], q[0], q[1]});
+    k = e;
+  }
+  return out;
+}
+
+/// Buckets of the triangles projected along z (occ.projected) and of the
+/// fold edges (occ.folds) over the column squares.
 ColumnBuckets bucketsOf(const Occupancy& occ) {
   const double h = occ.h;
   ColumnBuckets b;
@@ -187,33 +223,45 @@ ColumnBuckets bucketsOf(const Occupancy& occ) {
   b.ni = static_cast<int>(std::floor(occ.boundsHi[0] / h)) - b.i0 + 1;
   b.nj = static_cast<int>(std::floor(occ.boundsHi[1] / h)) - b.j0 + 1;
   const std::size_t cols = static_cast<std::size_t>(b.ni) * static_cast<std::size_t>(b.nj);
+  const auto fill = [&](std::vector<std::pair<std::uint32_t, std::uint32_t>>& entries,
+                        std::vector<std::uint32_t>& start, std::vector<std::uint32_t>& items) {
+    start.assign(cols + 1, 0);
+    for (const auto& e : entries)
+      ++start[e.first + 1];
+    for (std::size_t c = 0; c < cols; ++c)
+      start[c + 1] += start[c];
+    items.resize(entries.size());
+    std::vector<std::uint32_t> at(start.begin(), start.end() - 1);
+    for (const auto& e : entries)
+      items[at[e.first]++] = e.second;
+  };
+  const auto squares = [&](double lx, double ly, double hx, double hy, const auto& visit) {
+    const int x0 = static_cast<int>(std::floor(lx / h)) - b.i0, x1 = static_cast<int>(std::floor(hx / h)) - b.i0;
+    const int y0 = static_cast<int>(std::floor(ly / h)) - b.j0, y1 = static_cast<int>(std::floor(hy / h)) - b.j0;
+    for (int i = std::max(x0, 0); i <= std::min(x1, b.ni - 1); ++i)
+      for (int j = std::max(y0, 0); j <= std::min(y1, b.nj - 1); ++j)
+        visit(i, j, static_cast<std::size_t>(i) * static_cast<std::size_t>(b.nj) + static_cast<std::size_t>(j));
+  };
   std::vector<std::pair<std::uint32_t, std::uint32_t>> entries;
-  b.steep.assign(cols, 0);
   for (std::size_t tri = 0; tri < occ.projected.size(); ++tri) {
     const ProjectedTriangle& p = occ.projected[tri];
-    const int x0 = static_cast<int>(std::floor(p.lo[0] / h)) - b.i0;
-    const int x1 = static_cast<int>(std::floor(p.hi[0] / h)) - b.i0;
-    const int y0 = static_cast<int>(std::floor(p.lo[1] / h)) - b.j0;
-    const int y1 = static_cast<int>(std::floor(p.hi[1] / h)) - b.j0;
-    const bool steep = p.cosine < static_cast<float>(kSteep);
-    for (int i = std::max(x0, 0); i <= std::min(x1, b.ni - 1); ++i)
-      for (int j = std::max(y0, 0); j <= std::min(y1, b.nj - 1); ++j) {
-        const std::size_t c =
-            static_cast<std::size_t>(i) * static_cast<std::size_t>(b.nj) + static_cast<std::size_t>(j);
-        if (steep)
-          b.steep[c] = 1;
-        entries.emplace_back(static_cast<std::uint32_t>(c), static_cast<std::uint32_t>(tri));
-      }
+    if (p.area == 0)
+      continue; // vertical: no z ray crosses it
+    squares(p.lo[0], p.lo[1], p.hi[0], p.hi[1], [&](int, int, std::size_t c) {
+      entries.emplace_back(static_cast<std::uint32_t>(c), static_cast<std::uint32_t>(tri));
+    });
   }
-  b.start.assign(cols + 1, 0);
-  for (const auto& e : entries)
-    ++b.start[e.first + 1];
-  for (std::size_t c = 0; c < cols; ++c)
-    b.start[c + 1] += b.start[c];
-  b.items.resize(entries.size());
-  std::vector<std::uint32_t> fill(b.start.begin(), b.start.end() - 1);
-  for (const auto& e : entries)
-    b.items[fill[e.first]++] = e.second;
+  fill(entries, b.start, b.items);
+  entries.clear();
+  for (std::size_t f = 0; f < occ.folds.size(); ++f) {
+    const Segment2& s = occ.folds[f];
+    squares(std::min(s.x0, s.x1), std::min(s.y0, s.y1), std::max(s.x0, s.x1), std::max(s.y0, s.y1),
+            [&](int i, int j, std::size_t c) {
+              if (segmentMeetsBox(s, (i + b.i0) * h, (j + b.j0) * h, (i + b.i0 + 1) * h, (j + b.j0 + 1) * h))
+                entries.emplace_back(static_cast<std::uint32_t>(c), static_cast<std::uint32_t>(f));
+            });
+  }
+  fill(entries, b.foldStart, b.foldItems);
   return b;
 }
 
@@ -350,15 +398,15 @@ std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h,
     q.lo[1] = std::min({q.y[0], q.y[1], q.y[2]});
     q.hi[1] = std::max({q.y[0], q.y[1], q.y[2]});
     q.area = p.valid ? p.area : 0.0;
-    q.cosine = static_cast<float>(p.cosine);
   }
+  occ->folds = foldsOf(mesh, occ->projected);
   occ->buckets = bucketsOf(*occ);
   occ->blocks = blocksOf(*occ, maxBlocks);
   occ->mesh = std::move(mesh);
   return occ;
 }
 
-void castZ(const Occupancy& occ, double x, double y, std::vector<Crossing>& out) {
+void castZ(const Occupancy& occ, double x, double y, std::vector<Crossing>& out, int perturbation) {
   out.clear();
   const ColumnBuckets& b = occ.buckets;
   const int i = static_cast<int>(std::floor(x / occ.h)) - b.i0, j = static_cast<int>(std::floor(y / occ.h)) - b.j0;
@@ -372,13 +420,12 @@ void castZ(const Occupancy& occ, double x, double y, std::vector<Crossing>& out)
       continue;
     const Projected p = fromStored(pt);
     double t = 0;
-    if (!p.valid || !crosses(p, {x, y}, t))
+    if (!p.valid || !crosses(p, {x, y}, t, perturbation))
       continue;
     Crossing cr;
     cr.t = t;
     cr.face = occ.mesh.faceIds[tri];
     cr.dir = p.area > 0 ? -1 : 1;
-    cr.cosine = static_cast<float>(p.cosine);
     out.push_back(cr);
   }
   std::sort(out.begin(), out.end(),
@@ -395,24 +442,46 @@ std::ptrdiff_t bucketOf(const ColumnBuckets& b, int i, int j) {
 }
 } // namespace
 
-void steepBoxes(const Occupancy& occ, int i, int j, std::vector<Box2>& out) {
+void foldsAt(const Occupancy& occ, int i, int j, std::vector<Segment2>& out) {
   const std::ptrdiff_t c = bucketOf(occ.buckets, i, j);
-  if (c < 0 || !occ.buckets.steep[static_cast<std::size_t>(c)])
+  if (c < 0)
     return;
   const auto& b = occ.buckets;
-  for (std::uint32_t k = b.start[static_cast<std::size_t>(c)]; k < b.start[static_cast<std::size_t>(c) + 1]; ++k) {
-    const ProjectedTriangle& t = occ.projected[b.items[k]];
-    if (t.cosine >= static_cast<float>(kSteep))
-      continue;
-    out.push_back({{t.lo[0], t.lo[1]}, {t.hi[0], t.hi[1]}});
-  }
+  for (std::uint32_t k = b.foldStart[static_cast<std::size_t>(c)]; k < b.foldStart[static_cast<std::size_t>(c) + 1];
+       ++k)
+    out.push_back(occ.folds[b.foldItems[k]]);
 }
 
-bool bucketHas(const Occupancy& occ, int i, int j, bool* steep) {
+bool bucketHas(const Occupancy& occ, int i, int j, bool* folds) {
   const std::ptrdiff_t c = bucketOf(occ.buckets, i, j);
-  if (steep)
-    *steep = c >= 0 && occ.buckets.steep[static_cast<std::size_t>(c)];
-  return c >= 0 && occ.buckets.start[static_cast<std::size_t>(c) + 1] > occ.buckets.start[static_cast<std::size_t>(c)];
+  const auto& b = occ.buckets;
+  const auto u = static_cast<std::size_t>(c);
+  const bool f = c >= 0 && b.foldStart[u + 1] > b.foldStart[u];
+  if (folds)
+    *folds = f;
+  return f || (c >= 0 && b.start[u + 1] > b.start[u]);
+}
+
+bool segmentMeetsBox(const Segment2& s, double x0, double y0, double x1, double y1) {
+  // Liang–Barsky: clip the parameter range [0, 1] by the four slabs.
+  double lo = 0, hi = 1;
+  const double d[2] = {s.x1 - s.x0, s.y1 - s.y0};
+  const double p0[2] = {s.x0, s.y0}, blo[2] = {x0, y0}, bhi[2] = {x1, y1};
+  for (int a = 0; a < 2; ++a) {
+    if (d[a] == 0) {
+      if (p0[a] < blo[a] || p0[a] > bhi[a])
+        return false;
+      continue;
+    }
+    double t0 = (blo[a] - p0[a]) / d[a], t1 = (bhi[a] - p0[a]) / d[a];
+    if (t0 > t1)
+      std::swap(t0, t1);
+    lo = std::max(lo, t0);
+    hi = std::min(hi, t1);
+    if (lo > hi)
+      return false;
+  }
+  return true;
 }
 
 int faceBetween(const Occupancy& occ, const int ijk[3], int axis) {

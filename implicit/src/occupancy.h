@@ -39,8 +39,6 @@ struct Crossing {
   double t = 0;
   std::int32_t face = -1;
   std::int32_t dir = 0;
-  /// |n_axis| / |n| of the crossed triangle (1: the surface is perpendicular to the ray).
-  float cosine = 1;
 };
 
 /// The crossings of the rays along axis `axis` through the voxel centres
@@ -56,25 +54,35 @@ struct AxisScan {
   std::pair<const Crossing*, const Crossing*> column(int i, int j) const;
 };
 
+/// A segment of the (x, y) plane.
+struct Segment2 {
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+
 /// For rays at arbitrary positions (the exact tier refines columns): the
 /// triangles whose projection along z may contain a point of each column
-/// square [i·h, (i+1)·h] × [j·h, (j+1)·h], on the z scan's column range,
-/// and whether a steep triangle (|n_z| < kSteep·|n|: walls, silhouettes)
-/// touches the square.
+/// square [i·h, (i+1)·h] × [j·h, (j+1)·h], on the z scan's column range
+/// (vertical triangles, which no z ray crosses, are left out), and the fold
+/// edges whose projection meets the square.
+///
+/// A fold edge is a mesh edge where the z rays' crossing count changes: its
+/// two triangles face opposite ways along z (a silhouette), or one of them is
+/// vertical (a wall), or it has one triangle only. Off the projected fold
+/// edges a feature's z intervals move smoothly with (x, y); on them an
+/// interval appears, vanishes or jumps.
 struct ColumnBuckets {
   int i0 = 0, j0 = 0, ni = 0, nj = 0; ///< squares i0 <= i < i0+ni, j0 <= j < j0+nj
   std::vector<std::uint32_t> start;   ///< ni·nj + 1 offsets into items
   std::vector<std::uint32_t> items;
-  std::vector<std::uint8_t> steep;
+  std::vector<std::uint32_t> foldStart; ///< ni·nj + 1 offsets into foldItems
+  std::vector<std::uint32_t> foldItems; ///< indices into Occupancy::folds
 };
-constexpr double kSteep = 0.35;
 
 /// A mesh triangle projected along z (for rays at arbitrary positions).
 struct ProjectedTriangle {
   double x[3], y[3], z[3];
   double lo[2], hi[2]; ///< projected bounding box
   double area = 0;     ///< signed projected area ×2; 0: vertical
-  float cosine = 1;    ///< |n_z| / |n|
 };
 
 /// A feature's scan conversion at voxel size h.
@@ -84,6 +92,7 @@ struct Occupancy {
   std::array<AxisScan, 3> scans;                           ///< along x, y, z
   ColumnBuckets buckets;                                   ///< for the z scan's columns
   std::vector<ProjectedTriangle> projected;                ///< the mesh's triangles projected along z
+  std::vector<Segment2> folds;                             ///< the fold edges projected along z
   FeatureBlocks blocks;                                    ///< interior blocks from the z scan
   double boundsLo[3] = {0, 0, 0}, boundsHi[3] = {0, 0, 0}; ///< the mesh's bounding box (world)
 };
@@ -98,18 +107,19 @@ struct Occupancy {
 std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h, double maxBlocks = 1e8);
 
 /// The crossings of a z ray at any (x, y) (world), sorted by z, from the
-/// triangles bucketed at its column square (same tie rule as the scan).
-void castZ(const Occupancy& occ, double x, double y, std::vector<Crossing>& out);
+/// triangles bucketed at its column square (same tie rule as the scan: a ray
+/// on a projected edge or vertex is taken at (x, y) + δ·(1, δ); with
+/// perturbation = −1 at (x, y) − δ·(1, δ)).
+void castZ(const Occupancy& occ, double x, double y, std::vector<Crossing>& out, int perturbation = 1);
 
-/// A projected (x, y) box.
-struct Box2 {
-  double lo[2], hi[2];
-};
-/// The (x, y) boxes of the steep triangles (|n_z| < kSteep·|n|) bucketed at
-/// column square (i, j) (absolute square indices), appended to `out`.
-void steepBoxes(const Occupancy& occ, int i, int j, std::vector<Box2>& out);
-/// Whether any triangle is bucketed at column square (i, j); and whether a steep one is.
-bool bucketHas(const Occupancy& occ, int i, int j, bool* steep = nullptr);
+/// The fold edges (projected along z) bucketed at column square (i, j)
+/// (absolute square indices), appended to `out`.
+void foldsAt(const Occupancy& occ, int i, int j, std::vector<Segment2>& out);
+/// Whether the feature's surface reaches column square (i, j): a triangle or
+/// a fold edge is bucketed there; and whether a fold edge is.
+bool bucketHas(const Occupancy& occ, int i, int j, bool* folds = nullptr);
+/// Whether segment s meets the box [x0, x1] × [y0, y1] (closed).
+bool segmentMeetsBox(const Segment2& s, double x0, double y0, double x1, double y1);
 
 /// The B-rep face crossed between the centre of voxel `ijk` and the centre
 /// of its neighbour along +axis, or -1 when the ray does not cross there.

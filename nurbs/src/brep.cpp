@@ -1,6 +1,7 @@
 #include "semform/nurbs/brep.h"
 
 #include "fit_internal.h"
+#include "semform/nurbs/basis.h"
 #include "semform/nurbs/error.h"
 
 #include <algorithm>
@@ -8,6 +9,7 @@
 #include <functional>
 #include <queue>
 #include <string>
+#include <type_traits>
 
 namespace semform::nurbs {
 
@@ -184,14 +186,38 @@ namespace {
 
 /// Integrates f(S, Su x Sv) over a face with GL16 per knot-span cell,
 /// subdividing each cell k x k (k doubling) until the relative change is small.
-double integrateFace(const NurbsSurface& S, const std::function<double(const Vec3&, const Vec3&)>& f,
-                     bool refine = true) {
+///
+/// The surface and its first derivatives at the 16 x 16 nodes of a cell are
+/// evaluated as a tensor product: the basis functions and their derivatives
+/// once per node along u and along v, the control net contracted along v
+/// once per v node, then O(p) work per node — not a generic derivative
+/// evaluation (span search, basis, rational quotient rule) per point.
+/// Whether a refined estimate agrees with the previous one (each component, relative 1e-13).
+bool converged(double cur, double prev) {
+  return std::abs(cur - prev) <= 1e-13 * std::max(std::abs(cur), 1e-300);
+}
+bool converged(const Eigen::Vector2d& cur, const Eigen::Vector2d& prev) {
+  return converged(cur[0], prev[0]) && converged(cur[1], prev[1]);
+}
+
+template <class F> auto integrateFace(const NurbsSurface& S, const F& f, bool refine = true) {
+  using T = std::decay_t<decltype(f(Vec3::Zero(), Vec3::Zero()))>;
+  const auto zero = [] {
+    if constexpr (std::is_same_v<T, double>)
+      return 0.0;
+    else
+      return T(T::Zero());
+  };
   const auto ku = S.knotsU().distinctInDomain(), kv = S.knotsV().distinctInDomain();
   const double* x = detail::GaussLegendre16::nodes();
   const double* w = detail::GaussLegendre16::weights();
+  const int p = S.degreeU(), q = S.degreeV();
+  const auto P1 = static_cast<std::size_t>(p + 1), Q1 = static_cast<std::size_t>(q + 1);
+  std::vector<double> Nu(16 * 2 * P1), Nv(16 * 2 * Q1); // per node: values, then first derivatives
+  std::vector<Vec4> C(16 * P1), D(16 * P1);             // per v node and u row: net contracted along v (value, d/dv)
+  int su[16], sv[16];
   const auto rule = [&](int k) {
-    double total = 0;
-    Vec3 d[4];
+    T total = zero();
     for (std::size_t a = 0; a + 1 < ku.size(); ++a)
       for (std::size_t b = 0; b + 1 < kv.size(); ++b)
         for (int ca = 0; ca < k; ++ca)
@@ -199,22 +225,55 @@ double integrateFace(const NurbsSurface& S, const std::function<double(const Vec
             const double u0 = ku[a] + (ku[a + 1] - ku[a]) * ca / k, u1 = ku[a] + (ku[a + 1] - ku[a]) * (ca + 1) / k;
             const double v0 = kv[b] + (kv[b + 1] - kv[b]) * cb / k, v1 = kv[b] + (kv[b + 1] - kv[b]) * (cb + 1) / k;
             const double hu = 0.5 * (u1 - u0), hv = 0.5 * (v1 - v0);
-            double cell = 0;
-            for (int i = 0; i < 16; ++i)
+            for (int i = 0; i < 16; ++i) {
+              const double u = 0.5 * (u0 + u1) + hu * x[i];
+              su[i] = S.knotsU().findSpan(u);
+              basisFunctionDerivatives(S.knotsU(), su[i], u, 1, &Nu[static_cast<std::size_t>(i) * 2 * P1]);
+              const double v = 0.5 * (v0 + v1) + hv * x[i];
+              sv[i] = S.knotsV().findSpan(v);
+              basisFunctionDerivatives(S.knotsV(), sv[i], v, 1, &Nv[static_cast<std::size_t>(i) * 2 * Q1]);
+            }
+            T cell = zero();
+            for (int i = 0; i < 16; ++i) {
+              const double* nu = &Nu[static_cast<std::size_t>(i) * 2 * P1];
               for (int j = 0; j < 16; ++j) {
-                S.derivatives(0.5 * (u0 + u1) + hu * x[i], 0.5 * (v0 + v1) + hv * x[j], 1, d);
-                cell += w[i] * w[j] * f(d[0], d[2].cross(d[1]));
+                // The net's rows of u-span su[i] contracted along v at node j (cached per (span, j)).
+                const double* nv = &Nv[static_cast<std::size_t>(j) * 2 * Q1];
+                if (i == 0 || su[i] != su[i - 1])
+                  for (std::size_t r = 0; r < P1; ++r) {
+                    Vec4 c = Vec4::Zero(), d = Vec4::Zero();
+                    for (std::size_t t = 0; t < Q1; ++t) {
+                      const Vec4& cw = S.homogeneous(static_cast<std::size_t>(su[i] - p) + r,
+                                                     static_cast<std::size_t>(sv[j] - q) + t);
+                      c += nv[t] * cw;
+                      d += nv[Q1 + t] * cw;
+                    }
+                    C[static_cast<std::size_t>(j) * P1 + r] = c;
+                    D[static_cast<std::size_t>(j) * P1 + r] = d;
+                  }
+                Vec4 A = Vec4::Zero(), Au = Vec4::Zero(), Av = Vec4::Zero();
+                for (std::size_t r = 0; r < P1; ++r) {
+                  const Vec4& c = C[static_cast<std::size_t>(j) * P1 + r];
+                  A += nu[r] * c;
+                  Au += nu[P1 + r] * c;
+                  Av += nu[r] * D[static_cast<std::size_t>(j) * P1 + r];
+                }
+                const Vec3 pt = A.head<3>() / A.w();
+                const Vec3 Su = (Au.head<3>() - Au.w() * pt) / A.w();
+                const Vec3 Sv = (Av.head<3>() - Av.w() * pt) / A.w();
+                cell += w[i] * w[j] * f(pt, Su.cross(Sv));
               }
+            }
             total += cell * hu * hv;
           }
     return total;
   };
-  double prev = rule(1);
+  T prev = rule(1);
   if (!refine)
     return prev;
   for (int k = 2; k <= 8; k *= 2) {
-    const double cur = rule(k);
-    if (std::abs(cur - prev) <= 1e-13 * std::max(std::abs(cur), 1e-300))
+    const T cur = rule(k);
+    if (converged(cur, prev))
       return cur;
     prev = cur;
   }
@@ -236,6 +295,21 @@ double Brep::area() const {
 
 double Brep::volume() const {
   return signedVolume(true);
+}
+
+Brep::Measures Brep::measures() const {
+  // One pass per face for both integrands.
+  const Box3 b = controlBounds();
+  const Vec3 c = 0.5 * (b.lo + b.hi);
+  Measures m;
+  for (const auto& f : faces_) {
+    const double s = f.reversed ? -1.0 : 1.0;
+    const Eigen::Vector2d r = integrateFace(
+        f.surface, [&](const Vec3& p, const Vec3& n) { return Eigen::Vector2d(n.norm(), (p - c).dot(n)); });
+    m.area += r[0];
+    m.volume += s * r[1] / 3.0;
+  }
+  return m;
 }
 
 double Brep::signedVolume(bool refine) const {

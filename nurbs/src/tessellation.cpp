@@ -18,6 +18,19 @@ namespace {
 
 constexpr double kDedupe = 1e-12; // normalised parameters closer than this are one grid line
 
+struct CellBound {
+  double bound = 0;
+  double eu = 0, ev = 0; // second differences along u and v (for choosing the split)
+};
+struct Key4Hash {
+  std::size_t operator()(const std::array<double, 4>& k) const {
+    std::size_t h = 0;
+    for (double x : k)
+      h = h * 1000003u ^ std::hash<double>{}(x);
+    return h;
+  }
+};
+
 /// One face's tensor grid in normalised parameters (t in [0, 1]) and its
 /// Bézier patches (one per knot-span cell, homogeneous, row-major (p+1)x(q+1)).
 struct FaceGrid {
@@ -26,6 +39,10 @@ struct FaceGrid {
   std::vector<double> nku, nkv;       // normalised distinct knots
   std::vector<double> U, V;           // normalised grid lines (contain the knots)
   std::vector<std::vector<Vec4>> bez; // [a * (nkv.size()-1) + b]
+  std::vector<char> planar;           // per patch: its control points lie in one plane
+  /// Cell bounds already computed, by the cell's four grid values (refinement
+  /// revisits every cell on each pass; most are unchanged).
+  mutable std::unordered_map<std::array<double, 4>, CellBound, Key4Hash> memo;
   double rawU(double t) const { return S->uStart() + t * (S->uEnd() - S->uStart()); }
   double rawV(double t) const { return S->vStart() + t * (S->vEnd() - S->vStart()); }
 };
@@ -50,6 +67,8 @@ bool insertParam(std::vector<double>& L, double t) {
   L.insert(it, t);
   return true;
 }
+
+bool isPlanar(const std::vector<Vec4>& P);
 
 void buildBezier(FaceGrid& g) {
   const NurbsSurface& S = *g.S;
@@ -77,12 +96,19 @@ void buildBezier(FaceGrid& g) {
           P[static_cast<std::size_t>(i * (g.q + 1) + j)] =
               R.homogeneous(static_cast<std::size_t>(su - g.p + i), static_cast<std::size_t>(sv - g.q + j));
     }
+  g.planar.resize(g.bez.size());
+  for (std::size_t k = 0; k < g.bez.size(); ++k)
+    g.planar[k] = isPlanar(g.bez[k]);
 }
 
 /// De Casteljau: the sub-segment [s0, s1] of a Bézier row given with stride.
 void subSegment(Vec4* P, int n, int stride, double s0, double s1) {
+  thread_local std::vector<Vec4> tmp, left, right; // scratch: no allocation per call
+  const auto m = static_cast<std::size_t>(n + 1);
+  tmp.resize(m);
+  left.resize(m);
+  right.resize(m);
   // Split at s1, keep the left part.
-  std::vector<Vec4> tmp(static_cast<std::size_t>(n + 1)), left(static_cast<std::size_t>(n + 1));
   for (int i = 0; i <= n; ++i)
     tmp[static_cast<std::size_t>(i)] = P[i * stride];
   for (int r = 0; r <= n; ++r) {
@@ -93,8 +119,7 @@ void subSegment(Vec4* P, int n, int stride, double s0, double s1) {
   }
   // Split the left part at s0 / s1, keep the right part.
   const double s = s1 > 0 ? s0 / s1 : 0.0;
-  tmp = left;
-  std::vector<Vec4> right(static_cast<std::size_t>(n + 1));
+  std::copy(left.begin(), left.end(), tmp.begin());
   for (int r = 0; r <= n; ++r) {
     right[static_cast<std::size_t>(n - r)] = tmp[static_cast<std::size_t>(n - r)];
     for (int i = 0; i < n - r; ++i)
@@ -105,10 +130,27 @@ void subSegment(Vec4* P, int n, int stride, double s0, double s1) {
     P[i * stride] = right[static_cast<std::size_t>(i)];
 }
 
-struct CellBound {
-  double bound = 0;
-  double eu = 0, ev = 0; // second differences along u and v (for choosing the split)
-};
+/// Whether control points (homogeneous, row-major (p+1)×(q+1)) lie in one
+/// plane: the smallest principal axis of their spread is round-off.
+bool isPlanar(const std::vector<Vec4>& P) {
+  Vec3 c = Vec3::Zero();
+  for (const auto& h : P)
+    c += h.head<3>() / h.w();
+  c /= static_cast<double>(P.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  double size = 0;
+  for (const auto& h : P) {
+    const Vec3 d = h.head<3>() / h.w() - c;
+    cov += d * d.transpose();
+    size = std::max(size, d.norm());
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  const Vec3 n = es.eigenvectors().col(0);
+  double off = 0;
+  for (const auto& h : P)
+    off = std::max(off, std::abs((h.head<3>() / h.w() - c).dot(n)));
+  return size > 0 && off <= 1e-12 * size;
+}
 
 std::size_t spanOf(const std::vector<double>& knots, double t) {
   auto it = std::upper_bound(knots.begin(), knots.end(), t);
@@ -117,10 +159,11 @@ std::size_t spanOf(const std::vector<double>& knots, double t) {
   return std::min(a, knots.size() - 2);
 }
 
-CellBound cellBound(const FaceGrid& g, std::size_t iu, std::size_t iv) {
-  const double t0 = g.U[iu], t1 = g.U[iu + 1], r0 = g.V[iv], r1 = g.V[iv + 1];
+CellBound computeCellBound(const FaceGrid& g, double t0, double t1, double r0, double r1) {
   const std::size_t a = spanOf(g.nku, t0), b = spanOf(g.nkv, r0);
-  std::vector<Vec4> P = g.bez[a * (g.nkv.size() - 1) + b];
+  const std::size_t patch = a * (g.nkv.size() - 1) + b;
+  thread_local std::vector<Vec4> P;
+  P.assign(g.bez[patch].begin(), g.bez[patch].end());
   const int p = g.p, q = g.q, Q1 = q + 1;
   const double ka = g.nku[a], kb = g.nku[a + 1], la = g.nkv[b], lb = g.nkv[b + 1];
   const double s0 = (t0 - ka) / (kb - ka), s1 = (t1 - ka) / (kb - ka);
@@ -139,23 +182,6 @@ CellBound cellBound(const FaceGrid& g, std::size_t iu, std::size_t iv) {
   double minW = std::numeric_limits<double>::infinity();
   for (const auto& c : P)
     minW = std::min(minW, c.w());
-  // Coefficients of X - W·B in the degree (p+1, q+1) Bernstein basis.
-  double maxC = 0;
-  for (int i = 0; i <= p + 1; ++i)
-    for (int j = 0; j <= q + 1; ++j) {
-      Vec3 c = Vec3::Zero();
-      for (int k = 0; k < 2; ++k)
-        for (int l = 0; l < 2; ++l) {
-          const int ii = i - k, jj = j - l;
-          if (ii < 0 || ii > p || jj < 0 || jj > q)
-            continue;
-          const double al = binomial(p, ii) / binomial(p + 1, i);
-          const double be = binomial(q, jj) / binomial(q + 1, j);
-          const Vec4& X = at(ii, jj);
-          c += al * be * (X.head<3>() - X.w() * corner[k][l]);
-        }
-      maxC = std::max(maxC, c.norm());
-    }
   CellBound cb;
   // A planar cell (every control point in one plane; weights positive)
   // lies in that plane, inside the region its boundary curves enclose: its
@@ -164,26 +190,8 @@ CellBound cellBound(const FaceGrid& g, std::size_t iu, std::size_t iv) {
   // parametrisations are. Planar caps then need no refinement towards
   // their collapsed or straight sides.
   {
-    Vec3 c = Vec3::Zero();
-    for (int i = 0; i <= p; ++i)
-      for (int j = 0; j <= q; ++j)
-        c += at(i, j).head<3>() / at(i, j).w();
-    c /= static_cast<double>((p + 1) * (q + 1));
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    double size = 0;
-    for (int i = 0; i <= p; ++i)
-      for (int j = 0; j <= q; ++j) {
-        const Vec3 d = at(i, j).head<3>() / at(i, j).w() - c;
-        cov += d * d.transpose();
-        size = std::max(size, d.norm());
-      }
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-    const Vec3 n = es.eigenvectors().col(0);
-    double off = 0;
-    for (int i = 0; i <= p; ++i)
-      for (int j = 0; j <= q; ++j)
-        off = std::max(off, std::abs((at(i, j).head<3>() / at(i, j).w() - c).dot(n)));
-    if (size > 0 && off <= 1e-12 * size && minW > 0) {
+    // A sub-patch of a planar patch is planar; a curved polynomial patch has no planar part.
+    if (g.planar[patch] && minW > 0) {
       const auto chordDev = [&](bool alongU, int fixed) {
         const int n1 = alongU ? p : q;
         const auto P0 = [&](int k) {
@@ -206,6 +214,23 @@ CellBound cellBound(const FaceGrid& g, std::size_t iu, std::size_t iv) {
       return cb;
     }
   }
+  // Coefficients of X - W·B in the degree (p+1, q+1) Bernstein basis.
+  double maxC = 0;
+  for (int i = 0; i <= p + 1; ++i)
+    for (int j = 0; j <= q + 1; ++j) {
+      Vec3 c = Vec3::Zero();
+      for (int k = 0; k < 2; ++k)
+        for (int l = 0; l < 2; ++l) {
+          const int ii = i - k, jj = j - l;
+          if (ii < 0 || ii > p || jj < 0 || jj > q)
+            continue;
+          const double al = binomial(p, ii) / binomial(p + 1, i);
+          const double be = binomial(q, jj) / binomial(q + 1, j);
+          const Vec4& X = at(ii, jj);
+          c += al * be * (X.head<3>() - X.w() * corner[k][l]);
+        }
+      maxC = std::max(maxC, c.norm());
+    }
   const Vec3 twist = corner[0][0] - corner[1][0] + corner[1][1] - corner[0][1];
   cb.bound = maxC / minW + 0.25 * twist.norm();
   const auto pt = [&](int i, int j) { return Vec3(at(i, j).head<3>() / at(i, j).w()); };
@@ -218,6 +243,16 @@ CellBound cellBound(const FaceGrid& g, std::size_t iu, std::size_t iv) {
   // Linear directions still split when the twist dominates.
   cb.eu += 0.5 * twist.norm();
   cb.ev += 0.5 * twist.norm();
+  return cb;
+}
+
+CellBound cellBound(const FaceGrid& g, std::size_t iu, std::size_t iv) {
+  const std::array<double, 4> key{g.U[iu], g.U[iu + 1], g.V[iv], g.V[iv + 1]};
+  const auto it = g.memo.find(key);
+  if (it != g.memo.end())
+    return it->second;
+  const CellBound cb = computeCellBound(g, key[0], key[1], key[2], key[3]);
+  g.memo.emplace(key, cb);
   return cb;
 }
 
@@ -266,7 +301,12 @@ std::vector<double>& sideList(FaceGrid& g, Side s) {
   return (s == Side::VMin || s == Side::VMax) ? g.U : g.V;
 }
 
-/// Union-find welding of points within `radius` (spatial hash), restricted to `mask`.
+/// Union-find welding of points within `radius`, restricted to `mask`.
+/// Points are sorted by a grid key of cells much larger than the radius. In
+/// its own cell a point is compared with the cell's representatives (points
+/// not within radius/2 of an earlier one: collapsed rows, hundreds of copies
+/// of one point, cost one comparison each); only when it lies within the
+/// radius of a cell side is it compared with the points across that side.
 void weld(const std::vector<Vec3>& pts, const std::vector<char>& mask, double radius, std::vector<int>& parent) {
   if (!(radius > 0))
     return;
@@ -275,37 +315,60 @@ void weld(const std::vector<Vec3>& pts, const std::vector<char>& mask, double ra
       x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
     return x;
   };
-  struct KeyHash {
-    std::size_t operator()(const std::array<long long, 3>& k) const {
-      // Unsigned arithmetic: wrap-around is intended here.
-      const auto h = [](long long x) { return static_cast<std::uint64_t>(x); };
-      return static_cast<std::size_t>(h(k[0]) * 73856093u ^ h(k[1]) * 19349663u ^ h(k[2]) * 83492791u);
-    }
+  const auto unite = [&](int i, int j) {
+    const int a = find(i), b = find(j);
+    if (a != b)
+      parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
   };
-  std::unordered_map<std::array<long long, 3>, std::vector<int>, KeyHash> cells;
+  const double cell = 64 * radius;
+  using Key = std::array<long long, 3>;
   const auto key = [&](const Vec3& p) {
-    return std::array<long long, 3>{static_cast<long long>(std::floor(p.x() / radius)),
-                                    static_cast<long long>(std::floor(p.y() / radius)),
-                                    static_cast<long long>(std::floor(p.z() / radius))};
+    return Key{static_cast<long long>(std::floor(p.x() / cell)), static_cast<long long>(std::floor(p.y() / cell)),
+               static_cast<long long>(std::floor(p.z() / cell))};
   };
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    if (!mask[i])
-      continue;
-    const auto k = key(pts[i]);
-    for (long long dx = -1; dx <= 1; ++dx)
-      for (long long dy = -1; dy <= 1; ++dy)
-        for (long long dz = -1; dz <= 1; ++dz) {
-          auto it = cells.find({k[0] + dx, k[1] + dy, k[2] + dz});
-          if (it == cells.end())
-            continue;
-          for (int j : it->second)
-            if ((pts[static_cast<std::size_t>(j)] - pts[i]).norm() <= radius) {
-              const int a = find(static_cast<int>(i)), b = find(j);
-              if (a != b)
-                parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
-            }
-        }
-    cells[k].push_back(static_cast<int>(i));
+  std::vector<std::pair<Key, int>> order;
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    if (mask[i])
+      order.emplace_back(key(pts[i]), static_cast<int>(i));
+  std::sort(order.begin(), order.end());
+  std::vector<int> reps;
+  for (std::size_t s = 0; s < order.size();) {
+    std::size_t e = s + 1;
+    while (e < order.size() && order[e].first == order[s].first)
+      ++e;
+    const Key& k = order[s].first;
+    reps.clear();
+    for (std::size_t x = s; x < e; ++x) {
+      const int i = order[x].second;
+      const Vec3& p = pts[static_cast<std::size_t>(i)];
+      bool placed = false;
+      for (int r : reps) {
+        const double d = (pts[static_cast<std::size_t>(r)] - p).norm();
+        if (d <= radius)
+          unite(i, r);
+        placed = placed || d <= 0.5 * radius;
+      }
+      if (!placed)
+        reps.push_back(i);
+      int lo[3], hi[3];
+      for (int a = 0; a < 3; ++a) {
+        const double off = p[a] - static_cast<double>(k[static_cast<std::size_t>(a)]) * cell;
+        lo[a] = off <= radius ? -1 : 0;
+        hi[a] = off >= cell - radius ? 1 : 0;
+      }
+      for (int dx = lo[0]; dx <= hi[0]; ++dx)
+        for (int dy = lo[1]; dy <= hi[1]; ++dy)
+          for (int dz = lo[2]; dz <= hi[2]; ++dz) {
+            if (dx == 0 && dy == 0 && dz == 0)
+              continue;
+            const Key n{k[0] + dx, k[1] + dy, k[2] + dz};
+            for (auto it = std::lower_bound(order.begin(), order.end(), std::make_pair(n, -1));
+                 it != order.end() && it->first == n; ++it)
+              if ((pts[static_cast<std::size_t>(it->second)] - p).norm() <= radius)
+                unite(i, it->second);
+          }
+    }
+    s = e;
   }
 }
 

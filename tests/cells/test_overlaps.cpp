@@ -207,3 +207,56 @@ TEST(ExactOverlaps, ThreadCountAndIncrementalUpdate) {
     EXPECT_EQ(upd[i].volume, full[i].volume);
   }
 }
+
+// Parallel horizontal rods whose axes are D apart, offset in y and z: their
+// common part is a circular lens (2r² acos(D/2r) − (D/2)√(4r² − D²)) along
+// the length they share; the z rays see it only one or two columns wide.
+TEST(ExactOverlaps, ParallelRodsShareALens) {
+  const double r = 5;
+  for (const auto& [dy, dz] : {std::pair{9.01, 1.43}, std::pair{3.47, 6.2}, std::pair{9.8, 0.3}}) {
+    SCOPED_TRACE("dy = " + std::to_string(dy) + ", dz = " + std::to_string(dz));
+    const auto ov = exactOverlaps({sampled("a", rodAt(Vec3(41.8, 152.07, 40.83), 0, r, 98.5)),
+                                   sampled("b", rodAt(Vec3(24.6, 152.07 + dy, 40.83 - dz), 0, r, 86.1))});
+    ASSERT_EQ(ov.size(), 1u);
+    const double D = std::hypot(dy, dz), shared = 24.6 + 86.1 - 41.8;
+    const double exact = shared * (2 * r * r * std::acos(D / (2 * r)) - 0.5 * D * std::sqrt(4 * r * r - D * D));
+    EXPECT_NEAR(ov[0].volume, exact, std::max(0.005 * exact, 0.02));
+    EXPECT_LE(std::abs(ov[0].volume - exact), ov[0].bound) << "the exact value lies inside the bound";
+  }
+}
+
+// Boxes on a coarse grid, so that faces coincide everywhere (flush tops,
+// shared walls, boxes standing on boxes, one inside another touching its
+// faces): the shared volume is the product of the overlaps of the ranges,
+// and pairs that only touch are not listed. Fixed seed.
+TEST(ExactOverlaps, BoxesWithCoincidentFacesMatchTheProductOfRanges) {
+  std::mt19937 rng(17);
+  std::uniform_int_distribution<int> corner(0, 12), size(1, 8);
+  std::vector<std::pair<Vec3, Vec3>> boxes;
+  std::vector<FeatureInput> in;
+  for (int k = 0; k < 40; ++k) {
+    const Vec3 lo(2.0 * corner(rng), 2.0 * corner(rng), 2.0 * corner(rng));
+    const Vec3 size3(2.0 * size(rng), 2.0 * size(rng), 2.0 * size(rng));
+    boxes.emplace_back(lo, lo + size3);
+    in.push_back(sampled("b" + std::to_string(k), boxAt(lo, size3)));
+  }
+  const auto ov = exactOverlaps(in);
+  std::size_t expected = 0;
+  for (std::size_t a = 0; a < boxes.size(); ++a)
+    for (std::size_t b = a + 1; b < boxes.size(); ++b) {
+      double v = 1;
+      for (int k = 0; k < 3; ++k)
+        v *= std::max(0.0, std::min(boxes[a].second[k], boxes[b].second[k]) -
+                               std::max(boxes[a].first[k], boxes[b].first[k]));
+      const ExactOverlap* o = findPair(ov, static_cast<int>(a), static_cast<int>(b));
+      SCOPED_TRACE("boxes " + std::to_string(a) + ", " + std::to_string(b));
+      if (v == 0) {
+        EXPECT_EQ(o, nullptr) << "touching is not overlapping";
+        continue;
+      }
+      ++expected;
+      ASSERT_NE(o, nullptr);
+      EXPECT_NEAR(o->volume, v, 1e-9 * v);
+    }
+  EXPECT_EQ(ov.size(), expected);
+}

@@ -64,3 +64,18 @@ TEST(Brep, TransformKeepsVolume) {
   Eigen::Affine3d M(Eigen::Scaling(Vec3(-1, 1, 1)));
   EXPECT_TRUE(nearRel(b.transformed(M).volume(), b.volume(), 1e-11)); // mirror keeps outward orientation
 }
+
+// One quadrature pass for both measures gives the closed forms (and what
+// area() and volume() give separately).
+TEST(Brep, MeasuresTogetherMatchClosedFormsAndTheSeparateOnes) {
+  const Brep cyl = makeCylinder(1.5, 2.5, 1e-9);
+  const auto m = cyl.measures();
+  EXPECT_TRUE(nearRel(m.volume, kPi * 1.5 * 1.5 * 2.5, 1e-12));
+  EXPECT_TRUE(nearRel(m.area, 2 * kPi * 1.5 * 2.5 + 2 * kPi * 1.5 * 1.5, 1e-12));
+  EXPECT_TRUE(nearRel(m.volume, cyl.volume(), 1e-13));
+  EXPECT_TRUE(nearRel(m.area, cyl.area(), 1e-13));
+  const Brep torus = makeTorus(3, 1, 1e-9);
+  const auto t = torus.measures();
+  EXPECT_TRUE(nearRel(t.volume, 2 * kPi * kPi * 3 * 1, 1e-11));
+  EXPECT_TRUE(nearRel(t.area, 4 * kPi * kPi * 3 * 1, 1e-11));
+}

@@ -11,28 +11,37 @@ struct ExactOverlap {
   int a = 0, b = 0;  ///< feature indices, a < b
   double volume = 0; ///< shared volume (model units cubed)
   double bound = 0;  ///< the shared volume of the exact solids lies within volume ± bound
-  double depth = 0;  ///< the longest shared z interval seen (model units)
+  double depth = 0;  ///< the longest shared z interval seen on the deciding rays (model units)
 };
 
 struct OverlapOptions {
-  /// Column squares are halved up to this many times where the overlap's
-  /// shape changes within a square or a steep face (wall, silhouette)
-  /// crosses it: h / 2^maxRefinement is the finest column spacing.
+  /// Where no ray through a voxel centre shows a pair's overlap, column
+  /// squares are halved up to this many times where the overlap's shape
+  /// changes within a square or a fold edge (wall, silhouette) of either mesh
+  /// crosses it, looking for a sliver thinner than a voxel: h / 2^maxRefinement
+  /// is the finest ray spacing.
   int maxRefinement = 4;
 };
 
 /// Every pair of features whose solids share volume, however thin, with the
 /// shared volume and a bound on its error; pairs that only touch are not
-/// listed. Broad phase over the features' boxes, then for every pair whose
-/// boxes meet: the exact z intervals of both certified tessellations on the
-/// columns of the shared box (the scan conversion's rays at the voxel
-/// centres, more rays where the overlap's shape changes or a steep face
-/// crosses a column square), integrated over the columns. `bound` adds the
-/// tessellations' certified error times the area of each feature's mesh
-/// inside the other's box, and the spread of the finest column values where
-/// the refinement stopped. A pair is listed when volume > bound (the exact
-/// solids certainly share volume). Sorted by (a, b); in parallel over pairs,
-/// the same for any thread count.
+/// listed.
+///
+/// Broad phase over the features' boxes; a pair whose boxes meet is listed
+/// when some z ray shares more than twice the tessellations' error bound
+/// with both certified tessellations (a segment certainly inside both exact
+/// solids; `depth` is the longest shared interval seen): the scan
+/// conversion's rays through the voxel centres first, refined rays where a
+/// thinner sliver can hide. The volume of a listed pair is that of the
+/// intersection of the two tessellations, computed on the meshes by the
+/// divergence theorem (each triangle clipped to the other solid; no
+/// sampling), so it is exact up to the tessellations' error: `bound` is
+/// their certified error times the area of each feature's mesh inside the
+/// other's box (plus any triangle a degenerate configuration left to a
+/// point test). Coincident faces are decided as if the later feature were
+/// lifted by an infinitesimal along +z (a rod standing on a block shares
+/// nothing; flush faces are counted once). Sorted by (a, b); in parallel
+/// over pairs, the same for any thread count.
 std::vector<ExactOverlap> exactOverlaps(const std::vector<FeatureInput>& features, const OverlapOptions& options = {});
 
 /// exactOverlaps after the features in `changed` were re-sampled (or one

@@ -75,6 +75,12 @@ public:
   double faceArea(std::size_t face) const;
   /// Enclosed volume by the divergence theorem, (1/3) ∮ (x - c)·n dA, same quadrature.
   double volume() const;
+  /// Area and volume together (one quadrature pass per face for both; the
+  /// same values as area() and volume()).
+  struct Measures {
+    double area = 0, volume = 0;
+  };
+  Measures measures() const;
   /// Bounding box of the control nets (contains the solid).
   Box3 controlBounds() const;
 
