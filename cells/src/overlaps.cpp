@@ -186,17 +186,43 @@ public:
         search(i * h, j * h, h, 0);
       }
     out.depth = depth_;
-    if (!found())
+    // Rays along x and y through the voxel centres (the scan's own
+    // crossings): a sliver thin along x or y but not along z shows there.
+    for (int axis = 0; axis < 2 && !found(); ++axis) {
+      const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+      const auto range = [&](int a) {
+        return std::make_pair(static_cast<int>(std::ceil(lo_[a] / h - 0.5)),
+                              static_cast<int>(std::floor(hi_[a] / h - 0.5)));
+      };
+      const auto [c0, c1] = range(a1);
+      const auto [d0, d1] = range(a2);
+      for (int i = c0; i <= c1 && !found(); ++i)
+        for (int j = d0; j <= d1; ++j) {
+          const auto [a, ae] = A_.occ->scans[static_cast<std::size_t>(axis)].column(i, j);
+          const auto [b, be] = B_.occ->scans[static_cast<std::size_t>(axis)].column(i, j);
+          if (a != ae && b != be)
+            crossDepth_ = std::max(crossDepth_, overlapOf(a, ae, b, be).depth);
+        }
+    }
+    // No ray certifies it: the meshes decide. Where their surfaces cross
+    // and their intersection has volume, the pair is listed (a sliver
+    // smaller than the rays' spacing in every direction, or one within the
+    // tessellations' error of touching: then volume_bound >= volume says so).
+    const detail::SharedVolume v = detail::sharedVolume(*A_.occ, *B_.occ, lo_, hi_, !found());
+    listed_ = found() || (v.crossed && v.volume > 0);
+    if (!listed_)
       return out;
-    const detail::SharedVolume v = detail::sharedVolume(*A_.occ, *B_.occ, lo_, hi_);
     out.volume = v.volume;
     out.bound = A_.occ->mesh.errorBound * areaNear(A_, B_.lo, B_.hi) +
                 B_.occ->mesh.errorBound * areaNear(B_, A_.lo, A_.hi) + v.unresolved;
     return out;
   }
 
+  /// Whether the pair overlaps (after run()).
+  bool listed() const { return listed_; }
+
   /// Some ray shares a segment certainly inside both exact solids.
-  bool found() const { return depth_ > 2 * eps_ + 1e-12; }
+  bool found() const { return std::max(depth_, crossDepth_) > 2 * eps_ + 1e-12; }
 
 private:
   Sample sampleAt(double x, double y) {
@@ -231,7 +257,8 @@ private:
   const Feature& B_;
   int maxDepth_;
   double lo_[3] = {0, 0, 0}, hi_[3] = {0, 0, 0};
-  double eps_ = 0, depth_ = 0;
+  double eps_ = 0, depth_ = 0, crossDepth_ = 0; ///< crossDepth_: along x or y
+  bool listed_ = false;
   std::vector<Crossing> ca_, cb_;
   std::vector<Segment2> foldsA_, foldsB_;
 };
@@ -246,23 +273,19 @@ std::vector<ExactOverlap> decide(std::vector<Feature>& feats, const std::vector<
       prepareTriangles(feats[i]);
   });
   std::vector<ExactOverlap> result(pairs.size());
+  std::vector<char> listed(pairs.size(), 0);
   tbb::parallel_for(std::size_t{0}, pairs.size(), [&](std::size_t k) {
     const auto [a, b] = pairs[k];
     PairDecider pd(feats[static_cast<std::size_t>(a)], feats[static_cast<std::size_t>(b)], o.maxRefinement);
     result[k] = pd.run();
     result[k].a = a;
     result[k].b = b;
+    listed[k] = pd.listed();
   });
   std::vector<ExactOverlap> out;
-  // Listed when some ray shares more than twice the tessellations' error
-  // with both: a segment certainly inside both exact solids.
-  for (std::size_t k = 0; k < result.size(); ++k) {
-    const auto& r = result[k];
-    const double eps = std::max(feats[static_cast<std::size_t>(r.a)].occ->mesh.errorBound,
-                                feats[static_cast<std::size_t>(r.b)].occ->mesh.errorBound);
-    if (r.depth > 2 * eps + 1e-12)
-      out.push_back(r);
-  }
+  for (std::size_t k = 0; k < result.size(); ++k)
+    if (listed[k])
+      out.push_back(result[k]);
   return out;
 }
 

@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <numeric>
+#include <unordered_map>
 
 // Why by hand: CGAL's corefinement (Polygon_mesh_processing) computes the
 // intersection mesh itself, with exact constructions, at ~100× the cost of
@@ -20,7 +22,8 @@ using nurbs::Vec3;
 
 struct Tri {
   Vec3 p[3];
-  Vec3 n; ///< (p1 − p0) × (p2 − p0): twice the area along the outward normal
+  std::int32_t v[3]; ///< the mesh's vertex indices
+  Vec3 n;            ///< (p1 − p0) × (p2 − p0): twice the area along the outward normal
   double nlen = 0;
   Vec3 lo, hi;
 };
@@ -43,6 +46,7 @@ struct Cut {
   std::uint32_t tri;
   int edge;
   double t;
+  bool soft; ///< at the edge of the other triangle (within rounding): maybe not a crossing
 };
 
 /// One mesh's triangles near the pair and what the other mesh does to them.
@@ -59,8 +63,10 @@ std::vector<Tri> trianglesIn(const nurbs::TriangleMesh& m, const Vec3& lo, const
   std::vector<Tri> out;
   for (const auto& t : m.triangles) {
     Tri x;
-    for (int k = 0; k < 3; ++k)
-      x.p[k] = m.vertices[static_cast<std::size_t>(t[static_cast<std::size_t>(k)])];
+    for (int k = 0; k < 3; ++k) {
+      x.v[k] = t[static_cast<std::size_t>(k)];
+      x.p[k] = m.vertices[static_cast<std::size_t>(x.v[k])];
+    }
     x.lo = x.p[0].cwiseMin(x.p[1]).cwiseMin(x.p[2]);
     x.hi = x.p[0].cwiseMax(x.p[1]).cwiseMax(x.p[2]);
     if ((x.lo.array() > hi.array()).any() || (x.hi.array() < lo.array()).any())
@@ -164,9 +170,9 @@ void intersect(const Tri& a, std::uint32_t ia, const Tri& b, std::uint32_t ib, d
   // cuts that edge.
   for (int k = 0; k < 2; ++k) {
     if (pa[k].edge >= 0 && sa[k] >= sb[0] - slack && sa[k] <= sb[1] + slack)
-      A.cuts.push_back({ia, pa[k].edge, pa[k].t});
+      A.cuts.push_back({ia, pa[k].edge, pa[k].t, sa[k] - sb[0] <= slack || sb[1] - sa[k] <= slack});
     if (pb[k].edge >= 0 && sb[k] >= sa[0] - slack && sb[k] <= sa[1] + slack)
-      B.cuts.push_back({ib, pb[k].edge, pb[k].t});
+      B.cuts.push_back({ib, pb[k].edge, pb[k].t, sb[k] - sa[0] <= slack || sa[1] - sb[k] <= slack});
   }
 }
 
@@ -198,6 +204,61 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
     return x.tri != y.tri ? x.tri < y.tri : x.edge != y.edge ? x.edge < y.edge : x.t < y.t;
   });
   std::vector<Crossing> buf;
+  // Triangles the other surface does not touch, joined across edges it
+  // does not cut, are all inside or all outside: one point test per group.
+  const auto n = static_cast<std::uint32_t>(s.tris.size());
+  std::vector<char> touched(n, 0);
+  for (const Seg& g : s.segs)
+    touched[g.tri] = 1;
+  for (const Cut& c : s.cuts)
+    touched[c.tri] = 1;
+  for (std::uint32_t t = 0; t < n; ++t)
+    if (s.tris[t].n.z() == 0)
+      touched[t] = 1; // vertical pairs are not intersected (neither contributes): no cuts to trust
+  std::vector<std::uint32_t> group(n);
+  std::iota(group.begin(), group.end(), 0u);
+  const auto root = [&](std::uint32_t x) {
+    while (group[x] != x)
+      x = group[x] = group[group[x]];
+    return x;
+  };
+  {
+    struct E {
+      std::int32_t a, b;
+      std::uint32_t tri;
+    };
+    std::vector<E> edges;
+    edges.reserve(3 * n);
+    for (std::uint32_t t = 0; t < n; ++t)
+      for (int e = 0; e < 3; ++e) {
+        const std::int32_t p = s.tris[t].v[e], q = s.tris[t].v[(e + 1) % 3];
+        edges.push_back({std::min(p, q), std::max(p, q), t});
+      }
+    std::sort(edges.begin(), edges.end(), [](const E& x, const E& y) {
+      return x.a != y.a ? x.a < y.a : x.b != y.b ? x.b < y.b : x.tri < y.tri;
+    });
+    for (std::size_t k = 0; k + 1 < edges.size(); ++k) {
+      const E& x = edges[k];
+      const E& y = edges[k + 1];
+      if (x.a != y.a || x.b != y.b || touched[x.tri] || touched[y.tri])
+        continue;
+      const std::uint32_t rx = root(x.tri), ry = root(y.tri);
+      if (rx != ry)
+        group[std::max(rx, ry)] = std::min(rx, ry);
+    }
+  }
+  std::vector<signed char> groupInside(n, -1);
+  // The side of each mesh vertex, tested once (shared by its triangles).
+  std::unordered_map<std::int32_t, bool> vertexSide;
+  const auto vertexInside = [&](std::int32_t v, const Vec3& p) {
+    const auto it = vertexSide.find(v);
+    if (it != vertexSide.end())
+      return it->second;
+    const bool in = insideOther(s, p, tau, buf);
+    vertexSide.emplace(v, in);
+    return in;
+  };
+  std::vector<double> ts;
   std::size_t si = 0, ci = 0;
   std::vector<std::pair<Vec3, Vec3>> boundary;
   for (std::uint32_t t = 0; t < s.tris.size(); ++t) {
@@ -212,7 +273,10 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
     const Vec3 o = (T.p[0] + T.p[1] + T.p[2]) / 3;
     const double whole = 0.5 * T.n.z() * (o.z() - z0);
     if (s0 == si && c0 == ci) {
-      if (insideOther(s, o, tau, buf))
+      signed char& in = groupInside[root(t)];
+      if (in < 0)
+        in = insideOther(s, o, tau, buf) ? 1 : 0;
+      if (in)
         out.volume += whole;
       continue;
     }
@@ -223,18 +287,34 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
     for (int e = 0; e < 3; ++e) {
       const Vec3& a = T.p[e];
       const Vec3& b = T.p[(e + 1) % 3];
+      ts.clear();
+      bool clean = true;
+      for (; c < ci && s.cuts[c].edge == e; ++c) {
+        const double tc = s.cuts[c].t;
+        clean = clean && !s.cuts[c].soft && tc >= 1e-9 && tc <= 1 - 1e-9;
+        if (ts.empty() || tc - ts.back() > 1e-9)
+          ts.push_back(tc); // one crossing seen from two triangles of the other mesh counts once
+      }
+      ts.push_back(1);
+      // The pieces alternate inside / outside from the first corner's side
+      // when every cut is a clean crossing inside the edge and the parity
+      // brings it to the other corner's side; otherwise (a corner on the
+      // other surface, a tangency, a cut at the edge of the other triangle)
+      // each piece is tested at its middle.
+      const bool ia = vertexInside(T.v[e], a);
+      const bool alternate = clean && (ia != ((ts.size() - 1) % 2 == 1)) == vertexInside(T.v[(e + 1) % 3], b);
+      bool in = ia;
       double from = 0;
-      const auto piece = [&](double to) {
-        if (to <= from)
-          return;
-        const Vec3 pf = a + from * (b - a), pt = to == 1 ? b : a + to * (b - a);
-        if (insideOther(s, a + (0.5 * (from + to)) * (b - a), tau, buf))
-          boundary.emplace_back(from == 0 ? a : pf, pt);
+      for (double to : ts) {
+        if (to > from) {
+          if (!alternate)
+            in = insideOther(s, a + (0.5 * (from + to)) * (b - a), tau, buf);
+          if (in)
+            boundary.emplace_back(from == 0 ? a : Vec3(a + from * (b - a)), to == 1 ? b : Vec3(a + to * (b - a)));
+        }
+        in = !in;
         from = to;
-      };
-      for (; c < ci && s.cuts[c].edge == e; ++c)
-        piece(s.cuts[c].t);
-      piece(1);
+      }
     }
     // A closed boundary sums to zero; anything else is a degenerate
     // configuration the cuts did not resolve: settle the triangle whole.
@@ -257,7 +337,8 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
 
 } // namespace
 
-SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double lo[3], const double hi[3]) {
+SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double lo[3], const double hi[3],
+                          bool onlyIfCrossing) {
   SharedVolume out;
   Vec3 blo(lo[0], lo[1], lo[2]), bhi(hi[0], hi[1], hi[2]);
   const double scale = 1 + std::max(blo.cwiseAbs().maxCoeff(), bhi.cwiseAbs().maxCoeff());
@@ -350,6 +431,9 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
           }
         }
       }
+  out.crossed = !A.segs.empty() || !B.segs.empty();
+  if (onlyIfCrossing && !out.crossed)
+    return out;
   const double z0 = 0.5 * (lo[2] + hi[2]);
   integrate(A, tau, z0, out);
   integrate(B, tau, z0, out);

@@ -13,6 +13,8 @@ struct SharedVolume {
   /// configuration and was settled by a point test (normally 0): an error
   /// bound on top of the meshes' own.
   double unresolved = 0;
+  /// Whether the two meshes' surfaces cross anywhere in the box.
+  bool crossed = false;
 };
 
 /// Volume of A ∩ B for two closed meshes (the features' certified
@@ -31,7 +33,9 @@ struct SharedVolume {
 /// tessellation error) are decided as if B were lifted by an infinitesimal
 /// amount along +z: a rod standing on a block shares nothing with it, and
 /// two flush faces are counted once.
+/// With onlyIfCrossing, nothing is integrated (volume 0) unless the
+/// surfaces cross: one solid inside the other is then not looked for.
 SharedVolume sharedVolume(const implicit::Occupancy& a, const implicit::Occupancy& b, const double lo[3],
-                          const double hi[3]);
+                          const double hi[3], bool onlyIfCrossing = false);
 
 } // namespace semform::cells::detail
