@@ -36,10 +36,10 @@ int runCells(std::vector<std::string> args) {
   if (printHelp(common, kCellsUsage,
                 "\n\nSamples the features, builds the cellular model and prints its cells, per-feature volumes and\n"
                 "every overlapping pair of features with the volume they share (model units cubed).\n\n"
-                "Overlaps come from the exact tier (exact z intervals of the certified tessellations, integrated\n"
-                "over refined columns): every pair whose solids share volume, however thin, with a bound on the\n"
-                "volume's error; touching is not overlapping. Cell volumes are voxel counts, their bound the\n"
-                "voxel faces on the cell's boundary times h^3.\n"
+                "Overlaps come from the exact tier: every pair whose solids share volume, however thin, decided on\n"
+                "exact rays through the certified tessellations, its volume that of the tessellations' intersection\n"
+                "(computed on the meshes), with a bound on the volume's error; touching is not overlapping. Cell\n"
+                "volumes are voxel counts, their bound the voxel faces on the cell's boundary times h^3.\n"
                 "  --voxel-only   overlaps from the voxels alone (pairs sharing a voxel centre; no bound)\n"
                 "  --measures     also the level-set volume and area of each feature and of the model\n"
                 "                 (builds the narrow-band distance grids)\n"))

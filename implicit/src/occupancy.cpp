@@ -223,18 +223,6 @@ ColumnBuckets bucketsOf(const Occupancy& occ) {
   b.ni = static_cast<int>(std::floor(occ.boundsHi[0] / h)) - b.i0 + 1;
   b.nj = static_cast<int>(std::floor(occ.boundsHi[1] / h)) - b.j0 + 1;
   const std::size_t cols = static_cast<std::size_t>(b.ni) * static_cast<std::size_t>(b.nj);
-  const auto fill = [&](std::vector<std::pair<std::uint32_t, std::uint32_t>>& entries,
-                        std::vector<std::uint32_t>& start, std::vector<std::uint32_t>& items) {
-    start.assign(cols + 1, 0);
-    for (const auto& e : entries)
-      ++start[e.first + 1];
-    for (std::size_t c = 0; c < cols; ++c)
-      start[c + 1] += start[c];
-    items.resize(entries.size());
-    std::vector<std::uint32_t> at(start.begin(), start.end() - 1);
-    for (const auto& e : entries)
-      items[at[e.first]++] = e.second;
-  };
   const auto squares = [&](double lx, double ly, double hx, double hy, const auto& visit) {
     const int x0 = static_cast<int>(std::floor(lx / h)) - b.i0, x1 = static_cast<int>(std::floor(hx / h)) - b.i0;
     const int y0 = static_cast<int>(std::floor(ly / h)) - b.j0, y1 = static_cast<int>(std::floor(hy / h)) - b.j0;
@@ -242,26 +230,40 @@ ColumnBuckets bucketsOf(const Occupancy& occ) {
       for (int j = std::max(y0, 0); j <= std::min(y1, b.nj - 1); ++j)
         visit(i, j, static_cast<std::size_t>(i) * static_cast<std::size_t>(b.nj) + static_cast<std::size_t>(j));
   };
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> entries;
-  for (std::size_t tri = 0; tri < occ.projected.size(); ++tri) {
-    const ProjectedTriangle& p = occ.projected[tri];
-    if (p.area == 0)
-      continue; // vertical: no z ray crosses it
-    squares(p.lo[0], p.lo[1], p.hi[0], p.hi[1], [&](int, int, std::size_t c) {
-      entries.emplace_back(static_cast<std::uint32_t>(c), static_cast<std::uint32_t>(tri));
-    });
-  }
-  fill(entries, b.start, b.items);
-  entries.clear();
-  for (std::size_t f = 0; f < occ.folds.size(); ++f) {
-    const Segment2& s = occ.folds[f];
-    squares(std::min(s.x0, s.x1), std::min(s.y0, s.y1), std::max(s.x0, s.x1), std::max(s.y0, s.y1),
-            [&](int i, int j, std::size_t c) {
-              if (segmentMeetsBox(s, (i + b.i0) * h, (j + b.j0) * h, (i + b.i0 + 1) * h, (j + b.j0 + 1) * h))
-                entries.emplace_back(static_cast<std::uint32_t>(c), static_cast<std::uint32_t>(f));
-            });
-  }
-  fill(entries, b.foldStart, b.foldItems);
+  // Counting sort in two passes over the items' squares (no list of
+  // (square, item) pairs: a long strip of a rod lies in hundreds of squares).
+  const auto bucket = [&](std::size_t count, const auto& forSquares, std::vector<std::uint32_t>& start,
+                          std::vector<std::uint32_t>& items) {
+    start.assign(cols + 1, 0);
+    for (std::size_t k = 0; k < count; ++k)
+      forSquares(k, [&](std::size_t c) { ++start[c + 1]; });
+    for (std::size_t c = 0; c < cols; ++c)
+      start[c + 1] += start[c];
+    items.resize(start[cols]);
+    std::vector<std::uint32_t> at(start.begin(), start.end() - 1);
+    for (std::size_t k = 0; k < count; ++k)
+      forSquares(k, [&](std::size_t c) { items[at[c]++] = static_cast<std::uint32_t>(k); });
+  };
+  bucket(
+      occ.projected.size(),
+      [&](std::size_t tri, const auto& visit) {
+        const ProjectedTriangle& p = occ.projected[tri];
+        if (p.area == 0)
+          return; // vertical: no z ray crosses it
+        squares(p.lo[0], p.lo[1], p.hi[0], p.hi[1], [&](int, int, std::size_t c) { visit(c); });
+      },
+      b.start, b.items);
+  bucket(
+      occ.folds.size(),
+      [&](std::size_t f, const auto& visit) {
+        const Segment2& s = occ.folds[f];
+        squares(std::min(s.x0, s.x1), std::min(s.y0, s.y1), std::max(s.x0, s.x1), std::max(s.y0, s.y1),
+                [&](int i, int j, std::size_t c) {
+                  if (segmentMeetsBox(s, (i + b.i0) * h, (j + b.j0) * h, (i + b.i0 + 1) * h, (j + b.j0 + 1) * h))
+                    visit(c);
+                });
+      },
+      b.foldStart, b.foldItems);
   return b;
 }
 
