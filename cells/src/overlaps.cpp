@@ -205,11 +205,12 @@ public:
         }
     }
     // No ray certifies it: the meshes decide. Where their surfaces cross
-    // and their intersection has volume, the pair is listed (a sliver
-    // smaller than the rays' spacing in every direction, or one within the
-    // tessellations' error of touching: then volume_bound >= volume says so).
+    // and their intersection is on average thicker than twice the
+    // tessellations' error (2·volume / boundary area: a sliver smaller than
+    // the rays' spacing in every direction, not a tessellation artefact
+    // where two surfaces meet tangentially), the pair is listed.
     const detail::SharedVolume v = detail::sharedVolume(*A_.occ, *B_.occ, lo_, hi_, !found());
-    listed_ = found() || (v.crossed && v.volume > 0);
+    listed_ = found() || (v.crossed && v.area > 0 && 2 * v.volume / v.area > 2 * eps_ + 1e-12);
     if (!listed_)
       return out;
     out.volume = v.volume;

@@ -276,8 +276,10 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
       signed char& in = groupInside[root(t)];
       if (in < 0)
         in = insideOther(s, o, tau, buf) ? 1 : 0;
-      if (in)
+      if (in) {
         out.volume += whole;
+        out.area += 0.5 * T.nlen;
+      }
       continue;
     }
     boundary.clear();
@@ -325,13 +327,19 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
       perimeter += (q - p).norm();
     }
     if (sum.norm() > 1e-9 * (perimeter + (T.hi - T.lo).norm())) {
-      if (insideOther(s, o, tau, buf))
+      if (insideOther(s, o, tau, buf)) {
         out.volume += whole;
+        out.area += 0.5 * T.nlen;
+      }
       out.unresolved += std::abs(whole);
       continue;
     }
-    for (const auto& [p, q] : boundary)
+    Vec3 vectorArea = Vec3::Zero();
+    for (const auto& [p, q] : boundary) {
       out.volume += fanTerm(o, p, q, z0);
+      vectorArea += (p - o).cross(q - o);
+    }
+    out.area += 0.5 * std::abs(vectorArea.dot(T.n)) / T.nlen;
   }
 }
 

@@ -15,6 +15,9 @@ struct SharedVolume {
   double unresolved = 0;
   /// Whether the two meshes' surfaces cross anywhere in the box.
   bool crossed = false;
+  /// Area of the intersection's boundary (the parts of both meshes inside
+  /// the other): 2·volume / area is its mean thickness.
+  double area = 0;
 };
 
 /// Volume of A ∩ B for two closed meshes (the features' certified

@@ -202,6 +202,21 @@ TEST(Cli, CellsVoxelOnlyHasNoBound) {
   EXPECT_NEAR(nlohmann::json::parse(m.out)["features"][0]["level_set_volume"].get<double>(), 120000, 0.01 * 120000);
 }
 
+// Features that only meet — a blend tangent to its boss, bosses standing on
+// a plate — are not overlaps, though their tessellations may graze each
+// other within the tessellation error.
+TEST(Cli, CellsDoesNotListTangentOrStandingContacts) {
+  const CliRun r = run("cells " + kSrc + "/examples/lofted_and_swept.json --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["overlaps"].size(), 1u) << j["overlaps"].dump();
+  EXPECT_EQ(j["overlaps"][0]["features"], (nlohmann::json{"base", "handle"}));
+  const CliRun p = run("cells " + kSrc + "/examples/perforated_plate.json --json");
+  ASSERT_EQ(p.code, 0) << p.err;
+  for (const auto& o : nlohmann::json::parse(p.out)["overlaps"])
+    EXPECT_GT(o["volume"].get<double>(), 1.0) << o.dump(); // the holes through the plate; no boss on it
+}
+
 TEST(Cli, CellsReportsOverlapsAndVolumes) {
   const CliRun r = run("cells " + kSrc + "/examples/freeform_boss.json --json --threads 2");
   ASSERT_EQ(r.code, 0) << r.err;

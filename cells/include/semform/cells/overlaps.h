@@ -28,11 +28,13 @@ struct OverlapOptions {
 /// listed.
 ///
 /// Broad phase over the features' boxes; a pair whose boxes meet is listed
-/// when some z ray shares more than twice the tessellations' error bound
+/// when some ray shares more than twice the tessellations' error bound
 /// with both certified tessellations (a segment certainly inside both exact
-/// solids; `depth` is the longest shared interval seen): the scan
-/// conversion's rays through the voxel centres first, refined rays where a
-/// thinner sliver can hide. The volume of a listed pair is that of the
+/// solids; `depth` is the longest shared z interval seen): the scan
+/// conversion's z rays through the voxel centres first, refined z rays where
+/// a thinner sliver can hide, the x and y voxel-centre rays; failing those,
+/// when the two meshes cross and their intersection is on average thicker
+/// than twice the error (2 · volume / boundary area). The volume of a listed pair is that of the
 /// intersection of the two tessellations, computed on the meshes by the
 /// divergence theorem (each triangle clipped to the other solid; no
 /// sampling), so it is exact up to the tessellations' error: `bound` is
