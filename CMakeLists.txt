@@ -46,6 +46,24 @@ target_compile_definitions(semform_build_flags INTERFACE $<$<CONFIG:Debug,Asan,T
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.2 REQUIRED)
 
+# jemalloc with transparent huge pages for the executables users run (not in
+# the sanitizer builds, whose runtimes own malloc): sampling and the cellular
+# model fill tens of MB of fresh arrays per run, and on 4 KiB pages the page
+# faults were a fifth of `semform cells` (docs/benchmarks.md).
+string(TOUPPER "${CMAKE_BUILD_TYPE}" SEMFORM_BUILD_TYPE_UPPER)
+if(NOT SEMFORM_BUILD_TYPE_UPPER MATCHES "^(ASAN|TSAN)$")
+  find_library(SEMFORM_JEMALLOC jemalloc)
+  if(NOT SEMFORM_JEMALLOC)
+    message(STATUS "jemalloc not found: executables use the C library's malloc")
+  endif()
+endif()
+function(semform_use_jemalloc target)
+  if(SEMFORM_JEMALLOC AND NOT SEMFORM_BUILD_TYPE_UPPER MATCHES "^(ASAN|TSAN)$")
+    target_sources(${target} PRIVATE ${CMAKE_SOURCE_DIR}/apps/jemalloc_conf.cpp)
+    target_link_libraries(${target} PRIVATE ${SEMFORM_JEMALLOC})
+  endif()
+endfunction()
+
 add_subdirectory(nurbs)
 add_subdirectory(kernel)
 add_subdirectory(implicit)

@@ -28,6 +28,7 @@ target_include_directories(bench_cells PRIVATE ${CMAKE_SOURCE_DIR}/implicit/src 
 target_link_libraries(bench_cells PRIVATE semform::cells OpenVDB::openvdb benchmark::benchmark semform_build_flags)
 
 add_executable(bench_validity bench_validity.cpp)
+semform_use_jemalloc(bench_validity) # as the semform executable runs (OCCT in the same process alike)
 target_link_libraries(bench_validity PRIVATE semform::validity nlohmann_json::nlohmann_json benchmark::benchmark semform_build_flags)
 target_compile_definitions(bench_validity PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 if(SEMFORM_BENCH_OCCT)
