@@ -213,7 +213,8 @@ TEST(Cli, CellsDoesNotListTangentOrStandingContacts) {
   EXPECT_EQ(j["overlaps"][0]["features"], (nlohmann::json{"base", "handle"}));
   const CliRun p = run("cells " + kSrc + "/examples/perforated_plate.json --json");
   ASSERT_EQ(p.code, 0) << p.err;
-  for (const auto& o : nlohmann::json::parse(p.out)["overlaps"])
+  const auto plate = nlohmann::json::parse(p.out);
+  for (const auto& o : plate["overlaps"])
     EXPECT_GT(o["volume"].get<double>(), 1.0) << o.dump(); // the holes through the plate; no boss on it
 }
 
