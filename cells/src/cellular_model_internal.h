@@ -5,6 +5,7 @@
 
 #include "level_set_internal.h"
 #include "semform/cells/cellular_model.h"
+#include "uninitialized.h"
 
 #include <array>
 #include <cstdint>
@@ -22,10 +23,10 @@ using implicit::kBlockVoxels;
 /// The labelled voxels: per block either one owner-list id (a uniform
 /// block) or 512 of them (0: no owner).
 struct LabelBlocks {
-  std::vector<BlockKey> keys;        ///< sorted, only blocks with an owner
-  std::vector<std::int32_t> uniform; ///< the block's owner-list id, or -1 for a mixed block
-  std::vector<std::uint32_t> dense;  ///< mixed: index of its 512 labels in `voxels`
-  std::vector<std::int32_t> voxels;
+  std::vector<BlockKey> keys;                         ///< sorted, only blocks with an owner
+  std::vector<std::int32_t> uniform;                  ///< the block's owner-list id, or -1 for a mixed block
+  std::vector<std::uint32_t> dense;                   ///< mixed: index of its 512 labels in `voxels`
+  implicit::UninitializedVector<std::int32_t> voxels; ///< written in full when stored
 };
 
 /// Voxel faces of one block between two of its components, or a component

@@ -233,7 +233,7 @@ ColumnBuckets bucketsOf(const Occupancy& occ) {
   // Counting sort in two passes over the items' squares (no list of
   // (square, item) pairs: a long strip of a rod lies in hundreds of squares).
   const auto bucket = [&](std::size_t count, const auto& forSquares, std::vector<std::uint32_t>& start,
-                          std::vector<std::uint32_t>& items) {
+                          UninitializedVector<std::uint32_t>& items) {
     start.assign(cols + 1, 0);
     for (std::size_t k = 0; k < count; ++k)
       forSquares(k, [&](std::size_t c) { ++start[c + 1]; });

@@ -5,6 +5,7 @@
 // each axis, and the 8³ blocks its interior covers. No OpenVDB here.
 
 #include "semform/nurbs/tessellation.h"
+#include "uninitialized.h"
 
 #include <array>
 #include <cstdint>
@@ -73,9 +74,9 @@ struct Segment2 {
 struct ColumnBuckets {
   int i0 = 0, j0 = 0, ni = 0, nj = 0; ///< squares i0 <= i < i0+ni, j0 <= j < j0+nj
   std::vector<std::uint32_t> start;   ///< ni·nj + 1 offsets into items
-  std::vector<std::uint32_t> items;
-  std::vector<std::uint32_t> foldStart; ///< ni·nj + 1 offsets into foldItems
-  std::vector<std::uint32_t> foldItems; ///< indices into Occupancy::folds
+  UninitializedVector<std::uint32_t> items;
+  std::vector<std::uint32_t> foldStart;         ///< ni·nj + 1 offsets into foldItems
+  UninitializedVector<std::uint32_t> foldItems; ///< indices into Occupancy::folds
 };
 
 /// A mesh triangle projected along z (for rays at arbitrary positions).
