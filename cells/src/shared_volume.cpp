@@ -7,10 +7,11 @@
 #include <numeric>
 #include <unordered_map>
 
-// Why by hand: CGAL's corefinement (Polygon_mesh_processing) computes the
-// intersection mesh itself, with exact constructions, at ~100× the cost of
-// what is needed here — a volume, which only needs each triangle's part
-// inside the other solid as an edge soup (no topology, no output mesh).
+// Why by hand: CGAL's corefinement (Polygon_mesh_processing) builds the
+// intersection mesh itself, with exact constructions and a halfedge
+// structure per feature; a volume only needs each triangle's part inside the
+// other solid as a soup of edges (no topology, no output mesh), and the
+// point tests reuse the scan conversion's z buckets.
 
 namespace semform::cells::detail {
 
@@ -28,12 +29,10 @@ struct Tri {
   Vec3 lo, hi;
 };
 
-/// A point where a triangle meets the other triangle's plane: a vertex
-/// (edge −1) or a crossing of edge k = (p[k], p[k+1]) at parameter t, with the
-/// triangle's boundary edges it lies on as bits.
+/// A point where a triangle meets the other triangle's plane: the crossing
+/// of its edge k = (p[k], p[k+1]) at parameter t.
 struct PlanePoint {
   Vec3 x;
-  int mask = 0;
   int edge = -1;
   double t = 0;
 };
@@ -51,9 +50,8 @@ struct Cut {
 
 /// One mesh's triangles near the pair and what the other mesh does to them.
 struct Side {
-  const Occupancy* self = nullptr;
   const Occupancy* other = nullptr;
-  bool lower = true; ///< this is A: the other solid (B) counts as lifted by +0
+  bool lower = true; ///< this is A (B counts as displaced by (−δ, −δ², +ε), see distances)
   std::vector<Tri> tris;
   std::vector<Seg> segs;
   std::vector<Cut> cuts;
@@ -80,21 +78,18 @@ std::vector<Tri> trianglesIn(const nurbs::TriangleMesh& m, const Vec3& lo, const
   return out;
 }
 
-/// Where triangle t meets the plane its signed distances d (snapped: 0 on
-/// the plane) describe: 0, 1 or 2 points.
-int planePoints(const Tri& t, const double d[3], PlanePoint out[3]) {
+/// Where triangle t crosses the plane its signed distances d (none zero,
+/// see distances) describe: two points, on the two edges whose ends are on
+/// opposite sides.
+void planePoints(const Tri& t, const double d[3], PlanePoint out[2]) {
   int n = 0;
-  for (int k = 0; k < 3; ++k)
-    if (d[k] == 0)
-      out[n++] = {t.p[k], (1 << k) | (1 << ((k + 2) % 3)), -1, 0};
   for (int k = 0; k < 3; ++k) {
     const int j = (k + 1) % 3;
-    if ((d[k] > 0 && d[j] < 0) || (d[k] < 0 && d[j] > 0)) {
+    if ((d[k] > 0) != (d[j] > 0)) {
       const double s = d[k] / (d[k] - d[j]);
-      out[n++] = {t.p[k] + s * (t.p[j] - t.p[k]), 1 << k, k, s};
+      out[n++] = {t.p[k] + s * (t.p[j] - t.p[k]), k, s};
     }
   }
-  return n;
 }
 
 /// Signed distances of t's corners from the plane of u. Within tau of the
@@ -106,6 +101,7 @@ int planePoints(const Tri& t, const double d[3], PlanePoint out[3]) {
 /// everywhere. False when all three corners are on one side.
 bool distances(const Tri& t, const Tri& u, double tau, double lift, double d[3]) {
   const Vec3& n = u.n;
+  // n ≠ 0 (collapsed triangles are not kept), so the sign is never 0.
   const double sign =
       lift * (n.z() != 0 ? (n.z() > 0 ? 1 : -1) : -(n.x() != 0 ? (n.x() > 0 ? 1 : -1) : (n.y() > 0 ? 1 : -1)));
   int pos = 0;
@@ -124,9 +120,9 @@ void intersect(const Tri& a, std::uint32_t ia, const Tri& b, std::uint32_t ib, d
   double da[3], db[3];
   if (!distances(a, b, tau, -1, da) || !distances(b, a, tau, +1, db))
     return;
-  PlanePoint pa[3], pb[3];
-  if (planePoints(a, da, pa) != 2 || planePoints(b, db, pb) != 2)
-    return; // touching at a point
+  PlanePoint pa[2], pb[2];
+  planePoints(a, da, pa);
+  planePoints(b, db, pb);
   const Vec3 dir = a.n.cross(b.n);
   double sa[2] = {dir.dot(pa[0].x), dir.dot(pa[1].x)}, sb[2] = {dir.dot(pb[0].x), dir.dot(pb[1].x)};
   if (sa[0] > sa[1]) {
@@ -142,36 +138,18 @@ void intersect(const Tri& a, std::uint32_t ia, const Tri& b, std::uint32_t ib, d
     return; // the two chords on the common line do not overlap
   // The segment's ends P (low) and Q (high) along dir, each taken from the
   // triangle whose chord ends there (from a on a tie).
-  const bool pFromA = sa[0] >= sb[0], qFromA = sa[1] <= sb[1];
-  const bool pFromB = sb[0] >= sa[0], qFromB = sb[1] <= sa[1];
-  const Vec3& P = pFromA ? pa[0].x : pb[0].x;
-  const Vec3& Q = qFromA ? pa[1].x : pb[1].x;
-  const int maskPa = pFromA ? pa[0].mask : 0, maskQa = qFromA ? pa[1].mask : 0;
-  const int maskPb = pFromB ? pb[0].mask : 0, maskQb = qFromB ? pb[1].mask : 0;
-  // A chord that is an edge of the other triangle lying in this plane is
-  // seen from both triangles of that edge: where the surface crosses the
-  // plane there, one of them stands above it and one below — keep the one
-  // above (where the surface only touches the plane the two cancel anyway).
-  const auto above = [](const double d[3]) {
-    for (int k = 0; k < 3; ++k)
-      if (d[k] != 0)
-        return d[k] > 0;
-    return false;
-  };
-  const bool bEdgeInA = pb[0].edge < 0 && pb[1].edge < 0, aEdgeInB = pa[0].edge < 0 && pa[1].edge < 0;
-  // On a's boundary already (both ends on one of its edges): not a cut through a.
-  if ((maskPa & maskQa) == 0 && (!bEdgeInA || above(db)))
-    A.segs.push_back({ia, P, Q}); // dir = n_a × n_b: b's solid lies on the left
-  if ((maskPb & maskQb) == 0 && (!aEdgeInB || above(da)))
-    B.segs.push_back({ib, Q, P});
+  const Vec3& P = sa[0] >= sb[0] ? pa[0].x : pb[0].x;
+  const Vec3& Q = sa[1] <= sb[1] ? pa[1].x : pb[1].x;
+  A.segs.push_back({ia, P, Q}); // dir = n_a × n_b: b's solid lies on the left
+  B.segs.push_back({ib, Q, P});
   // Where an edge's crossing of the other plane lies inside the other
   // triangle (within tau: where edges of both cross, rounding must not lose
   // the cut; a cut too many only splits an edge piece), the other surface
   // cuts that edge.
   for (int k = 0; k < 2; ++k) {
-    if (pa[k].edge >= 0 && sa[k] >= sb[0] - slack && sa[k] <= sb[1] + slack)
+    if (sa[k] >= sb[0] - slack && sa[k] <= sb[1] + slack)
       A.cuts.push_back({ia, pa[k].edge, pa[k].t, sa[k] - sb[0] <= slack || sb[1] - sa[k] <= slack});
-    if (pb[k].edge >= 0 && sb[k] >= sa[0] - slack && sb[k] <= sa[1] + slack)
+    if (sb[k] >= sa[0] - slack && sb[k] <= sa[1] + slack)
       B.cuts.push_back({ib, pb[k].edge, pb[k].t, sb[k] - sa[0] <= slack || sa[1] - sb[k] <= slack});
   }
 }
@@ -355,10 +333,8 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   blo.array() -= 4 * tau;
   bhi.array() += 4 * tau;
   Side A, B;
-  A.self = &a;
   A.other = &b;
   A.lower = true;
-  B.self = &b;
   B.other = &a;
   B.lower = false;
   A.tris = trianglesIn(a.mesh, blo, bhi);
