@@ -170,10 +170,26 @@ TEST(ExactOverlaps, RandomRodPairsMatchClosedForm) {
       if (rodsOverlap(rods[a], rods[b], r))
         want.insert({static_cast<int>(a) + 1, static_cast<int>(b) + 1});
   }
-  for (const auto& o : exactOverlaps(in))
+  // Where a rod's whole section lies inside the block, the shared volume is
+  // closed form too: π r² times the length of its axis inside the block.
+  int closedForm = 0;
+  for (const auto& o : exactOverlaps(in)) {
     got.insert({o.a, o.b});
+    if (o.a != 0)
+      continue;
+    const RodSpec& s = rods[static_cast<std::size_t>(o.b - 1)];
+    const int u = (s.axis + 1) % 3, v = (s.axis + 2) % 3;
+    if (s.start[u] - r < lo[u] || s.start[u] + r > hi[u] || s.start[v] - r < lo[v] || s.start[v] + r > hi[v])
+      continue;
+    const double len = std::min(s.start[s.axis] + s.len, hi[s.axis]) - std::max(s.start[s.axis], lo[s.axis]);
+    const double exact = kPi * r * r * len;
+    EXPECT_NEAR(o.volume, exact, 2e-4 * exact) << "rod " << o.b - 1;
+    EXPECT_LE(std::abs(o.volume - exact), o.bound) << "rod " << o.b - 1;
+    ++closedForm;
+  }
   EXPECT_EQ(got, want);
   EXPECT_GT(want.size(), 10u);
+  EXPECT_GT(closedForm, 2) << "the seed must give rods wholly inside the block's section";
 }
 
 TEST(ExactOverlaps, ThreadCountAndIncrementalUpdate) {
