@@ -7,9 +7,9 @@
 #include "semform/nurbs/construction.h"
 #include "semform/nurbs/primitives.h"
 #include "semform/nurbs/tessellation.h"
+#include "union_find.h"
 
 #include <benchmark/benchmark.h>
-#include <numeric>
 #include <openvdb/tools/MeshToVolume.h>
 #include <random>
 
@@ -136,13 +136,7 @@ void BM_Cells_denseUnionFind(benchmark::State& state) {
               l |= static_cast<std::uint8_t>(1u << f);
           label[k] = l;
         }
-    std::vector<std::uint32_t> parent(n);
-    std::iota(parent.begin(), parent.end(), 0u);
-    const auto find = [&](std::uint32_t a) {
-      while (parent[a] != a)
-        a = parent[a] = parent[parent[a]];
-      return a;
-    };
+    cells::UnionFind uf(n);
     const std::size_t sy = static_cast<std::size_t>(dim.z()), sx = sy * static_cast<std::size_t>(dim.y());
     voxels = 0;
     for (std::size_t i = 0; i < n; ++i) {
@@ -150,13 +144,10 @@ void BM_Cells_denseUnionFind(benchmark::State& state) {
         continue;
       ++voxels;
       for (std::size_t step : {std::size_t{1}, sy, sx})
-        if (i + step < n && label[i + step] == label[i]) {
-          const auto a = find(static_cast<std::uint32_t>(i)), b = find(static_cast<std::uint32_t>(i + step));
-          if (a != b)
-            parent[std::max(a, b)] = std::min(a, b);
-        }
+        if (i + step < n && label[i + step] == label[i])
+          uf.unite(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(i + step));
     }
-    benchmark::DoNotOptimize(parent.data());
+    benchmark::DoNotOptimize(uf.parent.data());
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * voxels));
   state.counters["labelled_voxels"] = static_cast<double>(voxels);

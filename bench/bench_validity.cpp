@@ -158,20 +158,37 @@ std::vector<cells::ExactOverlap> semformRodOverlaps(const std::string& document)
   return cells::exactOverlaps(in);
 }
 
-void rodCounts(benchmark::internal::Benchmark* b) {
+/// One run per rod count (up to `maxRods`), in milliseconds; the caller picks the clock.
+void rodRuns(benchmark::internal::Benchmark* b, int maxRods) {
   for (int n : {50, 100, 200, 1000})
-    b->Arg(n);
-  b->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(1);
+    if (n <= maxRods)
+      b->Arg(n);
+  b->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(1);
+}
+void rodCounts(benchmark::internal::Benchmark* b) {
+  rodRuns(b, 1000);
+}
+
+/// semform's answer on the rods scene of n rods, kept from BM_Overlaps_rods_semform
+/// (or computed once) for the peers' comparisons.
+std::map<int, std::vector<cells::ExactOverlap>> semformRodAnswers;
+const std::vector<cells::ExactOverlap>& semformRodAnswer(int n, const RodScene& sc) {
+  auto it = semformRodAnswers.find(n);
+  if (it == semformRodAnswers.end())
+    it = semformRodAnswers.emplace(n, semformRodOverlaps(sc.document)).first;
+  return it->second;
 }
 
 void BM_Overlaps_rods_semform(benchmark::State& state) {
-  const RodScene sc = rodScene(static_cast<int>(state.range(0)));
-  std::size_t pairs = 0;
+  const int n = static_cast<int>(state.range(0));
+  const RodScene sc = rodScene(n);
+  std::vector<cells::ExactOverlap> answer;
   for (auto _ : state)
-    pairs = semformRodOverlaps(sc.document).size();
-  state.counters["overlapping_pairs"] = static_cast<double>(pairs);
+    answer = semformRodOverlaps(sc.document);
+  state.counters["overlapping_pairs"] = static_cast<double>(answer.size());
+  semformRodAnswers[n] = std::move(answer);
 }
-BENCHMARK(BM_Overlaps_rods_semform)->Apply(rodCounts);
+BENCHMARK(BM_Overlaps_rods_semform)->Apply(rodCounts)->UseRealTime();
 
 /// How semform's answer compares with a peer's on the same solids: the same
 /// pairs, the largest volume difference relative to the peer's (beyond
@@ -251,17 +268,9 @@ void BM_Overlaps_rods_manifold(benchmark::State& state) {
     }
     state.SetIterationTime(r.at("ms").get<double>() / 1000);
   }
-  compareWithSemform(state, pairs, vol, semformRodOverlaps(sc.document));
+  compareWithSemform(state, pairs, vol, semformRodAnswer(n, sc));
 }
-BENCHMARK(BM_Overlaps_rods_manifold)
-    ->Arg(50)
-    ->Arg(100)
-    ->Arg(200)
-    ->Arg(1000)
-    ->Unit(benchmark::kMillisecond)
-    ->UseManualTime()
-    ->Iterations(1)
-    ->Repetitions(1);
+BENCHMARK(BM_Overlaps_rods_manifold)->Apply(rodCounts)->UseManualTime();
 
 /// `semform solve` of the rods scene in process: the document read, every
 /// feature's points solved and B-rep built, and its exact area and volume
@@ -445,7 +454,8 @@ std::vector<TopoDS_Shape> occtRodShapes(const RodScene& sc) {
 /// pairs, the largest volume difference relative to OCCT's (beyond 0.02 mm³),
 /// and whether each OCCT volume lies inside semform's bound.
 void BM_Overlaps_rods_occt(benchmark::State& state) {
-  const RodScene sc = rodScene(static_cast<int>(state.range(0)));
+  const int n = static_cast<int>(state.range(0));
+  const RodScene sc = rodScene(n);
   const auto shapes = occtRodShapes(sc);
   std::map<std::pair<int, int>, double> vol;
   std::set<std::pair<int, int>> pairs;
@@ -453,16 +463,10 @@ void BM_Overlaps_rods_occt(benchmark::State& state) {
     vol.clear();
     pairs = occtOverlaps(shapes, &vol);
   }
-  compareWithSemform(state, pairs, vol, semformRodOverlaps(sc.document));
+  compareWithSemform(state, pairs, vol, semformRodAnswer(n, sc));
 }
-BENCHMARK(BM_Overlaps_rods_occt)
-    ->Arg(50)
-    ->Arg(100)
-    ->Arg(200)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
-    ->Iterations(1)
-    ->Repetitions(1);
+// Up to 200 rods: General Fuse of 1000 would take many minutes.
+BENCHMARK(BM_Overlaps_rods_occt)->Apply([](benchmark::internal::Benchmark* b) { rodRuns(b, 200); })->UseRealTime();
 
 /// OCCT's exact area and volume of the rods scene's solids (the baseline of BM_Solve_rods_semform).
 void BM_Measures_rods_occt(benchmark::State& state) {

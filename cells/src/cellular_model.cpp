@@ -3,6 +3,7 @@
 #include "cellular_model_internal.h"
 #include "features_internal.h"
 #include "semform/nurbs/error.h"
+#include "union_find.h"
 
 #include <algorithm>
 #include <map>
@@ -28,11 +29,10 @@ using openvdb::Int32Grid;
 
 namespace {
 
-constexpr int kKeyBits = 21;
-constexpr std::int64_t kKeyBias = std::int64_t{1} << (kKeyBits - 1);
-constexpr BlockKey kKeyMask = (BlockKey{1} << kKeyBits) - 1;
-/// Key steps to the next block along x, y, z.
-constexpr BlockKey kKeyStep[3] = {BlockKey{1} << (2 * kKeyBits), BlockKey{1} << kKeyBits, 1};
+using implicit::kKeyBias;
+using implicit::kKeyBits;
+using implicit::kKeyMask;
+using implicit::kKeyStep;
 /// Offset steps to the next voxel along x, y, z inside a block.
 constexpr int kOffStep[3] = {64, 8, 1};
 constexpr std::uint16_t kNoComp = 0xffff;
@@ -45,23 +45,6 @@ int local(int off, int axis) {
 bool maskBit(const BlockMask& m, int off) {
   return (m[static_cast<std::size_t>(off >> 6)] >> (off & 63)) & 1u;
 }
-
-/// Union-find with path halving; the smaller index wins, so each root is
-/// its component's smallest element whatever the order of unions.
-struct UnionFind {
-  std::vector<std::uint32_t> parent;
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  std::uint32_t find(std::uint32_t x) {
-    while (parent[x] != x)
-      x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite(std::uint32_t a, std::uint32_t b) {
-    a = find(a), b = find(b);
-    if (a != b)
-      parent[std::max(a, b)] = std::min(a, b);
-  }
-};
 
 std::size_t indexOf(const std::vector<BlockKey>& keys, BlockKey k) {
   const auto it = std::lower_bound(keys.begin(), keys.end(), k);

@@ -10,13 +10,14 @@
 #include <tbb/parallel_for.h>
 
 // The exact tier of overlap analysis. Candidate pairs are the features
-// whose boxes meet; a pair overlaps when some z ray shares more than twice
-// the tessellations' error with both (the rays through the voxel centres
-// first — the scan conversion's own crossings — then refined rays where a
-// sliver thinner than a voxel can hide); its volume is that of the two
-// certified tessellations' intersection, computed on the meshes
-// (shared_volume.h), with the tessellations' error over the surface near
-// the other feature as its bound. No OpenVDB here: this file compiles in seconds.
+// whose boxes meet; a pair overlaps when some ray shares more than twice the
+// tessellations' error with both (the scan conversion's z rays through the
+// voxel centres, refined z rays where a sliver thinner than a voxel can
+// hide, the x and y voxel-centre rays), or, failing those, when the meshes
+// cross and their intersection is on average thicker than that; its volume
+// is that of the two certified tessellations' intersection, computed on the
+// meshes (shared_volume.h), with the tessellations' error over the surface
+// near the other feature as its bound. No OpenVDB here: this file compiles in seconds.
 
 namespace semform::cells {
 
@@ -64,60 +65,12 @@ Sample overlapOf(const Crossing* a, const Crossing* ae, const Crossing* b, const
   return s;
 }
 
-struct Feature {
-  const Occupancy* occ = nullptr;
-  double lo[3], hi[3];
-  std::vector<std::array<float, 6>> triBox; ///< per triangle: lo xyz, hi xyz (only for features in a pair)
-  std::vector<double> triArea;
-};
+/// A feature as the exact tier sees it: its scan conversion (mesh, crossings, buckets, box).
+using Feature = const Occupancy*;
 
-Feature prepare(const FeatureInput& f) {
-  Feature x;
-  auto occ = f.levelSet.occupancy();
-  if (!occ)
-    throw InputError("feature '" + f.id + "'", "has not been sampled");
-  x.occ = occ.get();
-  for (int a = 0; a < 3; ++a) {
-    x.lo[a] = occ->boundsLo[a];
-    x.hi[a] = occ->boundsHi[a];
-  }
-  return x;
-}
-
-/// The triangle boxes and areas the tessellation bound needs.
-void prepareTriangles(Feature& x) {
-  const auto& m = x.occ->mesh;
-  x.triBox.resize(m.triangles.size());
-  x.triArea.resize(m.triangles.size());
-  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
-    const auto& p = m.vertices[static_cast<std::size_t>(m.triangles[t][0])];
-    const auto& q = m.vertices[static_cast<std::size_t>(m.triangles[t][1])];
-    const auto& r = m.vertices[static_cast<std::size_t>(m.triangles[t][2])];
-    for (int a = 0; a < 3; ++a) {
-      x.triBox[t][static_cast<std::size_t>(a)] = static_cast<float>(std::min({p[a], q[a], r[a]}));
-      x.triBox[t][static_cast<std::size_t>(a + 3)] = static_cast<float>(std::max({p[a], q[a], r[a]}));
-    }
-    x.triArea[t] = 0.5 * (q - p).cross(r - p).norm();
-  }
-}
-
-/// Area of X's mesh triangles whose boxes meet the box [lo, hi].
-double areaNear(const Feature& x, const double lo[3], const double hi[3]) {
-  double a = 0;
-  for (std::size_t t = 0; t < x.triBox.size(); ++t) {
-    const auto& b = x.triBox[t];
-    bool meets = true;
-    for (int k = 0; k < 3 && meets; ++k)
-      meets = b[static_cast<std::size_t>(k)] <= hi[k] + 1e-9 && b[static_cast<std::size_t>(k + 3)] >= lo[k] - 1e-9;
-    if (meets)
-      a += x.triArea[t];
-  }
-  return a;
-}
-
-bool boxesMeet(const Feature& a, const Feature& b) {
+bool boxesMeet(Feature a, Feature b) {
   for (int k = 0; k < 3; ++k)
-    if (a.lo[k] > b.hi[k] || b.lo[k] > a.hi[k])
+    if (a->boundsLo[k] > b->boundsHi[k] || b->boundsLo[k] > a->boundsHi[k])
       return false;
   return true;
 }
@@ -131,27 +84,28 @@ bool meets(const std::vector<Segment2>& folds, double x0, double y0, double x1, 
 
 /// One pair: decided on rays, measured on the meshes.
 ///
-/// The decision looks for a z ray that shares more than twice the
+/// The decision looks for a ray that shares more than twice the
 /// tessellations' error with both solids (a segment certainly inside both
-/// exact solids): first the rays through the voxel centres (their crossings
-/// are the scan's), then, if none does, rays refined by quadtree down to
-/// h / 2^maxRefinement where the overlap's shape changes inside a column
-/// square or a fold edge of either mesh crosses it — where a sliver thinner
-/// than a voxel can hide. `depth` is the longest shared interval seen.
-/// The volume of a listed pair is that of the two meshes' intersection
+/// exact solids): first the z rays through the voxel centres (their
+/// crossings are the scan's), then, if none does, z rays refined by quadtree
+/// down to h / 2^maxRefinement where the overlap's shape changes inside a
+/// column square or a fold edge of either mesh crosses it — where a sliver
+/// thinner than a voxel can hide — then the x and y voxel-centre rays, and
+/// last the meshes' intersection (see run()). `depth` is the longest shared
+/// z interval seen. The volume of a listed pair is that of the two meshes' intersection
 /// (sharedVolume), whose error is bounded by the tessellations' bounds over
 /// the triangles near the other feature.
 class PairDecider {
 public:
-  PairDecider(const Feature& a, const Feature& b, int maxDepth) : A_(a), B_(b), maxDepth_(maxDepth) {}
+  PairDecider(Feature a, Feature b, int maxDepth) : A_(a), B_(b), maxDepth_(maxDepth) {}
 
   ExactOverlap run() {
-    const double h = A_.occ->h;
+    const double h = A_->h;
     for (int k = 0; k < 3; ++k) {
-      lo_[k] = std::max(A_.lo[k], B_.lo[k]);
-      hi_[k] = std::min(A_.hi[k], B_.hi[k]);
+      lo_[k] = std::max(A_->boundsLo[k], B_->boundsLo[k]);
+      hi_[k] = std::min(A_->boundsHi[k], B_->boundsHi[k]);
     }
-    eps_ = std::max(A_.occ->mesh.errorBound, B_.occ->mesh.errorBound);
+    eps_ = std::max(A_->mesh.errorBound, B_->mesh.errorBound);
     ExactOverlap out;
     const int i0 = static_cast<int>(std::floor(lo_[0] / h)), i1 = static_cast<int>(std::floor(hi_[0] / h));
     const int j0 = static_cast<int>(std::floor(lo_[1] / h)), j1 = static_cast<int>(std::floor(hi_[1] / h));
@@ -162,8 +116,8 @@ public:
     };
     for (int i = i0; i <= i1; ++i)
       for (int j = j0; j <= j1; ++j) {
-        const auto [a, ae] = A_.occ->scans[2].column(i, j);
-        const auto [b, be] = B_.occ->scans[2].column(i, j);
+        const auto [a, ae] = A_->scans[2].column(i, j);
+        const auto [b, be] = B_->scans[2].column(i, j);
         const Sample s = overlapOf(a, ae, b, be);
         at(i, j) = s.sig;
         depth_ = std::max(depth_, s.depth);
@@ -173,16 +127,16 @@ public:
       for (int j = j0; j <= j1 && !found(); ++j) {
         const std::uint64_t s = at(i, j);
         bool foldA = false, foldB = false;
-        const bool inA = implicit::bucketHas(*A_.occ, i, j, &foldA);
-        const bool inB = implicit::bucketHas(*B_.occ, i, j, &foldB);
+        const bool inA = implicit::bucketHas(*A_, i, j, &foldA);
+        const bool inB = implicit::bucketHas(*B_, i, j, &foldB);
         const bool changes =
             s != sigAt(i - 1, j) || s != sigAt(i + 1, j) || s != sigAt(i, j - 1) || s != sigAt(i, j + 1);
         if (!changes && !(foldA && inB) && !(foldB && inA))
           continue;
         foldsA_.clear();
         foldsB_.clear();
-        implicit::foldsAt(*A_.occ, i, j, foldsA_);
-        implicit::foldsAt(*B_.occ, i, j, foldsB_);
+        implicit::foldsAt(*A_, i, j, foldsA_);
+        implicit::foldsAt(*B_, i, j, foldsB_);
         search(i * h, j * h, h, 0);
       }
     out.depth = depth_;
@@ -198,8 +152,8 @@ public:
       const auto [d0, d1] = range(a2);
       for (int i = c0; i <= c1 && !found(); ++i)
         for (int j = d0; j <= d1; ++j) {
-          const auto [a, ae] = A_.occ->scans[static_cast<std::size_t>(axis)].column(i, j);
-          const auto [b, be] = B_.occ->scans[static_cast<std::size_t>(axis)].column(i, j);
+          const auto [a, ae] = A_->scans[static_cast<std::size_t>(axis)].column(i, j);
+          const auto [b, be] = B_->scans[static_cast<std::size_t>(axis)].column(i, j);
           if (a != ae && b != be)
             crossDepth_ = std::max(crossDepth_, overlapOf(a, ae, b, be).depth);
         }
@@ -209,13 +163,12 @@ public:
     // tessellations' error (2·volume / boundary area: a sliver smaller than
     // the rays' spacing in every direction, not a tessellation artefact
     // where two surfaces meet tangentially), the pair is listed.
-    const detail::SharedVolume v = detail::sharedVolume(*A_.occ, *B_.occ, lo_, hi_, !found());
+    const detail::SharedVolume v = detail::sharedVolume(*A_, *B_, lo_, hi_, !found());
     listed_ = found() || (v.crossed && v.area > 0 && 2 * v.volume / v.area > 2 * eps_ + 1e-12);
     if (!listed_)
       return out;
     out.volume = v.volume;
-    out.bound = A_.occ->mesh.errorBound * areaNear(A_, B_.lo, B_.hi) +
-                B_.occ->mesh.errorBound * areaNear(B_, A_.lo, A_.hi) + v.unresolved;
+    out.bound = A_->mesh.errorBound * v.nearAreaA + B_->mesh.errorBound * v.nearAreaB + v.unresolved;
     return out;
   }
 
@@ -227,8 +180,8 @@ public:
 
 private:
   Sample sampleAt(double x, double y) {
-    implicit::castZ(*A_.occ, x, y, ca_);
-    implicit::castZ(*B_.occ, x, y, cb_);
+    implicit::castZ(*A_, x, y, ca_);
+    implicit::castZ(*B_, x, y, cb_);
     return overlapOf(ca_.data(), ca_.data() + ca_.size(), cb_.data(), cb_.data() + cb_.size());
   }
 
@@ -254,8 +207,8 @@ private:
     }
   }
 
-  const Feature& A_;
-  const Feature& B_;
+  Feature A_;
+  Feature B_;
   int maxDepth_;
   double lo_[3] = {0, 0, 0}, hi_[3] = {0, 0, 0};
   double eps_ = 0, depth_ = 0, crossDepth_ = 0; ///< crossDepth_: along x or y
@@ -264,15 +217,8 @@ private:
   std::vector<Segment2> foldsA_, foldsB_;
 };
 
-std::vector<ExactOverlap> decide(std::vector<Feature>& feats, const std::vector<std::pair<int, int>>& pairs,
+std::vector<ExactOverlap> decide(const std::vector<Feature>& feats, const std::vector<std::pair<int, int>>& pairs,
                                  const OverlapOptions& o) {
-  std::vector<char> inPair(feats.size(), 0);
-  for (const auto& [a, b] : pairs)
-    inPair[static_cast<std::size_t>(a)] = inPair[static_cast<std::size_t>(b)] = 1;
-  tbb::parallel_for(std::size_t{0}, feats.size(), [&](std::size_t i) {
-    if (inPair[i])
-      prepareTriangles(feats[i]);
-  });
   std::vector<ExactOverlap> result(pairs.size());
   std::vector<char> listed(pairs.size(), 0);
   tbb::parallel_for(std::size_t{0}, pairs.size(), [&](std::size_t k) {
@@ -294,8 +240,12 @@ std::vector<Feature> prepareAll(const std::vector<FeatureInput>& features) {
   if (!features.empty())
     checkVoxelSizes(features, features[0].levelSet.voxelSize());
   std::vector<Feature> feats;
-  for (const auto& f : features)
-    feats.push_back(prepare(f));
+  for (const auto& f : features) {
+    const Occupancy* occ = f.levelSet.occupancy().get();
+    if (!occ)
+      throw InputError("feature '" + f.id + "'", "has not been sampled");
+    feats.push_back(occ); // owned by the feature's level set, which outlives the call
+  }
   return feats;
 }
 
@@ -305,16 +255,16 @@ std::vector<std::pair<int, int>> candidates(const std::vector<Feature>& feats, c
   for (std::size_t i = 0; i < order.size(); ++i)
     order[i] = static_cast<int>(i);
   std::sort(order.begin(), order.end(), [&](int x, int y) {
-    return feats[static_cast<std::size_t>(x)].lo[0] != feats[static_cast<std::size_t>(y)].lo[0]
-               ? feats[static_cast<std::size_t>(x)].lo[0] < feats[static_cast<std::size_t>(y)].lo[0]
-               : x < y;
+    const double lx = feats[static_cast<std::size_t>(x)]->boundsLo[0],
+                 ly = feats[static_cast<std::size_t>(y)]->boundsLo[0];
+    return lx != ly ? lx < ly : x < y;
   });
   std::vector<std::pair<int, int>> out;
   for (std::size_t p = 0; p < order.size(); ++p) {
-    const Feature& fa = feats[static_cast<std::size_t>(order[p])];
+    const Feature fa = feats[static_cast<std::size_t>(order[p])];
     for (std::size_t q = p + 1; q < order.size(); ++q) {
-      const Feature& fb = feats[static_cast<std::size_t>(order[q])];
-      if (fb.lo[0] > fa.hi[0])
+      const Feature fb = feats[static_cast<std::size_t>(order[q])];
+      if (fb->boundsLo[0] > fa->boundsHi[0])
         break;
       const int a = std::min(order[p], order[q]), b = std::max(order[p], order[q]);
       if (only && !(*only)[static_cast<std::size_t>(a)] && !(*only)[static_cast<std::size_t>(b)])

@@ -1,10 +1,11 @@
 #include "shared_volume.h"
 
+#include "union_find.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <numeric>
 #include <unordered_map>
 
 // Why by hand: CGAL's corefinement (Polygon_mesh_processing) builds the
@@ -24,6 +25,7 @@ using nurbs::Vec3;
 struct Tri {
   Vec3 p[3];
   std::int32_t v[3]; ///< the mesh's vertex indices
+  std::int32_t id;   ///< the mesh's triangle index
   Vec3 n;            ///< (p1 − p0) × (p2 − p0): twice the area along the outward normal
   double nlen = 0;
   Vec3 lo, hi;
@@ -50,6 +52,7 @@ struct Cut {
 
 /// One mesh's triangles near the pair and what the other mesh does to them.
 struct Side {
+  const Occupancy* self = nullptr;
   const Occupancy* other = nullptr;
   bool lower = true; ///< this is A (B counts as displaced by (−δ, −δ², +ε), see distances)
   std::vector<Tri> tris;
@@ -57,10 +60,14 @@ struct Side {
   std::vector<Cut> cuts;
 };
 
-std::vector<Tri> trianglesIn(const nurbs::TriangleMesh& m, const Vec3& lo, const Vec3& hi) {
+/// The mesh's triangles whose boxes meet [lo, hi], and their area.
+std::vector<Tri> trianglesIn(const nurbs::TriangleMesh& m, const Vec3& lo, const Vec3& hi, double& area) {
   std::vector<Tri> out;
-  for (const auto& t : m.triangles) {
+  area = 0;
+  for (std::size_t i = 0; i < m.triangles.size(); ++i) {
+    const auto& t = m.triangles[i];
     Tri x;
+    x.id = static_cast<std::int32_t>(i);
     for (int k = 0; k < 3; ++k) {
       x.v[k] = t[static_cast<std::size_t>(k)];
       x.p[k] = m.vertices[static_cast<std::size_t>(x.v[k])];
@@ -73,6 +80,7 @@ std::vector<Tri> trianglesIn(const nurbs::TriangleMesh& m, const Vec3& lo, const
     x.nlen = x.n.norm();
     if (!(x.nlen > 0))
       continue; // a collapsed triangle bounds nothing
+    area += 0.5 * x.nlen;
     out.push_back(x);
   }
   return out;
@@ -193,38 +201,16 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
   for (std::uint32_t t = 0; t < n; ++t)
     if (s.tris[t].n.z() == 0)
       touched[t] = 1; // vertical pairs are not intersected (neither contributes): no cuts to trust
-  std::vector<std::uint32_t> group(n);
-  std::iota(group.begin(), group.end(), 0u);
-  const auto root = [&](std::uint32_t x) {
-    while (group[x] != x)
-      x = group[x] = group[group[x]];
-    return x;
-  };
-  {
-    struct E {
-      std::int32_t a, b;
-      std::uint32_t tri;
-    };
-    std::vector<E> edges;
-    edges.reserve(3 * n);
-    for (std::uint32_t t = 0; t < n; ++t)
-      for (int e = 0; e < 3; ++e) {
-        const std::int32_t p = s.tris[t].v[e], q = s.tris[t].v[(e + 1) % 3];
-        edges.push_back({std::min(p, q), std::max(p, q), t});
-      }
-    std::sort(edges.begin(), edges.end(), [](const E& x, const E& y) {
-      return x.a != y.a ? x.a < y.a : x.b != y.b ? x.b < y.b : x.tri < y.tri;
-    });
-    for (std::size_t k = 0; k + 1 < edges.size(); ++k) {
-      const E& x = edges[k];
-      const E& y = edges[k + 1];
-      if (x.a != y.a || x.b != y.b || touched[x.tri] || touched[y.tri])
-        continue;
-      const std::uint32_t rx = root(x.tri), ry = root(y.tri);
-      if (rx != ry)
-        group[std::max(rx, ry)] = std::min(rx, ry);
+  UnionFind group(n);
+  std::vector<std::int32_t> local(s.self->mesh.triangles.size(), -1);
+  for (std::uint32_t t = 0; t < n; ++t)
+    local[static_cast<std::size_t>(s.tris[t].id)] = static_cast<std::int32_t>(t);
+  for (std::uint32_t t = 0; t < n; ++t)
+    for (const std::int32_t across : s.self->adjacent[static_cast<std::size_t>(s.tris[t].id)]) {
+      const std::int32_t u = across < 0 ? -1 : local[static_cast<std::size_t>(across)];
+      if (u >= 0 && !touched[t] && !touched[static_cast<std::size_t>(u)])
+        group.unite(t, static_cast<std::uint32_t>(u));
     }
-  }
   std::vector<signed char> groupInside(n, -1);
   // The side of each mesh vertex, tested once (shared by its triangles).
   std::unordered_map<std::int32_t, bool> vertexSide;
@@ -251,7 +237,7 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
     const Vec3 o = (T.p[0] + T.p[1] + T.p[2]) / 3;
     const double whole = 0.5 * T.n.z() * (o.z() - z0);
     if (s0 == si && c0 == ci) {
-      signed char& in = groupInside[root(t)];
+      signed char& in = groupInside[group.find(t)];
       if (in < 0)
         in = insideOther(s, o, tau, buf) ? 1 : 0;
       if (in) {
@@ -333,12 +319,14 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   blo.array() -= 4 * tau;
   bhi.array() += 4 * tau;
   Side A, B;
+  A.self = &a;
   A.other = &b;
   A.lower = true;
+  B.self = &b;
   B.other = &a;
   B.lower = false;
-  A.tris = trianglesIn(a.mesh, blo, bhi);
-  B.tris = trianglesIn(b.mesh, blo, bhi);
+  A.tris = trianglesIn(a.mesh, blo, bhi, out.nearAreaA);
+  B.tris = trianglesIn(b.mesh, blo, bhi, out.nearAreaB);
   if (A.tris.empty() && B.tris.empty())
     return out;
 

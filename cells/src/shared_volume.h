@@ -15,6 +15,9 @@ struct SharedVolume {
   double unresolved = 0;
   /// Whether the two meshes' surfaces cross anywhere in the box.
   bool crossed = false;
+  /// Area of each mesh's triangles whose boxes meet the box (where its
+  /// tessellation error can move the shared volume).
+  double nearAreaA = 0, nearAreaB = 0;
   /// Area of the intersection's boundary (the parts of both meshes inside
   /// the other): 2·volume / area is its mean thickness.
   double area = 0;

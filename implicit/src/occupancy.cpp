@@ -16,9 +16,6 @@ namespace semform::implicit {
 
 namespace {
 
-constexpr int kKeyBits = 21;
-constexpr std::int64_t kKeyBias = std::int64_t{1} << (kKeyBits - 1);
-
 struct P2 {
   double x, y;
 };
@@ -170,20 +167,12 @@ AxisScan scanAxis(const nurbs::TriangleMesh& m, const Occupancy& occ, int axis) 
   return s;
 }
 
-/// The fold edges of the mesh projected along z (see ColumnBuckets): edges
-/// whose triangles' projected orientations differ (a vertical triangle, of
-/// zero projected area, differs from every other), edges with one triangle,
-/// and every edge of a vertical triangle (its projection is where a wall
-/// stands). Edges projecting to a point are left out.
-std::vector<Segment2> foldsOf(const nurbs::TriangleMesh& m, const std::vector<ProjectedTriangle>& projected) {
-  const auto orientation = [&](std::size_t t) {
-    const double a = projected[t].area;
-    return a > 0 ? 1 : a < 0 ? -1 : 0;
-  };
-  // Edges as (low vertex, high vertex, triangle), sorted: the triangles of an edge are adjacent.
+/// Per triangle and edge k (corners k, k+1): the triangle across it, or −1
+/// (a border, or an edge shared by more than two triangles).
+std::vector<std::array<std::int32_t, 3>> adjacencyOf(const nurbs::TriangleMesh& m) {
+  // Edges as (low vertex, high vertex, triangle, edge), sorted: the triangles of an edge are adjacent.
   struct E {
-    std::int32_t a, b;
-    std::uint32_t tri;
+    std::int32_t a, b, tri, edge;
   };
   std::vector<E> edges;
   edges.reserve(3 * m.triangles.size());
@@ -191,25 +180,48 @@ std::vector<Segment2> foldsOf(const nurbs::TriangleMesh& m, const std::vector<Pr
     for (int k = 0; k < 3; ++k) {
       const std::int32_t p = m.triangles[t][static_cast<std::size_t>(k)];
       const std::int32_t q = m.triangles[t][static_cast<std::size_t>((k + 1) % 3)];
-      edges.push_back({std::min(p, q), std::max(p, q), static_cast<std::uint32_t>(t)});
+      edges.push_back({std::min(p, q), std::max(p, q), static_cast<std::int32_t>(t), k});
     }
   std::sort(edges.begin(), edges.end(), [](const E& x, const E& y) {
     return x.a != y.a ? x.a < y.a : x.b != y.b ? x.b < y.b : x.tri < y.tri;
   });
-  std::vector<Segment2> out;
+  std::vector<std::array<std::int32_t, 3>> adj(m.triangles.size(), {-1, -1, -1});
   for (std::size_t k = 0; k < edges.size();) {
     std::size_t e = k + 1;
     while (e < edges.size() && edges[e].a == edges[k].a && edges[e].b == edges[k].b)
       ++e;
-    bool fold = e - k != 2;
-    for (std::size_t r = k; r < e && !fold; ++r)
-      fold = orientation(edges[r].tri) == 0 || orientation(edges[r].tri) != orientation(edges[k].tri);
-    const auto& p = m.vertices[static_cast<std::size_t>(edges[k].a)];
-    const auto& q = m.vertices[static_cast<std::size_t>(edges[k].b)];
-    if (fold && (p[0] != q[0] || p[1] != q[1]))
-      out.push_back({p[0], p[1], q[0], q[1]});
+    if (e - k == 2) {
+      adj[static_cast<std::size_t>(edges[k].tri)][static_cast<std::size_t>(edges[k].edge)] = edges[k + 1].tri;
+      adj[static_cast<std::size_t>(edges[k + 1].tri)][static_cast<std::size_t>(edges[k + 1].edge)] = edges[k].tri;
+    }
     k = e;
   }
+  return adj;
+}
+
+/// The fold edges of the mesh projected along z (see ColumnBuckets): edges
+/// whose triangles' projected orientations differ (a vertical triangle, of
+/// zero projected area, differs from every other), edges without exactly
+/// one triangle across, and every edge of a vertical triangle (its
+/// projection is where a wall stands). Edges projecting to a point are left out.
+std::vector<Segment2> foldsOf(const Occupancy& occ) {
+  const auto orientation = [&](std::size_t t) {
+    const double a = occ.projected[t].area;
+    return a > 0 ? 1 : a < 0 ? -1 : 0;
+  };
+  const nurbs::TriangleMesh& m = occ.mesh;
+  std::vector<Segment2> out;
+  for (std::size_t t = 0; t < m.triangles.size(); ++t)
+    for (std::size_t k = 0; k < 3; ++k) {
+      const std::int32_t o = occ.adjacent[t][k];
+      if (o >= 0 && static_cast<std::size_t>(o) < t)
+        continue; // seen from the other triangle
+      const bool fold = o < 0 || orientation(t) == 0 || orientation(t) != orientation(static_cast<std::size_t>(o));
+      const auto& p = m.vertices[static_cast<std::size_t>(m.triangles[t][k])];
+      const auto& q = m.vertices[static_cast<std::size_t>(m.triangles[t][(k + 1) % 3])];
+      if (fold && (p[0] != q[0] || p[1] != q[1]))
+        out.push_back({p[0], p[1], q[0], q[1]});
+    }
   return out;
 }
 
@@ -401,24 +413,36 @@ std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h,
     q.hi[1] = std::max({q.y[0], q.y[1], q.y[2]});
     q.area = p.valid ? p.area : 0.0;
   }
-  occ->folds = foldsOf(mesh, occ->projected);
+  occ->adjacent = adjacencyOf(mesh);
+  occ->mesh = std::move(mesh);
+  occ->folds = foldsOf(*occ);
   occ->buckets = bucketsOf(*occ);
   occ->blocks = blocksOf(*occ, maxBlocks);
-  occ->mesh = std::move(mesh);
   return occ;
 }
+
+namespace {
+std::ptrdiff_t bucketOf(const ColumnBuckets& b, int i, int j) {
+  i -= b.i0;
+  j -= b.j0;
+  if (i < 0 || j < 0 || i >= b.ni || j >= b.nj)
+    return -1;
+  return static_cast<std::ptrdiff_t>(i) * b.nj + j;
+}
+} // namespace
 
 void castZ(const Occupancy& occ, double x, double y, std::vector<Crossing>& out, int perturbation) {
   out.clear();
   const ColumnBuckets& b = occ.buckets;
-  const int i = static_cast<int>(std::floor(x / occ.h)) - b.i0, j = static_cast<int>(std::floor(y / occ.h)) - b.j0;
-  if (i < 0 || j < 0 || i >= b.ni || j >= b.nj)
+  const std::ptrdiff_t cell =
+      bucketOf(b, static_cast<int>(std::floor(x / occ.h)), static_cast<int>(std::floor(y / occ.h)));
+  if (cell < 0)
     return;
-  const std::size_t c = static_cast<std::size_t>(i) * static_cast<std::size_t>(b.nj) + static_cast<std::size_t>(j);
+  const auto c = static_cast<std::size_t>(cell);
   for (std::uint32_t k = b.start[c]; k < b.start[c + 1]; ++k) {
-    const std::size_t tri = b.items[k];
+    const std::size_t tri = b.items[k]; // vertical triangles are not bucketed
     const ProjectedTriangle& pt = occ.projected[tri];
-    if (pt.area == 0 || x < pt.lo[0] || x > pt.hi[0] || y < pt.lo[1] || y > pt.hi[1])
+    if (x < pt.lo[0] || x > pt.hi[0] || y < pt.lo[1] || y > pt.hi[1])
       continue;
     const Projected p = fromStored(pt);
     double t = 0;
@@ -433,16 +457,6 @@ void castZ(const Occupancy& occ, double x, double y, std::vector<Crossing>& out,
   std::sort(out.begin(), out.end(),
             [](const Crossing& a, const Crossing& b2) { return a.t != b2.t ? a.t < b2.t : a.dir < b2.dir; });
 }
-
-namespace {
-std::ptrdiff_t bucketOf(const ColumnBuckets& b, int i, int j) {
-  i -= b.i0;
-  j -= b.j0;
-  if (i < 0 || j < 0 || i >= b.ni || j >= b.nj)
-    return -1;
-  return static_cast<std::ptrdiff_t>(i) * b.nj + j;
-}
-} // namespace
 
 void foldsAt(const Occupancy& occ, int i, int j, std::vector<Segment2>& out) {
   const std::ptrdiff_t c = bucketOf(occ.buckets, i, j);

@@ -21,6 +21,11 @@ constexpr int kBlockDim = 8;
 constexpr int kBlockVoxels = 512;
 using BlockKey = std::uint64_t;
 using BlockMask = std::array<std::uint64_t, 8>; ///< one bit per voxel offset
+constexpr int kKeyBits = 21;
+constexpr std::int64_t kKeyBias = std::int64_t{1} << (kKeyBits - 1); ///< block index 0 is stored as kKeyBias
+constexpr BlockKey kKeyMask = (BlockKey{1} << kKeyBits) - 1;
+/// Key steps to the next block along x, y, z.
+constexpr BlockKey kKeyStep[3] = {BlockKey{1} << (2 * kKeyBits), BlockKey{1} << kKeyBits, 1};
 
 /// Where one feature's interior lies, block by block: whole blocks and
 /// partial ones (a bit per voxel whose centre is inside).
@@ -90,10 +95,12 @@ struct ProjectedTriangle {
 struct Occupancy {
   double h = 0;
   nurbs::TriangleMesh mesh;
-  std::array<AxisScan, 3> scans;                           ///< along x, y, z
-  ColumnBuckets buckets;                                   ///< for the z scan's columns
-  std::vector<ProjectedTriangle> projected;                ///< the mesh's triangles projected along z
-  std::vector<Segment2> folds;                             ///< the fold edges projected along z
+  std::array<AxisScan, 3> scans;            ///< along x, y, z
+  ColumnBuckets buckets;                    ///< for the z scan's columns
+  std::vector<ProjectedTriangle> projected; ///< the mesh's triangles projected along z
+  std::vector<Segment2> folds;              ///< the fold edges projected along z
+  /// Per mesh triangle and edge k (corners k, k+1): the triangle across it, or −1.
+  std::vector<std::array<std::int32_t, 3>> adjacent;
   FeatureBlocks blocks;                                    ///< interior blocks from the z scan
   double boundsLo[3] = {0, 0, 0}, boundsHi[3] = {0, 0, 0}; ///< the mesh's bounding box (world)
 };

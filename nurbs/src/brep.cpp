@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <queue>
 #include <string>
 #include <type_traits>
@@ -184,14 +183,6 @@ int Brep::findFace(const std::string& role) const {
 
 namespace {
 
-/// Integrates f(S, Su x Sv) over a face with GL16 per knot-span cell,
-/// subdividing each cell k x k (k doubling) until the relative change is small.
-///
-/// The surface and its first derivatives at the 16 x 16 nodes of a cell are
-/// evaluated as a tensor product: the basis functions and their derivatives
-/// once per node along u and along v, the control net contracted along v
-/// once per v node, then O(p) work per node — not a generic derivative
-/// evaluation (span search, basis, rational quotient rule) per point.
 /// Whether a refined estimate agrees with the previous one (each component, relative 1e-13).
 bool converged(double cur, double prev) {
   return std::abs(cur - prev) <= 1e-13 * std::max(std::abs(cur), 1e-300);
@@ -200,6 +191,15 @@ bool converged(const Eigen::Vector2d& cur, const Eigen::Vector2d& prev) {
   return converged(cur[0], prev[0]) && converged(cur[1], prev[1]);
 }
 
+/// Integrates f(S, Su x Sv) over a face with GL16 per knot-span cell,
+/// subdividing each cell k x k (k doubling) until the relative change is small.
+///
+/// The surface and its first derivatives at the 16 x 16 nodes of a cell are
+/// evaluated as a tensor product: the basis functions and their derivatives
+/// once per node along u and along v, the control net contracted along v
+/// once per v node, then O(p) work per node — not a generic derivative
+/// evaluation (span search, basis, rational quotient rule) per point. f
+/// returns a double, or an Eigen::Vector2d for two integrands at once.
 template <class F> auto integrateFace(const NurbsSurface& S, const F& f, bool refine = true) {
   using T = std::decay_t<decltype(f(Vec3::Zero(), Vec3::Zero()))>;
   const auto zero = [] {

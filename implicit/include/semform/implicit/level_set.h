@@ -34,10 +34,10 @@ struct SamplingOptions {
 /// conversion of its certified tessellation: the crossings of the rays
 /// through the voxel centres along x, y and z, and the 8³ blocks its
 /// interior covers) and, made on first use by the members that need it
-/// (distance, faceId, volume, area, activeVoxelCount, memoryBytes, export), a narrow-band signed-distance
-/// level set (OpenVDB FloatGrid, negative inside, interior as tiles) with a
-/// companion Int32 grid holding, on the same active voxels, the index of the
-/// closest B-rep face. All level
+/// (distance, faceId, volume, area, activeVoxelCount, memoryBytes, export),
+/// a narrow-band signed-distance level set (OpenVDB FloatGrid, negative
+/// inside, interior as tiles) with a companion Int32 grid holding, on the
+/// same active voxels, the index of the closest B-rep face. All level
 /// sets made with the same voxel size share one transform: voxel i spans
 /// [i·h, (i+1)·h] on each axis (centres at (i + 1/2)·h), so faces at round
 /// coordinates fall between voxels. Cheap to copy (shared, immutable).
@@ -87,9 +87,10 @@ std::size_t estimateSamplingBytes(const nurbs::Brep& brep, const SamplingOptions
 /// Samples the exact B-rep: certified tessellation (error well below h),
 /// then its scan conversion along x, y and z (cost: the triangles plus one
 /// crossing per boundary voxel face); the distance and closest-face grids
-/// follow on first use (OpenVDB mesh-to-volume). Throws InputError naming `voxel_size` for a voxel size that
-/// is not positive and finite or larger than the B-rep, and `memory` (with
-/// the estimate) when the sampling would exceed the budget — before allocating.
+/// follow on first use (OpenVDB mesh-to-volume). Throws InputError naming
+/// `voxel_size` for a voxel size that is not positive and finite or larger
+/// than the B-rep, and `memory` (with the estimate) when the sampling would
+/// exceed the budget — before allocating.
 LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& options, const std::string& name);
 
 /// A B-rep to sample, with the name its level set gets.
