@@ -7,12 +7,15 @@ project(semform VERSION 0.1.0 LANGUAGES CXX)
 option(SEMFORM_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(SEMFORM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(SEMFORM_BUILD_BENCH "Build the Google Benchmark harnesses" OFF)
+option(SEMFORM_BUILD_PYTHON "Build the semform Python module (needs Debian's pybind11-dev, python3-dev)" ON)
 option(SEMFORM_BENCH_OCCT "Build the Open CASCADE comparison benchmarks (benchmark-only dependency)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# The libraries are linked into the Python extension too (a shared object).
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -72,8 +75,15 @@ add_subdirectory(kernel)
 add_subdirectory(implicit)
 add_subdirectory(cells)
 add_subdirectory(validity)
+add_subdirectory(session)
 
 add_subdirectory(apps)
+if(SEMFORM_BUILD_PYTHON)
+  # Debian's interpreter, not whichever python3 comes first on PATH (pyenv, venvs).
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the semform module is built for")
+  set(SEMFORM_PYTHON_DIR ${CMAKE_BINARY_DIR}/python)
+  add_subdirectory(python)
+endif()
 
 if(SEMFORM_BUILD_TESTS)
   enable_testing()

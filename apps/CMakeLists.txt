@@ -10,6 +10,6 @@ add_executable(semform
 )
 target_include_directories(semform PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/semform)
 find_package(TBB REQUIRED)
-target_link_libraries(semform PRIVATE semform::validity semform::cells semform::kernel semform::nurbs TBB::tbb semform_build_flags)
+target_link_libraries(semform PRIVATE semform::session semform::validity semform::cells semform::kernel semform::nurbs TBB::tbb semform_build_flags)
 
 semform_use_jemalloc(semform)

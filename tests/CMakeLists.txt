@@ -59,6 +59,14 @@ if(TARGET semform)
   gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)
 endif()
 
+# The Python module (PYTHON.md), with Debian's python3 and pytest.
+if(TARGET semform_python)
+  add_test(NAME python_module
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_module PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${SEMFORM_PYTHON_DIR};SEMFORM_BIN=$<TARGET_FILE:semform>;SEMFORM_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+endif()
+
 # The committed .clang-format is checked, not just present.
 find_program(SEMFORM_CLANG_FORMAT NAMES clang-format clang-format-14)
 if(SEMFORM_CLANG_FORMAT)
@@ -66,6 +74,7 @@ if(SEMFORM_CLANG_FORMAT)
        ${CMAKE_SOURCE_DIR}/nurbs/*.h ${CMAKE_SOURCE_DIR}/nurbs/*.cpp ${CMAKE_SOURCE_DIR}/kernel/*.h ${CMAKE_SOURCE_DIR}/kernel/*.cpp
        ${CMAKE_SOURCE_DIR}/implicit/*.h ${CMAKE_SOURCE_DIR}/implicit/*.cpp ${CMAKE_SOURCE_DIR}/cells/*.h ${CMAKE_SOURCE_DIR}/cells/*.cpp
        ${CMAKE_SOURCE_DIR}/validity/*.h ${CMAKE_SOURCE_DIR}/validity/*.cpp ${CMAKE_SOURCE_DIR}/apps/*.h ${CMAKE_SOURCE_DIR}/apps/*.cpp
+       ${CMAKE_SOURCE_DIR}/session/*.h ${CMAKE_SOURCE_DIR}/session/*.cpp ${CMAKE_SOURCE_DIR}/python/*.cpp
        ${CMAKE_SOURCE_DIR}/tests/*.h ${CMAKE_SOURCE_DIR}/tests/*.cpp ${CMAKE_SOURCE_DIR}/bench/*.h ${CMAKE_SOURCE_DIR}/bench/*.cpp)
   add_test(NAME clang_format COMMAND ${SEMFORM_CLANG_FORMAT} --dry-run --Werror ${SEMFORM_FORMATTED_SOURCES})
 endif()

@@ -4,6 +4,7 @@
 #include "semform/cells/cellular_model.h"
 #include "semform/cells/overlaps.h"
 #include "semform/kernel/feature_model.h"
+#include "semform/session/session.h"
 #include "semform/validity/checker.h"
 
 #include <algorithm>
@@ -47,86 +48,21 @@ int runCells(std::vector<std::string> args) {
   const bool voxelOnly = takeFlag(args, "--voxel-only");
   const bool measures = takeFlag(args, "--measures");
   expectPositionals(args, 1, kCellsUsage);
-  const VoxelModel vm = buildVoxelModel(args[0], common.voxelSize, !voxelOnly);
-  const FeatureModel& model = vm.model;
-  const auto& inputs = vm.features;
-  const cells::CellularModel& cm = vm.cells;
-  json out;
-  out["voxel_size"] = cm.voxelSize();
-  out["cells"] = json::array();
-  const double h3 = cm.voxelSize() * cm.voxelSize() * cm.voxelSize();
-  std::vector<double> boundaryFaces(cm.cells().size(), 0.0);
-  for (const auto& cf : cm.cellFaces()) {
-    boundaryFaces[static_cast<std::size_t>(cf.cellA)] += static_cast<double>(cf.voxelFaces);
-    if (cf.cellB >= 0)
-      boundaryFaces[static_cast<std::size_t>(cf.cellB)] += static_cast<double>(cf.voxelFaces);
-  }
-  for (const auto& c : cm.cells()) {
-    json owners = json::array();
-    for (int o : c.owners)
-      owners.push_back(inputs[static_cast<std::size_t>(o)].id);
-    out["cells"].push_back({{"id", c.id},
-                            {"owners", owners},
-                            {"material", c.material},
-                            {"volume", c.volume},
-                            {"volume_bound", boundaryFaces[static_cast<std::size_t>(c.id)] * h3},
-                            {"neighbours", c.neighbours},
-                            {"touches_outside", c.touchesOutside}});
-  }
-  out["cell_faces"] = json::array();
-  for (const auto& cf : cm.cellFaces()) {
-    json faces = json::array();
-    for (const auto& [f, id] : cf.featureFaces) {
-      const auto& brep = model.features()[static_cast<std::size_t>(f)].brep;
-      faces.push_back(inputs[static_cast<std::size_t>(f)].id + "." +
-                      (static_cast<std::size_t>(id) < brep.faces().size()
-                           ? brep.faces()[static_cast<std::size_t>(id)].role
-                           : std::to_string(id)));
-    }
-    out["cell_faces"].push_back({{"cells", {cf.cellA, cf.cellB >= 0 ? json(cf.cellB) : json(nullptr)}},
-                                 {"area", cf.area},
-                                 {"feature_faces", faces},
-                                 {"model_boundary", cf.onModelBoundary}});
-  }
-  out["features"] = json::array();
-  const auto fv = cm.featureVolumes();
-  for (std::size_t i = 0; i < inputs.size(); ++i) {
-    json f = {{"id", inputs[i].id}, {"volume", fv[i].volume}, {"contributed_volume", fv[i].contributed}};
-    if (measures) {
-      f["level_set_volume"] = inputs[i].levelSet.volume();
-      f["level_set_area"] = inputs[i].levelSet.area();
-    }
-    out["features"].push_back(std::move(f));
-  }
-  double material = 0;
-  for (const auto& c : cm.cells())
-    material += c.material ? c.volume : 0.0;
-  out["model"] = {{"material_volume", material}};
-  if (measures && std::any_of(inputs.begin(), inputs.end(), [](const auto& f) { return f.additive; })) {
-    const cells::ModelMeasures mm = cells::measureModel(inputs);
-    out["model"]["level_set_volume"] = mm.volume;
-    out["model"]["level_set_area"] = mm.area;
-  }
-  out["overlaps"] = json::array();
-  const auto pairName = [&](int a, int b) {
-    return json::array({inputs[static_cast<std::size_t>(a)].id, inputs[static_cast<std::size_t>(b)].id});
-  };
-  if (voxelOnly) {
-    for (const auto& o : cm.overlaps())
-      out["overlaps"].push_back({{"features", pairName(o.a, o.b)}, {"volume", o.volume}, {"volume_bound", nullptr}});
-  } else {
-    for (const auto& o : cells::exactOverlaps(inputs))
-      out["overlaps"].push_back(
-          {{"features", pairName(o.a, o.b)}, {"volume", o.volume}, {"volume_bound", o.bound}, {"depth", o.depth}});
-  }
+  session::SessionOptions so;
+  so.voxelSize = common.voxelSize;
+  session::Session session = session::Session::load(args[0], so);
+  session::CellsOptions co;
+  co.voxelOnly = voxelOnly;
+  co.measures = measures;
+  const json out = session.cells(co);
   if (common.json) {
     std::cout << out.dump(2) << "\n";
     return kExitOk;
   }
   if (common.quiet)
     return kExitOk;
-  std::printf("voxel size %g, %zu cells\n\n%5s  %-9s %14s %12s  %-24s %s\n", cm.voxelSize(), cm.cells().size(), "cell",
-              "state", "volume", "± bound", "neighbours", "owners (by precedence)");
+  std::printf("voxel size %g, %zu cells\n\n%5s  %-9s %14s %12s  %-24s %s\n", out["voxel_size"].get<double>(),
+              out["cells"].size(), "cell", "state", "volume", "± bound", "neighbours", "owners (by precedence)");
   for (const auto& c : out["cells"]) {
     std::string owners, nb;
     for (const auto& o : c["owners"])

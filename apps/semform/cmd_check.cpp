@@ -3,6 +3,7 @@
 // through the whole pipeline.
 
 #include "cli_common.h"
+#include "semform/session/session.h"
 #include "semform/validity/checker.h"
 #include "semform/validity/class_validation.h"
 
@@ -38,11 +39,11 @@ int runCheck(std::vector<std::string> args) {
                 "diagnosis). Exit code 0 when valid, 1 when not.\n"))
     return kExitOk;
   expectPositionals(args, 1, kCheckUsage);
-  validity::CheckOptions o;
-  o.voxelSize = common.voxelSize;
-  o.exact = !voxelOnly;
-  validity::Checker checker(o);
-  const validity::Report r = validity::checkDocument(readModel(args[0]), checker);
+  session::SessionOptions so;
+  so.voxelSize = common.voxelSize;
+  so.exact = !voxelOnly;
+  session::Session session = session::Session::load(args[0], so);
+  const validity::Report& r = session.checkReport();
   print(r, common);
   return r.valid() ? kExitOk : kExitInvalid;
 }
@@ -60,46 +61,19 @@ int runEdit(std::vector<std::string> args) {
                 "committed valid, 1 otherwise.\n"))
     return kExitOk;
   expectPositionals(args, 2, kEditUsage);
-  const ModelDocument doc = readModel(args[0]);
+  session::SessionOptions so;
+  so.voxelSize = common.voxelSize;
+  so.hints = !noHints;
   const std::vector<Operation> ops = readOperations(args[1]);
-  validity::CheckOptions o;
-  o.voxelSize = common.voxelSize;
-  o.hints = !noHints;
-  validity::Checker checker(o);
-  // The starting state must be solvable; its own violations are reported but do not stop the edit.
-  std::shared_ptr<const FeatureModel> model;
-  try {
-    model = std::make_shared<const FeatureModel>(doc);
-  } catch (const FeatureError&) {
-    const validity::Report r = validity::checkDocument(doc, checker);
-    print(r, common, {{"committed", 0}});
-    return kExitInvalid;
-  }
-  validity::Report last;
-  int committed = 0;
-  bool allValid = true;
-  for (std::size_t k = 0; k < ops.size(); ++k) {
-    validity::EditOutcome e = validity::applyOperation(model, ops[k], checker, accept);
-    if (!e.report.valid()) {
-      allValid = false;
-      last = e.report;
-      last.operation = static_cast<int>(k);
-    }
-    if (e.committed) {
-      model = e.model;
-      ++committed;
-    }
-    if (!e.report.valid() && !accept)
-      break;
-  }
-  if (!out.empty())
-    writeModel(model->document(), out);
-  last.committed = committed;
-  print(last, common, {{"committed", committed}, {"operations", ops.size()}});
+  session::Session session = session::Session::load(args[0], so);
+  const validity::Report r = session.applyReport(ops, accept);
+  if (!out.empty() && session.solvable())
+    session.save(out);
+  print(r, common, {{"committed", r.committed}, {"operations", ops.size()}});
   if (!common.json && !common.quiet)
-    std::cout << committed << " of " << ops.size() << " operation(s) committed"
-              << (out.empty() ? "" : "; the model is written to " + out) << "\n";
-  return allValid ? kExitOk : kExitInvalid;
+    std::cout << r.committed << " of " << ops.size() << " operation(s) committed"
+              << (out.empty() || !session.solvable() ? "" : "; the model is written to " + out) << "\n";
+  return r.valid() && r.committed == static_cast<int>(ops.size()) ? kExitOk : kExitInvalid;
 }
 
 int runValidateClass(std::vector<std::string> args) {

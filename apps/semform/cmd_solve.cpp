@@ -1,9 +1,9 @@
 // `semform solve MODEL` (CLI.md): every feature solved, exact B-reps.
 
 #include "cli_common.h"
-#include "semform/kernel/feature_model.h"
 #include "semform/nurbs/mesh_io.h"
 #include "semform/nurbs/tessellation.h"
+#include "semform/session/session.h"
 
 #include <cstdio>
 #include <iostream>
@@ -14,9 +14,6 @@ namespace {
 const char* kSolveUsage = "semform solve MODEL [--json] [--mesh FILE.(obj|ply|stl)] [--quiet]";
 
 using json = nlohmann::ordered_json;
-json vec(const Vec3& p) {
-  return json::array({p.x(), p.y(), p.z()});
-}
 } // namespace
 
 int runSolve(std::vector<std::string> args) {
@@ -29,33 +26,9 @@ int runSolve(std::vector<std::string> args) {
   expectPositionals(args, 1, kSolveUsage);
   if (!meshPath.empty())
     nurbs::meshFormatFromPath(meshPath); // bad extension: fail before any work
-  const FeatureModel model(readModel(args[0]));
-  json out;
-  out["features"] = json::array();
-  for (const auto& f : model.features()) {
-    json jf;
-    jf["id"] = f.id;
-    jf["class"] = f.className;
-    json params = json::object();
-    for (const auto& [k, v] : f.parameters)
-      params[k] = v;
-    jf["parameters"] = params;
-    json pts = json::object();
-    for (const auto& [k, p] : f.points)
-      pts[k] = vec(p);
-    jf["points"] = pts;
-    json faces = json::array();
-    for (const auto& face : f.brep.faces())
-      faces.push_back(face.role);
-    jf["faces"] = faces;
-    const auto m = f.brep.measures();
-    jf["volume"] = m.volume;
-    jf["area"] = m.area;
-    if (!f.warnings.empty())
-      jf["warnings"] = f.warnings;
-    jf["degrees_of_freedom"] = f.solve.degreesOfFreedom;
-    out["features"].push_back(jf);
-  }
+  const session::Session session = session::Session::load(args[0]);
+  const FeatureModel& model = session.model();
+  json out = session.solve();
   if (!meshPath.empty()) {
     // All features in one mesh; face ids index "<feature>.<face>" roles.
     nurbs::TriangleMesh all;

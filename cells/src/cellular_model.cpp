@@ -6,6 +6,7 @@
 #include "union_find.h"
 
 #include <algorithm>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <optional>
@@ -341,31 +342,89 @@ private:
       total += count[b];
     }
     comps_ = total;
-    std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> edges(n);
+    // Per block: where it was in the old model when its labels are unchanged
+    // (outside the re-labelled region), so its components' statistics and
+    // its edges to unchanged neighbours are kept rather than recomputed.
+    const std::size_t none = std::numeric_limits<std::size_t>::max();
+    std::vector<std::size_t> kept(n, none);
+    if (old_)
+      tbb::parallel_for(std::size_t{0}, n, [&](std::size_t b) {
+        if (!std::binary_search(region_->begin(), region_->end(), lb_.keys[b]))
+          kept[b] = indexOf(old_->labels.keys, lb_.keys[b]);
+      });
+    // Component statistics: voxels, first voxel, local bounds.
+    impl_.compStats.assign(total, {});
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
+      for (std::size_t b = r.begin(); b != r.end(); ++b) {
+        CompStat* st = &impl_.compStats[impl_.compBase[b]];
+        if (kept[b] != none && kept[b] < old_->labels.keys.size()) {
+          std::copy_n(&old_->compStats[old_->compBase[kept[b]]], count[b], st);
+          continue;
+        }
+        if (lb_.uniform[b] >= 0) {
+          *st = {static_cast<std::uint32_t>(kBlockVoxels), 0, {0, 0, 0}, {7, 7, 7}};
+          continue;
+        }
+        const std::uint16_t* comp = &impl_.compOf[lb_.dense[b]];
+        for (int off = 0; off < kBlockVoxels; ++off) {
+          if (comp[off] == kNoComp)
+            continue;
+          CompStat& c = st[comp[off]];
+          const std::array<std::uint8_t, 3> l{static_cast<std::uint8_t>(local(off, 0)),
+                                              static_cast<std::uint8_t>(local(off, 1)),
+                                              static_cast<std::uint8_t>(local(off, 2))};
+          if (c.voxels++ == 0) {
+            c.first = static_cast<std::uint16_t>(off);
+            c.lo = c.hi = l;
+          }
+          for (std::size_t a = 0; a < 3; ++a) {
+            c.lo[a] = std::min(c.lo[a], l[a]);
+            c.hi[a] = std::max(c.hi[a], l[a]);
+          }
+        }
+      }
+    });
+    // Edges across the +x/+y/+z block faces in local component terms, kept
+    // where neither block changed.
+    impl_.blockEdges.assign(n, {});
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& r) {
       for (std::size_t b = r.begin(); b != r.end(); ++b) {
-        auto& e = edges[b];
+        auto& e = impl_.blockEdges[b];
+        const bool keptHere = kept[b] != none && kept[b] < old_->labels.keys.size();
         for (int a = 0; a < 3; ++a) {
           const std::size_t nb = nbr_[b][static_cast<std::size_t>(2 * a + 1)];
           if (nb == n)
             continue;
+          if (keptHere && kept[nb] != none && kept[nb] < old_->labels.keys.size()) {
+            for (const LocalEdge& le : old_->blockEdges[kept[b]])
+              if (le.axis == a)
+                e.push_back(le);
+            continue;
+          }
+          const std::size_t first = e.size();
           const bool uniform = lb_.uniform[b] >= 0 && lb_.uniform[nb] >= 0;
           for (int u = 0; u < (uniform ? 1 : 64); ++u) {
             // The face voxel: local[a] = 7 here, 0 in the neighbour.
             const int p = faceOffset(a, u, kBlockDim - 1), q = faceOffset(a, u, 0);
             const int lp = labelAt(b, p);
             if (lp && lp == labelAt(nb, q))
-              e.emplace_back(static_cast<std::uint32_t>(compAt(b, p)), static_cast<std::uint32_t>(compAt(nb, q)));
+              e.push_back({localComp(b, p), localComp(nb, q), static_cast<std::uint8_t>(a)});
           }
+          std::sort(e.begin() + static_cast<std::ptrdiff_t>(first), e.end());
+          e.erase(std::unique(e.begin() + static_cast<std::ptrdiff_t>(first), e.end()), e.end());
         }
-        std::sort(e.begin(), e.end());
-        e.erase(std::unique(e.begin(), e.end()), e.end());
       }
     });
     uf_.emplace(total);
-    for (const auto& e : edges)
-      for (const auto& [x, y] : e)
-        uf_->unite(x, y);
+    for (std::size_t b = 0; b < n; ++b)
+      for (const LocalEdge& le : impl_.blockEdges[b]) {
+        const std::size_t nb = nbr_[b][static_cast<std::size_t>(2 * le.axis + 1)];
+        uf_->unite(impl_.compBase[b] + le.a, impl_.compBase[nb] + le.b);
+      }
+  }
+
+  std::uint16_t localComp(std::size_t b, int off) const {
+    return lb_.uniform[b] >= 0 ? std::uint16_t{0} : impl_.compOf[lb_.dense[b] + static_cast<std::size_t>(off)];
   }
 
   /// The voxel of face index u (0..63) at depth d along axis a.
@@ -396,27 +455,20 @@ private:
     // Per-cell label, voxel count and index bounds, block by block.
     std::vector<Coord> lo(cells.size(), Coord::max()), hi(cells.size(), Coord::min());
     std::vector<int> label(cells.size(), 0);
+    // From the components' statistics (a cell's voxels are its components').
     const std::size_t n = lb_.keys.size();
     for (std::size_t b = 0; b < n; ++b) {
       const Coord o = blockOrigin(lb_.keys[b]);
-      if (lb_.uniform[b] >= 0) {
-        const auto c = static_cast<std::size_t>(impl_.cellOfComp[impl_.compBase[b]]);
-        cells[c].voxels += kBlockVoxels;
-        label[c] = lb_.uniform[b];
-        lo[c].minComponent(o);
-        hi[c].maxComponent(o.offsetBy(kBlockDim - 1));
-        continue;
-      }
-      for (int off = 0; off < kBlockVoxels; ++off) {
-        const int cid = cellAt(b, off);
-        if (cid < 0)
+      const std::uint32_t end = b + 1 < n ? impl_.compBase[b + 1] : comps_;
+      for (std::uint32_t k = impl_.compBase[b]; k < end; ++k) {
+        const CompStat& st = impl_.compStats[k];
+        if (st.voxels == 0)
           continue;
-        const auto c = static_cast<std::size_t>(cid);
-        ++cells[c].voxels;
-        label[c] = labelAt(b, off);
-        const Coord p = o.offsetBy(local(off, 0), local(off, 1), local(off, 2));
-        lo[c].minComponent(p);
-        hi[c].maxComponent(p);
+        const auto c = static_cast<std::size_t>(impl_.cellOfComp[k]);
+        cells[c].voxels += st.voxels;
+        label[c] = labelAt(b, st.first);
+        lo[c].minComponent(o.offsetBy(st.lo[0], st.lo[1], st.lo[2]));
+        hi[c].maxComponent(o.offsetBy(st.hi[0], st.hi[1], st.hi[2]));
       }
     }
     const double h = impl_.h, h3 = h * h * h;
@@ -657,6 +709,40 @@ openvdb::Int32Grid::Ptr labelGrid(const CellularModel::Impl& impl) {
   tree.prune();
   grid->setName("cells");
   return grid;
+}
+
+implicit::DenseVoxels<std::int32_t> CellularModel::denseLabels() const {
+  // Straight from the label blocks (no grid in between).
+  const LabelBlocks& lb = impl_->labels;
+  implicit::DenseVoxels<std::int32_t> out;
+  if (lb.keys.empty())
+    return out;
+  Coord lo = blockOrigin(lb.keys[0]), hi = lo;
+  for (const BlockKey k : lb.keys) {
+    const Coord o = blockOrigin(k);
+    lo.minComponent(o);
+    hi.maxComponent(o);
+  }
+  for (int a = 0; a < 3; ++a) {
+    out.origin[static_cast<std::size_t>(a)] = lo[a];
+    out.shape[static_cast<std::size_t>(a)] = hi[a] - lo[a] + kBlockDim;
+  }
+  const std::size_t nx = static_cast<std::size_t>(out.shape[0]), ny = static_cast<std::size_t>(out.shape[1]),
+                    nz = static_cast<std::size_t>(out.shape[2]);
+  out.values.assign(nx * ny * nz, 0);
+  tbb::parallel_for(std::size_t{0}, lb.keys.size(), [&](std::size_t b) {
+    const Coord o = blockOrigin(lb.keys[b]) - lo;
+    for (int x = 0; x < kBlockDim; ++x)
+      for (int y = 0; y < kBlockDim; ++y) {
+        std::int32_t* row =
+            &out.values[(static_cast<std::size_t>(o[0] + x) * ny + static_cast<std::size_t>(o[1] + y)) * nz +
+                        static_cast<std::size_t>(o[2])];
+        const int off = (x << 6) | (y << 3); // OpenVDB leaf order: z fastest
+        for (int z = 0; z < kBlockDim; ++z)
+          row[z] = lb.uniform[b] >= 0 ? lb.uniform[b] : lb.voxels[lb.dense[b] + static_cast<std::size_t>(off | z)];
+      }
+  });
+  return out;
 }
 
 CellularModel CellularModel::build(const std::vector<FeatureInput>& features) {

@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <tuple>
 
 namespace semform::cells {
 
@@ -40,6 +41,22 @@ struct FaceRecord {
   std::vector<std::pair<int, int>> faces; ///< (feature, face) lying there, sorted
 };
 
+/// One connected component of a block's equally labelled voxels.
+struct CompStat {
+  std::uint32_t voxels = 0;
+  std::uint16_t first = 0;                ///< offset of its first voxel (its label is read there)
+  std::array<std::uint8_t, 3> lo{}, hi{}; ///< bounds in block coordinates (0..7)
+};
+
+/// Equally labelled voxels joining component `a` of a block to component
+/// `b` of its neighbour along +axis.
+struct LocalEdge {
+  std::uint16_t a = 0, b = 0;
+  std::uint8_t axis = 0;
+  bool operator<(const LocalEdge& o) const { return std::tie(axis, a, b) < std::tie(o.axis, o.a, o.b); }
+  bool operator==(const LocalEdge& o) const { return a == o.a && b == o.b && axis == o.axis; }
+};
+
 struct CellularModel::Impl {
   double h = 0;
   std::vector<std::vector<int>> lists{{}};
@@ -49,9 +66,11 @@ struct CellularModel::Impl {
   std::vector<FeatureBlocksPtr> featureBlocks; ///< each feature's interior, for updates (shared between models)
   std::vector<std::shared_ptr<const implicit::Occupancy>> occupancy; ///< each feature's scan conversion (face lookups)
   LabelBlocks labels;
-  std::vector<std::int32_t> cellOfComp; ///< cell of each component (see compBase)
-  std::vector<std::uint32_t> compBase;  ///< per block: its first component
-  std::vector<std::uint16_t> compOf;    ///< mixed blocks: component per voxel (0xffff: none), like `dense`
+  std::vector<std::int32_t> cellOfComp;           ///< cell of each component (see compBase)
+  std::vector<std::uint32_t> compBase;            ///< per block: its first component
+  std::vector<std::uint16_t> compOf;              ///< mixed blocks: component per voxel (0xffff: none), like `dense`
+  std::vector<CompStat> compStats;                ///< per component (see compBase)
+  std::vector<std::vector<LocalEdge>> blockEdges; ///< per block, like labels.keys (kept by updates)
   std::vector<CellFace> cellFaces;
   std::vector<std::vector<FaceRecord>> faceRecords; ///< per block, like labels.keys
 };

@@ -5,9 +5,13 @@
 #include "semform/nurbs/error.h"
 
 #include <ImfChannelList.h>
+#include <ImfDoubleAttribute.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
+#include <ImfIntAttribute.h>
 #include <ImfOutputFile.h>
+#include <ImfStringAttribute.h>
+#include <ImfVecAttribute.h>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -45,6 +49,47 @@ ModelMeasures measureModel(const std::vector<FeatureInput>& features) {
   return {openvdb::tools::levelSetVolume(*model), openvdb::tools::levelSetArea(*model)};
 }
 
+namespace {
+
+/// The owner-list table with feature ids (entry 0: the empty list).
+nlohmann::json ownerListTable(const std::vector<FeatureInput>& features, const CellularModel& cm) {
+  nlohmann::json table = nlohmann::json::array();
+  for (const auto& l : cm.ownerLists()) {
+    nlohmann::json ids = nlohmann::json::array();
+    for (int i : l)
+      ids.push_back(features[static_cast<std::size_t>(i)].id);
+    table.push_back(ids);
+  }
+  return table;
+}
+
+/// Writes the grids with the file metadata plus `grids`, the file's grid
+/// list with value types (readable where a grid type is not).
+void writeVdbAtomically(const std::string& path, const openvdb::GridPtrVec& grids, openvdb::MetaMap meta) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& g : grids)
+    list.push_back({{"name", g->getName()}, {"type", g->valueType()}});
+  meta.insertMeta("grids", openvdb::StringMetadata(list.dump()));
+  std::error_code ec;
+  std::random_device rd;
+  const std::string tmp = path + ".tmp-" + std::to_string(rd());
+  try {
+    openvdb::io::File file(tmp);
+    file.write(grids, meta);
+    file.close();
+  } catch (const std::exception& e) {
+    fs::remove(tmp, ec);
+    throw InputError(path, std::string("writing the grids failed: ") + e.what());
+  }
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw InputError(path, "cannot replace the file: " + ec.message());
+  }
+}
+
+} // namespace
+
 ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput>& features, const CellularModel& cm,
                           const std::vector<std::vector<std::string>>& faceNames, const ExportOptions& options) {
   std::error_code ec;
@@ -53,61 +98,38 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
     throw InputError(dir, "cannot create the output folder: " + ec.message());
   ExportSummary sum;
   const auto& impl = cm.impl();
-  // --- model.vdb ---
-  openvdb::GridPtrVec grids;
+  // --- model.vdb (float level sets) and labels.vdb (Int32 grids) ---
+  // Two files because Debian's pyopenvdb cannot open Int32 grids at all (not
+  // even their metadata): model.vdb stays readable there (CLI.md export).
+  openvdb::GridPtrVec grids, intGrids;
   for (const auto& f : features) {
     auto sdf = f.levelSet.impl().sdf()->deepCopy();
     sdf->setName(f.id);
     grids.push_back(sdf);
     auto faces = f.levelSet.impl().faces()->deepCopy();
     faces->setName(f.id + ".face");
-    grids.push_back(faces);
+    intGrids.push_back(faces);
   }
   const auto model = modelLevelSet(features);
   grids.push_back(model);
   auto labels = labelGrid(impl);
-  grids.push_back(labels);
+  intGrids.insert(intGrids.begin(), labels);
   for (const auto& g : grids)
     sum.grids.push_back(g->getName());
+  for (const auto& g : intGrids)
+    sum.labelGrids.push_back(g->getName());
   openvdb::MetaMap meta;
   meta.insertMeta("units", openvdb::StringMetadata(options.units));
   meta.insertMeta("voxel_size", openvdb::DoubleMetadata(cm.voxelSize()));
-  nlohmann::json table = nlohmann::json::array();
-  for (const auto& l : cm.ownerLists()) {
-    nlohmann::json ids = nlohmann::json::array();
-    for (int i : l)
-      ids.push_back(features[static_cast<std::size_t>(i)].id);
-    table.push_back(ids);
-  }
-  meta.insertMeta("owner_lists", openvdb::StringMetadata(table.dump()));
+  meta.insertMeta("owner_lists", openvdb::StringMetadata(ownerListTable(features, cm).dump()));
   nlohmann::json ids = nlohmann::json::array();
   for (const auto& f : features)
     ids.push_back(f.id);
   meta.insertMeta("features", openvdb::StringMetadata(ids.dump()));
-  // The grid list with value types: Debian's pyopenvdb cannot open Int32
-  // grids, so Python readers find names and types here (vdb_print reads all).
-  nlohmann::json list = nlohmann::json::array();
-  for (const auto& g : grids)
-    list.push_back({{"name", g->getName()}, {"type", g->valueType()}});
-  meta.insertMeta("grids", openvdb::StringMetadata(list.dump()));
   sum.vdbPath = (fs::path(dir) / "model.vdb").string();
-  {
-    std::random_device rd;
-    const std::string tmp = sum.vdbPath + ".tmp-" + std::to_string(rd());
-    try {
-      openvdb::io::File file(tmp);
-      file.write(grids, meta);
-      file.close();
-    } catch (const std::exception& e) {
-      fs::remove(tmp, ec);
-      throw InputError(sum.vdbPath, std::string("writing the level sets failed: ") + e.what());
-    }
-    fs::rename(tmp, sum.vdbPath, ec);
-    if (ec) {
-      fs::remove(tmp, ec);
-      throw InputError(sum.vdbPath, "cannot replace the file: " + ec.message());
-    }
-  }
+  sum.labelsPath = (fs::path(dir) / "labels.vdb").string();
+  writeVdbAtomically(sum.vdbPath, grids, meta);
+  writeVdbAtomically(sum.labelsPath, intGrids, meta);
   // --- EXR slices across one axis ---
   if (options.slicesAxis) {
     const int ax = options.slicesAxis == 'x' ? 0 : options.slicesAxis == 'y' ? 1 : options.slicesAxis == 'z' ? 2 : -1;
@@ -118,6 +140,8 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
     if (ec)
       throw InputError(sliceDir.string(), "cannot create the slices folder: " + ec.message());
     openvdb::CoordBBox box = model->evalActiveVoxelBoundingBox();
+    const double h = cm.voxelSize();
+    const std::string ownerLists = ownerListTable(features, cm).dump();
     const int u = (ax + 1) % 3, v = (ax + 2) % 3; // image axes
     const int W = box.dim()[u], H = box.dim()[v];
     std::vector<float> dist(static_cast<std::size_t>(W * H));
@@ -140,6 +164,24 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
       const std::string tmp = finalPath + ".tmp.exr";
       try {
         Imf::Header header(W, H);
+        // Where the slice lies: pixel (i, j) is world voxel `semform:origin_index`
+        // + i along `semform:right` − j along `semform:up` (rows run top to
+        // bottom), its centre at (index + 1/2)·h.
+        openvdb::Coord o;
+        o[ax] = k;
+        o[u] = box.min()[u];
+        o[v] = box.max()[v];
+        const char axes[] = "xyz";
+        header.insert("semform:voxel_size", Imf::DoubleAttribute(h));
+        header.insert("semform:units", Imf::StringAttribute(options.units));
+        header.insert("semform:axis", Imf::StringAttribute(std::string(1, axes[ax])));
+        header.insert("semform:index", Imf::IntAttribute(k));
+        header.insert("semform:right", Imf::StringAttribute(std::string(1, axes[u])));
+        header.insert("semform:up", Imf::StringAttribute(std::string(1, axes[v])));
+        header.insert("semform:origin_index", Imf::V3iAttribute(Imath::V3i(o[0], o[1], o[2])));
+        header.insert("semform:origin",
+                      Imf::V3dAttribute(Imath::V3d((o[0] + 0.5) * h, (o[1] + 0.5) * h, (o[2] + 0.5) * h)));
+        header.insert("semform:owner_lists", Imf::StringAttribute(ownerLists));
         header.channels().insert("distance", Imf::Channel(Imf::FLOAT));
         header.channels().insert("label", Imf::Channel(Imf::UINT));
         Imf::OutputFile file(tmp.c_str(), header);
@@ -165,9 +207,13 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
   std::vector<openvdb::Vec3I> tris;
   std::vector<openvdb::Vec4I> quads;
   openvdb::tools::volumeToMesh(*model, pts, tris, quads, 0.0, 0.0);
+  // volumeToMesh winds a level set's polygons inward (negative signed
+  // volume); PLY readers and `solve --mesh` expect outward: reversed here.
+  for (auto& t : tris)
+    std::swap(t[1], t[2]);
   for (const auto& q : quads) {
-    tris.emplace_back(q[0], q[1], q[2]);
-    tris.emplace_back(q[0], q[2], q[3]);
+    tris.emplace_back(q[0], q[2], q[1]);
+    tris.emplace_back(q[0], q[3], q[2]);
   }
   std::vector<std::string> labelNames;
   std::map<std::string, int> labelIndex;
@@ -180,7 +226,7 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
     const double len = n.length();
     if (len > 0)
       n /= len;
-    // The material cell just inside (volumeToMesh winds outward; try both sides).
+    // The material cell just inside (against the outward normal; both sides tried).
     for (double s : {-0.5, 0.5}) {
       const openvdb::Vec3d in = cen + s * h * n;
       const int cell = cm.cellAt(Vec3(in.x(), in.y(), in.z()));

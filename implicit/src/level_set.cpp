@@ -5,6 +5,7 @@
 #include <cmath>
 #include <exception>
 #include <mutex>
+#include <openvdb/tools/Dense.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/MeshToVolume.h>
@@ -78,6 +79,37 @@ double LevelSet::volume() const {
 }
 double LevelSet::area() const {
   return impl_->occupancy ? openvdb::tools::levelSetArea(*impl_->sdf()) : 0.0;
+}
+
+namespace {
+/// A grid's values over `box` (world voxel indices) in DenseVoxels order:
+/// OpenVDB's LayoutZYX puts z fastest, as [i][j][k] row-major does.
+template <class T, class Grid> DenseVoxels<T> toDense(const Grid& grid, const openvdb::CoordBBox& box) {
+  DenseVoxels<T> out;
+  if (box.empty())
+    return out;
+  for (int a = 0; a < 3; ++a) {
+    out.origin[static_cast<std::size_t>(a)] = box.min()[a];
+    out.shape[static_cast<std::size_t>(a)] = box.dim()[a];
+  }
+  out.values.resize(box.volume());
+  openvdb::tools::Dense<T, openvdb::tools::LayoutZYX> dense(box, out.values.data());
+  openvdb::tools::copyToDense(grid, dense);
+  return out;
+}
+} // namespace
+
+DenseVoxels<float> LevelSet::denseDistance() const {
+  if (!impl_->occupancy)
+    return {};
+  const auto& g = *impl_->sdf();
+  return toDense<float>(g, g.evalActiveVoxelBoundingBox());
+}
+
+DenseVoxels<std::int32_t> LevelSet::denseFaceIds() const {
+  if (!impl_->occupancy)
+    return {};
+  return toDense<std::int32_t>(*impl_->faces(), impl_->sdf()->evalActiveVoxelBoundingBox());
 }
 
 double LevelSet::distance(const Vec3& w) const {
@@ -155,15 +187,20 @@ std::size_t estimateSamplingBytes(const nurbs::Brep& brep, const SamplingOptions
   return static_cast<std::size_t>(voxels * 24.0) + (1u << 20);
 }
 
-LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& o, const std::string& name) {
-  const double h = o.voxelSize;
+void refuseCoarseVoxels(const nurbs::Brep& brep, double h, const std::string& name) {
   const nurbs::Box3 box = brep.controlBounds();
-  if (!(std::isfinite(h) && h > 0))
-    throw InputError("voxel_size", "the voxel size must be a positive finite number (got " + formatNumber(h) + ")");
   const Vec3 ext = box.hi - box.lo;
-  if (o.refuseCoarse && h > ext.maxCoeff())
+  if (h > ext.maxCoeff())
     throw InputError("voxel_size", "the voxel size " + formatNumber(h) + " is larger than feature '" + name + "' (" +
                                        formatNumber(ext.maxCoeff()) + " across): nothing would be sampled");
+}
+
+LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& o, const std::string& name) {
+  const double h = o.voxelSize;
+  if (!(std::isfinite(h) && h > 0))
+    throw InputError("voxel_size", "the voxel size must be a positive finite number (got " + formatNumber(h) + ")");
+  if (o.refuseCoarse)
+    refuseCoarseVoxels(brep, h, name);
   if (o.narrowBand < 1 || o.narrowBand > 64)
     throw InputError("narrow_band", "the narrow band must be 1 to 64 voxels");
   const std::size_t budget = o.memoryBudget ? o.memoryBudget : physicalMemoryBytes() / 4;

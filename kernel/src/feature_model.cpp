@@ -634,8 +634,17 @@ FeatureModel FeatureModel::apply(const Operation& op) const {
   FeatureModel m;
   m.doc_ = doc_;
   m.solved_ = solved_;
+  // Errors in the operation name the file it came from and its pointer there.
+  const std::string& file = op.file.empty() ? doc_.path : op.file;
   const auto fail = [&](const std::string& sub, const std::string& msg) {
-    throw DocumentError(doc_.path, op.pointer + sub, msg);
+    throw DocumentError(file, op.pointer + sub, msg);
+  };
+  const auto inOperation = [&](auto&& validate) {
+    try {
+      validate();
+    } catch (const DocumentError& e) {
+      throw DocumentError(file, e.pointer(), e.message());
+    }
   };
   switch (op.kind) {
   case Operation::Kind::Modify: {
@@ -665,7 +674,7 @@ FeatureModel FeatureModel::apply(const Operation& op) const {
   }
   case Operation::Kind::Add: {
     const FeatureInstance& f = *op.added;
-    validateFeature(m.doc_, f, m.doc_.features.size(), op.pointer + "/feature");
+    inOperation([&] { validateFeature(m.doc_, f, m.doc_.features.size(), op.pointer + "/feature"); });
     m.doc_.features.push_back(f);
     m.solveFrom(m.doc_.features.size() - 1);
     break;
@@ -691,7 +700,7 @@ FeatureModel FeatureModel::apply(const Operation& op) const {
     for (const auto& e : doc_.modelConstraints)
       if (e.id == c.id)
         fail("/constraint/id", "duplicate model constraint id '" + c.id + "'");
-    validateModelConstraint(m.doc_, c, op.pointer + "/constraint");
+    inOperation([&] { validateModelConstraint(m.doc_, c, op.pointer + "/constraint"); });
     m.doc_.modelConstraints.push_back(c);
     m.resolveFromConstraint(c);
     break;

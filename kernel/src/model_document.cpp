@@ -797,18 +797,42 @@ nlohmann::ordered_json modelToJson(const ModelDocument& doc) {
 }
 
 void writeModel(const ModelDocument& doc, const std::string& path) {
-  const std::string text = modelToJson(doc).dump(2) + "\n";
+  nlohmann::ordered_json j = modelToJson(doc);
+  // Includes are relative to the file that names them: written to another
+  // folder, they are re-expressed from there (so that the copy still loads).
+  std::error_code ec;
+  const fs::path from = fs::weakly_canonical(fs::absolute(fs::path(doc.path).parent_path(), ec), ec);
+  const fs::path to = fs::weakly_canonical(fs::absolute(fs::path(path).parent_path(), ec), ec);
+  if (j.contains("include") && from != to)
+    for (auto& inc : j["include"]) {
+      const fs::path p(inc.get<std::string>());
+      if (p.is_absolute())
+        continue;
+      const fs::path target = fs::weakly_canonical(from / p, ec);
+      // Relative when the two folders share more than the root, else absolute.
+      const auto common = std::mismatch(target.begin(), target.end(), to.begin(), to.end()).first;
+      const fs::path rel = target.lexically_relative(to);
+      const bool shareMore = std::distance(target.begin(), common) > 1;
+      inc = rel.empty() || !shareMore ? target.string() : rel.string();
+    }
+  const std::string text = j.dump(2) + "\n";
   writeFileAtomically(path, [&](std::ostream& o) { o << text; });
 }
 
 std::vector<Operation> readOperations(const std::string& path) {
-  const json j = readJsonFile(path);
-  const JsonView root(j, path);
+  return parseOperations(readJsonFile(path), path);
+}
+
+std::vector<Operation> parseOperations(const nlohmann::json& j, const std::string& file) {
+  const JsonView root(j, file);
+  if (!root.isArray())
+    root.fail("expected an array of operations");
   std::vector<Operation> ops;
   for (const auto& e : root.elements()) {
     e.expectObject({"op", "feature", "params", "constraint"});
     Operation op;
     op.pointer = e.pointer();
+    op.file = file;
     const std::string kind = e["op"].string();
     if (kind == "modify") {
       op.kind = Operation::Kind::Modify;

@@ -165,6 +165,9 @@ TEST(CellularModel, IncrementalUpdatesEqualFullRebuilds) {
       EXPECT_EQ(m.cells()[k].owners, full.cells()[k].owners);
       EXPECT_EQ(m.cells()[k].voxels, full.cells()[k].voxels);
       EXPECT_EQ(m.cells()[k].neighbours, full.cells()[k].neighbours);
+      // Bounds come from per-component statistics kept across updates.
+      EXPECT_EQ(m.cells()[k].bounds.lo, full.cells()[k].bounds.lo);
+      EXPECT_EQ(m.cells()[k].bounds.hi, full.cells()[k].bounds.hi);
     }
     EXPECT_EQ(m.ownerLists(), full.ownerLists());
     expectSameCellFaces(m, full);
@@ -191,6 +194,9 @@ TEST(CellularModel, UpdatesFarFromMostBlocksKeepTheRestExactly) {
     for (std::size_t k = 0; k < full.cells().size(); ++k) {
       EXPECT_EQ(m.cells()[k].neighbours, full.cells()[k].neighbours);
       EXPECT_EQ(m.cells()[k].touchesOutside, full.cells()[k].touchesOutside);
+      EXPECT_EQ(m.cells()[k].voxels, full.cells()[k].voxels);
+      EXPECT_EQ(m.cells()[k].bounds.lo, full.cells()[k].bounds.lo);
+      EXPECT_EQ(m.cells()[k].bounds.hi, full.cells()[k].bounds.hi);
     }
     expectSameCellFaces(m, full);
   }

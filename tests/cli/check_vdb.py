@@ -5,17 +5,23 @@ import sys
 
 import pyopenvdb as vdb
 
-path, voxel = sys.argv[1], float(sys.argv[2])
-# Debian's pyopenvdb cannot open Int32 grids (readAll fails on them): read
-# the file metadata, which lists every grid with its type, and the float
-# grids one by one.
-meta = vdb.readMetadata(path)
-listed = {g["name"]: g["type"] for g in json.loads(meta["grids"])}
-by_name = {n: vdb.read(path, n) for n, t in listed.items() if t == "float"}
-grids = list(by_name.values())
+folder, voxel = sys.argv[1], float(sys.argv[2])
+path = folder + "/model.vdb"
+# model.vdb holds only float grids, so pyopenvdb lists and reads them all.
+heads = vdb.readAllGridMetadata(path)
+grids, meta = vdb.readAll(path)
+by_name = {g.name: g for g in grids}
+# Debian's pyopenvdb cannot open the Int32 grids of labels.vdb, but reads
+# its file metadata, which lists them with their types.
+labels_meta = vdb.readMetadata(folder + "/labels.vdb")
+listed = {g["name"]: g["type"] for g in json.loads(labels_meta["grids"])}
 features = json.loads(meta["features"])
 owners = json.loads(meta["owner_lists"])
 errors = []
+if sorted(h.name for h in heads) != sorted(by_name):
+    errors.append("readAllGridMetadata lists %r" % [h.name for h in heads])
+if labels_meta["owner_lists"] != meta["owner_lists"]:
+    errors.append("labels.vdb and model.vdb disagree on the owner lists")
 if meta["units"] != "mm":
     errors.append("units %r" % meta["units"])
 if abs(meta["voxel_size"] - voxel) > 1e-12:

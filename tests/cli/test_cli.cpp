@@ -4,9 +4,13 @@
 #include "test_util.h"
 
 #include <ImfChannelList.h>
+#include <ImfDoubleAttribute.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
+#include <ImfIntAttribute.h>
+#include <ImfStringAttribute.h>
+#include <ImfVecAttribute.h>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -14,6 +18,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <sys/wait.h>
 
@@ -266,19 +271,18 @@ TEST(Cli, ExportIsReadableBySimulationTools) {
   const CliRun r = run("export " + kSrc + "/examples/freeform_boss.json --out " + dir.string() + " --json");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
-  EXPECT_EQ(j["grids"],
-            (nlohmann::json{"base", "base.face", "boss", "boss.face", "hole", "hole.face", "model", "cells"}));
-  // pyopenvdb (the system python3) reads grid names, classes, voxel size and values.
-  const std::string py =
-      "/usr/bin/python3 " + kSrc + "/tests/cli/check_vdb.py " + (dir / "model.vdb").string() + " 0.5 2>&1";
+  EXPECT_EQ(j["grids"], (nlohmann::json{"base", "boss", "hole", "model"}));
+  EXPECT_EQ(j["label_grids"], (nlohmann::json{"cells", "base.face", "boss.face", "hole.face"}));
+  // pyopenvdb (the system python3) lists every grid of model.vdb and reads names, classes, voxel size and values.
+  const std::string py = "/usr/bin/python3 " + kSrc + "/tests/cli/check_vdb.py " + dir.string() + " 0.5 2>&1";
   FILE* p = ::popen(py.c_str(), "r");
   std::string pyOut;
   std::array<char, 512> buf{};
   while (std::fgets(buf.data(), buf.size(), p))
     pyOut += buf.data();
   EXPECT_EQ(::pclose(p), 0) << pyOut;
-  // OpenVDB's own vdb_print lists every grid, the Int32 ones included.
-  FILE* vp = ::popen(("vdb_print -l " + (dir / "model.vdb").string() + " 2>&1").c_str(), "r");
+  // OpenVDB's own vdb_print lists the Int32 grids of labels.vdb.
+  FILE* vp = ::popen(("vdb_print -l " + (dir / "labels.vdb").string() + " 2>&1").c_str(), "r");
   std::string vpOut;
   while (std::fgets(buf.data(), buf.size(), vp))
     vpOut += buf.data();
@@ -298,13 +302,22 @@ TEST(Cli, ExportIsReadableBySimulationTools) {
       ++labels;
   }
   ASSERT_GT(nf, 1000u);
-  for (std::size_t i = 0; i < nv; ++i)
+  std::vector<std::array<double, 3>> v(nv);
+  for (auto& vertex : v) {
     std::getline(ply, line);
+    std::istringstream(line) >> vertex[0] >> vertex[1] >> vertex[2];
+  }
   std::map<std::pair<int, int>, int> edges;
   std::size_t unlabelled = 0, noCell = 0;
+  double signedVolume = 0; // divergence theorem: positive when wound outward
   for (std::size_t i = 0; i < nf; ++i) {
     int n, a, b, c, label, cell;
     ply >> n >> a >> b >> c >> label >> cell;
+    const auto &pa = v[static_cast<std::size_t>(a)], &pb = v[static_cast<std::size_t>(b)],
+               &pc = v[static_cast<std::size_t>(c)];
+    signedVolume += (pa[0] * (pb[1] * pc[2] - pb[2] * pc[1]) - pa[1] * (pb[0] * pc[2] - pb[2] * pc[0]) +
+                     pa[2] * (pb[0] * pc[1] - pb[1] * pc[0])) /
+                    6.0;
     for (auto [x, y] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}})
       ++edges[{std::min(x, y), std::max(x, y)}];
     unlabelled += label < 0 || label >= static_cast<int>(labels);
@@ -317,6 +330,12 @@ TEST(Cli, ExportIsReadableBySimulationTools) {
   EXPECT_EQ(unlabelled, 0u);
   EXPECT_LT(noCell, nf / 100) << "triangles whose inner cell was not found";
   EXPECT_GE(labels, 5u); // base.top, base.side, base.bottom, boss.top, boss.side, hole faces
+  // Wound outward: the signed volume is the material volume (cells), within the
+  // voxel staircase (0.5 % here).
+  const CliRun cells = run("cells " + kSrc + "/examples/freeform_boss.json --json --voxel-only");
+  ASSERT_EQ(cells.code, 0) << cells.err;
+  const double material = nlohmann::json::parse(cells.out)["model"]["material_volume"].get<double>();
+  EXPECT_NEAR(signedVolume, material, 0.005 * material);
   std::filesystem::remove_all(dir);
 }
 
@@ -375,6 +394,35 @@ TEST(Cli, ExportSlicesAsOpenExr) {
   EXPECT_EQ(lab[centre], 1u); // owner list 1: {base}
   EXPECT_GT(dist[0], 0);      // the corner of the box is outside
   EXPECT_EQ(lab[0], 0u);
+  // The placement in the header locates a known voxel: the one holding world
+  // (20, 30, z) in the base, under the boss's edge-free region.
+  const auto& hd = in.header();
+  const auto* hAttr = hd.findTypedAttribute<Imf::DoubleAttribute>("semform:voxel_size");
+  const auto* idx = hd.findTypedAttribute<Imf::IntAttribute>("semform:index");
+  const auto* org = hd.findTypedAttribute<Imf::V3iAttribute>("semform:origin_index");
+  const auto* centre0 = hd.findTypedAttribute<Imf::V3dAttribute>("semform:origin");
+  const auto* axis = hd.findTypedAttribute<Imf::StringAttribute>("semform:axis");
+  const auto* right = hd.findTypedAttribute<Imf::StringAttribute>("semform:right");
+  const auto* up = hd.findTypedAttribute<Imf::StringAttribute>("semform:up");
+  const auto* lists = hd.findTypedAttribute<Imf::StringAttribute>("semform:owner_lists");
+  ASSERT_TRUE(hAttr && idx && org && centre0 && axis && right && up && lists);
+  EXPECT_EQ(hAttr->value(), 0.5);
+  EXPECT_EQ(axis->value(), "z");
+  EXPECT_EQ(right->value(), "x");
+  EXPECT_EQ(up->value(), "y");
+  EXPECT_EQ(org->value().z, idx->value());
+  EXPECT_DOUBLE_EQ(centre0->value().x, (org->value().x + 0.5) * 0.5);
+  EXPECT_DOUBLE_EQ(centre0->value().y, (org->value().y + 0.5) * 0.5);
+  const auto table = nlohmann::json::parse(lists->value());
+  EXPECT_EQ(table[1], nlohmann::json::array({"base"}));
+  // The base spans x and y from 0 to 100 (box 3 band voxels larger): pixel
+  // (i, j) is world voxel (ox + i, oy − j); voxel 0 along x is the first inside.
+  const int i0 = -org->value().x, iLast = 199 - org->value().x; // x voxels 0 and 199
+  const int row = org->value().y - 100;                         // y voxel 100: y ≈ 50.25
+  EXPECT_LT(dist[static_cast<std::size_t>(row * W + i0)], 0);
+  EXPECT_GT(dist[static_cast<std::size_t>(row * W + i0 - 1)], 0);
+  EXPECT_LT(dist[static_cast<std::size_t>(row * W + iLast)], 0);
+  EXPECT_GT(dist[static_cast<std::size_t>(row * W + iLast + 1)], 0);
   std::filesystem::remove_all(dir);
   EXPECT_EQ(run("export " + kSrc + "/examples/freeform_boss.json --out " + dir.string() + " --slices w").code, 2);
 }

@@ -24,15 +24,17 @@ struct CachedFeature {
 struct Checker::Impl {
   CheckOptions options;
   std::map<std::string, CachedFeature> cache;
-  /// The previous cellular model and its inputs (for incremental updates).
+  /// The last model's sampled features and cellular model (for incremental updates).
+  std::vector<cells::FeatureInput> inputs;
   std::optional<cells::CellularModel> cells;
   std::vector<std::string> cellIds;
   std::vector<std::uint64_t> cellFingerprints;
   std::vector<bool> cellNatures;
-};
 
-/// A fingerprint of a B-rep's exact geometry (faces, roles, orientation).
-std::uint64_t brepFingerprint(const nurbs::Brep& brep);
+  /// Samples what changed since the last model and updates the cellular
+  /// model to `model` (nothing when it is the last model's).
+  void prepareCells(const FeatureModel& model);
+};
 
 /// A number in a message (%.6g).
 std::string shortNumber(double v);

@@ -349,61 +349,8 @@ private:
 
   // ---- steps 6–7: sampling and the cellular model ----
   void sampleAndBuildCells() {
-    const auto& fs = model_.features();
-    std::vector<std::uint64_t> fp(fs.size());
-    std::vector<std::size_t> stale;
-    for (std::size_t i = 0; i < fs.size(); ++i) {
-      fp[i] = brepFingerprint(fs[i].brep);
-      auto it = impl_.cache.find(fs[i].id);
-      if (it == impl_.cache.end() || it->second.fingerprint != fp[i] || it->second.voxelSize != h_ ||
-          !it->second.levelSet) {
-        CachedFeature& c = impl_.cache[fs[i].id];
-        if (c.fingerprint != fp[i])
-          c.exact.reset();
-        c.fingerprint = fp[i];
-        c.voxelSize = h_;
-        c.levelSet.reset();
-        stale.push_back(i);
-      }
-    }
-    std::vector<implicit::SampleItem> items;
-    for (std::size_t i : stale)
-      items.push_back({&fs[i].brep, fs[i].id});
-    implicit::SamplingOptions so;
-    so.voxelSize = h_;
-    so.narrowBand = doc_.sampling.narrowBand;
-    so.refuseCoarse = false;
-    const auto sets = implicit::sampleBreps(items, so);
-    for (std::size_t k = 0; k < stale.size(); ++k)
-      impl_.cache[fs[stale[k]].id].levelSet = sets[k];
-    inputs_.clear();
-    std::vector<std::string> ids;
-    for (std::size_t i = 0; i < fs.size(); ++i) {
-      inputs_.push_back({fs[i].id, additive_[i], *impl_.cache[fs[i].id].levelSet});
-      ids.push_back(fs[i].id);
-    }
-    // Incremental when the feature list is the same (or one longer) and
-    // features kept their nature; a full build otherwise.
-    bool incremental = impl_.cells && (ids.size() == impl_.cellIds.size() || ids.size() == impl_.cellIds.size() + 1) &&
-                       impl_.cells->voxelSize() == h_;
-    std::vector<std::size_t> changed;
-    for (std::size_t i = 0; incremental && i < ids.size(); ++i) {
-      if (i >= impl_.cellIds.size()) {
-        changed.push_back(i);
-        continue;
-      }
-      if (ids[i] != impl_.cellIds[i] || additive_[i] != impl_.cellNatures[i])
-        incremental = false;
-      else if (fp[i] != impl_.cellFingerprints[i])
-        changed.push_back(i);
-    }
-    if (incremental)
-      impl_.cells = changed.empty() ? *impl_.cells : impl_.cells->updated(inputs_, changed);
-    else
-      impl_.cells = cells::CellularModel::build(inputs_);
-    impl_.cellIds = ids;
-    impl_.cellFingerprints = fp;
-    impl_.cellNatures = additive_;
+    impl_.prepareCells(model_);
+    inputs_ = impl_.inputs;
     cm_ = &*impl_.cells;
   }
 
@@ -464,11 +411,15 @@ private:
     return false;
   }
   /// Another feature's surface passes close to p: the voxels cannot be
-  /// trusted there (DESIGN.md §4: margin within the voxel size).
+  /// trusted there (DESIGN.md §4: margin within the voxel size). On the
+  /// exact solids where they are made (every feature near the scope when
+  /// checking exactly: no distance grid is built for the query), else on
+  /// the level sets.
   bool nearOtherSurface(const Vec3& p, std::size_t f) const {
     const double margin = 2.6 * h_;
     for (std::size_t g : near_[f])
-      if (g != f && inBox(bounds_[g], p, margin) && std::abs(inputs_[g].levelSet.distance(p)) < margin)
+      if (g != f && inBox(bounds_[g], p, margin) &&
+          (exact_[g] ? exact_[g]->near(p, margin) : std::abs(inputs_[g].levelSet.distance(p)) < margin))
         return true;
     return false;
   }
@@ -941,35 +892,48 @@ private:
   /// sides of the contact (a later subtractive feature may have cut it),
   /// through additive features only.
   /// Computed once per run.
+  /// Whether feature f reaches the base through a chain of touching or
+  /// overlapping additive features (exact contact tests). Searched from f,
+  /// depth-first in precedence order, ending at the first contact with the
+  /// base: a feature usually touches the base or a neighbour that does, so
+  /// a few contacts decide it (a search from the base tested the base's
+  /// faces against every feature near it). Contact is symmetric, so the
+  /// answer is the same either way.
   bool connectedToBaseExactly(std::size_t f) const {
-    std::call_once(baseOnce_, [&] {
-      const auto touch = [&](std::size_t a, std::size_t b) {
-        if (!boxesMeet(bounds_[a], bounds_[b], tol_))
-          return false;
-        for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}})
-          for (const auto& bf : feat(x).brep.faces())
-            for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
-              if ((exact_[y]->contains(s.p) || exact_[y]->distance(s.p) <= tol_ + exact_[y]->errorBound()) &&
-                  materialExact(s.p - eps_ * s.n, x) && materialExact(s.p + eps_ * s.n, x))
-                return true; // a contact with material on both sides (no later cut removed it)
+    if (f == 0)
+      return true;
+    if (exact_.empty() || !exact_[0] || !exact_[f] || !additive_[f])
+      return false;
+    const auto touch = [&](std::size_t a, std::size_t b) {
+      if (!boxesMeet(bounds_[a], bounds_[b], tol_))
         return false;
-      };
-      baseLinked_.assign(exact_.size(), 0);
-      if (exact_.empty() || !exact_[0])
-        return;
-      std::vector<std::size_t> stack{0};
-      baseLinked_[0] = 1;
-      while (!stack.empty()) {
-        const std::size_t g = stack.back();
-        stack.pop_back();
-        for (std::size_t k : near_[g])
-          if (!baseLinked_[k] && additive_[k] && exact_[k] && touch(g, k)) {
-            baseLinked_[k] = 1;
-            stack.push_back(k);
-          }
+      // The smaller feature's samples first: its contact is a larger share of its faces.
+      if ((bounds_[b].hi - bounds_[b].lo).norm() < (bounds_[a].hi - bounds_[a].lo).norm())
+        std::swap(a, b);
+      for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}})
+        for (const auto& bf : feat(x).brep.faces())
+          for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
+            if ((exact_[y]->contains(s.p) || exact_[y]->distance(s.p) <= tol_ + exact_[y]->errorBound()) &&
+                materialExact(s.p - eps_ * s.n, x) && materialExact(s.p + eps_ * s.n, x))
+              return true; // a contact with material on both sides (no later cut removed it)
+      return false;
+    };
+    std::vector<char> reached(exact_.size(), 0);
+    std::vector<std::size_t> stack{f};
+    reached[f] = 1;
+    while (!stack.empty()) {
+      const std::size_t g = stack.back();
+      stack.pop_back();
+      for (std::size_t k : near_[g]) {
+        if (reached[k] || !exact_[k] || (k != 0 && !additive_[k]) || !touch(g, k))
+          continue;
+        if (k == 0)
+          return true;
+        reached[k] = 1;
+        stack.push_back(k);
       }
-    });
-    return baseLinked_[f] != 0;
+    }
+    return false;
   }
 
   void disconnection(std::size_t i, std::vector<Violation>& out) const {
@@ -1139,8 +1103,8 @@ private:
   std::vector<int> voidGroup_, materialGroup_; ///< per cell: its group (-1: other kind)
   std::vector<char> voidOpen_,
       baseGroup_; ///< per void group: touches unowned space; per material group: holds the base
-  mutable std::once_flag openOnce_, baseOnce_;
-  mutable std::vector<char> openVoid_, baseLinked_;
+  mutable std::once_flag openOnce_;
+  mutable std::vector<char> openVoid_;
 };
 
 } // namespace
@@ -1213,6 +1177,81 @@ Checker::Checker(Checker&&) noexcept = default;
 Checker& Checker::operator=(Checker&&) noexcept = default;
 const CheckOptions& Checker::options() const {
   return impl_->options;
+}
+
+void Checker::Impl::prepareCells(const FeatureModel& model) {
+  const auto& fs = model.features();
+  const ModelDocument& doc = model.document();
+  const double h = options.voxelSize > 0 ? options.voxelSize : doc.sampling.voxelSize;
+  std::vector<std::uint64_t> fp(fs.size());
+  std::vector<bool> natures(fs.size());
+  std::vector<std::string> ids;
+  for (std::size_t i = 0; i < fs.size(); ++i) {
+    fp[i] = brepFingerprint(fs[i].brep);
+    natures[i] = doc.findClass(fs[i].className)->nature == Nature::Additive;
+    ids.push_back(fs[i].id);
+  }
+  if (cells && cells->voxelSize() == h && ids == cellIds && fp == cellFingerprints && natures == cellNatures)
+    return; // this model's cells already
+  std::vector<std::size_t> stale;
+  for (std::size_t i = 0; i < fs.size(); ++i) {
+    auto it = cache.find(fs[i].id);
+    if (it == cache.end() || it->second.fingerprint != fp[i] || it->second.voxelSize != h || !it->second.levelSet) {
+      CachedFeature& c = cache[fs[i].id];
+      if (c.fingerprint != fp[i])
+        c.exact.reset();
+      c.fingerprint = fp[i];
+      c.voxelSize = h;
+      c.levelSet.reset();
+      stale.push_back(i);
+    }
+  }
+  std::vector<implicit::SampleItem> items;
+  for (std::size_t i : stale)
+    items.push_back({&fs[i].brep, fs[i].id});
+  implicit::SamplingOptions so;
+  so.voxelSize = h;
+  so.narrowBand = doc.sampling.narrowBand;
+  so.tessellationTolerance = options.tessellationTolerance;
+  so.refuseCoarse = false;
+  const auto sets = implicit::sampleBreps(items, so);
+  for (std::size_t k = 0; k < stale.size(); ++k)
+    cache[fs[stale[k]].id].levelSet = sets[k];
+  inputs.clear();
+  for (std::size_t i = 0; i < fs.size(); ++i)
+    inputs.push_back({fs[i].id, natures[i], *cache[fs[i].id].levelSet});
+  // Incremental when the feature list is the same (or one longer) and
+  // features kept their nature; a full build otherwise.
+  bool incremental =
+      cells && (ids.size() == cellIds.size() || ids.size() == cellIds.size() + 1) && cells->voxelSize() == h;
+  std::vector<std::size_t> changed;
+  for (std::size_t i = 0; incremental && i < ids.size(); ++i) {
+    if (i >= cellIds.size()) {
+      changed.push_back(i);
+      continue;
+    }
+    if (ids[i] != cellIds[i] || natures[i] != cellNatures[i])
+      incremental = false;
+    else if (fp[i] != cellFingerprints[i])
+      changed.push_back(i);
+  }
+  if (incremental)
+    cells = changed.empty() ? *cells : cells->updated(inputs, changed);
+  else
+    cells = cells::CellularModel::build(inputs);
+  cellIds = std::move(ids);
+  cellFingerprints = std::move(fp);
+  cellNatures = std::move(natures);
+}
+
+const std::vector<cells::FeatureInput>& Checker::sampled(const FeatureModel& model) {
+  impl_->prepareCells(model);
+  return impl_->inputs;
+}
+
+const cells::CellularModel& Checker::cellularModel(const FeatureModel& model) {
+  impl_->prepareCells(model);
+  return *impl_->cells;
 }
 
 Report Checker::check(const FeatureModel& model, const std::vector<std::string>& scope) {

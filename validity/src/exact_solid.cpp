@@ -74,6 +74,18 @@ double ExactSolid::distance(const Vec3& p) const {
   return std::sqrt(m.tree->squared_distance(Point(p.x(), p.y(), p.z())));
 }
 
+bool ExactSolid::near(const Vec3& p, double r) const {
+  const Impl& m = *impl_;
+  const nurbs::Box3& b = m.bounds;
+  if ((p.array() < b.lo.array() - r).any() || (p.array() > b.hi.array() + r).any())
+    return false;
+  if (!m.tree)
+    return nurbs::distanceToMesh(m.tri, p) <= r;
+  // A box query stops at the first triangle it meets (a distance query
+  // must find the closest one): the cube holds the ball of radius r.
+  return m.tree->do_intersect(CGAL::Bbox_3(p.x() - r, p.y() - r, p.z() - r, p.x() + r, p.y() + r, p.z() + r));
+}
+
 bool ExactSolid::contains(const Vec3& p) const {
   const Impl& m = *impl_;
   const nurbs::Box3& b = m.bounds;

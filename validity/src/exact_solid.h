@@ -29,6 +29,10 @@ public:
   /// Distance from p to the solid's surface (through the tessellation, so
   /// within errorBound() of the exact distance).
   double distance(const Vec3& p) const;
+  /// Whether the tessellation passes within the cube of half-side r
+  /// around p (so within r·√3 of p; every point within r is caught):
+  /// cheaper than distance() when only nearness matters.
+  bool near(const Vec3& p, double r) const;
   /// Whether the tessellation intersects itself (CGAL's exact
   /// self-intersection test over non-adjacent triangles); `where` gets a
   /// point of the first intersecting pair found.

@@ -81,6 +81,9 @@ public:
   const std::vector<CellFace>& cellFaces() const;
   /// Every pair of features sharing volume, with the shared volume.
   std::vector<Overlap> overlaps() const;
+  /// The label grid as a dense array of owner-list ids (0: no owner) over
+  /// the bounding box of the owned voxels.
+  implicit::DenseVoxels<std::int32_t> denseLabels() const;
   /// The cell at a world point, or -1.
   int cellAt(const Vec3& world) const;
   /// A hash of the label grid (coordinates and owner-list ids), for

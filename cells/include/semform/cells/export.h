@@ -18,22 +18,26 @@ struct ExportOptions {
 
 /// What an export wrote.
 struct ExportSummary {
-  std::string vdbPath, plyPath;
+  std::string vdbPath, labelsPath, plyPath;
   std::size_t boundaryTriangles = 0;
-  std::vector<std::string> grids; ///< names in the .vdb, in order
-  std::size_t slices = 0;         ///< EXR slices written
+  std::vector<std::string> grids;      ///< names in model.vdb (FloatGrid level sets), in order
+  std::vector<std::string> labelGrids; ///< names in labels.vdb (Int32Grid), in order
+  std::size_t slices = 0;              ///< EXR slices written
 };
 
 /// Writes `dir/model.vdb` — one FloatGrid level set per feature (named by
-/// feature id) with its Int32 closest-face grid (`<id>.face`), the model's
-/// level set `model` (additive features united, subtractive ones removed, in
-/// precedence order) and the Int32 label grid `cells` (owner-list ids),
-/// with file metadata: units, voxel size, the owner-list table (JSON) and
-/// the feature ids — and `dir/model.ply`: the model boundary mesh, each
-/// triangle labelled with the cell it bounds and the feature face lying
-/// there (`<feature>.<face>`, listed in the header). Both files are written
-/// atomically; the folder is created if missing. Throws InputError naming
-/// the path on I/O failure.
+/// feature id) and the model's level set `model` (additive features united,
+/// subtractive ones removed, in precedence order): only grid types Debian's
+/// pyopenvdb opens — `dir/labels.vdb` — the Int32 label grid `cells`
+/// (owner-list ids) and each feature's closest-face grid (`<id>.face`) —
+/// both with file metadata: units, voxel size, the owner-list table (JSON)
+/// and the feature ids — and `dir/model.ply`: the model boundary mesh wound
+/// outward, each triangle labelled with the cell it bounds and the feature
+/// face lying there (`<feature>.<face>`, listed in the header). EXR slices
+/// carry their placement as `semform:*` header attributes (voxel size,
+/// axis, index, origin index and centre of pixel (0, 0), the image axes, the
+/// owner-list table). Every file is written atomically; the folder is
+/// created if missing. Throws InputError naming the path on I/O failure.
 ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput>& features, const CellularModel& model,
                           const std::vector<std::vector<std::string>>& faceNames, const ExportOptions& options = {});
 

@@ -2,7 +2,9 @@
 
 #include "semform/nurbs/brep.h"
 
+#include <array>
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -12,6 +14,15 @@ namespace semform::implicit {
 using nurbs::Vec3;
 
 struct Occupancy; // scan conversion (implicit/src/occupancy.h; no OpenVDB inside)
+
+/// A box of voxels as a dense array, indexed [i][j][k] (x, y, z; k
+/// fastest): element (i, j, k) is world voxel origin + (i, j, k), which
+/// spans [n·h, (n+1)·h] on each axis (the shared transform).
+template <class T> struct DenseVoxels {
+  std::array<int, 3> origin{}; ///< world voxel index of element (0, 0, 0)
+  std::array<int, 3> shape{};  ///< elements along x, y, z (all 0: empty)
+  std::vector<T> values;       ///< shape[0]·shape[1]·shape[2], row-major
+};
 
 /// The tessellation tolerance, as a fraction of h, that the exact overlap
 /// tier samples at (cells::exactOverlaps): fine enough that a lens 0.1 h
@@ -67,6 +78,13 @@ public:
   /// Index of the closest B-rep face at the voxel containing `world`; -1
   /// outside the narrow band.
   int faceId(const Vec3& world) const;
+  /// The distance grid over the bounding box of its active voxels:
+  /// distances in the narrow band, ∓ the background (band·h) inside and
+  /// outside it (builds the grid).
+  DenseVoxels<float> denseDistance() const;
+  /// The closest-face grid on the same box: B-rep face index in the narrow
+  /// band, -1 elsewhere.
+  DenseVoxels<std::int32_t> denseFaceIds() const;
   /// The scan conversion, for the cells module's sources (null for a
   /// default-constructed level set).
   std::shared_ptr<const Occupancy> occupancy() const;
@@ -92,6 +110,10 @@ std::size_t estimateSamplingBytes(const nurbs::Brep& brep, const SamplingOptions
 /// than the B-rep, and `memory` (with the estimate) when the sampling would
 /// exceed the budget — before allocating.
 LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& options, const std::string& name);
+
+/// Throws InputError naming `voxel_size` when h is larger than the B-rep
+/// (SamplingOptions::refuseCoarse).
+void refuseCoarseVoxels(const nurbs::Brep& brep, double voxelSize, const std::string& name);
 
 /// A B-rep to sample, with the name its level set gets.
 struct SampleItem {

@@ -58,6 +58,7 @@ struct Operation {
   std::optional<ModelConstraint> constraint;          ///< add_constraint
   std::string constraintId;                           ///< remove_constraint
   std::string pointer;                                ///< where it was read, for messages
+  std::string file;                                   ///< the operations file it was read from ("": the model's)
 };
 
 /// A whole model document (MODEL_FORMAT.md v1).
@@ -100,5 +101,7 @@ void writeModel(const ModelDocument& doc, const std::string& path);
 
 /// Reads an operations list for `semform edit`.
 std::vector<Operation> readOperations(const std::string& path);
+/// The same from a parsed JSON value; `file` names it in messages.
+std::vector<Operation> parseOperations(const nlohmann::json& j, const std::string& file);
 
 } // namespace semform

@@ -18,6 +18,10 @@ struct CheckOptions {
   bool exact = true;
   int samplesPerFace = 10; ///< boundary samples per face and parameter direction
   bool hints = true;       ///< search parameter intervals (semform edit)
+  /// Certified tessellation error of the sampled level sets; 0: h / 20.
+  /// Sessions sample at the exact tier (kExactTierTolerance · h) so that
+  /// checks, cells and overlaps share one sampling.
+  double tessellationTolerance = 0;
   /// Only the checks of the features on their own (parameters, solving,
   /// curvature, continuity, self-intersection): no sampling, cells or
   /// interactions (class validation).
@@ -42,6 +46,13 @@ public:
   /// model always covers the whole model; boundary and interaction checks
   /// run for `scope`.
   Report check(const FeatureModel& model, const std::vector<std::string>& scope = {});
+
+  /// The model's features sampled and cut into cells as check() does it,
+  /// from the same caches (features whose B-rep did not change keep their
+  /// level sets; the cellular model is updated, not rebuilt). Valid until
+  /// the next call on this checker.
+  const std::vector<cells::FeatureInput>& sampled(const FeatureModel& model);
+  const cells::CellularModel& cellularModel(const FeatureModel& model);
 
   struct Impl;
 
@@ -82,6 +93,10 @@ std::vector<std::string> interactionScope(const FeatureModel& before, const Feat
 /// it: id, nature from its class, level set. InputError names the feature
 /// that cannot be sampled.
 std::vector<cells::FeatureInput> sampleFeatures(const FeatureModel& model, const implicit::SamplingOptions& options);
+
+/// A fingerprint of a B-rep's exact geometry (faces, roles, orientation):
+/// equal fingerprints, same sampled form.
+std::uint64_t brepFingerprint(const nurbs::Brep& brep);
 
 /// A hash of a model's state (its document as written and every solved
 /// B-rep's control points), to show that a refused operation changed nothing.

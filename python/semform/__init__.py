@@ -1,0 +1,171 @@
+"""semform: semantic freeform feature modelling, from Python.
+
+One :class:`Model` is one modelling session in memory, with the incremental
+pipeline behind it: an edit re-solves, re-samples and re-checks only the
+features it touches, so a parameter study costs milliseconds per step rather
+than a fresh ``semform`` run. The dicts are the CLI's ``--json`` documents
+(made by the same code); voxel data come as numpy arrays.
+
+    >>> import semform
+    >>> m = semform.Model.load("examples/freeform_boss.json")
+    >>> m.check()["valid"]
+    True
+    >>> r = m.apply([{"op": "modify", "feature": "hole", "params": {"depth": 8}}])
+    >>> r["committed"], m.revision
+    (1, 1)
+
+Errors: :class:`InputError` (a ``ValueError``) for bad documents, operations
+and arguments, its message as the CLI's (file and JSON pointer);
+:class:`FileNotFoundInputError` (also a ``FileNotFoundError``) for a model
+file that does not exist; :class:`InternalError` for a defect in semform.
+"""
+
+import json as _json
+import os as _os
+
+from . import _semform
+
+InputError = _semform.InputError
+FileNotFoundInputError = _semform.FileNotFoundInputError
+InternalError = _semform.InternalError
+
+__all__ = ["Model", "InputError", "FileNotFoundInputError", "InternalError"]
+__version__ = "0.1.0"
+
+
+class Model:
+    """A semform model and its editing session (PYTHON.md).
+
+    Create one with :meth:`load` or :meth:`from_dict`. Methods that compute
+    release the GIL; one Model is not meant to be shared between threads
+    (calls from several threads are serialised, not run together).
+    """
+
+    __slots__ = ("_s", "_name")
+
+    def __init__(self, *args, **kwargs):
+        raise TypeError("use semform.Model.load(path) or semform.Model.from_dict(doc)")
+
+    @classmethod
+    def _wrap(cls, session, name):
+        m = object.__new__(cls)
+        m._s = session
+        m._name = name
+        return m
+
+    @classmethod
+    def load(cls, path, *, voxel_size=None, hints=True):
+        """Reads a model document (MODEL_FORMAT v1).
+
+        ``voxel_size`` overrides the document's ``sampling.voxel_size`` (as
+        ``--voxel-size``); ``hints=False`` skips the recovery-hint search on
+        refused edits (as ``--no-hints``).
+        """
+        path = _os.fspath(path)
+        return cls._wrap(_semform.Session.load(path, voxel_size, hints), path)
+
+    @classmethod
+    def from_dict(cls, doc, *, path=None, voxel_size=None, hints=True):
+        """A model from a document already in memory (a dict as ``document()``
+        returns). ``path`` names it in messages and is where its includes
+        resolve from (default: ``<dict>`` in the current folder).
+        """
+        if not isinstance(doc, dict):
+            raise InputError("<dict>#/: expected a model document (a dict), got %s" % type(doc).__name__)
+        name = _os.fspath(path) if path is not None else "<dict>"
+        try:
+            text = _json.dumps(doc, allow_nan=False)
+        except (TypeError, ValueError) as e:
+            raise InputError("%s#/: not a JSON document: %s" % (name, e)) from None
+        return cls._wrap(_semform.Session.from_json(text, name, voxel_size, hints), name)
+
+    @property
+    def features(self):
+        """Feature ids in creation order."""
+        return self._s.features()
+
+    @property
+    def revision(self):
+        """Committed operations in the current state's history (undo counts down)."""
+        return self._s.revision()
+
+    @property
+    def can_undo(self):
+        return self._s.can_undo()
+
+    @property
+    def can_redo(self):
+        return self._s.can_redo()
+
+    @property
+    def voxel_size(self):
+        """The voxel size the session samples at."""
+        return self._s.voxel_size()
+
+    def document(self):
+        """The current document as a dict (MODEL_FORMAT)."""
+        return _json.loads(self._s.document())
+
+    def solve(self):
+        """Every feature solved, as ``semform solve --json``. Raises
+        InputError when the document does not solve."""
+        return _json.loads(self._s.solve())
+
+    def check(self):
+        """Validity maintenance on the current state, as ``semform check --json``."""
+        return _json.loads(self._s.check())
+
+    def cells(self, *, voxel_only=False, measures=False):
+        """The cellular model and the overlapping pairs, as ``semform cells --json``."""
+        return _json.loads(self._s.cells(voxel_only, measures))
+
+    def apply(self, ops, *, accept=False):
+        """Applies MODEL_FORMAT operations one by one with validity maintenance,
+        as ``semform edit --json``: each committed operation advances the model
+        (and clears redo); the first refused one leaves it exactly as it was and
+        ends the list. ``ops`` may be one operation (a dict) or a list.
+        ``accept=True`` keeps invalid (but solvable) states, as ``--accept``.
+        """
+        if isinstance(ops, dict):
+            ops = [ops]
+        try:
+            text = _json.dumps(list(ops), allow_nan=False)
+        except (TypeError, ValueError) as e:
+            raise InputError("<operations>#/: not a JSON list of operations: %s" % e) from None
+        return _json.loads(self._s.apply(text, accept))
+
+    def undo(self):
+        """One committed operation back; False when there is none."""
+        return self._s.undo()
+
+    def redo(self):
+        """One undone operation forward; False when there is none."""
+        return self._s.redo()
+
+    def save(self, path):
+        """Writes the current document atomically."""
+        self._s.save(_os.fspath(path))
+
+    def export(self, out_dir, *, slices=None):
+        """Writes level sets, labels and the boundary mesh as ``semform export``
+        (``slices``: 'x', 'y' or 'z' for EXR slices); returns its summary dict."""
+        return _json.loads(self._s.export(_os.fspath(out_dir), slices or ""))
+
+    def level_set(self, feature_id):
+        """A feature's narrow-band level set as numpy arrays: ``voxel_size``,
+        ``origin_index`` (world voxel of element [0, 0, 0]), ``distance``
+        (float32, indexed [i, j, k] = x, y, z; negative inside, the background
+        ∓``background`` beyond the band), ``face`` (int32 closest B-rep face,
+        -1 outside the band) and ``faces`` (the face names)."""
+        return self._s.level_set(feature_id)
+
+    def labels(self):
+        """The cellular model's label grid: ``voxel_size``, ``origin_index``,
+        ``grid`` (int32 owner-list ids, indexed [i, j, k]) and ``owner_lists``
+        (feature ids per owner-list id; 0 is the empty list)."""
+        return self._s.labels()
+
+    def __repr__(self):
+        n = len(self.features)
+        return "<semform.Model %r: %d feature%s, revision %d, voxel size %g>" % (
+            self._name, n, "" if n == 1 else "s", self.revision, self.voxel_size)

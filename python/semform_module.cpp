@@ -1,0 +1,226 @@
+// The extension behind the `semform` Python package (PYTHON.md): a thin
+// binding of session::Session. Documents cross as JSON text made by the
+// session (the CLI's own serialiser), turned into dicts by the package;
+// voxel arrays cross as numpy arrays that own their buffers. The GIL is
+// released while the session works; a mutex per session keeps a Model
+// shared between threads by mistake from corrupting it.
+
+#include "semform/kernel/feature_model.h"
+#include "semform/kernel/json_reader.h"
+#include "semform/nurbs/error.h"
+#include "semform/session/session.h"
+
+#include <cmath>
+#include <filesystem>
+#include <mutex>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+namespace py = pybind11;
+using semform::session::Session;
+
+namespace {
+
+PyObject* inputErrorType = nullptr;
+PyObject* fileNotFoundType = nullptr;
+PyObject* internalErrorType = nullptr;
+
+/// A session and the lock that serialises calls into it.
+struct PySession {
+  explicit PySession(Session s) : session(std::move(s)) {}
+  Session session;
+  std::mutex lock;
+
+  /// Runs f on the session without the GIL.
+  template <class F> auto run(F&& f) -> decltype(f(session)) {
+    py::gil_scoped_release release;
+    std::lock_guard<std::mutex> guard(lock);
+    return f(session);
+  }
+};
+
+semform::session::SessionOptions options(std::optional<double> voxelSize, bool hints) {
+  semform::session::SessionOptions o;
+  if (voxelSize) {
+    if (!(*voxelSize > 0) || !std::isfinite(*voxelSize))
+      throw semform::InputError("voxel_size", "must be a positive number");
+    o.voxelSize = *voxelSize;
+  }
+  o.hints = hints;
+  return o;
+}
+
+/// A dense voxel box as a numpy array that owns the buffer.
+template <class T> py::array toNumpy(semform::implicit::DenseVoxels<T>&& d) {
+  auto* values = new std::vector<T>(std::move(d.values));
+  py::capsule owner(values, [](void* p) { delete static_cast<std::vector<T>*>(p); });
+  const std::vector<py::ssize_t> shape{d.shape[0], d.shape[1], d.shape[2]};
+  return py::array_t<T>(shape, values->data(), owner);
+}
+
+py::tuple originOf(const std::array<int, 3>& o) {
+  return py::make_tuple(o[0], o[1], o[2]);
+}
+
+} // namespace
+
+PYBIND11_MODULE(_semform, m) {
+  m.doc() = "semform's C++ session (use the `semform` package, not this module)";
+
+  inputErrorType = PyErr_NewExceptionWithDoc(
+      "semform.InputError", "A bad document, operation or argument: the message names the file and JSON pointer.",
+      PyExc_ValueError, nullptr);
+  const py::tuple notFoundBases = py::make_tuple(py::handle(inputErrorType), py::handle(PyExc_FileNotFoundError));
+  fileNotFoundType =
+      PyErr_NewExceptionWithDoc("semform.FileNotFoundInputError", "An InputError for a model file that does not exist.",
+                                notFoundBases.ptr(), nullptr);
+  internalErrorType = PyErr_NewExceptionWithDoc("semform.InternalError", "A defect in semform (please report it).",
+                                                PyExc_RuntimeError, nullptr);
+  m.attr("InputError") = py::handle(inputErrorType);
+  m.attr("FileNotFoundInputError") = py::handle(fileNotFoundType);
+  m.attr("InternalError") = py::handle(internalErrorType);
+
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p)
+        std::rethrow_exception(p);
+    } catch (const semform::FeatureError& e) {
+      // As the CLI says it (apps/semform/main.cpp).
+      PyErr_SetString(inputErrorType, (std::string(e.what()) + " [stage: " + e.stage() + "]").c_str());
+    } catch (const semform::InputError& e) {
+      PyErr_SetString(inputErrorType, e.what());
+    } catch (const std::bad_alloc&) {
+      PyErr_SetString(PyExc_MemoryError, "out of memory");
+    } catch (const py::error_already_set&) {
+      throw;
+    } catch (const py::builtin_exception&) {
+      throw;
+    } catch (const std::exception& e) {
+      PyErr_SetString(internalErrorType, (std::string("internal error: ") + e.what()).c_str());
+    }
+  });
+
+  py::class_<PySession>(m, "Session")
+      .def_static(
+          "load",
+          [](const std::string& path, std::optional<double> voxelSize, bool hints) {
+            const auto o = options(voxelSize, hints);
+            std::error_code ec;
+            const bool exists = std::filesystem::exists(path, ec);
+            try {
+              py::gil_scoped_release release;
+              return std::make_unique<PySession>(Session::load(path, o));
+            } catch (const semform::InputError& e) {
+              if (exists)
+                throw;
+              PyErr_SetString(fileNotFoundType, e.what());
+              throw py::error_already_set();
+            }
+          },
+          py::arg("path"), py::arg("voxel_size") = py::none(), py::arg("hints") = true)
+      .def_static(
+          "from_json",
+          [](const std::string& text, const std::string& name, std::optional<double> voxelSize, bool hints) {
+            const auto o = options(voxelSize, hints);
+            py::gil_scoped_release release;
+            return std::make_unique<PySession>(Session(semform::parseModel(text, name), o));
+          },
+          py::arg("text"), py::arg("name"), py::arg("voxel_size") = py::none(), py::arg("hints") = true)
+      .def("features", [](PySession& s) { return s.run([](Session& x) { return x.featureIds(); }); })
+      .def("revision", [](PySession& s) { return s.run([](Session& x) { return x.revision(); }); })
+      .def("can_undo", [](PySession& s) { return s.run([](Session& x) { return x.canUndo(); }); })
+      .def("can_redo", [](PySession& s) { return s.run([](Session& x) { return x.canRedo(); }); })
+      .def("solvable", [](PySession& s) { return s.run([](Session& x) { return x.solvable(); }); })
+      .def("voxel_size",
+           [](PySession& s) {
+             return s.run([](Session& x) {
+               return x.options().voxelSize > 0 ? x.options().voxelSize : x.document().sampling.voxelSize;
+             });
+           })
+      .def("document", [](PySession& s) { return s.run([](Session& x) { return x.documentJson().dump(); }); })
+      .def("solve", [](PySession& s) { return s.run([](Session& x) { return x.solve().dump(); }); })
+      .def("check", [](PySession& s) { return s.run([](Session& x) { return x.check().dump(); }); })
+      .def(
+          "cells",
+          [](PySession& s, bool voxelOnly, bool measures) {
+            return s.run([&](Session& x) { return x.cells({voxelOnly, measures}).dump(); });
+          },
+          py::arg("voxel_only") = false, py::arg("measures") = false)
+      .def(
+          "apply",
+          [](PySession& s, const std::string& opsText, bool accept) {
+            return s.run([&](Session& x) {
+              const auto ops =
+                  semform::parseOperations(semform::parseJsonText(opsText, "<operations>"), "<operations>");
+              return x.apply(ops, accept).dump();
+            });
+          },
+          py::arg("ops"), py::arg("accept") = false)
+      .def("undo", [](PySession& s) { return s.run([](Session& x) { return x.undo(); }); })
+      .def("redo", [](PySession& s) { return s.run([](Session& x) { return x.redo(); }); })
+      .def("save", [](PySession& s, const std::string& path) { s.run([&](Session& x) { x.save(path); }); })
+      .def(
+          "export",
+          [](PySession& s, const std::string& dir, const std::string& slices) {
+            if (!slices.empty() && (slices.size() != 1 || std::string("xyz").find(slices) == std::string::npos))
+              throw semform::InputError("slices", "expects an axis: 'x', 'y' or 'z', got '" + slices + "'");
+            return s.run([&](Session& x) { return x.exportTo({dir, slices.empty() ? '\0' : slices[0]}).dump(); });
+          },
+          py::arg("dir"), py::arg("slices") = "")
+      .def("level_set",
+           [](PySession& s, const std::string& id) {
+             struct Out {
+               semform::implicit::DenseVoxels<float> distance;
+               semform::implicit::DenseVoxels<std::int32_t> face;
+               std::vector<std::string> faces;
+               double h = 0, background = 0;
+             };
+             Out o = s.run([&](Session& x) {
+               const auto& ls = x.levelSet(id);
+               Out r;
+               r.distance = ls.denseDistance();
+               r.face = ls.denseFaceIds();
+               r.h = ls.voxelSize();
+               r.background = ls.narrowBand() * ls.voxelSize();
+               const auto& f = *x.model().find(id);
+               for (const auto& face : f.brep.faces())
+                 r.faces.push_back(face.role);
+               return r;
+             });
+             py::dict d;
+             d["voxel_size"] = o.h;
+             d["origin_index"] = originOf(o.distance.origin);
+             d["background"] = o.background;
+             d["distance"] = toNumpy(std::move(o.distance));
+             d["face"] = toNumpy(std::move(o.face));
+             d["faces"] = o.faces;
+             return d;
+           })
+      .def("labels", [](PySession& s) {
+        struct Out {
+          semform::implicit::DenseVoxels<std::int32_t> grid;
+          std::vector<std::vector<std::string>> lists;
+          double h = 0;
+        };
+        Out o = s.run([](Session& x) {
+          const auto& cm = x.cellularModel();
+          Out r;
+          r.grid = cm.denseLabels();
+          r.h = cm.voxelSize();
+          const auto& in = x.sampled();
+          for (const auto& l : cm.ownerLists()) {
+            r.lists.emplace_back();
+            for (int i : l)
+              r.lists.back().push_back(in[static_cast<std::size_t>(i)].id);
+          }
+          return r;
+        });
+        py::dict d;
+        d["voxel_size"] = o.h;
+        d["origin_index"] = originOf(o.grid.origin);
+        d["grid"] = toNumpy(std::move(o.grid));
+        d["owner_lists"] = o.lists;
+        return d;
+      });
+}

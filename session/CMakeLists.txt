@@ -1,0 +1,9 @@
+# semform::session — one modelling session in memory (the CLI's one-shot
+# runs, the Python module, `semform serve`): history and the incremental pipeline.
+add_library(semform_session STATIC
+  src/session.cpp
+)
+add_library(semform::session ALIAS semform_session)
+target_include_directories(semform_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(semform_session PUBLIC semform::validity semform::cells semform::kernel nlohmann_json::nlohmann_json
+                      PRIVATE semform_build_flags)

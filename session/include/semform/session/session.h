@@ -1,0 +1,114 @@
+#pragma once
+
+// One modelling session in memory (PYTHON.md, SERVE.md): a model, its
+// history, and the incremental pipeline behind it. The command line runs
+// each sub-command as a one-shot session; the Python module and
+// `semform serve` keep one alive, so that an edit re-solves, re-samples and
+// re-checks only what it touches.
+
+#include "semform/cells/cellular_model.h"
+#include "semform/cells/overlaps.h"
+#include "semform/kernel/feature_model.h"
+#include "semform/validity/checker.h"
+
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace semform::session {
+
+using json = nlohmann::ordered_json;
+
+struct SessionOptions {
+  double voxelSize = 0; ///< 0: the document's `sampling.voxel_size`
+  bool hints = true;    ///< refused edits carry recovery hints (interval search)
+  bool exact = true;    ///< checks confirm on the exact geometry (off: `check --voxel-only`)
+};
+
+/// What `cells` reports besides the cells themselves.
+struct CellsOptions {
+  bool voxelOnly = false; ///< overlaps from the voxels alone (no exact tier, no bound)
+  bool measures = false;  ///< level-set volume and area of each feature and of the model
+};
+
+/// Where `export` writes and what it adds.
+struct ExportRequest {
+  std::string dir;
+  char slicesAxis = 0; ///< 'x', 'y', 'z' or 0
+};
+
+/// A modelling session: the current state, the undo and redo stacks, and
+/// what the pipeline keeps between calls (level sets and exact solids of
+/// unchanged features, the cellular model, the overlap pairs). Every
+/// document it returns is the CLI's `--json` document for the same request,
+/// made by the same code. Not thread-safe: one caller at a time (its work
+/// runs in parallel inside).
+class Session {
+public:
+  /// Reads the model (DocumentError naming the file and pointer).
+  static Session load(const std::string& path, SessionOptions options = {});
+  /// A document already in memory; `name` stands for its file in messages
+  /// and includes resolve against `name`'s folder.
+  static Session fromJson(const nlohmann::json& document, const std::string& name, SessionOptions options = {});
+  explicit Session(ModelDocument document, SessionOptions options = {});
+  ~Session();
+  Session(Session&&) noexcept;
+  Session& operator=(Session&&) noexcept;
+
+  const SessionOptions& options() const;
+  /// The current document (MODEL_FORMAT).
+  const ModelDocument& document() const;
+  json documentJson() const;
+  /// Feature ids in creation order.
+  std::vector<std::string> featureIds() const;
+  /// Committed operations in the current state's history (undo counts down).
+  int revision() const;
+  /// Whether the current document solves (a document that does not can be
+  /// checked, and edited back to validity, but not solved or sampled).
+  bool solvable() const;
+  /// The solved model; throws the solver's FeatureError when it does not solve.
+  const FeatureModel& model() const;
+
+  /// `semform solve --json` (without a mesh).
+  json solve() const;
+  /// `semform check --json`: every check on the current state.
+  json check();
+  const validity::Report& checkReport();
+  /// `semform cells --json`.
+  json cells(const CellsOptions& options = {});
+  /// `semform edit --json`: the operations one by one with validity
+  /// maintenance; each committed one advances the session (and clears the
+  /// redo stack), the first refused one leaves it exactly as it was and
+  /// stops the list (with `accept`, invalid but solvable states are kept).
+  json apply(const std::vector<Operation>& ops, bool accept = false);
+  /// The same as a report (`committed`, and `operation` when one was refused).
+  validity::Report applyReport(const std::vector<Operation>& ops, bool accept = false);
+  bool canUndo() const;
+  bool canRedo() const;
+  /// One committed operation back / forward; false when there is none.
+  bool undo();
+  bool redo();
+  /// Writes the current document atomically.
+  void save(const std::string& path) const;
+  /// `semform export --json`: level sets, labels, boundary mesh, slices.
+  json exportTo(const ExportRequest& request);
+
+  /// The sampled features (exact tier: certified tessellation at
+  /// kExactTierTolerance·h), re-sampling only features whose B-rep changed.
+  const std::vector<cells::FeatureInput>& sampled();
+  /// The cellular model of sampled(), updated incrementally.
+  const cells::CellularModel& cellularModel();
+  /// A feature's sampled level set (InputError naming the feature when unknown).
+  const implicit::LevelSet& levelSet(const std::string& featureId);
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The face names of every feature, by feature index (export labels).
+std::vector<std::vector<std::string>> faceNames(const FeatureModel& model);
+
+} // namespace semform::session

@@ -1,0 +1,429 @@
+#include "semform/session/session.h"
+
+#include "semform/cells/export.h"
+#include "semform/kernel/json_reader.h"
+#include "semform/validity/report.h"
+
+#include <algorithm>
+#include <map>
+#include <optional>
+
+namespace semform::session {
+
+namespace {
+
+json vec(const Vec3& p) {
+  return json::array({p.x(), p.y(), p.z()});
+}
+
+/// One state of the session: the document, and its solved model when it solves.
+struct State {
+  std::shared_ptr<const ModelDocument> doc;
+  std::shared_ptr<const FeatureModel> model;   ///< null when the document does not solve
+  std::shared_ptr<const FeatureError> failure; ///< why not
+};
+
+State stateOf(ModelDocument doc) {
+  State s;
+  try {
+    s.model = std::make_shared<const FeatureModel>(doc);
+    s.doc = std::shared_ptr<const ModelDocument>(s.model, &s.model->document());
+  } catch (const FeatureError& e) {
+    s.doc = std::make_shared<const ModelDocument>(std::move(doc));
+    s.failure = std::make_shared<const FeatureError>(e);
+  }
+  return s;
+}
+
+State stateOf(std::shared_ptr<const FeatureModel> model) {
+  State s;
+  s.model = std::move(model);
+  s.doc = std::shared_ptr<const ModelDocument>(s.model, &s.model->document());
+  return s;
+}
+
+} // namespace
+
+std::vector<std::vector<std::string>> faceNames(const FeatureModel& model) {
+  std::vector<std::vector<std::string>> out;
+  for (const auto& f : model.features()) {
+    out.emplace_back();
+    for (const auto& face : f.brep.faces())
+      out.back().push_back(face.role);
+  }
+  return out;
+}
+
+struct Session::Impl {
+  SessionOptions options;
+  validity::Checker checker;
+  State state;
+  std::vector<State> undo, redo;
+  int revision = 0;
+
+  // What the pipeline keeps for the current state (keyed by the model it was made from).
+  std::optional<validity::Report> checkReport;
+  const FeatureModel* checkedModel = nullptr;
+  // The sampled features and cellular model are the checker's (one
+  // sampling for checks, cells and overlaps).
+  std::vector<cells::FeatureInput> inputs; ///< the current model's, in order
+  std::vector<std::uint64_t> inputFingerprints;
+  const cells::CellularModel* cells = nullptr;
+  std::vector<cells::ExactOverlap> overlaps;
+  std::vector<std::string> overlapIds;
+  std::vector<std::uint64_t> overlapFingerprints;
+  bool overlapsValid = false;
+
+  Impl(State s, SessionOptions o) : options(o), checker(checkOptions(o, *s.doc)), state(std::move(s)) {}
+
+  static validity::CheckOptions checkOptions(const SessionOptions& o, const ModelDocument& doc) {
+    validity::CheckOptions c;
+    c.voxelSize = o.voxelSize;
+    c.hints = o.hints;
+    c.exact = o.exact;
+    // The exact tier: overlap volumes are computed on these tessellations.
+    c.tessellationTolerance = (o.voxelSize > 0 ? o.voxelSize : doc.sampling.voxelSize) * implicit::kExactTierTolerance;
+    return c;
+  }
+
+  const FeatureModel& model() const {
+    if (!state.model)
+      throw *state.failure;
+    return *state.model;
+  }
+
+  double voxelSize() const { return options.voxelSize > 0 ? options.voxelSize : state.doc->sampling.voxelSize; }
+
+  /// The features whose inputs differ between (ids, fingerprints) and the
+  /// current inputs, when the cellular model can be updated rather than
+  /// rebuilt (same features in the same order, or one added at the end).
+  std::optional<std::vector<std::size_t>> changedSince(const std::vector<std::string>& ids,
+                                                       const std::vector<std::uint64_t>& fps) const {
+    if (inputs.size() != ids.size() && inputs.size() != ids.size() + 1)
+      return std::nullopt;
+    std::vector<std::size_t> changed;
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      if (i >= ids.size()) {
+        changed.push_back(i);
+        continue;
+      }
+      if (inputs[i].id != ids[i])
+        return std::nullopt;
+      if (inputFingerprints[i] != fps[i])
+        changed.push_back(i);
+    }
+    return changed;
+  }
+
+  /// Fetched from the checker on every use: its caches follow whichever
+  /// model it last worked on (trial states included), and fetching the
+  /// current one's again costs only fingerprints.
+  void sample() {
+    const FeatureModel& m = model();
+    // `cells` and `export` refuse a voxel size larger than a feature (a
+    // user's mistake there; the checks sample such features anyway).
+    for (const auto& f : m.features())
+      implicit::refuseCoarseVoxels(f.brep, voxelSize(), f.id);
+    inputs = checker.sampled(m);
+    cells = &checker.cellularModel(m);
+    inputFingerprints.clear();
+    for (const auto& f : m.features())
+      inputFingerprints.push_back(
+          validity::brepFingerprint(f.brep) ^
+          (m.document().findClass(f.className)->nature == Nature::Additive ? 0x9e3779b97f4a7c15ull : 0));
+  }
+
+  const cells::CellularModel& cellularModel() {
+    sample();
+    return *cells;
+  }
+
+  const std::vector<cells::ExactOverlap>& exactOverlaps() {
+    sample();
+    const auto changed = overlapsValid ? changedSince(overlapIds, overlapFingerprints) : std::nullopt;
+    if (changed && changed->empty())
+      return overlaps;
+    overlaps = changed ? cells::updatedOverlaps(overlaps, inputs, *changed) : cells::exactOverlaps(inputs);
+    overlapIds.clear();
+    for (const auto& in : inputs)
+      overlapIds.push_back(in.id);
+    overlapFingerprints = inputFingerprints;
+    overlapsValid = true;
+    return overlaps;
+  }
+
+  void moveTo(State s) {
+    state = std::move(s);
+    checkReport.reset();
+    checkedModel = nullptr;
+    cells = nullptr;
+  }
+};
+
+Session Session::load(const std::string& path, SessionOptions options) {
+  return Session(readModel(path), options);
+}
+
+Session Session::fromJson(const nlohmann::json& document, const std::string& name, SessionOptions options) {
+  // Through the strict text reader, so that a dict is held to the file's rules.
+  return Session(parseModel(document.dump(), name), options);
+}
+
+Session::Session(ModelDocument document, SessionOptions options)
+    : impl_(std::make_unique<Impl>(stateOf(std::move(document)), options)) {}
+Session::~Session() = default;
+Session::Session(Session&&) noexcept = default;
+Session& Session::operator=(Session&&) noexcept = default;
+
+const SessionOptions& Session::options() const {
+  return impl_->options;
+}
+const ModelDocument& Session::document() const {
+  return *impl_->state.doc;
+}
+json Session::documentJson() const {
+  return modelToJson(document());
+}
+std::vector<std::string> Session::featureIds() const {
+  std::vector<std::string> ids;
+  for (const auto& f : document().features)
+    ids.push_back(f.id);
+  return ids;
+}
+int Session::revision() const {
+  return impl_->revision;
+}
+bool Session::solvable() const {
+  return impl_->state.model != nullptr;
+}
+const FeatureModel& Session::model() const {
+  return impl_->model();
+}
+
+json Session::solve() const {
+  const FeatureModel& model = impl_->model();
+  json out;
+  out["features"] = json::array();
+  for (const auto& f : model.features()) {
+    json jf;
+    jf["id"] = f.id;
+    jf["class"] = f.className;
+    json params = json::object();
+    for (const auto& [k, v] : f.parameters)
+      params[k] = v;
+    jf["parameters"] = params;
+    json pts = json::object();
+    for (const auto& [k, p] : f.points)
+      pts[k] = vec(p);
+    jf["points"] = pts;
+    json faces = json::array();
+    for (const auto& face : f.brep.faces())
+      faces.push_back(face.role);
+    jf["faces"] = faces;
+    const auto m = f.brep.measures();
+    jf["volume"] = m.volume;
+    jf["area"] = m.area;
+    if (!f.warnings.empty())
+      jf["warnings"] = f.warnings;
+    jf["degrees_of_freedom"] = f.solve.degreesOfFreedom;
+    out["features"].push_back(jf);
+  }
+  return out;
+}
+
+const validity::Report& Session::checkReport() {
+  Impl& s = *impl_;
+  if (!s.checkReport || s.checkedModel != s.state.model.get() || !s.state.model) {
+    s.checkReport = s.state.model ? s.checker.check(*s.state.model) : validity::checkDocument(*s.state.doc, s.checker);
+    s.checkedModel = s.state.model.get();
+  }
+  return *s.checkReport;
+}
+
+json Session::check() {
+  return validity::toJson(checkReport());
+}
+
+const std::vector<cells::FeatureInput>& Session::sampled() {
+  impl_->sample();
+  return impl_->inputs;
+}
+
+const cells::CellularModel& Session::cellularModel() {
+  return impl_->cellularModel();
+}
+
+const implicit::LevelSet& Session::levelSet(const std::string& featureId) {
+  const auto& in = sampled();
+  for (const auto& f : in)
+    if (f.id == featureId)
+      return f.levelSet;
+  throw InputError(featureId, "no feature '" + featureId + "' in the model");
+}
+
+json Session::cells(const CellsOptions& options) {
+  const cells::CellularModel& cm = cellularModel();
+  const FeatureModel& model = impl_->model();
+  const auto& inputs = impl_->inputs;
+  json out;
+  out["voxel_size"] = cm.voxelSize();
+  out["cells"] = json::array();
+  const double h3 = cm.voxelSize() * cm.voxelSize() * cm.voxelSize();
+  std::vector<double> boundaryFaces(cm.cells().size(), 0.0);
+  for (const auto& cf : cm.cellFaces()) {
+    boundaryFaces[static_cast<std::size_t>(cf.cellA)] += static_cast<double>(cf.voxelFaces);
+    if (cf.cellB >= 0)
+      boundaryFaces[static_cast<std::size_t>(cf.cellB)] += static_cast<double>(cf.voxelFaces);
+  }
+  for (const auto& c : cm.cells()) {
+    json owners = json::array();
+    for (int o : c.owners)
+      owners.push_back(inputs[static_cast<std::size_t>(o)].id);
+    out["cells"].push_back({{"id", c.id},
+                            {"owners", owners},
+                            {"material", c.material},
+                            {"volume", c.volume},
+                            {"volume_bound", boundaryFaces[static_cast<std::size_t>(c.id)] * h3},
+                            {"neighbours", c.neighbours},
+                            {"touches_outside", c.touchesOutside}});
+  }
+  out["cell_faces"] = json::array();
+  for (const auto& cf : cm.cellFaces()) {
+    json faces = json::array();
+    for (const auto& [f, id] : cf.featureFaces) {
+      const auto& brep = model.features()[static_cast<std::size_t>(f)].brep;
+      faces.push_back(inputs[static_cast<std::size_t>(f)].id + "." +
+                      (static_cast<std::size_t>(id) < brep.faces().size()
+                           ? brep.faces()[static_cast<std::size_t>(id)].role
+                           : std::to_string(id)));
+    }
+    out["cell_faces"].push_back({{"cells", {cf.cellA, cf.cellB >= 0 ? json(cf.cellB) : json(nullptr)}},
+                                 {"area", cf.area},
+                                 {"feature_faces", faces},
+                                 {"model_boundary", cf.onModelBoundary}});
+  }
+  out["features"] = json::array();
+  const auto fv = cm.featureVolumes();
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    json f = {{"id", inputs[i].id}, {"volume", fv[i].volume}, {"contributed_volume", fv[i].contributed}};
+    if (options.measures) {
+      f["level_set_volume"] = inputs[i].levelSet.volume();
+      f["level_set_area"] = inputs[i].levelSet.area();
+    }
+    out["features"].push_back(std::move(f));
+  }
+  double material = 0;
+  for (const auto& c : cm.cells())
+    material += c.material ? c.volume : 0.0;
+  out["model"] = {{"material_volume", material}};
+  if (options.measures && std::any_of(inputs.begin(), inputs.end(), [](const auto& f) { return f.additive; })) {
+    const cells::ModelMeasures mm = cells::measureModel(inputs);
+    out["model"]["level_set_volume"] = mm.volume;
+    out["model"]["level_set_area"] = mm.area;
+  }
+  out["overlaps"] = json::array();
+  const auto pairName = [&](int a, int b) {
+    return json::array({inputs[static_cast<std::size_t>(a)].id, inputs[static_cast<std::size_t>(b)].id});
+  };
+  if (options.voxelOnly) {
+    for (const auto& o : cm.overlaps())
+      out["overlaps"].push_back({{"features", pairName(o.a, o.b)}, {"volume", o.volume}, {"volume_bound", nullptr}});
+  } else {
+    for (const auto& o : impl_->exactOverlaps())
+      out["overlaps"].push_back(
+          {{"features", pairName(o.a, o.b)}, {"volume", o.volume}, {"volume_bound", o.bound}, {"depth", o.depth}});
+  }
+  return out;
+}
+
+validity::Report Session::applyReport(const std::vector<Operation>& ops, bool accept) {
+  Impl& s = *impl_;
+  if (!s.state.model) {
+    // The starting state must be solvable; its own violations are reported.
+    validity::Report r = checkReport();
+    r.committed = 0;
+    return r;
+  }
+  validity::Report last;
+  int committed = 0;
+  for (std::size_t k = 0; k < ops.size(); ++k) {
+    validity::EditOutcome e = validity::applyOperation(s.state.model, ops[k], s.checker, accept);
+    if (!e.report.valid()) {
+      last = e.report;
+      last.operation = static_cast<int>(k);
+    }
+    if (e.committed) {
+      s.undo.push_back(s.state);
+      s.redo.clear();
+      ++s.revision;
+      s.moveTo(stateOf(e.model));
+      ++committed;
+    }
+    if (!e.report.valid() && !accept)
+      break;
+  }
+  last.committed = committed;
+  return last;
+}
+
+json Session::apply(const std::vector<Operation>& ops, bool accept) {
+  const validity::Report r = applyReport(ops, accept);
+  json j = validity::toJson(r);
+  j["committed"] = r.committed;
+  j["operations"] = ops.size();
+  return j;
+}
+
+bool Session::canUndo() const {
+  return !impl_->undo.empty();
+}
+bool Session::canRedo() const {
+  return !impl_->redo.empty();
+}
+bool Session::undo() {
+  Impl& s = *impl_;
+  if (s.undo.empty())
+    return false;
+  s.redo.push_back(s.state);
+  State back = std::move(s.undo.back());
+  s.undo.pop_back();
+  --s.revision;
+  s.moveTo(std::move(back));
+  return true;
+}
+bool Session::redo() {
+  Impl& s = *impl_;
+  if (s.redo.empty())
+    return false;
+  s.undo.push_back(s.state);
+  State next = std::move(s.redo.back());
+  s.redo.pop_back();
+  ++s.revision;
+  s.moveTo(std::move(next));
+  return true;
+}
+
+void Session::save(const std::string& path) const {
+  writeModel(document(), path);
+}
+
+json Session::exportTo(const ExportRequest& request) {
+  const cells::CellularModel& cm = cellularModel();
+  const FeatureModel& model = impl_->model();
+  cells::ExportOptions eo;
+  eo.units = model.document().units;
+  eo.slicesAxis = request.slicesAxis;
+  const auto sum = cells::exportModel(request.dir, impl_->inputs, cm, faceNames(model), eo);
+  json j;
+  j["vdb"] = sum.vdbPath;
+  j["labels"] = sum.labelsPath;
+  j["ply"] = sum.plyPath;
+  j["grids"] = sum.grids;
+  j["label_grids"] = sum.labelGrids;
+  j["boundary_triangles"] = sum.boundaryTriangles;
+  j["voxel_size"] = cm.voxelSize();
+  j["slices"] = sum.slices;
+  return j;
+}
+
+} // namespace semform::session

@@ -1,0 +1,316 @@
+"""The semform Python module against the truth (PYTHON.md): the CLI's own
+documents, closed forms, pyopenvdb reading the same export, and rollback.
+
+Run by ctest (tests/CMakeLists.txt) with Debian's python3 and pytest:
+    PYTHONPATH=build/python /usr/bin/python3 -m pytest tests/python
+"""
+
+import json
+import math
+import os
+import random
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import semform
+
+SRC = os.environ.get("SEMFORM_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
+BIN = os.environ.get("SEMFORM_BIN", os.path.join(SRC, "build", "apps", "semform"))
+EXAMPLES = os.path.join(SRC, "examples")
+STANDARD = os.path.join(EXAMPLES, "classes", "standard.json")
+BOSS = os.path.join(EXAMPLES, "freeform_boss.json")
+
+
+def cli_json(*args):
+    r = subprocess.run([BIN, *args, "--json"], capture_output=True, text=True)
+    assert r.returncode in (0, 1), r.stderr
+    return json.loads(r.stdout)
+
+
+def canonical(doc):
+    return json.dumps(doc, sort_keys=True)
+
+
+def rod_model(radius=5.0, height=20.0):
+    """A lone cylinder on the z axis, from z = 0 to `height`."""
+    return {
+        "semform": 1,
+        "include": [STANDARD],
+        "sampling": {"voxel_size": 0.5},
+        "features": [
+            {"id": "rod", "class": "CylindricalBoss", "params": {"radius": radius, "height": height},
+             "placement": {"origin": [0, 0, 0], "rotation": [0, 0, 0]}},
+        ],
+    }
+
+
+# --- the session and the CLI say the same ---------------------------------------------------------
+
+def test_documents_are_the_clis():
+    m = semform.Model.load(BOSS)
+    assert m.features == ["base", "boss", "hole"]
+    assert m.check() == cli_json("check", BOSS)
+    assert m.solve() == cli_json("solve", BOSS)
+    assert m.cells() == cli_json("cells", BOSS)
+    with open(BOSS) as f:
+        original = json.load(f)
+    # The document round-trips: a model made from it solves the same.
+    again = semform.Model.from_dict(m.document(), path=BOSS)
+    assert again.solve() == m.solve()
+    assert "Model" in repr(m) and "3 features" in repr(m)
+    assert original["features"][0]["id"] == m.document()["features"][0]["id"]
+
+
+def test_refused_edit_leaves_the_model_exactly_as_it_was():
+    m = semform.Model.load(BOSS)
+    before = canonical(m.document())
+    cells_before = m.cells()
+    # A blind hole deeper than boss and base together: a through hole now (transmutation).
+    r = m.apply([{"op": "modify", "feature": "hole", "params": {"depth": 40}}])
+    assert r["valid"] is False and r["committed"] == 0 and r["operation"] == 0
+    assert any(v["kind"] == "transmutation" for v in r["violations"]), r
+    assert canonical(m.document()) == before
+    assert m.revision == 0 and not m.can_undo
+    assert m.cells() == cells_before
+    assert m.check()["valid"] is True
+
+
+def test_committed_edit_equals_a_fresh_load_of_the_saved_result(tmp_path):
+    m = semform.Model.load(BOSS)
+    m.cells()  # the session now holds sampled features and cells to update
+    r = m.apply([{"op": "modify", "feature": "hole", "params": {"depth": 6, "radius": 1.5}},
+                 {"op": "modify", "feature": "boss", "params": {"height": 9.5}}])
+    assert r["committed"] == 2 and r["valid"] is True, r
+    assert m.revision == 2
+    out = tmp_path / "edited.json"
+    m.save(out)
+    fresh = semform.Model.load(str(out))
+    # The same document, its include re-expressed from the new folder.
+    saved, current = fresh.document(), m.document()
+    assert os.path.samefile(os.path.join(tmp_path, saved.pop("include")[0]),
+                            os.path.join(EXAMPLES, current.pop("include")[0]))
+    assert canonical(saved) == canonical(current)
+    assert m.cells() == fresh.cells()
+    assert m.check() == fresh.check()
+    # And the same as the CLI's edit of the original.
+    ops = tmp_path / "ops.json"
+    ops.write_text(json.dumps([{"op": "modify", "feature": "hole", "params": {"depth": 6, "radius": 1.5}},
+                               {"op": "modify", "feature": "boss", "params": {"height": 9.5}}]))
+    cli_out = tmp_path / "cli.json"
+    edit = cli_json("edit", BOSS, str(ops), "--out", str(cli_out))
+    assert edit["committed"] == 2
+    assert cli_json("cells", str(cli_out)) == m.cells()
+
+
+def test_undo_and_redo_walk_the_history():
+    m = semform.Model.load(BOSS)
+    start = canonical(m.document())
+    cells0 = m.cells()
+    m.apply({"op": "modify", "feature": "hole", "params": {"depth": 8}})
+    edited = canonical(m.document())
+    cells1 = m.cells()
+    assert cells1 != cells0
+    assert m.undo() and m.revision == 0
+    assert canonical(m.document()) == start and m.cells() == cells0
+    assert not m.undo()
+    assert m.redo() and m.revision == 1
+    assert canonical(m.document()) == edited and m.cells() == cells1
+    assert not m.redo()
+    # A new edit after an undo clears the redo stack.
+    m.undo()
+    m.apply({"op": "modify", "feature": "hole", "params": {"depth": 6}})
+    assert not m.can_redo and m.revision == 1
+
+
+# --- voxel data as numpy arrays ------------------------------------------------------------------
+
+def test_labels_count_the_cells_volumes():
+    m = semform.Model.load(BOSS)
+    lab = m.labels()
+    h = lab["voxel_size"]
+    grid = lab["grid"]
+    assert grid.dtype == np.int32 and grid.ndim == 3
+    cells = m.cells()
+    counts = np.bincount(grid.ravel(), minlength=len(lab["owner_lists"]))
+    # Every cell's owner list, its volume summed over the cells sharing it.
+    by_list = {}
+    for c in cells["cells"]:
+        by_list[tuple(c["owners"])] = by_list.get(tuple(c["owners"]), 0.0) + c["volume"]
+    assert len(by_list) >= 3
+    for lid, owners in enumerate(lab["owner_lists"]):
+        if lid == 0:
+            continue
+        assert counts[lid] * h ** 3 == pytest.approx(by_list.get(tuple(owners), 0.0), rel=1e-12, abs=1e-9)
+    # A known voxel: world (10, 10, 10) lies in the base alone.
+    o = lab["origin_index"]
+    i, j, k = (int(math.floor(10 / h)) - o[a] for a in range(3))
+    assert lab["owner_lists"][grid[i, j, k]] == ["base"]
+
+
+def test_level_set_matches_the_cylinder_and_pyopenvdb(tmp_path):
+    m = semform.Model.from_dict(rod_model())
+    ls = m.level_set("rod")
+    h, o, d = ls["voxel_size"], ls["origin_index"], ls["distance"]
+    assert d.dtype == np.float32 and ls["face"].dtype == np.int32 and d.shape == ls["face"].shape
+    assert set(ls["faces"]) >= {"top", "side"}
+    # Voxel centres near the side, away from the caps: the signed distance is
+    # r_xy - 5. Within two voxels of the surface OpenVDB's distances are
+    # exact to the tessellation (error 5e-4 here; 1e-4 measured); its outer
+    # band layer is an approximation (0.012 measured: 0.05 h allowed).
+    idx = np.indices(d.shape)
+    centre = [(idx[a] + o[a] + 0.5) * h for a in range(3)]
+    r = np.hypot(centre[0], centre[1])
+    band = 3 * h
+    near = (np.abs(r - 5) < 2 * h) & (centre[2] > 5) & (centre[2] < 15)
+    side = (np.abs(r - 5) < band * 0.9) & (centre[2] > 5) & (centre[2] < 15)
+    assert near.sum() > 1000
+    assert np.max(np.abs(d[near] - (r[near] - 5))) < 1e-3
+    assert np.max(np.abs(d[side] - (r[side] - 5))) < 0.05 * h
+    top = (np.abs(centre[2] - 20) < 2 * h) & (r < 3)
+    assert np.max(np.abs(d[top] - (centre[2][top] - 20))) < 1e-3
+    # Far inside: the negative background; faces -1 outside the band.
+    deep = (r < 2) & (np.abs(centre[2] - 10) < 2)
+    assert np.all(d[deep] == pytest.approx(-ls["background"]))
+    assert np.all(ls["face"][deep] == -1)
+    # pyopenvdb reads the same values from the export.
+    vdb = pytest.importorskip("pyopenvdb")
+    m.export(tmp_path)
+    grid = vdb.read(str(tmp_path / "model.vdb"), "rod")
+    acc = grid.getConstAccessor()
+    rng = random.Random(3)
+    for _ in range(500):
+        i, j, k = (rng.randrange(d.shape[a]) for a in range(3))
+        assert acc.getValue((i + o[0], j + o[1], k + o[2])) == d[i, j, k]
+
+
+def test_unknown_level_set_is_an_input_error():
+    m = semform.Model.load(BOSS)
+    with pytest.raises(semform.InputError, match="no feature 'nope'"):
+        m.level_set("nope")
+
+
+# --- exports every client opens ------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", ["freeform_boss.json", "bracket.json", "lofted_and_swept.json",
+                                  "perforated_plate.json", "revolved_knob.json"])
+def test_every_example_export_opens_in_pyopenvdb(name, tmp_path):
+    vdb = pytest.importorskip("pyopenvdb")
+    m = semform.Model.load(os.path.join(EXAMPLES, name))
+    summary = m.export(tmp_path)
+    heads = vdb.readAllGridMetadata(str(tmp_path / "model.vdb"))
+    assert sorted(g.name for g in heads) == sorted(summary["grids"])
+    assert set(summary["grids"]) == set(m.features) | {"model"}
+    meta = vdb.readMetadata(str(tmp_path / "labels.vdb"))
+    listed = json.loads(meta["grids"])
+    assert [g["name"] for g in listed] == summary["label_grids"]
+    assert all(g["type"] == "int32" for g in listed)
+    assert json.loads(meta["owner_lists"]) == m.labels()["owner_lists"]
+
+
+# --- errors --------------------------------------------------------------------------------------
+
+def test_broken_documents_name_the_pointer(tmp_path):
+    doc = rod_model()
+    doc["features"][0]["params"]["radius"] = "five"
+    with pytest.raises(semform.InputError, match=r"<dict>#/features/0/params/radius"):
+        semform.Model.from_dict(doc)
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"semform": 1, "features": [}')
+    with pytest.raises(semform.InputError, match=r"bad\.json"):
+        semform.Model.load(bad)
+    with pytest.raises(semform.FileNotFoundInputError, match="missing.json") as e:
+        semform.Model.load(tmp_path / "missing.json")
+    assert isinstance(e.value, FileNotFoundError) and isinstance(e.value, ValueError)
+    with pytest.raises(semform.InputError):
+        semform.Model.from_dict([1, 2])
+    with pytest.raises(semform.InputError, match="not a JSON document"):
+        semform.Model.from_dict({"semform": 1, "x": float("nan")})
+    with pytest.raises(semform.InputError, match="positive"):
+        semform.Model.load(BOSS, voxel_size=-1)
+
+
+def test_bad_operations_name_the_operation_and_change_nothing():
+    m = semform.Model.load(BOSS)
+    before = canonical(m.document())
+    with pytest.raises(semform.InputError, match=r"<operations>#/0/params/depthx: class BlindHole has no parameter"):
+        m.apply([{"op": "modify", "feature": "hole", "params": {"depthx": 8}}])
+    with pytest.raises(semform.InputError, match=r"<operations>#/1/op"):
+        m.apply([{"op": "modify", "feature": "hole", "params": {"depth": 8}}, {"op": "paint"}])
+    with pytest.raises(semform.InputError, match="unknown feature 'ghost'"):
+        m.apply({"op": "remove", "feature": "ghost"})
+    assert canonical(m.document()) == before and m.revision == 0
+
+
+def test_random_operations_never_break_the_session():
+    """A few hundred operations, valid and invalid, with a fixed seed: every
+    one either commits, is refused with the model unchanged, or raises
+    InputError with the model unchanged."""
+    rng = random.Random(20261215)
+    m = semform.Model.load(BOSS, hints=False)
+    params = {"base": ["length", "width", "height"], "boss": ["height"], "hole": ["radius", "depth"]}
+    outcomes = {"committed": 0, "refused": 0, "error": 0}
+    for step in range(300):
+        before, rev = canonical(m.document()), m.revision
+        kind = rng.random()
+        if kind < 0.6:
+            f = rng.choice(list(params))
+            p = rng.choice(params[f] + ["bogus"])
+            value = rng.choice([rng.uniform(0.5, 120), -rng.uniform(0, 10), 0, 1e9])
+            op = {"op": "modify", "feature": f, "params": {p: value}}
+        elif kind < 0.7:
+            op = {"op": "remove", "feature": rng.choice(["hole", "boss", "base", "ghost"])}
+        elif kind < 0.8:
+            op = {"op": rng.choice(["modify", "add", "frobnicate"]), "feature": rng.choice([3, None, "hole", {}])}
+        elif kind < 0.9:
+            if m.undo():
+                continue
+            op = {"op": "modify", "feature": "hole", "params": {"depth": rng.uniform(2, 9)}}
+        else:
+            if m.redo():
+                continue
+            op = {"op": "modify", "feature": "boss", "params": {"height": rng.uniform(5, 15)}}
+        try:
+            r = m.apply(op)
+        except semform.InputError:
+            outcomes["error"] += 1
+            assert canonical(m.document()) == before and m.revision == rev
+            continue
+        if r["committed"]:
+            outcomes["committed"] += 1
+            assert m.revision == rev + 1
+        else:
+            outcomes["refused"] += 1
+            assert canonical(m.document()) == before and m.revision == rev
+        if step % 50 == 0:
+            assert m.check()["valid"] is True  # refusals keep the model valid
+    assert all(n > 10 for n in outcomes.values()), outcomes
+    assert m.cells()["cells"]
+
+
+def test_the_gil_is_released_while_the_session_works():
+    m = semform.Model.load(BOSS)
+    ticks = [0]
+    done = threading.Event()
+
+    def count():
+        while not done.is_set():
+            ticks[0] += 1
+
+    t = threading.Thread(target=count)
+    t.start()
+    try:
+        time.sleep(0.01)
+        start, t0 = time.perf_counter(), ticks[0]
+        m.check()  # from nothing: sampling, cells, every check (~0.4 s)
+        elapsed, during = time.perf_counter() - start, ticks[0] - t0
+    finally:
+        done.set()
+        t.join()
+    # Held, the counting thread could not run at all during the call (the
+    # C++ code never offers the GIL back). Released, it counts all along.
+    assert elapsed > 0.05
+    assert during > 10000, (during, elapsed)
