@@ -70,6 +70,18 @@ function(semform_use_jemalloc target)
   endif()
 endfunction()
 
+# Installing: the libraries, their headers and a CMake package, so that
+# another project writes find_package(semform) and links semform::validity
+# (docs/architecture.md, "Using semform from C++").
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(SEMFORM_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/semform)
+install(TARGETS semform_build_flags EXPORT semformTargets)
+function(semform_install_library target headers)
+  install(TARGETS ${target} EXPORT semformTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY ${headers}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endfunction()
+
 add_subdirectory(nurbs)
 add_subdirectory(kernel)
 add_subdirectory(implicit)
@@ -84,6 +96,13 @@ if(SEMFORM_BUILD_PYTHON)
   set(SEMFORM_PYTHON_DIR ${CMAKE_BINARY_DIR}/python)
   add_subdirectory(python)
 endif()
+
+install(EXPORT semformTargets NAMESPACE semform:: DESTINATION ${SEMFORM_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/semformConfig.cmake.in ${CMAKE_BINARY_DIR}/semformConfig.cmake
+                              INSTALL_DESTINATION ${SEMFORM_INSTALL_CMAKEDIR})
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/semformConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/semformConfig.cmake ${CMAKE_BINARY_DIR}/semformConfigVersion.cmake
+        DESTINATION ${SEMFORM_INSTALL_CMAKEDIR})
 
 if(SEMFORM_BUILD_TESTS)
   enable_testing()

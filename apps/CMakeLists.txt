@@ -13,3 +13,4 @@ find_package(TBB REQUIRED)
 target_link_libraries(semform PRIVATE semform::session semform::validity semform::cells semform::kernel semform::nurbs TBB::tbb semform_build_flags)
 
 semform_use_jemalloc(semform)
+install(TARGETS semform RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

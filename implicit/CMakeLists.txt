@@ -10,5 +10,7 @@ add_library(semform_implicit STATIC
   src/occupancy.cpp
 )
 add_library(semform::implicit ALIAS semform_implicit)
-target_include_directories(semform_implicit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(semform_implicit PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include> PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(semform_implicit PUBLIC semform::nurbs PRIVATE OpenVDB::openvdb TBB::tbb semform_build_flags)
+set_target_properties(semform_implicit PROPERTIES EXPORT_NAME implicit)
+semform_install_library(semform_implicit ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -9,5 +9,7 @@ add_library(semform_kernel STATIC
   src/feature_model.cpp
 )
 add_library(semform::kernel ALIAS semform_kernel)
-target_include_directories(semform_kernel PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(semform_kernel PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(semform_kernel PUBLIC semform::nurbs nlohmann_json::nlohmann_json PRIVATE semform_build_flags)
+set_target_properties(semform_kernel PROPERTIES EXPORT_NAME kernel)
+semform_install_library(semform_kernel ${CMAKE_CURRENT_SOURCE_DIR}/include)

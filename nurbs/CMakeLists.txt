@@ -15,5 +15,7 @@ add_library(semform_nurbs STATIC
   src/blend.cpp
 )
 add_library(semform::nurbs ALIAS semform_nurbs)
-target_include_directories(semform_nurbs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(semform_nurbs PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(semform_nurbs PUBLIC Eigen3::Eigen PRIVATE semform_build_flags)
+set_target_properties(semform_nurbs PROPERTIES EXPORT_NAME nurbs)
+semform_install_library(semform_nurbs ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -67,6 +67,14 @@ if(TARGET semform_python)
     ENVIRONMENT "PYTHONPATH=${SEMFORM_PYTHON_DIR};SEMFORM_BIN=$<TARGET_FILE:semform>;SEMFORM_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 endif()
 
+# semform as a C++ library: installed, found and linked by another project
+# (not in the sanitizer builds, whose libraries need the sanitizer runtimes).
+if(NOT SEMFORM_BUILD_TYPE_UPPER MATCHES "^(ASAN|TSAN)$")
+  add_test(NAME cmake_package
+           COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DSRC=${CMAKE_SOURCE_DIR}
+                   -DWORK=${CMAKE_BINARY_DIR}/package_test -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_consumer.cmake)
+endif()
+
 # The committed .clang-format is checked, not just present.
 find_program(SEMFORM_CLANG_FORMAT NAMES clang-format clang-format-14)
 if(SEMFORM_CLANG_FORMAT)

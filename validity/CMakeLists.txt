@@ -10,6 +10,8 @@ add_library(semform_validity STATIC
   src/class_validation.cpp
 )
 add_library(semform::validity ALIAS semform_validity)
-target_include_directories(semform_validity PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(semform_validity PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(semform_validity PUBLIC semform::kernel semform::cells
                       PRIVATE CGAL::CGAL TBB::tbb nlohmann_json::nlohmann_json semform_build_flags)
+set_target_properties(semform_validity PROPERTIES EXPORT_NAME validity)
+semform_install_library(semform_validity ${CMAKE_CURRENT_SOURCE_DIR}/include)

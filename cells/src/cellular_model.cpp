@@ -251,15 +251,24 @@ public:
 
   void run() {
     const std::size_t n = lb_.keys.size();
-    // Neighbour blocks along -x, +x, -y, +y, -z, +z.
+    // Neighbour blocks along -x, +x, -y, +y, -z, +z: keys + step are as
+    // sorted as the keys, so one merge walk per direction finds them all
+    // (n binary searches per direction cost more than the rest of an update).
     nbr_.assign(n, {});
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& r) {
-      for (std::size_t b = r.begin(); b != r.end(); ++b)
-        for (int a = 0; a < 3; ++a) {
-          const BlockKey k = lb_.keys[b];
-          nbr_[b][static_cast<std::size_t>(2 * a)] = indexOf(lb_.keys, k - kKeyStep[a]);
-          nbr_[b][static_cast<std::size_t>(2 * a + 1)] = indexOf(lb_.keys, k + kKeyStep[a]);
+    tbb::parallel_for(0, 6, [&](int d) {
+      const BlockKey step = kKeyStep[d / 2];
+      const bool up = d % 2 == 1;
+      std::size_t j = 0;
+      for (std::size_t b = 0; b < n; ++b) {
+        if (!up && lb_.keys[b] < step) { // no block below the key range
+          nbr_[b][static_cast<std::size_t>(d)] = n;
+          continue;
         }
+        const BlockKey want = up ? lb_.keys[b] + step : lb_.keys[b] - step;
+        while (j < n && lb_.keys[j] < want)
+          ++j;
+        nbr_[b][static_cast<std::size_t>(d)] = j < n && lb_.keys[j] == want ? j : n;
+      }
     });
     components();
     cellsFromComponents();
@@ -385,39 +394,58 @@ private:
       }
     });
     // Edges across the +x/+y/+z block faces in local component terms, kept
-    // where neither block changed.
-    impl_.blockEdges.assign(n, {});
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& r) {
-      for (std::size_t b = r.begin(); b != r.end(); ++b) {
-        auto& e = impl_.blockEdges[b];
-        const bool keptHere = kept[b] != none && kept[b] < old_->labels.keys.size();
-        for (int a = 0; a < 3; ++a) {
-          const std::size_t nb = nbr_[b][static_cast<std::size_t>(2 * a + 1)];
-          if (nb == n)
-            continue;
-          if (keptHere && kept[nb] != none && kept[nb] < old_->labels.keys.size()) {
-            for (const LocalEdge& le : old_->blockEdges[kept[b]])
-              if (le.axis == a)
-                e.push_back(le);
-            continue;
-          }
-          const std::size_t first = e.size();
-          const bool uniform = lb_.uniform[b] >= 0 && lb_.uniform[nb] >= 0;
-          for (int u = 0; u < (uniform ? 1 : 64); ++u) {
-            // The face voxel: local[a] = 7 here, 0 in the neighbour.
-            const int p = faceOffset(a, u, kBlockDim - 1), q = faceOffset(a, u, 0);
-            const int lp = labelAt(b, p);
-            if (lp && lp == labelAt(nb, q))
-              e.push_back({localComp(b, p), localComp(nb, q), static_cast<std::uint8_t>(a)});
-          }
-          std::sort(e.begin() + static_cast<std::ptrdiff_t>(first), e.end());
-          e.erase(std::unique(e.begin() + static_cast<std::ptrdiff_t>(first), e.end()), e.end());
+    // where neither block changed; stored flat (one array and per-block
+    // starts: per-block vectors were 10^5 allocations per update). A block
+    // has at most 3 · 64 edges, gathered on the stack, counted in a first
+    // pass and written in a second.
+    const auto blockEdges = [&](std::size_t b, LocalEdge* out) {
+      std::size_t m = 0;
+      const bool keptHere = kept[b] != none && kept[b] < old_->labels.keys.size();
+      for (int a = 0; a < 3; ++a) {
+        const std::size_t nb = nbr_[b][static_cast<std::size_t>(2 * a + 1)];
+        if (nb == n)
+          continue;
+        if (keptHere && kept[nb] != none && kept[nb] < old_->labels.keys.size()) {
+          const std::size_t ob = kept[b];
+          for (std::size_t k = old_->edgeStart[ob]; k < old_->edgeStart[ob + 1]; ++k)
+            if (old_->edges[k].axis == a)
+              out[m++] = old_->edges[k];
+          continue;
         }
+        const std::size_t first = m;
+        const bool uniform = lb_.uniform[b] >= 0 && lb_.uniform[nb] >= 0;
+        for (int u = 0; u < (uniform ? 1 : 64); ++u) {
+          // The face voxel: local[a] = 7 here, 0 in the neighbour.
+          const int p = faceOffset(a, u, kBlockDim - 1), q = faceOffset(a, u, 0);
+          const int lp = labelAt(b, p);
+          if (lp && lp == labelAt(nb, q))
+            out[m++] = {localComp(b, p), localComp(nb, q), static_cast<std::uint8_t>(a)};
+        }
+        std::sort(out + first, out + m);
+        m = static_cast<std::size_t>(std::unique(out + first, out + m) - out);
+      }
+      return m;
+    };
+    impl_.edgeStart.assign(n + 1, 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& r) {
+      std::array<LocalEdge, 3 * 64> buf;
+      for (std::size_t b = r.begin(); b != r.end(); ++b)
+        impl_.edgeStart[b + 1] = static_cast<std::uint32_t>(blockEdges(b, buf.data()));
+    });
+    for (std::size_t b = 0; b < n; ++b)
+      impl_.edgeStart[b + 1] += impl_.edgeStart[b];
+    impl_.edges.resize(impl_.edgeStart[n]);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& r) {
+      std::array<LocalEdge, 3 * 64> buf;
+      for (std::size_t b = r.begin(); b != r.end(); ++b) {
+        const std::size_t m = blockEdges(b, buf.data());
+        std::copy_n(buf.data(), m, &impl_.edges[impl_.edgeStart[b]]);
       }
     });
     uf_.emplace(total);
     for (std::size_t b = 0; b < n; ++b)
-      for (const LocalEdge& le : impl_.blockEdges[b]) {
+      for (std::size_t k = impl_.edgeStart[b]; k < impl_.edgeStart[b + 1]; ++k) {
+        const LocalEdge& le = impl_.edges[k];
         const std::size_t nb = nbr_[b][static_cast<std::size_t>(2 * le.axis + 1)];
         uf_->unite(impl_.compBase[b] + le.a, impl_.compBase[nb] + le.b);
       }
@@ -583,7 +611,9 @@ private:
             continue;
           }
         }
-        impl_.faceRecords[b] = blockRecords(b);
+        auto recs = blockRecords(b);
+        if (!recs.empty())
+          impl_.faceRecords[b] = std::make_shared<const std::vector<FaceRecord>>(std::move(recs));
       }
     });
     struct Acc {
@@ -591,8 +621,10 @@ private:
       std::vector<std::pair<int, int>> faces;
     };
     std::map<std::pair<int, int>, Acc> faces;
-    for (std::size_t b = 0; b < n; ++b)
-      for (const FaceRecord& r : impl_.faceRecords[b]) {
+    for (std::size_t b = 0; b < n; ++b) {
+      if (!impl_.faceRecords[b])
+        continue;
+      for (const FaceRecord& r : *impl_.faceRecords[b]) {
         const auto cellOf = [&](std::size_t blk, std::uint16_t c) {
           return c == kNoComp ? -1 : impl_.cellOfComp[impl_.compBase[blk] + c];
         };
@@ -605,6 +637,7 @@ private:
         fa.count += r.count;
         fa.faces.insert(fa.faces.end(), r.faces.begin(), r.faces.end());
       }
+    }
     auto& cells = impl_.cells;
     impl_.cellFaces.clear();
     const double h2 = impl_.h * impl_.h;

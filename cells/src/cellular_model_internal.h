@@ -66,13 +66,16 @@ struct CellularModel::Impl {
   std::vector<FeatureBlocksPtr> featureBlocks; ///< each feature's interior, for updates (shared between models)
   std::vector<std::shared_ptr<const implicit::Occupancy>> occupancy; ///< each feature's scan conversion (face lookups)
   LabelBlocks labels;
-  std::vector<std::int32_t> cellOfComp;           ///< cell of each component (see compBase)
-  std::vector<std::uint32_t> compBase;            ///< per block: its first component
-  std::vector<std::uint16_t> compOf;              ///< mixed blocks: component per voxel (0xffff: none), like `dense`
-  std::vector<CompStat> compStats;                ///< per component (see compBase)
-  std::vector<std::vector<LocalEdge>> blockEdges; ///< per block, like labels.keys (kept by updates)
+  std::vector<std::int32_t> cellOfComp; ///< cell of each component (see compBase)
+  std::vector<std::uint32_t> compBase;  ///< per block: its first component
+  std::vector<std::uint16_t> compOf;    ///< mixed blocks: component per voxel (0xffff: none), like `dense`
+  std::vector<CompStat> compStats;      ///< per component (see compBase)
+  std::vector<LocalEdge> edges;         ///< per block (from edgeStart[b] to edgeStart[b + 1]), kept by updates
+  std::vector<std::uint32_t> edgeStart; ///< per block, like labels.keys, plus the end
   std::vector<CellFace> cellFaces;
-  std::vector<std::vector<FaceRecord>> faceRecords; ///< per block, like labels.keys
+  /// Per block, like labels.keys (null: none). Shared, so an update keeps an
+  /// untouched block's records by reference rather than by a deep copy.
+  std::vector<std::shared_ptr<const std::vector<FaceRecord>>> faceRecords;
 };
 
 BlockKey blockKey(const openvdb::Coord& origin);

@@ -75,6 +75,23 @@ bool boxesMeet(Feature a, Feature b) {
   return true;
 }
 
+/// Whether the later feature b, displaced by the symbolic (−δ, −δ², +ε) of
+/// the coincident-face rule, is certainly not listed with a: their boxes
+/// only touch on a face it moves away from, so they share nothing — or b
+/// rests on a's top with its box overlapping a's by a rounding error (a boss
+/// attached to its base: its bottom at 20 − 4·10⁻¹⁵ where the base's top is at
+/// 20). Then every shared point lies in that slab: z rays share less than
+/// the slab, the mean thickness is below it, and no x or y ray through voxel
+/// centres runs inside it (checked), so no listing rule can hold; the pair
+/// is decided without a ray.
+bool apartWhenDisplaced(Feature a, Feature b) {
+  if (b->boundsHi[0] <= a->boundsLo[0] || b->boundsHi[1] <= a->boundsLo[1] || b->boundsLo[2] >= a->boundsHi[2])
+    return true;
+  const double top = a->boundsHi[2], bottom = b->boundsLo[2], h = a->h;
+  const double rounding = 1e-9 * (1 + std::abs(top));
+  return top - bottom < rounding && std::floor(bottom / h - 0.5) == std::floor(top / h - 0.5);
+}
+
 bool meets(const std::vector<Segment2>& folds, double x0, double y0, double x1, double y1) {
   for (const auto& f : folds)
     if (implicit::segmentMeetsBox(f, x0, y0, x1, y1))
@@ -269,7 +286,8 @@ std::vector<std::pair<int, int>> candidates(const std::vector<Feature>& feats, c
       const int a = std::min(order[p], order[q]), b = std::max(order[p], order[q]);
       if (only && !(*only)[static_cast<std::size_t>(a)] && !(*only)[static_cast<std::size_t>(b)])
         continue;
-      if (boxesMeet(fa, fb))
+      if (boxesMeet(fa, fb) &&
+          !apartWhenDisplaced(feats[static_cast<std::size_t>(a)], feats[static_cast<std::size_t>(b)]))
         out.emplace_back(a, b);
     }
   }

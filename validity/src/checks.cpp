@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <mutex>
 #include <numeric>
 #include <set>
@@ -1148,23 +1149,32 @@ std::vector<Violation> parameterViolations(const FeatureClass& c, const std::str
 }
 
 std::uint64_t brepFingerprint(const nurbs::Brep& brep) {
-  std::uint64_t h = 1469598103934665603ull;
-  const auto mix = [&](const void* data, std::size_t n) {
-    const auto* b = static_cast<const unsigned char*>(data);
-    for (std::size_t k = 0; k < n; ++k) {
-      h ^= b[k];
-      h *= 1099511628211ull;
-    }
+  // Word by word (the doubles' bits), mixed with a multiply–xorshift: edits
+  // fingerprint every feature several times, and byte-wise FNV was a few
+  // per cent of an edit. In-memory cache keys only, never stored.
+  std::uint64_t h = 0x9e3779b97f4a7c15ull;
+  const auto word = [&](std::uint64_t w) {
+    h ^= w + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+    h *= 0xff51afd7ed558ccdull;
+    h ^= h >> 33;
+  };
+  const auto number = [&](double x) {
+    std::uint64_t w;
+    std::memcpy(&w, &x, sizeof w);
+    word(w);
   };
   for (const auto& f : brep.faces()) {
-    mix(f.role.data(), f.role.size());
-    mix(&f.reversed, sizeof f.reversed);
+    word(std::hash<std::string>{}(f.role));
+    word(f.reversed ? 1 : 2);
     for (const auto& c : f.surface.homogeneous())
-      mix(c.data(), sizeof(double) * 4);
+      for (int k = 0; k < 4; ++k)
+        number(c[k]);
     for (double k : f.surface.knotsU().knots())
-      mix(&k, sizeof k);
+      number(k);
+    word(3);
     for (double k : f.surface.knotsV().knots())
-      mix(&k, sizeof k);
+      number(k);
+    word(4);
   }
   return h;
 }
