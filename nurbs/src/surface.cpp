@@ -378,62 +378,70 @@ SurfaceClosestPoint NurbsSurface::closestPoint(const Vec3& p) const {
   const std::size_t nStart = samples.size();
   SurfaceClosestPoint best;
   best.distance = std::numeric_limits<double>::infinity();
+  for (std::size_t c = 0; c < nStart; ++c) {
+    const SurfaceClosestPoint r = descend(p, samples[c].second.x(), samples[c].second.y(), samples[c].first);
+    if (r.distance < best.distance)
+      best = r;
+  }
+  return best;
+}
+
+SurfaceClosestPoint NurbsSurface::closestPointFrom(const Vec3& p, double u, double v) const {
+  u = std::clamp(u, uStart(), uEnd());
+  v = std::clamp(v, vStart(), vEnd());
+  return descend(p, u, v, (point(u, v) - p).squaredNorm());
+}
+
+SurfaceClosestPoint NurbsSurface::descend(const Vec3& p, double u, double v, double dist2) const {
   Vec3 d[9];
   // Damped Newton (Levenberg-Marquardt) on f = ½|S - p|², clamped to the
   // domain, accepting only steps that reduce the distance: robust near
   // collapsed sides, where plain Newton is singular.
-  for (std::size_t c = 0; c < nStart; ++c) {
-    double u = samples[c].second.x(), v = samples[c].second.y();
-    double dist2 = samples[c].first;
-    double lambda = 0;
-    for (int it = 0; it < 200; ++it) {
-      derivatives(u, v, 2, d);
-      const Vec3 r = d[0] - p;
-      const Vec3 &Su = d[3], &Sv = d[1], &Suu = d[6], &Suv = d[4], &Svv = d[2];
-      const Eigen::Vector2d g(r.dot(Su), r.dot(Sv));
-      Eigen::Matrix2d H;
-      H << Su.dot(Su) + r.dot(Suu), Su.dot(Sv) + r.dot(Suv), Su.dot(Sv) + r.dot(Suv), Sv.dot(Sv) + r.dot(Svv);
-      Eigen::Matrix2d GN;
-      GN << Su.dot(Su), Su.dot(Sv), Su.dot(Sv), Sv.dot(Sv);
-      // Full Hessian where it is positive definite, Gauss-Newton otherwise.
-      const Eigen::Matrix2d M = (H.determinant() > 0 && H(0, 0) > 0) ? H : GN;
-      const double scaleM = std::max(M.trace(), 1e-300);
-      bool accepted = false;
-      for (int tries = 0; tries < 30 && !accepted; ++tries) {
-        Eigen::Matrix2d A = M + lambda * scaleM * Eigen::Matrix2d::Identity();
-        const double det = A.determinant();
-        if (!(std::abs(det) > 1e-300)) {
-          lambda = std::max(1e-6, lambda * 10);
-          continue;
-        }
-        const Eigen::Vector2d step = A.inverse() * g;
-        const double un = std::clamp(u - step.x(), uStart(), uEnd());
-        const double vn = std::clamp(v - step.y(), vStart(), vEnd());
-        const double nd2 = (point(un, vn) - p).squaredNorm();
-        if (nd2 <= dist2) {
-          accepted = true;
-          const bool tiny =
-              std::abs(un - u) <= 1e-15 * (uEnd() - uStart()) && std::abs(vn - v) <= 1e-15 * (vEnd() - vStart());
-          u = un;
-          v = vn;
-          const bool stalled = dist2 - nd2 <= 1e-30 + 1e-16 * dist2;
-          dist2 = nd2;
-          lambda *= 0.25;
-          if (tiny || stalled)
-            it = 1000; // converged
-        } else {
-          lambda = std::max(1e-6, lambda * 8);
-        }
+  double lambda = 0;
+  for (int it = 0; it < 200; ++it) {
+    derivatives(u, v, 2, d);
+    const Vec3 r = d[0] - p;
+    const Vec3 &Su = d[3], &Sv = d[1], &Suu = d[6], &Suv = d[4], &Svv = d[2];
+    const Eigen::Vector2d g(r.dot(Su), r.dot(Sv));
+    Eigen::Matrix2d H;
+    H << Su.dot(Su) + r.dot(Suu), Su.dot(Sv) + r.dot(Suv), Su.dot(Sv) + r.dot(Suv), Sv.dot(Sv) + r.dot(Svv);
+    Eigen::Matrix2d GN;
+    GN << Su.dot(Su), Su.dot(Sv), Su.dot(Sv), Sv.dot(Sv);
+    // Full Hessian where it is positive definite, Gauss-Newton otherwise.
+    const Eigen::Matrix2d M = (H.determinant() > 0 && H(0, 0) > 0) ? H : GN;
+    const double scaleM = std::max(M.trace(), 1e-300);
+    bool accepted = false;
+    for (int tries = 0; tries < 30 && !accepted; ++tries) {
+      Eigen::Matrix2d A = M + lambda * scaleM * Eigen::Matrix2d::Identity();
+      const double det = A.determinant();
+      if (!(std::abs(det) > 1e-300)) {
+        lambda = std::max(1e-6, lambda * 10);
+        continue;
       }
-      if (!accepted)
-        break;
+      const Eigen::Vector2d step = A.inverse() * g;
+      const double un = std::clamp(u - step.x(), uStart(), uEnd());
+      const double vn = std::clamp(v - step.y(), vStart(), vEnd());
+      const double nd2 = (point(un, vn) - p).squaredNorm();
+      if (nd2 <= dist2) {
+        accepted = true;
+        const bool tiny =
+            std::abs(un - u) <= 1e-15 * (uEnd() - uStart()) && std::abs(vn - v) <= 1e-15 * (vEnd() - vStart());
+        u = un;
+        v = vn;
+        const bool stalled = dist2 - nd2 <= 1e-30 + 1e-16 * dist2;
+        dist2 = nd2;
+        lambda *= 0.25;
+        if (tiny || stalled)
+          it = 1000; // converged
+      } else {
+        lambda = std::max(1e-6, lambda * 8);
+      }
     }
-    const Vec3 q = point(u, v);
-    const double dist = (q - p).norm();
-    if (dist < best.distance)
-      best = {u, v, q, dist};
+    if (!accepted)
+      break;
   }
-  return best;
+  const Vec3 q = point(u, v);
+  return {u, v, q, (q - p).norm()};
 }
 
 NurbsSurface NurbsSurface::refinedU(const std::vector<double>& X) const {

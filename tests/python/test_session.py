@@ -68,12 +68,13 @@ def test_documents_are_the_clis():
 def test_refused_edit_leaves_the_model_exactly_as_it_was():
     m = semform.Model.load(BOSS)
     before = canonical(m.document())
+    raw_before = m._s.document()  # the exact bytes
     cells_before = m.cells()
     # A blind hole deeper than boss and base together: a through hole now (transmutation).
     r = m.apply([{"op": "modify", "feature": "hole", "params": {"depth": 40}}])
     assert r["valid"] is False and r["committed"] == 0 and r["operation"] == 0
     assert any(v["kind"] == "transmutation" for v in r["violations"]), r
-    assert canonical(m.document()) == before
+    assert canonical(m.document()) == before and m._s.document() == raw_before
     assert m.revision == 0 and not m.can_undo
     assert m.cells() == cells_before
     assert m.check()["valid"] is True
@@ -185,6 +186,44 @@ def test_level_set_matches_the_cylinder_and_pyopenvdb(tmp_path):
     for _ in range(500):
         i, j, k = (rng.randrange(d.shape[a]) for a in range(3))
         assert acc.getValue((i + o[0], j + o[1], k + o[2])) == d[i, j, k]
+
+
+def torus_model(R=10.0, r=3.0):
+    """An exact torus about the z axis (a circle revolved), tube radius r."""
+    return {
+        "semform": 1,
+        "sampling": {"voxel_size": 0.5},
+        "classes": {"Torus": {
+            "nature": "additive",
+            "parameters": {"unused": {"default": 1, "range": [0, 2]}},
+            "points": {"o": [0, 0, 0], "c": [R, 0, 0], "p": [R + r, 0, 0]},
+            "point_constraints": [{"id": "fo", "fix": "o"}, {"id": "fc", "fix": "c"}, {"id": "fp", "fix": "p"}],
+            "curves": {"tube": {"circle": {"center": "c", "through": "p", "normal": [0, 1, 0]}}},
+            "shape": {"revolve": {"profile": "tube", "axis": {"point": "o", "direction": [0, 0, 1]}}},
+            "faces": {"surface": "lateral"}}},
+        "features": [{"id": "ring", "class": "Torus", "params": {},
+                      "placement": {"origin": [0, 0, 0], "rotation": [0, 0, 0]}}],
+    }
+
+
+def test_level_set_matches_the_torus():
+    """A doubly curved closed form (no sphere class exists before meridian
+    revolves): the distance to the torus is |(r_xy - R, z)| - r. OpenVDB's
+    mesh-to-volume takes each voxel's closest triangle from its neighbours,
+    so on a doubly curved surface it is exact only to about 0.01 h near the
+    surface (measured 0.0049 mm within 1.5 voxels at h = 0.5); the volume
+    is the exact 2 pi^2 R r^2."""
+    m = semform.Model.from_dict(torus_model())
+    assert m.solve()["features"][0]["volume"] == pytest.approx(2 * math.pi ** 2 * 10 * 9, rel=1e-9)
+    ls = m.level_set("ring")
+    h, o, d = ls["voxel_size"], ls["origin_index"], ls["distance"]
+    idx = np.indices(d.shape)
+    c = [(idx[a] + o[a] + 0.5) * h for a in range(3)]
+    exact = np.sqrt((np.hypot(c[0], c[1]) - 10) ** 2 + c[2] ** 2) - 3
+    near = np.abs(exact) < 1.5 * h
+    assert near.sum() > 10000
+    assert np.max(np.abs(d[near] - exact[near])) < 0.012 * h
+    assert np.all(np.sign(d[np.abs(exact) > 0.1 * h]) == np.sign(exact[np.abs(exact) > 0.1 * h]))
 
 
 def test_unknown_level_set_is_an_input_error():

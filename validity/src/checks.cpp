@@ -893,6 +893,11 @@ private:
   /// sides of the contact (a later subtractive feature may have cut it),
   /// through additive features only.
   /// Computed once per run.
+  /// Whether p lies within r of the solid's mesh: the cube query first (it
+  /// stops at the first triangle; no triangle in the cube, none within r),
+  /// the distance only when it hits.
+  static bool within(const ExactSolid& s, const Vec3& p, double r) { return s.near(p, r) && s.distance(p) <= r; }
+
   /// Whether feature f reaches the base through a chain of touching or
   /// overlapping additive features (exact contact tests). Searched from f,
   /// depth-first in precedence order, ending at the first contact with the
@@ -914,7 +919,7 @@ private:
       for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}})
         for (const auto& bf : feat(x).brep.faces())
           for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
-            if ((exact_[y]->contains(s.p) || exact_[y]->distance(s.p) <= tol_ + exact_[y]->errorBound()) &&
+            if ((exact_[y]->contains(s.p) || within(*exact_[y], s.p, tol_ + exact_[y]->errorBound())) &&
                 materialExact(s.p - eps_ * s.n, x) && materialExact(s.p + eps_ * s.n, x))
               return true; // a contact with material on both sides (no later cut removed it)
       return false;

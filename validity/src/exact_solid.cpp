@@ -94,13 +94,34 @@ bool ExactSolid::contains(const Vec3& p) const {
   if (!m.tree)
     return nurbs::containsPoint(m.tri, p);
   const Point q(p.x(), p.y(), p.z());
+  // Far from the mesh (no triangle in the cube around the error band, a
+  // query that stops at the first hit), the mesh's side decides; only near
+  // it is the closest point needed.
+  const double band = 2 * m.tri.errorBound + 1e-12;
+  if (!m.tree->do_intersect(
+          CGAL::Bbox_3(p.x() - band, p.y() - band, p.z() - band, p.x() + band, p.y() + band, p.z() + band)))
+    return (*m.side)(q) == CGAL::ON_BOUNDED_SIDE;
   const auto [closest, face] = m.tree->closest_point_and_primitive(q);
   const double d = std::sqrt(CGAL::squared_distance(q, closest));
-  if (d > 2 * m.tri.errorBound + 1e-12)
+  if (d > band)
     return (*m.side)(q) == CGAL::ON_BOUNDED_SIDE;
-  // Within the tessellation's error band: ask the exact face.
-  const auto& bf = m.brep.faces()[static_cast<std::size_t>(m.faceOf[static_cast<std::size_t>(face.idx())])];
-  const auto cp = bf.surface.closestPoint(p);
+  // Within the tessellation's error band: ask the exact face, from the
+  // parameters of the mesh's closest point (barycentric in its triangle's
+  // corner parameters) — within the error bound of the exact closest point,
+  // so Newton needs no global search.
+  const auto t = static_cast<std::size_t>(face.idx());
+  const auto& bf = m.brep.faces()[static_cast<std::size_t>(m.faceOf[t])];
+  const auto& tr = m.tri.triangles[t];
+  const Vec3 v0 = m.tri.vertices[static_cast<std::size_t>(tr[0])], v1 = m.tri.vertices[static_cast<std::size_t>(tr[1])],
+             v2 = m.tri.vertices[static_cast<std::size_t>(tr[2])];
+  const Vec3 x(closest.x(), closest.y(), closest.z());
+  const Vec3 n = (v1 - v0).cross(v2 - v0);
+  const double n2 = n.squaredNorm();
+  const double w1 = n2 > 0 ? (x - v0).cross(v2 - v0).dot(n) / n2 : 0;
+  const double w2 = n2 > 0 ? (v1 - v0).cross(x - v0).dot(n) / n2 : 0;
+  const auto& uv = m.tri.cornerUV[t];
+  const nurbs::Vec2 start = (1 - w1 - w2) * uv[0] + w1 * uv[1] + w2 * uv[2];
+  const auto cp = bf.surface.closestPointFrom(p, start.x(), start.y());
   return (p - cp.point).dot(bf.outwardNormal(cp.u, cp.v)) < 0;
 }
 

@@ -90,6 +90,10 @@ public:
 
   /// Closest point: sampling per knot span, then 2D Newton clamped to the domain.
   SurfaceClosestPoint closestPoint(const Vec3& p) const;
+  /// The closest point found by the same Newton descent from (u, v) alone:
+  /// the local minimum near a good start (a tessellation's parameters of the
+  /// point nearest p), without the global sampling.
+  SurfaceClosestPoint closestPointFrom(const Vec3& p, double u, double v) const;
 
   /// Knot refinement in u or v (The NURBS Book A5.4 applied per row).
   NurbsSurface refinedU(const std::vector<double>& X) const;
@@ -105,6 +109,7 @@ public:
   Box3 controlBounds() const;
 
 private:
+  SurfaceClosestPoint descend(const Vec3& p, double u, double v, double dist2) const;
   void validate();
 
   KnotVector ku_, kv_;
