@@ -40,7 +40,7 @@ struct PySession {
   }
 };
 
-semform::session::SessionOptions options(std::optional<double> voxelSize, bool hints) {
+semform::session::SessionOptions options(std::optional<double> voxelSize, bool hints, bool exactTier) {
   semform::session::SessionOptions o;
   if (voxelSize) {
     if (!(*voxelSize > 0) || !std::isfinite(*voxelSize))
@@ -48,6 +48,7 @@ semform::session::SessionOptions options(std::optional<double> voxelSize, bool h
     o.voxelSize = *voxelSize;
   }
   o.hints = hints;
+  o.exactTier = exactTier;
   return o;
 }
 
@@ -104,8 +105,8 @@ PYBIND11_MODULE(_semform, m) {
   py::class_<PySession>(m, "Session")
       .def_static(
           "load",
-          [](const std::string& path, std::optional<double> voxelSize, bool hints) {
-            const auto o = options(voxelSize, hints);
+          [](const std::string& path, std::optional<double> voxelSize, bool hints, bool exactTier) {
+            const auto o = options(voxelSize, hints, exactTier);
             std::error_code ec;
             const bool exists = std::filesystem::exists(path, ec);
             try {
@@ -118,15 +119,17 @@ PYBIND11_MODULE(_semform, m) {
               throw py::error_already_set();
             }
           },
-          py::arg("path"), py::arg("voxel_size") = py::none(), py::arg("hints") = true)
+          py::arg("path"), py::arg("voxel_size") = py::none(), py::arg("hints") = true, py::arg("exact_tier") = true)
       .def_static(
           "from_json",
-          [](const std::string& text, const std::string& name, std::optional<double> voxelSize, bool hints) {
-            const auto o = options(voxelSize, hints);
+          [](const std::string& text, const std::string& name, std::optional<double> voxelSize, bool hints,
+             bool exactTier) {
+            const auto o = options(voxelSize, hints, exactTier);
             py::gil_scoped_release release;
             return std::make_unique<PySession>(Session(semform::parseModel(text, name), o));
           },
-          py::arg("text"), py::arg("name"), py::arg("voxel_size") = py::none(), py::arg("hints") = true)
+          py::arg("text"), py::arg("name"), py::arg("voxel_size") = py::none(), py::arg("hints") = true,
+          py::arg("exact_tier") = true)
       .def("features", [](PySession& s) { return s.run([](Session& x) { return x.featureIds(); }); })
       .def("revision", [](PySession& s) { return s.run([](Session& x) { return x.revision(); }); })
       .def("can_undo", [](PySession& s) { return s.run([](Session& x) { return x.canUndo(); }); })

@@ -60,11 +60,21 @@ if(TARGET semform)
 endif()
 
 # The Python module (PYTHON.md), with Debian's python3 and pytest.
-if(TARGET semform_python)
+# In the Asan build the interpreter needs the sanitizer runtimes preloaded
+# (and leak reports off: CPython keeps its objects at exit); not under Tsan.
+if(TARGET semform_python AND NOT SEMFORM_BUILD_TYPE_UPPER STREQUAL "TSAN")
   add_test(NAME python_module
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
-  set_tests_properties(python_module PROPERTIES
-    ENVIRONMENT "PYTHONPATH=${SEMFORM_PYTHON_DIR};SEMFORM_BIN=$<TARGET_FILE:semform>;SEMFORM_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+  set(SEMFORM_PYTHON_TEST_ENV
+      "PYTHONPATH=${SEMFORM_PYTHON_DIR};SEMFORM_BIN=$<TARGET_FILE:semform>;SEMFORM_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+  if(SEMFORM_BUILD_TYPE_UPPER STREQUAL "ASAN")
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE SEMFORM_LIBASAN
+                    OUTPUT_STRIP_TRAILING_WHITESPACE)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so OUTPUT_VARIABLE SEMFORM_LIBUBSAN
+                    OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND SEMFORM_PYTHON_TEST_ENV "LD_PRELOAD=${SEMFORM_LIBASAN} ${SEMFORM_LIBUBSAN}" "ASAN_OPTIONS=detect_leaks=0")
+  endif()
+  set_tests_properties(python_module PROPERTIES ENVIRONMENT "${SEMFORM_PYTHON_TEST_ENV}")
 endif()
 
 # semform as a C++ library: installed, found and linked by another project

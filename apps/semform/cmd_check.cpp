@@ -42,6 +42,7 @@ int runCheck(std::vector<std::string> args) {
   session::SessionOptions so;
   so.voxelSize = common.voxelSize;
   so.exact = !voxelOnly;
+  so.exactTier = false; // no overlaps reported: the checks' own sampling
   session::Session session = session::Session::load(args[0], so);
   const validity::Report& r = session.checkReport();
   print(r, common);
@@ -64,6 +65,7 @@ int runEdit(std::vector<std::string> args) {
   session::SessionOptions so;
   so.voxelSize = common.voxelSize;
   so.hints = !noHints;
+  so.exactTier = false;
   const std::vector<Operation> ops = readOperations(args[1]);
   session::Session session = session::Session::load(args[0], so);
   const validity::Report r = session.applyReport(ops, accept);

@@ -145,6 +145,10 @@ struct PendingBlock {
   std::vector<std::uint16_t> label;   ///< local labels (0: unowned); empty: ids[0] everywhere
   const std::int32_t* kept = nullptr; ///< a kept mixed block's 512 list ids
   std::int32_t keptUniform = -1;      ///< a kept uniform block's list id
+  /// A kept mixed block's components in the old model: their first voxels
+  /// hold every list id the block uses (no scan of its 512 voxels).
+  const CompStat* keptStats = nullptr;
+  std::uint32_t keptComps = 0;
 };
 
 /// Interns the local blocks' lists in `lists`.
@@ -176,7 +180,10 @@ void storeLabels(CellularModel::Impl& impl, const std::vector<PendingBlock>& blo
       used[static_cast<std::size_t>(l)] = 1;
     if (b.keptUniform >= 0)
       used[static_cast<std::size_t>(b.keptUniform)] = 1;
-    if (b.kept)
+    if (b.kept && b.keptStats)
+      for (std::uint32_t k = 0; k < b.keptComps; ++k)
+        used[static_cast<std::size_t>(b.kept[b.keptStats[k].first])] = 1;
+    else if (b.kept)
       for (int o = 0; o < kBlockVoxels; ++o)
         used[static_cast<std::size_t>(b.kept[o])] = 1;
   }
@@ -193,12 +200,19 @@ void storeLabels(CellularModel::Impl& impl, const std::vector<PendingBlock>& blo
       lists.push_back(impl.lists[static_cast<std::size_t>(o)]);
     }
   impl.lists = std::move(lists);
+  // An update that adds no list before an existing one and drops none keeps
+  // every id: kept blocks are then copied, not remapped voxel by voxel.
+  bool identity = true;
+  for (std::size_t l = 0; l < remap.size() && identity; ++l)
+    identity = !used[l] || remap[l] == static_cast<int>(l);
   // Per block: uniform list (remapped), -1 for mixed, or -2 for unowned (dropped).
   std::vector<std::int32_t> uni(blocks.size());
   tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t i) {
     const PendingBlock& b = blocks[i];
     if (b.keptUniform >= 0) {
       uni[i] = remap[static_cast<std::size_t>(b.keptUniform)];
+    } else if (b.kept && b.keptStats) {
+      uni[i] = -1; // stored mixed before, labels unchanged: mixed still
     } else if (b.kept) {
       const bool same = std::all_of(b.kept, b.kept + kBlockVoxels, [&](std::int32_t l) { return l == b.kept[0]; });
       uni[i] = same ? (b.kept[0] == 0 ? -2 : remap[static_cast<std::size_t>(b.kept[0])]) : -1;
@@ -229,6 +243,10 @@ void storeLabels(CellularModel::Impl& impl, const std::vector<PendingBlock>& blo
   tbb::parallel_for(std::size_t{0}, where.size(), [&](std::size_t d) {
     const PendingBlock& b = blocks[where[d]];
     std::int32_t* v = &lb.voxels[d * kBlockVoxels];
+    if (b.kept && identity) {
+      std::copy_n(b.kept, kBlockVoxels, v);
+      return;
+    }
     for (int o = 0; o < kBlockVoxels; ++o) {
       if (b.kept) {
         v[o] = remap[static_cast<std::size_t>(b.kept[o])];
@@ -354,13 +372,14 @@ private:
     // Per block: where it was in the old model when its labels are unchanged
     // (outside the re-labelled region), so its components' statistics and
     // its edges to unchanged neighbours are kept rather than recomputed.
-    const std::size_t none = std::numeric_limits<std::size_t>::max();
-    std::vector<std::size_t> kept(n, none);
+    kept_.assign(n, kNone);
     if (old_)
       tbb::parallel_for(std::size_t{0}, n, [&](std::size_t b) {
         if (!std::binary_search(region_->begin(), region_->end(), lb_.keys[b]))
-          kept[b] = indexOf(old_->labels.keys, lb_.keys[b]);
+          kept_[b] = indexOf(old_->labels.keys, lb_.keys[b]);
       });
+    const std::size_t none = kNone;
+    const std::vector<std::size_t>& kept = kept_;
     // Component statistics: voxels, first voxel, local bounds.
     impl_.compStats.assign(total, {});
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
@@ -605,7 +624,7 @@ private:
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
       for (std::size_t b = r.begin(); b != r.end(); ++b) {
         if (old_ && reusable(b)) {
-          const std::size_t ob = indexOf(old_->labels.keys, lb_.keys[b]);
+          const std::size_t ob = kept_[b];
           if (ob < old_->faceRecords.size()) {
             impl_.faceRecords[b] = old_->faceRecords[ob];
             continue;
@@ -667,15 +686,19 @@ private:
     }
   }
 
-  /// Neither the block nor any of its six neighbours was re-labelled.
+  /// Neither the block nor any of its six neighbours was re-labelled (from
+  /// kept_: blocks outside the region; a missing neighbour is looked up).
   bool reusable(std::size_t b) const {
-    const BlockKey k = lb_.keys[b];
-    if (std::binary_search(region_->begin(), region_->end(), k))
+    const std::size_t n = lb_.keys.size();
+    if (kept_[b] == kNone)
       return false;
-    for (int a = 0; a < 3; ++a)
-      if (std::binary_search(region_->begin(), region_->end(), k + kKeyStep[a]) ||
-          std::binary_search(region_->begin(), region_->end(), k - kKeyStep[a]))
+    for (int d = 0; d < 6; ++d) {
+      const std::size_t nb = nbr_[b][static_cast<std::size_t>(d)];
+      if (nb != n ? kept_[nb] == kNone
+                  : std::binary_search(region_->begin(), region_->end(),
+                                       d % 2 ? lb_.keys[b] + kKeyStep[d / 2] : lb_.keys[b] - kKeyStep[d / 2]))
         return false;
+    }
     return true;
   }
 
@@ -686,6 +709,9 @@ private:
   std::vector<std::array<std::size_t, 6>> nbr_;
   std::uint32_t comps_ = 0;
   std::optional<UnionFind> uf_;
+  static constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
+  /// Per block: its index in the old model when outside the re-labelled region, else kNone.
+  std::vector<std::size_t> kept_;
 };
 
 /// Each feature's interior blocks, in parallel across features.
@@ -874,8 +900,12 @@ CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
     p.key = ol.keys[b];
     if (ol.uniform[b] >= 0)
       p.keptUniform = ol.uniform[b];
-    else
+    else {
       p.kept = &ol.voxels[ol.dense[b]];
+      p.keptStats = &old.compStats[old.compBase[b]];
+      p.keptComps = (b + 1 < ol.keys.size() ? old.compBase[b + 1] : static_cast<std::uint32_t>(old.compStats.size())) -
+                    old.compBase[b];
+    }
     blocks.push_back(std::move(p));
   }
   std::sort(blocks.begin(), blocks.end(), [](const auto& x, const auto& y) { return x.key < y.key; });

@@ -54,21 +54,25 @@ class Model:
         return m
 
     @classmethod
-    def load(cls, path, *, voxel_size=None, hints=True):
+    def load(cls, path, *, voxel_size=None, hints=True, exact_tier=True):
         """Reads a model document (MODEL_FORMAT v1).
 
         ``voxel_size`` overrides the document's ``sampling.voxel_size`` (as
         ``--voxel-size``); ``hints=False`` skips the recovery-hint search on
-        refused edits (as ``--no-hints``).
+        refused edits (as ``--no-hints``). ``exact_tier=False`` samples as
+        ``semform check`` does (tessellation error h/20 instead of h/1000):
+        several times faster from nothing on freeform features, with overlap
+        volumes computed on those coarser tessellations (larger bounds).
         """
         path = _os.fspath(path)
-        return cls._wrap(_semform.Session.load(path, voxel_size, hints), path)
+        return cls._wrap(_semform.Session.load(path, voxel_size, hints, exact_tier), path)
 
     @classmethod
-    def from_dict(cls, doc, *, path=None, voxel_size=None, hints=True):
+    def from_dict(cls, doc, *, path=None, voxel_size=None, hints=True, exact_tier=True):
         """A model from a document already in memory (a dict as ``document()``
         returns). ``path`` names it in messages and is where its includes
-        resolve from (default: ``<dict>`` in the current folder).
+        resolve from (default: ``<dict>`` in the current folder). The other
+        options are those of :meth:`load`.
         """
         if not isinstance(doc, dict):
             raise InputError("<dict>#/: expected a model document (a dict), got %s" % type(doc).__name__)
@@ -77,7 +81,7 @@ class Model:
             text = _json.dumps(doc, allow_nan=False)
         except (TypeError, ValueError) as e:
             raise InputError("%s#/: not a JSON document: %s" % (name, e)) from None
-        return cls._wrap(_semform.Session.from_json(text, name, voxel_size, hints), name)
+        return cls._wrap(_semform.Session.from_json(text, name, voxel_size, hints, exact_tier), name)
 
     @property
     def features(self):

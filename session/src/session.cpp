@@ -82,7 +82,11 @@ struct Session::Impl {
     c.hints = o.hints;
     c.exact = o.exact;
     // The exact tier: overlap volumes are computed on these tessellations.
-    c.tessellationTolerance = (o.voxelSize > 0 ? o.voxelSize : doc.sampling.voxelSize) * implicit::kExactTierTolerance;
+    // Off: the checker's own h / 20 (cells() then reports overlaps on the
+    // coarser tessellations, their bounds as much larger).
+    if (o.exactTier)
+      c.tessellationTolerance =
+          (o.voxelSize > 0 ? o.voxelSize : doc.sampling.voxelSize) * implicit::kExactTierTolerance;
     return c;
   }
 

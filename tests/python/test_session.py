@@ -65,6 +65,21 @@ def test_documents_are_the_clis():
     assert original["features"][0]["id"] == m.document()["features"][0]["id"]
 
 
+def test_a_check_only_session_samples_as_the_cli_check():
+    """exact_tier=False: the checks' sampling; the same violations as
+    `semform check`, and overlaps still listed (on coarser tessellations,
+    with correspondingly larger bounds)."""
+    fast = semform.Model.load(BOSS, exact_tier=False)
+    assert fast.check() == cli_json("check", BOSS)
+    exact = semform.Model.load(BOSS)
+    pairs = lambda m: [(o["features"], o["volume"], o["volume_bound"]) for o in m.cells()["overlaps"]]
+    assert len(pairs(fast)) == len(pairs(exact)) == 2
+    for (fa, va, ba), (fb, vb, bb) in zip(pairs(fast), pairs(exact)):
+        assert fa == fb
+        assert abs(va - vb) <= ba + bb
+        assert ba > bb
+
+
 def test_refused_edit_leaves_the_model_exactly_as_it_was():
     m = semform.Model.load(BOSS)
     before = canonical(m.document())

@@ -25,6 +25,12 @@ struct SessionOptions {
   double voxelSize = 0; ///< 0: the document's `sampling.voxel_size`
   bool hints = true;    ///< refused edits carry recovery hints (interval search)
   bool exact = true;    ///< checks confirm on the exact geometry (off: `check --voxel-only`)
+  /// Sample at the exact tier (certified tessellation error
+  /// kExactTierTolerance·h), the tessellations overlap volumes are computed
+  /// on, so that checks, cells and overlaps share one sampling. Off: the
+  /// checks' h / 20, several times cheaper from nothing on freeform
+  /// features (what `semform check` and `edit` use: they report no overlaps).
+  bool exactTier = true;
 };
 
 /// What `cells` reports besides the cells themselves.
