@@ -365,6 +365,8 @@ def test_the_gil_is_released_while_the_session_works():
         done.set()
         t.join()
     # Held, the counting thread could not run at all during the call (the
-    # C++ code never offers the GIL back). Released, it counts all along.
+    # C++ code never offers the GIL back): zero ticks. Released, it counts
+    # whenever it gets a core (millions per second idle; the threshold leaves
+    # room for a machine busy with other tests).
     assert elapsed > 0.05
-    assert during > 10000, (during, elapsed)
+    assert during > 200, (during, elapsed)
