@@ -346,27 +346,23 @@ def test_random_operations_never_break_the_session():
 
 
 def test_the_gil_is_released_while_the_session_works():
-    m = semform.Model.load(BOSS)
-    ticks = [0]
-    done = threading.Event()
+    """A check from nothing (~1 s) runs in a thread while this one keeps
+    looping: had the call kept the GIL, the loop would stall for the whole
+    call; released, its longest pause is a scheduling hiccup."""
+    m = semform.Model.load(os.path.join(EXAMPLES, "perforated_plate.json"))
+    box = {}
 
-    def count():
-        while not done.is_set():
-            ticks[0] += 1
+    def work():
+        t = time.perf_counter()
+        m._s.check()  # the binding itself: no Python work inside the timing
+        box["elapsed"] = time.perf_counter() - t
 
-    t = threading.Thread(target=count)
-    t.start()
-    try:
-        time.sleep(0.01)
-        start, t0 = time.perf_counter(), ticks[0]
-        m.check()  # from nothing: sampling, cells, every check (~0.4 s)
-        elapsed, during = time.perf_counter() - start, ticks[0] - t0
-    finally:
-        done.set()
-        t.join()
-    # Held, the counting thread could not run at all during the call (the
-    # C++ code never offers the GIL back): zero ticks. Released, it counts
-    # whenever it gets a core (millions per second idle; the threshold leaves
-    # room for a machine busy with other tests).
-    assert elapsed > 0.05
-    assert during > 200, (during, elapsed)
+    th = threading.Thread(target=work)
+    last, gap = time.perf_counter(), 0.0
+    th.start()
+    while th.is_alive():
+        now = time.perf_counter()
+        gap, last = max(gap, now - last), now
+    th.join()
+    assert box["elapsed"] > 0.2
+    assert gap < 0.5 * box["elapsed"], (gap, box["elapsed"])
