@@ -17,15 +17,12 @@ const char* kCheckUsage = "semform check MODEL [--json] [--voxel-size H] [--voxe
 const char* kEditUsage =
     "semform edit MODEL OPS [--out FILE] [--accept] [--no-hints] [--json] [--voxel-size H] [--threads N]";
 
-void print(const validity::Report& r, const CommonOptions& common, nlohmann::ordered_json extra = {}) {
-  if (common.json) {
-    auto j = validity::toJson(r);
-    for (auto& [k, v] : extra.items())
-      j[k] = v;
-    std::cout << j.dump(2) << "\n";
-  } else if (!common.quiet) {
+/// The report as `--json` (`document`, made by the session's code) or as text.
+void print(const validity::Report& r, const CommonOptions& common, const nlohmann::ordered_json& document) {
+  if (common.json)
+    std::cout << document.dump(2) << "\n";
+  else if (!common.quiet)
     std::cout << validity::describe(r);
-  }
 }
 } // namespace
 
@@ -45,7 +42,7 @@ int runCheck(std::vector<std::string> args) {
   so.exactTier = false; // no overlaps reported: the checks' own sampling
   session::Session session = session::Session::load(args[0], so);
   const validity::Report& r = session.checkReport();
-  print(r, common);
+  print(r, common, validity::toJson(r));
   return r.valid() ? kExitOk : kExitInvalid;
 }
 
@@ -71,7 +68,7 @@ int runEdit(std::vector<std::string> args) {
   const validity::Report r = session.applyReport(ops, accept);
   if (!out.empty() && session.solvable())
     session.save(out);
-  print(r, common, {{"committed", r.committed}, {"operations", ops.size()}});
+  print(r, common, session::editDocument(r, ops.size()));
   if (!common.json && !common.quiet)
     std::cout << r.committed << " of " << ops.size() << " operation(s) committed"
               << (out.empty() || !session.solvable() ? "" : "; the model is written to " + out) << "\n";

@@ -370,12 +370,15 @@ validity::Report Session::applyReport(const std::vector<Operation>& ops, bool ac
   return last;
 }
 
-json Session::apply(const std::vector<Operation>& ops, bool accept) {
-  const validity::Report r = applyReport(ops, accept);
-  json j = validity::toJson(r);
-  j["committed"] = r.committed;
-  j["operations"] = ops.size();
+json editDocument(const validity::Report& report, std::size_t operations) {
+  json j = validity::toJson(report);
+  j["committed"] = report.committed;
+  j["operations"] = operations;
   return j;
+}
+
+json Session::apply(const std::vector<Operation>& ops, bool accept) {
+  return editDocument(applyReport(ops, accept), ops.size());
 }
 
 bool Session::canUndo() const {

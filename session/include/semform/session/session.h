@@ -114,6 +114,10 @@ private:
   std::unique_ptr<Impl> impl_;
 };
 
+/// `semform edit --json` of an edit's report: the report with `committed`
+/// and `operations` (the CLI and Session::apply both write it here).
+json editDocument(const validity::Report& report, std::size_t operations);
+
 /// The face names of every feature, by feature index (export labels).
 std::vector<std::vector<std::string>> faceNames(const FeatureModel& model);
 
