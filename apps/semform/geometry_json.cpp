@@ -43,8 +43,14 @@ NurbsCurve readNurbsCurve(const JsonView& v, const std::vector<std::string>& ext
   const auto knots = v["knots"].numbers();
   const auto pts = v["control_points"].points();
   std::vector<double> w;
-  if (auto wv = v.optional("weights"))
+  if (auto wv = v.optional("weights")) {
+    // Present means rational: one weight per control point (an empty list
+    // is not "no weights").
     w = wv->numbers();
+    if (w.size() != pts.size())
+      wv->fail("expected one weight per control point (" + std::to_string(pts.size()) + "), found " +
+               std::to_string(w.size()));
+  }
   return atPointer(v, [&] { return NurbsCurve(degree, knots, pts, w); });
 }
 
@@ -58,9 +64,18 @@ NurbsSurface readNurbsSurface(const JsonView& v, const std::vector<std::string>&
   for (const auto& row : v["control_points"].elements())
     P.push_back(row.points());
   std::vector<std::vector<double>> W;
-  if (auto wv = v.optional("weights"))
-    for (const auto& row : wv->elements())
-      W.push_back(row.numbers());
+  if (auto wv = v.optional("weights")) {
+    const auto rows = wv->elements();
+    if (rows.size() != P.size())
+      wv->fail("expected one row of weights per row of control points (" + std::to_string(P.size()) + "), found " +
+               std::to_string(rows.size()));
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      W.push_back(rows[i].numbers());
+      if (W.back().size() != P[i].size())
+        rows[i].fail("expected one weight per control point of the row (" + std::to_string(P[i].size()) + "), found " +
+                     std::to_string(W.back().size()));
+    }
+  }
   return atPointer(v, [&] { return NurbsSurface(du, dv, ku, kv, P, W); });
 }
 

@@ -4,6 +4,7 @@
 #include "semform/kernel/feature_model.h"
 #include "semform/nurbs/error.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <exception>
 #include <iostream>
@@ -14,30 +15,38 @@
 namespace semform::cli {
 
 std::string takeOption(std::vector<std::string>& args, const std::string& name) {
-  for (std::size_t i = 0; i < args.size(); ++i) {
+  std::string value;
+  bool given = false;
+  for (std::size_t i = 0; i < args.size();) {
+    std::string v;
     if (args[i] == name) {
       if (i + 1 >= args.size())
         throw UsageError{name + " needs a value"};
-      std::string v = args[i + 1];
+      v = args[i + 1];
       args.erase(args.begin() + static_cast<std::ptrdiff_t>(i), args.begin() + static_cast<std::ptrdiff_t>(i + 2));
-      return v;
-    }
-    if (args[i].rfind(name + "=", 0) == 0) {
-      std::string v = args[i].substr(name.size() + 1);
+    } else if (args[i].rfind(name + "=", 0) == 0) {
+      v = args[i].substr(name.size() + 1);
       args.erase(args.begin() + static_cast<std::ptrdiff_t>(i));
-      return v;
+    } else {
+      ++i;
+      continue;
     }
+    if (v.empty())
+      throw UsageError{name + " needs a value (it was given an empty one)"};
+    if (given && v != value)
+      throw UsageError{name + " is given twice ('" + value + "' and '" + v + "')"};
+    value = v;
+    given = true;
   }
-  return "";
+  return value;
 }
 
 bool takeFlag(std::vector<std::string>& args, const std::string& name) {
-  for (std::size_t i = 0; i < args.size(); ++i)
-    if (args[i] == name) {
-      args.erase(args.begin() + static_cast<std::ptrdiff_t>(i));
-      return true;
-    }
-  return false;
+  // A repeated flag is the flag (as git and most tools read it).
+  const auto end = std::remove(args.begin(), args.end(), name);
+  const bool found = end != args.end();
+  args.erase(end, args.end());
+  return found;
 }
 
 namespace {

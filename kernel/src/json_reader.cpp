@@ -1,6 +1,10 @@
 #include "semform/kernel/json_reader.h"
 
+#include <array>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -186,21 +190,48 @@ json parseJsonText(const std::string& text, const std::string& file, const JsonL
 }
 
 json readJsonFile(const std::string& path, const JsonLimits& limits) {
+  // Regular files only, read through a bounded reader: a device or a FIFO
+  // (/dev/zero, a pipe nobody writes to) would otherwise be read until
+  // memory runs out or block forever, and a stated size can be wrong
+  // (/proc files say 0).
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec)
+    throw DocumentError(path, "", "cannot open the file: " + ec.message());
+  if (fs::is_directory(st))
+    throw DocumentError(path, "", "cannot open the file: it is a folder");
+  if (!fs::is_regular_file(st))
+    throw DocumentError(path, "",
+                        std::string("cannot open the file: it is ") +
+                            (fs::is_fifo(st)                                      ? "a FIFO (pipe)"
+                             : fs::is_character_file(st) || fs::is_block_file(st) ? "a device"
+                             : fs::is_socket(st)                                  ? "a socket"
+                                                                                  : "not a regular file") +
+                            "; semform reads regular files only");
+  errno = 0;
   std::ifstream in(path, std::ios::binary);
   if (!in)
-    throw DocumentError(path, "", "cannot open the file");
-  in.seekg(0, std::ios::end);
-  const auto size = static_cast<std::size_t>(std::max<std::streamoff>(0, in.tellg()));
-  if (size > limits.maxBytes)
     throw DocumentError(path, "",
-                        "the file is " + std::to_string(size) + " bytes, more than the limit of " +
-                            std::to_string(limits.maxBytes));
-  in.seekg(0);
-  std::ostringstream ss;
-  ss << in.rdbuf();
+                        std::string("cannot open the file: ") + (errno ? std::strerror(errno) : "unknown reason"));
+  const auto tooLarge = [&](const std::string& size) {
+    return DocumentError(path, "",
+                         "the file is " + size + " bytes, more than the limit of " + std::to_string(limits.maxBytes));
+  };
+  const std::uintmax_t stated = fs::file_size(path, ec);
+  if (!ec && stated > limits.maxBytes)
+    throw tooLarge(std::to_string(stated));
+  std::string text;
+  std::array<char, 1 << 16> buf;
+  while (in) {
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    text.append(buf.data(), static_cast<std::size_t>(in.gcount()));
+    if (text.size() > limits.maxBytes)
+      throw tooLarge("more than " + std::to_string(limits.maxBytes));
+  }
   if (in.bad())
     throw DocumentError(path, "", "reading the file failed");
-  return parseJsonText(ss.str(), path, limits);
+  return parseJsonText(text, path, limits);
 }
 
 void JsonView::expectObject(std::initializer_list<const char*> allowed) const {

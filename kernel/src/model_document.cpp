@@ -551,7 +551,11 @@ struct Reader {
         const std::string canon = fs::weakly_canonical(p, ec).string();
         if (std::find(stack.begin(), stack.end(), canon) != stack.end())
           e.fail("include cycle: '" + rel + "' includes itself (directly or indirectly)");
-        if (!fs::exists(p))
+        std::error_code ex;
+        const bool found = fs::exists(p, ex);
+        if (ex) // a symlink loop, a folder without permission: say so, not an internal error
+          e.fail("cannot read the included file '" + p.string() + "': " + ex.message());
+        if (!found)
           e.fail("cannot find the included file '" + p.string() + "'");
         stack.push_back(canon);
         const json inc2 = readJsonFile(p.string(), limits);

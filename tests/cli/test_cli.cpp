@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 namespace {
@@ -508,4 +509,73 @@ TEST(Cli, EditCommitsValidOperationsAndRollsBackTheFirstInvalidOne) {
   EXPECT_EQ(e.code, 2);
   EXPECT_NE(e.err.find("nope"), std::string::npos) << e.err;
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(Cli, InputsThatCannotBeReadAreRefusedWithTheReason) {
+  // Regular files only: a device, a FIFO nobody writes to and a folder are
+  // refused at once (they were read until memory ran out, or blocked forever).
+  const auto tmp = std::filesystem::temp_directory_path();
+  const std::string fifo = (tmp / ("semform_cli_fifo_" + std::to_string(::getpid()))).string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string folder = (tmp / ("semform_cli_folder_" + std::to_string(::getpid()))).string();
+  std::filesystem::create_directories(folder);
+  for (const auto& [path, why] : std::vector<std::pair<std::string, std::string>>{
+           {"/dev/zero", "it is a device"},
+           {fifo, "it is a FIFO"},
+           {folder, "it is a folder"},
+           {(tmp / "semform_cli_missing.json").string(), "No such file or directory"}}) {
+    const CliRun r = run("solve " + path);
+    EXPECT_EQ(r.code, 2) << path;
+    EXPECT_NE(r.err.find(path + "#/: cannot open the file: " + why), std::string::npos) << r.err;
+  }
+  // A symlink loop, as the model and as an include: exit 2 naming the include's pointer.
+  const std::string a = (tmp / ("semform_cli_loopa_" + std::to_string(::getpid()))).string();
+  const std::string b = (tmp / ("semform_cli_loopb_" + std::to_string(::getpid()))).string();
+  std::filesystem::create_symlink(b, a);
+  std::filesystem::create_symlink(a, b);
+  const CliRun loop = run("solve " + a);
+  EXPECT_EQ(loop.code, 2);
+  EXPECT_NE(loop.err.find("Too many levels of symbolic links"), std::string::npos) << loop.err;
+  const CliRun inc = run("solve " + writeTemp("include_loop.json", R"({"semform": 1, "include": [")" + a + R"("]})"));
+  EXPECT_EQ(inc.code, 2);
+  EXPECT_NE(inc.err.find("#/include/0: cannot read the included file"), std::string::npos) << inc.err;
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
+  std::filesystem::remove(fifo);
+  std::filesystem::remove_all(folder);
+}
+
+TEST(Cli, WeightsMustMatchTheControlPoints) {
+  // "weights": [] is not "no weights": it was evaluated as non-rational.
+  const auto eval = [&](const std::string& name, const std::string& text) {
+    return run("nurbs eval " + writeTemp(name, text));
+  };
+  const CliRun curve = eval("w_curve.json", R"({"curves": [{"degree": 1, "knots": [0, 0, 1, 1],
+      "control_points": [[0, 0, 0], [1, 0, 0]], "weights": [], "evaluate": [0.5]}]})");
+  EXPECT_EQ(curve.code, 2);
+  EXPECT_NE(curve.err.find("#/curves/0/weights: "), std::string::npos) << curve.err;
+  EXPECT_NE(curve.err.find("expected one weight per control point (2), found 0"), std::string::npos) << curve.err;
+  const CliRun surface = eval("w_surface.json", R"({"surfaces": [{"degree_u": 1, "degree_v": 1,
+      "knots_u": [0, 0, 1, 1], "knots_v": [0, 0, 1, 1],
+      "control_points": [[[0, 0, 0], [0, 1, 0]], [[1, 0, 0], [1, 1, 1]]],
+      "weights": [[1, 1], [1]], "evaluate": [[0.5, 0.5]]}]})");
+  EXPECT_EQ(surface.code, 2);
+  EXPECT_NE(surface.err.find("#/surfaces/0/weights/1: "), std::string::npos) << surface.err;
+  EXPECT_NE(surface.err.find("expected one weight per control point of the row (2), found 1"), std::string::npos)
+      << surface.err;
+}
+
+TEST(Cli, RepeatedAndEmptyOptions) {
+  const std::string model = kSrc + "/examples/bracket.json";
+  // A repeated flag is the flag.
+  const CliRun twice = run("check " + model + " --json --json");
+  EXPECT_EQ(twice.code, 0) << twice.err;
+  EXPECT_TRUE(nlohmann::json::parse(twice.out)["valid"].get<bool>());
+  // An empty value is an error, not an absent option; two different values too.
+  const CliRun empty = run("check " + model + " --voxel-size ''");
+  EXPECT_EQ(empty.code, 2);
+  EXPECT_NE(empty.err.find("--voxel-size needs a value"), std::string::npos) << empty.err;
+  const CliRun conflict = run("check " + model + " --voxel-size 1 --voxel-size=2");
+  EXPECT_EQ(conflict.code, 2);
+  EXPECT_NE(conflict.err.find("--voxel-size is given twice"), std::string::npos) << conflict.err;
 }
