@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <mutex>
 #include <openvdb/tools/Dense.h>
 #include <openvdb/tools/Interpolation.h>
@@ -184,7 +185,10 @@ std::size_t estimateSamplingBytes(const nurbs::Brep& brep, const SamplingOptions
       }
   }
   const double voxels = area / (h * h) * (2.0 * o.narrowBand + 1.0);
-  return static_cast<std::size_t>(voxels * 24.0) + (1u << 20);
+  // Saturated: a tiny voxel size makes the estimate exceed any size_t (the
+  // cast would be undefined and read as 0).
+  const double bytes = voxels * 24.0 + double(1u << 20);
+  return bytes < 1.8e19 ? static_cast<std::size_t>(bytes) : std::numeric_limits<std::size_t>::max();
 }
 
 void refuseCoarseVoxels(const nurbs::Brep& brep, double h, const std::string& name) {
@@ -228,9 +232,8 @@ std::vector<LevelSet> sampleBreps(const std::vector<SampleItem>& items, const Sa
   if (budget && need > static_cast<double>(budget))
     throw InputError("memory", "sampling the " + std::to_string(items.size()) + " features at voxel size " +
                                    formatNumber(o.voxelSize) + " needs about " +
-                                   std::to_string(static_cast<std::size_t>(need) >> 20) +
-                                   " MiB, more than the budget of " + std::to_string(budget >> 20) +
-                                   " MiB; use a larger voxel size");
+                                   formatNumber(std::round(need / 1048576.0)) + " MiB, more than the budget of " +
+                                   std::to_string(budget >> 20) + " MiB; use a larger voxel size");
   std::vector<LevelSet> out(items.size());
   std::vector<std::exception_ptr> error(items.size());
   tbb::parallel_for(std::size_t{0}, items.size(), [&](std::size_t i) {

@@ -98,6 +98,26 @@ struct Session::Impl {
 
   double voxelSize() const { return options.voxelSize > 0 ? options.voxelSize : state.doc->sampling.voxelSize; }
 
+  /// Runs f, naming where the voxel size came from in a sampling refusal
+  /// (memory budget, voxel size): the document's `#/sampling/voxel_size`,
+  /// or the `--voxel-size` the session was given.
+  template <class F> auto naming(F&& f) -> decltype(f()) {
+    try {
+      return f();
+    } catch (const DocumentError&) {
+      throw;
+    } catch (const InputError& e) {
+      const std::string& m = e.message();
+      const bool sampling = e.item() == "memory" || e.item() == "voxel_size" || m.rfind("memory: ", 0) == 0 ||
+                            m.rfind("voxel_size: ", 0) == 0;
+      if (!sampling)
+        throw;
+      if (options.voxelSize > 0)
+        throw InputError("--voxel-size " + formatNumber(options.voxelSize), e.what());
+      throw DocumentError(state.doc->path, "/sampling/voxel_size", e.what());
+    }
+  }
+
   /// The features whose inputs differ between (ids, fingerprints) and the
   /// current inputs, when the cellular model can be updated rather than
   /// rebuilt (same features in the same order, or one added at the end).
@@ -128,7 +148,7 @@ struct Session::Impl {
     // user's mistake there; the checks sample such features anyway).
     for (const auto& f : m.features())
       implicit::refuseCoarseVoxels(f.brep, voxelSize(), f.id);
-    inputs = checker.sampled(m);
+    inputs = naming([&] { return checker.sampled(m); });
     cells = &checker.cellularModel(m);
     inputFingerprints.clear();
     for (const auto& f : m.features())
@@ -238,7 +258,9 @@ json Session::solve() const {
 const validity::Report& Session::checkReport() {
   Impl& s = *impl_;
   if (!s.checkReport || s.checkedModel != s.state.model.get() || !s.state.model) {
-    s.checkReport = s.state.model ? s.checker.check(*s.state.model) : validity::checkDocument(*s.state.doc, s.checker);
+    s.checkReport = s.naming([&] {
+      return s.state.model ? s.checker.check(*s.state.model) : validity::checkDocument(*s.state.doc, s.checker);
+    });
     s.checkedModel = s.state.model.get();
   }
   return *s.checkReport;
@@ -351,7 +373,8 @@ validity::Report Session::applyReport(const std::vector<Operation>& ops, bool ac
   validity::Report last;
   int committed = 0;
   for (std::size_t k = 0; k < ops.size(); ++k) {
-    validity::EditOutcome e = validity::applyOperation(s.state.model, ops[k], s.checker, accept);
+    validity::EditOutcome e =
+        s.naming([&] { return validity::applyOperation(s.state.model, ops[k], s.checker, accept); });
     if (!e.report.valid()) {
       last = e.report;
       last.operation = static_cast<int>(k);

@@ -579,3 +579,26 @@ TEST(Cli, RepeatedAndEmptyOptions) {
   EXPECT_EQ(conflict.code, 2);
   EXPECT_NE(conflict.err.find("--voxel-size is given twice"), std::string::npos) << conflict.err;
 }
+
+TEST(Cli, MemoryRefusalsNameWhereTheVoxelSizeCameFrom) {
+  // From the document: its file and #/sampling/voxel_size; from the option:
+  // --voxel-size. The estimate saturates instead of overflowing (it read
+  // "needs about 0 MiB" at 1e-7).
+  std::ifstream in(kSrc + "/examples/freeform_boss.json");
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  const std::string from = "\"voxel_size\": 0.5", to = "\"voxel_size\": 1e-7";
+  ASSERT_NE(text.find(from), std::string::npos);
+  text.replace(text.find(from), from.size(), to);
+  std::string inc = "\"classes/standard.json\"";
+  text.replace(text.find(inc), inc.size(), "\"" + kSrc + "/examples/classes/standard.json\"");
+  const std::string doc = writeTemp("tiny_voxels.json", text);
+  for (const char* cmd : {"check", "cells"}) {
+    const CliRun r = run(std::string(cmd) + " " + doc);
+    EXPECT_EQ(r.code, 2) << cmd;
+    EXPECT_NE(r.err.find(doc + "#/sampling/voxel_size: memory: "), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("needs about 0 MiB"), std::string::npos) << r.err;
+  }
+  const CliRun opt = run("cells " + kSrc + "/examples/bracket.json --voxel-size 1e-7");
+  EXPECT_EQ(opt.code, 2);
+  EXPECT_NE(opt.err.find("--voxel-size 1e-07: memory: "), std::string::npos) << opt.err;
+}
