@@ -5,6 +5,7 @@
 #include "semform/cells/cellular_model.h"
 #include "semform/kernel/feature_model.h"
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,12 @@ struct VoxelModel {
 };
 /// `exactTier`: tessellate at kExactTierTolerance·h, for exact overlap volumes.
 VoxelModel buildVoxelModel(const std::string& modelPath, double voxelSize, bool exactTier = false);
+
+/// Prints a `--json` document after checking that every number in it is
+/// finite: nlohmann writes NaN and infinity as `null`, so a non-finite
+/// result (extreme weights, coordinates or knot spacing) would pass
+/// silently. Throws InputError naming the first such value's pointer.
+void printJson(const nlohmann::ordered_json& document);
 
 /// Removes the common options from args (throws UsageError on bad values).
 CommonOptions parseCommonOptions(std::vector<std::string>& args);

@@ -56,7 +56,7 @@ int runCells(std::vector<std::string> args) {
   co.measures = measures;
   const json out = session.cells(co);
   if (common.json) {
-    std::cout << out.dump(2) << "\n";
+    printJson(out);
     return kExitOk;
   }
   if (common.quiet)

@@ -20,7 +20,7 @@ const char* kEditUsage =
 /// The report as `--json` (`document`, made by the session's code) or as text.
 void print(const validity::Report& r, const CommonOptions& common, const nlohmann::ordered_json& document) {
   if (common.json)
-    std::cout << document.dump(2) << "\n";
+    printJson(document);
   else if (!common.quiet)
     std::cout << validity::describe(r);
 }
@@ -104,7 +104,7 @@ int runValidateClass(std::vector<std::string> args) {
   }
   const validity::ClassValidation v = validity::validateClass(readModel(args[0]), args[1], samples, s);
   if (common.json)
-    std::cout << validity::toJson(v).dump(2) << "\n";
+    printJson(validity::toJson(v));
   else if (!common.quiet)
     std::cout << validity::describe(v);
   return v.valid == v.samples ? kExitOk : kExitInvalid;

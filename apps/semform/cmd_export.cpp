@@ -32,7 +32,7 @@ int runExport(std::vector<std::string> args) {
   session::Session session = session::Session::load(args[0], so);
   const nlohmann::ordered_json j = session.exportTo({out, slices.empty() ? '\0' : slices[0]});
   if (common.json) {
-    std::cout << j.dump(2) << "\n";
+    printJson(j);
   } else if (!common.quiet) {
     std::cout << "wrote " << j["vdb"].get<std::string>() << " (" << j["grids"].size() << " level sets), "
               << j["labels"].get<std::string>() << " (" << j["label_grids"].size() << " label grids) and "

@@ -125,7 +125,7 @@ int runEval(std::vector<std::string> args) {
           }
         return results;
       });
-  std::cout << out.dump(2) << "\n";
+  printJson(out);
   return kExitOk;
 }
 
@@ -171,7 +171,7 @@ int runTessellate(std::vector<std::string> args) {
                         {"area", brep.area()},
                         {"mesh_volume", meshVolume(mesh)}};
   if (common.json) {
-    std::cout << summary.dump(2) << "\n";
+    printJson(summary);
   } else if (!common.quiet) {
     std::cout << "wrote " << outPath << ": " << mesh.triangles.size() << " triangles, " << mesh.vertices.size()
               << " vertices, " << brep.faces().size() << " faces\n"

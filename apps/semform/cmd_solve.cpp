@@ -50,7 +50,7 @@ int runSolve(std::vector<std::string> args) {
     out["mesh"] = {{"file", meshPath}, {"triangles", all.triangles.size()}, {"error_bound", all.errorBound}};
   }
   if (common.json) {
-    std::cout << out.dump(2) << "\n";
+    printJson(out);
   } else if (!common.quiet) {
     std::printf("%-16s %-16s %14s %14s  %s\n", "feature", "class", "volume", "area", "faces");
     for (const auto& f : out["features"]) {

@@ -2,9 +2,11 @@
 
 #include "cli_common.h"
 #include "semform/kernel/feature_model.h"
+#include "semform/kernel/json_reader.h"
 #include "semform/nurbs/error.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <exception>
 #include <iostream>
@@ -39,6 +41,31 @@ std::string takeOption(std::vector<std::string>& args, const std::string& name) 
     given = true;
   }
   return value;
+}
+
+namespace {
+/// The pointer of the first non-finite number in j, or "" when all are finite.
+std::string firstNonFinite(const nlohmann::ordered_json& j, const std::string& at) {
+  if (j.is_number_float())
+    return std::isfinite(j.get<double>()) ? "" : (at.empty() ? "/" : at);
+  if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i)
+      if (auto p = firstNonFinite(j[i], at + "/" + std::to_string(i)); !p.empty())
+        return p;
+  } else if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it)
+      if (auto p = firstNonFinite(it.value(), at + "/" + semform::jsonPointerEscape(it.key())); !p.empty())
+        return p;
+  }
+  return "";
+}
+} // namespace
+
+void printJson(const nlohmann::ordered_json& document) {
+  if (const std::string at = firstNonFinite(document, ""); !at.empty())
+    throw InputError("result#" + at, "the value is not a finite number: the input's numbers (weights, coordinates, "
+                                     "knot spacing) are too extreme to evaluate in double precision");
+  std::cout << document.dump(2) << "\n";
 }
 
 bool takeFlag(std::vector<std::string>& args, const std::string& name) {

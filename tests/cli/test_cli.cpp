@@ -602,3 +602,34 @@ TEST(Cli, MemoryRefusalsNameWhereTheVoxelSizeCameFrom) {
   EXPECT_EQ(opt.code, 2);
   EXPECT_NE(opt.err.find("--voxel-size 1e-07: memory: "), std::string::npos) << opt.err;
 }
+
+TEST(Cli, ExtremeNumbersAreRefusedNotWrittenAsNull) {
+  // nlohmann writes NaN and infinity as null: such input is refused naming
+  // the item, and a result that still overflows is refused before printing.
+  const auto eval = [&](const std::string& name, const std::string& curve) {
+    return run("nurbs eval " + writeTemp(name, R"({"curves": [)" + curve + "]}") + " --json");
+  };
+  const CliRun w = eval("x_weights.json", R"({"degree": 1, "knots": [0, 0, 1, 1],
+      "control_points": [[1, 2, 0], [1, 0, 0]], "weights": [1, 1e308], "evaluate": [0, 0.5]})");
+  EXPECT_EQ(w.code, 2);
+  EXPECT_NE(w.err.find("#/curves/0/weights/1: "), std::string::npos) << w.err;
+  EXPECT_NE(w.err.find("outside the supported range"), std::string::npos) << w.err;
+  const CliRun p = eval("x_points.json", R"({"degree": 1, "knots": [0, 0, 1, 1],
+      "control_points": [[1e308, -1e308, 1e308], [1, 0, 0]], "evaluate": [0.5], "derivatives": 1})");
+  EXPECT_EQ(p.code, 2);
+  EXPECT_NE(p.err.find("#/curves/0/control_points/0: "), std::string::npos) << p.err;
+  // Within the limits, but the second derivative of a rational curve with a
+  // weight ratio of 1e198 overflows.
+  const CliRun d = eval("x_derivs.json", R"({"degree": 1, "knots": [0, 0, 1, 1],
+      "control_points": [[1e99, -1e99, 1e99], [-1e99, 0, 0]], "weights": [1e99, 1e-99],
+      "evaluate": [0, 0.5, 1], "derivatives": 2})");
+  EXPECT_EQ(d.code, 2);
+  EXPECT_EQ(d.out.find("null"), std::string::npos) << d.out;
+  EXPECT_NE(d.err.find("result#/curves/0/"), std::string::npos) << d.err;
+  EXPECT_NE(d.err.find("not a finite number"), std::string::npos) << d.err;
+  // Ordinary rational input still evaluates.
+  const CliRun ok = eval("x_ok.json", R"({"degree": 2, "knots": [0, 0, 0, 1, 1, 1],
+      "control_points": [[1, 0, 0], [1, 1, 0], [0, 1, 0]], "weights": [1, 0.7071067811865476, 1],
+      "evaluate": [0.5]})");
+  EXPECT_EQ(ok.code, 0) << ok.err;
+}

@@ -14,6 +14,12 @@ using Vec4 = Eigen::Vector4d;
 
 /// Largest degree the evaluators support (fixed-size scratch arrays).
 inline constexpr int kMaxDegree = 15;
+/// Input limits that keep evaluation finite in double precision: control
+/// point coordinates up to 1e100 in magnitude, weights from 1e-100 to 1e100
+/// (products and rational sums then stay far from overflow; a light-year in
+/// millimetres is 1e19). Larger values are refused naming the item.
+inline constexpr double kMaxCoordinate = 1e100;
+inline constexpr double kMinWeight = 1e-100, kMaxWeight = 1e100;
 
 /// Axis-aligned box in world space.
 struct Box3 {
