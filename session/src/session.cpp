@@ -90,9 +90,16 @@ struct Session::Impl {
     return c;
   }
 
+  /// The solved model; for a document that does not solve, the solver's
+  /// error as a document error at the failing feature (file and pointer,
+  /// the stage kept in the message).
   const FeatureModel& model() const {
-    if (!state.model)
-      throw *state.failure;
+    if (!state.model) {
+      const FeatureError& e = *state.failure;
+      const int i = state.doc->featureIndex(e.feature());
+      throw DocumentError(state.doc->path, i >= 0 ? "/features/" + std::to_string(i) : "",
+                          std::string(e.what()) + " [stage: " + e.stage() + "]");
+    }
     return *state.model;
   }
 

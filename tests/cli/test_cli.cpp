@@ -633,3 +633,21 @@ TEST(Cli, ExtremeNumbersAreRefusedNotWrittenAsNull) {
       "evaluate": [0.5]})");
   EXPECT_EQ(ok.code, 0) << ok.err;
 }
+
+TEST(Cli, SolverFailuresNameTheFileAndFeature) {
+  // A block of length 0 (no shape can be built): exit 2 naming the file, the
+  // feature's pointer and the stage.
+  const std::string doc = writeTemp("unsolvable.json", R"({"semform": 1, "include": [")" + kSrc +
+                                                           R"(/examples/classes/standard.json"],
+    "features": [
+      {"id": "b", "class": "Block", "params": {"length": 10, "width": 10, "height": 10}, "placement": {}},
+      {"id": "h", "class": "Block", "params": {"length": 0, "width": 10, "height": 10}, "placement": {"origin": [20, 0, 0]}}]})");
+  for (const char* cmd : {"solve", "cells"}) {
+    const CliRun r = run(std::string(cmd) + " " + doc);
+    EXPECT_EQ(r.code, 2) << cmd;
+    EXPECT_NE(r.err.find(doc + "#/features/1: feature 'h'"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("[stage: "), std::string::npos) << r.err;
+  }
+  // check reports it as a violation instead (exit 1).
+  EXPECT_EQ(run("check " + doc).code, 1);
+}
