@@ -31,17 +31,6 @@ struct CommonOptions {
 /// Prints "usage: <usage><description>" when --help was given; returns whether it was.
 bool printHelp(const CommonOptions& common, const char* usage, const char* description);
 
-/// A model read, solved, sampled on the shared transform (voxel size from
-/// the model unless `voxelSize` > 0) and cut into cells: what `cells`,
-/// `export` and `render` start from.
-struct VoxelModel {
-  FeatureModel model;
-  std::vector<cells::FeatureInput> features;
-  cells::CellularModel cells;
-};
-/// `exactTier`: tessellate at kExactTierTolerance·h, for exact overlap volumes.
-VoxelModel buildVoxelModel(const std::string& modelPath, double voxelSize, bool exactTier = false);
-
 /// Prints a `--json` document after checking that every number in it is
 /// finite: nlohmann writes NaN and infinity as `null`, so a non-finite
 /// result (extreme weights, coordinates or knot spacing) would pass

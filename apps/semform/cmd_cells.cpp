@@ -2,10 +2,8 @@
 
 #include "cli_common.h"
 #include "semform/cells/cellular_model.h"
-#include "semform/cells/overlaps.h"
 #include "semform/kernel/feature_model.h"
 #include "semform/session/session.h"
-#include "semform/validity/checker.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -18,19 +16,6 @@ const char* kCellsUsage = "semform cells MODEL [--json] [--voxel-only] [--measur
 
 using json = nlohmann::ordered_json;
 } // namespace
-
-VoxelModel buildVoxelModel(const std::string& path, double voxelSize, bool exactTier) {
-  FeatureModel model(readModel(path));
-  const ModelDocument& doc = model.document();
-  implicit::SamplingOptions o;
-  o.voxelSize = voxelSize > 0 ? voxelSize : doc.sampling.voxelSize;
-  o.narrowBand = doc.sampling.narrowBand;
-  if (exactTier)
-    o.tessellationTolerance = o.voxelSize * implicit::kExactTierTolerance;
-  std::vector<cells::FeatureInput> in = validity::sampleFeatures(model, o);
-  cells::CellularModel cm = cells::CellularModel::build(in);
-  return VoxelModel{std::move(model), std::move(in), std::move(cm)};
-}
 
 int runCells(std::vector<std::string> args) {
   const CommonOptions common = parseCommonOptions(args);

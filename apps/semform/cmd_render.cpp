@@ -3,6 +3,7 @@
 #include "cli_common.h"
 #include "semform/cells/render.h"
 #include "semform/kernel/feature_model.h"
+#include "semform/session/session.h"
 
 #include <cstdio>
 #include <iostream>
@@ -31,9 +32,12 @@ int runRender(std::vector<std::string> args) {
     ro.view = view;
   if (!size.empty() && std::sscanf(size.c_str(), "%dx%d", &ro.width, &ro.height) != 2)
     throw UsageError{"--size expects WxH, e.g. 800x600"};
-  const VoxelModel vm = buildVoxelModel(args[0], common.voxelSize);
-  const auto& inputs = vm.features;
-  const cells::CellularModel& cm = vm.cells;
+  session::SessionOptions so;
+  so.voxelSize = common.voxelSize;
+  so.exactTier = false; // a picture: the checks' sampling is fine enough
+  session::Session session = session::Session::load(args[0], so);
+  const cells::CellularModel& cm = session.cellularModel();
+  const auto& inputs = session.sampled();
   const auto sum = cells::renderModel(out, inputs, cm, ro);
   if (!common.quiet) {
     std::cout << "wrote " << out << "\n";

@@ -5,7 +5,6 @@
 #include "semform/validity/report.h"
 
 #include <algorithm>
-#include <map>
 #include <optional>
 
 namespace semform::session {
@@ -181,6 +180,18 @@ struct Session::Impl {
     overlapFingerprints = inputFingerprints;
     overlapsValid = true;
     return overlaps;
+  }
+
+  /// Undo or redo: the top of `from` becomes the state, the state goes on `to`.
+  bool step(std::vector<State>& from, std::vector<State>& to, int delta) {
+    if (from.empty())
+      return false;
+    to.push_back(state);
+    State next = std::move(from.back());
+    from.pop_back();
+    revision += delta;
+    moveTo(std::move(next));
+    return true;
   }
 
   void moveTo(State s) {
@@ -418,26 +429,10 @@ bool Session::canRedo() const {
   return !impl_->redo.empty();
 }
 bool Session::undo() {
-  Impl& s = *impl_;
-  if (s.undo.empty())
-    return false;
-  s.redo.push_back(s.state);
-  State back = std::move(s.undo.back());
-  s.undo.pop_back();
-  --s.revision;
-  s.moveTo(std::move(back));
-  return true;
+  return impl_->step(impl_->undo, impl_->redo, -1);
 }
 bool Session::redo() {
-  Impl& s = *impl_;
-  if (s.redo.empty())
-    return false;
-  s.undo.push_back(s.state);
-  State next = std::move(s.redo.back());
-  s.redo.pop_back();
-  ++s.revision;
-  s.moveTo(std::move(next));
-  return true;
+  return impl_->step(impl_->redo, impl_->undo, +1);
 }
 
 void Session::save(const std::string& path) const {
