@@ -8,6 +8,7 @@ option(SEMFORM_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF
 option(SEMFORM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(SEMFORM_BUILD_BENCH "Build the Google Benchmark harnesses" OFF)
 option(SEMFORM_BUILD_PYTHON "Build the semform Python module (needs Debian's pybind11-dev, python3-dev)" ON)
+option(SEMFORM_FUZZ "Build the libFuzzer targets of fuzz/ (clang, build type Fuzz; scripts/fuzz)" OFF)
 option(SEMFORM_BENCH_OCCT "Build the Open CASCADE comparison benchmarks (benchmark-only dependency)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -31,6 +32,11 @@ set(CMAKE_CXX_FLAGS_ASAN "-O1 -g -fno-omit-frame-pointer -fsanitize=address,unde
     CACHE STRING "Flags for the Asan build type" FORCE)
 set(CMAKE_EXE_LINKER_FLAGS_ASAN "-fsanitize=address,undefined" CACHE STRING "" FORCE)
 set(CMAKE_SHARED_LINKER_FLAGS_ASAN "-fsanitize=address,undefined" CACHE STRING "" FORCE)
+# Fuzz build type (clang): every library instrumented for libFuzzer's coverage, address and undefined behaviour.
+set(CMAKE_CXX_FLAGS_FUZZ
+    "-O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined"
+    CACHE STRING "Flags for the Fuzz build type" FORCE)
+set(CMAKE_EXE_LINKER_FLAGS_FUZZ "-fsanitize=address,undefined" CACHE STRING "" FORCE)
 set(CMAKE_CXX_FLAGS_TSAN "-O1 -g -fsanitize=thread" CACHE STRING "Flags for the Tsan build type" FORCE)
 set(CMAKE_EXE_LINKER_FLAGS_TSAN "-fsanitize=thread" CACHE STRING "" FORCE)
 
@@ -44,7 +50,7 @@ target_compile_options(semform_build_flags INTERFACE
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>
   $<$<BOOL:${SEMFORM_WERROR}>:-Werror>)
 # Preconditions stay checked in Debug and sanitizer builds (STYLE.md: two tiers of errors).
-target_compile_definitions(semform_build_flags INTERFACE $<$<CONFIG:Debug,Asan,Tsan>:SEMFORM_CHECKS=1>)
+target_compile_definitions(semform_build_flags INTERFACE $<$<CONFIG:Debug,Asan,Tsan,Fuzz>:SEMFORM_CHECKS=1>)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.2 REQUIRED)
@@ -55,7 +61,7 @@ find_package(nlohmann_json 3.2 REQUIRED)
 # faults were a fifth of `semform cells` (docs/benchmarks.md).
 string(TOUPPER "${CMAKE_BUILD_TYPE}" SEMFORM_BUILD_TYPE_UPPER)
 set(SEMFORM_USE_JEMALLOC OFF)
-if(NOT SEMFORM_BUILD_TYPE_UPPER MATCHES "^(ASAN|TSAN)$")
+if(NOT SEMFORM_BUILD_TYPE_UPPER MATCHES "^(ASAN|TSAN|FUZZ)$")
   find_library(SEMFORM_JEMALLOC jemalloc)
   if(SEMFORM_JEMALLOC)
     set(SEMFORM_USE_JEMALLOC ON)
@@ -110,4 +116,7 @@ if(SEMFORM_BUILD_TESTS)
 endif()
 if(SEMFORM_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(SEMFORM_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -1,5 +1,8 @@
-add_executable(semform
-  semform/main.cpp
+# The command line as a library (the executable and the fuzz targets run it)
+# and the `semform` executable.
+find_package(TBB REQUIRED)
+add_library(semform_cli STATIC
+  semform/cli.cpp
   semform/geometry_json.cpp
   semform/cmd_nurbs.cpp
   semform/cmd_solve.cpp
@@ -8,9 +11,12 @@ add_executable(semform
   semform/cmd_render.cpp
   semform/cmd_check.cpp
 )
-target_include_directories(semform PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/semform)
-find_package(TBB REQUIRED)
-target_link_libraries(semform PRIVATE semform::session semform::validity semform::cells semform::kernel semform::nurbs TBB::tbb semform_build_flags)
+target_include_directories(semform_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/semform)
+target_link_libraries(semform_cli PUBLIC semform::session semform::validity semform::cells semform::kernel semform::nurbs
+                      TBB::tbb PRIVATE semform_build_flags)
+
+add_executable(semform semform/main.cpp)
+target_link_libraries(semform PRIVATE semform_cli semform_build_flags)
 
 semform_use_jemalloc(semform)
 install(TARGETS semform RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -93,6 +93,20 @@ if(SEMFORM_CLANG_FORMAT)
        ${CMAKE_SOURCE_DIR}/implicit/*.h ${CMAKE_SOURCE_DIR}/implicit/*.cpp ${CMAKE_SOURCE_DIR}/cells/*.h ${CMAKE_SOURCE_DIR}/cells/*.cpp
        ${CMAKE_SOURCE_DIR}/validity/*.h ${CMAKE_SOURCE_DIR}/validity/*.cpp ${CMAKE_SOURCE_DIR}/apps/*.h ${CMAKE_SOURCE_DIR}/apps/*.cpp
        ${CMAKE_SOURCE_DIR}/session/*.h ${CMAKE_SOURCE_DIR}/session/*.cpp ${CMAKE_SOURCE_DIR}/python/*.cpp
+       ${CMAKE_SOURCE_DIR}/fuzz/*.h ${CMAKE_SOURCE_DIR}/fuzz/*.cpp
        ${CMAKE_SOURCE_DIR}/tests/*.h ${CMAKE_SOURCE_DIR}/tests/*.cpp ${CMAKE_SOURCE_DIR}/bench/*.h ${CMAKE_SOURCE_DIR}/bench/*.cpp)
   add_test(NAME clang_format COMMAND ${SEMFORM_CLANG_FORMAT} --dry-run --Werror ${SEMFORM_FORMATTED_SOURCES})
+endif()
+
+# Writes under faults: full disk (tmpfs or injected ENOSPC) and SIGKILL during
+# the write (tests/faults). Not in the sanitizer builds: their runtimes must be
+# the first library loaded, and they own write() themselves.
+if(TARGET semform AND NOT SEMFORM_BUILD_TYPE_UPPER MATCHES "^(ASAN|TSAN)$")
+  add_library(semform_write_faults MODULE faults/write_faults_preload.cpp)
+  target_link_libraries(semform_write_faults PRIVATE ${CMAKE_DL_LIBS} semform_build_flags)
+  add_test(NAME write_faults
+           COMMAND /usr/bin/python3 -m pytest -q -s -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/faults)
+  set_tests_properties(write_faults PROPERTIES ENVIRONMENT
+    "SEMFORM_BIN=$<TARGET_FILE:semform>;SEMFORM_SOURCE_DIR=${CMAKE_SOURCE_DIR};SEMFORM_FAULTS_PRELOAD=$<TARGET_FILE:semform_write_faults>")
+  add_dependencies(semform_write_faults semform)
 endif()

@@ -46,6 +46,10 @@ bool takeFlag(std::vector<std::string>& args, const std::string& name);
 /// Rejects leftover `--options` and checks the number of positional args.
 void expectPositionals(const std::vector<std::string>& args, std::size_t n, const char* usage);
 
+/// Runs one command line (without the program name): the sub-command's exit
+/// code, errors printed to stderr as CLI.md says (3 only for internal errors).
+int run(std::vector<std::string> args);
+
 int runNurbs(std::vector<std::string> args);
 int runSolve(std::vector<std::string> args);
 int runCells(std::vector<std::string> args);

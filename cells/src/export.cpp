@@ -4,10 +4,12 @@
 #include "semform/nurbs/atomic_write.h"
 #include "semform/nurbs/error.h"
 
+#include <Iex.h>
 #include <ImfChannelList.h>
 #include <ImfDoubleAttribute.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
+#include <ImfIO.h>
 #include <ImfIntAttribute.h>
 #include <ImfOutputFile.h>
 #include <ImfStringAttribute.h>
@@ -16,7 +18,7 @@
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <openvdb/io/File.h>
+#include <openvdb/io/Stream.h>
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetMeasure.h>
@@ -70,23 +72,42 @@ void writeVdbAtomically(const std::string& path, const openvdb::GridPtrVec& grid
   for (const auto& g : grids)
     list.push_back({{"name", g->getName()}, {"type", g->valueType()}});
   meta.insertMeta("grids", openvdb::StringMetadata(list.dump()));
-  std::error_code ec;
-  std::random_device rd;
-  const std::string tmp = path + ".tmp-" + std::to_string(rd());
-  try {
-    openvdb::io::File file(tmp);
-    file.write(grids, meta);
-    file.close();
-  } catch (const std::exception& e) {
-    fs::remove(tmp, ec);
-    throw InputError(path, std::string("writing the grids failed: ") + e.what());
-  }
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw InputError(path, "cannot replace the file: " + ec.message());
-  }
+  // Through our own stream (openvdb::io::Stream, the same format as
+  // io::File without the grid offsets, which readers do not need):
+  // io::File opens its own std::ofstream and never looks at its state, so a
+  // full disk left a truncated model.vdb in place.
+  writeFileAtomically(
+      path,
+      [&](std::ostream& out) {
+        try {
+          openvdb::io::Stream(out).write(grids, meta);
+        } catch (const std::exception& e) {
+          throw InputError(path, std::string("writing the grids failed: ") + e.what());
+        }
+      },
+      true);
 }
+
+/// Imf::OStream over a std::ostream (the atomic writer's), so that OpenEXR
+/// writes where its state is checked.
+class ExrStream : public Imf::OStream {
+public:
+  ExrStream(std::ostream& os, const std::string& name) : Imf::OStream(name.c_str()), os_(os) {}
+  void write(const char c[], int n) override {
+    os_.write(c, n);
+    if (!os_)
+      throw Iex::IoExc("writing failed");
+  }
+  uint64_t tellp() override { return static_cast<uint64_t>(os_.tellp()); }
+  void seekp(uint64_t pos) override {
+    os_.seekp(static_cast<std::streamoff>(pos));
+    if (!os_)
+      throw Iex::IoExc("seeking failed");
+  }
+
+private:
+  std::ostream& os_;
+};
 
 } // namespace
 
@@ -161,8 +182,7 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
       char name[64];
       std::snprintf(name, sizeof name, "slice_%c_%05d.exr", options.slicesAxis, k - box.min()[ax]);
       const std::string finalPath = (sliceDir / name).string();
-      const std::string tmp = finalPath + ".tmp.exr";
-      try {
+      const auto writeSlice = [&](std::ostream& os) {
         Imf::Header header(W, H);
         // Where the slice lies: pixel (i, j) is world voxel `semform:origin_index`
         // + i along `semform:right` − j along `semform:up` (rows run top to
@@ -184,7 +204,8 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
         header.insert("semform:owner_lists", Imf::StringAttribute(ownerLists));
         header.channels().insert("distance", Imf::Channel(Imf::FLOAT));
         header.channels().insert("label", Imf::Channel(Imf::UINT));
-        Imf::OutputFile file(tmp.c_str(), header);
+        ExrStream stream(os, finalPath);
+        Imf::OutputFile file(stream, header);
         Imf::FrameBuffer fb;
         fb.insert("distance", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(dist.data()), sizeof(float),
                                          sizeof(float) * static_cast<std::size_t>(W)));
@@ -192,13 +213,19 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
                                       sizeof(unsigned int) * static_cast<std::size_t>(W)));
         file.setFrameBuffer(fb);
         file.writePixels(H);
-      } catch (const std::exception& e) {
-        fs::remove(tmp, ec);
-        throw InputError(finalPath, std::string("writing the slice failed: ") + e.what());
-      }
-      fs::rename(tmp, finalPath, ec);
-      if (ec)
-        throw InputError(finalPath, "cannot replace the file: " + ec.message());
+      };
+      writeFileAtomically(
+          finalPath,
+          [&](std::ostream& os) {
+            try {
+              writeSlice(os);
+            } catch (const InputError&) {
+              throw;
+            } catch (const std::exception& e) {
+              throw InputError(finalPath, std::string("writing the slice failed: ") + e.what());
+            }
+          },
+          true);
       ++sum.slices;
     }
   }

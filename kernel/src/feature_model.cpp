@@ -653,7 +653,9 @@ FeatureModel FeatureModel::apply(const Operation& op) const {
       fail("/feature", "unknown feature '" + op.feature + "'");
     FeatureInstance& f = m.doc_.features[static_cast<std::size_t>(i)];
     const FeatureClass* c = doc_.findClass(f.className);
-    for (const auto& [name, value] : op.params) {
+    for (const auto& param : op.params) {
+      const std::string& name = param.first; // not a structured binding: clang 14 cannot capture one
+      const auto& value = param.second;
       if (c->parameterIndex(name) < 0)
         fail("/params/" + jsonPointerEscape(name), "class " + c->name + " has no parameter '" + name + "'");
       auto it = std::find_if(f.params.begin(), f.params.end(), [&](const auto& p) { return p.first == name; });

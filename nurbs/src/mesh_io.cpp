@@ -9,11 +9,23 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <fcntl.h>
 #include <fstream>
 #include <random>
 #include <unistd.h>
 
 namespace semform {
+
+namespace {
+/// Why a write failed, from errno (set by the failing write or close).
+std::string writeFailure(int err) {
+  if (err == ENOSPC)
+    return "writing failed: the disk is full (no space left on device)";
+  if (err == EDQUOT)
+    return "writing failed: the disk quota is exceeded";
+  return std::string("writing failed: ") + (err ? std::strerror(err) : "I/O error");
+}
+} // namespace
 
 void writeFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write, bool binary) {
   // Temporary name in the same folder so that rename() is atomic.
@@ -21,6 +33,7 @@ void writeFileAtomically(const std::string& path, const std::function<void(std::
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rd());
   try {
     {
+      errno = 0;
       std::ofstream out(tmp, binary ? std::ios::binary | std::ios::trunc : std::ios::trunc);
       if (!out)
         throw InputError(path, std::string("cannot create the file: ") + std::strerror(errno));
@@ -28,13 +41,33 @@ void writeFileAtomically(const std::string& path, const std::function<void(std::
       write(out);
       out.flush();
       if (!out)
-        throw InputError(path, "writing failed (disk full or I/O error)");
+        throw InputError(path, writeFailure(errno));
+      out.close();
+      if (out.fail())
+        throw InputError(path, writeFailure(errno));
     }
+    // On the disk before it is visible under its name: a crash or power
+    // loss after the rename finds the whole new file, never an empty one.
+    const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0 || ::fsync(fd) != 0) {
+      const int err = errno;
+      if (fd >= 0)
+        ::close(fd);
+      throw InputError(path, writeFailure(err));
+    }
+    ::close(fd);
     if (std::rename(tmp.c_str(), path.c_str()) != 0)
       throw InputError(path, std::string("cannot replace the file: ") + std::strerror(errno));
   } catch (...) {
     std::remove(tmp.c_str());
     throw;
+  }
+  // The folder's entry too (best effort: not every file system can sync a folder).
+  const auto slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+  if (const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
   }
 }
 

@@ -504,12 +504,7 @@ private:
         continue;
       bool all = true, any = false;
       for (const auto& [face, kind] : v["boundary"].items()) {
-        const std::string g = [&] {
-          for (const auto& [cf, gg] : c->faces)
-            if (cf == face)
-              return gg;
-          return std::string();
-        }();
+        const std::string g = genericOf(*c, face);
         auto it = byGeneric.find(g);
         if (it == byGeneric.end()) {
           all = false;

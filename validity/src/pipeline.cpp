@@ -163,7 +163,9 @@ Trial trial(const FeatureModel& before, const Operation& op, Checker& checker) {
       if (op.kind == Operation::Kind::Add)
         d.features.push_back(*op.added);
       else if (const int i = d.featureIndex(op.feature); i >= 0)
-        for (const auto& [n, v] : op.params) {
+        for (const auto& param : op.params) {
+          const std::string& n = param.first; // not a structured binding: clang 14 cannot capture one
+          const auto& v = param.second;
           auto& ps = d.features[static_cast<std::size_t>(i)].params;
           auto it = std::find_if(ps.begin(), ps.end(), [&](const auto& q) { return q.first == n; });
           if (it == ps.end())
