@@ -8,6 +8,7 @@ find_package(TBB REQUIRED)
 add_library(semform_implicit STATIC
   src/level_set.cpp
   src/occupancy.cpp
+  src/memory.cpp
 )
 add_library(semform::implicit ALIAS semform_implicit)
 target_include_directories(semform_implicit PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include> PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

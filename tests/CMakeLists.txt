@@ -99,14 +99,16 @@ if(SEMFORM_CLANG_FORMAT)
 endif()
 
 # Writes under faults: full disk (tmpfs or injected ENOSPC) and SIGKILL during
-# the write (tests/faults). Not in the sanitizer builds: their runtimes must be
+# the write; and the memory budget holding (tests/faults). Not in the sanitizer builds: their runtimes must be
 # the first library loaded, and they own write() themselves.
 if(TARGET semform AND NOT SEMFORM_BUILD_TYPE_UPPER MATCHES "^(ASAN|TSAN)$")
   add_library(semform_write_faults MODULE faults/write_faults_preload.cpp)
   target_link_libraries(semform_write_faults PRIVATE ${CMAKE_DL_LIBS} semform_build_flags)
-  add_test(NAME write_faults
-           COMMAND /usr/bin/python3 -m pytest -q -s -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/faults)
-  set_tests_properties(write_faults PROPERTIES ENVIRONMENT
-    "SEMFORM_BIN=$<TARGET_FILE:semform>;SEMFORM_SOURCE_DIR=${CMAKE_SOURCE_DIR};SEMFORM_FAULTS_PRELOAD=$<TARGET_FILE:semform_write_faults>")
+  foreach(t write_faults memory_budget)
+    add_test(NAME ${t} COMMAND /usr/bin/python3 -m pytest -q -s -p no:cacheprovider
+                               ${CMAKE_CURRENT_SOURCE_DIR}/faults/test_${t}.py)
+    set_tests_properties(${t} PROPERTIES ENVIRONMENT
+      "SEMFORM_BIN=$<TARGET_FILE:semform>;SEMFORM_SOURCE_DIR=${CMAKE_SOURCE_DIR};SEMFORM_FAULTS_PRELOAD=$<TARGET_FILE:semform_write_faults>")
+  endforeach()
   add_dependencies(semform_write_faults semform)
 endif()

@@ -100,6 +100,13 @@ CommonOptions parseCommonOptions(std::vector<std::string>& args) {
       throw UsageError{"--threads expects a whole number from 1 to 1024"};
     o.threads = static_cast<int>(n);
   }
+  const std::string mem = takeOption(args, "--memory");
+  if (!mem.empty()) {
+    const double m = parseNumber(mem, "--memory");
+    if (!(m >= 1) || m > 1e9 || m != std::floor(m))
+      throw UsageError{"--memory expects a whole number of MiB from 1, got '" + mem + "'"};
+    o.memoryBytes = static_cast<std::size_t>(m) << 20;
+  }
   const std::string h = takeOption(args, "--voxel-size");
   if (!h.empty()) {
     o.voxelSize = parseNumber(h, "--voxel-size");
@@ -140,7 +147,7 @@ const char* kUsage =
     "  edit MODEL OPS [--out FILE]          apply operations with validity maintenance; refused ones roll back\n"
     "  validate-class LIBRARY CLASS         sample a class's parameter space; where does the class itself fail\n"
     "\n"
-    "common options: --json, --quiet, --threads N, --voxel-size H, --help\n"
+    "common options: --json, --quiet, --threads N, --voxel-size H, --memory MiB, --help\n"
     "exit codes: 0 success/valid, 1 model invalid, 2 bad input or usage, 3 internal error\n";
 }
 

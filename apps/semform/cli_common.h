@@ -24,8 +24,9 @@ struct CommonOptions {
   bool json = false;
   bool quiet = false;
   bool help = false;
-  int threads = 0;      ///< 0: all cores
-  double voxelSize = 0; ///< 0: the model's
+  int threads = 0;             ///< 0: all cores
+  double voxelSize = 0;        ///< 0: the model's
+  std::size_t memoryBytes = 0; ///< --memory MiB; 0: $SEMFORM_MEMORY_MIB or a quarter of physical memory
 };
 
 /// Prints "usage: <usage><description>" when --help was given; returns whether it was.

@@ -35,6 +35,7 @@ int runCells(std::vector<std::string> args) {
   expectPositionals(args, 1, kCellsUsage);
   session::SessionOptions so;
   so.voxelSize = common.voxelSize;
+  so.memoryBudget = common.memoryBytes;
   session::Session session = session::Session::load(args[0], so);
   session::CellsOptions co;
   co.voxelOnly = voxelOnly;

@@ -38,6 +38,7 @@ int runCheck(std::vector<std::string> args) {
   expectPositionals(args, 1, kCheckUsage);
   session::SessionOptions so;
   so.voxelSize = common.voxelSize;
+  so.memoryBudget = common.memoryBytes;
   so.exact = !voxelOnly;
   so.exactTier = false; // no overlaps reported: the checks' own sampling
   session::Session session = session::Session::load(args[0], so);
@@ -61,6 +62,7 @@ int runEdit(std::vector<std::string> args) {
   expectPositionals(args, 2, kEditUsage);
   session::SessionOptions so;
   so.voxelSize = common.voxelSize;
+  so.memoryBudget = common.memoryBytes;
   so.hints = !noHints;
   so.exactTier = false;
   const std::vector<Operation> ops = readOperations(args[1]);

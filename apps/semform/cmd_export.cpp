@@ -29,6 +29,7 @@ int runExport(std::vector<std::string> args) {
     throw UsageError{std::string("--out is required\nusage: ") + kExportUsage};
   session::SessionOptions so;
   so.voxelSize = common.voxelSize;
+  so.memoryBudget = common.memoryBytes;
   session::Session session = session::Session::load(args[0], so);
   const nlohmann::ordered_json j = session.exportTo({out, slices.empty() ? '\0' : slices[0]});
   if (common.json) {

@@ -34,8 +34,10 @@ int runRender(std::vector<std::string> args) {
     throw UsageError{"--size expects WxH, e.g. 800x600"};
   session::SessionOptions so;
   so.voxelSize = common.voxelSize;
+  so.memoryBudget = common.memoryBytes;
   so.exactTier = false; // a picture: the checks' sampling is fine enough
   session::Session session = session::Session::load(args[0], so);
+  session.checkMemory(implicit::MemoryStage::Render);
   const cells::CellularModel& cm = session.cellularModel();
   const auto& inputs = session.sampled();
   const auto sum = cells::renderModel(out, inputs, cm, ro);

@@ -44,11 +44,6 @@ openvdb::math::Transform::Ptr sharedTransform(double h) {
   return t;
 }
 
-std::size_t physicalMemoryBytes() {
-  const long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
-  return pages > 0 && size > 0 ? static_cast<std::size_t>(pages) * static_cast<std::size_t>(size) : 0;
-}
-
 LevelSet::LevelSet() : impl_(std::make_shared<Impl>()) {}
 LevelSet::~LevelSet() = default;
 LevelSet::LevelSet(const LevelSet&) = default;
@@ -167,28 +162,7 @@ void LevelSet::Impl::build() const {
 }
 
 std::size_t estimateSamplingBytes(const nurbs::Brep& brep, const SamplingOptions& o) {
-  const double h = o.voxelSize;
-  // Band voxels ≈ area / h² per layer, 2·band layers (inside and outside);
-  // 4 bytes (float) + 4 (int32) per voxel, leaf masks and the
-  // conversion's temporaries about double that.
-  // The control nets' area stands in for the exact area: as large or
-  // larger for the shapes features make, and cheap (the exact quadrature
-  // cost more than the sampling of small features).
-  double area = 0;
-  for (const auto& f : brep.faces()) {
-    const auto& s = f.surface;
-    for (std::size_t i = 0; i + 1 < s.countU(); ++i)
-      for (std::size_t j = 0; j + 1 < s.countV(); ++j) {
-        const Vec3 a = s.controlPoint(i, j), b = s.controlPoint(i + 1, j), c = s.controlPoint(i + 1, j + 1),
-                   d = s.controlPoint(i, j + 1);
-        area += 0.5 * ((c - a).cross(d - b)).norm();
-      }
-  }
-  const double voxels = area / (h * h) * (2.0 * o.narrowBand + 1.0);
-  // Saturated: a tiny voxel size makes the estimate exceed any size_t (the
-  // cast would be undefined and read as 0).
-  const double bytes = voxels * 24.0 + double(1u << 20);
-  return bytes < 1.8e19 ? static_cast<std::size_t>(bytes) : std::numeric_limits<std::size_t>::max();
+  return estimatePeakBytes(brep, o.voxelSize, MemoryStage::Cells, o.narrowBand, o.tessellationTolerance);
 }
 
 void refuseCoarseVoxels(const nurbs::Brep& brep, double h, const std::string& name) {
@@ -207,12 +181,7 @@ LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& o, const std
     refuseCoarseVoxels(brep, h, name);
   if (o.narrowBand < 1 || o.narrowBand > 64)
     throw InputError("narrow_band", "the narrow band must be 1 to 64 voxels");
-  const std::size_t budget = o.memoryBudget ? o.memoryBudget : physicalMemoryBytes() / 4;
-  const std::size_t need = estimateSamplingBytes(brep, o);
-  if (budget && need > budget)
-    throw InputError("memory", "sampling feature '" + name + "' at voxel size " + formatNumber(h) + " needs about " +
-                                   std::to_string(need >> 20) + " MiB, more than the budget of " +
-                                   std::to_string(budget >> 20) + " MiB; use a larger voxel size");
+  checkMemoryBudget({&brep}, h, MemoryStage::Cells, o.memoryBudget, o.narrowBand, o.tessellationTolerance);
   nurbs::TessellationOptions to;
   to.tolerance = o.tessellationTolerance > 0 ? o.tessellationTolerance : h / 20;
   nurbs::TriangleMesh mesh = nurbs::tessellate(brep, to);
@@ -225,15 +194,12 @@ LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& o, const std
 }
 
 std::vector<LevelSet> sampleBreps(const std::vector<SampleItem>& items, const SamplingOptions& o) {
-  const std::size_t budget = o.memoryBudget ? o.memoryBudget : physicalMemoryBytes() / 4;
-  double need = 0;
-  for (const auto& it : items)
-    need += static_cast<double>(estimateSamplingBytes(*it.brep, o));
-  if (budget && need > static_cast<double>(budget))
-    throw InputError("memory", "sampling the " + std::to_string(items.size()) + " features at voxel size " +
-                                   formatNumber(o.voxelSize) + " needs about " +
-                                   formatNumber(std::round(need / 1048576.0)) + " MiB, more than the budget of " +
-                                   std::to_string(budget >> 20) + " MiB; use a larger voxel size");
+  if (o.checkBudget) {
+    std::vector<const nurbs::Brep*> breps;
+    for (const auto& it : items)
+      breps.push_back(it.brep);
+    checkMemoryBudget(breps, o.voxelSize, MemoryStage::Cells, o.memoryBudget, o.narrowBand, o.tessellationTolerance);
+  }
   std::vector<LevelSet> out(items.size());
   std::vector<std::exception_ptr> error(items.size());
   tbb::parallel_for(std::size_t{0}, items.size(), [&](std::size_t i) {

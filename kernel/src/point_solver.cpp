@@ -330,7 +330,9 @@ PointSolveReport solvePoints(const PointSystem& sys, const std::function<std::ve
       const double d = std::abs(target[i] - protoValues[i]);
       move = std::max(move, k == Kind::Angle ? d / 30.0 : d / std::max(0.05 * scale, std::abs(protoValues[i])) / 0.5);
     }
-    steps = std::clamp(static_cast<int>(std::ceil(move)), 1, 32);
+    // Clamped before the conversion: an extreme target (a radius of 1e93
+    // from the fuzzer) made `move` overflow int.
+    steps = move < 32 ? std::max(1, static_cast<int>(std::ceil(move))) : 32;
   }
 
   // Gauss–Newton projection onto the constraints with minimum-norm steps:

@@ -78,6 +78,7 @@ struct Session::Impl {
   static validity::CheckOptions checkOptions(const SessionOptions& o, const ModelDocument& doc) {
     validity::CheckOptions c;
     c.voxelSize = o.voxelSize;
+    c.memoryBudget = o.memoryBudget;
     c.hints = o.hints;
     c.exact = o.exact;
     // The exact tier: overlap volumes are computed on these tessellations.
@@ -439,7 +440,20 @@ void Session::save(const std::string& path) const {
   writeModel(document(), path);
 }
 
+void Session::checkMemory(implicit::MemoryStage stage) {
+  const FeatureModel& m = impl_->model();
+  std::vector<const nurbs::Brep*> breps;
+  for (const auto& f : m.features())
+    breps.push_back(&f.brep);
+  impl_->naming([&] {
+    implicit::checkMemoryBudget(breps, impl_->voxelSize(), stage, impl_->options.memoryBudget,
+                                m.document().sampling.narrowBand,
+                                impl_->options.exactTier ? impl_->voxelSize() * implicit::kExactTierTolerance : 0);
+  });
+}
+
 json Session::exportTo(const ExportRequest& request) {
+  checkMemory(implicit::MemoryStage::Export);
   const cells::CellularModel& cm = cellularModel();
   const FeatureModel& model = impl_->model();
   cells::ExportOptions eo;

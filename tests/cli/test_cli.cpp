@@ -651,3 +651,46 @@ TEST(Cli, SolverFailuresNameTheFileAndFeature) {
   // check reports it as a violation instead (exit 1).
   EXPECT_EQ(run("check " + doc).code, 1);
 }
+
+// Found by fuzz_ops (fuzz/README.md): an added feature with a radius of
+// 4.4e93 overflowed the solver's continuation step count (undefined
+// behaviour the sanitizer build reports). Now a plain refusal of the edit.
+TEST(Cli, FuzzFindingExtremeParameterInAnAddedFeatureIsRefusedCleanly) {
+  const std::string ops = writeTemp("ops_extreme.json", R"([{"op": "add", "feature": {"id": "h2",
+    "class": "ThroughHole", "params": {"radius": 4444444444444444444444444444444444444444444444444444444444444444444444444444444444444444444444},
+    "attach": {"to": "base.top", "at": [79, 40, 20]}}}])");
+  const CliRun r = run("edit " + kSrc + "/fuzz/seeds/ops_model.json " + ops + " --no-hints --json");
+  EXPECT_TRUE(r.code == 1 || r.code == 2) << r.code << r.err;
+  if (r.code == 1) {
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["committed"], 0);
+    EXPECT_EQ(j["operation"], 0);
+  } else {
+    EXPECT_NE(r.err.find("ops_extreme.json"), std::string::npos) << r.err;
+  }
+}
+
+// The memory budget (CLI.md --memory MiB): a run it cannot hold is refused
+// before allocating, naming the voxel size, the estimate and the budget.
+TEST(Cli, MemoryBudgetRefusesUpFrontNamingTheVoxelSize) {
+  const std::string model = kSrc + "/examples/bracket.json";
+  const CliRun r = run("cells " + model + " --memory 64 --voxel-size 0.05");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--voxel-size 0.05"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("budget of 64 MiB"), std::string::npos) << r.err;
+  const CliRun d = run("cells " + model + " --memory 64");
+  EXPECT_EQ(d.code, 2) << d.err;
+  EXPECT_NE(d.err.find("#/sampling/voxel_size"), std::string::npos) << d.err;
+  EXPECT_EQ(run("cells " + model + " --memory 0").code, 2);
+  EXPECT_EQ(run("cells " + model + " --memory lots").code, 2);
+  ::setenv("SEMFORM_MEMORY_MIB", "x", 1);
+  const CliRun e = run("cells " + model);
+  ::setenv("SEMFORM_MEMORY_MIB", "64", 1);
+  const CliRun f = run("cells " + model + " --voxel-size 0.05");
+  ::unsetenv("SEMFORM_MEMORY_MIB");
+  EXPECT_EQ(f.code, 2) << f.err;
+  EXPECT_NE(f.err.find("budget of 64 MiB"), std::string::npos) << f.err;
+  EXPECT_EQ(e.code, 2) << e.err;
+  EXPECT_NE(e.err.find("SEMFORM_MEMORY_MIB"), std::string::npos) << e.err;
+  EXPECT_EQ(run("cells " + model + " --memory 4096 --quiet").code, 0);
+}

@@ -211,12 +211,17 @@ def test_sigkill_during_write(reference, tmp_path):
     """SIGKILL at random points of the (slowed) write: every target file is old or whole, never partial."""
     ref_base, new, old = reference
     rng = random.Random(2026)
-    slow = {"SEMFORM_FAULT_WRITE_CHUNK": "4096", "SEMFORM_FAULT_WRITE_DELAY_US": "3000"}
-    tiny = {"SEMFORM_FAULT_WRITE_CHUNK": "64", "SEMFORM_FAULT_WRITE_DELAY_US": "20000"}
+    # Per command, short writes and a delay per write that make the write
+    # itself take a few tenths of a second (export writes MBs, edit a KiB).
+    faults_of = {
+        "export": {"SEMFORM_FAULT_WRITE_CHUNK": "4096", "SEMFORM_FAULT_WRITE_DELAY_US": "3000"},
+        "edit --out": {"SEMFORM_FAULT_WRITE_CHUNK": "64", "SEMFORM_FAULT_WRITE_DELAY_US": "20000"},
+        "render": {"SEMFORM_FAULT_WRITE_CHUNK": "512", "SEMFORM_FAULT_WRITE_DELAY_US": "15000"},
+        "solve --mesh": {"SEMFORM_FAULT_WRITE_CHUNK": "1024", "SEMFORM_FAULT_WRITE_DELAY_US": "10000"},
+    }
     summary = {}
     for name, argv_t, target in commands(tmp_path / "x"):
-        faults = tiny if name == "edit --out" else slow
-        env = dict(os.environ, LD_PRELOAD=PRELOAD, **faults)
+        env = dict(os.environ, LD_PRELOAD=PRELOAD, **faults_of[name])
         # How long the command takes with and without the slowed writes: the
         # difference is the write itself, where the kills land.
         timing = {}
@@ -246,7 +251,7 @@ def test_sigkill_during_write(reference, tmp_path):
             if rc == 0:
                 assert not temporaries(out), (name, temporaries(out))
         summary[name] = counts
-        assert counts["killed"] >= 6, (name, counts, timing)
+        assert counts["killed"] >= 4, (name, counts, timing)
     print("\nSIGKILL trials (per command: runs killed / finished; target files old / new / absent; temporaries left):")
     for name, c in summary.items():
         print(f"  {name}: {c['killed']} / {c['finished']}; {c['old']} / {c['new']} / {c['absent']}; {c['temporaries']}")

@@ -1216,6 +1216,13 @@ void Checker::Impl::prepareCells(const FeatureModel& model) {
       stale.push_back(i);
     }
   }
+  // The whole model's peak against the budget (what is cached counts too),
+  // before anything is sampled; then only the stale features are.
+  std::vector<const nurbs::Brep*> all;
+  for (const auto& f : fs)
+    all.push_back(&f.brep);
+  implicit::checkMemoryBudget(all, h, implicit::MemoryStage::Cells, options.memoryBudget, doc.sampling.narrowBand,
+                              options.tessellationTolerance);
   std::vector<implicit::SampleItem> items;
   for (std::size_t i : stale)
     items.push_back({&fs[i].brep, fs[i].id});
@@ -1224,6 +1231,7 @@ void Checker::Impl::prepareCells(const FeatureModel& model) {
   so.narrowBand = doc.sampling.narrowBand;
   so.tessellationTolerance = options.tessellationTolerance;
   so.refuseCoarse = false;
+  so.checkBudget = false;
   const auto sets = implicit::sampleBreps(items, so);
   for (std::size_t k = 0; k < stale.size(); ++k)
     cache[fs[stale[k]].id].levelSet = sets[k];

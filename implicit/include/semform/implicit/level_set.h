@@ -1,5 +1,6 @@
 #pragma once
 
+#include "semform/implicit/memory.h"
 #include "semform/nurbs/brep.h"
 
 #include <array>
@@ -34,7 +35,10 @@ struct SamplingOptions {
   double voxelSize = 0.5;           ///< h: the shared transform's voxel size
   int narrowBand = 3;               ///< half-width of the narrow band, in voxels
   double tessellationTolerance = 0; ///< certified mesh error; 0: h / 20 (kExactTierTolerance for overlap volumes)
-  std::size_t memoryBudget = 0;     ///< bytes a sampling may use; 0: a quarter of physical memory
+  std::size_t memoryBudget = 0;     ///< bytes the command may use; 0: memoryBudget(0) (memory.h)
+  /// Check the budget in sampleBreps (off where the caller has checked the
+  /// whole model and samples only part of it: the checker's incremental sampling).
+  bool checkBudget = true;
   /// Refuse a voxel size larger than the B-rep (a user's mistake in `cells`
   /// or `export`); validity maintenance samples such small features anyway
   /// and decides them on the exact geometry.
@@ -98,8 +102,8 @@ private:
   std::shared_ptr<const Impl> impl_;
 };
 
-/// Pre-flight estimate of the bytes sampling `brep` would take (narrow-band
-/// voxels from the control nets' area, both grids, conversion temporaries).
+/// Pre-flight estimate of the peak bytes `brep` adds to a command that samples
+/// it and builds the cells (estimatePeakBytes at MemoryStage::Cells).
 std::size_t estimateSamplingBytes(const nurbs::Brep& brep, const SamplingOptions& options);
 
 /// Samples the exact B-rep: certified tessellation (error well below h),
@@ -126,8 +130,5 @@ struct SampleItem {
 /// the same as sampling them one by one; when several fail, the error of the
 /// first failing item (in order) is thrown, prefixed with its name.
 std::vector<LevelSet> sampleBreps(const std::vector<SampleItem>& items, const SamplingOptions& options);
-
-/// Physical memory of the machine in bytes (0 when unknown).
-std::size_t physicalMemoryBytes();
 
 } // namespace semform::implicit

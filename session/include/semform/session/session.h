@@ -31,6 +31,9 @@ struct SessionOptions {
   /// checks' h / 20, several times cheaper from nothing on freeform
   /// features (what `semform check` and `edit` use: they report no overlaps).
   bool exactTier = true;
+  /// Bytes the session's work may take; 0: implicit::memoryBudget(0)
+  /// ($SEMFORM_MEMORY_MIB, else a quarter of physical memory).
+  std::size_t memoryBudget = 0;
 };
 
 /// What `cells` reports besides the cells themselves.
@@ -96,6 +99,11 @@ public:
   /// One committed operation back / forward; false when there is none.
   bool undo();
   bool redo();
+  /// Refuses (InputError at the voxel size's pointer, with the estimate)
+  /// when the stage's estimated peak over the whole model exceeds the
+  /// budget; cells, checks and edits check MemoryStage::Cells themselves,
+  /// exportTo checks Export.
+  void checkMemory(implicit::MemoryStage stage);
   /// Writes the current document atomically.
   void save(const std::string& path) const;
   /// `semform export --json`: level sets, labels, boundary mesh, slices.

@@ -13,6 +13,9 @@ namespace semform::validity {
 
 struct CheckOptions {
   double voxelSize = 0; ///< 0: the model's `sampling.voxel_size`
+  /// Bytes the sampling and the cells may take (implicit::memoryBudget(0) when 0);
+  /// checked over the whole model before anything is sampled.
+  std::size_t memoryBudget = 0;
   /// Decide candidates on the exact geometry (DESIGN.md §4). Off: report
   /// what the voxel stage alone finds (`confirmed: "voxel"`), for diagnosis.
   bool exact = true;

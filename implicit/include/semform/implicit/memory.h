@@ -1,0 +1,45 @@
+#pragma once
+
+// The memory pre-flight (issue: a memory budget that holds): before a
+// command samples anything, the peak its stages will reach is estimated
+// from the features' control nets and the voxel size, and the command is
+// refused when the estimate exceeds the budget. The estimate is calibrated
+// on measured peaks (docs/reliability.md) and errs high.
+
+#include "semform/nurbs/brep.h"
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace semform::implicit {
+
+/// What a command builds besides the samples, for the pre-flight.
+enum class MemoryStage {
+  Cells,  ///< sampling, the cellular model, checks and exact overlaps (cells, check, edit, sessions)
+  Render, ///< Cells plus every feature's narrow-band distance grid and the union's (render)
+  Export, ///< Render plus the label grids and the boundary mesh (export)
+};
+
+/// Estimated peak bytes one B-rep adds at voxel size h for the stage: its
+/// control nets' area over h² (which bounds the exact area for the shapes
+/// features make), its box's blocks of 8³ voxels, and the triangles of its
+/// certified tessellation at `tessellationTolerance` (0: h / 20), estimated
+/// from the control nets' turning. Saturates instead of overflowing.
+std::size_t estimatePeakBytes(const nurbs::Brep& brep, double voxelSize, MemoryStage stage, int narrowBand = 3,
+                              double tessellationTolerance = 0);
+
+/// The budget in bytes: `requested` when not 0, else $SEMFORM_MEMORY_MIB
+/// (InputError naming it when it is not a whole number of MiB from 1), else
+/// a quarter of the machine's physical memory.
+std::size_t memoryBudget(std::size_t requested);
+
+/// Throws InputError at `memory` (with the estimate, the budget and what to
+/// change) when the B-reps' estimates at h together exceed the budget.
+void checkMemoryBudget(const std::vector<const nurbs::Brep*>& breps, double voxelSize, MemoryStage stage,
+                       std::size_t requestedBudget, int narrowBand = 3, double tessellationTolerance = 0);
+
+/// Physical memory of the machine in bytes (0 when unknown).
+std::size_t physicalMemoryBytes();
+
+} // namespace semform::implicit

@@ -1,0 +1,168 @@
+#include "semform/implicit/memory.h"
+
+#include "semform/nurbs/error.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <unistd.h>
+
+namespace semform::implicit {
+
+namespace {
+
+// Bytes per boundary voxel (control-net area / h²) at the peak of each
+// stage, at the default narrow band of 3 voxels; measured peaks (RSS of
+// the whole process, docs/reliability.md) were at most 150 (cells, check,
+// edit), 360 (render) and 550 (export) on the bracket, the rods and the
+// 5 000-feature plates, so these leave a margin of about 1.4 or more
+// (tests/faults/test_memory_budget.py holds every accepted run to the budget).
+constexpr double kCellsBytes = 250;
+constexpr double kBandBytesRender = 50; ///< per narrow-band layer (2·band + 1 of them)
+constexpr double kBandBytesExport = 95;
+constexpr double kBlockBytes = 32;          ///< per block of 8³ voxels in the box (tiles, keys, labels)
+constexpr double kFeatureBytes = 256 << 10; ///< per feature (solids, records)
+/// Per estimated triangle of the certified tessellation (the mesh, its scan
+/// conversion's projections, adjacency and buckets, the refinement's
+/// temporaries). The count estimated from the net is close on faces curved
+/// one way (cylinders, extrusions, ruled faces) and runs low by up to 4 on
+/// faces curved both ways (lofts, sweeps; high by up to 10 on revolves),
+/// whose certified bounds refine further: a larger figure there.
+constexpr double kTriangleBytesSingly = 600;
+constexpr double kTriangleBytesDoubly = 6000;
+constexpr double kProcessBytes = 64 << 20; ///< the process itself (libraries, thread stacks)
+
+const char* stageName(MemoryStage s) {
+  switch (s) {
+  case MemoryStage::Cells: return "sampling, cells and checks";
+  case MemoryStage::Render: return "sampling, cells and the distance grids of the picture";
+  case MemoryStage::Export: return "sampling, cells, level sets, labels and the boundary mesh of the export";
+  }
+  return "";
+}
+
+/// Whether every control point lies in one plane.
+bool planar(const nurbs::NurbsSurface& s) {
+  const std::size_t n = s.countU() * s.countV();
+  const auto at = [&](std::size_t k) { return s.controlPoint(k / s.countV(), k % s.countV()); };
+  const nurbs::Vec3 o = at(0);
+  double scale = 0;
+  for (std::size_t k = 1; k < n; ++k)
+    scale = std::max(scale, (at(k) - o).norm());
+  nurbs::Vec3 normal = nurbs::Vec3::Zero();
+  for (std::size_t a = 1; a < n && normal.norm() <= 1e-9 * scale * scale; ++a)
+    for (std::size_t b = a + 1; b < n && normal.norm() <= 1e-9 * scale * scale; ++b)
+      normal = (at(a) - o).cross(at(b) - o);
+  if (normal.norm() <= 1e-9 * scale * scale)
+    return true; // all on a line (or a point)
+  normal.normalize();
+  for (std::size_t k = 1; k < n; ++k)
+    if (std::abs(normal.dot(at(k) - o)) > 1e-9 * scale)
+      return false;
+  return true;
+}
+
+/// The bytes of the triangles the certified tessellation at `tol` makes of the face, from its
+/// control net: along each direction, a chord error of tol over a polygon
+/// corner turning θ between edges of mean length ℓ takes about
+/// sqrt(θ·ℓ / (8·tol)) segments; the face gets the largest count of its
+/// rows times that of its columns, twice (two triangles a cell).
+double tessellationBytes(const nurbs::NurbsSurface& s, double tol) {
+  const auto segments = [&](bool alongU) {
+    const std::size_t n = alongU ? s.countU() : s.countV(), m = alongU ? s.countV() : s.countU();
+    double best = 1;
+    for (std::size_t j = 0; j < m; ++j) {
+      double count = 1;
+      for (std::size_t i = 1; i + 1 < n; ++i) {
+        const auto at = [&](std::size_t k) { return alongU ? s.controlPoint(k, j) : s.controlPoint(j, k); };
+        const nurbs::Vec3 e1 = at(i) - at(i - 1), e2 = at(i + 1) - at(i);
+        const double l1 = e1.norm(), l2 = e2.norm();
+        if (!(l1 > 0 && l2 > 0))
+          continue;
+        const double theta = std::acos(std::clamp(e1.dot(e2) / (l1 * l2), -1.0, 1.0));
+        count += std::sqrt(theta * 0.5 * (l1 + l2) / (8 * tol));
+      }
+      best = std::max(best, count);
+    }
+    return best;
+  };
+  // A planar face (a cap, a block's side) is refined along its boundary only.
+  if (planar(s))
+    return 2 * (segments(true) + segments(false)) * kTriangleBytesSingly;
+  const double nu = segments(true), nv = segments(false);
+  return 2 * nu * nv * (nu > 1.5 && nv > 1.5 ? kTriangleBytesDoubly : kTriangleBytesSingly);
+}
+
+double estimate(const nurbs::Brep& brep, double h, MemoryStage stage, int band, double tol) {
+  double area = 0, triangles = 0; // triangles: their bytes
+  for (const auto& f : brep.faces()) {
+    triangles += tessellationBytes(f.surface, tol > 0 ? tol : h / 20);
+    const auto& s = f.surface;
+    for (std::size_t i = 0; i + 1 < s.countU(); ++i)
+      for (std::size_t j = 0; j + 1 < s.countV(); ++j) {
+        const nurbs::Vec3 a = s.controlPoint(i, j), b = s.controlPoint(i + 1, j), c = s.controlPoint(i + 1, j + 1),
+                          d = s.controlPoint(i, j + 1);
+        area += 0.5 * ((c - a).cross(d - b)).norm();
+      }
+  }
+  const nurbs::Box3 box = brep.controlBounds();
+  const nurbs::Vec3 ext = (box.hi - box.lo).cwiseMax(h);
+  const double layers = 2.0 * band + 1.0;
+  double perVoxel = kCellsBytes;
+  if (stage == MemoryStage::Render)
+    perVoxel += kBandBytesRender * layers;
+  if (stage == MemoryStage::Export)
+    perVoxel += kBandBytesExport * layers;
+  const double blocks = (ext.x() / (8 * h) + 1) * (ext.y() / (8 * h) + 1) * (ext.z() / (8 * h) + 1);
+  return kFeatureBytes + perVoxel * area / (h * h) + kBlockBytes * blocks + triangles;
+}
+
+std::string mib(double bytes) {
+  return bytes >= 1e15 * 1048576.0 ? "more than 10^15" : formatNumber(std::ceil(bytes / 1048576.0));
+}
+
+} // namespace
+
+std::size_t physicalMemoryBytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && size > 0 ? static_cast<std::size_t>(pages) * static_cast<std::size_t>(size) : 0;
+}
+
+std::size_t estimatePeakBytes(const nurbs::Brep& brep, double voxelSize, MemoryStage stage, int narrowBand,
+                              double tessellationTolerance) {
+  const double b = estimate(brep, voxelSize, stage, narrowBand, tessellationTolerance);
+  return b < 1.8e19 ? static_cast<std::size_t>(b) : std::numeric_limits<std::size_t>::max();
+}
+
+std::size_t memoryBudget(std::size_t requested) {
+  if (requested)
+    return requested;
+  if (const char* env = std::getenv("SEMFORM_MEMORY_MIB"); env && *env) {
+    char* end = nullptr;
+    const double v = std::strtod(env, &end);
+    if (*end != '\0' || !(v >= 1) || v > 1e9 || v != std::floor(v))
+      throw InputError("SEMFORM_MEMORY_MIB",
+                       "expects a whole number of MiB from 1 (got '" + std::string(env).substr(0, 40) + "')");
+    return static_cast<std::size_t>(v) << 20;
+  }
+  return physicalMemoryBytes() / 4;
+}
+
+void checkMemoryBudget(const std::vector<const nurbs::Brep*>& breps, double voxelSize, MemoryStage stage,
+                       std::size_t requestedBudget, int narrowBand, double tessellationTolerance) {
+  const std::size_t budget = memoryBudget(requestedBudget);
+  if (!budget)
+    return; // unknown machine memory and no budget given
+  double need = kProcessBytes;
+  for (const nurbs::Brep* b : breps)
+    need += estimate(*b, voxelSize, stage, narrowBand, tessellationTolerance);
+  if (!(need <= static_cast<double>(budget)))
+    throw InputError("memory", std::string(stageName(stage)) + " of the " + std::to_string(breps.size()) +
+                                   " features at voxel size " + formatNumber(voxelSize) + " need about " + mib(need) +
+                                   " MiB, more than the budget of " + std::to_string(budget >> 20) +
+                                   " MiB; use a larger voxel size, or a larger budget (--memory MiB or "
+                                   "SEMFORM_MEMORY_MIB)");
+}
+
+} // namespace semform::implicit
