@@ -87,10 +87,10 @@ PYBIND11_MODULE(_semform, m) {
       if (p)
         std::rethrow_exception(p);
     } catch (const semform::FeatureError& e) {
-      // As the CLI says it (apps/semform/main.cpp).
-      PyErr_SetString(inputErrorType, (std::string(e.what()) + " [stage: " + e.stage() + "]").c_str());
+      // As the CLI says it (apps/semform/cli.cpp).
+      PyErr_SetString(inputErrorType, (semform::shortenQuoted(e.what()) + " [stage: " + e.stage() + "]").c_str());
     } catch (const semform::InputError& e) {
-      PyErr_SetString(inputErrorType, e.what());
+      PyErr_SetString(inputErrorType, semform::shortenQuoted(e.what()).c_str());
     } catch (const std::bad_alloc&) {
       PyErr_SetString(PyExc_MemoryError, "out of memory");
     } catch (const py::error_already_set&) {
@@ -115,7 +115,7 @@ PYBIND11_MODULE(_semform, m) {
             } catch (const semform::InputError& e) {
               if (exists)
                 throw;
-              PyErr_SetString(fileNotFoundType, e.what());
+              PyErr_SetString(fileNotFoundType, semform::shortenQuoted(e.what()).c_str());
               throw py::error_already_set();
             }
           },

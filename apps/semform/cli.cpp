@@ -193,13 +193,13 @@ int run(std::vector<std::string> args) {
     std::cerr << "semform: unknown command '" << cmd << "'\n\n" << kUsage;
     return kExitBadInput;
   } catch (const UsageError& e) {
-    std::cerr << "semform: " << e.message << "\n";
+    std::cerr << "semform: " << semform::shortenQuoted(e.message) << "\n";
     return kExitBadInput;
   } catch (const semform::FeatureError& e) {
-    std::cerr << "semform: " << e.what() << " [stage: " << e.stage() << "]\n";
+    std::cerr << "semform: " << semform::shortenQuoted(e.what()) << " [stage: " << e.stage() << "]\n";
     return kExitBadInput;
   } catch (const semform::InputError& e) {
-    std::cerr << "semform: " << e.what() << "\n";
+    std::cerr << "semform: " << semform::shortenQuoted(e.what()) << "\n";
     return kExitBadInput;
   } catch (const std::bad_alloc&) {
     std::cerr << "semform: out of memory\n";

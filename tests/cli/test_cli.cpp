@@ -1,6 +1,7 @@
 // The semform CLI run as a user runs it: real files in, exit code, stdout
 // JSON and stderr messages out.
 
+#include "semform/nurbs/error.h"
 #include "test_util.h"
 
 #include <ImfChannelList.h>
@@ -693,4 +694,20 @@ TEST(Cli, MemoryBudgetRefusesUpFrontNamingTheVoxelSize) {
   EXPECT_EQ(e.code, 2) << e.err;
   EXPECT_NE(e.err.find("SEMFORM_MEMORY_MIB"), std::string::npos) << e.err;
   EXPECT_EQ(run("cells " + model + " --memory 4096 --quiet").code, 0);
+}
+
+// Messages name the offending value without echoing a huge one back whole
+// (issue 14: "messages quote very long strings back whole").
+TEST(Cli, LongQuotedValuesAreShortenedInMessages) {
+  const std::string longName(100000, 'x');
+  const std::string model = writeTemp("long_class.json", R"({"semform": 1, "units": "mm",
+    "include": [")" + kSrc + R"(/examples/classes/standard.json"],
+    "features": [{"id": "a", "class": ")" + longName + R"(", "params": {}}]})");
+  const CliRun r = run("solve " + model);
+  EXPECT_EQ(r.code, 2) << r.err.substr(0, 400);
+  EXPECT_LT(r.err.size(), 1000u) << r.err.substr(0, 400);
+  EXPECT_NE(r.err.find("100000 characters"), std::string::npos) << r.err.substr(0, 400);
+  EXPECT_NE(r.err.find("#/features/0"), std::string::npos) << r.err.substr(0, 400);
+  // An apostrophe is not a quote; short values are kept whole.
+  EXPECT_EQ(semform::shortenQuoted("feature's 'hole' is 'short'"), "feature's 'hole' is 'short'");
 }

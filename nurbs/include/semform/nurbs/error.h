@@ -13,6 +13,38 @@ inline std::string formatNumber(double v) {
   return buf;
 }
 
+/// The message with every quoted value ('…' or "…") longer than `limit`
+/// characters cut to its start, "…" and its length: a message names what is
+/// wrong without echoing a megabyte of a user's (or a fuzzer's) string back.
+/// A quote between two letters is an apostrophe, not a quote.
+inline std::string shortenQuoted(const std::string& message, std::size_t limit = 80) {
+  const auto letter = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9'); };
+  std::string out;
+  std::size_t i = 0;
+  while (i < message.size()) {
+    const char q = message[i];
+    const bool opens = (q == '\'' || q == '"') && !(i > 0 && letter(message[i - 1]));
+    std::size_t close = std::string::npos;
+    if (opens)
+      for (std::size_t k = i + 1; k < message.size(); ++k)
+        if (message[k] == q && !(k + 1 < message.size() && letter(message[k + 1]))) {
+          close = k;
+          break;
+        }
+    if (close == std::string::npos) {
+      out += message[i++];
+      continue;
+    }
+    const std::size_t n = close - i - 1;
+    if (n > limit)
+      out += q + message.substr(i + 1, limit - 20) + "…" + q + " (" + std::to_string(n) + " characters)";
+    else
+      out += message.substr(i, n + 2);
+    i = close + 1;
+  }
+  return out;
+}
+
 /// Bad input data (a user's file, a degenerate curve, a solver that does not
 /// converge): an expected outcome, reported with the offending item.
 ///
