@@ -33,6 +33,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   semform::session::Session& s = fixedSession();
   static const std::string fixed = s.documentJson().dump();
   const std::string path = semform::fuzz::writeInput("ops.json", data, size);
+  // Undoes every committed operation: the fixed model must come back.
+  const auto restore = [&](const char* what) {
+    while (s.undo()) {
+    }
+    if (s.documentJson().dump() != fixed)
+      finding(what, s.documentJson().dump());
+  };
   std::vector<semform::Operation> ops;
   try {
     ops = semform::readOperations(path);
@@ -51,10 +58,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // the pointer): a refusal, after which the session must still be sound.
     if (std::string(e.what()).find(path) == std::string::npos)
       finding("an operation refusal that does not name the file", e.what());
-    while (s.undo()) {
-    }
-    if (s.documentJson().dump() != fixed)
-      finding("a refused operation left the session changed", s.documentJson().dump());
+    restore("a refused operation left the session changed");
     return 0;
   }
   const std::string after = s.documentJson().dump();
@@ -71,9 +75,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     finding("a non-finite number in the edit report", e.what());
   }
   std::cout.rdbuf(o);
-  while (s.undo()) {
-  }
-  if (s.documentJson().dump() != fixed)
-    finding("undoing every committed operation did not give back the fixed model", s.documentJson().dump());
+  restore("undoing every committed operation did not give back the fixed model");
   return 0;
 }

@@ -116,6 +116,13 @@ CommonOptions parseCommonOptions(std::vector<std::string>& args) {
   return o;
 }
 
+session::SessionOptions sessionOptions(const CommonOptions& common) {
+  session::SessionOptions so;
+  so.voxelSize = common.voxelSize;
+  so.memoryBudget = common.memoryBytes;
+  return so;
+}
+
 bool printHelp(const CommonOptions& common, const char* usage, const char* description) {
   if (common.help)
     std::cout << "usage: " << usage << description;
@@ -174,22 +181,13 @@ int run(std::vector<std::string> args) {
           threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                           static_cast<std::size_t>(n));
       }
-    if (cmd == "nurbs")
-      return runNurbs(std::move(args));
-    if (cmd == "solve")
-      return runSolve(std::move(args));
-    if (cmd == "cells")
-      return runCells(std::move(args));
-    if (cmd == "export")
-      return runExport(std::move(args));
-    if (cmd == "render")
-      return runRender(std::move(args));
-    if (cmd == "check")
-      return runCheck(std::move(args));
-    if (cmd == "edit")
-      return runEdit(std::move(args));
-    if (cmd == "validate-class")
-      return runValidateClass(std::move(args));
+    using Command = int (*)(std::vector<std::string>);
+    static const std::pair<const char*, Command> kCommands[] = {
+        {"nurbs", runNurbs},   {"solve", runSolve}, {"cells", runCells}, {"export", runExport},
+        {"render", runRender}, {"check", runCheck}, {"edit", runEdit},   {"validate-class", runValidateClass}};
+    for (const auto& [name, command] : kCommands)
+      if (cmd == name)
+        return command(std::move(args));
     std::cerr << "semform: unknown command '" << cmd << "'\n\n" << kUsage;
     return kExitBadInput;
   } catch (const UsageError& e) {

@@ -4,6 +4,7 @@
 
 #include "semform/cells/cellular_model.h"
 #include "semform/kernel/feature_model.h"
+#include "semform/session/session.h"
 
 #include <nlohmann/json.hpp>
 #include <string>
@@ -37,6 +38,9 @@ bool printHelp(const CommonOptions& common, const char* usage, const char* descr
 /// result (extreme weights, coordinates or knot spacing) would pass
 /// silently. Throws InputError naming the first such value's pointer.
 void printJson(const nlohmann::ordered_json& document);
+
+/// The session options the common options set (voxel size, memory budget).
+session::SessionOptions sessionOptions(const CommonOptions& common);
 
 /// Removes the common options from args (throws UsageError on bad values).
 CommonOptions parseCommonOptions(std::vector<std::string>& args);

@@ -33,9 +33,7 @@ int runCells(std::vector<std::string> args) {
   const bool voxelOnly = takeFlag(args, "--voxel-only");
   const bool measures = takeFlag(args, "--measures");
   expectPositionals(args, 1, kCellsUsage);
-  session::SessionOptions so;
-  so.voxelSize = common.voxelSize;
-  so.memoryBudget = common.memoryBytes;
+  session::SessionOptions so = sessionOptions(common);
   session::Session session = session::Session::load(args[0], so);
   session::CellsOptions co;
   co.voxelOnly = voxelOnly;

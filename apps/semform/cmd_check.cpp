@@ -36,9 +36,7 @@ int runCheck(std::vector<std::string> args) {
                 "diagnosis). Exit code 0 when valid, 1 when not.\n"))
     return kExitOk;
   expectPositionals(args, 1, kCheckUsage);
-  session::SessionOptions so;
-  so.voxelSize = common.voxelSize;
-  so.memoryBudget = common.memoryBytes;
+  session::SessionOptions so = sessionOptions(common);
   so.exact = !voxelOnly;
   so.exactTier = false; // no overlaps reported: the checks' own sampling
   session::Session session = session::Session::load(args[0], so);
@@ -60,9 +58,7 @@ int runEdit(std::vector<std::string> args) {
                 "committed valid, 1 otherwise.\n"))
     return kExitOk;
   expectPositionals(args, 2, kEditUsage);
-  session::SessionOptions so;
-  so.voxelSize = common.voxelSize;
-  so.memoryBudget = common.memoryBytes;
+  session::SessionOptions so = sessionOptions(common);
   so.hints = !noHints;
   so.exactTier = false;
   const std::vector<Operation> ops = readOperations(args[1]);

@@ -27,9 +27,7 @@ int runExport(std::vector<std::string> args) {
   expectPositionals(args, 1, kExportUsage);
   if (out.empty())
     throw UsageError{std::string("--out is required\nusage: ") + kExportUsage};
-  session::SessionOptions so;
-  so.voxelSize = common.voxelSize;
-  so.memoryBudget = common.memoryBytes;
+  session::SessionOptions so = sessionOptions(common);
   session::Session session = session::Session::load(args[0], so);
   const nlohmann::ordered_json j = session.exportTo({out, slices.empty() ? '\0' : slices[0]});
   if (common.json) {

@@ -32,9 +32,7 @@ int runRender(std::vector<std::string> args) {
     ro.view = view;
   if (!size.empty() && std::sscanf(size.c_str(), "%dx%d", &ro.width, &ro.height) != 2)
     throw UsageError{"--size expects WxH, e.g. 800x600"};
-  session::SessionOptions so;
-  so.voxelSize = common.voxelSize;
-  so.memoryBudget = common.memoryBytes;
+  session::SessionOptions so = sessionOptions(common);
   so.exactTier = false; // a picture: the checks' sampling is fine enough
   session::Session session = session::Session::load(args[0], so);
   session.checkMemory(implicit::MemoryStage::Render);

@@ -145,8 +145,9 @@ struct PendingBlock {
   std::vector<std::uint16_t> label;   ///< local labels (0: unowned); empty: ids[0] everywhere
   const std::int32_t* kept = nullptr; ///< a kept mixed block's 512 list ids
   std::int32_t keptUniform = -1;      ///< a kept uniform block's list id
-  /// A kept mixed block's components in the old model: their first voxels
-  /// hold every list id the block uses (no scan of its 512 voxels).
+  /// A kept mixed block's components in the old model (always set with
+  /// `kept`): their first voxels hold every list id the block uses (no scan
+  /// of its 512 voxels).
   const CompStat* keptStats = nullptr;
   std::uint32_t keptComps = 0;
 };
@@ -180,12 +181,9 @@ void storeLabels(CellularModel::Impl& impl, const std::vector<PendingBlock>& blo
       used[static_cast<std::size_t>(l)] = 1;
     if (b.keptUniform >= 0)
       used[static_cast<std::size_t>(b.keptUniform)] = 1;
-    if (b.kept && b.keptStats)
+    if (b.kept)
       for (std::uint32_t k = 0; k < b.keptComps; ++k)
         used[static_cast<std::size_t>(b.kept[b.keptStats[k].first])] = 1;
-    else if (b.kept)
-      for (int o = 0; o < kBlockVoxels; ++o)
-        used[static_cast<std::size_t>(b.kept[o])] = 1;
   }
   std::vector<int> order(impl.lists.size());
   std::iota(order.begin(), order.end(), 0);
@@ -211,11 +209,8 @@ void storeLabels(CellularModel::Impl& impl, const std::vector<PendingBlock>& blo
     const PendingBlock& b = blocks[i];
     if (b.keptUniform >= 0) {
       uni[i] = remap[static_cast<std::size_t>(b.keptUniform)];
-    } else if (b.kept && b.keptStats) {
-      uni[i] = -1; // stored mixed before, labels unchanged: mixed still
     } else if (b.kept) {
-      const bool same = std::all_of(b.kept, b.kept + kBlockVoxels, [&](std::int32_t l) { return l == b.kept[0]; });
-      uni[i] = same ? (b.kept[0] == 0 ? -2 : remap[static_cast<std::size_t>(b.kept[0])]) : -1;
+      uni[i] = -1; // stored mixed before, labels unchanged (ids remapped one to one): mixed still
     } else if (b.label.empty()) {
       uni[i] = remap[static_cast<std::size_t>(b.ids[0])];
     } else {

@@ -23,7 +23,6 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/VolumeToMesh.h>
-#include <random>
 
 namespace semform::cells {
 
@@ -77,15 +76,7 @@ void writeVdbAtomically(const std::string& path, const openvdb::GridPtrVec& grid
   // io::File opens its own std::ofstream and never looks at its state, so a
   // full disk left a truncated model.vdb in place.
   writeFileAtomically(
-      path,
-      [&](std::ostream& out) {
-        try {
-          openvdb::io::Stream(out).write(grids, meta);
-        } catch (const std::exception& e) {
-          throw InputError(path, std::string("writing the grids failed: ") + e.what());
-        }
-      },
-      true);
+      path, [&](std::ostream& out) { openvdb::io::Stream(out).write(grids, meta); }, true);
 }
 
 /// Imf::OStream over a std::ostream (the atomic writer's), so that OpenEXR
@@ -214,18 +205,7 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
         file.setFrameBuffer(fb);
         file.writePixels(H);
       };
-      writeFileAtomically(
-          finalPath,
-          [&](std::ostream& os) {
-            try {
-              writeSlice(os);
-            } catch (const InputError&) {
-              throw;
-            } catch (const std::exception& e) {
-              throw InputError(finalPath, std::string("writing the slice failed: ") + e.what());
-            }
-          },
-          true);
+      writeFileAtomically(finalPath, writeSlice, true);
       ++sum.slices;
     }
   }

@@ -4,14 +4,12 @@
 
 #include <cmath>
 #include <exception>
-#include <limits>
 #include <mutex>
 #include <openvdb/tools/Dense.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/MeshToVolume.h>
 #include <tbb/parallel_for.h>
-#include <unistd.h>
 
 namespace semform::implicit {
 

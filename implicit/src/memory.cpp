@@ -151,14 +151,20 @@ std::size_t memoryBudget(std::size_t requested) {
 
 void checkMemoryBudget(const std::vector<const nurbs::Brep*>& breps, double voxelSize, MemoryStage stage,
                        std::size_t requestedBudget, int narrowBand, double tessellationTolerance) {
+  double need = 0;
+  for (const nurbs::Brep* b : breps)
+    need += estimate(*b, voxelSize, stage, narrowBand, tessellationTolerance);
+  checkMemoryBudget(need, breps.size(), voxelSize, stage, requestedBudget);
+}
+
+void checkMemoryBudget(double featureBytes, std::size_t features, double voxelSize, MemoryStage stage,
+                       std::size_t requestedBudget) {
   const std::size_t budget = memoryBudget(requestedBudget);
   if (!budget)
     return; // unknown machine memory and no budget given
-  double need = kProcessBytes;
-  for (const nurbs::Brep* b : breps)
-    need += estimate(*b, voxelSize, stage, narrowBand, tessellationTolerance);
+  const double need = kProcessBytes + featureBytes;
   if (!(need <= static_cast<double>(budget)))
-    throw InputError("memory", std::string(stageName(stage)) + " of the " + std::to_string(breps.size()) +
+    throw InputError("memory", std::string(stageName(stage)) + " of the " + std::to_string(features) +
                                    " features at voxel size " + formatNumber(voxelSize) + " need about " + mib(need) +
                                    " MiB, more than the budget of " + std::to_string(budget >> 20) +
                                    " MiB; use a larger voxel size, or a larger budget (--memory MiB or "

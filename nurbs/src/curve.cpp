@@ -1,6 +1,7 @@
 #include "semform/nurbs/curve.h"
 
 #include "basis_fixed_internal.h"
+#include "control_point_internal.h"
 #include "fit_internal.h"
 #include "semform/nurbs/basis.h"
 #include "semform/nurbs/error.h"
@@ -35,21 +36,9 @@ NurbsCurve::NurbsCurve(int degree, std::vector<double> knots, std::vector<Vec3> 
                                     std::to_string(weights.size()));
   cw_.resize(pts.size());
   for (std::size_t i = 0; i < pts.size(); ++i) {
-    if (!pts[i].allFinite())
-      throw InputError(indexed("control_points", i), "coordinate is not a finite number");
-    if (pts[i].cwiseAbs().maxCoeff() > kMaxCoordinate)
-      throw InputError(indexed("control_points", i),
-                       "coordinate " + formatNumber(pts[i].cwiseAbs().maxCoeff()) +
-                           " is beyond the supported magnitude (1e100): evaluation would overflow");
     const double w = weights.empty() ? 1.0 : weights[i];
-    if (!std::isfinite(w))
-      throw InputError(indexed("weights", i), "weight is not a finite number");
-    if (!(w > 0))
-      throw InputError(indexed("weights", i), "weight must be positive (got " + formatNumber(w) + ")");
-    if (w < kMinWeight || w > kMaxWeight)
-      throw InputError(indexed("weights", i), "weight " + formatNumber(w) +
-                                                  " is outside the supported range 1e-100 to 1e100: evaluation "
-                                                  "would overflow");
+    detail::checkControlPoint(
+        pts[i], w, [&] { return indexed("control_points", i); }, [&] { return indexed("weights", i); });
     cw_[i] << w * pts[i], w;
   }
   validate("control_points");

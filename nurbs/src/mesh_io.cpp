@@ -38,7 +38,15 @@ void writeFileAtomically(const std::string& path, const std::function<void(std::
       if (!out)
         throw InputError(path, std::string("cannot create the file: ") + std::strerror(errno));
       out.precision(17);
-      write(out);
+      try {
+        write(out);
+      } catch (const InputError&) {
+        throw;
+      } catch (const std::exception& e) {
+        // A library writing through `out` (OpenVDB, OpenEXR) gave up: on a
+        // full disk the stream's state says why better than its message.
+        throw InputError(path, out ? std::string("writing failed: ") + e.what() : writeFailure(errno));
+      }
       out.flush();
       if (!out)
         throw InputError(path, writeFailure(errno));

@@ -1,6 +1,7 @@
 #include "semform/nurbs/surface.h"
 
 #include "basis_fixed_internal.h"
+#include "control_point_internal.h"
 #include "fit_internal.h"
 #include "semform/nurbs/basis.h"
 #include "semform/nurbs/error.h"
@@ -53,21 +54,9 @@ NurbsSurface::NurbsSurface(int degreeU, int degreeV, std::vector<double> knotsU,
       throw InputError(uvItem("weights", "[" + std::to_string(i) + "]"),
                        "expected " + std::to_string(nv) + " weights, got " + std::to_string(w[i].size()));
     for (std::size_t j = 0; j < nv; ++j) {
-      if (!pts[i][j].allFinite())
-        throw InputError(ij("control_points", i, j), "coordinate is not a finite number");
-      if (pts[i][j].cwiseAbs().maxCoeff() > kMaxCoordinate)
-        throw InputError(ij("control_points", i, j),
-                         "coordinate " + formatNumber(pts[i][j].cwiseAbs().maxCoeff()) +
-                             " is beyond the supported magnitude (1e100): evaluation would overflow");
       const double wt = w.empty() ? 1.0 : w[i][j];
-      if (!std::isfinite(wt))
-        throw InputError(ij("weights", i, j), "weight is not a finite number");
-      if (!(wt > 0))
-        throw InputError(ij("weights", i, j), "weight must be positive (got " + formatNumber(wt) + ")");
-      if (wt < kMinWeight || wt > kMaxWeight)
-        throw InputError(ij("weights", i, j), "weight " + formatNumber(wt) +
-                                                  " is outside the supported range 1e-100 to 1e100: evaluation "
-                                                  "would overflow");
+      detail::checkControlPoint(
+          pts[i][j], wt, [&] { return ij("control_points", i, j); }, [&] { return ij("weights", i, j); });
       cw_[i * nv + j] << wt * pts[i][j], wt;
     }
   }

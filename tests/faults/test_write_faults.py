@@ -115,8 +115,8 @@ def start_from_old(ref_base, out, target):
         shutil.copy(src, out / target)
 
 
-def check_target(name, out, target, new, old, allow_new=True):
-    """Every file at the target is the old one or (if allowed) the whole new one; none is partial."""
+def check_target(name, out, target, new, old):
+    """Every file at the target is the old one or the whole new one; none is partial."""
     now = {f: d for f, d in files(out / target).items() if ".tmp" not in Path(f).name}  # counted apart
     outcome = {"old": 0, "new": 0, "absent": 0}
     for f in sorted(set(now) | set(old) | set(new)):
@@ -126,7 +126,7 @@ def check_target(name, out, target, new, old, allow_new=True):
             outcome["absent"] += 1
         elif same(f, data, old.get(f)):
             outcome["old"] += 1
-        elif allow_new and same(f, data, new.get(f)):
+        elif same(f, data, new.get(f)):
             outcome["new"] += 1
         else:
             pytest.fail(f"{name}: {f} is neither the old file nor the whole new one ({len(data)} bytes)")
@@ -162,8 +162,7 @@ def test_full_disk_tmpfs(reference, tmp_path):
     if not can_mount_tmpfs():
         pytest.skip("no tmpfs can be mounted here (not root): the injected ENOSPC test covers it")
     ref_base, new, old = reference
-    argvs = {n: a for n, a, _ in commands(tmp_path)}
-    for name, _, target in commands(tmp_path):
+    for name, argv_t, target in commands(tmp_path):
         total = sum(len(d) for d in new[name].values())
         # No room; and room for about half the output (when that is a page or more).
         for free in [0] + ([total // 2 // 4096 * 4096] if total >= 8192 else []):
@@ -172,7 +171,7 @@ def test_full_disk_tmpfs(reference, tmp_path):
             subprocess.run(["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mnt)], check=True)
             try:
                 fill(mnt, free)
-                argv = [a.replace(str(tmp_path), str(mnt)) for a in argvs[name]]
+                argv = [a.replace(str(tmp_path), str(mnt)) for a in argv_t]
                 p = run(argv, check=False)
                 assert p.returncode == 2, (name, free, p.returncode, p.stderr)
                 assert "disk is full" in p.stderr and str(mnt) in p.stderr, (name, free, p.stderr)

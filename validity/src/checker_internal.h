@@ -17,6 +17,7 @@ struct CachedFeature {
   std::uint64_t fingerprint = 0;
   double voxelSize = 0;
   std::optional<implicit::LevelSet> levelSet;
+  double peakBytes = 0; ///< the memory pre-flight's estimate for this B-rep at voxelSize
   std::shared_ptr<const ExactSolid> exact;
   double exactTolerance = 0;
 };

@@ -1213,16 +1213,18 @@ void Checker::Impl::prepareCells(const FeatureModel& model) {
       c.fingerprint = fp[i];
       c.voxelSize = h;
       c.levelSet.reset();
+      c.peakBytes = static_cast<double>(implicit::estimatePeakBytes(
+          fs[i].brep, h, implicit::MemoryStage::Cells, doc.sampling.narrowBand, options.tessellationTolerance));
       stale.push_back(i);
     }
   }
-  // The whole model's peak against the budget (what is cached counts too),
-  // before anything is sampled; then only the stale features are.
-  std::vector<const nurbs::Brep*> all;
+  // The whole model's peak against the budget (what is cached counts too,
+  // each feature's estimate kept with it), before anything is sampled; then
+  // only the stale features are.
+  double need = 0;
   for (const auto& f : fs)
-    all.push_back(&f.brep);
-  implicit::checkMemoryBudget(all, h, implicit::MemoryStage::Cells, options.memoryBudget, doc.sampling.narrowBand,
-                              options.tessellationTolerance);
+    need += cache[f.id].peakBytes;
+  implicit::checkMemoryBudget(need, fs.size(), h, implicit::MemoryStage::Cells, options.memoryBudget);
   std::vector<implicit::SampleItem> items;
   for (std::size_t i : stale)
     items.push_back({&fs[i].brep, fs[i].id});

@@ -38,6 +38,10 @@ std::size_t memoryBudget(std::size_t requested);
 /// change) when the B-reps' estimates at h together exceed the budget.
 void checkMemoryBudget(const std::vector<const nurbs::Brep*>& breps, double voxelSize, MemoryStage stage,
                        std::size_t requestedBudget, int narrowBand = 3, double tessellationTolerance = 0);
+/// The same from the features' estimates already summed (`featureBytes`, of
+/// `features` features): for callers that keep each feature's estimate.
+void checkMemoryBudget(double featureBytes, std::size_t features, double voxelSize, MemoryStage stage,
+                       std::size_t requestedBudget);
 
 /// Physical memory of the machine in bytes (0 when unknown).
 std::size_t physicalMemoryBytes();

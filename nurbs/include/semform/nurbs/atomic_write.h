@@ -10,7 +10,8 @@ namespace semform {
 /// which is flushed and renamed over `path` only when everything succeeded.
 /// On any failure (the callback throws, the disk is full, the folder does
 /// not exist) the temporary file is removed, `path` is left as it was, and
-/// InputError (naming the path) is thrown. `binary` opens in binary mode.
+/// InputError (naming the path) is thrown; another exception from the
+/// callback becomes one ("the disk is full" when the stream failed). `binary` opens in binary mode.
 void writeFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write, bool binary = false);
 
 } // namespace semform
