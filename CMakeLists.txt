@@ -93,6 +93,7 @@ add_subdirectory(kernel)
 add_subdirectory(implicit)
 add_subdirectory(cells)
 add_subdirectory(validity)
+add_subdirectory(io)
 add_subdirectory(session)
 
 add_subdirectory(apps)

@@ -6,6 +6,6 @@ add_library(semform_session STATIC
 add_library(semform::session ALIAS semform_session)
 target_include_directories(semform_session PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(semform_session PUBLIC semform::validity semform::cells semform::kernel nlohmann_json::nlohmann_json
-                      PRIVATE semform_build_flags)
+                      PRIVATE semform::io semform_build_flags)
 set_target_properties(semform_session PROPERTIES EXPORT_NAME session)
 semform_install_library(semform_session ${CMAKE_CURRENT_SOURCE_DIR}/include)

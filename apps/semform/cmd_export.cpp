@@ -16,8 +16,10 @@ int runExport(std::vector<std::string> args) {
   if (printHelp(common, kExportUsage,
                 "\n\nWrites DIR/model.vdb (a level set per feature and the model level set 'model': float grids,\n"
                 "readable by pyopenvdb), DIR/labels.vdb (the Int32 label grid 'cells' and a closest-face grid per\n"
-                "feature), both with metadata, and DIR/model.ply (the model boundary wound outward, each triangle\n"
-                "labelled with its cell and the feature face lying there); --slices AXIS adds EXR slices of the\n"
+                "feature), both with metadata, DIR/model.ply (the model boundary wound outward, each triangle\n"
+                "labelled with its cell and the feature face lying there) and DIR/features.step (each feature's\n"
+                "exact NURBS B-rep as a STEP solid named by its id, faces by the class's face names); --slices AXIS "
+                "adds EXR slices of the\n"
                 "distance and labels with their placement in the header.\n"))
     return kExitOk;
   const std::string out = takeOption(args, "--out");
@@ -34,9 +36,10 @@ int runExport(std::vector<std::string> args) {
     printJson(j);
   } else if (!common.quiet) {
     std::cout << "wrote " << j["vdb"].get<std::string>() << " (" << j["grids"].size() << " level sets), "
-              << j["labels"].get<std::string>() << " (" << j["label_grids"].size() << " label grids) and "
+              << j["labels"].get<std::string>() << " (" << j["label_grids"].size() << " label grids), "
               << j["ply"].get<std::string>() << " (" << j["boundary_triangles"].get<std::size_t>()
-              << " boundary triangles)\n";
+              << " boundary triangles) and " << j["step"].get<std::string>() << " ("
+              << j["step_solids"].get<std::size_t>() << " exact solids)\n";
   }
   return kExitOk;
 }

@@ -1,0 +1,37 @@
+#pragma once
+
+// STEP export of exact NURBS B-reps (CLI.md `export`: features.step). The
+// translator is Open CASCADE's (STEPCAFControl_Writer); nothing of it shows
+// here, so only this module's .cpp files see OCCT's headers and only the
+// targets that export link its libraries.
+
+#include "semform/nurbs/brep.h"
+
+#include <string>
+#include <vector>
+
+namespace semform::io {
+
+/// One solid to write: its name (a feature id) and the names of its faces,
+/// one per B-rep face (a class's face names).
+struct StepSolid {
+  std::string name;
+  const nurbs::Brep* brep = nullptr;
+  std::vector<std::string> faceNames;
+};
+
+struct StepSummary {
+  std::size_t solids = 0;
+  std::size_t faces = 0;
+};
+
+/// Writes `solids` as one AP214 STEP file at `path` (atomically: the file
+/// appears whole or not at all), each B-rep as a closed solid built from its
+/// faces' exact NURBS surfaces (sewn along the shared edges), named by
+/// `name`, its faces by `faceNames`. Lengths are in `units` (mm, cm, m, um,
+/// in, ft) and are written unscaled. Throws InputError naming the solid
+/// when its faces do not sew into one closed solid, or the path when the
+/// file cannot be written.
+StepSummary writeStep(const std::string& path, const std::vector<StepSolid>& solids, const std::string& units);
+
+} // namespace semform::io

@@ -1,0 +1,256 @@
+// STEP export through Open CASCADE's translator: a well-kept, complete AP214
+// writer (entities, units, product structure, names) that FreeCAD and every
+// OCCT-based client reads; writing STEP by hand would mean re-deriving its
+// topology conventions (seams, poles, p-curves) for no gain.
+
+#include "semform/io/step.h"
+#include "semform/nurbs/atomic_write.h"
+#include "semform/nurbs/error.h"
+
+#include <BRepBuilderAPI_MakeFace.hxx>
+#include <BRepBuilderAPI_MakeSolid.hxx>
+#include <BRepBuilderAPI_Sewing.hxx>
+#include <BRepCheck_Analyzer.hxx>
+#include <BRepLib.hxx>
+#include <BRep_Builder.hxx>
+#include <Geom_BSplineSurface.hxx>
+#include <IFSelect_ReturnStatus.hxx>
+#include <Interface_Static.hxx>
+#include <Message.hxx>
+#include <Message_Messenger.hxx>
+#include <STEPCAFControl_Writer.hxx>
+#include <Standard_Failure.hxx>
+#include <TColStd_Array1OfInteger.hxx>
+#include <TColStd_Array1OfReal.hxx>
+#include <TColStd_Array2OfReal.hxx>
+#include <TColgp_Array2OfPnt.hxx>
+#include <TDataStd_Name.hxx>
+#include <TDocStd_Document.hxx>
+#include <TopExp_Explorer.hxx>
+#include <TopoDS.hxx>
+#include <TopoDS_Shell.hxx>
+#include <TopoDS_Solid.hxx>
+#include <XCAFApp_Application.hxx>
+#include <XCAFDoc_DocumentTool.hxx>
+#include <XCAFDoc_ShapeTool.hxx>
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <unistd.h>
+
+namespace semform::io {
+
+namespace {
+
+using nurbs::Box3;
+using nurbs::Brep;
+using nurbs::BrepFace;
+using nurbs::KnotVector;
+using nurbs::NurbsSurface;
+using nurbs::Vec3;
+
+/// Distinct knots and their multiplicities, as OCCT takes them.
+void knotsOf(const KnotVector& kv, TColStd_Array1OfReal& knots, TColStd_Array1OfInteger& mults) {
+  const auto& k = kv.knots();
+  std::vector<double> values;
+  std::vector<int> counts;
+  for (double u : k) {
+    if (!values.empty() && u == values.back())
+      ++counts.back();
+    else {
+      values.push_back(u);
+      counts.push_back(1);
+    }
+  }
+  knots.Resize(1, static_cast<int>(values.size()), false);
+  mults.Resize(1, static_cast<int>(values.size()), false);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    knots.SetValue(static_cast<int>(i) + 1, values[i]);
+    mults.SetValue(static_cast<int>(i) + 1, counts[i]);
+  }
+}
+
+Handle(Geom_BSplineSurface) toOcct(const NurbsSurface& s) {
+  const int nu = static_cast<int>(s.countU()), nv = static_cast<int>(s.countV());
+  TColgp_Array2OfPnt poles(1, nu, 1, nv);
+  TColStd_Array2OfReal weights(1, nu, 1, nv);
+  for (int i = 0; i < nu; ++i)
+    for (int j = 0; j < nv; ++j) {
+      const Vec3 p = s.controlPoint(static_cast<std::size_t>(i), static_cast<std::size_t>(j));
+      poles.SetValue(i + 1, j + 1, gp_Pnt(p.x(), p.y(), p.z()));
+      weights.SetValue(i + 1, j + 1, s.weight(static_cast<std::size_t>(i), static_cast<std::size_t>(j)));
+    }
+  TColStd_Array1OfReal uk(1, 1), vk(1, 1);
+  TColStd_Array1OfInteger um(1, 1), vm(1, 1);
+  knotsOf(s.knotsU(), uk, um);
+  knotsOf(s.knotsV(), vk, vm);
+  if (s.isRational())
+    return new Geom_BSplineSurface(poles, weights, uk, vk, um, vm, s.degreeU(), s.degreeV());
+  return new Geom_BSplineSurface(poles, uk, vk, um, vm, s.degreeU(), s.degreeV());
+}
+
+const char* occtUnit(const std::string& units) {
+  if (units == "mm")
+    return "MM";
+  if (units == "cm")
+    return "CM";
+  if (units == "m")
+    return "M";
+  if (units == "um")
+    return "UM";
+  if (units == "in")
+    return "INCH";
+  if (units == "ft")
+    return "FT";
+  throw InputError("units", "STEP export: unknown units '" + units + "'");
+}
+
+/// One closed solid from a B-rep's faces: each an untrimmed B-spline face on
+/// its natural bounds (OCCT finds the seams and the poles), sewn along the
+/// shared sides, oriented outward. The faces it returns are the solid's, in
+/// the B-rep's order (for naming).
+TopoDS_Solid makeSolid(const StepSolid& in, std::vector<TopoDS_Face>& faces) {
+  const Brep& b = *in.brep;
+  const double diag = std::max(1.0, [&] {
+    Box3 box;
+    for (const auto& f : b.faces()) {
+      const Box3 fb = f.surface.controlBounds();
+      box.extend(fb.lo);
+      box.extend(fb.hi);
+    }
+    return box.diagonal();
+  }());
+  // The B-rep's sides match within its tolerance; sewing at a few times that
+  // joins them and nothing else.
+  const double tol = std::max(4.0 * b.tolerance(), 1e-7 * diag);
+  std::vector<TopoDS_Face> raw;
+  for (std::size_t i = 0; i < b.faces().size(); ++i) {
+    const BrepFace& f = b.faces()[i];
+    if (!f.surface.knotsU().isClamped() || !f.surface.knotsV().isClamped())
+      throw InputError(in.name, "STEP export: face '" + in.faceNames[i] + "' has an unclamped knot vector");
+    BRepBuilderAPI_MakeFace mf(toOcct(f.surface), tol);
+    if (!mf.IsDone())
+      throw InputError(in.name, "STEP export: OCCT could not make a face of '" + in.faceNames[i] + "'");
+    TopoDS_Face face = mf.Face();
+    if (f.reversed)
+      face.Reverse();
+    raw.push_back(face);
+  }
+  BRepBuilderAPI_Sewing sew(tol);
+  for (const auto& f : raw)
+    sew.Add(f);
+  sew.Perform();
+  const TopoDS_Shape sewn = sew.SewedShape();
+  TopoDS_Shell shell;
+  if (sewn.ShapeType() == TopAbs_SHELL) {
+    shell = TopoDS::Shell(sewn);
+  } else if (sewn.ShapeType() == TopAbs_FACE) { // one face closed on itself (a ball)
+    BRep_Builder builder;
+    builder.MakeShell(shell);
+    builder.Add(shell, sewn);
+    shell.Closed(true);
+  } else {
+    throw InputError(in.name, "STEP export: the faces do not sew into one closed shell (" +
+                                  std::to_string(sew.NbFreeEdges()) + " free edges)");
+  }
+  BRepBuilderAPI_MakeSolid ms(shell);
+  if (!ms.IsDone())
+    throw InputError(in.name, "STEP export: OCCT could not make a solid of the shell");
+  TopoDS_Solid solid = ms.Solid();
+  BRepLib::OrientClosedSolid(solid);
+  if (!BRepCheck_Analyzer(solid).IsValid())
+    throw InputError(in.name, "STEP export: the solid fails Open CASCADE's validity check");
+  // The solid's faces, matched to the B-rep's by the sewing history.
+  faces.clear();
+  for (const auto& f : raw) {
+    const TopoDS_Shape m = sew.IsModified(f) ? sew.Modified(f) : f;
+    TopoDS_Face found;
+    for (TopExp_Explorer e(solid, TopAbs_FACE); e.More(); e.Next())
+      if (e.Current().IsSame(m))
+        found = TopoDS::Face(e.Current());
+    faces.push_back(found);
+  }
+  return solid;
+}
+
+/// OCCT's interface parameters and message printers are process-wide.
+std::mutex& occtMutex() {
+  static std::mutex m;
+  return m;
+}
+
+} // namespace
+
+StepSummary writeStep(const std::string& path, const std::vector<StepSolid>& solids, const std::string& units) {
+  const std::lock_guard<std::mutex> lock(occtMutex());
+  StepSummary sum;
+  try {
+    // OCCT prints its progress to stdout by default: semform's output is its own.
+    Message::DefaultMessenger()->RemovePrinters(STANDARD_TYPE(Message_Printer));
+    Handle(TDocStd_Document) doc;
+    XCAFApp_Application::GetApplication()->NewDocument("MDTV-XCAF", doc);
+    const Handle(XCAFDoc_ShapeTool) shapes = XCAFDoc_DocumentTool::ShapeTool(doc->Main());
+    for (const auto& s : solids) {
+      if (!s.brep || s.faceNames.size() != s.brep->faces().size())
+        throw InputError(s.name, "STEP export: one face name per face is needed");
+      std::vector<TopoDS_Face> faces;
+      const TopoDS_Solid solid = makeSolid(s, faces);
+      const TDF_Label label = shapes->AddShape(solid, false);
+      TDataStd_Name::Set(label, TCollection_ExtendedString(s.name.c_str(), true));
+      for (std::size_t i = 0; i < faces.size(); ++i) {
+        if (faces[i].IsNull())
+          continue;
+        const TDF_Label fl = shapes->AddSubShape(label, faces[i]);
+        if (!fl.IsNull())
+          TDataStd_Name::Set(fl, TCollection_ExtendedString(s.faceNames[i].c_str(), true));
+      }
+      ++sum.solids;
+      sum.faces += faces.size();
+    }
+    // The writer's constructor registers the parameters: set them after it.
+    STEPCAFControl_Writer writer;
+    const auto set = [&](const char* key, const char* value) {
+      if (!Interface_Static::SetCVal(key, value))
+        throw InputError(path, std::string("STEP export: Open CASCADE refused its parameter ") + key);
+    };
+    set("xstep.cascade.unit", occtUnit(units));
+    set("write.step.unit", occtUnit(units));
+    set("write.step.schema", "AP214IS");
+    if (!Interface_Static::SetIVal("write.stepcaf.subshapes.name", 1))
+      throw InputError(path, "STEP export: Open CASCADE refused its parameter write.stepcaf.subshapes.name");
+    writer.SetNameMode(true);
+    if (!writer.Transfer(doc, STEPControl_AsIs))
+      throw InputError(path, "STEP export: Open CASCADE could not translate the solids");
+    // OCCT 7.6 writes to a file name only: a private temporary file, then
+    // the one atomic writer copies it into place.
+    namespace fs = std::filesystem;
+    std::string tmp = (fs::temp_directory_path() / "semform_step_XXXXXX").string();
+    const int fd = ::mkstemp(tmp.data());
+    if (fd < 0)
+      throw InputError(path, "STEP export: cannot create a temporary file");
+    ::close(fd);
+    struct Remove {
+      std::string p;
+      ~Remove() { std::remove(p.c_str()); }
+    } remove{tmp};
+    errno = 0;
+    if (writer.Write(tmp.c_str()) != IFSelect_RetDone) {
+      const int err = errno;
+      throw InputError(path, std::string("STEP export: Open CASCADE could not write its temporary file ") + tmp +
+                                 (err == ENOSPC ? ": the disk is full"
+                                  : err         ? std::string(": ") + std::strerror(err)
+                                                : std::string()));
+    }
+    std::ifstream in(tmp, std::ios::binary);
+    writeFileAtomically(path, [&](std::ostream& o) { o << in.rdbuf(); });
+  } catch (const Standard_Failure& e) {
+    throw InputError(path, std::string("STEP export failed in Open CASCADE: ") + e.GetMessageString());
+  }
+  return sum;
+}
+
+} // namespace semform::io
