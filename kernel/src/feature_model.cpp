@@ -5,6 +5,7 @@
 #include "semform/nurbs/interpolation.h"
 #include "semform/nurbs/primitives.h"
 #include "semform/nurbs/projection.h"
+#include "semform/nurbs/suggest.h"
 
 #include <algorithm>
 #include <cmath>
@@ -147,6 +148,45 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
     box.extend(p);
   const double tol = 1e-6 * std::max(1.0, box.diagonal());
   // 2. Curves through the points.
+  // A skin's interpolated sections through the same number of points (same
+  // degree and closure) share their parameters, the mean of each section's
+  // own: the i-th points of all sections then sit at one parameter, so the
+  // loft joins corner to corner (as OCCT's ThruSections does) instead of
+  // twisting where the sections' proportions differ.
+  std::vector<std::vector<double>> sharedParameters(c.curves.size());
+  if (c.shape.kind == ShapeDef::Kind::Skin && c.shape.sections.size() >= 2) {
+    const CurveDef& first = c.curves[static_cast<std::size_t>(c.shape.sections[0])];
+    bool alike = !first.circle && first.options.parameters.empty();
+    for (int si : c.shape.sections) {
+      const CurveDef& cd = c.curves[static_cast<std::size_t>(si)];
+      alike = alike && !cd.circle && cd.through.size() == first.through.size() &&
+              cd.options.degree == first.options.degree && cd.options.closed == first.options.closed;
+    }
+    if (alike) {
+      std::vector<double> mean;
+      for (int si : c.shape.sections) {
+        const CurveDef& cd = c.curves[static_cast<std::size_t>(si)];
+        std::vector<Vec3> pts;
+        for (int i : cd.through)
+          pts.push_back(P[static_cast<std::size_t>(i)]);
+        try {
+          const auto t = interpolationParameters(pts, cd.options.closed, cd.options.parameterisation);
+          mean.resize(t.size(), 0.0);
+          for (std::size_t k = 0; k < t.size(); ++k)
+            mean[k] += t[k] / static_cast<double>(c.shape.sections.size());
+        } catch (const InputError&) {
+          mean.clear(); // coincident points: reported by the interpolation below
+          break;
+        }
+      }
+      if (!mean.empty()) {
+        mean.front() = 0.0;
+        mean.back() = 1.0;
+        for (int si : c.shape.sections)
+          sharedParameters[static_cast<std::size_t>(si)] = mean;
+      }
+    }
+  }
   std::vector<NurbsCurve> curves;
   for (const auto& cd : c.curves) {
     if (cd.circle) {
@@ -173,7 +213,10 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
                                "' and '" + c.pointNames[static_cast<std::size_t>(cd.through[next])] + "' coincide");
     }
     try {
-      curves.push_back(interpolate(pts, cd.options));
+      InterpolationOptions options = cd.options;
+      if (!sharedParameters[curves.size()].empty())
+        options.parameters = sharedParameters[curves.size()];
+      curves.push_back(interpolate(pts, options));
     } catch (const InputError& e) {
       std::string msg = e.message();
       if (e.item().rfind("points[", 0) == 0) {
@@ -301,6 +344,14 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
   return sf;
 }
 
+namespace {
+bool isSubtractive(const ModelDocument& doc, const std::string& featureId) {
+  const int i = doc.featureIndex(featureId);
+  const FeatureClass* c = i < 0 ? nullptr : doc.findClass(doc.features[static_cast<std::size_t>(i)].className);
+  return c && c->nature == Nature::Subtractive;
+}
+} // namespace
+
 Eigen::Affine3d featureFrame(const ModelDocument& doc, std::size_t index, const std::vector<SolvedFeature>& earlier) {
   const FeatureInstance& f = doc.features[index];
   Eigen::Affine3d T = Eigen::Affine3d::Identity();
@@ -320,7 +371,13 @@ Eigen::Affine3d featureFrame(const ModelDocument& doc, std::size_t index, const 
     throw FeatureError(f.id, "attachment", "the parent feature '" + a.toFeature + "' is not solved");
   const int fi = parent->brep.findFace(a.toFace);
   if (fi < 0)
-    throw FeatureError(f.id, "attachment", "feature '" + a.toFeature + "' has no face '" + a.toFace + "'");
+    throw FeatureError(f.id, "attachment",
+                       "feature '" + a.toFeature + "' has no face '" + a.toFace + "'" + didYouMean(a.toFace, [&] {
+                         std::vector<std::string> roles;
+                         for (const auto& face : parent->brep.faces())
+                           roles.push_back(face.role);
+                         return roles;
+                       }()));
   const BrepFace& face = parent->brep.faces()[static_cast<std::size_t>(fi)];
   const NurbsSurface& S = face.surface;
   double u, v;
@@ -360,7 +417,11 @@ Eigen::Affine3d featureFrame(const ModelDocument& doc, std::size_t index, const 
     }
   }
   const Vec3 o = S.point(u, v);
-  const Vec3 z = face.outwardNormal(u, v);
+  // "Outward" is out of the material (MODEL_FORMAT.md): on a subtractive
+  // parent (a pocket, a slot) that is into its void, against the normal of
+  // the parent's own solid, so a hole on a pocket floor goes down into the
+  // material and a boss there stands up inside the pocket.
+  const Vec3 z = face.outwardNormal(u, v) * (isSubtractive(doc, a.toFeature) ? -1.0 : 1.0);
   if (z.norm() == 0)
     throw FeatureError(f.id, "attachment", "the parent face '" + a.toFace + "' has no normal at the attachment point");
   Vec3 x = parent->frame.linear().col(0);
@@ -439,7 +500,8 @@ void FeatureModel::solveFrom(std::size_t first, const std::vector<char>* keep) {
         const auto& attachFace =
             parent->brep.faces()[static_cast<std::size_t>(parent->brep.findFace(f.attach->toFace))];
         ctx.attachSurface = &attachFace.surface;
-        ctx.attachReversed = attachFace.reversed;
+        // Out of the material: flipped on a subtractive parent (see featureFrame).
+        ctx.attachReversed = attachFace.reversed != isSubtractive(doc_, f.attach->toFeature);
         if (!c->shape.upTo.empty()) {
           const int ui = parent->brep.findFace(c->shape.upTo);
           if (ui < 0)
@@ -650,14 +712,15 @@ FeatureModel FeatureModel::apply(const Operation& op) const {
   case Operation::Kind::Modify: {
     const int i = doc_.featureIndex(op.feature);
     if (i < 0)
-      fail("/feature", "unknown feature '" + op.feature + "'");
+      fail("/feature", "unknown feature '" + op.feature + "'" + didYouMean(op.feature, doc_.featureIds()));
     FeatureInstance& f = m.doc_.features[static_cast<std::size_t>(i)];
     const FeatureClass* c = doc_.findClass(f.className);
     for (const auto& param : op.params) {
       const std::string& name = param.first; // not a structured binding: clang 14 cannot capture one
       const auto& value = param.second;
       if (c->parameterIndex(name) < 0)
-        fail("/params/" + jsonPointerEscape(name), "class " + c->name + " has no parameter '" + name + "'");
+        fail("/params/" + jsonPointerEscape(name),
+             "class " + c->name + " has no parameter '" + name + "'" + didYouMean(name, c->parameterNames()));
       auto it = std::find_if(f.params.begin(), f.params.end(), [&](const auto& p) { return p.first == name; });
       if (it == f.params.end())
         f.params.emplace_back(name, value);
@@ -684,7 +747,7 @@ FeatureModel FeatureModel::apply(const Operation& op) const {
   case Operation::Kind::Remove: {
     const int i = doc_.featureIndex(op.feature);
     if (i < 0)
-      fail("/feature", "unknown feature '" + op.feature + "'");
+      fail("/feature", "unknown feature '" + op.feature + "'" + didYouMean(op.feature, doc_.featureIds()));
     const auto deps = dependents(op.feature);
     if (!deps.empty())
       fail("/feature", "feature '" + op.feature + "' cannot be removed: " + joinIds(deps) +

@@ -222,15 +222,95 @@ Brep extrude(const NurbsCurve& profile, const Vec3& direction, double distance, 
   return assemble(std::move(faces), tol);
 }
 
+namespace {
+
+/// The plane of a meridian (an open profile with both ends on the axis): the
+/// axis and the profile's point farthest from it. Checks that every sample
+/// lies in it and on one side of the axis; returns the plane's normal.
+Vec3 meridianPlane(const NurbsCurve& profile, const Vec3& axisPoint, const Vec3& a, double tol) {
+  const auto offAxis = [&](const Vec3& p) {
+    const Vec3 d = p - axisPoint;
+    return Vec3(d - d.dot(a) * a);
+  };
+  const Vec3 e0 = profile.point(profile.domainStart()), e1 = profile.point(profile.domainEnd());
+  for (const auto& [p, which] : {std::pair{e0, "first"}, std::pair{e1, "last"}})
+    if (offAxis(p).norm() > tol)
+      throw InputError("profile", std::string("the profile is open, and its ") + which + " point is " +
+                                      num(offAxis(p).norm()) +
+                                      " from the axis: an open profile (a meridian) must start and end on the axis "
+                                      "(tolerance " +
+                                      num(tol) + "); otherwise close it");
+  const auto ts = sampleParams(profile);
+  Vec3 far = Vec3::Zero();
+  for (double t : ts) {
+    const Vec3 r = offAxis(profile.point(t));
+    if (r.norm() > far.norm())
+      far = r;
+  }
+  if (far.norm() <= tol)
+    throw InputError("profile", "the meridian lies on the axis: its revolution encloses no volume");
+  const Vec3 radial = far.normalized();
+  const Vec3 n = a.cross(radial);
+  for (double t : ts) {
+    const Vec3 d = profile.point(t) - axisPoint;
+    if (std::abs(d.dot(n)) > tol)
+      throw InputError("axis", "the meridian leaves the plane through the axis by " + num(std::abs(d.dot(n))) +
+                                   " at u = " + num(t) + " (tolerance " + num(tol) + ")");
+    if (d.dot(radial) < -tol)
+      throw InputError("profile", "the profile crosses the axis of revolution (at u = " + num(t) + ")");
+  }
+  return n;
+}
+
+/// The planar region between a meridian and the axis: the ruled surface from
+/// the meridian's projection onto the axis (an affine map, so exact on the
+/// homogeneous control points) to the meridian. One-to-one when the meridian
+/// advances along the axis monotonically, which is checked.
+NurbsSurface meridianCap(const NurbsCurve& m, const Vec3& axisPoint, const Vec3& a) {
+  std::vector<Vec4> cw(m.controlPointCount());
+  for (std::size_t i = 0; i < cw.size(); ++i) {
+    const Vec3 P = m.controlPoint(i);
+    cw[i] << m.weight(i) * (axisPoint + (P - axisPoint).dot(a) * a), m.weight(i);
+  }
+  const NurbsCurve axisCurve(m.knotVector(), std::move(cw));
+  const double dir = (m.point(m.domainEnd()) - m.point(m.domainStart())).dot(a);
+  for (double t : sampleParams(m, 48)) {
+    Vec3 d[2];
+    m.derivatives(t, 1, d);
+    if (d[1].dot(a) * (dir > 0 ? 1.0 : -1.0) < -1e-9 * d[1].norm()) // folds back along the axis
+      throw InputError(
+          "profile", "a partial revolution of a meridian needs a profile that advances along the axis without turning "
+                     "back (it turns back at u = " +
+                         num(t) + "); revolve it through 360 degrees or close the profile");
+  }
+  return makeRuledSurface(axisCurve, m);
+}
+
+} // namespace
+
 Brep revolve(const NurbsCurve& profile, const Vec3& axisPoint, const Vec3& axisDirection, double angleDeg, double tol) {
-  const CurvePlane pl = planeOfClosedCurve(profile, tol, "profile");
+  checkTol(tol);
   const Vec3 a = unitVector(axisDirection, "axis");
   if (!axisPoint.allFinite())
     throw InputError("axis", "axis point must be finite");
-  if (std::abs(a.dot(pl.normal)) > 1e-6 || std::abs((axisPoint - pl.centroid).dot(pl.normal)) > tol)
-    throw InputError("axis", "the axis must lie in the profile's plane");
   if (!(std::isfinite(angleDeg) && angleDeg > 0 && angleDeg <= 360))
     throw InputError("angle", "revolution angle must be in (0, 360] degrees");
+  const double theta = rad(angleDeg);
+  const Eigen::Affine3d R =
+      Eigen::Translation3d(axisPoint) * Eigen::AngleAxisd(theta, a) * Eigen::Translation3d(-axisPoint);
+  std::vector<BrepFace> faces;
+  if (!profile.isClosed(tol)) {
+    meridianPlane(profile, axisPoint, a, tol);
+    faces.push_back({makeRevolvedSurface(profile, axisPoint, a, theta), "lateral", false});
+    if (angleDeg < 360) {
+      faces.push_back({meridianCap(profile, axisPoint, a), "start", false});
+      faces.push_back({meridianCap(profile.transformed(R), axisPoint, a), "end", false});
+    }
+    return assemble(std::move(faces), tol);
+  }
+  const CurvePlane pl = planeOfClosedCurve(profile, tol, "profile");
+  if (std::abs(a.dot(pl.normal)) > 1e-6 || std::abs((axisPoint - pl.centroid).dot(pl.normal)) > tol)
+    throw InputError("axis", "the axis must lie in the profile's plane");
   const Vec3 radial = pl.normal.cross(a);
   double lo = 0, hi = 0;
   for (double t : sampleParams(profile)) {
@@ -240,12 +320,8 @@ Brep revolve(const NurbsCurve& profile, const Vec3& axisPoint, const Vec3& axisD
   }
   if (lo < -tol && hi > tol)
     throw InputError("profile", "the profile crosses the axis of revolution");
-  const double theta = rad(angleDeg);
-  std::vector<BrepFace> faces;
   faces.push_back({makeRevolvedSurface(profile, axisPoint, a, theta), "lateral", false});
   if (angleDeg < 360) {
-    const Eigen::Affine3d R =
-        Eigen::Translation3d(axisPoint) * Eigen::AngleAxisd(theta, a) * Eigen::Translation3d(-axisPoint);
     faces.push_back({makePlanarCap(profile, tol, "profile"), "start", false});
     faces.push_back({makePlanarCap(profile.transformed(R), tol, "profile"), "end", false});
   }

@@ -24,7 +24,7 @@ std::vector<double> parameters(const std::vector<Vec3>& Q, bool closing, Paramet
   double total = 0;
   for (std::size_t i = 0; i < segs; ++i) {
     const double c = (Q[(i + 1) % n] - Q[i]).norm();
-    d[i] = kind == Parameterisation::Centripetal ? std::sqrt(c) : c;
+    d[i] = kind == Parameterisation::Centripetal ? std::sqrt(c) : kind == Parameterisation::Uniform ? 1.0 : c;
     total += d[i];
   }
   std::vector<double> t(segs + 1);
@@ -33,6 +33,22 @@ std::vector<double> parameters(const std::vector<Vec3>& Q, bool closing, Paramet
     t[i] = t[i - 1] + d[i - 1] / total;
   t[segs] = 1.0;
   return t;
+}
+
+/// The points' parameters: the explicit ones when given (checked), else by the kind.
+std::vector<double> parameters(const std::vector<Vec3>& Q, bool closing, const InterpolationOptions& o) {
+  if (o.parameters.empty())
+    return parameters(Q, closing, o.parameterisation);
+  const std::size_t want = Q.size() + (closing ? 1 : 0);
+  if (o.parameters.size() != want)
+    throw InputError("parameters", "expected " + std::to_string(want) + " parameters for " + std::to_string(Q.size()) +
+                                       " points, got " + std::to_string(o.parameters.size()));
+  if (o.parameters.front() != 0.0 || o.parameters.back() != 1.0)
+    throw InputError("parameters", "parameters must run from 0 to 1");
+  for (std::size_t i = 1; i < want; ++i)
+    if (!(o.parameters[i] > o.parameters[i - 1]))
+      throw InputError("parameters[" + std::to_string(i) + "]", "parameters must increase strictly");
+  return o.parameters;
 }
 
 NurbsCurve interpolateOpen(const std::vector<Vec3>& Q, const InterpolationOptions& o) {
@@ -44,7 +60,7 @@ NurbsCurve interpolateOpen(const std::vector<Vec3>& Q, const InterpolationOption
     throw InputError("points", "degree " + std::to_string(p) + " interpolation needs at least " +
                                    std::to_string(p + 1 - (t0 ? 1 : 0) - (t1 ? 1 : 0)) + " points (got " +
                                    std::to_string(n) + "); give more points or a lower degree");
-  const auto t = parameters(Q, false, o.parameterisation);
+  const auto t = parameters(Q, false, o);
   double chord = 0;
   for (std::size_t i = 1; i < n; ++i)
     chord += (Q[i] - Q[i - 1]).norm();
@@ -105,7 +121,7 @@ NurbsCurve interpolateClosed(const std::vector<Vec3>& Q, const InterpolationOpti
     throw InputError("points", "a closed degree-" + std::to_string(p) + " curve needs at least " +
                                    std::to_string(p + 1) + " distinct points (got " + std::to_string(n) +
                                    "); give more points or a lower degree");
-  const auto t = parameters(Q, true, o.parameterisation); // n + 1 values, t[n] = 1
+  const auto t = parameters(Q, true, o); // n + 1 values, t[n] = 1
   // One period of knots tau_0..tau_{n-1}; tau_{j+n} = tau_j + 1.
   std::vector<double> tau(n);
   for (std::size_t i = 0; i < n; ++i)
@@ -154,6 +170,18 @@ NurbsCurve interpolateClosed(const std::vector<Vec3>& Q, const InterpolationOpti
 }
 
 } // namespace
+
+std::vector<double> interpolationParameters(const std::vector<Vec3>& points, bool closed, Parameterisation kind) {
+  std::vector<Vec3> Q = points;
+  double size = 0;
+  for (const auto& q : Q)
+    size = std::max(size, q.cwiseAbs().maxCoeff());
+  if (closed && Q.size() >= 2 && (Q.back() - Q.front()).norm() <= 1e-12 * std::max(1.0, size))
+    Q.pop_back(); // as interpolate() does
+  if (Q.size() < 2)
+    throw InputError("points", "interpolation needs at least 2 points (got " + std::to_string(Q.size()) + ")");
+  return parameters(Q, closed, kind);
+}
 
 NurbsCurve interpolate(const std::vector<Vec3>& input, const InterpolationOptions& o) {
   if (o.degree < 1 || o.degree > 5)

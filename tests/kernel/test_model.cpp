@@ -535,3 +535,142 @@ TEST(FeatureModel, ModifyResolvesOnlyWhatDependsOnTheFeatureAndMatchesAFullSolve
     }
   }
 }
+
+namespace {
+/// A class whose definition points are all fixed at their prototypes, with
+/// the given curves and shape (MODEL_FORMAT.md JSON fragments).
+std::string fixedClass(const std::string& name, const std::vector<std::pair<std::string, Vec3>>& points,
+                       const std::string& curves, const std::string& shape, const std::string& faces,
+                       const std::string& nature = "additive") {
+  std::string pts, fixes;
+  for (const auto& [n, p] : points) {
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "\"%s\": [%.17g, %.17g, %.17g]", n.c_str(), p.x(), p.y(), p.z());
+    pts += (pts.empty() ? "" : ", ") + std::string(buf);
+    fixes += (fixes.empty() ? "" : ", ") + std::string("{\"id\": \"f") + n + "\", \"fix\": \"" + n + "\"}";
+  }
+  const std::string attach =
+      faces.substr(faces.find('"') + 1, faces.find('"', faces.find('"') + 1) - faces.find('"') - 1);
+  return "\"" + name + "\": {\"nature\": \"" + nature + "\", \"points\": {" + pts + "}, \"point_constraints\": [" +
+         fixes + "], \"curves\": {" + curves + "}, \"shape\": {" + shape + "}, \"faces\": {" + faces +
+         "}, \"attach_face\": \"" + attach + "\"}";
+}
+
+ModelDocument oneFeature(const std::string& classJson, const std::string& className) {
+  return parse(R"("classes": {)" + classJson + R"(}, "features": [{"id": "f", "class": ")" + className +
+               R"(", "placement": {"origin": [0, 0, 0], "rotation": [0, 0, 0]}}])");
+}
+} // namespace
+
+TEST(FeatureSolving, FeaturesOnAPocketFloorGoIntoTheMaterialAndStandInThePocket) {
+  // MODEL_FORMAT.md: "outward" is out of the material, into a subtractive
+  // parent's void. Block 100 x 60 x 20, pocket 40 x 25 x 8 (floor at z = 12).
+  const FeatureModel m(parse(R"("features": [)" + kBase + R"(,
+      {"id": "pocket", "class": "Pocket", "params": {"length": 40, "width": 25, "depth": 8},
+       "attach": {"to": "base.top", "at": [50, 30, 20]}},
+      {"id": "hole", "class": "ThroughHole", "params": {"radius": 4, "depth": 12},
+       "attach": {"to": "pocket.floor", "at": [45, 30, 12]}},
+      {"id": "boss", "class": "CylindricalBoss", "params": {"radius": 3, "height": 5},
+       "attach": {"to": "pocket.floor", "at": [60, 30, 12]}},
+      {"id": "wrap", "class": "WrapEmboss", "attach": {"to": "pocket.floor", "at": [45, 25, 12]}}])"));
+  const auto hb = m.find("hole")->brep.controlBounds();
+  EXPECT_NEAR(hb.hi.z(), 12, 1e-9) << "the hole starts at the floor";
+  EXPECT_NEAR(hb.lo.z(), 0, 1e-9) << "and goes down through the material below it";
+  const auto bb = m.find("boss")->brep.controlBounds();
+  EXPECT_NEAR(bb.lo.z(), 12, 1e-9) << "the boss stands on the floor";
+  EXPECT_NEAR(bb.hi.z(), 17, 1e-9) << "up inside the pocket";
+  // An additive wrap grows out of the material: up from the floor.
+  const auto wb = m.find("wrap")->brep.controlBounds();
+  EXPECT_GE(wb.lo.z(), 12 - 1e-6);
+  EXPECT_GT(wb.hi.z(), 12.1);
+  // On an additive parent nothing changed: a hole on the block's top goes down.
+  const FeatureModel plain(parse(R"("features": [)" + kBase + R"(,
+      {"id": "hole", "class": "ThroughHole", "params": {"radius": 4, "depth": 20},
+       "attach": {"to": "base.top", "at": [45, 30, 20]}}])"));
+  EXPECT_NEAR(plain.find("hole")->brep.controlBounds().lo.z(), 0, 1e-9);
+}
+
+TEST(FeatureSolving, MeridianRevolvesMakeBallsAndFrustums) {
+  // A ball from a 7-point cubic meridian (MODEL_FORMAT.md revolve): within 0.5 %.
+  std::vector<std::pair<std::string, Vec3>> pts;
+  for (int k = 0; k < 7; ++k) {
+    const double t = kPi * k / 6;
+    pts.emplace_back("p" + std::to_string(k), Vec3(10 * std::sin(t), 0, -10 * std::cos(t)));
+  }
+  std::string through;
+  for (const auto& p : pts)
+    through += (through.empty() ? "\"" : ", \"") + p.first + "\"";
+  const std::string axis = R"("axis": {"point": [0, 0, 0], "direction": [0, 0, 1]})";
+  const FeatureModel ball(
+      oneFeature(fixedClass("Ball", pts, R"("m": {"through": [)" + through + R"(], "degree": 3})",
+                            R"("revolve": {"profile": "m", )" + axis + "}", R"("surface": "lateral")"),
+                 "Ball"));
+  const double sphere = 4.0 / 3.0 * kPi * 1000;
+  EXPECT_TRUE(nearRel(ball.find("f")->brep.volume(), sphere, 0.005));
+  EXPECT_EQ(ball.find("f")->brep.faces().size(), 1u);
+  // A polyline meridian: a frustum (r 10 -> 6 over 10) and a cone (r 6 -> 0 over 5), exactly.
+  const std::vector<std::pair<std::string, Vec3>> poly{
+      {"a", {0, 0, 0}}, {"b", {10, 0, 0}}, {"c", {6, 0, 10}}, {"d", {0, 0, 15}}};
+  const double frustums = kPi * 10 / 3 * (100 + 60 + 36) + kPi * 5 / 3 * 36;
+  const std::string curve = R"("m": {"through": ["a", "b", "c", "d"], "degree": 1})";
+  const FeatureModel vase(oneFeature(
+      fixedClass("Vase", poly, curve, R"("revolve": {"profile": "m", )" + axis + "}", R"("surface": "lateral")"),
+      "Vase"));
+  EXPECT_TRUE(nearRel(vase.find("f")->brep.volume(), frustums, 1e-9));
+  // A quarter of it: the caps are the planar regions between the meridian and the axis.
+  const FeatureModel quarter(
+      oneFeature(fixedClass("Quarter", poly, curve, R"("revolve": {"profile": "m", "angle": 90, )" + axis + "}",
+                            R"("surface": "lateral", "s": "start", "e": "end")"),
+                 "Quarter"));
+  EXPECT_TRUE(nearRel(quarter.find("f")->brep.volume(), frustums / 4, 1e-9));
+  EXPECT_EQ(quarter.find("f")->brep.faces().size(), 3u);
+  // An open profile that does not end on the axis is refused with the reason.
+  const std::vector<std::pair<std::string, Vec3>> off{{"a", {0, 0, 0}}, {"b", {10, 0, 0}}, {"c", {6, 0, 10}}};
+  const ModelDocument bad =
+      oneFeature(fixedClass("Off", off, R"("m": {"through": ["a", "b", "c"], "degree": 1})",
+                            R"("revolve": {"profile": "m", )" + axis + "}", R"("surface": "lateral")"),
+                 "Off");
+  try {
+    FeatureModel fm(bad);
+    FAIL() << "an open profile off the axis was revolved";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("must start and end on the axis"), std::string::npos) << e.what();
+  }
+}
+
+TEST(FeatureSolving, SkinSectionsJoinCornerToCorner) {
+  // Three rectangles of different proportions (100 x 20, 80 x 25, 100 x 20)
+  // 50 apart: lofted corner to corner (degree 1) the slab's section at s is
+  // the rectangle of the interpolated sizes, so V = 2 · 50 · ∫(100 - 20s)(20 + 5s) ds.
+  std::vector<std::pair<std::string, Vec3>> pts;
+  const double x0[3] = {0, 10, 0}, x1[3] = {100, 90, 100}, h[3] = {20, 25, 20};
+  std::string curves;
+  for (int s = 0; s < 3; ++s) {
+    const double y = 50.0 * s;
+    const std::string k = std::to_string(s);
+    pts.emplace_back("a" + k, Vec3(x0[s], y, 0));
+    pts.emplace_back("b" + k, Vec3(x1[s], y, 0));
+    pts.emplace_back("c" + k, Vec3(x1[s], y, h[s]));
+    pts.emplace_back("d" + k, Vec3(x0[s], y, h[s]));
+    curves += (s ? ", " : "") + std::string("\"s") + k + "\": {\"through\": [\"a" + k + "\", \"b" + k + "\", \"c" + k +
+              "\", \"d" + k + "\"], \"degree\": 1, \"closed\": true}";
+  }
+  const FeatureModel m(
+      oneFeature(fixedClass("Slab", pts, curves, R"("skin": {"sections": ["s0", "s1", "s2"], "degree": 1})",
+                            R"("bottom": "first", "top": "last", "side": "lateral")"),
+                 "Slab"));
+  const double exact = 2 * 50 * (2000 + 100.0 / 2 - 100.0 / 3);
+  const auto& brep = m.find("f")->brep;
+  EXPECT_TRUE(nearRel(brep.volume(), exact, 1e-9));
+  // The middle section's top front corner lies on the lateral surface.
+  const auto& lateral = brep.faces()[static_cast<std::size_t>(brep.findFace("side"))].surface;
+  EXPECT_LT((lateral.closestPoint(Vec3(10, 50, 25)).point - Vec3(10, 50, 25)).norm(), 1e-7);
+  // The same with degree 2 through the three: corners still correspond, the
+  // top edge is a parabola through z = 20, 25, 20.
+  const FeatureModel q(
+      oneFeature(fixedClass("Slab2", pts, curves, R"("skin": {"sections": ["s0", "s1", "s2"], "degree": 2})",
+                            R"("bottom": "first", "top": "last", "side": "lateral")"),
+                 "Slab2"));
+  const auto& l2 = q.find("f")->brep.faces()[static_cast<std::size_t>(q.find("f")->brep.findFace("side"))].surface;
+  EXPECT_LT((l2.closestPoint(Vec3(90, 50, 25)).point - Vec3(90, 50, 25)).norm(), 1e-7);
+}

@@ -47,8 +47,8 @@ std::vector<double> parameterValues(const FeatureClass& c, const std::vector<std
 /// `up_to` extrusions end on a parent face). Surfaces are in world space.
 struct ShapeContext {
   Eigen::Affine3d frame = Eigen::Affine3d::Identity();
-  const nurbs::NurbsSurface* attachSurface = nullptr;        ///< the parent face attached to
-  bool attachReversed = false;                               ///< its outward normal is -(Su x Sv)
+  const nurbs::NurbsSurface* attachSurface = nullptr; ///< the parent face attached to
+  bool attachReversed = false; ///< out of the material is -(Su x Sv) (the face reversed, or a subtractive parent)
   const nurbs::NurbsSurface* upToSurface = nullptr;          ///< the parent face named by up_to
   double fitTolerance = 0.01;                                ///< conforming faces follow the parent within this
   const nurbs::BrepFace* blendFaces[2] = {nullptr, nullptr}; ///< blend: the two faces joined

@@ -37,8 +37,11 @@ NurbsSurface makePlanarCap(const NurbsCurve& c, double tol, const char* item);
 /// Faces: start, end, lateral.
 Brep extrude(const NurbsCurve& profile, const Vec3& direction, double distance, double taperDeg, double tol);
 
-/// Revolution of a closed planar profile about an axis in its plane, which
-/// it may touch but not cross. Faces: lateral (+ start, end below 360°).
+/// Revolution of a planar profile about an axis in its plane, which it may
+/// touch but not cross. The profile is closed, or open with both ends on the
+/// axis (a meridian: a ball, a vase, a knob; its caps below 360° are the
+/// planar regions between it and the axis). Faces: lateral (+ start, end
+/// below 360°).
 Brep revolve(const NurbsCurve& profile, const Vec3& axisPoint, const Vec3& axisDirection, double angleDeg, double tol);
 
 /// Sweep of a closed planar profile along an open path with a

@@ -7,7 +7,7 @@
 
 namespace semform::nurbs {
 
-enum class Parameterisation { Chord, Centripetal };
+enum class Parameterisation { Chord, Centripetal, Uniform };
 
 struct InterpolationOptions {
   int degree = 3;      ///< 1..5
@@ -15,7 +15,16 @@ struct InterpolationOptions {
   Parameterisation parameterisation = Parameterisation::Centripetal;
   std::optional<Vec3> startTangent; ///< direction at the first point (open curves only)
   std::optional<Vec3> endTangent;   ///< direction at the last point (open curves only)
+  /// Explicit parameters of the points (overrides `parameterisation`): open,
+  /// one per point from 0 to 1; closed, one per point from 0 plus the closing
+  /// 1. Curves through the same number of points with the same parameters and
+  /// degree get the same knots, so their i-th points correspond (lofting).
+  std::vector<double> parameters;
 };
+
+/// The normalised parameters `interpolate` gives the points (see
+/// InterpolationOptions::parameters for their count) for the kind.
+std::vector<double> interpolationParameters(const std::vector<Vec3>& points, bool closed, Parameterisation kind);
 
 /// Global interpolation through `points` in order (The NURBS Book §9.2.1-9.2.2,
 /// knots by averaging, eq. 9.8 / 9.22).
