@@ -48,11 +48,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       finding("an OPS refusal that does not name the file", e.what());
     return 0;
   }
-  // The first byte picks --accept (kept invalid but solvable states).
-  const bool accept = size > 0 && (data[0] & 1);
-  semform::validity::Report r;
+  // The first byte picks --accept (kept invalid but solvable states) and
+  // --keep-going (refusals skipped).
+  semform::session::EditOptions eo;
+  eo.accept = size > 0 && (data[0] & 1);
+  eo.keepGoing = size > 0 && (data[0] & 2);
+  semform::session::EditRun run;
   try {
-    r = s.applyReport(ops, accept);
+    run = s.edit(ops, eo);
   } catch (const semform::InputError& e) {
     // An operation that names what is not there (`semform edit` exits 2 with
     // the pointer): a refusal, after which the session must still be sound.
@@ -61,6 +64,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     restore("a refused operation left the session changed");
     return 0;
   }
+  const semform::validity::Report& r = run.report;
   const std::string after = s.documentJson().dump();
   if (r.committed == 0 && after != fixed)
     finding("nothing was committed but the document changed", after.substr(0, 4000));
@@ -69,7 +73,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::ostringstream sink;
   std::streambuf* o = std::cout.rdbuf(sink.rdbuf());
   try {
-    semform::cli::printJson(semform::session::editDocument(r, ops.size()));
+    semform::cli::printJson(semform::session::editDocument(run));
   } catch (const semform::InputError& e) {
     std::cout.rdbuf(o);
     finding("a non-finite number in the edit report", e.what());

@@ -152,14 +152,17 @@ PYBIND11_MODULE(_semform, m) {
           py::arg("voxel_only") = false, py::arg("measures") = false)
       .def(
           "apply",
-          [](PySession& s, const std::string& opsText, bool accept) {
+          [](PySession& s, const std::string& opsText, bool accept, bool keepGoing) {
             return s.run([&](Session& x) {
               const auto ops =
                   semform::parseOperations(semform::parseJsonText(opsText, "<operations>"), "<operations>");
-              return x.apply(ops, accept).dump();
+              semform::session::EditOptions o;
+              o.accept = accept;
+              o.keepGoing = keepGoing;
+              return semform::session::editDocument(x.edit(ops, o)).dump();
             });
           },
-          py::arg("ops"), py::arg("accept") = false)
+          py::arg("ops"), py::arg("accept") = false, py::arg("keep_going") = false)
       .def("undo", [](PySession& s) { return s.run([](Session& x) { return x.undo(); }); })
       .def("redo", [](PySession& s) { return s.run([](Session& x) { return x.redo(); }); })
       .def("save", [](PySession& s, const std::string& path) { s.run([&](Session& x) { x.save(path); }); })

@@ -48,6 +48,18 @@ add_executable(validity_tests
 target_link_libraries(validity_tests PRIVATE semform::validity TBB::tbb nlohmann_json::nlohmann_json semform_test_common GTest::gtest_main semform_build_flags)
 target_compile_definitions(validity_tests PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(validity_tests DISCOVERY_TIMEOUT 60)
+# The standard library over 256 samples per class (a few minutes on 2 cores):
+# opt-in, `ctest -L heavy`; scripts/test runs the 16-sample pass above.
+add_test(NAME standard_library_256
+         COMMAND validity_tests --gtest_filter=Validity.EveryStandardClassValidatesOverItsParameterSpace)
+set_tests_properties(standard_library_256 PROPERTIES ENVIRONMENT SEMFORM_CLASS_SAMPLES=256 LABELS heavy)
+
+# STEP export read back by Open CASCADE's reader (the test dependency of semform::io).
+add_executable(io_tests io/test_step.cpp)
+target_include_directories(io_tests SYSTEM PRIVATE ${SEMFORM_OCCT_INCLUDE_DIR})
+target_link_libraries(io_tests PRIVATE semform::io semform::kernel ${SEMFORM_OCCT_LIBRARIES} GTest::gtest_main semform_build_flags)
+target_compile_definitions(io_tests PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(io_tests DISCOVERY_TIMEOUT 60)
 
 # The CLI, run as a user would: real files in, exit codes and JSON out.
 if(TARGET semform)

@@ -5,6 +5,7 @@
 #include "semform/kernel/feature_model.h"
 #include "semform/kernel/json_reader.h"
 #include "semform/nurbs/error.h"
+#include "semform/nurbs/suggest.h"
 
 #include <algorithm>
 #include <cmath>
@@ -131,8 +132,14 @@ bool printHelp(const CommonOptions& common, const char* usage, const char* descr
 
 void expectPositionals(const std::vector<std::string>& args, std::size_t n, const char* usage) {
   for (const auto& a : args)
-    if (a.size() > 1 && a[0] == '-')
-      throw UsageError{"unknown option '" + a + "'\nusage: " + usage};
+    if (a.size() > 1 && a[0] == '-') {
+      // The options this command takes are the ones its usage line shows.
+      std::vector<std::string> known;
+      const std::string u = usage;
+      for (std::size_t at = u.find("--"); at != std::string::npos; at = u.find("--", at + 2))
+        known.push_back(u.substr(at, u.find_first_of(" ]|", at) - at));
+      throw UsageError{"unknown option '" + a + "'" + didYouMean(a, known) + "\nusage: " + usage};
+    }
   if (args.size() != n)
     throw UsageError{std::string("usage: ") + usage};
 }
@@ -188,7 +195,10 @@ int run(std::vector<std::string> args) {
     for (const auto& [name, command] : kCommands)
       if (cmd == name)
         return command(std::move(args));
-    std::cerr << "semform: unknown command '" << cmd << "'\n\n" << kUsage;
+    std::vector<std::string> names;
+    for (const auto& entry : kCommands)
+      names.emplace_back(entry.first);
+    std::cerr << "semform: unknown command '" << cmd << "'" << didYouMean(cmd, names) << "\n\n" << kUsage;
     return kExitBadInput;
   } catch (const UsageError& e) {
     std::cerr << "semform: " << semform::shortenQuoted(e.message) << "\n";

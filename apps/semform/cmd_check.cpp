@@ -14,8 +14,8 @@ namespace semform::cli {
 
 namespace {
 const char* kCheckUsage = "semform check MODEL [--json] [--voxel-size H] [--voxel-only] [--threads N]";
-const char* kEditUsage =
-    "semform edit MODEL OPS [--out FILE] [--accept] [--no-hints] [--json] [--voxel-size H] [--threads N]";
+const char* kEditUsage = "semform edit MODEL OPS [--out FILE] [--accept] [--keep-going] [--no-hints] [--json] "
+                         "[--voxel-size H] [--threads N]";
 
 /// The report as `--json` (`document`, made by the session's code) or as text.
 void print(const validity::Report& r, const CommonOptions& common, const nlohmann::ordered_json& document) {
@@ -48,14 +48,18 @@ int runCheck(std::vector<std::string> args) {
 int runEdit(std::vector<std::string> args) {
   const CommonOptions common = parseCommonOptions(args);
   const std::string out = takeOption(args, "--out");
-  const bool accept = takeFlag(args, "--accept");
+  session::EditOptions eo;
+  eo.accept = takeFlag(args, "--accept");
+  eo.keepGoing = takeFlag(args, "--keep-going");
   const bool noHints = takeFlag(args, "--no-hints");
   if (printHelp(common, kEditUsage,
                 "\n\nApplies the operations in OPS one by one with validity maintenance. Each operation that leaves\n"
                 "the model valid is committed; the first that does not is reported (with \"operation\": N, from 0)\n"
                 "and the model stays at its last valid state (--accept keeps the invalid state instead and goes\n"
-                "on). --out FILE writes the resulting model atomically. Exit code 0 when every operation was\n"
-                "committed valid, 1 otherwise.\n"))
+                "on; --keep-going goes on from the last valid state with the next operation). Every refusal\n"
+                "is reported with its operation index, and the summary says which operations were committed,\n"
+                "refused and not tried. --out FILE writes the resulting model atomically. Exit code 0 when\n"
+                "every operation was committed valid, 1 otherwise.\n"))
     return kExitOk;
   expectPositionals(args, 2, kEditUsage);
   session::SessionOptions so = sessionOptions(common);
@@ -63,13 +67,37 @@ int runEdit(std::vector<std::string> args) {
   so.exactTier = false;
   const std::vector<Operation> ops = readOperations(args[1]);
   session::Session session = session::Session::load(args[0], so);
-  const validity::Report r = session.applyReport(ops, accept);
+  const session::EditRun run = session.edit(ops, eo);
+  const validity::Report& r = run.report;
   if (!out.empty() && session.solvable())
     session.save(out);
-  print(r, common, session::editDocument(r, ops.size()));
-  if (!common.json && !common.quiet)
+  if (common.json) {
+    printJson(session::editDocument(run));
+  } else if (!common.quiet) {
+    // Every operation that was not committed valid, then the summary.
+    using Status = session::OperationResult::Status;
+    bool any = false;
+    std::string committed, refused, notTried;
+    for (std::size_t k = 0; k < run.operations.size(); ++k) {
+      const auto& o = run.operations[k];
+      const std::string index = std::to_string(k);
+      std::string& list = o.status == Status::Refused ? refused : o.status == Status::NotTried ? notTried : committed;
+      list += (list.empty() ? "" : ", ") + index;
+      if (!o.report.valid()) {
+        validity::Report shown = o.report;
+        shown.operation = -1; // named in the line's head
+        std::cout << "operation " << index << (o.status == Status::Refused ? " refused, " : " kept invalid, ")
+                  << validity::describe(shown);
+        any = true;
+      }
+    }
+    if (!any)
+      std::cout << validity::describe(r);
     std::cout << r.committed << " of " << ops.size() << " operation(s) committed"
+              << (committed.empty() ? "" : " (" + committed + ")") << (refused.empty() ? "" : "; refused: " + refused)
+              << (notTried.empty() ? "" : "; not tried: " + notTried)
               << (out.empty() || !session.solvable() ? "" : "; the model is written to " + out) << "\n";
+  }
   return r.valid() && r.committed == static_cast<int>(ops.size()) ? kExitOk : kExitInvalid;
 }
 

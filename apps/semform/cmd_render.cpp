@@ -5,7 +5,9 @@
 #include "semform/kernel/feature_model.h"
 #include "semform/session/session.h"
 
+#include <cctype>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 namespace semform::cli {
@@ -27,6 +29,14 @@ int runRender(std::vector<std::string> args) {
   expectPositionals(args, 1, kRenderUsage);
   if (out.empty())
     throw UsageError{std::string("--out is required\nusage: ") + kRenderUsage};
+  // The picture is a PNG: a file named otherwise would lie about its contents.
+  {
+    std::string ext = std::filesystem::path(out).extension().string();
+    for (char& ch : ext)
+      ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (ext != ".png")
+      throw UsageError{"--out " + out + ": render writes PNG pictures; name the file .png"};
+  }
   cells::RenderOptions ro;
   if (!view.empty())
     ro.view = view;

@@ -58,4 +58,18 @@ bool FeatureClass::hasFace(const std::string& classFace) const {
   return false;
 }
 
+std::vector<std::string> FeatureClass::parameterNames() const {
+  std::vector<std::string> out;
+  for (const auto& p : parameters)
+    out.push_back(p.name);
+  return out;
+}
+
+std::vector<std::string> FeatureClass::faceNames() const {
+  std::vector<std::string> out;
+  for (const auto& f : faces)
+    out.push_back(f.first);
+  return out;
+}
+
 } // namespace semform

@@ -1,5 +1,7 @@
 #include "semform/kernel/json_reader.h"
 
+#include "semform/nurbs/suggest.h"
+
 #include <array>
 #include <cerrno>
 #include <cmath>
@@ -200,7 +202,7 @@ json readJsonFile(const std::string& path, const JsonLimits& limits) {
   if (ec)
     throw DocumentError(path, "", "cannot open the file: " + ec.message());
   if (fs::is_directory(st))
-    throw DocumentError(path, "", "cannot open the file: it is a folder");
+    throw DocumentError(path, "", "cannot open the file: it is a directory, not a file");
   if (!fs::is_regular_file(st))
     throw DocumentError(path, "",
                         std::string("cannot open the file: it is ") +
@@ -250,7 +252,8 @@ void JsonView::expectObject(const std::vector<std::string>& allowed) const {
       for (const auto& a : allowed)
         list += (list.empty() ? "" : ", ") + a;
       throw DocumentError(file_, pointer_ + "/" + jsonPointerEscape(it.key()),
-                          "unknown field '" + it.key() + "' (allowed here: " + list + ")");
+                          "unknown field '" + it.key() + "'" + didYouMean(it.key(), allowed) +
+                              " (allowed here: " + list + ")");
     }
   }
 }

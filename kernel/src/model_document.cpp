@@ -1,6 +1,7 @@
 #include "semform/kernel/model_document.h"
 
 #include "semform/nurbs/atomic_write.h"
+#include "semform/nurbs/suggest.h"
 
 #include <algorithm>
 #include <filesystem>
@@ -21,6 +22,20 @@ int ModelDocument::featureIndex(const std::string& id) const {
     if (features[i].id == id)
       return static_cast<int>(i);
   return -1;
+}
+
+std::vector<std::string> ModelDocument::featureIds() const {
+  std::vector<std::string> out;
+  for (const auto& f : features)
+    out.push_back(f.id);
+  return out;
+}
+
+std::vector<std::string> ModelDocument::classNames() const {
+  std::vector<std::string> out;
+  for (const auto& [name, c] : classes)
+    out.push_back(name);
+  return out;
 }
 
 namespace {
@@ -59,12 +74,14 @@ int pointRef(const FeatureClass& c, const JsonView& v) {
   const std::string n = v.string();
   const int i = c.pointIndex(n);
   if (i < 0)
-    v.fail("unknown point '" + n + "' (class " + c.name + " defines: " + [&] {
-      std::string s;
-      for (const auto& p : c.pointNames)
-        s += (s.empty() ? "" : ", ") + p;
-      return s;
-    }() + ")");
+    v.fail("unknown point '" + n + "' (class " + c.name + " defines: " +
+           [&] {
+             std::string s;
+             for (const auto& p : c.pointNames)
+               s += (s.empty() ? "" : ", ") + p;
+             return s;
+           }() +
+           ")" + didYouMean(n, c.pointNames));
   return i;
 }
 
@@ -236,13 +253,14 @@ void readShape(FeatureClass& c, const JsonView& v) {
       s.blendG2 = cc == "G2";
     }
   }
-  // Profiles and sections must be closed curves.
+  // Profiles and sections must be closed curves (a revolve's profile may be
+  // an open meridian with its ends on the axis, which the construction checks).
   const auto mustBeClosed = [&](int ci, const char* what) {
     if (!c.curves[static_cast<std::size_t>(ci)].options.closed)
       v.fail(std::string("the ") + what + " curve '" + c.curves[static_cast<std::size_t>(ci)].name +
              "' must be closed");
   };
-  if (s.profile >= 0)
+  if (s.profile >= 0 && s.kind != ShapeDef::Kind::Revolve)
     mustBeClosed(s.profile, s.kind == ShapeDef::Kind::Wrap ? "outline" : "profile");
   for (int sec : s.sections)
     mustBeClosed(sec, "section");
@@ -252,7 +270,7 @@ void readValidity(const FeatureClass& c, const JsonView& v) {
   v.expectObject({"boundary", "forbid", "curvature", "continuity"});
   const auto face = [&](const JsonView& at, const std::string& f) {
     if (!c.hasFace(f))
-      at.fail("unknown face '" + f + "' of class " + c.name);
+      at.fail("unknown face '" + f + "' of class " + c.name + didYouMean(f, c.faceNames()));
   };
   if (auto b = v.optional("boundary")) {
     if (!b->isObject())
@@ -404,8 +422,10 @@ std::shared_ptr<FeatureClass> readClass(const std::string& name, const JsonView&
         const std::string s = pa->string();
         if (s == "chord")
           cd.options.parameterisation = nurbs::Parameterisation::Chord;
+        else if (s == "uniform")
+          cd.options.parameterisation = nurbs::Parameterisation::Uniform;
         else if (s != "centripetal")
-          pa->fail("expected 'chord' or 'centripetal'");
+          pa->fail("expected 'chord', 'centripetal' or 'uniform'");
       }
       const std::size_t need = static_cast<std::size_t>(cd.options.degree) + 1;
       if (cd.through.size() < need)
@@ -441,7 +461,7 @@ std::shared_ptr<FeatureClass> readClass(const std::string& name, const JsonView&
   if (auto af = v.optional("attach_face")) {
     c->attachFace = af->string();
     if (!c->hasFace(c->attachFace))
-      af->fail("unknown face '" + c->attachFace + "'");
+      af->fail("unknown face '" + c->attachFace + "'" + didYouMean(c->attachFace, c->faceNames()));
   }
   if (auto val = v.optional("validity")) {
     readValidity(*c, *val);
@@ -637,11 +657,12 @@ void validateFeature(const ModelDocument& doc, const FeatureInstance& f, std::si
       fail("/id", "duplicate feature id '" + f.id + "'");
   const FeatureClass* c = doc.findClass(f.className);
   if (!c)
-    fail("/class", "unknown class '" + f.className + "'");
+    fail("/class", "unknown class '" + f.className + "'" + didYouMean(f.className, doc.classNames()));
   for (const auto& [name, value] : f.params) {
     const int pi = c->parameterIndex(name);
     if (pi < 0)
-      fail("/params/" + jsonPointerEscape(name), "class " + c->name + " has no parameter '" + name + "'");
+      fail("/params/" + jsonPointerEscape(name),
+           "class " + c->name + " has no parameter '" + name + "'" + didYouMean(name, c->parameterNames()));
   }
   if (c->shape.kind == ShapeDef::Kind::Blend) {
     // A blend is placed by the faces it joins, which must be earlier features'.
@@ -654,7 +675,8 @@ void validateFeature(const ModelDocument& doc, const FeatureInstance& f, std::si
              "class " + c->name + " blends '" + feat + "." + face + "', but '" + feat + "' is not an earlier feature");
       const FeatureClass* pc = doc.findClass(doc.features[static_cast<std::size_t>(pi)].className);
       if (!pc->hasFace(face))
-        fail("/class", "feature '" + feat + "' (class " + pc->name + ") has no face '" + face + "'");
+        fail("/class", "feature '" + feat + "' (class " + pc->name + ") has no face '" + face + "'" +
+                           didYouMean(face, pc->faceNames()));
     }
     return;
   }
@@ -668,14 +690,20 @@ void validateFeature(const ModelDocument& doc, const FeatureInstance& f, std::si
       bool later = std::find(laterIds.begin(), laterIds.end(), f.attach->toFeature) != laterIds.end();
       for (const auto& g : doc.features)
         later = later || g.id == f.attach->toFeature;
-      fail("/attach/to", later || pi >= 0 ? "feature '" + f.id + "' attaches to '" + f.attach->toFeature +
-                                                "', which comes later: attachments may only refer to earlier features"
-                                          : "unknown feature '" + f.attach->toFeature + "'");
+      fail("/attach/to", later || pi >= 0
+                             ? "feature '" + f.id + "' attaches to '" + f.attach->toFeature +
+                                   "', which comes later: attachments may only refer to earlier features"
+                             : "unknown feature '" + f.attach->toFeature + "'" + didYouMean(f.attach->toFeature, [&] {
+                                 std::vector<std::string> earlier;
+                                 for (std::size_t j = 0; j < index; ++j)
+                                   earlier.push_back(doc.features[j].id);
+                                 return earlier;
+                               }()));
     }
     const FeatureClass* pc = doc.findClass(doc.features[static_cast<std::size_t>(pi)].className);
     if (!pc->hasFace(f.attach->toFace))
-      fail("/attach/to",
-           "feature '" + f.attach->toFeature + "' (class " + pc->name + ") has no face '" + f.attach->toFace + "'");
+      fail("/attach/to", "feature '" + f.attach->toFeature + "' (class " + pc->name + ") has no face '" +
+                             f.attach->toFace + "'" + didYouMean(f.attach->toFace, pc->faceNames()));
     if (c->attachFace.empty())
       fail("/attach", "class " + c->name + " declares no attach_face, so its instances cannot be attached");
   }
@@ -703,10 +731,12 @@ void validateModelConstraint(const ModelDocument& doc, const ModelConstraint& c,
         const auto dot = p->find('.');
         const int fi = dot == std::string::npos ? -1 : doc.featureIndex(p->substr(0, dot));
         if (fi < 0)
-          throw InputError("distance", "unknown feature in '" + *p + "' (expected '<feature>.<point>')");
+          throw InputError("distance", "unknown feature in '" + *p + "' (expected '<feature>.<point>')" +
+                                           didYouMean(p->substr(0, dot), doc.featureIds()));
         const FeatureClass* fc = doc.findClass(doc.features[static_cast<std::size_t>(fi)].className);
         if (fc->pointIndex(p->substr(dot + 1)) < 0)
-          throw InputError("distance", "class " + fc->name + " has no point '" + p->substr(dot + 1) + "'");
+          throw InputError("distance", "class " + fc->name + " has no point '" + p->substr(dot + 1) + "'" +
+                                           didYouMean(p->substr(dot + 1), fc->pointNames));
       }
     }
   } catch (const InputError& e) {

@@ -123,12 +123,14 @@ class Model:
         """The cellular model and the overlapping pairs, as ``semform cells --json``."""
         return _json.loads(self._s.cells(voxel_only, measures))
 
-    def apply(self, ops, *, accept=False):
+    def apply(self, ops, *, accept=False, keep_going=False):
         """Applies MODEL_FORMAT operations one by one with validity maintenance,
         as ``semform edit --json``: each committed operation advances the model
         (and clears redo); the first refused one leaves it exactly as it was and
         ends the list. ``ops`` may be one operation (a dict) or a list.
-        ``accept=True`` keeps invalid (but solvable) states, as ``--accept``.
+        ``accept=True`` keeps invalid (but solvable) states, as ``--accept``;
+        ``keep_going=True`` goes on after a refusal from the last valid state,
+        as ``--keep-going``. ``results`` in the answer says what became of each.
         """
         if isinstance(ops, dict):
             ops = [ops]
@@ -136,7 +138,7 @@ class Model:
             text = _json.dumps(list(ops), allow_nan=False)
         except (TypeError, ValueError) as e:
             raise InputError("<operations>#/: not a JSON list of operations: %s" % e) from None
-        return _json.loads(self._s.apply(text, accept))
+        return _json.loads(self._s.apply(text, accept, keep_going))
 
     def undo(self):
         """One committed operation back; False when there is none."""

@@ -1,10 +1,12 @@
 #include "semform/session/session.h"
 
 #include "semform/cells/export.h"
+#include "semform/io/step.h"
 #include "semform/kernel/json_reader.h"
 #include "semform/validity/report.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <optional>
 
 namespace semform::session {
@@ -381,22 +383,32 @@ json Session::cells(const CellsOptions& options) {
   return out;
 }
 
-validity::Report Session::applyReport(const std::vector<Operation>& ops, bool accept) {
+EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& options) {
   Impl& s = *impl_;
+  EditRun run;
+  run.operations.resize(ops.size());
   if (!s.state.model) {
     // The starting state must be solvable; its own violations are reported.
-    validity::Report r = checkReport();
-    r.committed = 0;
-    return r;
+    run.report = checkReport();
+    run.report.committed = 0;
+    return run;
   }
-  validity::Report last;
   int committed = 0;
+  bool reported = false;
   for (std::size_t k = 0; k < ops.size(); ++k) {
     validity::EditOutcome e =
-        s.naming([&] { return validity::applyOperation(s.state.model, ops[k], s.checker, accept); });
-    if (!e.report.valid()) {
-      last = e.report;
-      last.operation = static_cast<int>(k);
+        s.naming([&] { return validity::applyOperation(s.state.model, ops[k], s.checker, options.accept); });
+    OperationResult& result = run.operations[k];
+    result.report = e.report;
+    result.report.operation = static_cast<int>(k);
+    result.status = !e.committed       ? OperationResult::Status::Refused
+                    : e.report.valid() ? OperationResult::Status::Committed
+                                       : OperationResult::Status::CommittedInvalid;
+    // The reported one: the first refusal (the list's outcome), or with
+    // accept the last invalid state (the model as it now stands).
+    if (!e.report.valid() && (options.accept || !reported)) {
+      run.report = result.report;
+      reported = true;
     }
     if (e.committed) {
       s.undo.push_back(s.state);
@@ -405,22 +417,46 @@ validity::Report Session::applyReport(const std::vector<Operation>& ops, bool ac
       s.moveTo(stateOf(e.model));
       ++committed;
     }
-    if (!e.report.valid() && !accept)
+    if (!e.report.valid() && !options.accept && !options.keepGoing)
       break;
   }
-  last.committed = committed;
-  return last;
+  run.report.committed = committed;
+  return run;
 }
 
-json editDocument(const validity::Report& report, std::size_t operations) {
-  json j = validity::toJson(report);
-  j["committed"] = report.committed;
-  j["operations"] = operations;
+validity::Report Session::applyReport(const std::vector<Operation>& ops, bool accept) {
+  EditOptions o;
+  o.accept = accept;
+  return edit(ops, o).report;
+}
+
+json editDocument(const EditRun& run) {
+  json j = validity::toJson(run.report);
+  j["committed"] = run.report.committed;
+  j["operations"] = run.operations.size();
+  json results = json::array();
+  for (std::size_t k = 0; k < run.operations.size(); ++k) {
+    const OperationResult& r = run.operations[k];
+    json e;
+    e["operation"] = k;
+    switch (r.status) {
+    case OperationResult::Status::Committed: e["status"] = "committed"; break;
+    case OperationResult::Status::CommittedInvalid: e["status"] = "committed_invalid"; break;
+    case OperationResult::Status::Refused: e["status"] = "refused"; break;
+    case OperationResult::Status::NotTried: e["status"] = "not_tried"; break;
+    }
+    if (!r.report.valid())
+      e["violations"] = validity::toJson(r.report)["violations"];
+    results.push_back(std::move(e));
+  }
+  j["results"] = std::move(results);
   return j;
 }
 
 json Session::apply(const std::vector<Operation>& ops, bool accept) {
-  return editDocument(applyReport(ops, accept), ops.size());
+  EditOptions o;
+  o.accept = accept;
+  return editDocument(edit(ops, o));
 }
 
 bool Session::canUndo() const {
@@ -460,6 +496,16 @@ json Session::exportTo(const ExportRequest& request) {
   eo.units = model.document().units;
   eo.slicesAxis = request.slicesAxis;
   const auto sum = cells::exportModel(request.dir, impl_->inputs, cm, faceNames(model), eo);
+  // The exact B-reps beside the sampled ones: one named solid per feature.
+  std::vector<io::StepSolid> solids;
+  for (const auto& f : model.features()) {
+    io::StepSolid st{f.id, &f.brep, {}};
+    for (const auto& face : f.brep.faces())
+      st.faceNames.push_back(face.role);
+    solids.push_back(std::move(st));
+  }
+  const std::string stepPath = (std::filesystem::path(request.dir) / "features.step").string();
+  const io::StepSummary step = io::writeStep(stepPath, solids, model.document().units);
   json j;
   j["vdb"] = sum.vdbPath;
   j["labels"] = sum.labelsPath;
@@ -469,6 +515,8 @@ json Session::exportTo(const ExportRequest& request) {
   j["boundary_triangles"] = sum.boundaryTriangles;
   j["voxel_size"] = cm.voxelSize();
   j["slices"] = sum.slices;
+  j["step"] = stepPath;
+  j["step_solids"] = step.solids;
   return j;
 }
 

@@ -338,6 +338,14 @@ TEST(Cli, ExportIsReadableBySimulationTools) {
   ASSERT_EQ(cells.code, 0) << cells.err;
   const double material = nlohmann::json::parse(cells.out)["model"]["material_volume"].get<double>();
   EXPECT_NEAR(signedVolume, material, 0.005 * material);
+  // features.step: one named solid per feature (read back by OCCT in io_tests).
+  EXPECT_EQ(j["step"], (dir / "features.step").string());
+  EXPECT_EQ(j["step_solids"], 3);
+  std::ifstream step(dir / "features.step");
+  const std::string stepText((std::istreambuf_iterator<char>(step)), {});
+  EXPECT_EQ(stepText.rfind("ISO-10303-21;", 0), 0u);
+  for (const char* name : {"PRODUCT('base'", "PRODUCT('boss'", "PRODUCT('hole'", "ADVANCED_FACE('top'"})
+    EXPECT_NE(stepText.find(name), std::string::npos) << name;
   std::filesystem::remove_all(dir);
 }
 
@@ -366,6 +374,13 @@ TEST(Cli, RenderWritesAPictureWithALegend) {
   std::filesystem::remove(png);
   EXPECT_EQ(run("render " + kSrc + "/examples/freeform_boss.json --out " + png.string() + " --view sideways").code, 2);
   EXPECT_FALSE(std::filesystem::exists(png));
+  // A PNG under another name is refused, not written.
+  const auto jpg =
+      std::filesystem::temp_directory_path() / ("semform_cli_render_" + std::to_string(::getpid()) + ".jpg");
+  const CliRun j = run("render " + kSrc + "/examples/freeform_boss.json --out " + jpg.string());
+  EXPECT_EQ(j.code, 2);
+  EXPECT_NE(j.err.find("name the file .png"), std::string::npos) << j.err;
+  EXPECT_FALSE(std::filesystem::exists(jpg));
 }
 
 TEST(Cli, ExportSlicesAsOpenExr) {
@@ -499,6 +514,26 @@ TEST(Cli, EditCommitsValidOperationsAndRollsBackTheFirstInvalidOne) {
   EXPECT_EQ(doc2["features"][2]["params"]["depth"], 40);
   EXPECT_EQ(doc2["features"][2]["params"]["radius"], 2);
   std::filesystem::remove(out);
+  // --accept reports every operation's violations, not only the last.
+  ASSERT_EQ(nlohmann::json::parse(a.out)["results"].size(), 3u);
+  for (const auto& res : nlohmann::json::parse(a.out)["results"])
+    if (res["operation"] != 0) {
+      EXPECT_EQ(res["status"], "committed_invalid");
+      EXPECT_FALSE(res["violations"].empty());
+    }
+  // --keep-going: the refused depth is skipped, radius 2 is still committed,
+  // and the text summary says what became of each operation.
+  const CliRun k = run("edit " + model + " " + ops + " --keep-going --no-hints --out " + out.string());
+  EXPECT_EQ(k.code, 1) << k.err;
+  EXPECT_NE(k.out.find("operation 1 refused, 1 violation(s):"), std::string::npos) << k.out;
+  EXPECT_NE(k.out.find("2 of 3 operation(s) committed (0, 2); refused: 1"), std::string::npos) << k.out;
+  const auto doc3 = nlohmann::json::parse(std::ifstream(out));
+  EXPECT_EQ(doc3["features"][2]["params"]["depth"], 12);
+  EXPECT_EQ(doc3["features"][2]["params"]["radius"], 2);
+  std::filesystem::remove(out);
+  const CliRun stop = run("edit " + model + " " + ops + " --no-hints");
+  EXPECT_NE(stop.out.find("1 of 3 operation(s) committed (0); refused: 1; not tried: 2"), std::string::npos)
+      << stop.out;
   // All valid: exit 0.
   const std::string fine =
       writeTemp("fine.json", R"([{"op": "modify", "feature": "hole", "params": {"radius": 3.5}}])");
@@ -523,7 +558,7 @@ TEST(Cli, InputsThatCannotBeReadAreRefusedWithTheReason) {
   for (const auto& [path, why] : std::vector<std::pair<std::string, std::string>>{
            {"/dev/zero", "it is a device"},
            {fifo, "it is a FIFO"},
-           {folder, "it is a folder"},
+           {folder, "it is a directory"},
            {(tmp / "semform_cli_missing.json").string(), "No such file or directory"}}) {
     const CliRun r = run("solve " + path);
     EXPECT_EQ(r.code, 2) << path;
@@ -710,4 +745,63 @@ TEST(Cli, LongQuotedValuesAreShortenedInMessages) {
   EXPECT_NE(r.err.find("#/features/0"), std::string::npos) << r.err.substr(0, 400);
   // An apostrophe is not a quote; short values are kept whole.
   EXPECT_EQ(semform::shortenQuoted("feature's 'hole' is 'short'"), "feature's 'hole' is 'short'");
+}
+
+TEST(Cli, MisspeltNamesGetASuggestion) {
+  const std::string model = kSrc + "/examples/freeform_boss.json";
+  const CliRun feature =
+      run("edit " + model + " " +
+          writeTemp("hoel.json", R"([{"op": "modify", "feature": "hoel", "params": {"depth": 8}}])"));
+  EXPECT_EQ(feature.code, 2);
+  EXPECT_NE(feature.err.find("hoel.json#/0/feature: unknown feature 'hoel'; did you mean 'hole'?"), std::string::npos)
+      << feature.err;
+  const CliRun param = run("edit " + model + " " +
+                           writeTemp("depht.json", R"([{"op": "modify", "feature": "hole", "params": {"depht": 8}}])"));
+  EXPECT_NE(param.err.find("has no parameter 'depht'; did you mean 'depth'?"), std::string::npos) << param.err;
+  std::ifstream in(model);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  text.replace(text.find("\"FreeformBoss\""), 14, "\"FreeFormBoss\"");
+  text.replace(text.find("classes/standard.json"), 21, kSrc + "/examples/classes/standard.json");
+  const CliRun cls = run("check " + writeTemp("cls.json", text));
+  EXPECT_NE(cls.err.find("unknown class 'FreeFormBoss'; did you mean 'FreeformBoss'?"), std::string::npos) << cls.err;
+  EXPECT_NE(run("chek " + model).err.find("did you mean 'check'?"), std::string::npos);
+  EXPECT_NE(run("check " + model + " --voxel-sise 1").err.find("did you mean '--voxel-size'?"), std::string::npos);
+  // Nothing close: no guess.
+  const CliRun far = run("edit " + model + " " +
+                         writeTemp("far.json", R"([{"op": "modify", "feature": "zzzzzz", "params": {"depth": 8}}])"));
+  EXPECT_NE(far.err.find("unknown feature 'zzzzzz'"), std::string::npos) << far.err;
+  EXPECT_EQ(far.err.find("did you mean"), std::string::npos) << far.err;
+}
+
+TEST(Cli, AHoleDrilledInAPocketFloorIsValidAndRemovesMaterial) {
+  // Block 100 x 60 x 20, pocket 40 x 25 x 8, through hole r 4 in its floor:
+  // material 120 000 - 8 000 - pi 16 * 12 = 111 396.8 mm^3.
+  const std::string model = writeTemp("pocket_hole.json", R"({"semform": 1, "include": [")" + kSrc +
+                                                              R"(/examples/classes/standard.json"], "features": [
+    {"id": "base", "class": "Block", "params": {"length": 100, "width": 60, "height": 20},
+     "placement": {"origin": [0, 0, 0], "rotation": [0, 0, 0]}},
+    {"id": "pocket", "class": "Pocket", "params": {"length": 40, "width": 25, "depth": 8},
+     "attach": {"to": "base.top", "at": [50, 30, 20]}},
+    {"id": "hole", "class": "ThroughHole", "params": {"radius": 4, "depth": 12},
+     "attach": {"to": "pocket.floor", "at": [50, 30, 12]}}]})");
+  const CliRun check = run("check " + model + " --json");
+  EXPECT_EQ(check.code, 0) << check.out << check.err;
+  const CliRun cells = run("cells " + model + " --json");
+  ASSERT_EQ(cells.code, 0) << cells.err;
+  const auto j = nlohmann::json::parse(cells.out);
+  // Exact: the block less its exact overlaps with the two cutters.
+  double removed = 0;
+  for (const auto& o : j["overlaps"]) {
+    EXPECT_EQ(o["features"][0], "base");
+    removed += o["volume"].get<double>();
+  }
+  const double exact = 120000 - 8000 - 3.14159265358979 * 16 * 12;
+  EXPECT_NEAR(120000 - removed, exact, 0.05);
+  // The voxel material cell agrees within its bound.
+  const double material = j["model"]["material_volume"].get<double>();
+  double bound = 0;
+  for (const auto& c : j["cells"])
+    if (c["material"].get<bool>())
+      bound += c["volume_bound"].get<double>();
+  EXPECT_NEAR(material, exact, bound);
 }

@@ -95,6 +95,28 @@ def test_refused_edit_leaves_the_model_exactly_as_it_was():
     assert m.check()["valid"] is True
 
 
+def test_keep_going_skips_refusals_and_reports_each(tmp_path):
+    ops = [{"op": "modify", "feature": "hole", "params": {"radius": 3}},
+           {"op": "modify", "feature": "hole", "params": {"depth": 40}},   # transmutation: refused
+           {"op": "modify", "feature": "boss", "params": {"height": 14}},  # height <= width / 2: refused
+           {"op": "modify", "feature": "hole", "params": {"radius": 2}}]
+    m = semform.Model.load(BOSS)
+    r = m.apply(ops, keep_going=True)
+    assert [x["status"] for x in r["results"]] == ["committed", "refused", "refused", "committed"]
+    assert r["committed"] == 2 and r["operation"] == 1 and r["valid"] is False
+    assert r["results"][1]["violations"][0]["kind"] == "transmutation"
+    assert r["results"][2]["violations"][0]["kind"] == "algebraic"
+    assert m.revision == 2
+    hole = next(f for f in m.document()["features"] if f["id"] == "hole")
+    assert hole["params"]["radius"] == 2 and hole["params"]["depth"] == 12
+    ops_file = tmp_path / "ops.json"
+    ops_file.write_text(json.dumps(ops))
+    assert r == cli_json("edit", BOSS, str(ops_file), "--keep-going")
+    # Without it the list stops at the first refusal.
+    stop = semform.Model.load(BOSS).apply(ops)
+    assert [x["status"] for x in stop["results"]] == ["committed", "refused", "not_tried", "not_tried"]
+
+
 def test_committed_edit_equals_a_fresh_load_of_the_saved_result(tmp_path):
     m = semform.Model.load(BOSS)
     m.cells()  # the session now holds sampled features and cells to update

@@ -598,3 +598,51 @@ TEST(Validity, FeaturesSmallerThanAVoxelAreStillChecked) {
   const Report floating = check(makeModel({block(40, 30, 10), placed("pin", "Pin", pin, {20, 15, 11})}, classes));
   EXPECT_NE(find(floating, "disconnection", "pin"), nullptr) << kinds(floating);
 }
+
+TEST(Validity, EveryStandardClassValidatesOverItsParameterSpace) {
+  // Issue: the standard library must validate with 0 failures at 256
+  // samples. scripts/test runs a quick pass (SEMFORM_CLASS_SAMPLES, default
+  // 16); the full 256 is the opt-in `ctest -L heavy` test standard_library_256.
+  const char* env = std::getenv("SEMFORM_CLASS_SAMPLES");
+  const int samples = env ? std::atoi(env) : 16;
+  ASSERT_GT(samples, 0);
+  const ModelDocument lib = readModel(kLibrary);
+  int validated = 0;
+  for (const auto& [name, c] : lib.classes) {
+    // Blends and wraps are built on other features' faces: validated in models.
+    if (c->shape.kind == ShapeDef::Kind::Blend || c->shape.kind == ShapeDef::Kind::Wrap)
+      continue;
+    const ClassValidation v = validateClass(lib, name, samples, 1);
+    EXPECT_EQ(v.samples, samples) << name << ": samples outside its algebraic constraints";
+    EXPECT_EQ(v.valid, v.samples) << describe(v);
+    ++validated;
+  }
+  EXPECT_EQ(validated, 11);
+}
+
+TEST(Validity, BoundaryFractionsAreFractionsOfArea) {
+  // A boss (r 10) whose top must lie entirely on the model boundary, with a
+  // smaller boss (r 6) standing on its middle: the ring 6 < r < 10 of the
+  // top is on the boundary, 1 - 36/100 = 64 % of its area (the planar cap's
+  // samples, even in its radial parameter, put 40 % of them there).
+  json cls = standardClass("CylindricalBoss");
+  cls["validity"]["boundary"]["top"] = "on_boundary";
+  const FeatureModel m =
+      makeModel({block(40, 40, 10), attached("big", "B", {{"radius", 10}, {"height", 5}}, "base.top", {20, 20, 10}),
+                 attached("small", "CylindricalBoss", {{"radius", 6}, {"height", 3}}, "big.top", {20, 20, 15})},
+                {{"B", cls}});
+  const Report r = check(m);
+  const Violation* v = find(r, "boundary", "big");
+  ASSERT_NE(v, nullptr) << kinds(r);
+  const auto at = v->message.find(" % of it lies on the model boundary");
+  ASSERT_NE(at, std::string::npos) << v->message;
+  const double percent = std::stod(v->message.substr(v->message.rfind(' ', at - 1) + 1));
+  EXPECT_NEAR(percent, 64, 2) << v->message;
+  // The reported box covers the offending region: the covered disc of r 6 about (20, 20) at z = 15.
+  ASSERT_TRUE(v->bbox);
+  EXPECT_LE(v->bbox->lo.x(), 14.5);
+  EXPECT_GE(v->bbox->hi.x(), 25.5);
+  EXPECT_LE(v->bbox->lo.y(), 14.5);
+  EXPECT_GE(v->bbox->hi.y(), 25.5);
+  EXPECT_LE(v->bbox->hi.x(), 26.5);
+}

@@ -37,13 +37,31 @@ bool boxesMeet(const nurbs::Box3& a, const nurbs::Box3& b, double grow = 0) {
 }
 
 /// A point on a feature face with its outward normal.
+/// A point of a face with its outward normal, the area of the parameter
+/// cell it stands for (|Su x Sv| du dv, the midpoint rule) and that cell's
+/// box (its corners), so that fractions are fractions of area and boxes
+/// cover the region, not only the sample points.
 struct Sample {
   Vec3 p, n;
+  double area = 0;
+  nurbs::Box3 region;
 };
 
 std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n) {
   std::vector<Sample> out;
   const auto& s = bf.surface;
+  const double du = (s.uEnd() - s.uStart()) / n, dv = (s.vEnd() - s.vStart()) / n;
+  // The grid's corners, shared by neighbouring cells.
+  std::vector<double> us(static_cast<std::size_t>(n) + 1), vs(static_cast<std::size_t>(n) + 1);
+  for (int k = 0; k <= n; ++k) {
+    us[static_cast<std::size_t>(k)] = k == n ? s.uEnd() : s.uStart() + k * du;
+    vs[static_cast<std::size_t>(k)] = k == n ? s.vEnd() : s.vStart() + k * dv;
+  }
+  std::vector<Vec3> corner(us.size() * vs.size());
+  s.evaluateGrid(us, vs, corner.data());
+  const auto at = [&](int i, int j) {
+    return corner[static_cast<std::size_t>(i) * vs.size() + static_cast<std::size_t>(j)];
+  };
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) {
       const double u = s.uStart() + (i + 0.5) / n * (s.uEnd() - s.uStart());
@@ -51,7 +69,13 @@ std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n) {
       const Vec3 nn = bf.outwardNormal(u, v);
       if (!nn.allFinite() || nn.squaredNorm() < 0.25)
         continue; // a degenerate point (pole, collapsed side)
-      out.push_back({s.point(u, v), nn});
+      Vec3 d[4];
+      s.derivatives(u, v, 1, d);
+      // The point as S(u, v) itself (not the derivatives' d[0], which differs in the last bits).
+      Sample smp{s.point(u, v), nn, d[2].cross(d[1]).norm() * du * dv, {}}; // d[1] = Sv, d[2] = Su
+      for (const auto& [a, b] : {std::pair{i, j}, std::pair{i + 1, j}, std::pair{i, j + 1}, std::pair{i + 1, j + 1}})
+        smp.region.extend(at(a, b));
+      out.push_back(smp);
     }
   return out;
 }
@@ -59,6 +83,9 @@ std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n) {
 /// How much of a face (all B-rep faces of one class face) lies on the model boundary.
 struct RoleStatus {
   int on = 0, off = 0;
+  double onArea = 0, offArea = 0; ///< the samples' areas: fractions are of area
+  /// Percentage of the face's area on the boundary.
+  double onPercent() const { return onArea + offArea > 0 ? 100.0 * onArea / (onArea + offArea) : 0.0; }
   int decidedExactly = 0;
   nurbs::Box3 onBox, offBox;
   std::vector<Vec3> onPoints, offPoints; // a few, for cells and messages
@@ -440,7 +467,10 @@ private:
           on = materialVoxel(s.p + delta * s.n) != materialVoxel(s.p - delta * s.n);
         rs.decidedExactly += exact ? 1 : 0;
         (on ? rs.on : rs.off)++;
-        (on ? rs.onBox : rs.offBox).extend(s.p);
+        (on ? rs.onArea : rs.offArea) += s.area;
+        nurbs::Box3& box = on ? rs.onBox : rs.offBox;
+        box.extend(s.region.lo);
+        box.extend(s.region.hi);
         auto& pts = on ? rs.onPoints : rs.offPoints;
         if (pts.size() < 16)
           pts.push_back(s.p - delta * s.n);
@@ -614,8 +644,8 @@ private:
         std::string what;
         for (const auto& b : broken) {
           const auto& rs = st.at(b.face);
-          what += (what.empty() ? "" : "; ") + b.face + " " + boundaryWords(b.kind) + ", " +
-                  fmt(100.0 * rs.on / std::max(1, rs.on + rs.off)) + " % of it is";
+          what += (what.empty() ? "" : "; ") + b.face + " " + boundaryWords(b.kind) + ", " + fmt(rs.onPercent()) +
+                  " % of it is";
         }
         v.message = sf.id + " (" + c.name + ") now has the boundary of a " + matches[0] + ": " + what;
         v.hints = replace;
@@ -642,7 +672,7 @@ private:
           v.cells = cellsAt(pts);
           const auto& rs = st.at(b.face);
           v.message = sf.id + " (" + c.name + "): face " + b.face + " " + boundaryWords(b.kind) + ", but " +
-                      fmt(100.0 * rs.on / std::max(1, rs.on + rs.off)) + " % of it lies on the model boundary" +
+                      fmt(rs.onPercent()) + " % of it lies on the model boundary" +
                       (bx.empty() ? "" : " (around " + fmtPoint(0.5 * (bx.lo + bx.hi)) + ")");
           v.hints = replace;
           if (absorbed)

@@ -4,6 +4,7 @@
 #include "semform/validity/class_validation.h"
 
 #include "semform/kernel/feature_model.h"
+#include "semform/nurbs/suggest.h"
 #include "semform/validity/checker.h"
 
 #include <algorithm>
@@ -49,7 +50,9 @@ ClassValidation validateClass(const ModelDocument& library, const std::string& c
     std::string known;
     for (const auto& [n, k] : library.classes)
       known += (known.empty() ? "" : ", ") + n;
-    throw InputError("class '" + className + "'", "no such class in " + library.path + " (it has " + known + ")");
+    throw InputError("class '" + className + "'", "no such class in " + library.path +
+                                                      didYouMean(className, library.classNames()) + " (it has " +
+                                                      known + ")");
   }
   if (c->shape.kind == ShapeDef::Kind::Blend || c->shape.kind == ShapeDef::Kind::Wrap)
     throw InputError("class '" + className + "'",

@@ -90,6 +90,8 @@ struct FeatureClass {
   /// The class face carrying this generic face, or empty.
   std::string classFaceOf(const std::string& generic) const;
   bool hasFace(const std::string& classFace) const;
+  std::vector<std::string> parameterNames() const;
+  std::vector<std::string> faceNames() const; ///< the class's face names
 };
 
 } // namespace semform

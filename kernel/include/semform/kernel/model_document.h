@@ -76,6 +76,8 @@ struct ModelDocument {
 
   const FeatureClass* findClass(const std::string& name) const;
   int featureIndex(const std::string& id) const;
+  std::vector<std::string> featureIds() const;
+  std::vector<std::string> classNames() const;
 };
 
 /// Reads a model (or a class library: a document with only `semform` and

@@ -48,6 +48,34 @@ struct ExportRequest {
   char slicesAxis = 0; ///< 'x', 'y', 'z' or 0
 };
 
+/// What `Session::edit` does after an operation that leaves the model invalid.
+struct EditOptions {
+  /// Keep the invalid (but solvable) state and go on (`semform edit --accept`).
+  bool accept = false;
+  /// Leave the model at its last valid state and go on with the next
+  /// operation (`semform edit --keep-going`); without it the list stops.
+  bool keepGoing = false;
+};
+
+/// What became of one operation of an edit.
+struct OperationResult {
+  enum class Status {
+    Committed,        ///< the model is valid after it
+    CommittedInvalid, ///< kept although invalid (EditOptions::accept)
+    Refused,          ///< rolled back: the model stayed at its last valid state
+    NotTried          ///< after a refusal, without keepGoing
+  };
+  Status status = Status::NotTried;
+  validity::Report report; ///< its violations (none when committed valid or not tried)
+};
+
+/// An edit run: the reported operation (the first refused one; with accept
+/// the last invalid one) as `report`, and every operation's result.
+struct EditRun {
+  validity::Report report;
+  std::vector<OperationResult> operations;
+};
+
 /// A modelling session: the current state, the undo and redo stacks, and
 /// what the pipeline keeps between calls (level sets and exact solids of
 /// unchanged features, the cellular model, the overlap pairs). Every
@@ -94,6 +122,8 @@ public:
   json apply(const std::vector<Operation>& ops, bool accept = false);
   /// The same as a report (`committed`, and `operation` when one was refused).
   validity::Report applyReport(const std::vector<Operation>& ops, bool accept = false);
+  /// The operations with the options, and what became of each.
+  EditRun edit(const std::vector<Operation>& ops, const EditOptions& options);
   bool canUndo() const;
   bool canRedo() const;
   /// One committed operation back / forward; false when there is none.
@@ -122,9 +152,10 @@ private:
   std::unique_ptr<Impl> impl_;
 };
 
-/// `semform edit --json` of an edit's report: the report with `committed`
-/// and `operations` (the CLI and Session::apply both write it here).
-json editDocument(const validity::Report& report, std::size_t operations);
+/// `semform edit --json` of an edit run: the reported operation's report
+/// with `committed`, `operations` (their count) and `results` (each
+/// operation's status and violations); the CLI and Session::apply both write it here.
+json editDocument(const EditRun& run);
 
 /// The face names of every feature, by feature index (export labels).
 std::vector<std::vector<std::string>> faceNames(const FeatureModel& model);
