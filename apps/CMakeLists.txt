@@ -1,6 +1,8 @@
 # The command line as a library (the executable and the fuzz targets run it)
 # and the `semform` executable.
 find_package(TBB REQUIRED)
+# Option parsing: CLI11 (Debian libcli11-dev, header-only), in cli.cpp only.
+find_package(CLI11 CONFIG REQUIRED)
 add_library(semform_cli STATIC
   semform/cli.cpp
   semform/geometry_json.cpp
@@ -13,7 +15,7 @@ add_library(semform_cli STATIC
 )
 target_include_directories(semform_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/semform)
 target_link_libraries(semform_cli PUBLIC semform::session semform::validity semform::cells semform::kernel semform::nurbs
-                      TBB::tbb PRIVATE semform_build_flags)
+                      TBB::tbb PRIVATE CLI11::CLI11 semform_build_flags)
 
 add_executable(semform semform/main.cpp)
 target_link_libraries(semform PRIVATE semform_cli semform_build_flags)

@@ -14,6 +14,7 @@ add_library(semform_nurbs STATIC
   src/projection.cpp
   src/blend.cpp
   src/suggest.cpp
+  src/progress.cpp
 )
 add_library(semform::nurbs ALIAS semform_nurbs)
 target_include_directories(semform_nurbs PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)

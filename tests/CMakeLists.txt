@@ -69,6 +69,13 @@ if(TARGET semform)
   target_compile_definitions(cli_tests PRIVATE SEMFORM_BIN="$<TARGET_FILE:semform>" SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(cli_tests semform)
   gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)
+  # Progress on a terminal (a pseudo-terminal from Python's pty), none in pipes.
+  find_package(Python COMPONENTS Interpreter)
+  if(Python_Interpreter_FOUND)
+    add_test(NAME cli_progress COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_progress.py)
+    set_tests_properties(cli_progress PROPERTIES ENVIRONMENT
+                         "SEMFORM_BIN=$<TARGET_FILE:semform>;SEMFORM_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+  endif()
 endif()
 
 # The Python module (PYTHON.md), with Debian's python3 and pytest.

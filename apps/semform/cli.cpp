@@ -5,45 +5,25 @@
 #include "semform/kernel/feature_model.h"
 #include "semform/kernel/json_reader.h"
 #include "semform/nurbs/error.h"
+#include "semform/nurbs/progress.h"
 #include "semform/nurbs/suggest.h"
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <exception>
 #include <iostream>
 #include <memory>
+#include <mutex>
 #include <tbb/global_control.h>
 #include <thread>
+#include <unistd.h>
 
 namespace semform::cli {
-
-std::string takeOption(std::vector<std::string>& args, const std::string& name) {
-  std::string value;
-  bool given = false;
-  for (std::size_t i = 0; i < args.size();) {
-    std::string v;
-    if (args[i] == name) {
-      if (i + 1 >= args.size())
-        throw UsageError{name + " needs a value"};
-      v = args[i + 1];
-      args.erase(args.begin() + static_cast<std::ptrdiff_t>(i), args.begin() + static_cast<std::ptrdiff_t>(i + 2));
-    } else if (args[i].rfind(name + "=", 0) == 0) {
-      v = args[i].substr(name.size() + 1);
-      args.erase(args.begin() + static_cast<std::ptrdiff_t>(i));
-    } else {
-      ++i;
-      continue;
-    }
-    if (v.empty())
-      throw UsageError{name + " needs a value (it was given an empty one)"};
-    if (given && v != value)
-      throw UsageError{name + " is given twice ('" + value + "' and '" + v + "')"};
-    value = v;
-    given = true;
-  }
-  return value;
-}
 
 namespace {
 /// The pointer of the first non-finite number in j, or "" when all are finite.
@@ -70,14 +50,6 @@ void printJson(const nlohmann::ordered_json& document) {
   std::cout << document.dump(2) << "\n";
 }
 
-bool takeFlag(std::vector<std::string>& args, const std::string& name) {
-  // A repeated flag is the flag (as git and most tools read it).
-  const auto end = std::remove(args.begin(), args.end(), name);
-  const bool found = end != args.end();
-  args.erase(end, args.end());
-  return found;
-}
-
 namespace {
 
 double parseNumber(const std::string& s, const std::string& option) {
@@ -89,32 +61,184 @@ double parseNumber(const std::string& s, const std::string& option) {
 }
 } // namespace
 
-CommonOptions parseCommonOptions(std::vector<std::string>& args) {
-  CommonOptions o;
-  o.json = takeFlag(args, "--json");
-  o.quiet = takeFlag(args, "--quiet");
-  o.help = takeFlag(args, "--help") || takeFlag(args, "-h");
-  const std::string t = takeOption(args, "--threads");
-  if (!t.empty()) {
-    const double n = parseNumber(t, "--threads");
+namespace {
+
+/// Progress on a terminal (stderr, as git shows it): one line rewritten in
+/// place at most ten times a second, erased when its stage finishes.
+class TerminalProgress final : public ProgressSink {
+public:
+  void update(const char* stage, std::size_t done, std::size_t total) noexcept override {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (done >= total) { // a finished stage leaves the line clean for the output
+      if (drawn_)
+        std::fputs("\r\033[K", stderr);
+      std::fflush(stderr);
+      drawn_ = false;
+      last_ = nullptr;
+      return;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (stage == last_ && now - shown_ < std::chrono::milliseconds(100))
+      return;
+    last_ = stage;
+    shown_ = now;
+    std::fprintf(stderr, "\r\033[Ksemform: %s %zu/%zu", stage, done, total);
+    std::fflush(stderr);
+    drawn_ = true;
+  }
+  ~TerminalProgress() override {
+    if (drawn_) {
+      std::fputs("\r\033[K", stderr);
+      std::fflush(stderr);
+    }
+  }
+
+private:
+  std::mutex mutex_;
+  const char* last_ = nullptr;
+  std::chrono::steady_clock::time_point shown_{};
+  bool drawn_ = false;
+};
+
+/// Installs a TerminalProgress for as long as it lives.
+struct ProgressGuard {
+  TerminalProgress sink;
+  ProgressGuard() { setProgressSink(&sink); }
+  ~ProgressGuard() { setProgressSink(nullptr); }
+  ProgressGuard(const ProgressGuard&) = delete;
+  ProgressGuard& operator=(const ProgressGuard&) = delete;
+};
+
+} // namespace
+
+struct CommandLine::Impl {
+  CLI::App app;
+  const char* usage;
+  const char* description;
+  // Stable storage for what the command registered (deques never move their elements).
+  std::deque<std::vector<std::string>> given; // each option's values as given
+  std::deque<std::string> values;             // the option values handed out
+  std::vector<std::string> optionNames, flagNames;
+  std::deque<int> flagCounts;
+  std::deque<bool> flags;
+  std::deque<std::pair<std::string, std::string>> positionals; // name, value
+  std::vector<std::string> rest;                               // every positional, in order
+  const bool *json = nullptr, *quiet = nullptr, *help = nullptr;
+  const std::string *threads = nullptr, *memory = nullptr, *voxelSize = nullptr;
+  std::unique_ptr<tbb::global_control> limit;
+  std::unique_ptr<ProgressGuard> progress;
+  Impl(const char* u, const char* d) : usage(u), description(d) {}
+};
+
+CommandLine::CommandLine(const char* usage, const char* description)
+    : impl_(std::make_unique<Impl>(usage, description)) {
+  CLI::App& app = impl_->app;
+  app.set_help_flag(); // the help is ours: the usage line and the description
+  app.allow_extras(true);
+  app.add_option("positionals", impl_->rest);
+  impl_->json = &flag("--json");
+  impl_->quiet = &flag("--quiet");
+  impl_->help = &flag("-h,--help");
+  impl_->threads = &option("--threads");
+  impl_->memory = &option("--memory");
+  impl_->voxelSize = &option("--voxel-size");
+}
+
+CommandLine::~CommandLine() = default;
+
+const std::string& CommandLine::option(const char* name) {
+  impl_->given.emplace_back();
+  impl_->values.emplace_back();
+  impl_->optionNames.emplace_back(name);
+  impl_->app.add_option(name, impl_->given.back())
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->allow_extra_args(false);
+  return impl_->values.back();
+}
+
+const bool& CommandLine::flag(const char* name) {
+  impl_->flagCounts.push_back(0);
+  impl_->flags.push_back(false);
+  for (const auto& n : CLI::detail::split(name, ','))
+    impl_->flagNames.push_back(n);
+  impl_->app.add_flag(name, impl_->flagCounts.back());
+  return impl_->flags.back();
+}
+
+const std::string& CommandLine::positional(const char* name) {
+  impl_->positionals.emplace_back(name, "");
+  return impl_->positionals.back().second;
+}
+
+bool CommandLine::parse(const std::vector<std::string>& args) {
+  Impl& m = *impl_;
+  const std::string usage = std::string("\nusage: ") + m.usage;
+  std::vector<std::string> reversed(args.rbegin(), args.rend()); // CLI11 takes them last first
+  try {
+    m.app.parse(reversed);
+  } catch (const CLI::ArgumentMismatch& e) {
+    // The option that ran out of values is the first word of CLI11's message.
+    const std::string what = e.what();
+    throw UsageError{what.substr(0, what.find(':')) + " needs a value" + usage};
+  } catch (const CLI::ParseError& e) {
+    throw UsageError{std::string(e.what()) + usage};
+  }
+  for (std::size_t i = 0; i < m.flags.size(); ++i)
+    m.flags[i] = m.flagCounts[i] > 0; // a repeated flag is the flag (as git reads it)
+  if (*m.help) {
+    std::cout << "usage: " << m.usage << m.description;
+    return false;
+  }
+  for (const auto& extra : m.app.remaining())
+    if (extra.size() > 1 && extra[0] == '-' && extra != "--") {
+      std::vector<std::string> known = m.optionNames;
+      known.insert(known.end(), m.flagNames.begin(), m.flagNames.end());
+      throw UsageError{"unknown option '" + extra + "'" + didYouMean(extra, known) + usage};
+    }
+  for (std::size_t i = 0; i < m.given.size(); ++i) {
+    const std::string& name = m.optionNames[i];
+    const auto& v = m.given[i];
+    for (const auto& x : v)
+      if (x.empty())
+        throw UsageError{name + " needs a value (it was given an empty one)"};
+    for (const auto& x : v)
+      if (x != v.front())
+        throw UsageError{name + " is given twice ('" + v.front() + "' and '" + x + "')"};
+    m.values[i] = v.empty() ? "" : v.front();
+  }
+  if (m.rest.size() != m.positionals.size())
+    throw UsageError{std::string("usage: ") + m.usage};
+  for (std::size_t i = 0; i < m.rest.size(); ++i)
+    m.positionals[i].second = m.rest[i];
+  common_.json = *m.json;
+  common_.quiet = *m.quiet;
+  common_.help = false;
+  if (!m.threads->empty()) {
+    const double n = parseNumber(*m.threads, "--threads");
     if (n < 1 || n > 1024 || n != static_cast<int>(n))
       throw UsageError{"--threads expects a whole number from 1 to 1024"};
-    o.threads = static_cast<int>(n);
+    common_.threads = static_cast<int>(n);
+    // For as long as the command runs (results do not depend on it).
+    m.limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                    static_cast<std::size_t>(common_.threads));
   }
-  const std::string mem = takeOption(args, "--memory");
-  if (!mem.empty()) {
-    const double m = parseNumber(mem, "--memory");
-    if (!(m >= 1) || m > 1e9 || m != std::floor(m))
-      throw UsageError{"--memory expects a whole number of MiB from 1, got '" + mem + "'"};
-    o.memoryBytes = static_cast<std::size_t>(m) << 20;
+  if (!m.memory->empty()) {
+    const double mib = parseNumber(*m.memory, "--memory");
+    if (!(mib >= 1) || mib > 1e9 || mib != std::floor(mib))
+      throw UsageError{"--memory expects a whole number of MiB from 1, got '" + *m.memory + "'"};
+    common_.memoryBytes = static_cast<std::size_t>(mib) << 20;
   }
-  const std::string h = takeOption(args, "--voxel-size");
-  if (!h.empty()) {
-    o.voxelSize = parseNumber(h, "--voxel-size");
-    if (!(o.voxelSize > 0))
+  if (!m.voxelSize->empty()) {
+    common_.voxelSize = parseNumber(*m.voxelSize, "--voxel-size");
+    if (!(common_.voxelSize > 0))
       throw UsageError{"--voxel-size must be positive"};
   }
-  return o;
+  // Long stages show their progress when a person watches (stderr is a
+  // terminal) and did not ask for quiet; never in pipes, files or tests.
+  if (!common_.quiet && ::isatty(STDERR_FILENO) == 1)
+    m.progress = std::make_unique<ProgressGuard>();
+  return true;
 }
 
 session::SessionOptions sessionOptions(const CommonOptions& common) {
@@ -122,26 +246,6 @@ session::SessionOptions sessionOptions(const CommonOptions& common) {
   so.voxelSize = common.voxelSize;
   so.memoryBudget = common.memoryBytes;
   return so;
-}
-
-bool printHelp(const CommonOptions& common, const char* usage, const char* description) {
-  if (common.help)
-    std::cout << "usage: " << usage << description;
-  return common.help;
-}
-
-void expectPositionals(const std::vector<std::string>& args, std::size_t n, const char* usage) {
-  for (const auto& a : args)
-    if (a.size() > 1 && a[0] == '-') {
-      // The options this command takes are the ones its usage line shows.
-      std::vector<std::string> known;
-      const std::string u = usage;
-      for (std::size_t at = u.find("--"); at != std::string::npos; at = u.find("--", at + 2))
-        known.push_back(u.substr(at, u.find_first_of(" ]|", at) - at));
-      throw UsageError{"unknown option '" + a + "'" + didYouMean(a, known) + "\nusage: " + usage};
-    }
-  if (args.size() != n)
-    throw UsageError{std::string("usage: ") + usage};
 }
 
 } // namespace semform::cli
@@ -179,15 +283,6 @@ int run(std::vector<std::string> args) {
     }
     const std::string cmd = args[0];
     args.erase(args.begin());
-    // --threads N limits TBB for the whole run (results do not depend on it).
-    std::unique_ptr<tbb::global_control> threads;
-    for (std::size_t i = 0; i + 1 < args.size(); ++i)
-      if (args[i] == "--threads") {
-        const int n = std::atoi(args[i + 1].c_str());
-        if (n >= 1)
-          threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                          static_cast<std::size_t>(n));
-      }
     using Command = int (*)(std::vector<std::string>);
     static const std::pair<const char*, Command> kCommands[] = {
         {"nurbs", runNurbs},   {"solve", runSolve}, {"cells", runCells}, {"export", runExport},

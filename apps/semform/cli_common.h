@@ -6,6 +6,7 @@
 #include "semform/kernel/feature_model.h"
 #include "semform/session/session.h"
 
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -20,7 +21,7 @@ struct UsageError {
   std::string message;
 };
 
-/// Options common to every sub-command, parsed out of the argument list.
+/// Options common to every sub-command.
 struct CommonOptions {
   bool json = false;
   bool quiet = false;
@@ -30,8 +31,44 @@ struct CommonOptions {
   std::size_t memoryBytes = 0; ///< --memory MiB; 0: $SEMFORM_MEMORY_MIB or a quarter of physical memory
 };
 
-/// Prints "usage: <usage><description>" when --help was given; returns whether it was.
-bool printHelp(const CommonOptions& common, const char* usage, const char* description);
+/// One sub-command's command line, parsed by CLI11 (Debian libcli11-dev):
+/// the common options, the command's own options and flags, and its
+/// positional arguments. Register them, then parse(); the references stay
+/// valid for the object's life and hold the parsed values.
+///
+///     CommandLine cl(kCheckUsage, description);
+///     const bool& voxelOnly = cl.flag("--voxel-only");
+///     const std::string& model = cl.positional("MODEL");
+///     if (!cl.parse(args))
+///       return kExitOk; // --help: printed
+///
+/// Errors are UsageErrors: an unknown option (with "did you mean"), a
+/// missing or extra positional argument, an option without a value or with
+/// an empty one, an option given twice with different values (a repeated
+/// flag is the flag), bad common values. `--threads N` limits TBB while the
+/// object lives.
+class CommandLine {
+public:
+  CommandLine(const char* usage, const char* description);
+  ~CommandLine();
+  CommandLine(const CommandLine&) = delete;
+  CommandLine& operator=(const CommandLine&) = delete;
+
+  /// `--name VALUE` or `--name=VALUE`; "" when absent.
+  const std::string& option(const char* name);
+  const bool& flag(const char* name);
+  /// The next positional argument (all are required).
+  const std::string& positional(const char* name);
+  /// Parses `args` (without the command's name); false when --help was
+  /// given, after printing "usage: <usage><description>".
+  bool parse(const std::vector<std::string>& args);
+  const CommonOptions& common() const { return common_; }
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  CommonOptions common_;
+};
 
 /// Prints a `--json` document after checking that every number in it is
 /// finite: nlohmann writes NaN and infinity as `null`, so a non-finite
@@ -41,15 +78,6 @@ void printJson(const nlohmann::ordered_json& document);
 
 /// The session options the common options set (voxel size, memory budget).
 session::SessionOptions sessionOptions(const CommonOptions& common);
-
-/// Removes the common options from args (throws UsageError on bad values).
-CommonOptions parseCommonOptions(std::vector<std::string>& args);
-/// Takes `--name VALUE` out of args; empty when absent.
-std::string takeOption(std::vector<std::string>& args, const std::string& name);
-/// Takes the flag `name` out of args; whether it was there.
-bool takeFlag(std::vector<std::string>& args, const std::string& name);
-/// Rejects leftover `--options` and checks the number of positional args.
-void expectPositionals(const std::vector<std::string>& args, std::size_t n, const char* usage);
 
 /// Runs one command line (without the program name): the sub-command's exit
 /// code, errors printed to stderr as CLI.md says (3 only for internal errors).

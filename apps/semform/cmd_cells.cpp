@@ -18,23 +18,24 @@ using json = nlohmann::ordered_json;
 } // namespace
 
 int runCells(std::vector<std::string> args) {
-  const CommonOptions common = parseCommonOptions(args);
-  if (printHelp(common, kCellsUsage,
-                "\n\nSamples the features, builds the cellular model and prints its cells, per-feature volumes and\n"
-                "every overlapping pair of features with the volume they share (model units cubed).\n\n"
-                "Overlaps come from the exact tier: every pair whose solids share volume, however thin, decided on\n"
-                "exact rays through the certified tessellations, its volume that of the tessellations' intersection\n"
-                "(computed on the meshes), with a bound on the volume's error; touching is not overlapping. Cell\n"
-                "volumes are voxel counts, their bound the voxel faces on the cell's boundary times h^3.\n"
-                "  --voxel-only   overlaps from the voxels alone (pairs sharing a voxel centre; no bound)\n"
-                "  --measures     also the level-set volume and area of each feature and of the model\n"
-                "                 (builds the narrow-band distance grids)\n"))
+  CommandLine cl(kCellsUsage,
+                 "\n\nSamples the features, builds the cellular model and prints its cells, per-feature volumes and\n"
+                 "every overlapping pair of features with the volume they share (model units cubed).\n\n"
+                 "Overlaps come from the exact tier: every pair whose solids share volume, however thin, decided on\n"
+                 "exact rays through the certified tessellations, its volume that of the tessellations' intersection\n"
+                 "(computed on the meshes), with a bound on the volume's error; touching is not overlapping. Cell\n"
+                 "volumes are voxel counts, their bound the voxel faces on the cell's boundary times h^3.\n"
+                 "  --voxel-only   overlaps from the voxels alone (pairs sharing a voxel centre; no bound)\n"
+                 "  --measures     also the level-set volume and area of each feature and of the model\n"
+                 "                 (builds the narrow-band distance grids)\n");
+  const bool& voxelOnly = cl.flag("--voxel-only");
+  const bool& measures = cl.flag("--measures");
+  const std::string& modelPath = cl.positional("MODEL");
+  if (!cl.parse(args))
     return kExitOk;
-  const bool voxelOnly = takeFlag(args, "--voxel-only");
-  const bool measures = takeFlag(args, "--measures");
-  expectPositionals(args, 1, kCellsUsage);
+  const CommonOptions& common = cl.common();
   session::SessionOptions so = sessionOptions(common);
-  session::Session session = session::Session::load(args[0], so);
+  session::Session session = session::Session::load(modelPath, so);
   session::CellsOptions co;
   co.voxelOnly = voxelOnly;
   co.measures = measures;

@@ -27,46 +27,51 @@ void print(const validity::Report& r, const CommonOptions& common, const nlohman
 } // namespace
 
 int runCheck(std::vector<std::string> args) {
-  const CommonOptions common = parseCommonOptions(args);
-  const bool voxelOnly = takeFlag(args, "--voxel-only");
-  if (printHelp(common, kCheckUsage,
-                "\n\nRuns full validity maintenance on the model as it stands: parameter ranges and relations, model\n"
-                "constraints, solving, curvature and continuity, boundary constraints and the nine interactions\n"
-                "(voxel candidates confirmed on the exact geometry; --voxel-only skips the confirmation, for\n"
-                "diagnosis). Exit code 0 when valid, 1 when not.\n"))
+  CommandLine cl(kCheckUsage,
+                 "\n\nRuns full validity maintenance on the model as it stands: parameter ranges and relations, model\n"
+                 "constraints, solving, curvature and continuity, boundary constraints and the nine interactions\n"
+                 "(voxel candidates confirmed on the exact geometry; --voxel-only skips the confirmation, for\n"
+                 "diagnosis). Exit code 0 when valid, 1 when not.\n");
+  const bool& voxelOnly = cl.flag("--voxel-only");
+  const std::string& model = cl.positional("MODEL");
+  if (!cl.parse(args))
     return kExitOk;
-  expectPositionals(args, 1, kCheckUsage);
+  const CommonOptions& common = cl.common();
   session::SessionOptions so = sessionOptions(common);
   so.exact = !voxelOnly;
   so.exactTier = false; // no overlaps reported: the checks' own sampling
-  session::Session session = session::Session::load(args[0], so);
+  session::Session session = session::Session::load(model, so);
   const validity::Report& r = session.checkReport();
   print(r, common, validity::toJson(r));
   return r.valid() ? kExitOk : kExitInvalid;
 }
 
 int runEdit(std::vector<std::string> args) {
-  const CommonOptions common = parseCommonOptions(args);
-  const std::string out = takeOption(args, "--out");
-  session::EditOptions eo;
-  eo.accept = takeFlag(args, "--accept");
-  eo.keepGoing = takeFlag(args, "--keep-going");
-  const bool noHints = takeFlag(args, "--no-hints");
-  if (printHelp(common, kEditUsage,
-                "\n\nApplies the operations in OPS one by one with validity maintenance. Each operation that leaves\n"
-                "the model valid is committed; the first that does not is reported (with \"operation\": N, from 0)\n"
-                "and the model stays at its last valid state (--accept keeps the invalid state instead and goes\n"
-                "on; --keep-going goes on from the last valid state with the next operation). Every refusal\n"
-                "is reported with its operation index, and the summary says which operations were committed,\n"
-                "refused and not tried. --out FILE writes the resulting model atomically. Exit code 0 when\n"
-                "every operation was committed valid, 1 otherwise.\n"))
+  CommandLine cl(kEditUsage,
+                 "\n\nApplies the operations in OPS one by one with validity maintenance. Each operation that leaves\n"
+                 "the model valid is committed; the first that does not is reported (with \"operation\": N, from 0)\n"
+                 "and the model stays at its last valid state (--accept keeps the invalid state instead and goes\n"
+                 "on; --keep-going goes on from the last valid state with the next operation). Every refusal\n"
+                 "is reported with its operation index, and the summary says which operations were committed,\n"
+                 "refused and not tried. --out FILE writes the resulting model atomically. Exit code 0 when\n"
+                 "every operation was committed valid, 1 otherwise.\n");
+  const std::string& out = cl.option("--out");
+  const bool& accept = cl.flag("--accept");
+  const bool& keepGoing = cl.flag("--keep-going");
+  const bool& noHints = cl.flag("--no-hints");
+  const std::string& model = cl.positional("MODEL");
+  const std::string& opsPath = cl.positional("OPS");
+  if (!cl.parse(args))
     return kExitOk;
-  expectPositionals(args, 2, kEditUsage);
+  const CommonOptions& common = cl.common();
+  session::EditOptions eo;
+  eo.accept = accept;
+  eo.keepGoing = keepGoing;
   session::SessionOptions so = sessionOptions(common);
   so.hints = !noHints;
   so.exactTier = false;
-  const std::vector<Operation> ops = readOperations(args[1]);
-  session::Session session = session::Session::load(args[0], so);
+  const std::vector<Operation> ops = readOperations(opsPath);
+  session::Session session = session::Session::load(model, so);
   const session::EditRun run = session.edit(ops, eo);
   const validity::Report& r = run.report;
   if (!out.empty() && session.solvable())
@@ -102,16 +107,17 @@ int runEdit(std::vector<std::string> args) {
 }
 
 int runValidateClass(std::vector<std::string> args) {
-  const CommonOptions common = parseCommonOptions(args);
-  const std::string n = takeOption(args, "--samples");
-  const std::string seed = takeOption(args, "--seed");
-  const char* usage = "semform validate-class LIBRARY CLASS [--samples N] [--seed S] [--json] [--threads N]";
-  if (printHelp(common, usage,
-                "\n\nSamples the class's parameter space (within its ranges and algebraic constraints, a fixed seed)\n"
-                "and reports where the class itself fails — solver, self-intersection, curvature, continuity —\n"
-                "with the parameter regions the failures concentrate in. Exit code 0 when every sample is valid.\n"))
+  CommandLine cl("semform validate-class LIBRARY CLASS [--samples N] [--seed S] [--json] [--threads N]",
+                 "\n\nSamples the class's parameter space (within its ranges and algebraic constraints, a fixed seed)\n"
+                 "and reports where the class itself fails — solver, self-intersection, curvature, continuity —\n"
+                 "with the parameter regions the failures concentrate in. Exit code 0 when every sample is valid.\n");
+  const std::string& n = cl.option("--samples");
+  const std::string& seed = cl.option("--seed");
+  const std::string& library = cl.positional("LIBRARY");
+  const std::string& className = cl.positional("CLASS");
+  if (!cl.parse(args))
     return kExitOk;
-  expectPositionals(args, 2, usage);
+  const CommonOptions& common = cl.common();
   int samples = 64;
   if (!n.empty()) {
     try {
@@ -128,7 +134,7 @@ int runValidateClass(std::vector<std::string> args) {
       throw UsageError{"--seed takes a whole number, got '" + seed + "'"};
     }
   }
-  const validity::ClassValidation v = validity::validateClass(readModel(args[0]), args[1], samples, s);
+  const validity::ClassValidation v = validity::validateClass(readModel(library), className, samples, s);
   if (common.json)
     printJson(validity::toJson(v));
   else if (!common.quiet)

@@ -66,12 +66,12 @@ json evaluateEntries(const JsonView& root, const char* key, const char* what, Re
 }
 
 int runEval(std::vector<std::string> args) {
-  const CommonOptions common = parseCommonOptions(args);
-  if (printHelp(common, kEvalUsage, "\n\nEvaluates NURBS curves and surfaces; JSON on stdout (see CLI.md).\n"))
+  CommandLine cl(kEvalUsage, "\n\nEvaluates NURBS curves and surfaces; JSON on stdout (see CLI.md).\n");
+  const std::string& file = cl.positional("FILE");
+  if (!cl.parse(args))
     return kExitOk;
-  expectPositionals(args, 1, kEvalUsage);
-  const nlohmann::json doc = readJsonFile(args[0]);
-  const JsonView root(doc, args[0]);
+  const nlohmann::json doc = readJsonFile(file);
+  const JsonView root(doc, file);
   root.expectObject({"curves", "surfaces"});
   json out = json::object();
   out["curves"] = evaluateEntries(
@@ -130,19 +130,20 @@ int runEval(std::vector<std::string> args) {
 }
 
 int runTessellate(std::vector<std::string> args) {
-  const CommonOptions common = parseCommonOptions(args);
-  if (printHelp(common, kTessUsage,
-                "\n\nTessellates a B-rep described in JSON (docs/formats.md) into a watertight mesh whose\n"
-                "deviation from the exact surfaces is certified below the tolerance.\n"))
+  CommandLine cl(kTessUsage,
+                 "\n\nTessellates a B-rep described in JSON (docs/formats.md) into a watertight mesh whose\n"
+                 "deviation from the exact surfaces is certified below the tolerance.\n");
+  const std::string& outPath = cl.option("--out");
+  const std::string& tolArg = cl.option("--tolerance");
+  const std::string& file = cl.positional("FILE");
+  if (!cl.parse(args))
     return kExitOk;
-  const std::string outPath = takeOption(args, "--out");
-  const std::string tolArg = takeOption(args, "--tolerance");
-  expectPositionals(args, 1, kTessUsage);
+  const CommonOptions& common = cl.common();
   if (outPath.empty())
     throw UsageError{std::string("--out is required\nusage: ") + kTessUsage};
   const MeshFormat format = meshFormatFromPath(outPath);
-  const nlohmann::json doc = readJsonFile(args[0]);
-  const JsonView root(doc, args[0]);
+  const nlohmann::json doc = readJsonFile(file);
+  const JsonView root(doc, file);
   root.expectObject({"solid", "tolerance", "geometric_tolerance"});
   double tol = root.has("tolerance") ? root["tolerance"].positive() : 0.01;
   if (!tolArg.empty()) {

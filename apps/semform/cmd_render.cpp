@@ -18,15 +18,16 @@ const char* kRenderUsage =
 }
 
 int runRender(std::vector<std::string> args) {
-  const CommonOptions common = parseCommonOptions(args);
-  if (printHelp(common, kRenderUsage,
-                "\n\nRay-casts the model boundary, coloured by the owner list of the cell behind it, with a legend\n"
-                "strip (also stored in the PNG's 'semform-legend' text chunk and printed here).\n"))
+  CommandLine cl(kRenderUsage,
+                 "\n\nRay-casts the model boundary, coloured by the owner list of the cell behind it, with a legend\n"
+                 "strip (also stored in the PNG's 'semform-legend' text chunk and printed here).\n");
+  const std::string& out = cl.option("--out");
+  const std::string& view = cl.option("--view");
+  const std::string& size = cl.option("--size");
+  const std::string& modelPath = cl.positional("MODEL");
+  if (!cl.parse(args))
     return kExitOk;
-  const std::string out = takeOption(args, "--out");
-  const std::string view = takeOption(args, "--view");
-  const std::string size = takeOption(args, "--size");
-  expectPositionals(args, 1, kRenderUsage);
+  const CommonOptions& common = cl.common();
   if (out.empty())
     throw UsageError{std::string("--out is required\nusage: ") + kRenderUsage};
   // The picture is a PNG: a file named otherwise would lie about its contents.
@@ -44,7 +45,7 @@ int runRender(std::vector<std::string> args) {
     throw UsageError{"--size expects WxH, e.g. 800x600"};
   session::SessionOptions so = sessionOptions(common);
   so.exactTier = false; // a picture: the checks' sampling is fine enough
-  session::Session session = session::Session::load(args[0], so);
+  session::Session session = session::Session::load(modelPath, so);
   session.checkMemory(implicit::MemoryStage::Render);
   const cells::CellularModel& cm = session.cellularModel();
   const auto& inputs = session.sampled();

@@ -17,16 +17,17 @@ using json = nlohmann::ordered_json;
 } // namespace
 
 int runSolve(std::vector<std::string> args) {
-  const CommonOptions common = parseCommonOptions(args);
-  if (printHelp(common, kSolveUsage,
-                "\n\nSolves every feature (parameters, definition points, attachments) and builds its exact B-rep.\n"
-                "Points are in world coordinates; volume and area are computed on the exact B-rep.\n"))
+  CommandLine cl(kSolveUsage,
+                 "\n\nSolves every feature (parameters, definition points, attachments) and builds its exact B-rep.\n"
+                 "Points are in world coordinates; volume and area are computed on the exact B-rep.\n");
+  const std::string& meshPath = cl.option("--mesh");
+  const std::string& modelPath = cl.positional("MODEL");
+  if (!cl.parse(args))
     return kExitOk;
-  const std::string meshPath = takeOption(args, "--mesh");
-  expectPositionals(args, 1, kSolveUsage);
+  const CommonOptions& common = cl.common();
   if (!meshPath.empty())
     nurbs::meshFormatFromPath(meshPath); // bad extension: fail before any work
-  const session::Session session = session::Session::load(args[0]);
+  const session::Session session = session::Session::load(modelPath);
   const FeatureModel& model = session.model();
   json out = session.solve();
   if (!meshPath.empty()) {

@@ -3,6 +3,7 @@
 #include "features_internal.h"
 #include "occupancy.h"
 #include "semform/nurbs/error.h"
+#include "semform/nurbs/progress.h"
 #include "shared_volume.h"
 
 #include <algorithm>
@@ -238,6 +239,7 @@ std::vector<ExactOverlap> decide(const std::vector<Feature>& feats, const std::v
                                  const OverlapOptions& o) {
   std::vector<ExactOverlap> result(pairs.size());
   std::vector<char> listed(pairs.size(), 0);
+  ProgressStage progress("deciding overlaps", pairs.size());
   tbb::parallel_for(std::size_t{0}, pairs.size(), [&](std::size_t k) {
     const auto [a, b] = pairs[k];
     PairDecider pd(feats[static_cast<std::size_t>(a)], feats[static_cast<std::size_t>(b)], o.maxRefinement);
@@ -245,6 +247,7 @@ std::vector<ExactOverlap> decide(const std::vector<Feature>& feats, const std::v
     result[k].a = a;
     result[k].b = b;
     listed[k] = pd.listed();
+    progress.step();
   });
   std::vector<ExactOverlap> out;
   for (std::size_t k = 0; k < result.size(); ++k)

@@ -1,5 +1,6 @@
 #include "level_set_internal.h"
 #include "semform/nurbs/error.h"
+#include "semform/nurbs/progress.h"
 #include "semform/nurbs/tessellation.h"
 
 #include <cmath>
@@ -200,12 +201,14 @@ std::vector<LevelSet> sampleBreps(const std::vector<SampleItem>& items, const Sa
   }
   std::vector<LevelSet> out(items.size());
   std::vector<std::exception_ptr> error(items.size());
+  ProgressStage progress("sampling features", items.size());
   tbb::parallel_for(std::size_t{0}, items.size(), [&](std::size_t i) {
     try {
       out[i] = sampleBrep(*items[i].brep, o, items[i].name);
     } catch (...) {
       error[i] = std::current_exception();
     }
+    progress.step();
   });
   for (std::size_t i = 0; i < items.size(); ++i)
     if (error[i]) {

@@ -37,8 +37,9 @@ std::string didYouMean(const std::string& name, const std::vector<std::string>& 
   if (name.empty() || name.size() > 200)
     return "";
   const std::string key = lower(name);
-  // Allowed edits grow with the length: one for short names, a third beyond.
-  const std::size_t allowed = std::max<std::size_t>(1, key.size() / 3);
+  // Allowed edits grow with the length: none below four letters (any
+  // two-letter name is one edit from another), one for short names, a third beyond.
+  const std::size_t allowed = key.size() < 4 ? 0 : std::max<std::size_t>(1, key.size() / 3);
   std::size_t best = allowed + 1;
   std::vector<std::string> found;
   for (const auto& c : candidates) {
@@ -48,7 +49,7 @@ std::string didYouMean(const std::string& name, const std::vector<std::string>& 
     if (d < best) {
       best = d;
       found = {c};
-    } else if (d == best && std::find(found.begin(), found.end(), c) == found.end()) {
+    } else if (d == best && d <= allowed && std::find(found.begin(), found.end(), c) == found.end()) {
       found.push_back(c);
     }
   }

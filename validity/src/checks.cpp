@@ -5,6 +5,7 @@
 
 #include "checker_internal.h"
 #include "semform/nurbs/continuity.h"
+#include "semform/nurbs/progress.h"
 
 #include <algorithm>
 #include <cmath>
@@ -143,16 +144,33 @@ public:
     std::vector<Violation> modelLevel;
     modelConstraintChecks(modelLevel);
     std::vector<std::vector<Violation>> geo(scope_.size());
-    tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { geometryChecks(scope_[k], geo[k]); });
+    {
+      ProgressStage progress("checking curvature and continuity", scope_.size());
+      tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) {
+        geometryChecks(scope_[k], geo[k]);
+        progress.step();
+      });
+    }
     if (!o_.geometryOnly) {
       sampleAndBuildCells();
       groupCells();
     }
     prepareExact();
-    tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { selfIntersection(scope_[k], geo[k]); });
+    {
+      ProgressStage progress("checking self-intersection", scope_.size());
+      tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) {
+        selfIntersection(scope_[k], geo[k]);
+        progress.step();
+      });
+    }
     std::vector<std::vector<Violation>> inter(scope_.size());
-    if (!o_.geometryOnly)
-      tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { interactionChecks(scope_[k], inter[k]); });
+    if (!o_.geometryOnly) {
+      ProgressStage progress("checking interactions", scope_.size());
+      tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) {
+        interactionChecks(scope_[k], inter[k]);
+        progress.step();
+      });
+    }
     Report r;
     for (std::size_t k = 0; k < scope_.size(); ++k)
       r.violations.insert(r.violations.end(), per[k].begin(), per[k].end());

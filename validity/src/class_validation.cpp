@@ -4,6 +4,7 @@
 #include "semform/validity/class_validation.h"
 
 #include "semform/kernel/feature_model.h"
+#include "semform/nurbs/progress.h"
 #include "semform/nurbs/suggest.h"
 #include "semform/validity/checker.h"
 
@@ -67,7 +68,12 @@ ClassValidation validateClass(const ModelDocument& library, const std::string& c
     std::vector<Violation> violations;
   };
   std::vector<Result> res(static_cast<std::size_t>(samples));
+  ProgressStage progress("validating samples", static_cast<std::size_t>(samples));
   tbb::parallel_for(0, samples, [&](int k) {
+    struct Step {
+      ProgressStage& p;
+      ~Step() { p.step(); }
+    } step{progress};
     Result& r = res[static_cast<std::size_t>(k)];
     const auto v = sampleValues(*c, seed, k);
     if (!v)
