@@ -44,7 +44,9 @@ gtest_discover_tests(cells_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(validity_tests
   validity/test_validity.cpp
+  validity/test_exact_solid.cpp
 )
+target_include_directories(validity_tests PRIVATE ${CMAKE_SOURCE_DIR}/validity/src) # exact_solid.h
 target_link_libraries(validity_tests PRIVATE semform::validity TBB::tbb nlohmann_json::nlohmann_json semform_test_common GTest::gtest_main semform_build_flags)
 target_compile_definitions(validity_tests PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(validity_tests DISCOVERY_TIMEOUT 60)

@@ -947,17 +947,19 @@ std::vector<Overlap> CellularModel::overlaps() const {
 }
 
 int CellularModel::cellAt(const Vec3& w) const {
+  // Called per sample on hot paths: no exceptions, and no int overflow for
+  // points far outside (or not finite).
   const double h = impl_->h;
-  const Coord ijk(static_cast<int>(std::floor(w.x() / h)), static_cast<int>(std::floor(w.y() / h)),
-                  static_cast<int>(std::floor(w.z() / h)));
+  const Vec3 g = w / h;
+  if (!(g.cwiseAbs().maxCoeff() < 1e9))
+    return -1; // beyond any grid
+  const Coord ijk(static_cast<int>(std::floor(g.x())), static_cast<int>(std::floor(g.y())),
+                  static_cast<int>(std::floor(g.z())));
   const Coord o(ijk.x() & ~7, ijk.y() & ~7, ijk.z() & ~7);
   const LabelBlocks& lb = impl_->labels;
   BlockKey key = 0;
-  try {
-    key = blockKey(o);
-  } catch (const InputError&) {
+  if (!implicit::tryBlockKeyOf(o.x(), o.y(), o.z(), key))
     return -1; // beyond any grid
-  }
   const std::size_t b = indexOf(lb.keys, key);
   if (b == lb.keys.size())
     return -1;

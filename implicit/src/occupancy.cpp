@@ -352,14 +352,22 @@ FeatureBlocks blocksOf(const Occupancy& occ, double maxBlocks) {
 
 } // namespace
 
-BlockKey blockKeyOf(int x, int y, int z) {
+bool tryBlockKeyOf(int x, int y, int z, BlockKey& key) {
   BlockKey k = 0;
   for (int v : {x, y, z}) {
     const std::int64_t b = (static_cast<std::int64_t>(v) >> 3) + kKeyBias;
     if (b < 1 || b >= (std::int64_t{1} << kKeyBits) - 1)
-      throw keyRangeError();
+      return false;
     k = (k << kKeyBits) | static_cast<BlockKey>(b);
   }
+  key = k;
+  return true;
+}
+
+BlockKey blockKeyOf(int x, int y, int z) {
+  BlockKey k = 0;
+  if (!tryBlockKeyOf(x, y, z, k))
+    throw keyRangeError();
   return k;
 }
 

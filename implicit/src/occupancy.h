@@ -38,6 +38,8 @@ using FeatureBlocksPtr = std::shared_ptr<const FeatureBlocks>;
 
 /// Throws InputError naming `voxel_size` when a block index leaves the key range.
 BlockKey blockKeyOf(int x, int y, int z);
+/// The same without throwing: false (key untouched) beyond the key range.
+bool tryBlockKeyOf(int x, int y, int z, BlockKey& key);
 
 /// A ray crossing of the mesh: ray parameter (the world coordinate along the
 /// ray's axis), the B-rep face, and whether the ray enters (+1) or leaves (-1).

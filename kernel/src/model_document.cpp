@@ -299,8 +299,13 @@ void readValidity(const FeatureClass& c, const JsonView& v) {
         fv.fail("give 'max' and/or 'min'");
       if (auto m = fv.optional("max"))
         m->positive(true);
-      if (auto m = fv.optional("min"))
-        m->number();
+      // Curvature limits bound the larger principal curvature's magnitude:
+      // a negative minimum would be no constraint at all, so it is refused.
+      if (auto m = fv.optional("min"); m && m->number() < 0)
+        m->fail("curvature 'min' bounds a magnitude (1/length) and must be at least 0, got " +
+                formatNumber(m->number()));
+      if (fv.has("max") && fv.has("min") && fv["min"].number() > fv["max"].number())
+        fv.fail("curvature 'min' is above 'max': no face can meet both");
     }
   }
   if (auto co = v.optional("continuity")) {

@@ -506,6 +506,9 @@ TEST(Cli, EditCommitsValidOperationsAndRollsBackTheFirstInvalidOne) {
   const auto doc = nlohmann::json::parse(std::ifstream(out));
   EXPECT_EQ(doc["features"][2]["params"]["radius"], 3);
   EXPECT_EQ(doc["features"][2]["params"]["depth"], 12);
+  // Written into another folder, its include is re-expressed from there: it loads.
+  const CliRun reread = run("check " + out.string());
+  EXPECT_EQ(reread.code, 0) << reread.err;
   std::filesystem::remove(out);
   // --accept keeps the invalid state and goes on.
   const CliRun a = run("edit " + model + " " + ops + " --accept --no-hints --out " + out.string() + " --json");

@@ -66,6 +66,13 @@ TEST(ModelDocument, ErrorsNameFilePointerAndItem) {
       {R"("features": [{"id": "base", "class": "Block", "params": {"length": "big"}, "placement": {}}])",
        "#/features/0/params/length", "expected a number"},
       {R"("features": [)" + kBase + "," + kBase + "]", "#/features/1/id", "duplicate feature id 'base'"},
+      {R"("classes": {"Bent": {"nature": "additive", "points": {"a": [0, 0, 0]},
+          "point_constraints": [{"id": "f", "fix": "a"}], "curves": {"c": {"circle": {"center": "a", "through": "a"}}},
+          "shape": {"extrude": {"profile": "c", "direction": [0, 0, 1], "distance": 1}},
+          "faces": {"s": "start", "e": "end", "l": "lateral"}, "attach_face": "s",
+          "validity": {"curvature": {"l": {"min": -1}}}}}, "features": [)" +
+           kBase + "]",
+       "#/classes/Bent/validity/curvature/l/min", "must be at least 0, got -1"},
       {R"("features": [)" + kBase + R"(, {"id": "b", "class": "BlindHole", "attach": {"to": "c.top", "at": [1, 1, 1]}},
           {"id": "c", "class": "CylindricalBoss", "attach": {"to": "base.top", "at": [1, 1, 20]}}])",
        "#/features/1/attach/to", "comes later"},

@@ -646,3 +646,20 @@ TEST(Validity, BoundaryFractionsAreFractionsOfArea) {
   EXPECT_GE(v->bbox->hi.y(), 25.5);
   EXPECT_LE(v->bbox->hi.x(), 26.5);
 }
+
+TEST(Validity, TheInteractionScopeGrowsByTheRunsVoxelSize) {
+  // Document h = 0.5; a boss 4 mm beside the edited one is outside 3 h = 1.5
+  // of it, inside 3 h = 6 when the run samples at --voxel-size 2.
+  const FeatureModel before = makeModel(
+      {block(60, 30, 10), attached("a", "CylindricalBoss", {{"radius", 4}, {"height", 5}}, "base.top", {10, 15, 10}),
+       attached("b", "CylindricalBoss", {{"radius", 4}, {"height", 5}}, "base.top", {22, 15, 10})});
+  const Operation op = modify("a", "height", 6);
+  const FeatureModel after = before.apply(op);
+  const auto has = [](const std::vector<std::string>& s, const char* id) {
+    return std::find(s.begin(), s.end(), id) != s.end();
+  };
+  EXPECT_FALSE(has(interactionScope(before, after, op), "b"));
+  EXPECT_FALSE(has(interactionScope(before, after, op, 0.5), "b"));
+  EXPECT_TRUE(has(interactionScope(before, after, op, 2.0), "b"));
+  EXPECT_TRUE(has(interactionScope(before, after, op, 2.0), "a"));
+}

@@ -15,6 +15,7 @@
 #include <set>
 #include <sstream>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 namespace semform::validity {
 
@@ -856,15 +857,20 @@ private:
     std::call_once(openOnce_, [&] {
       const std::size_t n = exact_.size();
       std::vector<char> opens(n, 0);
-      tbb::parallel_for(std::size_t{0}, n, [&](std::size_t g) {
-        if (additive_[g] || !exact_[g])
-          return;
-        for (const auto& bf : feat(g).brep.faces())
-          for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
-            if (!insideAnyAdditive(s.p + eps_ * s.n, g)) {
-              opens[g] = 1;
-              return;
-            }
+      // Called from inside the interaction loop: isolated, so that a thread
+      // waiting here cannot pick up another outer iteration and re-enter
+      // this call_once (a deadlock oneTBB's work-isolation guide warns of).
+      tbb::this_task_arena::isolate([&] {
+        tbb::parallel_for(std::size_t{0}, n, [&](std::size_t g) {
+          if (additive_[g] || !exact_[g])
+            return;
+          for (const auto& bf : feat(g).brep.faces())
+            for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
+              if (!insideAnyAdditive(s.p + eps_ * s.n, g)) {
+                opens[g] = 1;
+                return;
+              }
+        });
       });
       const auto overlap = [&](std::size_t a, std::size_t b) {
         if (!boxesMeet(bounds_[a], bounds_[b], tol_))

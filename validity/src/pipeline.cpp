@@ -76,7 +76,8 @@ Operation withValue(const Operation& op, const std::string& param, double x) {
 
 } // namespace
 
-std::vector<std::string> interactionScope(const FeatureModel& before, const FeatureModel& after, const Operation& op) {
+std::vector<std::string> interactionScope(const FeatureModel& before, const FeatureModel& after, const Operation& op,
+                                          double voxelSize) {
   std::set<std::string> changed;
   for (const auto& id : touched(before, op)) {
     changed.insert(id);
@@ -89,7 +90,8 @@ std::vector<std::string> interactionScope(const FeatureModel& before, const Feat
     if (!old || brepFingerprint(old->brep) != brepFingerprint(f.brep))
       changed.insert(f.id);
   }
-  const double grow = after.document().sampling.voxelSize * 3;
+  // One voxel size per run: the checks' own.
+  const double grow = (voxelSize > 0 ? voxelSize : after.document().sampling.voxelSize) * 3;
   std::vector<nurbs::Box3> regions;
   for (const auto& id : changed) {
     regions.push_back(boundsOf(before, id));
@@ -179,7 +181,7 @@ Trial trial(const FeatureModel& before, const Operation& op, Checker& checker) {
     return t;
   }
   // 2, 5–9. The checks over the interaction scope.
-  t.report = checker.check(*t.model, interactionScope(before, *t.model, op));
+  t.report = checker.check(*t.model, interactionScope(before, *t.model, op, checker.options().voxelSize));
   return t;
 }
 
