@@ -24,8 +24,8 @@ target_compile_definitions(bench_solver PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOUR
 list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
 find_package(OpenVDB REQUIRED)
 add_executable(bench_cells bench_cells.cpp)
-target_include_directories(bench_cells PRIVATE ${CMAKE_SOURCE_DIR}/implicit/src ${CMAKE_SOURCE_DIR}/cells/src)
-target_link_libraries(bench_cells PRIVATE semform::cells OpenVDB::openvdb benchmark::benchmark semform_build_flags)
+target_include_directories(bench_cells PRIVATE ${CMAKE_SOURCE_DIR}/cells/src)
+target_link_libraries(bench_cells PRIVATE semform::cells semform_implicit_internal OpenVDB::openvdb benchmark::benchmark semform_build_flags)
 
 add_executable(bench_validity bench_validity.cpp)
 semform_use_jemalloc(bench_validity) # as the semform executable runs (OCCT in the same process alike)
