@@ -130,11 +130,11 @@ public:
     }
     h_ = o_.voxelSize > 0 ? o_.voxelSize : doc_.sampling.voxelSize;
     tol_ = doc_.sampling.effectiveTolerance();
-    eps_ = tol_ / 2;
+    eps_ = o_.tolerances.probeOffsetOfTolerance * tol_;
     near_.resize(fs.size());
     tbb::parallel_for(std::size_t{0}, fs.size(), [&](std::size_t i) {
       for (std::size_t g = 0; g < fs.size(); ++g)
-        if (boxesMeet(bounds_[i], bounds_[g], 3 * h_))
+        if (boxesMeet(bounds_[i], bounds_[g], o_.tolerances.neighbourVoxels * h_))
           near_[i].push_back(g);
     });
   }
@@ -313,8 +313,8 @@ private:
   nurbs::ContinuityTolerances continuityTolerances() const {
     nurbs::ContinuityTolerances t;
     t.position = tol_;
-    t.angle = 1e-2;     // about 0.57°
-    t.curvature = 5e-2; // relative to max(1, |k|)
+    t.angle = o_.tolerances.continuityAngle;
+    t.curvature = o_.tolerances.continuityCurvature;
     return t;
   }
 
@@ -413,9 +413,9 @@ private:
       region.extend(bounds_[i].hi);
     }
     std::vector<std::size_t> stale;
-    const double tessTol = tol_ / 4;
+    const double tessTol = o_.tolerances.exactTessellationOfTolerance * tol_;
     for (std::size_t i = 0; i < fs.size(); ++i) {
-      if (!boxesMeet(bounds_[i], region, 3 * h_))
+      if (!boxesMeet(bounds_[i], region, o_.tolerances.neighbourVoxels * h_))
         continue;
       CachedFeature& c = impl_.cache[fs[i].id];
       if (!c.exact || c.exactTolerance != tessTol)
@@ -430,7 +430,7 @@ private:
       c.exactTolerance = tessTol;
     }
     for (std::size_t i = 0; i < fs.size(); ++i)
-      if (boxesMeet(bounds_[i], region, 3 * h_))
+      if (boxesMeet(bounds_[i], region, o_.tolerances.neighbourVoxels * h_))
         exact_[i] = impl_.cache[fs[i].id].exact.get();
   }
 
@@ -463,7 +463,7 @@ private:
   /// checking exactly: no distance grid is built for the query), else on
   /// the level sets.
   bool nearOtherSurface(const Vec3& p, std::size_t f) const {
-    const double margin = 2.6 * h_;
+    const double margin = o_.tolerances.nearSurfaceVoxels * h_;
     for (std::size_t g : near_[f])
       if (g != f && inBox(bounds_[g], p, margin) &&
           (exact_[g] ? exact_[g]->near(p, margin) : std::abs(inputs_[g].levelSet.distance(p)) < margin))
@@ -474,7 +474,7 @@ private:
   std::map<std::string, RoleStatus> boundaryStatus(std::size_t f, bool allExact) const {
     std::map<std::string, RoleStatus> st;
     const SolvedFeature& sf = feat(f);
-    const double delta = 1.5 * h_;
+    const double delta = o_.tolerances.probeVoxels * h_;
     for (const auto& bf : sf.brep.faces()) {
       RoleStatus& rs = st[bf.role];
       for (const Sample& s : faceSamples(bf, o_.samplesPerFace)) {

@@ -91,7 +91,7 @@ std::vector<std::string> interactionScope(const FeatureModel& before, const Feat
       changed.insert(f.id);
   }
   // One voxel size per run: the checks' own.
-  const double grow = (voxelSize > 0 ? voxelSize : after.document().sampling.voxelSize) * 3;
+  const double grow = (voxelSize > 0 ? voxelSize : after.document().sampling.voxelSize) * Tolerances{}.neighbourVoxels;
   std::vector<nurbs::Box3> regions;
   for (const auto& id : changed) {
     regions.push_back(boundsOf(before, id));

@@ -11,7 +11,29 @@
 
 namespace semform::validity {
 
+/// The tolerances that decide results, in one place (h: the run's voxel
+/// size; tol: the model tolerance, `sampling.tolerance`). Defaults are the
+/// documented behaviour (docs/decisions.md, "Validity maintenance").
+struct Tolerances {
+  /// Another feature's surface within this many h of a boundary sample:
+  /// the voxels cannot be trusted there, the sample is decided exactly.
+  double nearSurfaceVoxels = 2.6;
+  /// The voxel stage probes this many h either side of a face sample.
+  double probeVoxels = 1.5;
+  /// Features whose boxes come within this many h interact (scope, neighbours).
+  double neighbourVoxels = 3;
+  /// Exact material probes sit this fraction of tol off a face.
+  double probeOffsetOfTolerance = 0.5;
+  /// The exact solids' certified tessellation error, as a fraction of tol.
+  double exactTessellationOfTolerance = 0.25;
+  /// Continuity: largest normal angle for G1 (radians, about 0.57°) and
+  /// largest curvature jump for G2 (relative to max(1, |k|)); G0 gaps use tol.
+  double continuityAngle = 1e-2;
+  double continuityCurvature = 5e-2;
+};
+
 struct CheckOptions {
+  Tolerances tolerances;
   double voxelSize = 0; ///< 0: the model's `sampling.voxel_size`
   /// Bytes the sampling and the cells may take (implicit::memoryBudget(0) when 0);
   /// checked over the whole model before anything is sampled.
