@@ -194,7 +194,8 @@ bool CommandLine::parse(const std::vector<std::string>& args) {
     if (extra.size() > 1 && extra[0] == '-' && extra != "--") {
       std::vector<std::string> known = m.optionNames;
       known.insert(known.end(), m.flagNames.begin(), m.flagNames.end());
-      throw UsageError{"unknown option '" + extra + "'" + didYouMean(extra, known) + usage};
+      const std::string name = extra.substr(0, extra.find('=')); // --vox=1 is the option --vox
+      throw UsageError{"unknown option '" + name + "'" + didYouMean(name, known) + usage};
     }
   for (std::size_t i = 0; i < m.given.size(); ++i) {
     const std::string& name = m.optionNames[i];
