@@ -56,12 +56,20 @@ add_test(NAME standard_library_256
          COMMAND validity_tests --gtest_filter=Validity.EveryStandardClassValidatesOverItsParameterSpace)
 set_tests_properties(standard_library_256 PROPERTIES ENVIRONMENT SEMFORM_CLASS_SAMPLES=256 LABELS heavy)
 
+# Tests that write STEP in the Asan build: OCCT's one-time registrations are
+# never freed (tests/lsan_occt.supp says which; full stacks so only they match).
+set(SEMFORM_OCCT_TEST_PROPERTIES)
+if(SEMFORM_BUILD_TYPE_UPPER STREQUAL "ASAN")
+  set(SEMFORM_OCCT_TEST_PROPERTIES PROPERTIES ENVIRONMENT
+      "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_occt.supp:fast_unwind_on_malloc=0")
+endif()
+
 # STEP export read back by Open CASCADE's reader (the test dependency of semform::io).
 add_executable(io_tests io/test_step.cpp)
 target_include_directories(io_tests SYSTEM PRIVATE ${SEMFORM_OCCT_INCLUDE_DIR})
 target_link_libraries(io_tests PRIVATE semform::io semform::kernel ${SEMFORM_OCCT_LIBRARIES} GTest::gtest_main semform_build_flags)
 target_compile_definitions(io_tests PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-gtest_discover_tests(io_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(io_tests DISCOVERY_TIMEOUT 60 ${SEMFORM_OCCT_TEST_PROPERTIES})
 
 # The CLI, run as a user would: real files in, exit codes and JSON out.
 if(TARGET semform)
@@ -70,7 +78,7 @@ if(TARGET semform)
   target_link_libraries(cli_tests PRIVATE semform::nurbs OpenEXR::OpenEXR nlohmann_json::nlohmann_json semform_test_common GTest::gtest_main semform_build_flags)
   target_compile_definitions(cli_tests PRIVATE SEMFORM_BIN="$<TARGET_FILE:semform>" SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(cli_tests semform)
-  gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60 ${SEMFORM_OCCT_TEST_PROPERTIES})
   # Progress on a terminal (a pseudo-terminal from Python's pty), none in pipes.
   find_package(Python COMPONENTS Interpreter)
   if(Python_Interpreter_FOUND)

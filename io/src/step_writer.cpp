@@ -192,7 +192,18 @@ StepSummary writeStep(const std::string& path, const std::vector<StepSolid>& sol
     // OCCT prints its progress to stdout by default: semform's output is its own.
     Message::DefaultMessenger()->RemovePrinters(STANDARD_TYPE(Message_Printer));
     Handle(TDocStd_Document) doc;
-    XCAFApp_Application::GetApplication()->NewDocument("MDTV-XCAF", doc);
+    const Handle(XCAFApp_Application) app = XCAFApp_Application::GetApplication();
+    app->NewDocument("MDTV-XCAF", doc);
+    // The application holds the document (and its labels' reference
+    // cycles) until it is closed: closed on every way out.
+    struct Close {
+      const Handle(XCAFApp_Application) & app;
+      Handle(TDocStd_Document) & doc;
+      ~Close() {
+        if (!doc.IsNull() && app->CanClose(doc) == CDM_CCS_OK)
+          app->Close(doc);
+      }
+    } close{app, doc};
     const Handle(XCAFDoc_ShapeTool) shapes = XCAFDoc_DocumentTool::ShapeTool(doc->Main());
     for (const auto& s : solids) {
       if (!s.brep || s.faceNames.size() != s.brep->faces().size())

@@ -518,8 +518,9 @@ TEST(Cli, EditCommitsValidOperationsAndRollsBackTheFirstInvalidOne) {
   EXPECT_EQ(doc2["features"][2]["params"]["radius"], 2);
   std::filesystem::remove(out);
   // --accept reports every operation's violations, not only the last.
-  ASSERT_EQ(nlohmann::json::parse(a.out)["results"].size(), 3u);
-  for (const auto& res : nlohmann::json::parse(a.out)["results"])
+  const auto accepted = nlohmann::json::parse(a.out); // kept: the loop below iterates into it
+  ASSERT_EQ(accepted["results"].size(), 3u);
+  for (const auto& res : accepted["results"])
     if (res["operation"] != 0) {
       EXPECT_EQ(res["status"], "committed_invalid");
       EXPECT_FALSE(res["violations"].empty());

@@ -51,7 +51,8 @@ std::map<std::string, ReadSolid> readBack(const std::string& path) {
   reader.SetNameMode(true);
   EXPECT_EQ(reader.ReadFile(path.c_str()), IFSelect_RetDone);
   Handle(TDocStd_Document) doc;
-  XCAFApp_Application::GetApplication()->NewDocument("MDTV-XCAF", doc);
+  const Handle(XCAFApp_Application) app = XCAFApp_Application::GetApplication();
+  app->NewDocument("MDTV-XCAF", doc);
   EXPECT_TRUE(reader.Transfer(doc));
   const Handle(XCAFDoc_ShapeTool) tool = XCAFDoc_DocumentTool::ShapeTool(doc->Main());
   TDF_LabelSequence free;
@@ -66,6 +67,7 @@ std::map<std::string, ReadSolid> readBack(const std::string& path) {
       r.faceNames.insert(nameOf(subs.Value(k)));
     out[nameOf(free.Value(i))] = r;
   }
+  app->Close(doc); // the application holds it (and its reference cycles) until closed
   return out;
 }
 
