@@ -663,3 +663,36 @@ TEST(Validity, TheInteractionScopeGrowsByTheRunsVoxelSize) {
   EXPECT_TRUE(has(interactionScope(before, after, op, 2.0), "b"));
   EXPECT_TRUE(has(interactionScope(before, after, op, 2.0), "a"));
 }
+
+TEST(Validity, ANeckThinnerThanAVoxelWithNoCutterIsNotASplit) {
+  // An hourglass boss (a meridian revolve): two cones joined by a neck of
+  // radius 0.15 and length 1, thinner than the voxels (h = 0.5: no voxel
+  // centre lies within 0.35 of the axis). Nothing removes material from it
+  // (no later subtractive feature): one solid, exactly.
+  json cls = standardClass("CylindricalBoss");
+  cls.erase("parameters");
+  cls.erase("algebraic");
+  const std::vector<std::pair<const char*, std::array<double, 3>>> pts{{"a", {0, 0, 0}},      {"b", {5, 0, 0}},
+                                                                       {"c", {0.15, 0, 4.5}}, {"d", {0.15, 0, 5.5}},
+                                                                       {"e", {5, 0, 10}},     {"f", {0, 0, 10}}};
+  json points = json::object(), fixes = json::array(), through = json::array();
+  for (const auto& [n, p] : pts) {
+    points[n] = {p[0], p[1], p[2]};
+    fixes.push_back({{"id", std::string("f") + n}, {"fix", n}});
+    through.push_back(n);
+  }
+  cls["points"] = points;
+  cls["point_constraints"] = fixes;
+  cls["curves"] = {{"meridian", {{"through", through}, {"degree", 1}}}};
+  cls["shape"] = {{"revolve", {{"profile", "meridian"}, {"axis", {{"point", {0, 0, 0}}, {"direction", {0, 0, 1}}}}}}};
+  cls["faces"] = {{"surface", "lateral"}};
+  cls["attach_face"] = "surface";
+  cls["validity"] = {{"boundary", json::object()}, {"forbid", {"splitting"}}};
+  const FeatureModel m =
+      makeModel({block(40, 20, 10), placed("glass", "Hourglass", json::object(), {20, 10, 10})}, {{"Hourglass", cls}});
+  // The voxels see two pieces ...
+  EXPECT_NE(find(check(m, false), "splitting", "glass"), nullptr) << "voxels alone: " << kinds(check(m, false));
+  // ... the exact geometry one.
+  const Report r = check(m);
+  EXPECT_EQ(find(r, "splitting"), nullptr) << describe(r);
+}

@@ -1062,24 +1062,43 @@ private:
     }
     if (pieces < 2)
       return;
-    // Exactly: only later subtractive features can cut the feature apart;
+    // Exactly: only later subtractive features can cut the feature apart
+    // (its own B-rep is one solid, and additive features add material).
+    // With none near it, the pieces are the voxels' (a neck thinner than h).
+    if (o_.exact && exact_[i]) {
+      bool cutter = false;
+      for (std::size_t g : near_[i])
+        cutter = cutter || (g > i && !additive_[g]);
+      if (!cutter)
+        return;
+    }
+    // With cutters:
     // look just beyond their faces for the feature's material that no voxel
     // of its pieces is near (a layer thinner than h that may still join them).
+    // "exact" only when every cutter was examined on its exact solid and
+    // some of the feature's material lies against one (a cut face); none
+    // against any: no cutter touches it, the pieces are the voxels'.
     std::string confirmed = "voxel";
     if (o_.exact && exact_[i]) {
-      confirmed = "exact";
+      bool allExact = true;
+      std::size_t examined = 0;
       const auto inMine = [&](const Vec3& q) {
         const int c = cm_->cellAt(q);
         return c >= 0 && std::binary_search(mine.begin(), mine.end(), c);
       };
       for (std::size_t g : near_[i]) {
-        if (g <= i || additive_[g] || !exact_[g])
+        if (g <= i || additive_[g])
           continue;
+        if (!exact_[g]) {
+          allExact = false;
+          continue;
+        }
         for (const auto& bf : feat(g).brep.faces())
           for (const Sample& s : faceSamples(bf, o_.samplesPerFace)) {
             const Vec3 q = s.p + eps_ * s.n;
             if (!inBox(bounds_[i], q) || !exact_[i]->contains(q) || !materialExact(q, i))
               continue;
+            ++examined;
             // Next to one of its pieces (within a voxel, any direction)?
             bool attached = false;
             for (int dx = -1; dx <= 1 && !attached; ++dx)
@@ -1090,6 +1109,9 @@ private:
               return; // a layer of it the voxels do not see, away from the pieces: it may join them
           }
       }
+      if (allExact && examined == 0)
+        return;
+      confirmed = allExact ? "exact" : "voxel";
     }
     Violation v = base(i, "splitting", "interaction");
     v.cells = mine;
