@@ -156,10 +156,7 @@ PYBIND11_MODULE(_semform, m) {
             return s.run([&](Session& x) {
               const auto ops =
                   semform::parseOperations(semform::parseJsonText(opsText, "<operations>"), "<operations>");
-              semform::session::EditOptions o;
-              o.accept = accept;
-              o.keepGoing = keepGoing;
-              return semform::session::editDocument(x.edit(ops, o)).dump();
+              return x.apply(ops, {accept, keepGoing}).dump();
             });
           },
           py::arg("ops"), py::arg("accept") = false, py::arg("keep_going") = false)

@@ -70,10 +70,7 @@ public:
   void update(const char* stage, std::size_t done, std::size_t total) noexcept override {
     const std::lock_guard<std::mutex> lock(mutex_);
     if (done >= total) { // a finished stage leaves the line clean for the output
-      if (drawn_)
-        std::fputs("\r\033[K", stderr);
-      std::fflush(stderr);
-      drawn_ = false;
+      erase();
       last_ = nullptr;
       return;
     }
@@ -86,14 +83,17 @@ public:
     std::fflush(stderr);
     drawn_ = true;
   }
-  ~TerminalProgress() override {
+  ~TerminalProgress() override { erase(); }
+
+private:
+  void erase() {
     if (drawn_) {
       std::fputs("\r\033[K", stderr);
       std::fflush(stderr);
     }
+    drawn_ = false;
   }
 
-private:
   std::mutex mutex_;
   const char* last_ = nullptr;
   std::chrono::steady_clock::time_point shown_{};
@@ -121,8 +121,8 @@ struct CommandLine::Impl {
   std::vector<std::string> optionNames, flagNames;
   std::deque<int> flagCounts;
   std::deque<bool> flags;
-  std::deque<std::pair<std::string, std::string>> positionals; // name, value
-  std::vector<std::string> rest;                               // every positional, in order
+  std::deque<std::string> positionals; // the values handed out, in order
+  std::vector<std::string> rest;       // every positional given, in order
   const bool *json = nullptr, *quiet = nullptr, *help = nullptr;
   const std::string *threads = nullptr, *memory = nullptr, *voxelSize = nullptr;
   std::unique_ptr<tbb::global_control> limit;
@@ -166,9 +166,9 @@ const bool& CommandLine::flag(const char* name) {
   return impl_->flags.back();
 }
 
-const std::string& CommandLine::positional(const char* name) {
-  impl_->positionals.emplace_back(name, "");
-  return impl_->positionals.back().second;
+const std::string& CommandLine::positional(const char* /*name: the usage line shows it*/) {
+  impl_->positionals.emplace_back();
+  return impl_->positionals.back();
 }
 
 bool CommandLine::parse(const std::vector<std::string>& args) {
@@ -211,10 +211,9 @@ bool CommandLine::parse(const std::vector<std::string>& args) {
   if (m.rest.size() != m.positionals.size())
     throw UsageError{std::string("usage: ") + m.usage};
   for (std::size_t i = 0; i < m.rest.size(); ++i)
-    m.positionals[i].second = m.rest[i];
+    m.positionals[i] = m.rest[i];
   common_.json = *m.json;
   common_.quiet = *m.quiet;
-  common_.help = false;
   if (!m.threads->empty()) {
     const double n = parseNumber(*m.threads, "--threads");
     if (n < 1 || n > 1024 || n != static_cast<int>(n))

@@ -25,7 +25,6 @@ struct UsageError {
 struct CommonOptions {
   bool json = false;
   bool quiet = false;
-  bool help = false;
   int threads = 0;             ///< 0: all cores
   double voxelSize = 0;        ///< 0: the model's
   std::size_t memoryBytes = 0; ///< --memory MiB; 0: $SEMFORM_MEMORY_MIB or a quarter of physical memory

@@ -31,7 +31,10 @@ constexpr double kFeatureBytes = 256 << 10; ///< per feature (solids, records)
 /// whose certified bounds refine further: a larger figure there.
 constexpr double kTriangleBytesSingly = 600;
 constexpr double kTriangleBytesDoubly = 6000;
-constexpr double kProcessBytes = 64 << 20; ///< the process itself (libraries, thread stacks)
+/// The process itself (libraries, thread stacks): `semform --version` holds
+/// 66 MiB, about 19 of them Open CASCADE's libraries (STEP export), which
+/// every semform process loads.
+constexpr double kProcessBytes = 84 << 20;
 
 const char* stageName(MemoryStage s) {
   switch (s) {

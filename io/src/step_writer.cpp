@@ -46,7 +46,6 @@ namespace semform::io {
 
 namespace {
 
-using nurbs::Box3;
 using nurbs::Brep;
 using nurbs::BrepFace;
 using nurbs::KnotVector;
@@ -94,18 +93,11 @@ Handle(Geom_BSplineSurface) toOcct(const NurbsSurface& s) {
 }
 
 const char* occtUnit(const std::string& units) {
-  if (units == "mm")
-    return "MM";
-  if (units == "cm")
-    return "CM";
-  if (units == "m")
-    return "M";
-  if (units == "um")
-    return "UM";
-  if (units == "in")
-    return "INCH";
-  if (units == "ft")
-    return "FT";
+  static const std::pair<const char*, const char*> kUnits[] = {{"mm", "MM"}, {"cm", "CM"},   {"m", "M"},
+                                                               {"um", "UM"}, {"in", "INCH"}, {"ft", "FT"}};
+  for (const auto& [ours, occt] : kUnits)
+    if (units == ours)
+      return occt;
   throw InputError("units", "STEP export: unknown units '" + units + "'");
 }
 
@@ -115,15 +107,7 @@ const char* occtUnit(const std::string& units) {
 /// the B-rep's order (for naming).
 TopoDS_Solid makeSolid(const StepSolid& in, std::vector<TopoDS_Face>& faces) {
   const Brep& b = *in.brep;
-  const double diag = std::max(1.0, [&] {
-    Box3 box;
-    for (const auto& f : b.faces()) {
-      const Box3 fb = f.surface.controlBounds();
-      box.extend(fb.lo);
-      box.extend(fb.hi);
-    }
-    return box.diagonal();
-  }());
+  const double diag = std::max(1.0, b.controlBounds().diagonal());
   // The B-rep's sides match within its tolerance; sewing at a few times that
   // joins them and nothing else.
   const double tol = std::max(4.0 * b.tolerance(), 1e-7 * diag);
@@ -131,10 +115,10 @@ TopoDS_Solid makeSolid(const StepSolid& in, std::vector<TopoDS_Face>& faces) {
   for (std::size_t i = 0; i < b.faces().size(); ++i) {
     const BrepFace& f = b.faces()[i];
     if (!f.surface.knotsU().isClamped() || !f.surface.knotsV().isClamped())
-      throw InputError(in.name, "STEP export: face '" + in.faceNames[i] + "' has an unclamped knot vector");
+      throw InputError(in.name, "STEP export: face '" + f.role + "' has an unclamped knot vector");
     BRepBuilderAPI_MakeFace mf(toOcct(f.surface), tol);
     if (!mf.IsDone())
-      throw InputError(in.name, "STEP export: OCCT could not make a face of '" + in.faceNames[i] + "'");
+      throw InputError(in.name, "STEP export: OCCT could not make a face of '" + f.role + "'");
     TopoDS_Face face = mf.Face();
     if (f.reversed)
       face.Reverse();
@@ -206,8 +190,8 @@ StepSummary writeStep(const std::string& path, const std::vector<StepSolid>& sol
     } close{app, doc};
     const Handle(XCAFDoc_ShapeTool) shapes = XCAFDoc_DocumentTool::ShapeTool(doc->Main());
     for (const auto& s : solids) {
-      if (!s.brep || s.faceNames.size() != s.brep->faces().size())
-        throw InputError(s.name, "STEP export: one face name per face is needed");
+      if (!s.brep)
+        throw InputError(s.name, "STEP export: no B-rep given");
       std::vector<TopoDS_Face> faces;
       const TopoDS_Solid solid = makeSolid(s, faces);
       const TDF_Label label = shapes->AddShape(solid, false);
@@ -217,7 +201,7 @@ StepSummary writeStep(const std::string& path, const std::vector<StepSolid>& sol
           continue;
         const TDF_Label fl = shapes->AddSubShape(label, faces[i]);
         if (!fl.IsNull())
-          TDataStd_Name::Set(fl, TCollection_ExtendedString(s.faceNames[i].c_str(), true));
+          TDataStd_Name::Set(fl, TCollection_ExtendedString(s.brep->faces()[i].role.c_str(), true));
       }
       ++sum.solids;
       sum.faces += faces.size();

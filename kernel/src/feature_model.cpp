@@ -46,6 +46,48 @@ std::vector<double> parameterValues(const FeatureClass& c, const std::vector<std
 }
 
 namespace {
+/// Per curve, the parameters it must be interpolated at ("" for its own).
+/// A skin's interpolated sections through the same number of points (same
+/// degree and closure) share theirs, the mean of each section's own: the
+/// i-th points of all sections then sit at one parameter, so the loft joins
+/// corner to corner (as OCCT's ThruSections does) instead of twisting where
+/// the sections' proportions differ.
+std::vector<std::vector<double>> skinSectionParameters(const FeatureClass& c, const std::vector<Vec3>& P) {
+  std::vector<std::vector<double>> out(c.curves.size());
+  const auto& secs = c.shape.sections;
+  if (c.shape.kind != ShapeDef::Kind::Skin || secs.size() < 2)
+    return out;
+  const auto curve = [&](int si) -> const CurveDef& { return c.curves[static_cast<std::size_t>(si)]; };
+  const CurveDef& first = curve(secs[0]);
+  for (int si : secs) {
+    const CurveDef& cd = curve(si);
+    if (cd.circle || !cd.options.parameters.empty() || cd.through.size() != first.through.size() ||
+        cd.options.degree != first.options.degree || cd.options.closed != first.options.closed)
+      return out;
+  }
+  std::vector<double> mean;
+  for (int si : secs) {
+    const CurveDef& cd = curve(si);
+    std::vector<Vec3> pts;
+    for (int i : cd.through)
+      pts.push_back(P[static_cast<std::size_t>(i)]);
+    std::vector<double> t;
+    try {
+      t = interpolationParameters(pts, cd.options.closed, cd.options.parameterisation);
+    } catch (const InputError&) {
+      return out; // coincident points: reported by the interpolation itself
+    }
+    mean.resize(t.size(), 0.0);
+    for (std::size_t k = 0; k < t.size(); ++k)
+      mean[k] += t[k] / static_cast<double>(secs.size());
+  }
+  mean.front() = 0.0;
+  mean.back() = 1.0;
+  for (int si : secs)
+    out[static_cast<std::size_t>(si)] = mean;
+  return out;
+}
+
 /// True when every control point of S lies within tol of the plane (o, n).
 bool isPlanarAt(const NurbsSurface& S, const Vec3& o, const Vec3& n, double tol) {
   for (std::size_t i = 0; i < S.countU(); ++i)
@@ -148,45 +190,7 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
     box.extend(p);
   const double tol = 1e-6 * std::max(1.0, box.diagonal());
   // 2. Curves through the points.
-  // A skin's interpolated sections through the same number of points (same
-  // degree and closure) share their parameters, the mean of each section's
-  // own: the i-th points of all sections then sit at one parameter, so the
-  // loft joins corner to corner (as OCCT's ThruSections does) instead of
-  // twisting where the sections' proportions differ.
-  std::vector<std::vector<double>> sharedParameters(c.curves.size());
-  if (c.shape.kind == ShapeDef::Kind::Skin && c.shape.sections.size() >= 2) {
-    const CurveDef& first = c.curves[static_cast<std::size_t>(c.shape.sections[0])];
-    bool alike = !first.circle && first.options.parameters.empty();
-    for (int si : c.shape.sections) {
-      const CurveDef& cd = c.curves[static_cast<std::size_t>(si)];
-      alike = alike && !cd.circle && cd.through.size() == first.through.size() &&
-              cd.options.degree == first.options.degree && cd.options.closed == first.options.closed;
-    }
-    if (alike) {
-      std::vector<double> mean;
-      for (int si : c.shape.sections) {
-        const CurveDef& cd = c.curves[static_cast<std::size_t>(si)];
-        std::vector<Vec3> pts;
-        for (int i : cd.through)
-          pts.push_back(P[static_cast<std::size_t>(i)]);
-        try {
-          const auto t = interpolationParameters(pts, cd.options.closed, cd.options.parameterisation);
-          mean.resize(t.size(), 0.0);
-          for (std::size_t k = 0; k < t.size(); ++k)
-            mean[k] += t[k] / static_cast<double>(c.shape.sections.size());
-        } catch (const InputError&) {
-          mean.clear(); // coincident points: reported by the interpolation below
-          break;
-        }
-      }
-      if (!mean.empty()) {
-        mean.front() = 0.0;
-        mean.back() = 1.0;
-        for (int si : c.shape.sections)
-          sharedParameters[static_cast<std::size_t>(si)] = mean;
-      }
-    }
-  }
+  const std::vector<std::vector<double>> sharedParameters = skinSectionParameters(c, P);
   std::vector<NurbsCurve> curves;
   for (const auto& cd : c.curves) {
     if (cd.circle) {
@@ -345,9 +349,10 @@ SolvedFeature solveClassShape(const FeatureClass& c, const std::vector<double>& 
 }
 
 namespace {
-bool isSubtractive(const ModelDocument& doc, const std::string& featureId) {
-  const int i = doc.featureIndex(featureId);
-  const FeatureClass* c = i < 0 ? nullptr : doc.findClass(doc.features[static_cast<std::size_t>(i)].className);
+/// Whether the solved feature `s` (an element of `solved`, which lines up
+/// with the document's features) is an instance of a subtractive class.
+bool isSubtractive(const ModelDocument& doc, const std::vector<SolvedFeature>& solved, const SolvedFeature& s) {
+  const FeatureClass* c = doc.findClass(doc.features[static_cast<std::size_t>(&s - solved.data())].className);
   return c && c->nature == Nature::Subtractive;
 }
 } // namespace
@@ -421,7 +426,7 @@ Eigen::Affine3d featureFrame(const ModelDocument& doc, std::size_t index, const 
   // parent (a pocket, a slot) that is into its void, against the normal of
   // the parent's own solid, so a hole on a pocket floor goes down into the
   // material and a boss there stands up inside the pocket.
-  const Vec3 z = face.outwardNormal(u, v) * (isSubtractive(doc, a.toFeature) ? -1.0 : 1.0);
+  const Vec3 z = face.outwardNormal(u, v) * (isSubtractive(doc, earlier, *parent) ? -1.0 : 1.0);
   if (z.norm() == 0)
     throw FeatureError(f.id, "attachment", "the parent face '" + a.toFace + "' has no normal at the attachment point");
   Vec3 x = parent->frame.linear().col(0);
@@ -501,7 +506,7 @@ void FeatureModel::solveFrom(std::size_t first, const std::vector<char>* keep) {
             parent->brep.faces()[static_cast<std::size_t>(parent->brep.findFace(f.attach->toFace))];
         ctx.attachSurface = &attachFace.surface;
         // Out of the material: flipped on a subtractive parent (see featureFrame).
-        ctx.attachReversed = attachFace.reversed != isSubtractive(doc_, f.attach->toFeature);
+        ctx.attachReversed = attachFace.reversed != isSubtractive(doc_, solved_, *parent);
         if (!c->shape.upTo.empty()) {
           const int ui = parent->brep.findFace(c->shape.upTo);
           if (ui < 0)

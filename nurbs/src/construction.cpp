@@ -224,19 +224,18 @@ Brep extrude(const NurbsCurve& profile, const Vec3& direction, double distance, 
 
 namespace {
 
-/// The plane of a meridian (an open profile with both ends on the axis): the
-/// axis and the profile's point farthest from it. Checks that every sample
-/// lies in it and on one side of the axis; returns the plane's normal.
-Vec3 meridianPlane(const NurbsCurve& profile, const Vec3& axisPoint, const Vec3& a, double tol) {
+/// Checks a meridian (an open profile with both ends on the axis): every
+/// sample lies in the plane through the axis and the profile's point
+/// farthest from it, on one side of the axis.
+void checkMeridian(const NurbsCurve& profile, const Vec3& axisPoint, const Vec3& a, double tol) {
   const auto offAxis = [&](const Vec3& p) {
     const Vec3 d = p - axisPoint;
     return Vec3(d - d.dot(a) * a);
   };
   const Vec3 e0 = profile.point(profile.domainStart()), e1 = profile.point(profile.domainEnd());
   for (const auto& [p, which] : {std::pair{e0, "first"}, std::pair{e1, "last"}})
-    if (offAxis(p).norm() > tol)
-      throw InputError("profile", std::string("the profile is open, and its ") + which + " point is " +
-                                      num(offAxis(p).norm()) +
+    if (const double off = offAxis(p).norm(); off > tol)
+      throw InputError("profile", std::string("the profile is open, and its ") + which + " point is " + num(off) +
                                       " from the axis: an open profile (a meridian) must start and end on the axis "
                                       "(tolerance " +
                                       num(tol) + "); otherwise close it");
@@ -259,7 +258,6 @@ Vec3 meridianPlane(const NurbsCurve& profile, const Vec3& axisPoint, const Vec3&
     if (d.dot(radial) < -tol)
       throw InputError("profile", "the profile crosses the axis of revolution (at u = " + num(t) + ")");
   }
-  return n;
 }
 
 /// The planar region between a meridian and the axis: the ruled surface from
@@ -300,7 +298,7 @@ Brep revolve(const NurbsCurve& profile, const Vec3& axisPoint, const Vec3& axisD
       Eigen::Translation3d(axisPoint) * Eigen::AngleAxisd(theta, a) * Eigen::Translation3d(-axisPoint);
   std::vector<BrepFace> faces;
   if (!profile.isClosed(tol)) {
-    meridianPlane(profile, axisPoint, a, tol);
+    checkMeridian(profile, axisPoint, a, tol);
     faces.push_back({makeRevolvedSurface(profile, axisPoint, a, theta), "lateral", false});
     if (angleDeg < 360) {
       faces.push_back({meridianCap(profile, axisPoint, a), "start", false});

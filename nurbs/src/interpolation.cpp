@@ -171,16 +171,28 @@ NurbsCurve interpolateClosed(const std::vector<Vec3>& Q, const InterpolationOpti
 
 } // namespace
 
-std::vector<double> interpolationParameters(const std::vector<Vec3>& points, bool closed, Parameterisation kind) {
-  std::vector<Vec3> Q = points;
+namespace {
+
+/// The points interpolation works on: a closed curve's repeated last point
+/// dropped; at least two. `eps` gets the coincidence tolerance.
+std::vector<Vec3> interpolationPoints(const std::vector<Vec3>& input, bool closed, double& eps) {
+  std::vector<Vec3> Q = input;
   double size = 0;
   for (const auto& q : Q)
     size = std::max(size, q.cwiseAbs().maxCoeff());
-  if (closed && Q.size() >= 2 && (Q.back() - Q.front()).norm() <= 1e-12 * std::max(1.0, size))
-    Q.pop_back(); // as interpolate() does
+  eps = 1e-12 * std::max(1.0, size);
+  if (closed && Q.size() >= 2 && (Q.back() - Q.front()).norm() <= eps)
+    Q.pop_back();
   if (Q.size() < 2)
     throw InputError("points", "interpolation needs at least 2 points (got " + std::to_string(Q.size()) + ")");
-  return parameters(Q, closed, kind);
+  return Q;
+}
+
+} // namespace
+
+std::vector<double> interpolationParameters(const std::vector<Vec3>& points, bool closed, Parameterisation kind) {
+  double eps = 0;
+  return parameters(interpolationPoints(points, closed, eps), closed, kind);
 }
 
 NurbsCurve interpolate(const std::vector<Vec3>& input, const InterpolationOptions& o) {
@@ -189,15 +201,8 @@ NurbsCurve interpolate(const std::vector<Vec3>& input, const InterpolationOption
   for (std::size_t i = 0; i < input.size(); ++i)
     if (!input[i].allFinite())
       throw InputError(pointItem(i), "coordinate is not a finite number");
-  std::vector<Vec3> Q = input;
-  double size = 0;
-  for (const auto& q : Q)
-    size = std::max(size, q.cwiseAbs().maxCoeff());
-  const double eps = 1e-12 * std::max(1.0, size);
-  if (o.closed && Q.size() >= 2 && (Q.back() - Q.front()).norm() <= eps)
-    Q.pop_back();
-  if (Q.size() < 2)
-    throw InputError("points", "interpolation needs at least 2 points (got " + std::to_string(Q.size()) + ")");
+  double eps = 0;
+  const std::vector<Vec3> Q = interpolationPoints(input, o.closed, eps);
   for (std::size_t i = 1; i < Q.size(); ++i)
     if ((Q[i] - Q[i - 1]).norm() <= eps)
       throw InputError(pointItem(i), "point coincides with the previous one; consecutive points must be distinct");

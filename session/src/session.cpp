@@ -424,12 +424,6 @@ EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& opti
   return run;
 }
 
-validity::Report Session::applyReport(const std::vector<Operation>& ops, bool accept) {
-  EditOptions o;
-  o.accept = accept;
-  return edit(ops, o).report;
-}
-
 json editDocument(const EditRun& run) {
   json j = validity::toJson(run.report);
   j["committed"] = run.report.committed;
@@ -453,10 +447,8 @@ json editDocument(const EditRun& run) {
   return j;
 }
 
-json Session::apply(const std::vector<Operation>& ops, bool accept) {
-  EditOptions o;
-  o.accept = accept;
-  return editDocument(edit(ops, o));
+json Session::apply(const std::vector<Operation>& ops, const EditOptions& options) {
+  return editDocument(edit(ops, options));
 }
 
 bool Session::canUndo() const {
@@ -498,12 +490,8 @@ json Session::exportTo(const ExportRequest& request) {
   const auto sum = cells::exportModel(request.dir, impl_->inputs, cm, faceNames(model), eo);
   // The exact B-reps beside the sampled ones: one named solid per feature.
   std::vector<io::StepSolid> solids;
-  for (const auto& f : model.features()) {
-    io::StepSolid st{f.id, &f.brep, {}};
-    for (const auto& face : f.brep.faces())
-      st.faceNames.push_back(face.role);
-    solids.push_back(std::move(st));
-  }
+  for (const auto& f : model.features())
+    solids.push_back({f.id, &f.brep});
   const std::string stepPath = (std::filesystem::path(request.dir) / "features.step").string();
   const io::StepSummary step = io::writeStep(stepPath, solids, model.document().units);
   json j;

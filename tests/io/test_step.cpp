@@ -78,12 +78,8 @@ std::string tempPath(const std::string& name) {
 
 void expectRoundTrip(const FeatureModel& model, const std::string& label) {
   std::vector<io::StepSolid> solids;
-  for (const auto& f : model.features()) {
-    io::StepSolid s{f.id, &f.brep, {}};
-    for (const auto& face : f.brep.faces())
-      s.faceNames.push_back(face.role);
-    solids.push_back(s);
-  }
+  for (const auto& f : model.features())
+    solids.push_back({f.id, &f.brep});
   const std::string path = tempPath(label + ".step");
   const io::StepSummary sum = io::writeStep(path, solids, "mm");
   EXPECT_EQ(sum.solids, solids.size());
@@ -140,12 +136,10 @@ TEST(StepExport, AMeridianBallHasOneFaceWithPoles) {
 
 TEST(StepExport, FailuresNameTheFileAndLeaveNothing) {
   const FeatureModel model(readModel(kExamples + "/bracket.json"));
-  std::vector<io::StepSolid> solids{{model.features()[0].id, &model.features()[0].brep, {"only one name"}}};
+  std::vector<io::StepSolid> solids{{model.features()[0].id, &model.features()[0].brep}, {"no_brep", nullptr}};
   EXPECT_THROW(io::writeStep(tempPath("bad.step"), solids, "mm"), InputError);
   EXPECT_FALSE(std::filesystem::exists(tempPath("bad.step")));
-  solids = {{model.features()[0].id, &model.features()[0].brep, {}}};
-  for (const auto& face : model.features()[0].brep.faces())
-    solids[0].faceNames.push_back(face.role);
+  solids.pop_back();
   try {
     io::writeStep("/nonexistent-folder/x.step", solids, "mm");
     FAIL() << "wrote into a missing folder";

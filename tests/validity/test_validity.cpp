@@ -658,10 +658,15 @@ TEST(Validity, TheInteractionScopeGrowsByTheRunsVoxelSize) {
   const auto has = [](const std::vector<std::string>& s, const char* id) {
     return std::find(s.begin(), s.end(), id) != s.end();
   };
+  const auto at = [](double h) {
+    CheckOptions o;
+    o.voxelSize = h;
+    return o;
+  };
   EXPECT_FALSE(has(interactionScope(before, after, op), "b"));
-  EXPECT_FALSE(has(interactionScope(before, after, op, 0.5), "b"));
-  EXPECT_TRUE(has(interactionScope(before, after, op, 2.0), "b"));
-  EXPECT_TRUE(has(interactionScope(before, after, op, 2.0), "a"));
+  EXPECT_FALSE(has(interactionScope(before, after, op, at(0.5)), "b"));
+  EXPECT_TRUE(has(interactionScope(before, after, op, at(2.0)), "b"));
+  EXPECT_TRUE(has(interactionScope(before, after, op, at(2.0)), "a"));
 }
 
 TEST(Validity, ANeckThinnerThanAVoxelWithNoCutterIsNotASplit) {

@@ -39,28 +39,33 @@ bool boxesMeet(const nurbs::Box3& a, const nurbs::Box3& b, double grow = 0) {
 }
 
 /// A point on a feature face with its outward normal.
-/// A point of a face with its outward normal, the area of the parameter
-/// cell it stands for (|Su x Sv| du dv, the midpoint rule) and that cell's
-/// box (its corners), so that fractions are fractions of area and boxes
-/// cover the region, not only the sample points.
+/// A point of a face with its outward normal and, when measured, the area
+/// of the parameter cell it stands for (|Su x Sv| du dv, the midpoint rule)
+/// and that cell's box (its corners): boundary fractions are fractions of
+/// area and boxes cover the region, not only the sample points.
 struct Sample {
   Vec3 p, n;
   double area = 0;
   nurbs::Box3 region;
 };
 
-std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n) {
+/// n x n samples at the parameter cells' centres; `measured` adds the
+/// areas and regions (only boundary status needs them).
+std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n, bool measured = false) {
   std::vector<Sample> out;
   const auto& s = bf.surface;
   const double du = (s.uEnd() - s.uStart()) / n, dv = (s.vEnd() - s.vStart()) / n;
   // The grid's corners, shared by neighbouring cells.
-  std::vector<double> us(static_cast<std::size_t>(n) + 1), vs(static_cast<std::size_t>(n) + 1);
-  for (int k = 0; k <= n; ++k) {
-    us[static_cast<std::size_t>(k)] = k == n ? s.uEnd() : s.uStart() + k * du;
-    vs[static_cast<std::size_t>(k)] = k == n ? s.vEnd() : s.vStart() + k * dv;
+  std::vector<double> us, vs;
+  std::vector<Vec3> corner;
+  if (measured) {
+    for (int k = 0; k <= n; ++k) {
+      us.push_back(k == n ? s.uEnd() : s.uStart() + k * du);
+      vs.push_back(k == n ? s.vEnd() : s.vStart() + k * dv);
+    }
+    corner.resize(us.size() * vs.size());
+    s.evaluateGrid(us, vs, corner.data());
   }
-  std::vector<Vec3> corner(us.size() * vs.size());
-  s.evaluateGrid(us, vs, corner.data());
   const auto at = [&](int i, int j) {
     return corner[static_cast<std::size_t>(i) * vs.size() + static_cast<std::size_t>(j)];
   };
@@ -71,12 +76,15 @@ std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n) {
       const Vec3 nn = bf.outwardNormal(u, v);
       if (!nn.allFinite() || nn.squaredNorm() < 0.25)
         continue; // a degenerate point (pole, collapsed side)
-      Vec3 d[4];
-      s.derivatives(u, v, 1, d);
       // The point as S(u, v) itself (not the derivatives' d[0], which differs in the last bits).
-      Sample smp{s.point(u, v), nn, d[2].cross(d[1]).norm() * du * dv, {}}; // d[1] = Sv, d[2] = Su
-      for (const auto& [a, b] : {std::pair{i, j}, std::pair{i + 1, j}, std::pair{i, j + 1}, std::pair{i + 1, j + 1}})
-        smp.region.extend(at(a, b));
+      Sample smp{s.point(u, v), nn, 0, {}};
+      if (measured) {
+        Vec3 d[4];
+        s.derivatives(u, v, 1, d);
+        smp.area = d[2].cross(d[1]).norm() * du * dv; // d[1] = Sv, d[2] = Su
+        for (const auto& [a, b] : {std::pair{i, j}, std::pair{i + 1, j}, std::pair{i, j + 1}, std::pair{i + 1, j + 1}})
+          smp.region.extend(at(a, b));
+      }
       out.push_back(smp);
     }
   return out;
@@ -477,7 +485,7 @@ private:
     const double delta = o_.tolerances.probeVoxels * h_;
     for (const auto& bf : sf.brep.faces()) {
       RoleStatus& rs = st[bf.role];
-      for (const Sample& s : faceSamples(bf, o_.samplesPerFace)) {
+      for (const Sample& s : faceSamples(bf, o_.samplesPerFace, true)) {
         bool on;
         const bool exact = o_.exact && exact_[f] && (allExact || nearOtherSurface(s.p, f));
         if (exact)
@@ -1064,20 +1072,11 @@ private:
       return;
     // Exactly: only later subtractive features can cut the feature apart
     // (its own B-rep is one solid, and additive features add material).
-    // With none near it, the pieces are the voxels' (a neck thinner than h).
-    if (o_.exact && exact_[i]) {
-      bool cutter = false;
-      for (std::size_t g : near_[i])
-        cutter = cutter || (g > i && !additive_[g]);
-      if (!cutter)
-        return;
-    }
-    // With cutters:
-    // look just beyond their faces for the feature's material that no voxel
-    // of its pieces is near (a layer thinner than h that may still join them).
-    // "exact" only when every cutter was examined on its exact solid and
-    // some of the feature's material lies against one (a cut face); none
-    // against any: no cutter touches it, the pieces are the voxels'.
+    // Look just beyond their faces for the feature's material that no voxel
+    // of its pieces is near (a layer thinner than h that may still join
+    // them). None of its material against any cutter (or no cutter near):
+    // nothing cuts it, the pieces are the voxels' (a neck thinner than h).
+    // "exact" only when every cutter was examined on its exact solid.
     std::string confirmed = "voxel";
     if (o_.exact && exact_[i]) {
       bool allExact = true;

@@ -77,7 +77,7 @@ Operation withValue(const Operation& op, const std::string& param, double x) {
 } // namespace
 
 std::vector<std::string> interactionScope(const FeatureModel& before, const FeatureModel& after, const Operation& op,
-                                          double voxelSize) {
+                                          const CheckOptions& options) {
   std::set<std::string> changed;
   for (const auto& id : touched(before, op)) {
     changed.insert(id);
@@ -91,7 +91,8 @@ std::vector<std::string> interactionScope(const FeatureModel& before, const Feat
       changed.insert(f.id);
   }
   // One voxel size per run: the checks' own.
-  const double grow = (voxelSize > 0 ? voxelSize : after.document().sampling.voxelSize) * Tolerances{}.neighbourVoxels;
+  const double h = options.voxelSize > 0 ? options.voxelSize : after.document().sampling.voxelSize;
+  const double grow = h * options.tolerances.neighbourVoxels;
   std::vector<nurbs::Box3> regions;
   for (const auto& id : changed) {
     regions.push_back(boundsOf(before, id));
@@ -181,7 +182,7 @@ Trial trial(const FeatureModel& before, const Operation& op, Checker& checker) {
     return t;
   }
   // 2, 5–9. The checks over the interaction scope.
-  t.report = checker.check(*t.model, interactionScope(before, *t.model, op, checker.options().voxelSize));
+  t.report = checker.check(*t.model, interactionScope(before, *t.model, op, checker.options()));
   return t;
 }
 

@@ -12,12 +12,11 @@
 
 namespace semform::io {
 
-/// One solid to write: its name (a feature id) and the names of its faces,
-/// one per B-rep face (a class's face names).
+/// One solid to write: its name (a feature id) and its B-rep, whose face
+/// roles name the STEP faces (a solved feature's roles are its class's face names).
 struct StepSolid {
   std::string name;
   const nurbs::Brep* brep = nullptr;
-  std::vector<std::string> faceNames;
 };
 
 struct StepSummary {
@@ -28,7 +27,7 @@ struct StepSummary {
 /// Writes `solids` as one AP214 STEP file at `path` (atomically: the file
 /// appears whole or not at all), each B-rep as a closed solid built from its
 /// faces' exact NURBS surfaces (sewn along the shared edges), named by
-/// `name`, its faces by `faceNames`. Lengths are in `units` (mm, cm, m, um,
+/// `name`, its faces by their roles. Lengths are in `units` (mm, cm, m, um,
 /// in, ft) and are written unscaled. Throws InputError naming the solid
 /// when its faces do not sew into one closed solid, or the path when the
 /// file cannot be written.

@@ -115,15 +115,13 @@ public:
   const validity::Report& checkReport();
   /// `semform cells --json`.
   json cells(const CellsOptions& options = {});
-  /// `semform edit --json`: the operations one by one with validity
-  /// maintenance; each committed one advances the session (and clears the
-  /// redo stack), the first refused one leaves it exactly as it was and
-  /// stops the list (with `accept`, invalid but solvable states are kept).
-  json apply(const std::vector<Operation>& ops, bool accept = false);
-  /// The same as a report (`committed`, and `operation` when one was refused).
-  validity::Report applyReport(const std::vector<Operation>& ops, bool accept = false);
-  /// The operations with the options, and what became of each.
-  EditRun edit(const std::vector<Operation>& ops, const EditOptions& options);
+  /// The operations one by one with validity maintenance: each committed
+  /// one advances the session (and clears the redo stack), a refused one
+  /// leaves it exactly as it was and stops the list (see EditOptions for
+  /// going on); what became of each.
+  EditRun edit(const std::vector<Operation>& ops, const EditOptions& options = {});
+  /// `semform edit --json` of edit(): editDocument(edit(ops, options)).
+  json apply(const std::vector<Operation>& ops, const EditOptions& options = {});
   bool canUndo() const;
   bool canRedo() const;
   /// One committed operation back / forward; false when there is none.

@@ -111,10 +111,11 @@ EditOutcome applyOperation(const std::shared_ptr<const FeatureModel>& model, con
 
 /// The features an operation can affect (DESIGN.md §1 step 2): the
 /// changed feature, its dependents and the features whose bounding boxes
-/// meet theirs (grown by 3 voxels) before or after. `voxelSize` is the run's
-/// (the checker's: --voxel-size, else the document's; 0 means the document's).
+/// meet theirs (grown by Tolerances::neighbourVoxels voxels) before or
+/// after, at the run's voxel size (the checker's options: --voxel-size,
+/// else the document's).
 std::vector<std::string> interactionScope(const FeatureModel& before, const FeatureModel& after, const Operation& op,
-                                          double voxelSize = 0);
+                                          const CheckOptions& options = {});
 
 /// Every solved feature sampled (in parallel) as the cellular model takes
 /// it: id, nature from its class, level set. InputError names the feature
