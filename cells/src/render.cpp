@@ -18,8 +18,9 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-/// Distinct, deterministic colours (golden-angle hues).
-std::array<unsigned char, 3> colourOf(int index) {
+} // namespace
+
+std::array<unsigned char, 3> ownerListColour(int index) {
   if (index <= 0)
     return {200, 200, 200};
   const double hue = std::fmod(index * 137.508, 360.0) / 60.0;
@@ -36,6 +37,8 @@ std::array<unsigned char, 3> colourOf(int index) {
   return {static_cast<unsigned char>(255 * (r + m)), static_cast<unsigned char>(255 * (g + m)),
           static_cast<unsigned char>(255 * (b + m))};
 }
+
+namespace {
 
 Vec3 viewDirection(const std::string& view) {
   double az = -45, el = 30;
@@ -136,7 +139,7 @@ RenderSummary renderModel(const std::string& path, const std::vector<FeatureInpu
         if (std::find(used.begin(), used.end(), listId) == used.end())
           used.push_back(listId);
       }
-      std::array<unsigned char, 3> col = colourOf(listId);
+      std::array<unsigned char, 3> col = ownerListColour(listId);
       if (cell >= 0 && std::find(o.highlightCells.begin(), o.highlightCells.end(), cell) != o.highlightCells.end())
         col = {230, 30, 30};
       for (int k = 0; k < 3; ++k)
@@ -147,7 +150,7 @@ RenderSummary renderModel(const std::string& path, const std::vector<FeatureInpu
   RenderSummary sum;
   const int sw = used.empty() ? W : std::max(1, W / static_cast<int>(used.size()));
   for (std::size_t k = 0; k < used.size(); ++k) {
-    const auto col = colourOf(used[k]);
+    const auto col = ownerListColour(used[k]);
     sum.legend.emplace_back(cm.ownerLists()[static_cast<std::size_t>(used[k])], col);
     for (int py = o.height + 2; py < H - 2; ++py)
       for (int px = static_cast<int>(k) * sw + 2; px < std::min(W, static_cast<int>(k + 1) * sw) - 2; ++px)

@@ -22,6 +22,8 @@ struct State {
   std::shared_ptr<const ModelDocument> doc;
   std::shared_ptr<const FeatureModel> model;   ///< null when the document does not solve
   std::shared_ptr<const FeatureError> failure; ///< why not
+  /// Every check on this state, once known (kept through undo and redo).
+  std::shared_ptr<const validity::Report> report;
 };
 
 State stateOf(ModelDocument doc) {
@@ -63,8 +65,6 @@ struct Session::Impl {
   int revision = 0;
 
   // What the pipeline keeps for the current state (keyed by the model it was made from).
-  std::optional<validity::Report> checkReport;
-  const FeatureModel* checkedModel = nullptr;
   // The sampled features and cellular model are the checker's (one
   // sampling for checks, cells and overlaps).
   std::vector<cells::FeatureInput> inputs; ///< the current model's, in order
@@ -199,8 +199,6 @@ struct Session::Impl {
 
   void moveTo(State s) {
     state = std::move(s);
-    checkReport.reset();
-    checkedModel = nullptr;
     cells = nullptr;
   }
 };
@@ -278,13 +276,11 @@ json Session::solve() const {
 
 const validity::Report& Session::checkReport() {
   Impl& s = *impl_;
-  if (!s.checkReport || s.checkedModel != s.state.model.get() || !s.state.model) {
-    s.checkReport = s.naming([&] {
+  if (!s.state.report)
+    s.state.report = std::make_shared<const validity::Report>(s.naming([&] {
       return s.state.model ? s.checker.check(*s.state.model) : validity::checkDocument(*s.state.doc, s.checker);
-    });
-    s.checkedModel = s.state.model.get();
-  }
-  return *s.checkReport;
+    }));
+  return *s.state.report;
 }
 
 json Session::check() {
@@ -395,6 +391,10 @@ EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& opti
   }
   int committed = 0;
   bool reported = false;
+  // A clean commit from a state known valid is known valid: the operation's
+  // checks covered everything it could change (its interaction scope), so
+  // the next check() need not run them all again.
+  bool knownValid = s.state.report && s.state.report->valid();
   for (std::size_t k = 0; k < ops.size(); ++k) {
     validity::EditOutcome e =
         s.naming([&] { return validity::applyOperation(s.state.model, ops[k], s.checker, options.accept); });
@@ -414,7 +414,11 @@ EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& opti
       s.undo.push_back(s.state);
       s.redo.clear();
       ++s.revision;
-      s.moveTo(stateOf(e.model));
+      State next = stateOf(e.model);
+      knownValid = knownValid && result.status == OperationResult::Status::Committed;
+      if (knownValid)
+        next.report = std::make_shared<const validity::Report>();
+      s.moveTo(std::move(next));
       ++committed;
     }
     if (!e.report.valid() && !options.accept && !options.keepGoing)

@@ -129,6 +129,27 @@ ClassValidation validateClass(const ModelDocument& library, const std::string& c
       out.examples.push_back(std::move(cf));
     }
   }
+  // The failure rate over each parameter: ten bins over its sampled range.
+  constexpr int kBins = 10;
+  for (std::size_t i = 0; i < c->parameters.size(); ++i) {
+    ParameterHistogram h;
+    h.parameter = c->parameters[i].name;
+    h.samples.assign(kBins, 0);
+    h.failures.assign(kBins, 0);
+    if (!feasible.empty()) {
+      h.lo = h.hi = feasible.front()->values[i];
+      for (const Result* r : feasible)
+        h.lo = std::min(h.lo, r->values[i]), h.hi = std::max(h.hi, r->values[i]);
+      const double w = h.hi > h.lo ? (h.hi - h.lo) / kBins : 1;
+      for (const Result* r : feasible) {
+        const int b = std::clamp(static_cast<int>((r->values[i] - h.lo) / w), 0, kBins - 1);
+        ++h.samples[static_cast<std::size_t>(b)];
+        if (!r->violations.empty())
+          ++h.failures[static_cast<std::size_t>(b)];
+      }
+    }
+    out.histograms.push_back(std::move(h));
+  }
   // Per kind, the single threshold on one parameter that best separates
   // failing from passing samples (a decision stump).
   for (const auto& [kind, f] : fails) {
@@ -205,6 +226,10 @@ nlohmann::ordered_json toJson(const ClassValidation& v) {
       vs.push_back(toJson(x));
     j["examples"].push_back({{"parameters", p}, {"violations", vs}});
   }
+  j["histograms"] = nlohmann::ordered_json::array();
+  for (const auto& h : v.histograms)
+    j["histograms"].push_back(
+        {{"parameter", h.parameter}, {"range", {h.lo, h.hi}}, {"samples", h.samples}, {"failures", h.failures}});
   return j;
 }
 

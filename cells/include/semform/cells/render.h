@@ -22,6 +22,11 @@ struct RenderSummary {
   std::vector<std::pair<std::vector<int>, std::array<unsigned char, 3>>> legend; ///< owner list -> RGB
 };
 
+/// The colour of an owner list (its index in CellularModel::ownerLists()):
+/// distinct, deterministic golden-angle hues; grey for the empty list. The
+/// picture and the browser scene use the same colours.
+std::array<unsigned char, 3> ownerListColour(int listId);
+
 /// Ray-casts the model boundary (OpenVDB's level-set ray intersector on the
 /// model level set), shades it, colours each hit by the owner list of the
 /// material cell behind it, draws a legend strip (one swatch per owner list,

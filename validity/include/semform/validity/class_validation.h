@@ -26,12 +26,23 @@ struct FailureRegion {
   int passingInside = 0;                   ///< passing samples on that side
 };
 
+/// The failure rate over one parameter: the sampled range cut into equal
+/// bins, how many feasible samples fell in each and how many of them failed
+/// (any kind), for a plot of the failure rate over the parameter.
+struct ParameterHistogram {
+  std::string parameter;
+  double lo = 0, hi = 0;     ///< the sampled range (the bins' outer edges)
+  std::vector<int> samples;  ///< per bin
+  std::vector<int> failures; ///< per bin
+};
+
 struct ClassValidation {
   std::string className;
   int samples = 0, valid = 0;
-  std::map<std::string, int> failures; ///< kind -> failing samples
-  std::vector<FailureRegion> regions;  ///< per kind, the best separating parameter (when it separates well)
-  std::vector<ClassFailure> examples;  ///< the first failing samples, in sample order
+  std::map<std::string, int> failures;        ///< kind -> failing samples
+  std::vector<FailureRegion> regions;         ///< per kind, the best separating parameter (when it separates well)
+  std::vector<ClassFailure> examples;         ///< the first failing samples, in sample order
+  std::vector<ParameterHistogram> histograms; ///< per parameter, in class order
 };
 
 /// Samples the parameter space of `className` (uniform within the ranges,
