@@ -95,6 +95,7 @@ add_subdirectory(cells)
 add_subdirectory(validity)
 add_subdirectory(io)
 add_subdirectory(session)
+add_subdirectory(web)
 
 add_subdirectory(apps)
 if(SEMFORM_BUILD_PYTHON)

@@ -2,6 +2,7 @@
 # runs, the Python module, `semform serve`): history and the incremental pipeline.
 add_library(semform_session STATIC
   src/session.cpp
+  src/scene.cpp
 )
 add_library(semform::session ALIAS semform_session)
 target_include_directories(semform_session PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)

@@ -141,3 +141,24 @@ if(TARGET semform AND NOT SEMFORM_BUILD_TYPE_UPPER MATCHES "^(ASAN|TSAN)$")
   endforeach()
   add_dependencies(semform_write_faults semform)
 endif()
+
+# `semform serve` (SERVE.md): its JSON API from Python (a server per test on a
+# free port), and the page in Debian's headless chromium driven by
+# playwright-core (installed with three.js by web/CMakeLists.txt), with a
+# screenshot of every state under serve-screens/.
+if(TARGET semform)
+  add_test(NAME serve_api COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+                                  ${CMAKE_CURRENT_SOURCE_DIR}/serve/test_serve_api.py)
+  set_tests_properties(serve_api PROPERTIES ENVIRONMENT
+                       "SEMFORM_BIN=$<TARGET_FILE:semform>;SEMFORM_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+  find_program(SEMFORM_NODE node)
+  find_program(SEMFORM_CHROMIUM chromium)
+  if(SEMFORM_WEB_PAGE AND SEMFORM_NODE AND SEMFORM_CHROMIUM AND NOT SEMFORM_BUILD_TYPE_UPPER MATCHES "^(ASAN|TSAN)$")
+    add_test(NAME serve_page COMMAND ${SEMFORM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/serve/test_page.mjs $<TARGET_FILE:semform>
+                                     ${CMAKE_SOURCE_DIR}/examples/freeform_boss.json ${CMAKE_BINARY_DIR}/serve-screens)
+    set_tests_properties(serve_page PROPERTIES TIMEOUT 300 ENVIRONMENT
+                         "SEMFORM_WEB_DEPS=${SEMFORM_WEB_DEPS_DIR};SEMFORM_CHROMIUM=${SEMFORM_CHROMIUM}")
+  elseif(NOT SEMFORM_BUILD_TYPE_UPPER MATCHES "^(ASAN|TSAN)$")
+    message(WARNING "serve_page (the browser test) needs npm, node and chromium: scripts/setup installs them")
+  endif()
+endif()

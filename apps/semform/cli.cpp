@@ -264,6 +264,7 @@ const char* kUsage =
     "  check MODEL                          validity maintenance on the model as it stands (exit 1: invalid)\n"
     "  edit MODEL OPS [--out FILE]          apply operations with validity maintenance; refused ones roll back\n"
     "  validate-class LIBRARY CLASS         sample a class's parameter space; where does the class itself fail\n"
+    "  serve MODEL [--port N]               the Model Validity Manager in the browser (page and JSON API)\n"
     "\n"
     "common options: --json, --quiet, --threads N, --voxel-size H, --memory MiB, --help\n"
     "exit codes: 0 success/valid, 1 model invalid, 2 bad input or usage, 3 internal error\n";
@@ -286,7 +287,8 @@ int run(std::vector<std::string> args) {
     using Command = int (*)(std::vector<std::string>);
     static const std::pair<const char*, Command> kCommands[] = {
         {"nurbs", runNurbs},   {"solve", runSolve}, {"cells", runCells}, {"export", runExport},
-        {"render", runRender}, {"check", runCheck}, {"edit", runEdit},   {"validate-class", runValidateClass}};
+        {"render", runRender}, {"check", runCheck}, {"edit", runEdit},   {"validate-class", runValidateClass},
+        {"serve", runServe}};
     for (const auto& [name, command] : kCommands)
       if (cmd == name)
         return command(std::move(args));

@@ -90,5 +90,6 @@ int runRender(std::vector<std::string> args);
 int runCheck(std::vector<std::string> args);
 int runEdit(std::vector<std::string> args);
 int runValidateClass(std::vector<std::string> args);
+int runServe(std::vector<std::string> args);
 
 } // namespace semform::cli

@@ -1,0 +1,276 @@
+"""The JSON API of `semform serve` (SERVE.md), against a server started by
+the test on a free port: revisions, rollback, undo / redo, the error
+statuses, concurrent clients, dropped and slow clients, the glTF scene,
+saving, tokens and shutdown."""
+
+import http.client
+import json
+import os
+import shutil
+import signal
+import socket
+import struct
+import subprocess
+import threading
+import time
+import urllib.error
+import urllib.request
+
+import pytest
+
+BIN = os.environ.get("SEMFORM_BIN", "build/apps/semform")
+SRC = os.environ.get("SEMFORM_SOURCE_DIR", ".")
+
+
+class Server:
+    def __init__(self, model, *args):
+        self.proc = subprocess.Popen([BIN, "serve", model, "--port", "0", *args], stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True)
+        line = self.proc.stdout.readline()
+        assert line.startswith("serving http://"), (line, self.proc.stderr.read() if self.proc.poll() else "")
+        self.url = line.split()[1]
+        self.host, port = self.url[len("http://"):].rstrip("/").rsplit(":", 1)
+        self.port = int(port)
+
+    def request(self, method, path, body=None, headers=None, raw=False):
+        data = body if isinstance(body, (bytes, type(None))) else json.dumps(body).encode()
+        req = urllib.request.Request(self.url.rstrip("/") + path, data=data, method=method, headers=headers or {})
+        if method == "POST" and data is None:
+            req.data = b""
+        try:
+            with urllib.request.urlopen(req, timeout=120) as r:
+                payload = r.read()
+                return r.status, payload if raw else json.loads(payload)
+        except urllib.error.HTTPError as e:
+            payload = e.read()
+            return e.code, json.loads(payload) if payload.startswith(b"{") else payload
+
+    def stop(self):
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                raise
+        return self.proc.returncode
+
+
+@pytest.fixture()
+def model_dir(tmp_path):
+    shutil.copy(os.path.join(SRC, "examples", "freeform_boss.json"), tmp_path / "model.json")
+    shutil.copytree(os.path.join(SRC, "examples", "classes"), tmp_path / "classes")
+    return tmp_path
+
+
+@pytest.fixture()
+def server(model_dir):
+    s = Server(str(model_dir / "model.json"), "--save", str(model_dir / "saved.json"))
+    yield s
+    assert s.stop() == 0
+
+
+def modify(feature, **params):
+    return [{"op": "modify", "feature": feature, "params": params}]
+
+
+def test_model_and_check(server):
+    st, m = server.request("GET", "/api/model")
+    assert st == 200 and m["revision"] == 0
+    assert [f["id"] for f in m["document"]["features"]] == ["base", "boss", "hole"]
+    hole = next(f for f in m["features"] if f["id"] == "hole")
+    assert hole["nature"] == "subtractive"
+    assert {p["name"]: p["value"] for p in hole["parameters"]} == {"depth": 12, "radius": 4}
+    assert "BlindHole" in m["classes"]
+    st, c = server.request("GET", "/api/check")
+    assert st == 200 and c["revision"] == 0 and c["valid"] is True and c["violations"] == []
+    st, cells = server.request("GET", "/api/cells")
+    assert st == 200 and cells["revision"] == 0 and len(cells["cells"]) > 0
+
+
+def test_refused_edit_leaves_the_session_unchanged(server):
+    _, before = server.request("GET", "/api/model")
+    st, r = server.request("POST", "/api/ops", modify("hole", depth=40))
+    assert st == 200
+    assert r["valid"] is False and r["committed"] == 0 and r["revision"] == 0
+    v = r["violations"][0]
+    assert v["kind"] == "transmutation" and v["feature"] == "hole"
+    assert {h["action"] for h in v["hints"]} >= {"set_parameter", "replace_class"}
+    _, after = server.request("GET", "/api/model")
+    assert json.dumps(after, sort_keys=True) == json.dumps(before, sort_keys=True)
+
+
+def test_commits_undo_redo(server):
+    st, r = server.request("POST", "/api/ops", modify("boss", height=9))
+    assert st == 200 and r["valid"] and r["committed"] == 1 and r["revision"] == 1
+    _, m = server.request("GET", "/api/model")
+    assert m["revision"] == 1 and m["can_undo"] and not m["can_redo"]
+    assert next(f for f in m["document"]["features"] if f["id"] == "boss")["params"]["height"] == 9
+    assert server.request("POST", "/api/redo")[0] == 409
+    st, u = server.request("POST", "/api/undo")
+    assert st == 200 and u["revision"] == 0 and u["can_redo"]
+    assert server.request("POST", "/api/undo")[0] == 409
+    _, m0 = server.request("GET", "/api/model")
+    assert next(f for f in m0["document"]["features"] if f["id"] == "boss")["params"]["height"] == 10
+    st, r2 = server.request("POST", "/api/redo")
+    assert st == 200 and r2["revision"] == 1
+    # The interval hint of a refused edit, applied, commits a valid model.
+    _, refused = server.request("POST", "/api/ops", modify("hole", depth=40))
+    lo, hi = next(h for h in refused["violations"][0]["hints"] if h["action"] == "set_parameter")["interval"]
+    st, fixed = server.request("POST", "/api/ops", modify("hole", depth=hi))
+    assert st == 200 and fixed["valid"] and fixed["revision"] == 2
+    assert server.request("GET", "/api/check")[1]["valid"] is True
+
+
+def test_error_statuses(server):
+    st, e = server.request("POST", "/api/ops", b'[{"op": "modify", "feature": "hole", "params": {"depth": }]')
+    assert st == 400 and "request body" in e["error"] and e["revision"] == 0
+    st, e = server.request("POST", "/api/ops", [{"op": "modify", "feature": "hole", "params": {"depht": 3}}])
+    assert st == 400 and e["pointer"].startswith("/0/params"), e
+    st, e = server.request("POST", "/api/ops", [{"op": "twist", "feature": "hole"}])
+    assert st == 400 and e["pointer"] == "/0/op"
+    st, e = server.request("POST", "/api/ops", modify("hole", depth=11) + modify("nothere", depth=3))
+    assert st == 404 and e["pointer"] == "/1/feature" and "nothere" in e["error"]
+    assert server.request("GET", "/api/model")[1]["revision"] == 0  # nothing of that list was applied
+    assert server.request("GET", "/api/nothing")[0] == 404
+    assert server.request("GET", "/../../etc/passwd")[0] == 404
+    assert server.request("GET", "/CMakeLists.txt")[0] == 404
+    st, e = server.request("POST", "/api/validate-class", {"class": "BlindHol"})
+    assert st == 404 and "BlindHole" in e["error"]
+    st, e = server.request("POST", "/api/validate-class", {"class": "BlindHole", "samples": 10**7})
+    assert st == 400 and e["pointer"] == "/samples"
+    big = b"[" + b"1," * (9 << 20) + b"1]"
+    st, e = server.request("POST", "/api/ops", big)
+    assert st == 413 and "16 MiB" in e["error"]
+    assert server.request("GET", "/api/model")[0] == 200
+
+
+def test_validate_class_and_drafts(server):
+    st, v = server.request("POST", "/api/validate-class", {"class": "BlindHole", "samples": 16})
+    assert st == 200 and v["class"] == "BlindHole" and v["samples"] == 16
+    assert [h["parameter"] for h in v["histograms"]] == ["radius", "depth"] or len(v["histograms"]) == 2
+    for h in v["histograms"]:
+        assert sum(h["samples"]) == v["samples"] and sum(h["failures"]) <= sum(h["samples"])
+    _, m = server.request("GET", "/api/model")
+    draft = m["classes"]["BlindHole"]
+    draft["parameters"]["radius"]["range"] = [2.0, 6.0]
+    st, d = server.request("POST", "/api/validate-class", {"class": "BlindHole", "samples": 16, "definition": draft})
+    assert st == 200
+    r = next(h for h in d["histograms"] if h["parameter"] == "radius")
+    assert 2.0 <= r["range"][0] <= r["range"][1] <= 6.0
+    # A draft the reader refuses is a 400 naming the pointer inside the definition.
+    draft["parameters"]["radius"]["range"] = [0.5, 1.0]
+    st, e = server.request("POST", "/api/validate-class", {"class": "BlindHole", "definition": draft})
+    assert st == 400 and e["pointer"] == "/definition/parameters/radius/default", e
+    # The session's class is unchanged by a draft.
+    assert server.request("GET", "/api/model")[1]["classes"]["BlindHole"]["parameters"]["radius"]["range"] == [0.2, 100]
+    bad = dict(draft, parameters={"radius": {"default": "four"}})
+    st, e = server.request("POST", "/api/validate-class", {"class": "BlindHole", "definition": bad})
+    assert st == 400 and e["pointer"].startswith("/definition"), e
+
+
+def test_scene_is_binary_gltf(server):
+    st, glb = server.request("GET", "/api/scene.glb", raw=True)
+    assert st == 200
+    magic, version, length = struct.unpack_from("<III", glb, 0)
+    assert magic == 0x46546C67 and version == 2 and length == len(glb)
+    jlen, jtype = struct.unpack_from("<II", glb, 12)
+    assert jtype == 0x4E4F534A
+    doc = json.loads(glb[20:20 + jlen])
+    assert [n["name"] for n in doc["nodes"]] == ["base", "boss", "hole"]
+    blen, btype = struct.unpack_from("<II", glb, 20 + jlen)
+    assert btype == 0x004E4942 and blen == doc["buffers"][0]["byteLength"]
+    for acc in doc["accessors"]:
+        view = doc["bufferViews"][acc["bufferView"]]
+        assert view["byteOffset"] + view["byteLength"] <= blen
+        assert view["byteLength"] == acc["count"] * 12
+    hole = next(n for n in doc["nodes"] if n["name"] == "hole")
+    assert hole["extras"]["additive"] is False
+    assert doc["meshes"][hole["mesh"]]["primitives"][0]["material"] == 1
+    lists = doc["scenes"][0]["extras"]["owner_lists"]
+    assert ["base"] in [l["owners"] for l in lists]
+
+
+def test_save(server, model_dir):
+    server.request("POST", "/api/ops", modify("boss", height=9))
+    st, s = server.request("POST", "/api/save")
+    assert st == 200 and s["revision"] == 1
+    saved = json.loads((model_dir / "saved.json").read_text())
+    assert next(f for f in saved["features"] if f["id"] == "boss")["params"]["height"] == 9
+    assert sorted(os.listdir(model_dir)) == ["classes", "model.json", "saved.json"]
+
+
+def test_no_save_without_the_option_and_tokens(model_dir):
+    s = Server(str(model_dir / "model.json"), "--token", "s3cret")
+    try:
+        assert s.request("GET", "/api/model")[0] == 401
+        assert s.request("GET", "/api/model", headers={"Authorization": "Bearer wrong"})[0] == 401
+        auth = {"Authorization": "Bearer s3cret"}
+        assert s.request("GET", "/api/model", headers=auth)[0] == 200
+        st, e = s.request("POST", "/api/save", headers=auth)
+        assert st == 403 and "--save" in e["error"]
+        assert s.request("GET", "/", raw=True)[0] == 200  # the page itself needs no token
+    finally:
+        assert s.stop() == 0
+    assert sorted(os.listdir(model_dir)) == ["classes", "model.json"]
+    r = subprocess.run([BIN, "serve", str(model_dir / "model.json"), "--host", "0.0.0.0", "--port", "0"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--token" in r.stderr
+
+
+def test_concurrent_clients_end_in_a_consistent_revision(server):
+    heights = [9 + 0.1 * k for k in range(20)]
+    results = [None] * len(heights)
+
+    def client(k):
+        results[k] = server.request("POST", "/api/ops", modify("boss", height=heights[k]))
+
+    threads = [threading.Thread(target=client, args=(k,)) for k in range(len(heights))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert all(st == 200 for st, _ in results)
+    committed = sum(r["committed"] for _, r in results)
+    revisions = sorted(r["revision"] for _, r in results if r["committed"])
+    assert revisions == list(range(1, committed + 1))  # each commit saw its own revision
+    _, m = server.request("GET", "/api/model")
+    assert m["revision"] == committed and committed >= 10
+    # The document is that of the last commit: its height, no mixture.
+    last = next(k for k, (_, r) in enumerate(results) if r["committed"] and r["revision"] == committed)
+    boss = next(f for f in m["document"]["features"] if f["id"] == "boss")
+    assert boss["params"]["height"] == pytest.approx(heights[last])
+    refused = [r for _, r in results if not r["committed"]]
+    assert all(not r["valid"] and r["violations"] for r in refused)
+
+
+def test_dropped_and_slow_clients_do_not_wedge_the_server(server):
+    # A client that announces a body and disconnects half way.
+    s = socket.create_connection((server.host, server.port))
+    s.sendall(b"POST /api/ops HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 1000\r\n\r\n[{\"op\"")
+    s.close()
+    # Clients that connect and say nothing, holding their connections.
+    idle = [socket.create_connection((server.host, server.port)) for _ in range(10)]
+    # A client that sends its request and never reads the (large) answer.
+    lazy = socket.create_connection((server.host, server.port))
+    lazy.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+    lazy.sendall(b"GET /api/scene.glb HTTP/1.1\r\nHost: x\r\n\r\n")
+    try:
+        t0 = time.time()
+        st, m = server.request("GET", "/api/model")
+        assert st == 200 and m["revision"] == 0
+        st, r = server.request("POST", "/api/ops", modify("boss", height=9))
+        assert st == 200 and r["revision"] == 1
+        assert time.time() - t0 < 30
+    finally:
+        for c in idle:
+            c.close()
+        lazy.close()
+    assert server.request("GET", "/api/check")[0] == 200
+
+
+def test_sigint_finishes_and_exits_zero(model_dir):
+    s = Server(str(model_dir / "model.json"))
+    assert s.request("GET", "/api/model")[0] == 200
+    s.proc.send_signal(signal.SIGINT)
+    assert s.proc.wait(timeout=20) == 0
