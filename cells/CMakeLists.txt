@@ -2,6 +2,7 @@
 list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
 find_package(OpenVDB REQUIRED)
 find_package(PNG REQUIRED)
+find_package(Freetype REQUIRED) # legend text in render.cpp (text.cpp)
 find_package(OpenEXR REQUIRED CONFIG)
 
 add_library(semform_cells STATIC
@@ -10,9 +11,10 @@ add_library(semform_cells STATIC
   src/shared_volume.cpp
   src/export.cpp
   src/render.cpp
+  src/text.cpp
 )
 add_library(semform::cells ALIAS semform_cells)
 target_include_directories(semform_cells PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(semform_cells PUBLIC semform::implicit PRIVATE $<BUILD_INTERFACE:semform_implicit_internal> OpenVDB::openvdb PNG::PNG OpenEXR::OpenEXR nlohmann_json::nlohmann_json semform_build_flags)
+target_link_libraries(semform_cells PUBLIC semform::implicit PRIVATE $<BUILD_INTERFACE:semform_implicit_internal> OpenVDB::openvdb PNG::PNG Freetype::Freetype OpenEXR::OpenEXR nlohmann_json::nlohmann_json semform_build_flags)
 set_target_properties(semform_cells PROPERTIES EXPORT_NAME cells)
 semform_install_library(semform_cells ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -5,6 +5,7 @@
 #include "semform/kernel/feature_model.h"
 #include "semform/session/session.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
@@ -20,7 +21,8 @@ const char* kRenderUsage =
 int runRender(std::vector<std::string> args) {
   CommandLine cl(kRenderUsage,
                  "\n\nRay-casts the model boundary, coloured by the owner list of the cell behind it, with a legend\n"
-                 "strip (also stored in the PNG's 'semform-legend' text chunk and printed here).\n");
+                 "naming the features of each owner list (also stored in the PNG's 'semform-legend' text chunk and\n"
+                 "printed here); the faces of features that violate their classes are hatched red.\n");
   const std::string& out = cl.option("--out");
   const std::string& view = cl.option("--view");
   const std::string& size = cl.option("--size");
@@ -49,6 +51,13 @@ int runRender(std::vector<std::string> args) {
   session.checkMemory(implicit::MemoryStage::Render);
   const cells::CellularModel& cm = session.cellularModel();
   const auto& inputs = session.sampled();
+  // Violated features are marked in the picture (the checks `semform check` runs).
+  for (const auto& v : session.checkReport().violations)
+    for (std::size_t k = 0; k < inputs.size(); ++k)
+      if (inputs[k].id == v.feature && std::none_of(ro.violated.begin(), ro.violated.end(), [&](const auto& e) {
+            return e.first == static_cast<int>(k) && e.second == v.kind;
+          }))
+        ro.violated.emplace_back(static_cast<int>(k), v.kind);
   const auto sum = cells::renderModel(out, inputs, cm, ro);
   if (!common.quiet) {
     std::cout << "wrote " << out << "\n";
@@ -58,6 +67,11 @@ int runRender(std::vector<std::string> args) {
         names += (names.empty() ? "" : " + ") + inputs[static_cast<std::size_t>(f)].id;
       std::printf("  #%02x%02x%02x  %s\n", col[0], col[1], col[2], names.c_str());
     }
+    for (const auto& [f, kind] : ro.violated)
+      std::printf("  violated: %s (%s), hatched red\n", inputs[static_cast<std::size_t>(f)].id.c_str(), kind.c_str());
+    if (sum.font.empty())
+      std::cerr << "semform render: no font found (Debian's fonts-dejavu-core): the legend in the picture has no "
+                   "names\n";
   }
   return kExitOk;
 }

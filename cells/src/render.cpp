@@ -3,6 +3,7 @@
 #include "cellular_model_internal.h"
 #include "semform/nurbs/atomic_write.h"
 #include "semform/nurbs/error.h"
+#include "text.h"
 
 #include <algorithm>
 #include <array>
@@ -97,9 +98,20 @@ RenderSummary renderModel(const std::string& path, const std::vector<FeatureInpu
   const Vec3 right = up0.cross(toCam).normalized(), up = toCam.cross(right);
   const double aspect = static_cast<double>(o.width) / o.height;
   const double halfH = 1.1 * radius, halfW = halfH * aspect;
-  const int legendH = std::max(12, o.height / 20);
-  const int W = o.width, H = o.height + legendH;
-  std::vector<unsigned char> img(static_cast<std::size_t>(W * H * 3), 255);
+  const int W = o.width;
+  std::vector<unsigned char> img(static_cast<std::size_t>(W * o.height * 3), 255);
+  std::vector<char> isViolated(features.size(), 0);
+  for (const auto& [f, kind] : o.violated)
+    if (f >= 0 && static_cast<std::size_t>(f) < features.size())
+      isViolated[static_cast<std::size_t>(f)] = 1;
+  const auto ownedByViolated = [&](int c) {
+    if (c < 0 || o.violated.empty())
+      return false;
+    for (int f : cm.cells()[static_cast<std::size_t>(c)].owners)
+      if (isViolated[static_cast<std::size_t>(f)])
+        return true;
+    return false;
+  };
   openvdb::tools::LevelSetRayIntersector<openvdb::FloatGrid> ray(*model);
   const Vec3 light = (toCam + 0.5 * up + 0.3 * right).normalized();
   std::vector<int> used;
@@ -142,20 +154,75 @@ RenderSummary renderModel(const std::string& path, const std::vector<FeatureInpu
       std::array<unsigned char, 3> col = ownerListColour(listId);
       if (cell >= 0 && std::find(o.highlightCells.begin(), o.highlightCells.end(), cell) != o.highlightCells.end())
         col = {230, 30, 30};
+      // A violated feature's faces: the material behind them is its own
+      // (additive) or the space in front of them is (subtractive).
+      if (ownedByViolated(cell) || ownedByViolated(cm.cellAt(p + 0.5 * cm.voxelSize() * n))) {
+        if (((px + py) / 4) % 2 == 0)
+          col = {225, 25, 25};
+        else // between the stripes: the owner colour, half-way to red
+          col = {static_cast<unsigned char>((col[0] + 225) / 2), static_cast<unsigned char>(col[1] / 2),
+                 static_cast<unsigned char>(col[2] / 2)};
+      }
       for (int k = 0; k < 3; ++k)
         pix[k] = static_cast<unsigned char>(std::min(255.0, col[static_cast<std::size_t>(k)] * shade));
     }
-  // Legend strip: one swatch per owner list drawn, in table order.
+  // The legend under the picture: a swatch and the names of every owner
+  // list drawn, in table order, in columns; first a line naming the
+  // violated features. Without a font, swatches only (a strip).
   std::sort(used.begin(), used.end());
   RenderSummary sum;
-  const int sw = used.empty() ? W : std::max(1, W / static_cast<int>(used.size()));
-  for (std::size_t k = 0; k < used.size(); ++k) {
-    const auto col = ownerListColour(used[k]);
-    sum.legend.emplace_back(cm.ownerLists()[static_cast<std::size_t>(used[k])], col);
-    for (int py = o.height + 2; py < H - 2; ++py)
-      for (int px = static_cast<int>(k) * sw + 2; px < std::min(W, static_cast<int>(k + 1) * sw) - 2; ++px)
+  for (int id : used)
+    sum.legend.emplace_back(cm.ownerLists()[static_cast<std::size_t>(id)], ownerListColour(id));
+  const auto listName = [&](const std::vector<int>& list) {
+    std::string names;
+    for (int f : list)
+      names += (names.empty() ? "" : " + ") + features[static_cast<std::size_t>(f)].id;
+    return names.empty() ? std::string("(no owner)") : names;
+  };
+  std::string violatedLine;
+  for (const auto& [f, kind] : o.violated)
+    if (f >= 0 && static_cast<std::size_t>(f) < features.size())
+      violatedLine +=
+          (violatedLine.empty() ? "violated: " : ", ") + features[static_cast<std::size_t>(f)].id + " (" + kind + ")";
+  const TextPainter painter(12);
+  const int lineH = 17;
+  int cols = 1, rows = 0, colW = W;
+  if (painter.ok()) {
+    int widest = 0;
+    for (const auto& [list, col] : sum.legend)
+      widest = std::max(widest, painter.width(listName(list)));
+    colW = std::min(W, widest + 30);
+    cols = std::max(1, W / std::max(1, colW));
+    rows = static_cast<int>((sum.legend.size() + static_cast<std::size_t>(cols) - 1) / static_cast<std::size_t>(cols));
+    sum.font = painter.font();
+  }
+  const int legendH = painter.ok() ? 6 + lineH * (rows + (violatedLine.empty() ? 0 : 1)) : std::max(12, o.height / 20);
+  const int H = o.height + legendH;
+  img.resize(static_cast<std::size_t>(W * H * 3), 255);
+  const auto fill = [&](int x0, int y0, int x1, int y1, const std::array<unsigned char, 3>& col) {
+    for (int py = std::max(0, y0); py < std::min(H, y1); ++py)
+      for (int px = std::max(0, x0); px < std::min(W, x1); ++px)
         for (int c = 0; c < 3; ++c)
           img[static_cast<std::size_t>((py * W + px) * 3 + c)] = col[static_cast<std::size_t>(c)];
+  };
+  if (painter.ok()) {
+    int y = o.height + 4;
+    if (!violatedLine.empty()) {
+      fill(6, y + 3, 18, y + 15, {225, 25, 25});
+      painter.draw(img, W, H, 24, y + 13, violatedLine, {190, 20, 20});
+      y += lineH;
+    }
+    for (std::size_t k = 0; k < sum.legend.size(); ++k) {
+      const int cx = static_cast<int>(k % static_cast<std::size_t>(cols)) * colW;
+      const int cy = y + static_cast<int>(k / static_cast<std::size_t>(cols)) * lineH;
+      fill(cx + 6, cy + 3, cx + 18, cy + 15, sum.legend[k].second);
+      painter.draw(img, W, H, cx + 24, cy + 13, listName(sum.legend[k].first), {30, 30, 30});
+    }
+  } else {
+    const int sw = used.empty() ? W : std::max(1, W / static_cast<int>(used.size()));
+    for (std::size_t k = 0; k < used.size(); ++k)
+      fill(static_cast<int>(k) * sw + 2, o.height + 2, std::min(W, static_cast<int>(k + 1) * sw) - 2, H - 2,
+           sum.legend[k].second);
   }
   // The legend also goes into a PNG text chunk, for tools and tests.
   std::string legendText;
@@ -167,6 +234,8 @@ RenderSummary renderModel(const std::string& path, const std::vector<FeatureInpu
     std::snprintf(buf, sizeof buf, "#%02x%02x%02x", col[0], col[1], col[2]);
     legendText += std::string(buf) + " " + names + "\n";
   }
+  if (!violatedLine.empty())
+    legendText += violatedLine + "\n";
   // PNG via libpng, written atomically. (Nothing with a destructor lives
   // between setjmp and the end of encoding.)
   writeFileAtomically(

@@ -371,6 +371,22 @@ TEST(Cli, RenderWritesAPictureWithALegend) {
   EXPECT_EQ(be32(16), 320u);
   EXPECT_GT(be32(20), 240u); // the picture plus the legend strip
   EXPECT_NE(bytes.find("semform-legend"), std::string::npos);
+  EXPECT_EQ(r.err.find("no font"), std::string::npos) << r.err; // the names are drawn in the picture
+  EXPECT_EQ(bytes.find("violated:"), std::string::npos);
+  std::filesystem::remove(png);
+  // A violated feature is marked, and named in the legend.
+  const std::string through = writeTemp("through_render.json", R"({"semform": 1, "include": [")" + kSrc +
+                                                                   R"(/examples/classes/standard.json"],
+    "sampling": {"voxel_size": 0.5},
+    "features": [
+      {"id": "base", "class": "Block", "params": {"length": 40, "width": 30, "height": 10}, "placement": {}},
+      {"id": "hole", "class": "BlindHole", "params": {"radius": 3, "depth": 14}, "attach": {"to": "base.top", "at": [20, 15, 10]}}]})");
+  const CliRun v = run("render " + through + " --out " + png.string() + " --size 200x160 --view top");
+  ASSERT_EQ(v.code, 0) << v.err;
+  EXPECT_NE(v.out.find("violated: hole (transmutation)"), std::string::npos) << v.out;
+  std::ifstream vin(png, std::ios::binary);
+  const std::string vbytes((std::istreambuf_iterator<char>(vin)), {});
+  EXPECT_NE(vbytes.find("violated: hole (transmutation)"), std::string::npos);
   std::filesystem::remove(png);
   EXPECT_EQ(run("render " + kSrc + "/examples/freeform_boss.json --out " + png.string() + " --view sideways").code, 2);
   EXPECT_FALSE(std::filesystem::exists(png));

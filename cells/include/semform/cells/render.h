@@ -15,11 +15,17 @@ struct RenderOptions {
   std::string view = "iso";
   /// Cells to highlight (e.g. where violations are), drawn in red.
   std::vector<int> highlightCells;
+  /// Violated features (index into the features, what broke): their faces
+  /// are hatched red and the legend names them.
+  std::vector<std::pair<int, std::string>> violated;
 };
 
 /// What was drawn: the colour of every owner list seen, for a legend.
 struct RenderSummary {
   std::vector<std::pair<std::vector<int>, std::array<unsigned char, 3>>> legend; ///< owner list -> RGB
+  /// The font the legend's names were drawn with; "" when no font was found
+  /// (the legend is then colour swatches only, its names in the text chunk).
+  std::string font;
 };
 
 /// The colour of an owner list (its index in CellularModel::ownerLists()):
@@ -29,8 +35,10 @@ std::array<unsigned char, 3> ownerListColour(int listId);
 
 /// Ray-casts the model boundary (OpenVDB's level-set ray intersector on the
 /// model level set), shades it, colours each hit by the owner list of the
-/// material cell behind it, draws a legend strip (one swatch per owner list,
-/// in table order) and writes a PNG (libpng) atomically. Throws InputError
+/// material cell behind it, hatches the faces of violated features red,
+/// draws a legend under the picture (a swatch and the feature names of
+/// every owner list drawn, in table order, and a line naming the violated
+/// features) and writes a PNG (libpng) atomically. Throws InputError
 /// for a bad view, size or path.
 RenderSummary renderModel(const std::string& pngPath, const std::vector<FeatureInput>& features,
                           const CellularModel& model, const RenderOptions& options = {});
