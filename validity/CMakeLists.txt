@@ -4,7 +4,16 @@ find_package(TBB REQUIRED)
 
 add_library(semform_validity STATIC
   src/exact_solid.cpp
-  src/checks.cpp
+  src/checker.cpp
+  src/check_run.cpp
+  src/material_oracle.cpp
+  src/class_checks.cpp
+  src/boundary_status.cpp
+  src/volume_clearance.cpp
+  src/closure.cpp
+  src/disconnection.cpp
+  src/splitting.cpp
+  src/geometric.cpp
   src/pipeline.cpp
   src/report.cpp
   src/class_validation.cpp

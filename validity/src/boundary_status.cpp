@@ -1,0 +1,290 @@
+// Boundary status of feature faces (sampled by area, decided on the voxels or exactly) and the interactions judged from
+// it: boundary constraints, transmutation, absorption, boundary clearance, topologic.
+
+#include "check_run.h"
+
+namespace semform::validity::detail {
+
+/// n x n samples at the parameter cells' centres; `measured` adds the
+/// areas and regions (only boundary status needs them).
+std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n, bool measured) {
+  std::vector<Sample> out;
+  const auto& s = bf.surface;
+  const double du = (s.uEnd() - s.uStart()) / n, dv = (s.vEnd() - s.vStart()) / n;
+  // The grid's corners, shared by neighbouring cells.
+  std::vector<double> us, vs;
+  std::vector<Vec3> corner;
+  if (measured) {
+    for (int k = 0; k <= n; ++k) {
+      us.push_back(k == n ? s.uEnd() : s.uStart() + k * du);
+      vs.push_back(k == n ? s.vEnd() : s.vStart() + k * dv);
+    }
+    corner.resize(us.size() * vs.size());
+    s.evaluateGrid(us, vs, corner.data());
+  }
+  const auto at = [&](int i, int j) {
+    return corner[static_cast<std::size_t>(i) * vs.size() + static_cast<std::size_t>(j)];
+  };
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const double u = s.uStart() + (i + 0.5) / n * (s.uEnd() - s.uStart());
+      const double v = s.vStart() + (j + 0.5) / n * (s.vEnd() - s.vStart());
+      const Vec3 nn = bf.outwardNormal(u, v);
+      if (!nn.allFinite() || nn.squaredNorm() < 0.25)
+        continue; // a degenerate point (pole, collapsed side)
+      // The point as S(u, v) itself (not the derivatives' d[0], which differs in the last bits).
+      Sample smp{s.point(u, v), nn, 0, {}};
+      if (measured) {
+        Vec3 d[4];
+        s.derivatives(u, v, 1, d);
+        smp.area = d[2].cross(d[1]).norm() * du * dv; // d[1] = Sv, d[2] = Su
+        for (const auto& [a, b] : {std::pair{i, j}, std::pair{i + 1, j}, std::pair{i, j + 1}, std::pair{i + 1, j + 1}})
+          smp.region.extend(at(a, b));
+      }
+      out.push_back(smp);
+    }
+  return out;
+}
+
+bool boundaryHolds(const std::string& kind, const RoleStatus& s) {
+  if (s.on + s.off == 0)
+    return true; // nothing to judge (a fully degenerate face)
+  if (kind == "on_boundary")
+    return s.off == 0;
+  if (kind == "partly_on_boundary")
+    return s.on > 0;
+  if (kind == "not_on_boundary")
+    return s.on == 0;
+  return s.off > 0; // partly_not_on_boundary
+}
+
+std::string boundaryWords(const std::string& kind) {
+  if (kind == "on_boundary")
+    return "must lie entirely on the model boundary";
+  if (kind == "partly_on_boundary")
+    return "must lie at least partly on the model boundary";
+  if (kind == "not_on_boundary")
+    return "must not lie on the model boundary";
+  return "must lie at least partly off the model boundary";
+}
+
+std::map<std::string, RoleStatus> Run::boundaryStatus(std::size_t f, bool allExact) const {
+  std::map<std::string, RoleStatus> st;
+  const SolvedFeature& sf = feat(f);
+  const double delta = o_.tolerances.probeVoxels * h_;
+  for (const auto& bf : sf.brep.faces()) {
+    RoleStatus& rs = st[bf.role];
+    for (const Sample& s : faceSamples(bf, o_.samplesPerFace, true)) {
+      bool on;
+      const bool exact = o_.exact && exact_[f] && (allExact || nearOtherSurface(s.p, f));
+      if (exact)
+        on = materialExact(s.p + eps_ * s.n, f) != materialExact(s.p - eps_ * s.n, f);
+      else
+        on = materialVoxel(s.p + delta * s.n) != materialVoxel(s.p - delta * s.n);
+      rs.decidedExactly += exact ? 1 : 0;
+      (on ? rs.on : rs.off)++;
+      (on ? rs.onArea : rs.offArea) += s.area;
+      nurbs::Box3& box = on ? rs.onBox : rs.offBox;
+      box.extend(s.region.lo);
+      box.extend(s.region.hi);
+      auto& pts = on ? rs.onPoints : rs.offPoints;
+      if (pts.size() < 16)
+        pts.push_back(s.p - delta * s.n);
+    }
+  }
+  return st;
+}
+
+std::vector<std::string> Run::matchingClasses(std::size_t i, const std::map<std::string, RoleStatus>& st) const {
+  const FeatureClass& own = *cls_[i];
+  std::map<std::string, const RoleStatus*> byGeneric;
+  for (const auto& [cf, g] : own.faces)
+    if (auto it = st.find(cf); it != st.end())
+      byGeneric[g] = &it->second;
+  std::vector<std::string> out;
+  for (const auto& [name, c] : doc_.classes) {
+    if (name == own.name || c->nature != own.nature || c->shape.kind != own.shape.kind)
+      continue;
+    const auto& v = c->validity;
+    if (!v.is_object() || !v.contains("boundary"))
+      continue;
+    // As specific as the feature's own class: it constrains (at least)
+    // every generic face the own class constrains.
+    const auto genericOf = [](const FeatureClass& k, const std::string& face) {
+      for (const auto& [cf, gg] : k.faces)
+        if (cf == face)
+          return gg;
+      return std::string();
+    };
+    bool covers = true;
+    if (own.validity.is_object() && own.validity.contains("boundary"))
+      for (const auto& [face, kind] : own.validity["boundary"].items()) {
+        const std::string g = genericOf(own, face);
+        bool found = false;
+        for (const auto& [f2, k2] : v["boundary"].items())
+          found = found || genericOf(*c, f2) == g;
+        covers = covers && found;
+      }
+    if (!covers)
+      continue;
+    bool all = true, any = false;
+    for (const auto& [face, kind] : v["boundary"].items()) {
+      const std::string g = genericOf(*c, face);
+      auto it = byGeneric.find(g);
+      if (it == byGeneric.end()) {
+        all = false;
+        break;
+      }
+      any = true;
+      all = all && boundaryHolds(kind.get<std::string>(), *it->second);
+    }
+    if (all && any)
+      out.push_back(name);
+  }
+  return out;
+}
+
+void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
+  const FeatureClass& c = *cls_[i];
+  const SolvedFeature& sf = feat(i);
+  const auto& val = c.validity;
+  const std::string stage = "interaction";
+  auto st = boundaryStatus(i, false);
+  // Boundary constraints, read against the voxel (or near-surface exact) status.
+  struct Broken {
+    std::string face, kind;
+  };
+  const auto brokenOf = [&](const std::map<std::string, RoleStatus>& s) {
+    std::vector<Broken> b;
+    if (val.is_object() && val.contains("boundary"))
+      for (const auto& [face, kind] : val["boundary"].items())
+        if (auto it = s.find(face); it != s.end() && !boundaryHolds(kind.get<std::string>(), it->second))
+          b.push_back({face, kind.get<std::string>()});
+    return b;
+  };
+  const auto absorbedOf = [&](const std::map<std::string, RoleStatus>& s) {
+    int on = 0, total = 0;
+    for (const auto& [r, rs] : s)
+      on += rs.on, total += rs.on + rs.off;
+    return total > 0 && on == 0;
+  };
+  auto broken = brokenOf(st);
+  bool absorbed = absorbedOf(st);
+  std::string voxelEvidence;
+  if ((!broken.empty() || (absorbed && forbids(i, "absorption"))) && o_.exact && exact_[i]) {
+    // Candidates: decide every sample of this feature on the exact solids.
+    std::ostringstream ev;
+    ev << "voxels:";
+    for (const auto& [r, rs] : st)
+      ev << " " << r << " " << rs.on << "/" << rs.on + rs.off << " on the boundary;";
+    voxelEvidence = ev.str();
+    st = boundaryStatus(i, true);
+    broken = brokenOf(st);
+    absorbed = absorbedOf(st);
+  }
+  const std::string confirmed = o_.exact && exact_[i] ? "exact" : "voxel";
+  const auto evidenceOf = [&](const std::vector<std::string>& faces) {
+    std::ostringstream ev;
+    for (const auto& r : faces)
+      if (auto it = st.find(r); it != st.end())
+        ev << r << ": " << it->second.on << " of " << it->second.on + it->second.off
+           << " samples on the model boundary (" << it->second.decidedExactly << " decided exactly); ";
+    std::string s = ev.str();
+    if (!voxelEvidence.empty())
+      s += voxelEvidence;
+    return s;
+  };
+  const auto where = [&](const std::vector<std::string>& faces, bool onSide) {
+    nurbs::Box3 b;
+    std::vector<Vec3> pts;
+    for (const auto& r : faces)
+      if (auto it = st.find(r); it != st.end()) {
+        const auto& bx = onSide ? it->second.onBox : it->second.offBox;
+        if (!bx.empty()) {
+          b.extend(bx.lo);
+          b.extend(bx.hi);
+        }
+        const auto& p = onSide ? it->second.onPoints : it->second.offPoints;
+        pts.insert(pts.end(), p.begin(), p.end());
+      }
+    return std::make_pair(b, pts);
+  };
+  if (absorbed && forbids(i, "absorption")) {
+    Violation v = base(i, "absorption", stage);
+    v.confirmed = confirmed;
+    std::vector<std::string> all;
+    for (const auto& [k, x] : st)
+      all.push_back(k);
+    v.evidence = evidenceOf(all);
+    v.bbox = bounds_[i];
+    v.message = sf.id + " (" + c.name +
+                ") no longer contributes to the model's shape: none of its faces lies on "
+                "the model boundary";
+    v.hints.push_back({"remove_feature", sf.id, "", std::nullopt, "", {}});
+    out.push_back(std::move(v));
+  } else if (!broken.empty()) {
+    const auto matches = matchingClasses(i, st);
+    std::vector<Hint> replace;
+    for (const auto& m : matches)
+      replace.push_back({"replace_class", sf.id, "", std::nullopt, m, {}});
+    std::vector<std::string> faces;
+    for (const auto& b : broken)
+      faces.push_back(b.face);
+    if (!matches.empty() && forbids(i, "transmutation")) {
+      Violation v = base(i, "transmutation", stage);
+      v.faces = faces;
+      v.confirmed = confirmed;
+      v.evidence = evidenceOf(faces);
+      std::string what;
+      for (const auto& b : broken) {
+        const auto& rs = st.at(b.face);
+        what += (what.empty() ? "" : "; ") + b.face + " " + boundaryWords(b.kind) + ", " + fmt(rs.onPercent()) +
+                " % of it is";
+      }
+      v.message = sf.id + " (" + c.name + ") now has the boundary of a " + matches[0] + ": " + what;
+      v.hints = replace;
+      const auto [b, pts] = where(faces, true);
+      if (!b.empty())
+        v.bbox = b;
+      v.cells = cellsAt(pts);
+      out.push_back(std::move(v));
+    } else {
+      for (const auto& b : broken) {
+        const bool offKind = b.kind == "not_on_boundary" || b.kind == "partly_not_on_boundary";
+        const bool clearance = c.nature == Nature::Subtractive && offKind && forbids(i, "boundary_clearance");
+        Violation v = base(i, "boundary", "boundary");
+        if (clearance)
+          v.kind = "boundary_clearance", v.stage = stage;
+        else if (forbids(i, "topologic"))
+          v.kind = "topologic", v.stage = stage;
+        v.faces = {b.face};
+        v.confirmed = confirmed;
+        v.evidence = evidenceOf({b.face});
+        const auto [bx, pts] = where({b.face}, offKind);
+        if (!bx.empty())
+          v.bbox = bx;
+        v.cells = cellsAt(pts);
+        const auto& rs = st.at(b.face);
+        v.message = sf.id + " (" + c.name + "): face " + b.face + " " + boundaryWords(b.kind) + ", but " +
+                    fmt(rs.onPercent()) + " % of it lies on the model boundary" +
+                    (bx.empty() ? "" : " (around " + fmtPoint(0.5 * (bx.lo + bx.hi)) + ")");
+        v.hints = replace;
+        if (absorbed)
+          v.hints.push_back({"remove_feature", sf.id, "", std::nullopt, "", {}});
+        out.push_back(std::move(v));
+      }
+    }
+  }
+  if (c.nature == Nature::Subtractive && forbids(i, "volume_clearance"))
+    volumeClearance(i, out);
+  if (c.nature == Nature::Subtractive && forbids(i, "closure"))
+    closure(i, out);
+  if (c.nature == Nature::Additive && forbids(i, "disconnection"))
+    disconnection(i, out);
+  if (forbids(i, "splitting"))
+    splitting(i, out);
+  if (forbids(i, "geometric"))
+    geometric(i, out);
+}
+
+} // namespace semform::validity::detail

@@ -1,0 +1,131 @@
+// One check run: the order of the checks, the exact solids near the scope, cells at points.
+
+#include "check_run.h"
+
+namespace semform::validity::detail {
+
+Report Run::run() {
+  std::vector<std::vector<Violation>> per(scope_.size());
+  tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) { parameterChecks(scope_[k], per[k]); });
+  std::vector<Violation> modelLevel;
+  modelConstraintChecks(modelLevel);
+  std::vector<std::vector<Violation>> geo(scope_.size());
+  {
+    ProgressStage progress("checking curvature and continuity", scope_.size());
+    tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) {
+      geometryChecks(scope_[k], geo[k]);
+      progress.step();
+    });
+  }
+  if (!o_.geometryOnly) {
+    sampleAndBuildCells();
+    groupCells();
+  }
+  prepareExact();
+  {
+    ProgressStage progress("checking self-intersection", scope_.size());
+    tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) {
+      selfIntersection(scope_[k], geo[k]);
+      progress.step();
+    });
+  }
+  std::vector<std::vector<Violation>> inter(scope_.size());
+  if (!o_.geometryOnly) {
+    ProgressStage progress("checking interactions", scope_.size());
+    tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) {
+      interactionChecks(scope_[k], inter[k]);
+      progress.step();
+    });
+  }
+  Report r;
+  for (std::size_t k = 0; k < scope_.size(); ++k)
+    r.violations.insert(r.violations.end(), per[k].begin(), per[k].end());
+  r.violations.insert(r.violations.end(), modelLevel.begin(), modelLevel.end());
+  for (std::size_t k = 0; k < scope_.size(); ++k) {
+    r.violations.insert(r.violations.end(), geo[k].begin(), geo[k].end());
+    r.violations.insert(r.violations.end(), inter[k].begin(), inter[k].end());
+  }
+  return r;
+}
+
+Violation Run::base(std::size_t i, const std::string& kind, const std::string& stage) const {
+  Violation v;
+  v.kind = kind;
+  v.feature = feat(i).id;
+  v.className = feat(i).className;
+  v.stage = stage;
+  return v;
+}
+
+void Run::sampleAndBuildCells() {
+  impl_.prepareCells(model_);
+  inputs_ = impl_.inputs;
+  cm_ = &*impl_.cells;
+}
+
+void Run::prepareExact() {
+  const auto& fs = model_.features();
+  exact_.assign(fs.size(), nullptr);
+  if (!o_.exact)
+    return;
+  nurbs::Box3 region;
+  for (std::size_t i : scope_) {
+    region.extend(bounds_[i].lo);
+    region.extend(bounds_[i].hi);
+  }
+  std::vector<std::size_t> stale;
+  const double tessTol = o_.tolerances.exactTessellationOfTolerance * tol_;
+  for (std::size_t i = 0; i < fs.size(); ++i) {
+    if (!boxesMeet(bounds_[i], region, o_.tolerances.neighbourVoxels * h_))
+      continue;
+    CachedFeature& c = impl_.cache[fs[i].id];
+    if (!c.exact || c.exactTolerance != tessTol)
+      stale.push_back(i);
+  }
+  std::vector<std::shared_ptr<const ExactSolid>> made(stale.size());
+  tbb::parallel_for(std::size_t{0}, stale.size(),
+                    [&](std::size_t k) { made[k] = std::make_shared<ExactSolid>(fs[stale[k]].brep, tessTol); });
+  for (std::size_t k = 0; k < stale.size(); ++k) {
+    CachedFeature& c = impl_.cache[fs[stale[k]].id];
+    c.exact = made[k];
+    c.exactTolerance = tessTol;
+  }
+  for (std::size_t i = 0; i < fs.size(); ++i)
+    if (boxesMeet(bounds_[i], region, o_.tolerances.neighbourVoxels * h_))
+      exact_[i] = impl_.cache[fs[i].id].exact.get();
+}
+
+std::vector<int> Run::cellsAt(const std::vector<Vec3>& pts) const {
+  std::set<int> c;
+  for (const auto& p : pts)
+    if (const int id = cm_->cellAt(p); id >= 0)
+      c.insert(id);
+  return {c.begin(), c.end()};
+}
+
+bool Run::forbids(std::size_t i, const std::string& kind) const {
+  const auto& v = cls_[i]->validity;
+  if (!v.is_object() || !v.contains("forbid"))
+    return false;
+  for (const auto& k : v["forbid"])
+    if (k.get<std::string>() == kind)
+      return true;
+  return false;
+}
+
+std::vector<Vec3> Run::pointsInCell(int cell, int n) const {
+  const auto& cb = cm_->cells()[static_cast<std::size_t>(cell)].bounds;
+  std::vector<Vec3> pts;
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b)
+      for (int d = 0; d < n; ++d) {
+        const Vec3 t((a + 0.5) / n, (b + 0.5) / n, (d + 0.5) / n);
+        Vec3 p = cb.lo + t.cwiseProduct(cb.hi - cb.lo);
+        p = ((p / h_).array().floor() + 0.5).matrix() * h_; // the voxel centre
+        if (cm_->cellAt(p) == cell)
+          pts.push_back(p);
+      }
+  return pts;
+}
+
+} // namespace semform::validity::detail

@@ -1,0 +1,36 @@
+// Material at a point: from the cellular model (voxels) or on the exact solids, and where the voxels cannot be trusted.
+
+#include "check_run.h"
+
+namespace semform::validity::detail {
+
+bool Run::materialVoxel(const Vec3& q) const {
+  const int c = cm_->cellAt(q);
+  return c >= 0 && cm_->cells()[static_cast<std::size_t>(c)].material;
+}
+
+bool Run::materialExact(const Vec3& q, std::size_t f, std::size_t skip) const {
+  bool m = false;
+  for (std::size_t g : near_[f]) // in precedence order
+    if (g != skip && exact_[g] && inBox(bounds_[g], q, tol_) && exact_[g]->contains(q))
+      m = additive_[g];
+  return m;
+}
+
+bool Run::insideAnyAdditive(const Vec3& q, std::size_t f) const {
+  for (std::size_t g : near_[f])
+    if (additive_[g] && exact_[g] && inBox(bounds_[g], q, tol_) && exact_[g]->contains(q))
+      return true;
+  return false;
+}
+
+bool Run::nearOtherSurface(const Vec3& p, std::size_t f) const {
+  const double margin = o_.tolerances.nearSurfaceVoxels * h_;
+  for (std::size_t g : near_[f])
+    if (g != f && inBox(bounds_[g], p, margin) &&
+        (exact_[g] ? exact_[g]->near(p, margin) : std::abs(inputs_[g].levelSet.distance(p)) < margin))
+      return true;
+  return false;
+}
+
+} // namespace semform::validity::detail
