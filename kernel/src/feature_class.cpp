@@ -28,6 +28,33 @@ const char* shapeKindName(ShapeDef::Kind kind) {
 }
 
 namespace {
+constexpr const char* kBoundaryKindNames[] = {"on_boundary", "partly_on_boundary", "not_on_boundary",
+                                              "partly_not_on_boundary"};
+constexpr const char* kInteractionNames[] = {"splitting",        "disconnection", "boundary_clearance",
+                                             "volume_clearance", "closure",       "absorption",
+                                             "geometric",        "transmutation", "topologic"};
+} // namespace
+
+const char* boundaryKindName(BoundaryKind k) {
+  return kBoundaryKindNames[static_cast<int>(k)];
+}
+const char* interactionName(Interaction i) {
+  return kInteractionNames[static_cast<int>(i)];
+}
+std::optional<BoundaryKind> boundaryKindFromName(const std::string& name) {
+  for (int k = 0; k < 4; ++k)
+    if (name == kBoundaryKindNames[k])
+      return static_cast<BoundaryKind>(k);
+  return std::nullopt;
+}
+std::optional<Interaction> interactionFromName(const std::string& name) {
+  for (int k = 0; k < 9; ++k)
+    if (name == kInteractionNames[k])
+      return static_cast<Interaction>(k);
+  return std::nullopt;
+}
+
+namespace {
 template <class V, class F> int indexOf(const V& v, F&& match) {
   for (std::size_t i = 0; i < v.size(); ++i)
     if (match(v[i]))

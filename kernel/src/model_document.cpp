@@ -40,10 +40,6 @@ std::vector<std::string> ModelDocument::classNames() const {
 
 namespace {
 
-const char* kBoundaryKinds[] = {"on_boundary", "partly_on_boundary", "not_on_boundary", "partly_not_on_boundary"};
-const char* kInteractions[] = {"splitting",  "disconnection", "boundary_clearance", "volume_clearance", "closure",
-                               "absorption", "geometric",     "transmutation",      "topologic"};
-
 bool isIdentifier(const std::string& s) {
   if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_'))
     return false;
@@ -266,7 +262,8 @@ void readShape(FeatureClass& c, const JsonView& v) {
     mustBeClosed(sec, "section");
 }
 
-void readValidity(const FeatureClass& c, const JsonView& v) {
+ValiditySpec readValidity(const FeatureClass& c, const JsonView& v) {
+  ValiditySpec spec;
   v.expectObject({"boundary", "forbid", "curvature", "continuity"});
   const auto face = [&](const JsonView& at, const std::string& f) {
     if (!c.hasFace(f))
@@ -278,16 +275,20 @@ void readValidity(const FeatureClass& c, const JsonView& v) {
     for (const auto& [key, fv] : b->members()) {
       face(fv, key);
       const std::string k = fv.string();
-      if (std::find(std::begin(kBoundaryKinds), std::end(kBoundaryKinds), k) == std::end(kBoundaryKinds))
+      const auto kind = boundaryKindFromName(k);
+      if (!kind)
         fv.fail("unknown boundary constraint '" + k +
                 "' (on_boundary, partly_on_boundary, not_on_boundary, partly_not_on_boundary)");
+      spec.boundary[key] = *kind;
     }
   }
   if (auto f = v.optional("forbid"))
     for (const auto& e : f->elements()) {
       const std::string k = e.string();
-      if (std::find(std::begin(kInteractions), std::end(kInteractions), k) == std::end(kInteractions))
+      const auto i = interactionFromName(k);
+      if (!i)
         e.fail("unknown interaction type '" + k + "'");
+      spec.forbid(*i);
     }
   if (auto cu = v.optional("curvature")) {
     if (!cu->isObject())
@@ -306,6 +307,11 @@ void readValidity(const FeatureClass& c, const JsonView& v) {
                 formatNumber(m->number()));
       if (fv.has("max") && fv.has("min") && fv["min"].number() > fv["max"].number())
         fv.fail("curvature 'min' is above 'max': no face can meet both");
+      CurvatureLimit& lim = spec.curvature[key];
+      if (fv.has("max"))
+        lim.max = fv["max"].number();
+      if (fv.has("min"))
+        lim.min = fv["min"].number();
     }
   }
   if (auto co = v.optional("continuity")) {
@@ -322,8 +328,10 @@ void readValidity(const FeatureClass& c, const JsonView& v) {
       const std::string o = fv.string();
       if (o != "G0" && o != "G1" && o != "G2")
         fv.fail("expected G0, G1 or G2");
+      spec.continuity[key] = o[1] - '0';
     }
   }
+  return spec;
 }
 
 std::shared_ptr<FeatureClass> readClass(const std::string& name, const JsonView& v) {
@@ -469,8 +477,7 @@ std::shared_ptr<FeatureClass> readClass(const std::string& name, const JsonView&
       af->fail("unknown face '" + c->attachFace + "'" + didYouMean(c->attachFace, c->faceNames()));
   }
   if (auto val = v.optional("validity")) {
-    readValidity(*c, *val);
-    c->validity = val->json();
+    c->validity = readValidity(*c, *val);
   }
   return c;
 }

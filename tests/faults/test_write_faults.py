@@ -17,6 +17,7 @@ Environment (from ctest): SEMFORM_BIN, SEMFORM_SOURCE_DIR, SEMFORM_FAULTS_PRELOA
 import json
 import os
 import random
+import re
 import shutil
 import signal
 import subprocess
@@ -75,7 +76,13 @@ def files(root):
 
 def comparable(name, data):
     # OpenVDB writes a random UUID into each file's header (bytes 21..57).
-    return data[:21] + data[57:] if name.endswith(".vdb") else data
+    if name.endswith(".vdb"):
+        return data[:21] + data[57:]
+    # A STEP file's header holds the time it was written (to the second):
+    # a whole new file written a second later than the reference is still whole.
+    if name.endswith(".step"):
+        return re.sub(rb"'\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d'", b"'(time)'", data, count=1)
+    return data
 
 
 def same(name, a, b):

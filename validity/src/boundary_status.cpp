@@ -46,26 +46,26 @@ std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n, bool measured)
   return out;
 }
 
-bool boundaryHolds(const std::string& kind, const RoleStatus& s) {
+bool boundaryHolds(BoundaryKind kind, const RoleStatus& s) {
   if (s.on + s.off == 0)
     return true; // nothing to judge (a fully degenerate face)
-  if (kind == "on_boundary")
-    return s.off == 0;
-  if (kind == "partly_on_boundary")
-    return s.on > 0;
-  if (kind == "not_on_boundary")
-    return s.on == 0;
-  return s.off > 0; // partly_not_on_boundary
+  switch (kind) {
+  case BoundaryKind::OnBoundary: return s.off == 0;
+  case BoundaryKind::PartlyOnBoundary: return s.on > 0;
+  case BoundaryKind::NotOnBoundary: return s.on == 0;
+  case BoundaryKind::PartlyNotOnBoundary: return s.off > 0;
+  }
+  return true;
 }
 
-std::string boundaryWords(const std::string& kind) {
-  if (kind == "on_boundary")
-    return "must lie entirely on the model boundary";
-  if (kind == "partly_on_boundary")
-    return "must lie at least partly on the model boundary";
-  if (kind == "not_on_boundary")
-    return "must not lie on the model boundary";
-  return "must lie at least partly off the model boundary";
+std::string boundaryWords(BoundaryKind kind) {
+  switch (kind) {
+  case BoundaryKind::OnBoundary: return "must lie entirely on the model boundary";
+  case BoundaryKind::PartlyOnBoundary: return "must lie at least partly on the model boundary";
+  case BoundaryKind::NotOnBoundary: return "must not lie on the model boundary";
+  case BoundaryKind::PartlyNotOnBoundary: return "must lie at least partly off the model boundary";
+  }
+  return "";
 }
 
 std::map<std::string, RoleStatus> Run::boundaryStatus(std::size_t f, bool allExact) const {
@@ -105,8 +105,8 @@ std::vector<std::string> Run::matchingClasses(std::size_t i, const std::map<std:
   for (const auto& [name, c] : doc_.classes) {
     if (name == own.name || c->nature != own.nature || c->shape.kind != own.shape.kind)
       continue;
-    const auto& v = c->validity;
-    if (!v.is_object() || !v.contains("boundary"))
+    const ValiditySpec& v = c->validity;
+    if (v.boundary.empty())
       continue;
     // As specific as the feature's own class: it constrains (at least)
     // every generic face the own class constrains.
@@ -117,18 +117,17 @@ std::vector<std::string> Run::matchingClasses(std::size_t i, const std::map<std:
       return std::string();
     };
     bool covers = true;
-    if (own.validity.is_object() && own.validity.contains("boundary"))
-      for (const auto& [face, kind] : own.validity["boundary"].items()) {
-        const std::string g = genericOf(own, face);
-        bool found = false;
-        for (const auto& [f2, k2] : v["boundary"].items())
-          found = found || genericOf(*c, f2) == g;
-        covers = covers && found;
-      }
+    for (const auto& [face, kind] : own.validity.boundary) {
+      const std::string g = genericOf(own, face);
+      bool found = false;
+      for (const auto& [f2, k2] : v.boundary)
+        found = found || genericOf(*c, f2) == g;
+      covers = covers && found;
+    }
     if (!covers)
       continue;
     bool all = true, any = false;
-    for (const auto& [face, kind] : v["boundary"].items()) {
+    for (const auto& [face, kind] : v.boundary) {
       const std::string g = genericOf(*c, face);
       auto it = byGeneric.find(g);
       if (it == byGeneric.end()) {
@@ -136,7 +135,7 @@ std::vector<std::string> Run::matchingClasses(std::size_t i, const std::map<std:
         break;
       }
       any = true;
-      all = all && boundaryHolds(kind.get<std::string>(), *it->second);
+      all = all && boundaryHolds(kind, *it->second);
     }
     if (all && any)
       out.push_back(name);
@@ -147,19 +146,18 @@ std::vector<std::string> Run::matchingClasses(std::size_t i, const std::map<std:
 void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
   const FeatureClass& c = *cls_[i];
   const SolvedFeature& sf = feat(i);
-  const auto& val = c.validity;
   const std::string stage = "interaction";
   auto st = boundaryStatus(i, false);
   // Boundary constraints, read against the voxel (or near-surface exact) status.
   struct Broken {
-    std::string face, kind;
+    std::string face;
+    BoundaryKind kind;
   };
   const auto brokenOf = [&](const std::map<std::string, RoleStatus>& s) {
     std::vector<Broken> b;
-    if (val.is_object() && val.contains("boundary"))
-      for (const auto& [face, kind] : val["boundary"].items())
-        if (auto it = s.find(face); it != s.end() && !boundaryHolds(kind.get<std::string>(), it->second))
-          b.push_back({face, kind.get<std::string>()});
+    for (const auto& [face, kind] : c.validity.boundary)
+      if (auto it = s.find(face); it != s.end() && !boundaryHolds(kind, it->second))
+        b.push_back({face, kind});
     return b;
   };
   const auto absorbedOf = [&](const std::map<std::string, RoleStatus>& s) {
@@ -171,7 +169,7 @@ void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
   auto broken = brokenOf(st);
   bool absorbed = absorbedOf(st);
   std::string voxelEvidence;
-  if ((!broken.empty() || (absorbed && forbids(i, "absorption"))) && o_.exact && exact_[i]) {
+  if ((!broken.empty() || (absorbed && forbids(i, Interaction::Absorption))) && o_.exact && exact_[i]) {
     // Candidates: decide every sample of this feature on the exact solids.
     std::ostringstream ev;
     ev << "voxels:";
@@ -209,7 +207,7 @@ void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
       }
     return std::make_pair(b, pts);
   };
-  if (absorbed && forbids(i, "absorption")) {
+  if (absorbed && forbids(i, Interaction::Absorption)) {
     Violation v = base(i, "absorption", stage);
     v.confirmed = confirmed;
     std::vector<std::string> all;
@@ -230,7 +228,7 @@ void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
     std::vector<std::string> faces;
     for (const auto& b : broken)
       faces.push_back(b.face);
-    if (!matches.empty() && forbids(i, "transmutation")) {
+    if (!matches.empty() && forbids(i, Interaction::Transmutation)) {
       Violation v = base(i, "transmutation", stage);
       v.faces = faces;
       v.confirmed = confirmed;
@@ -250,12 +248,12 @@ void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
       out.push_back(std::move(v));
     } else {
       for (const auto& b : broken) {
-        const bool offKind = b.kind == "not_on_boundary" || b.kind == "partly_not_on_boundary";
-        const bool clearance = c.nature == Nature::Subtractive && offKind && forbids(i, "boundary_clearance");
+        const bool offKind = b.kind == BoundaryKind::NotOnBoundary || b.kind == BoundaryKind::PartlyNotOnBoundary;
+        const bool clearance = c.nature == Nature::Subtractive && offKind && forbids(i, Interaction::BoundaryClearance);
         Violation v = base(i, "boundary", "boundary");
         if (clearance)
           v.kind = "boundary_clearance", v.stage = stage;
-        else if (forbids(i, "topologic"))
+        else if (forbids(i, Interaction::Topologic))
           v.kind = "topologic", v.stage = stage;
         v.faces = {b.face};
         v.confirmed = confirmed;
@@ -275,15 +273,15 @@ void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
       }
     }
   }
-  if (c.nature == Nature::Subtractive && forbids(i, "volume_clearance"))
+  if (c.nature == Nature::Subtractive && forbids(i, Interaction::VolumeClearance))
     volumeClearance(i, out);
-  if (c.nature == Nature::Subtractive && forbids(i, "closure"))
+  if (c.nature == Nature::Subtractive && forbids(i, Interaction::Closure))
     closure(i, out);
-  if (c.nature == Nature::Additive && forbids(i, "disconnection"))
+  if (c.nature == Nature::Additive && forbids(i, Interaction::Disconnection))
     disconnection(i, out);
-  if (forbids(i, "splitting"))
+  if (forbids(i, Interaction::Splitting))
     splitting(i, out);
-  if (forbids(i, "geometric"))
+  if (forbids(i, Interaction::Geometric))
     geometric(i, out);
 }
 

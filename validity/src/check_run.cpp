@@ -103,14 +103,8 @@ std::vector<int> Run::cellsAt(const std::vector<Vec3>& pts) const {
   return {c.begin(), c.end()};
 }
 
-bool Run::forbids(std::size_t i, const std::string& kind) const {
-  const auto& v = cls_[i]->validity;
-  if (!v.is_object() || !v.contains("forbid"))
-    return false;
-  for (const auto& k : v["forbid"])
-    if (k.get<std::string>() == kind)
-      return true;
-  return false;
+bool Run::forbids(std::size_t i, Interaction kind) const {
+  return cls_[i]->validity.forbids(kind);
 }
 
 std::vector<Vec3> Run::pointsInCell(int cell, int n) const {

@@ -74,10 +74,10 @@ struct RoleStatus {
 /// n x n samples at the parameter cells' centres; `measured` adds the
 /// areas and regions (only boundary status needs them).
 std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n, bool measured = false);
-/// Whether a face's status meets a boundary kind (on_boundary, ...).
-bool boundaryHolds(const std::string& kind, const RoleStatus& s);
-/// What a boundary kind asks, in words for messages.
-std::string boundaryWords(const std::string& kind);
+/// Whether a face's status meets a boundary constraint.
+bool boundaryHolds(BoundaryKind kind, const RoleStatus& s);
+/// What a boundary constraint asks, in words for messages.
+std::string boundaryWords(BoundaryKind kind);
 
 /// One check run over a solved model.
 class Run {
@@ -118,7 +118,7 @@ private:
   // ---- step 5: geometric properties on the exact NURBS ----
   void geometryChecks(std::size_t i, std::vector<Violation>& out) const;
 
-  void curvatureCheck(std::size_t i, const std::string& role, const nlohmann::json& lim,
+  void curvatureCheck(std::size_t i, const std::string& role, const CurvatureLimit& lim,
                       std::vector<Violation>& out) const;
 
   nurbs::ContinuityTolerances continuityTolerances() const;
@@ -158,7 +158,7 @@ private:
 
   std::vector<int> cellsAt(const std::vector<Vec3>& pts) const;
 
-  bool forbids(std::size_t i, const std::string& kind) const;
+  bool forbids(std::size_t i, Interaction kind) const;
 
   /// Classes of the same nature and construction whose boundary
   /// constraints the feature's imprint satisfies (faces matched through

@@ -41,23 +41,18 @@ void Run::modelConstraintChecks(std::vector<Violation>& out) const {
 }
 
 void Run::geometryChecks(std::size_t i, std::vector<Violation>& out) const {
-  const auto& val = cls_[i]->validity;
-  if (val.is_object() && val.contains("curvature"))
-    for (const auto& [role, lim] : val["curvature"].items())
-      curvatureCheck(i, role, lim, out);
-  if (val.is_object() && val.contains("continuity"))
-    for (const auto& [key, order] : val["continuity"].items()) {
-      const std::string want = order.get<std::string>();
-      const int required = want == "G2" ? 2 : want == "G1" ? 1 : 0;
-      continuityCheck(i, key, required, out);
-    }
+  const ValiditySpec& val = cls_[i]->validity;
+  for (const auto& [role, lim] : val.curvature)
+    curvatureCheck(i, role, lim, out);
+  for (const auto& [key, required] : val.continuity)
+    continuityCheck(i, key, required, out);
 }
 
-void Run::curvatureCheck(std::size_t i, const std::string& role, const nlohmann::json& lim,
+void Run::curvatureCheck(std::size_t i, const std::string& role, const CurvatureLimit& lim,
                          std::vector<Violation>& out) const {
   const SolvedFeature& f = feat(i);
-  const double maxK = lim.contains("max") ? lim["max"].get<double>() : std::numeric_limits<double>::infinity();
-  const double minK = lim.contains("min") ? lim["min"].get<double>() : -1;
+  const double maxK = lim.max.value_or(std::numeric_limits<double>::infinity());
+  const double minK = lim.min.value_or(-1); // the reader refuses a negative minimum: -1 stands for none
   double worstHi = -1, worstLo = std::numeric_limits<double>::infinity();
   Vec3 atHi = Vec3::Zero(), atLo = Vec3::Zero();
   for (const auto& bf : f.brep.faces()) {

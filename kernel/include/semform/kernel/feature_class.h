@@ -4,6 +4,8 @@
 #include "semform/kernel/point_solver.h"
 #include "semform/nurbs/interpolation.h"
 
+#include <cstdint>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -13,6 +15,49 @@
 namespace semform {
 
 enum class Nature { Additive, Subtractive };
+
+/// A face's boundary constraint (MODEL_FORMAT `validity.boundary`).
+enum class BoundaryKind { OnBoundary, PartlyOnBoundary, NotOnBoundary, PartlyNotOnBoundary };
+/// The nine interaction types (DESIGN.md), as a class's `validity.forbid` lists them.
+enum class Interaction {
+  Splitting,
+  Disconnection,
+  BoundaryClearance,
+  VolumeClearance,
+  Closure,
+  Absorption,
+  Geometric,
+  Transmutation,
+  Topologic
+};
+/// The names the model format uses ("on_boundary", "boundary_clearance", …).
+const char* boundaryKindName(BoundaryKind k);
+const char* interactionName(Interaction i);
+std::optional<BoundaryKind> boundaryKindFromName(const std::string& name);
+std::optional<Interaction> interactionFromName(const std::string& name);
+
+/// Limits on a face's larger principal curvature magnitude (1/length).
+struct CurvatureLimit {
+  std::optional<double> max, min;
+};
+
+/// A class's validity specification (MODEL_FORMAT `validity`), read and
+/// checked once by the document reader; the checks use it as is. Maps are
+/// sorted by face name, the order checks and messages go in.
+struct ValiditySpec {
+  std::map<std::string, BoundaryKind> boundary;    ///< class face -> constraint
+  std::uint32_t forbidden = 0;                     ///< bit per Interaction
+  std::map<std::string, CurvatureLimit> curvature; ///< class face -> limits
+  std::map<std::string, int> continuity;           ///< face, or "a|b" (the edge between two faces) -> 0, 1, 2 (G0–G2)
+
+  bool forbids(Interaction i) const { return (forbidden >> static_cast<unsigned>(i)) & 1u; }
+  void forbid(Interaction i) { forbidden |= 1u << static_cast<unsigned>(i); }
+  /// The face's constraint, or null.
+  const BoundaryKind* boundaryOf(const std::string& face) const {
+    const auto it = boundary.find(face);
+    return it == boundary.end() ? nullptr : &it->second;
+  }
+};
 
 /// A class parameter: default value and optional range [min, max]
 /// (the dimension constraint).
@@ -81,8 +126,8 @@ struct FeatureClass {
   ShapeDef shape;
   std::vector<std::pair<std::string, std::string>> faces; ///< class face name -> generic face
   std::string attachFace;
-  nlohmann::json validity; ///< validated structure, interpreted by semform::validity
-  nlohmann::json source;   ///< the class as written (round trip)
+  ValiditySpec validity; ///< what semform::validity checks
+  nlohmann::json source; ///< the class as written (round trip)
 
   int parameterIndex(const std::string& n) const;
   int pointIndex(const std::string& n) const;
