@@ -55,9 +55,9 @@ int runRender(std::vector<std::string> args) {
   for (const auto& v : session.checkReport().violations)
     for (std::size_t k = 0; k < inputs.size(); ++k)
       if (inputs[k].id == v.feature && std::none_of(ro.violated.begin(), ro.violated.end(), [&](const auto& e) {
-            return e.first == static_cast<int>(k) && e.second == v.kind;
+            return e.first == static_cast<int>(k) && e.second == validity::kindName(v.kind);
           }))
-        ro.violated.emplace_back(static_cast<int>(k), v.kind);
+        ro.violated.emplace_back(static_cast<int>(k), validity::kindName(v.kind));
   const auto sum = cells::renderModel(out, inputs, cm, ro);
   if (!common.quiet) {
     std::cout << "wrote " << out << "\n";

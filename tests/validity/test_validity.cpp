@@ -61,7 +61,7 @@ Report check(const FeatureModel& m, bool exact = true) {
 
 const Violation* find(const Report& r, const std::string& kind, const std::string& feature = "") {
   for (const auto& v : r.violations)
-    if (v.kind == kind && (feature.empty() || v.feature == feature))
+    if (kindName(v.kind) == kind && (feature.empty() || v.feature == feature))
       return &v;
   return nullptr;
 }
@@ -69,7 +69,7 @@ const Violation* find(const Report& r, const std::string& kind, const std::strin
 std::string kinds(const Report& r) {
   std::string s;
   for (const auto& v : r.violations)
-    s += v.kind + "(" + v.feature + ") ";
+    s += std::string(kindName(v.kind)) + "(" + v.feature + ") ";
   return s.empty() ? "none" : s;
 }
 
@@ -136,7 +136,7 @@ TEST(Validity, TransmutationOfABlindHoleIntoAThroughHoleWithHints) {
   EXPECT_EQ(modelStateHash(*e.model), before);
   const Violation* t = find(e.report, "transmutation", "hole");
   ASSERT_NE(t, nullptr) << describe(e.report);
-  EXPECT_EQ(t->confirmed, "exact");
+  EXPECT_EQ(t->confirmed, Decision::Exact);
   // The bottom is off the boundary, and the part of the side below the block.
   EXPECT_EQ(t->faces, (std::vector<std::string>{"bottom", "side"}));
   const Hint* replace = nullptr;
@@ -181,7 +181,7 @@ TEST(Validity, AbsorptionAndItsValidTwin) {
   const Report r = check(bad);
   const Violation* v = find(r, "absorption", "boss");
   ASSERT_NE(v, nullptr) << kinds(r);
-  EXPECT_EQ(v->confirmed, "exact");
+  EXPECT_EQ(v->confirmed, Decision::Exact);
   ASSERT_FALSE(v->hints.empty());
   EXPECT_EQ(v->hints[0].action, "remove_feature");
   const FeatureModel ok = makeModel(
@@ -205,7 +205,7 @@ TEST(Validity, VolumeClearanceAndBoundaryClearance) {
   const Report rt = check(thin);
   const Violation* vt = find(rt, "volume_clearance", "hole");
   ASSERT_NE(vt, nullptr) << kinds(rt);
-  EXPECT_EQ(vt->confirmed, "exact");
+  EXPECT_EQ(vt->confirmed, Decision::Exact);
   // A boss covering the hole's entrance: the entrance is on the boundary.
   const FeatureModel covered = makeModel(
       {block(40, 30, 10), hole, placed("lid", "CylindricalBoss", {{"radius", 6}, {"height", 3}}, {20, 15, 10})});
@@ -241,7 +241,7 @@ TEST(Validity, ClosureAndANarrowChannelThatKeepsItOpen) {
   const Report r = check(closed);
   const Violation* v = find(r, "closure", "cavity");
   ASSERT_NE(v, nullptr) << kinds(r);
-  EXPECT_EQ(v->confirmed, "exact");
+  EXPECT_EQ(v->confirmed, Decision::Exact);
   // A channel of diameter 0.4 (< h = 0.5) from the top face down to the
   // cavity, its axis on voxel corners: no voxel centre lies in it, so the
   // voxels alone see a closed void; the exact geometry sees it open.
@@ -271,7 +271,7 @@ TEST(Validity, DisconnectionAndTouchingFaces) {
   const Report exact = check(gap);
   const Violation* v = find(exact, "disconnection", "boss");
   ASSERT_NE(v, nullptr) << kinds(exact);
-  EXPECT_EQ(v->confirmed, "exact");
+  EXPECT_EQ(v->confirmed, Decision::Exact);
   // Standing on the block, but a later pocket took the material under it.
   const FeatureModel undercut = makeModel(
       {block(40, 30, 10), attached("boss", "CylindricalBoss", params, "base.top", {20, 15, 10}),
@@ -279,7 +279,7 @@ TEST(Validity, DisconnectionAndTouchingFaces) {
   const Report u = check(undercut);
   const Violation* vu = find(u, "disconnection", "boss");
   ASSERT_NE(vu, nullptr) << kinds(u);
-  EXPECT_EQ(vu->confirmed, "exact");
+  EXPECT_EQ(vu->confirmed, Decision::Exact);
   // Far above it: disconnected by any measure.
   const FeatureModel far = makeModel({block(40, 30, 10), placed("boss", "CylindricalBoss", params, {20, 15, 20})});
   EXPECT_NE(find(check(far), "disconnection", "boss"), nullptr);
@@ -308,7 +308,7 @@ TEST(Validity, SplittingAndGeometric) {
   };
   const Report split = check(makeModel({block(40, 30, 10), boss, slot(8)}));
   EXPECT_NE(find(split, "splitting", "boss"), nullptr) << kinds(split);
-  EXPECT_EQ(find(split, "splitting", "boss")->confirmed, "exact");
+  EXPECT_EQ(find(split, "splitting", "boss")->confirmed, Decision::Exact);
   const Report whole = check(makeModel({block(40, 30, 10), boss, slot(3)}));
   EXPECT_EQ(find(whole, "splitting"), nullptr) << kinds(whole);
   // A slot 5.8 deep leaves 0.2 of the boss under it (less than h = 0.5):
@@ -436,7 +436,7 @@ TEST(Validity, SolverFailuresAndBlockedRemovalsAreViolations) {
   EXPECT_FALSE(e.committed);
   const Violation* v = find(e.report, "solver", "base");
   ASSERT_NE(v, nullptr) << describe(e.report);
-  EXPECT_EQ(v->stage, "shape");
+  EXPECT_STREQ(stageName(v->stage), "shape");
   // The range it breaks is reported with it, though nothing could be solved.
   const Violation* dim = find(e.report, "dimension", "base");
   ASSERT_NE(dim, nullptr) << describe(e.report);
@@ -448,7 +448,7 @@ TEST(Validity, SolverFailuresAndBlockedRemovalsAreViolations) {
   EXPECT_FALSE(e2.committed);
   const Violation* d = find(e2.report, "topologic", "base");
   ASSERT_NE(d, nullptr) << describe(e2.report);
-  EXPECT_EQ(d->stage, "dependency");
+  EXPECT_STREQ(stageName(d->stage), "dependency");
   ASSERT_FALSE(d->hints.empty());
   EXPECT_EQ(d->hints[0].action, "remove_dependents");
   EXPECT_EQ(d->hints[0].features, std::vector<std::string>{"hole"});
@@ -504,7 +504,7 @@ TEST(Validity, SelfIntersectingSweepIsFlagged) {
   const Report bad = check(makeModel({block(40, 30, 10), rib(20)}));
   const Violation* v = find(bad, "self_intersection", "rib");
   ASSERT_NE(v, nullptr) << kinds(bad);
-  EXPECT_EQ(v->stage, "geometry");
+  EXPECT_STREQ(stageName(v->stage), "geometry");
   ASSERT_TRUE(v->location);
   // A gentle arch: no self-intersection.
   const Report ok = check(makeModel({block(40, 30, 10), rib(2)}));
@@ -535,7 +535,7 @@ TEST(Validity, ValidateClassFindsWhereAClassFails) {
   ASSERT_FALSE(one.examples.empty());
   for (const auto& e : one.examples) {
     ASSERT_FALSE(e.violations.empty());
-    EXPECT_EQ(e.violations[0].kind, "curvature");
+    EXPECT_STREQ(kindName(e.violations[0].kind), "curvature");
   }
   // An example, rebuilt as a model, fails the same way.
   json params = json::object();
@@ -559,7 +559,7 @@ TEST(Validity, TopologicWhenTheClassForbidsIt) {
   const Violation* v = find(floating, "topologic", "boss");
   ASSERT_NE(v, nullptr) << kinds(floating);
   EXPECT_EQ(v->faces, std::vector<std::string>{"bottom"});
-  EXPECT_EQ(v->stage, "interaction");
+  EXPECT_STREQ(stageName(v->stage), "interaction");
   const Report standing =
       check(makeModel({block(40, 30, 10), attached("boss", "StrictBoss", params, "base.top", {20, 15, 10})}, classes));
   EXPECT_TRUE(standing.valid()) << describe(standing);

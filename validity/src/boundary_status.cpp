@@ -146,7 +146,7 @@ std::vector<std::string> Run::matchingClasses(std::size_t i, const std::map<std:
 void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
   const FeatureClass& c = *cls_[i];
   const SolvedFeature& sf = feat(i);
-  const std::string stage = "interaction";
+  const Stage stage = Stage::Interaction;
   auto st = boundaryStatus(i, false);
   // Boundary constraints, read against the voxel (or near-surface exact) status.
   struct Broken {
@@ -180,7 +180,7 @@ void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
     broken = brokenOf(st);
     absorbed = absorbedOf(st);
   }
-  const std::string confirmed = o_.exact && exact_[i] ? "exact" : "voxel";
+  const Decision confirmed = o_.exact && exact_[i] ? Decision::Exact : Decision::Voxel;
   const auto evidenceOf = [&](const std::vector<std::string>& faces) {
     std::ostringstream ev;
     for (const auto& r : faces)
@@ -208,7 +208,7 @@ void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
     return std::make_pair(b, pts);
   };
   if (absorbed && forbids(i, Interaction::Absorption)) {
-    Violation v = base(i, "absorption", stage);
+    Violation v = base(i, ViolationKind::Absorption, stage);
     v.confirmed = confirmed;
     std::vector<std::string> all;
     for (const auto& [k, x] : st)
@@ -229,7 +229,7 @@ void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
     for (const auto& b : broken)
       faces.push_back(b.face);
     if (!matches.empty() && forbids(i, Interaction::Transmutation)) {
-      Violation v = base(i, "transmutation", stage);
+      Violation v = base(i, ViolationKind::Transmutation, stage);
       v.faces = faces;
       v.confirmed = confirmed;
       v.evidence = evidenceOf(faces);
@@ -250,11 +250,11 @@ void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
       for (const auto& b : broken) {
         const bool offKind = b.kind == BoundaryKind::NotOnBoundary || b.kind == BoundaryKind::PartlyNotOnBoundary;
         const bool clearance = c.nature == Nature::Subtractive && offKind && forbids(i, Interaction::BoundaryClearance);
-        Violation v = base(i, "boundary", "boundary");
+        Violation v = base(i, ViolationKind::Boundary, Stage::Boundary);
         if (clearance)
-          v.kind = "boundary_clearance", v.stage = stage;
+          v.kind = ViolationKind::BoundaryClearance, v.stage = stage;
         else if (forbids(i, Interaction::Topologic))
-          v.kind = "topologic", v.stage = stage;
+          v.kind = ViolationKind::Topologic, v.stage = stage;
         v.faces = {b.face};
         v.confirmed = confirmed;
         v.evidence = evidenceOf({b.face});

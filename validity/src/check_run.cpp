@@ -48,7 +48,7 @@ Report Run::run() {
   return r;
 }
 
-Violation Run::base(std::size_t i, const std::string& kind, const std::string& stage) const {
+Violation Run::base(std::size_t i, ViolationKind kind, Stage stage) const {
   Violation v;
   v.kind = kind;
   v.feature = feat(i).id;

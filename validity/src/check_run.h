@@ -108,7 +108,7 @@ public:
 private:
   const SolvedFeature& feat(std::size_t i) const { return model_.features()[i]; }
 
-  Violation base(std::size_t i, const std::string& kind, const std::string& stage) const;
+  Violation base(std::size_t i, ViolationKind kind, Stage stage) const;
 
   // ---- step 3: dimension and algebraic constraints ----
   void parameterChecks(std::size_t i, std::vector<Violation>& out) const;

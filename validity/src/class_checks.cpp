@@ -20,8 +20,8 @@ void Run::modelConstraintChecks(std::vector<Violation>& out) const {
     if (r.holds)
       continue;
     Violation v;
-    v.kind = "model_constraint";
-    v.stage = "model_constraint";
+    v.kind = ViolationKind::ModelConstraint;
+    v.stage = Stage::ModelConstraint;
     v.constraints = {mc.id};
     v.message =
         "model constraint '" + mc.id + "' (" + mc.relationText + ") fails: " + fmt(r.lhs) + " against " + fmt(r.rhs);
@@ -98,7 +98,7 @@ void Run::curvatureCheck(std::size_t i, const std::string& role, const Curvature
     }
   }
   const auto report = [&](bool hi, double worst, const Vec3& at, double limit) {
-    Violation v = base(i, "curvature", "geometry");
+    Violation v = base(i, ViolationKind::Curvature, Stage::Geometry);
     v.faces = {role};
     v.location = at;
     v.evidence = "curvature " + fmt(worst) + " at " + fmtPoint(at);
@@ -169,7 +169,7 @@ void Run::continuityCheck(std::size_t i, const std::string& key, int required, s
     }
   if (worst == 3)
     return;
-  Violation v = base(i, "continuity", "geometry");
+  Violation v = base(i, ViolationKind::Continuity, Stage::Geometry);
   v.faces = bar == std::string::npos ? std::vector<std::string>{a} : std::vector<std::string>{a, b};
   v.location = at;
   v.evidence = what;
@@ -186,7 +186,7 @@ void Run::selfIntersection(std::size_t i, std::vector<Violation>& out) const {
   Vec3 at = Vec3::Zero();
   if (!exact_[i]->selfIntersects(&at))
     return;
-  Violation v = base(i, "self_intersection", "geometry");
+  Violation v = base(i, ViolationKind::SelfIntersection, Stage::Geometry);
   v.location = at;
   v.bbox = bounds_[i];
   v.evidence =
@@ -208,9 +208,10 @@ std::string shortNumber(double v) {
 std::vector<Violation> parameterViolations(const FeatureClass& c, const std::string& featureId,
                                            const std::vector<double>& values) {
   std::vector<Violation> out;
-  const auto violation = [&](const char* kind) {
+  const auto violation = [&](ViolationKind kind, Stage stage) {
     Violation v;
-    v.kind = v.stage = kind;
+    v.kind = kind;
+    v.stage = stage;
     v.feature = featureId;
     v.className = c.name;
     return v;
@@ -219,7 +220,7 @@ std::vector<Violation> parameterViolations(const FeatureClass& c, const std::str
     const auto& p = c.parameters[k];
     if (!p.range || (values[k] >= p.range->first && values[k] <= p.range->second))
       continue;
-    Violation v = violation("dimension");
+    Violation v = violation(ViolationKind::Dimension, Stage::Dimension);
     v.message = featureId + " (" + c.name + "): " + p.name + " = " + shortNumber(values[k]) +
                 " is outside its range [" + shortNumber(p.range->first) + ", " + shortNumber(p.range->second) + "]";
     v.hints.push_back({"set_parameter", featureId, p.name, *p.range, "", {}});
@@ -228,7 +229,7 @@ std::vector<Violation> parameterViolations(const FeatureClass& c, const std::str
   for (const Relation& r : c.algebraic) {
     if (r.holds(values.data(), 1e-9))
       continue;
-    Violation v = violation("algebraic");
+    Violation v = violation(ViolationKind::Algebraic, Stage::Algebraic);
     v.message = featureId + " (" + c.name + "): the relation " + r.text() + " fails (" +
                 shortNumber(r.lhs().evaluate(values.data())) + " against " +
                 shortNumber(r.rhs().evaluate(values.data())) + ")";

@@ -114,7 +114,7 @@ ClassValidation validateClass(const ModelDocument& library, const std::string& c
     }
     std::set<std::string> kinds;
     for (const auto& v : r.violations)
-      kinds.insert(v.kind);
+      kinds.insert(kindName(v.kind));
     for (const auto& k : kinds) {
       auto& f = fails[k];
       f.resize(feasible.size(), 0);

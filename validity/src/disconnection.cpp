@@ -55,7 +55,7 @@ void Run::disconnection(std::size_t i, std::vector<Violation>& out) const {
       box.extend(cell.bounds.hi);
     }
   const bool voxelSays = !loose.empty();
-  std::string confirmed = "voxel";
+  Decision confirmed = Decision::Voxel;
   bool report = voxelSays;
   std::string evidence = voxelSays ? "voxels: " + std::to_string(loose.size()) + " material cell(s) apart from the base"
                                    : "voxels: connected to the base";
@@ -64,11 +64,11 @@ void Run::disconnection(std::size_t i, std::vector<Violation>& out) const {
     evidence += linked ? "; exact: it touches or overlaps features connected to the base"
                        : "; exact: no chain of touching or overlapping features reaches the base";
     report = !linked;
-    confirmed = "exact";
+    confirmed = Decision::Exact;
   }
   if (!report)
     return;
-  Violation v = base(i, "disconnection", "interaction");
+  Violation v = base(i, ViolationKind::Disconnection, Stage::Interaction);
   v.cells = loose;
   if (!box.empty())
     v.bbox = box;

@@ -33,8 +33,8 @@ void Run::geometric(std::size_t i, std::vector<Violation>& out) const {
     return; // no material at all along the axis: another interaction's business
   if (t0 <= tol_)
     return;
-  Violation v = base(i, "geometric", "interaction");
-  v.confirmed = "exact";
+  Violation v = base(i, ViolationKind::Geometric, Stage::Interaction);
+  v.confirmed = Decision::Exact;
   v.location = o + t0 * d;
   v.evidence = "exact: the material starts " + fmt(t0) + " along the axis";
   v.message = sf(i) + ": its " + param + " is " + fmt(depth) + " but it is only " + fmt(depth - t0) +

@@ -13,8 +13,8 @@ namespace {
 
 Violation fromFeatureError(const ModelDocument& doc, const FeatureError& e) {
   Violation v;
-  v.kind = e.stage() == "model_constraint" ? "model_constraint" : "solver";
-  v.stage = e.stage();
+  v.stage = stageFromName(e.stage());
+  v.kind = v.stage == Stage::ModelConstraint ? ViolationKind::ModelConstraint : ViolationKind::Solver;
   v.feature = e.feature();
   const int i = doc.featureIndex(e.feature());
   if (i >= 0)
@@ -139,8 +139,8 @@ Trial trial(const FeatureModel& before, const Operation& op, Checker& checker) {
     const auto cons = before.constraintsOn(op.feature);
     if (!deps.empty() || !cons.empty()) {
       Violation v;
-      v.kind = "topologic";
-      v.stage = "dependency";
+      v.kind = ViolationKind::Topologic;
+      v.stage = Stage::Dependency;
       v.feature = op.feature;
       v.className = before.find(op.feature)->className;
       v.constraints = cons;

@@ -1,5 +1,6 @@
 #include "semform/validity/report.h"
 
+#include <iterator>
 #include <sstream>
 
 namespace semform::validity {
@@ -11,6 +12,31 @@ json point(const Vec3& p) {
   return json::array({p.x(), p.y(), p.z()});
 }
 } // namespace
+
+namespace {
+constexpr const char* kKindNames[] = {
+    "dimension",         "algebraic",  "model_constraint", "solver",        "curvature",          "continuity",
+    "self_intersection", "boundary",   "splitting",        "disconnection", "boundary_clearance", "volume_clearance",
+    "closure",           "absorption", "geometric",        "transmutation", "topologic"};
+constexpr const char* kStageNames[] = {"dimension",  "algebraic", "model_constraint", "solver",      "shape",
+                                       "attachment", "geometry",  "boundary",         "interaction", "dependency"};
+} // namespace
+
+const char* kindName(ViolationKind k) {
+  return kKindNames[static_cast<int>(k)];
+}
+const char* stageName(Stage s) {
+  return kStageNames[static_cast<int>(s)];
+}
+const char* decisionName(Decision d) {
+  return d == Decision::Exact ? "exact" : "voxel";
+}
+Stage stageFromName(const std::string& name) {
+  for (int k = 0; k < static_cast<int>(std::size(kStageNames)); ++k)
+    if (name == kStageNames[k])
+      return static_cast<Stage>(k);
+  return Stage::Solver;
+}
 
 json toJson(const Hint& h) {
   json j;
@@ -29,7 +55,7 @@ json toJson(const Hint& h) {
 
 json toJson(const Violation& v) {
   json j;
-  j["kind"] = v.kind;
+  j["kind"] = kindName(v.kind);
   j["feature"] = v.feature.empty() ? json(nullptr) : json(v.feature);
   j["class"] = v.className.empty() ? json(nullptr) : json(v.className);
   j["faces"] = v.faces;
@@ -39,8 +65,8 @@ json toJson(const Violation& v) {
     j["location"] = point(*v.location);
   if (!v.constraints.empty())
     j["constraints"] = v.constraints;
-  j["stage"] = v.stage;
-  j["confirmed"] = v.confirmed;
+  j["stage"] = stageName(v.stage);
+  j["confirmed"] = decisionName(v.confirmed);
   if (!v.evidence.empty())
     j["evidence"] = v.evidence;
   j["message"] = v.message;
@@ -72,7 +98,8 @@ std::string describe(const Report& r) {
     s << " in operation " << r.operation;
   s << ":\n";
   for (const auto& v : r.violations) {
-    s << "  [" << v.kind << ", stage " << v.stage << ", " << v.confirmed << "] " << v.message << "\n";
+    s << "  [" << kindName(v.kind) << ", stage " << stageName(v.stage) << ", " << decisionName(v.confirmed) << "] "
+      << v.message << "\n";
     for (const auto& h : v.hints) {
       s << "      hint: ";
       if (h.action == "set_parameter" && h.interval)

@@ -42,7 +42,7 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
   // them). None of its material against any cutter (or no cutter near):
   // nothing cuts it, the pieces are the voxels' (a neck thinner than h).
   // "exact" only when every cutter was examined on its exact solid.
-  std::string confirmed = "voxel";
+  Decision confirmed = Decision::Voxel;
   if (o_.exact && exact_[i]) {
     bool allExact = true;
     std::size_t examined = 0;
@@ -75,14 +75,14 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
     }
     if (allExact && examined == 0)
       return;
-    confirmed = allExact ? "exact" : "voxel";
+    confirmed = allExact ? Decision::Exact : Decision::Voxel;
   }
-  Violation v = base(i, "splitting", "interaction");
+  Violation v = base(i, ViolationKind::Splitting, Stage::Interaction);
   v.cells = mine;
   v.bbox = bounds_[i];
   v.confirmed = confirmed;
   v.evidence = "voxels: its material falls into " + std::to_string(pieces) + " pieces" +
-               (confirmed == "exact" ? "; exact: no layer of it thinner than the voxels joins them" : "");
+               (confirmed == Decision::Exact ? "; exact: no layer of it thinner than the voxels joins them" : "");
   v.message = sf(i) + " has been split into " + std::to_string(pieces) + " separate pieces";
   out.push_back(std::move(v));
 }

@@ -34,10 +34,10 @@ void Run::volumeClearance(std::size_t i, std::vector<Violation>& out) const {
   }
   if (!confirmed)
     return; // the voxels overlapped, the exact solids do not
-  Violation v = base(i, "volume_clearance", "interaction");
+  Violation v = base(i, ViolationKind::VolumeClearance, Stage::Interaction);
   v.cells = cells;
   v.bbox = box;
-  v.confirmed = o_.exact && exact_[i] ? "exact" : "voxel";
+  v.confirmed = o_.exact && exact_[i] ? Decision::Exact : Decision::Voxel;
   std::string by;
   for (const auto& s : fillers)
     by += (by.empty() ? "" : ", ") + s;
@@ -67,9 +67,9 @@ void Run::thinVolumeClearance(std::size_t i, std::vector<Violation>& out) const 
   }
   if (box.empty())
     return;
-  Violation v = base(i, "volume_clearance", "interaction");
+  Violation v = base(i, ViolationKind::VolumeClearance, Stage::Interaction);
   v.bbox = box;
-  v.confirmed = "exact";
+  v.confirmed = Decision::Exact;
   std::string by;
   for (const auto& f : fillers)
     by += (by.empty() ? "" : ", ") + f;

@@ -24,26 +24,62 @@ struct Hint {
   std::vector<std::string> features;
 };
 
+/// What broke (CLI.md `kind`).
+enum class ViolationKind {
+  Dimension,
+  Algebraic,
+  ModelConstraint,
+  Solver,
+  Curvature,
+  Continuity,
+  SelfIntersection,
+  Boundary,
+  Splitting,
+  Disconnection,
+  BoundaryClearance,
+  VolumeClearance,
+  Closure,
+  Absorption,
+  Geometric,
+  Transmutation,
+  Topologic
+};
+/// The pipeline step that found a violation (CLI.md `stage`).
+enum class Stage {
+  Dimension,
+  Algebraic,
+  ModelConstraint,
+  Solver,
+  Shape,
+  Attachment,
+  Geometry,
+  Boundary,
+  Interaction,
+  Dependency
+};
+/// How a violation was decided (CLI.md `confirmed`): on the exact geometry
+/// (parameter arithmetic, NURBS queries, CGAL predicates on the certified
+/// tessellations) or on the voxels alone (the exact stage switched off).
+enum class Decision { Exact, Voxel };
+
+/// The names of the report (CLI.md): "volume_clearance", "interaction", "exact"…
+const char* kindName(ViolationKind k);
+const char* stageName(Stage s);
+const char* decisionName(Decision d);
+/// The stage a solver error names (FeatureError::stage()); Solver for any other.
+Stage stageFromName(const std::string& name);
+
 /// One broken validity condition (DESIGN.md §5).
 struct Violation {
-  /// dimension, algebraic, model_constraint, solver, curvature, continuity,
-  /// self_intersection, boundary, splitting, disconnection,
-  /// boundary_clearance, volume_clearance, closure, absorption, geometric,
-  /// transmutation, topologic (CLI.md).
-  std::string kind;
+  ViolationKind kind = ViolationKind::Solver;
   std::string feature, className;
   std::vector<std::string> faces;       ///< class face names involved
   std::vector<int> cells;               ///< cells of the cellular model involved
   std::optional<nurbs::Box3> bbox;      ///< where (world)
   std::optional<Vec3> location;         ///< the worst point, where one is meaningful
   std::vector<std::string> constraints; ///< ids of the constraints involved
-  /// Pipeline step that found it: dimension, algebraic, model_constraint,
-  /// solver, shape, attachment, geometry, boundary, interaction, dependency.
-  std::string stage;
-  /// `exact` when decided on the exact geometry (parameter checks, NURBS
-  /// queries, CGAL predicates); `voxel` when the exact stage was switched
-  /// off (CheckOptions::exact).
-  std::string confirmed = "exact";
+  Stage stage = Stage::Solver;
+  Decision confirmed = Decision::Exact;
   std::string evidence; ///< what the voxel stage saw (and the exact stage, if it differed)
   std::string message;  ///< for a designer: feature, class, face, what, where
   std::vector<Hint> hints;
