@@ -19,9 +19,7 @@ double rad(double deg) {
 }
 
 std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
+  return formatNumber(v, 6);
 }
 
 /// Samples of a curve: per knot span, enough for planarity and shape tests.

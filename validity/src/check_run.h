@@ -34,9 +34,7 @@
 namespace semform::validity::detail {
 
 inline std::string fmt(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.4g", v);
-  return b;
+  return formatNumber(v, 4);
 }
 inline std::string fmtPoint(const Vec3& p) {
   return "(" + fmt(p.x()) + ", " + fmt(p.y()) + ", " + fmt(p.z()) + ")";

@@ -200,9 +200,7 @@ void Run::selfIntersection(std::size_t i, std::vector<Violation>& out) const {
 namespace semform::validity {
 
 std::string shortNumber(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", v);
-  return b;
+  return formatNumber(v, 6);
 }
 
 std::vector<Violation> parameterViolations(const FeatureClass& c, const std::string& featureId,

@@ -6,10 +6,12 @@
 
 namespace semform {
 
-/// A number as a person reads it in a message (%.10g: 0.5, 1e-06, 2.25).
-inline std::string formatNumber(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
+/// A number as a person reads it in a message, to `significant` digits
+/// (%g: 0.5, 1e-06, 2.25). The one number formatter of messages: 10 digits
+/// where a value is echoed back, fewer in measurements (6, 4).
+inline std::string formatNumber(double v, int significant = 10) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.*g", significant, v);
   return buf;
 }
 
