@@ -6,7 +6,7 @@
 //   node test_page.mjs SEMFORM_BIN MODEL OUT_DIR   (SEMFORM_WEB_DEPS: the build's web-deps folder)
 
 import { spawn } from 'node:child_process';
-import { mkdirSync } from 'node:fs';
+import { mkdirSync, readdirSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import assert from 'node:assert/strict';
 import path from 'node:path';
@@ -16,8 +16,8 @@ const require = createRequire(`${path.resolve(process.env.SEMFORM_WEB_DEPS)}/`);
 const { chromium } = require('playwright-core');
 mkdirSync(outDir, { recursive: true });
 
-function startServer() {
-  const p = spawn(bin, ['serve', model, '--port', '0'], { stdio: ['ignore', 'pipe', 'inherit'] });
+function startServer(file = model) {
+  const p = spawn(bin, ['serve', file, '--port', '0'], { stdio: ['ignore', 'pipe', 'inherit'] });
   return new Promise((resolve, reject) => {
     let out = '';
     p.stdout.on('data', (d) => {
@@ -28,6 +28,19 @@ function startServer() {
     p.on('exit', (code) => reject(new Error(`semform serve exited with ${code} before serving`)));
   });
 }
+
+// The share of the view's pixels the model lights.
+const litShare = (page) => page.evaluate(() => {
+  const c = document.querySelector('canvas[data-canvas]');
+  const o = document.createElement('canvas');
+  o.width = c.width; o.height = c.height;
+  const g = o.getContext('2d');
+  g.drawImage(c, 0, 0);
+  const d = g.getImageData(0, 0, o.width, o.height).data;
+  let n = 0;
+  for (let i = 0; i < d.length; i += 4) if (d[i] + d[i + 1] + d[i + 2] > 60) ++n;
+  return n / (d.length / 4);
+});
 
 const step = async (name, fn) => {
   process.stdout.write(`- ${name}… `);
@@ -55,17 +68,7 @@ try {
     await page.waitForSelector(depth);
     await page.waitForTimeout(500); // a few frames
     // The canvas holds the model: a good share of its pixels are lit.
-    const lit = await page.evaluate(() => {
-      const c = document.querySelector('canvas[data-canvas]');
-      const o = document.createElement('canvas');
-      o.width = c.width; o.height = c.height;
-      const g = o.getContext('2d');
-      g.drawImage(c, 0, 0);
-      const d = g.getImageData(0, 0, o.width, o.height).data;
-      let n = 0;
-      for (let i = 0; i < d.length; i += 4) if (d[i] + d[i + 1] + d[i + 2] > 60) ++n;
-      return n / (d.length / 4);
-    });
+    const lit = await litShare(page);
     assert.ok(lit > 0.05, `only ${(lit * 100).toFixed(1)} % of the canvas is drawn`);
     assert.equal(await page.getAttribute('#validity', 'data-state'), 'valid');
     assert.equal(await page.getAttribute('#revision', 'data-revision'), '0');
@@ -114,6 +117,31 @@ try {
     assert.equal(await page.locator('[data-plot]').count(), 2);
     await page.screenshot({ path: `${outDir}/05-class-editor.png` });
   });
+
+  // Every example model opens and is drawn, with its violations listed.
+  const examples = path.dirname(model);
+  for (const name of readdirSync(examples).filter((f) => f.endsWith('.json') && !f.endsWith('_edits.json')).sort()) {
+    await step(`the example ${name} opens and is drawn`, async () => {
+      const { p: other, url: otherUrl } = await startServer(path.join(examples, name));
+      try {
+        const view = await browser.newPage({ viewport: { width: 1200, height: 760 } });
+        view.on('console', (m) => { if (m.type() === 'error') problems.push(`${name}: console error: ${m.text()}`); });
+        view.on('pageerror', (e) => problems.push(`${name}: page error: ${e.message}`));
+        await view.goto(otherUrl);
+        await view.waitForSelector('body[data-scene-revision="0"]', { timeout: 60000 });
+        await view.waitForSelector('#validity:not([data-state="pending"])');
+        await view.waitForTimeout(300);
+        const lit = await litShare(view);
+        assert.ok(lit > 0.03, `${name}: only ${(lit * 100).toFixed(1)} % of the canvas is drawn`);
+        const features = await view.locator('.feature[data-feature-id]').count();
+        assert.ok(features >= 2, `${name}: ${features} features in the tree`);
+        await view.screenshot({ path: `${outDir}/example-${name.replace('.json', '')}.png` });
+        await view.close();
+      } finally {
+        other.kill('SIGTERM');
+      }
+    });
+  }
   assert.deepEqual(problems, [], problems.join('\n'));
 } catch (e) {
   if (problems.length) console.error(`\nwhat the page reported:\n${problems.join('\n')}`);

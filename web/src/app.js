@@ -173,7 +173,8 @@ function renderLegend() {
   box.replaceChildren();
   const entries = [...state.ownerColours.entries()].slice(0, 24);
   for (const [owners, colour] of entries)
-    box.append(el('div', {}, el('span', { class: 'swatch', style: `background:${colour}` }), owners.split('+').join(' + ')));
+    box.append(el('div', {}, el('span', { class: 'swatch', style: `background:${colour}` }),
+      owners ? owners.split('+').join(' + ') : 'no cell (thinner than a voxel)'));
   if (state.ownerColours.size > entries.length) box.append(el('div', { text: `… ${state.ownerColours.size - entries.length} more owner lists` }));
   box.hidden = entries.length === 0;
 }
