@@ -14,6 +14,8 @@ import path from 'node:path';
 
 const [bin, editsArg] = process.argv.slice(2);
 const edits = Number(editsArg || 21);
+// The pause between edits (a person's pace); SEMFORM_BENCH_PAUSE_MS=0 for back-to-back edits.
+const pauseMs = Number(process.env.SEMFORM_BENCH_PAUSE_MS ?? 400);
 const here = path.dirname(new URL(import.meta.url).pathname);
 const require = createRequire(`${path.resolve(process.env.SEMFORM_WEB_DEPS || 'build/web-deps')}/`);
 const { chromium } = require('playwright-core');
@@ -45,7 +47,7 @@ try {
   const violations = [], scene = [];
   for (let k = 0; k < edits; ++k) {
     const rev = k + 1;
-    await page.waitForTimeout(400); // a person's pause: the previous scene is drawn
+    await page.waitForTimeout(pauseMs); // a person's pause: the previous scene is drawn
     await page.fill(input, String(20 + (k % 2 ? 5 : 0) + 0.1 * k));
     await page.press(input, 'Enter');
     await page.waitForSelector(`body[data-scene-revision="${rev}"]`, { timeout: 60000 });
@@ -62,7 +64,7 @@ try {
     bare.push(performance.now() - s);
   }
   console.log(JSON.stringify({
-    features: 101, edits, first_load_ms: firstLoad, scene_glb_bytes: glb,
+    features: 101, edits, pause_ms: pauseMs, first_load_ms: firstLoad, scene_glb_bytes: glb,
     edit_to_violations_ms_median: median(violations), edit_to_scene_ms_median: median(scene),
     api_ops_ms_median: +median(bare).toFixed(1),
   }, null, 1));

@@ -191,9 +191,32 @@ function select(id, scroll) {
 }
 
 let treeRendered = false;
+let treeShape = ''; // the features, classes and parameter names the tree was built for
 function renderTree() {
   if (!state.model) return;
   const ul = $('#feature-tree');
+  const shape = JSON.stringify([$('#filter').value, state.model.features.map((f) => [f.id, f.class, f.parameters.map((p) => p.name)])]);
+  if (treeRendered && shape === treeShape) {
+    // Same features: update values and marks in place (a rebuild of a large tree costs more than the edit).
+    const bad = violatedFeatures();
+    const byId = new Map(state.model.features.map((f) => [f.id, f]));
+    for (const li of ul.children) {
+      const f = byId.get(li.dataset.featureId);
+      li.classList.toggle('violated', bad.has(f.id));
+      li.classList.toggle('selected', f.id === state.selected);
+      li.querySelector('.swatch').style.background = state.ownerColours.get(f.id) || '#666';
+      for (const p of f.parameters) {
+        const input = li.querySelector(`input[data-param="${CSS.escape(p.name)}"]`);
+        if (Number(input.dataset.committed) !== p.value || Number(input.value) !== p.value) {
+          input.value = p.value;
+          input.dataset.committed = p.value;
+        }
+        input.classList.remove('refused');
+      }
+    }
+    return;
+  }
+  treeShape = shape;
   const open = new Set([...ul.querySelectorAll('.feature.open')].map((li) => li.dataset.featureId));
   const focused = document.activeElement && document.activeElement.dataset ? document.activeElement.dataset : null;
   const refocus = focused && focused.feature ? [focused.feature, focused.param] : null;
