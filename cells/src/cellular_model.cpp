@@ -3,6 +3,7 @@
 #include "cellular_model_internal.h"
 #include "features_internal.h"
 #include "semform/nurbs/error.h"
+#include "semform/nurbs/hash.h"
 #include "union_find.h"
 
 #include <algorithm>
@@ -975,23 +976,19 @@ int CellularModel::cellAt(const Vec3& w) const {
 }
 
 std::uint64_t CellularModel::labelHash() const {
-  std::uint64_t hsh = 1469598103934665603ull;
-  const auto mix = [&](std::uint64_t v) {
-    hsh ^= v;
-    hsh *= 1099511628211ull;
-  };
+  nurbs::Hasher h;
   const LabelBlocks& lb = impl_->labels;
   for (std::size_t b = 0; b < lb.keys.size(); ++b) {
-    mix(lb.keys[b]);
+    h.word(lb.keys[b]);
     if (lb.uniform[b] >= 0) {
-      mix(static_cast<std::uint64_t>(lb.uniform[b]));
+      h.word(static_cast<std::uint64_t>(lb.uniform[b]));
       continue;
     }
     for (int off = 0; off < kBlockVoxels; ++off)
-      mix(static_cast<std::uint64_t>(
+      h.word(static_cast<std::uint64_t>(
           static_cast<std::uint32_t>(lb.voxels[lb.dense[b] + static_cast<std::size_t>(off)])));
   }
-  return hsh;
+  return h.value();
 }
 
 } // namespace semform::cells

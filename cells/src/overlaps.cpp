@@ -3,6 +3,7 @@
 #include "features_internal.h"
 #include "occupancy.h"
 #include "semform/nurbs/error.h"
+#include "semform/nurbs/hash.h"
 #include "semform/nurbs/progress.h"
 #include "shared_volume.h"
 
@@ -34,9 +35,7 @@ struct Sample {
   bool hasA = false, hasB = false;
 };
 
-void mix(std::uint64_t& h, std::uint64_t v) {
-  h ^= v + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
-}
+using nurbs::hashCombine;
 
 Sample overlapOf(const Crossing* a, const Crossing* ae, const Crossing* b, const Crossing* be) {
   Sample s;
@@ -59,7 +58,7 @@ Sample overlapOf(const Crossing* a, const Crossing* ae, const Crossing* b, const
     } else {
       s.depth = std::max(s.depth, c.t - start);
     }
-    mix(h, (static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.face)) << 2) | (takeA ? 1u : 2u));
+    hashCombine(h, (static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.face)) << 2) | (takeA ? 1u : 2u));
     in = now;
   }
   s.sig = h;

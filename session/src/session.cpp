@@ -3,6 +3,7 @@
 #include "semform/cells/export.h"
 #include "semform/io/step.h"
 #include "semform/kernel/json_reader.h"
+#include "semform/nurbs/hash.h"
 #include "semform/validity/report.h"
 
 #include <algorithm>
@@ -161,9 +162,10 @@ struct Session::Impl {
     cells = &checker.cellularModel(m);
     inputFingerprints.clear();
     for (const auto& f : m.features())
-      inputFingerprints.push_back(
-          validity::brepFingerprint(f.brep) ^
-          (m.document().findClass(f.className)->nature == Nature::Additive ? 0x9e3779b97f4a7c15ull : 0));
+      inputFingerprints.push_back(nurbs::Hasher()
+                                      .word(validity::brepFingerprint(f.brep))
+                                      .word(m.document().findClass(f.className)->nature == Nature::Additive ? 1 : 2)
+                                      .value());
   }
 
   const cells::CellularModel& cellularModel() {

@@ -3,38 +3,25 @@
 // themselves are detail::Run's (check_run.h).
 
 #include "check_run.h"
+#include "semform/nurbs/hash.h"
 
 namespace semform::validity {
 
 std::uint64_t brepFingerprint(const nurbs::Brep& brep) {
-  // Word by word (the doubles' bits), mixed with a multiply–xorshift: edits
-  // fingerprint every feature several times, and byte-wise FNV was a few
-  // per cent of an edit. In-memory cache keys only, never stored.
-  std::uint64_t h = 0x9e3779b97f4a7c15ull;
-  const auto word = [&](std::uint64_t w) {
-    h ^= w + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
-    h *= 0xff51afd7ed558ccdull;
-    h ^= h >> 33;
-  };
-  const auto number = [&](double x) {
-    std::uint64_t w;
-    std::memcpy(&w, &x, sizeof w);
-    word(w);
-  };
+  nurbs::Hasher h;
   for (const auto& f : brep.faces()) {
-    word(std::hash<std::string>{}(f.role));
-    word(f.reversed ? 1 : 2);
+    h.text(f.role).word(f.reversed ? 1 : 2);
     for (const auto& c : f.surface.homogeneous())
       for (int k = 0; k < 4; ++k)
-        number(c[k]);
+        h.number(c[k]);
     for (double k : f.surface.knotsU().knots())
-      number(k);
-    word(3);
+      h.number(k);
+    h.word(3);
     for (double k : f.surface.knotsV().knots())
-      number(k);
-    word(4);
+      h.number(k);
+    h.word(4);
   }
-  return h;
+  return h.value();
 }
 
 Checker::Checker(CheckOptions options) : impl_(std::make_unique<Impl>()) {

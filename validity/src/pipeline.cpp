@@ -2,6 +2,7 @@
 // solving, checks, commit or recovery (with hints).
 
 #include "checker_internal.h"
+#include "semform/nurbs/hash.h"
 
 #include <algorithm>
 #include <cmath>
@@ -319,17 +320,11 @@ std::vector<cells::FeatureInput> sampleFeatures(const FeatureModel& model, const
 }
 
 std::uint64_t modelStateHash(const FeatureModel& model) {
-  const std::string text = modelToJson(model.document()).dump();
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char ch : text) {
-    h ^= ch;
-    h *= 1099511628211ull;
-  }
-  for (const auto& f : model.features()) {
-    h ^= brepFingerprint(f.brep);
-    h *= 1099511628211ull;
-  }
-  return h;
+  nurbs::Hasher h;
+  h.text(modelToJson(model.document()).dump());
+  for (const auto& f : model.features())
+    h.word(brepFingerprint(f.brep));
+  return h.value();
 }
 
 } // namespace semform::validity
