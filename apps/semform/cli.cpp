@@ -61,6 +61,14 @@ double parseNumber(const std::string& s, const std::string& option) {
 }
 } // namespace
 
+long long wholeNumberOption(const std::string& text, const std::string& option, long long lo, long long hi) {
+  const double v = parseNumber(text, option);
+  if (v != std::floor(v) || v < static_cast<double>(lo) || v > static_cast<double>(hi))
+    throw UsageError{option + " expects a whole number from " + std::to_string(lo) + " to " + std::to_string(hi) +
+                     ", got '" + text + "'"};
+  return static_cast<long long>(v);
+}
+
 namespace {
 
 /// Progress on a terminal (stderr, as git shows it): one line rewritten in

@@ -75,6 +75,10 @@ private:
 /// silently. Throws InputError naming the first such value's pointer.
 void printJson(const nlohmann::ordered_json& document);
 
+/// A whole-number option's value within [lo, hi]; UsageError naming the
+/// option and the range otherwise.
+long long wholeNumberOption(const std::string& text, const std::string& option, long long lo, long long hi);
+
 /// The session options the common options set (voxel size, memory budget).
 session::SessionOptions sessionOptions(const CommonOptions& common);
 

@@ -146,6 +146,13 @@ void sendError(httplib::Response& res, int status, const std::string& message, i
   sendJson(res, status, j);
 }
 
+/// Bad input as a status (400 unless told) with the message, and the JSON
+/// pointer when the error names one.
+void sendInputError(httplib::Response& res, const InputError& e, int status, int revision) {
+  const auto* d = dynamic_cast<const DocumentError*>(&e);
+  sendError(res, status, e.what(), revision, d ? d->pointer() : "");
+}
+
 /// The answer with `revision` first.
 json withRevision(const json& body, int revision) {
   json j = {{"revision", revision}};
@@ -243,10 +250,8 @@ void routes(httplib::Server& http, Server& S) {
       std::lock_guard<std::mutex> lock(S.mutex);
       try {
         body(req, res);
-      } catch (const DocumentError& e) {
-        sendError(res, 400, e.what(), S.session.revision(), e.pointer());
       } catch (const InputError& e) {
-        sendError(res, 400, e.what(), S.session.revision());
+        sendInputError(res, e, 400, S.session.revision());
       }
     };
   };
@@ -319,15 +324,16 @@ void routes(httplib::Server& http, Server& S) {
   // the session's lock: a long validation does not hold up edits.
   http.Post("/api/validate-class", [&S](const httplib::Request& req, httplib::Response& res) {
     int revision = -1;
+    ModelDocument library;
+    std::string name;
     try {
       const nlohmann::json body = parseJsonText(req.body, "request body");
       JsonView v(body, "request body", "");
       v.expectObject({"class", "samples", "seed", "definition"});
-      const std::string name = v["class"].string();
+      name = v["class"].string();
       const int samples = v.has("samples") ? v["samples"].integer(1, kMaxClassSamples) : 64;
       const std::uint64_t seed =
           v.has("seed") ? static_cast<std::uint64_t>(v["seed"].integer(0, std::numeric_limits<int>::max())) : 1;
-      ModelDocument library;
       {
         std::lock_guard<std::mutex> lock(S.mutex);
         revision = S.session.revision();
@@ -354,10 +360,10 @@ void routes(httplib::Server& http, Server& S) {
       }
       const validity::ClassValidation cv = validity::validateClass(library, name, samples, seed);
       sendJson(res, 200, withRevision(validity::toJson(cv), revision));
-    } catch (const DocumentError& e) {
-      sendError(res, 400, e.what(), revision, e.pointer());
     } catch (const InputError& e) {
-      sendError(res, e.item().rfind("class '", 0) == 0 ? 404 : 400, e.what(), revision);
+      // An unknown class is a missing resource (the message says "did you mean").
+      const bool unknown = !library.classes.empty() && !library.findClass(name);
+      sendInputError(res, e, unknown ? 404 : 400, revision);
     }
   });
 
@@ -404,17 +410,7 @@ int runServe(std::vector<std::string> args) {
   if (!cl.parse(args))
     return kExitOk;
   const CommonOptions& common = cl.common();
-  int port = 8737;
-  if (!portText.empty()) {
-    std::size_t used = 0;
-    try {
-      port = std::stoi(portText, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != portText.size() || port < 0 || port > 65535)
-      throw UsageError{"--port takes a port number from 0 to 65535, got '" + portText + "'"};
-  }
+  const int port = portText.empty() ? 8737 : static_cast<int>(wholeNumberOption(portText, "--port", 0, 65535));
   const std::string host = hostText.empty() ? "127.0.0.1" : hostText;
   if (!isLoopback(host) && token.empty())
     throw UsageError{"--host " + host + " is reachable from other machines: give --token T as well"};
@@ -425,10 +421,10 @@ int runServe(std::vector<std::string> args) {
   Server S(session::Session::load(modelPath, so));
   S.savePath = save;
   S.token = token;
-  S.assets = loadAssets(webDir());
+  const fs::path page = webDir();
+  S.assets = loadAssets(page);
   if (S.assets.empty())
-    std::cerr << "semform serve: the page's assets were not found (" << webDir().string()
-              << "); serving the API only\n";
+    std::cerr << "semform serve: the page's assets were not found (" << page.string() << "); serving the API only\n";
 
   // SIGINT / SIGTERM go to one thread that stops the server; blocked
   // everywhere else (the worker threads inherit this mask).

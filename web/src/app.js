@@ -302,7 +302,7 @@ async function applyOps(ops, label, tried = {}) {
   return committedAll;
 }
 
-async function history(action) {
+async function stepHistory(action) {
   return serial(async () => {
     const r = await api('POST', `/api/${action}`);
     if (!r.ok) toast(r.data.error, true);
@@ -423,8 +423,8 @@ function toast(text, bad = false) {
   toastTimer = setTimeout(() => (t.hidden = true), 4000);
 }
 
-$('[data-action=undo]').addEventListener('click', () => history('undo'));
-$('[data-action=redo]').addEventListener('click', () => history('redo'));
+$('[data-action=undo]').addEventListener('click', () => stepHistory('undo'));
+$('[data-action=redo]').addEventListener('click', () => stepHistory('redo'));
 $('[data-action=fit]').addEventListener('click', fitView);
 $('[data-action=toggle-voids]').addEventListener('click', () => { state.showVoids = !state.showVoids; paintScene(); });
 $('[data-action=save]').addEventListener('click', async () => {
@@ -434,7 +434,7 @@ $('[data-action=save]').addEventListener('click', async () => {
 document.addEventListener('keydown', (e) => {
   if (!(e.ctrlKey || e.metaKey) || e.key.toLowerCase() !== 'z' || e.target.tagName === 'INPUT') return;
   e.preventDefault();
-  history(e.shiftKey ? 'redo' : 'undo');
+  stepHistory(e.shiftKey ? 'redo' : 'undo');
 });
 for (const b of document.querySelectorAll('.tab'))
   b.addEventListener('click', () => {
