@@ -309,6 +309,30 @@ void BM_Check_full(benchmark::State& state) {
   state.counters["valid"] = valid ? 1 : 0;
 }
 
+/// Issue 13's check-speed scene (bench/data/crowned_slab.json): a skinned
+/// slab with a crowned top and a curvature limit, a boss standing on the
+/// crown, a blind hole in the boss. From the document to the report, as
+/// `semform check` does it (read, solve, every check, nothing cached).
+/// Arg 1: as shipped; arg 0, the baseline: the exact tier tessellated at
+/// tolerance / 4, its resolution before (four times the triangles of the
+/// slab to tessellate, index and search).
+void BM_Check_crownedSlab(benchmark::State& state) {
+  const std::string path = std::string(SEMFORM_SOURCE_DIR) + "/bench/data/crowned_slab.json";
+  validity::CheckOptions o;
+  if (state.range(0) == 0)
+    o.tolerances.exactTessellationOfTolerance = 0.25;
+  bool valid = false;
+  for (auto _ : state) {
+    const FeatureModel model(readModel(path));
+    validity::Checker checker(o);
+    const validity::Report r = checker.check(model);
+    valid = r.valid();
+    benchmark::DoNotOptimize(r.violations.data());
+  }
+  state.counters["valid"] = valid ? 1 : 0;
+}
+BENCHMARK(BM_Check_crownedSlab)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 /// One parameter edit on a checked model: re-solve, re-sample the changed
 /// feature, update the cells, check the interaction scope.
 void BM_Check_editLatency(benchmark::State& state) {

@@ -8,6 +8,7 @@ add_library(semform_validity STATIC
   src/check_run.cpp
   src/material_oracle.cpp
   src/class_checks.cpp
+  src/face_regions.cpp
   src/boundary_status.cpp
   src/volume_clearance.cpp
   src/closure.cpp

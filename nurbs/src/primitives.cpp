@@ -80,7 +80,7 @@ NurbsCurve makeCircle(const Vec3& center, const Vec3& normal, double radius, con
 NurbsSurface makeRevolvedSurface(const NurbsCurve& profile, const Vec3& S, const Vec3& axis, double theta) {
   const Vec3 T = unitAxis(axis, "axis");
   if (!(std::isfinite(theta) && theta > 0 && theta <= 2 * kPi + 1e-12))
-    throw InputError("angle", "revolution angle must be in (0, 360] degrees");
+    throw InputError("angle", "revolution angle must be in (0, 2π] radians");
   // The NURBS Book A8.1: each profile control point sweeps a circular arc
   // whose weights multiply the profile weight.
   const int narcs = theta <= kPi / 2 + 1e-12 ? 1 : theta <= kPi + 1e-12 ? 2 : theta <= 1.5 * kPi + 1e-12 ? 3 : 4;

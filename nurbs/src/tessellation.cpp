@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <unordered_map>
 
@@ -480,25 +481,51 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
 }
 
 bool isClosedManifold(const TriangleMesh& m, std::string* why) {
-  std::map<std::pair<int, int>, int> directed;
+  // Directed edges as sorted (a, b, triangle) keys: a sort instead of a
+  // tree map (600 000 edges of a finely tessellated freeform: 100 ms in a
+  // std::map). Messages name the same edge and triangle the map did.
+  struct Directed {
+    std::uint64_t key; ///< a << 32 | b, ordered as the pair (a, b)
+    std::uint32_t triangle;
+  };
+  std::vector<Directed> edges;
+  edges.reserve(3 * m.triangles.size());
+  const auto keyOf = [](int a, int b) {
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
+  };
   for (std::size_t t = 0; t < m.triangles.size(); ++t)
-    for (int k = 0; k < 3; ++k) {
-      const int a = m.triangles[t][static_cast<std::size_t>(k)],
-                b = m.triangles[t][static_cast<std::size_t>((k + 1) % 3)];
-      if (++directed[{a, b}] > 1) {
-        if (why)
-          *why = "edge " + std::to_string(a) + "-" + std::to_string(b) +
-                 " is used twice in the same direction (triangle " + std::to_string(t) + ")";
-        return false;
-      }
-    }
-  for (const auto& [e, n] : directed)
-    if (!directed.count({e.second, e.first})) {
+    for (int k = 0; k < 3; ++k)
+      edges.push_back(
+          {keyOf(m.triangles[t][static_cast<std::size_t>(k)], m.triangles[t][static_cast<std::size_t>((k + 1) % 3)]),
+           static_cast<std::uint32_t>(t)});
+  std::sort(edges.begin(), edges.end(), [](const Directed& x, const Directed& y) {
+    return x.key != y.key ? x.key < y.key : x.triangle < y.triangle;
+  });
+  // An edge used twice in one direction: reported at the first triangle
+  // (in mesh order) that reuses an edge, as a scan in that order would.
+  std::optional<Directed> twice;
+  for (std::size_t i = 1; i < edges.size(); ++i)
+    if (edges[i].key == edges[i - 1].key && (!twice || edges[i].triangle < twice->triangle))
+      twice = edges[i];
+  const auto edgeName = [](std::uint64_t key) {
+    return std::to_string(static_cast<int>(key >> 32)) + "-" + std::to_string(static_cast<int>(key & 0xffffffffU));
+  };
+  if (twice) {
+    if (why)
+      *why = "edge " + edgeName(twice->key) + " is used twice in the same direction (triangle " +
+             std::to_string(twice->triangle) + ")";
+    return false;
+  }
+  for (const auto& e : edges) {
+    const std::uint64_t reverse = (e.key << 32) | (e.key >> 32);
+    const auto it = std::lower_bound(edges.begin(), edges.end(), reverse,
+                                     [](const Directed& x, std::uint64_t k) { return x.key < k; });
+    if (it == edges.end() || it->key != reverse) {
       if (why)
-        *why = "edge " + std::to_string(e.first) + "-" + std::to_string(e.second) +
-               " has no opposite triangle (the mesh is open there)";
+        *why = "edge " + edgeName(e.key) + " has no opposite triangle (the mesh is open there)";
       return false;
     }
+  }
   return !m.triangles.empty();
 }
 

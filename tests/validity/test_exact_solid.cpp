@@ -143,3 +143,30 @@ TEST(ExactSolid, SkinnedFreeformAgainstItsExactSurface) {
   }
   expectShell(s, shell, "skin");
 }
+
+/// A circle of radius r about (R, 0, 0) in the xz plane revolved about z:
+/// a torus, or for r > R a spindle torus whose tube passes through the axis
+/// (which makeTorus refuses).
+Brep revolvedCircle(double R, double r) {
+  const NurbsCurve c = makeCircle(Vec3(R, 0, 0), Vec3::UnitY(), r, Vec3::UnitX());
+  return Brep::fromFaces({{makeRevolvedSurface(c, Vec3::Zero(), Vec3::UnitZ(), 2 * M_PI), "lateral", false}}, 1e-6);
+}
+
+TEST(ExactSolid, SelfIntersectionDecidedCoarseToFine) {
+  // Tori about the z axis (R 5): the tube's inner sides come within
+  // 2 (R - r) of each other across the axis. An ordinary torus is settled
+  // on a coarse mesh; a hole of 0.1 (r 4.95, closer than twice the coarse
+  // meshes' error bounds) is decided on the fine one: no self-intersection;
+  // a tube reaching 0.05 past the axis (r 5.05, a spindle torus) meets
+  // itself, near the axis.
+  EXPECT_FALSE(ExactSolid(revolvedCircle(5, 3), 0.01).selfIntersects());
+  EXPECT_FALSE(ExactSolid(revolvedCircle(5, 4.95), 0.01).selfIntersects());
+  Vec3 at = Vec3::Constant(1e9);
+  const ExactSolid spindle(revolvedCircle(5, 5.05), 0.01);
+  EXPECT_TRUE(spindle.selfIntersects(&at));
+  EXPECT_LT(std::hypot(at.x(), at.y()), 1.0) << at.transpose();
+  // Asked again (solids are cached per feature shape): the same answer, not recomputed.
+  Vec3 again = Vec3::Zero();
+  EXPECT_TRUE(spindle.selfIntersects(&again));
+  EXPECT_EQ(again, at);
+}

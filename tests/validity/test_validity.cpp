@@ -701,3 +701,49 @@ TEST(Validity, ANeckThinnerThanAVoxelWithNoCutterIsNotASplit) {
   const Report r = check(m);
   EXPECT_EQ(find(r, "splitting"), nullptr) << describe(r);
 }
+
+TEST(Validity, AThroughHoleReachingASliverUnderARibIsFoundAtEveryDepth) {
+  // Issue 13: a through hole (r 4) beside a rib (4 thick, 180 long) whose
+  // rim reaches d under the rib's foot. The rib's bottom must not lie on
+  // the model boundary and the hole's entrance must not either: over a
+  // sliver d wide (a chord of 2 sqrt(8 d - d^2), 3.0 mm at d = 0.3) the
+  // hole exposes the rib's bottom and the rib caps the hole's entrance.
+  // The sliver is thinner than the sample spacing of a 10 x 10 grid over
+  // the rib's bottom (18 x 0.4 mm cells) and away from its sample rows:
+  // found only when the faces are examined where another feature's
+  // surface crosses them. 0.3 mm clear of the rib, the model is valid.
+  const auto model = [](double d) {
+    return makeModel(
+        {block(200, 150, 12, "plate"),
+         attached("rib", "Rib", {{"length", 180}, {"thickness", 4}, {"height", 8}}, "plate.top", {10, 75, 12}),
+         attached("hole", "ThroughHole", {{"radius", 4}, {"depth", 13}}, "plate.top", {100, 73 - 4 + d, 12})});
+  };
+  const Report clear = check(model(-0.3));
+  EXPECT_TRUE(clear.valid()) << describe(clear);
+  for (const double d : {0.3, 0.9}) {
+    const Report r = check(model(d));
+    const Violation* rib = find(r, "boundary", "rib");
+    ASSERT_NE(rib, nullptr) << "d = " << d << ": " << kinds(r);
+    EXPECT_EQ(rib->faces, std::vector<std::string>{"bottom"});
+    EXPECT_EQ(rib->confirmed, Decision::Exact);
+    // The reported region is the sliver: around x = 100, y in [73, 73 + d].
+    ASSERT_TRUE(rib->bbox);
+    EXPECT_LE(rib->bbox->lo.x(), 100);
+    EXPECT_GE(rib->bbox->hi.x(), 100);
+    EXPECT_GT(rib->bbox->lo.x(), 90) << "d = " << d;
+    EXPECT_LT(rib->bbox->hi.x(), 110) << "d = " << d;
+    const Violation* hole = find(r, "boundary_clearance", "hole");
+    ASSERT_NE(hole, nullptr) << "d = " << d << ": " << kinds(r);
+    EXPECT_EQ(hole->faces, std::vector<std::string>{"entrance"});
+  }
+}
+
+TEST(Validity, TheCrownedSlabSceneIsValid) {
+  // Issue 13's check-speed scene (bench BM_Check_crownedSlab): a boss on a
+  // skinned, crowned slab (its bottom follows the crown, lying along the
+  // slab within the tolerance) with a hole in it. Valid, and the slab's
+  // self-intersection test is settled on a coarse mesh without a false alarm.
+  const FeatureModel m(readModel(std::string(SEMFORM_SOURCE_DIR) + "/bench/data/crowned_slab.json"));
+  const Report r = check(m);
+  EXPECT_TRUE(r.valid()) << describe(r);
+}

@@ -5,47 +5,6 @@
 
 namespace semform::validity::detail {
 
-/// n x n samples at the parameter cells' centres; `measured` adds the
-/// areas and regions (only boundary status needs them).
-std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n, bool measured) {
-  std::vector<Sample> out;
-  const auto& s = bf.surface;
-  const double du = (s.uEnd() - s.uStart()) / n, dv = (s.vEnd() - s.vStart()) / n;
-  // The grid's corners, shared by neighbouring cells.
-  std::vector<double> us, vs;
-  std::vector<Vec3> corner;
-  if (measured) {
-    for (int k = 0; k <= n; ++k) {
-      us.push_back(k == n ? s.uEnd() : s.uStart() + k * du);
-      vs.push_back(k == n ? s.vEnd() : s.vStart() + k * dv);
-    }
-    corner.resize(us.size() * vs.size());
-    s.evaluateGrid(us, vs, corner.data());
-  }
-  const auto at = [&](int i, int j) {
-    return corner[static_cast<std::size_t>(i) * vs.size() + static_cast<std::size_t>(j)];
-  };
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) {
-      const double u = s.uStart() + (i + 0.5) / n * (s.uEnd() - s.uStart());
-      const double v = s.vStart() + (j + 0.5) / n * (s.vEnd() - s.vStart());
-      const Vec3 nn = bf.outwardNormal(u, v);
-      if (!nn.allFinite() || nn.squaredNorm() < 0.25)
-        continue; // a degenerate point (pole, collapsed side)
-      // The point as S(u, v) itself (not the derivatives' d[0], which differs in the last bits).
-      Sample smp{s.point(u, v), nn, 0, {}};
-      if (measured) {
-        Vec3 d[4];
-        s.derivatives(u, v, 1, d);
-        smp.area = d[2].cross(d[1]).norm() * du * dv; // d[1] = Sv, d[2] = Su
-        for (const auto& [a, b] : {std::pair{i, j}, std::pair{i + 1, j}, std::pair{i, j + 1}, std::pair{i + 1, j + 1}})
-          smp.region.extend(at(a, b));
-      }
-      out.push_back(smp);
-    }
-  return out;
-}
-
 bool boundaryHolds(BoundaryKind kind, const RoleStatus& s) {
   if (s.on + s.off == 0)
     return true; // nothing to judge (a fully degenerate face)
@@ -72,9 +31,9 @@ std::map<std::string, RoleStatus> Run::boundaryStatus(std::size_t f, bool allExa
   std::map<std::string, RoleStatus> st;
   const SolvedFeature& sf = feat(f);
   const double delta = o_.tolerances.probeVoxels * h_;
-  for (const auto& bf : sf.brep.faces()) {
-    RoleStatus& rs = st[bf.role];
-    for (const Sample& s : faceSamples(bf, o_.samplesPerFace, true)) {
+  const bool regions = o_.exact && exact_[f];
+  const auto judge = [&](const std::vector<Sample>& samples, RoleStatus& rs) {
+    for (const Sample& s : samples) {
       bool on;
       const bool exact = o_.exact && exact_[f] && (allExact || nearOtherSurface(s.p, f));
       if (exact)
@@ -91,6 +50,31 @@ std::map<std::string, RoleStatus> Run::boundaryStatus(std::size_t f, bool allExa
       if (pts.size() < 16)
         pts.push_back(s.p - delta * s.n);
     }
+  };
+  const auto byRegions = [&](const std::string& role, RoleStatus& rs) {
+    rs = RoleStatus{};
+    rs.byRegions = true;
+    for (const auto& bf : sf.brep.faces())
+      if (bf.role == role)
+        judge(faceRegions(f, bf, &rs.regions), rs);
+  };
+  // A face that must lie wholly on (or off) the boundary is examined by
+  // regions: a sliver of the other status anywhere on it breaks the
+  // constraint. Other faces by the n x n grid (enough for "partly": any
+  // sample either way), and by regions when that grid breaks a "partly"
+  // constraint (the sliver that holds it may lie between the samples).
+  const ValiditySpec& spec = cls_[f]->validity;
+  const auto whole = [&](const std::string& role) {
+    const BoundaryKind* k = spec.boundaryOf(role);
+    return regions && k && (*k == BoundaryKind::OnBoundary || *k == BoundaryKind::NotOnBoundary);
+  };
+  for (const auto& bf : sf.brep.faces())
+    if (!whole(bf.role))
+      judge(faceSamples(bf, o_.samplesPerFace, true), st[bf.role]);
+  for (const auto& [role, kind] : spec.boundary) {
+    const auto it = st.find(role);
+    if (whole(role) || (regions && it != st.end() && !boundaryHolds(kind, it->second)))
+      byRegions(role, st[role]);
   }
   return st;
 }
@@ -186,7 +170,12 @@ void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
     for (const auto& r : faces)
       if (auto it = st.find(r); it != st.end())
         ev << r << ": " << it->second.on << " of " << it->second.on + it->second.off
-           << " samples on the model boundary (" << it->second.decidedExactly << " decided exactly); ";
+           << (it->second.byRegions ? " regions" : " samples") << " on the model boundary ("
+           << it->second.decidedExactly << " decided exactly"
+           << (it->second.regions.unresolvedArea > 0
+                   ? ", " + fmt(it->second.regions.unresolvedArea) + " " + doc_.units + "² unresolved"
+                   : "")
+           << "); ";
     std::string s = ev.str();
     if (!voxelEvidence.empty())
       s += voxelEvidence;

@@ -17,11 +17,20 @@ Report Run::run() {
       progress.step();
     });
   }
-  if (!o_.geometryOnly) {
-    sampleAndBuildCells();
-    groupCells();
-  }
-  prepareExact();
+  // The cells and the exact solids are independent: made side by side
+  // (each parallel inside; a large freeform's sampling and its exact
+  // solid are each one long task). Every cache entry exists first, so
+  // that neither inserts into the map the other reads.
+  for (const auto& f : model_.features())
+    impl_.cache[f.id];
+  tbb::parallel_invoke(
+      [&] {
+        if (!o_.geometryOnly) {
+          sampleAndBuildCells();
+          groupCells();
+        }
+      },
+      [&] { prepareExact(); });
   {
     ProgressStage progress("checking self-intersection", scope_.size());
     tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) {
@@ -78,21 +87,22 @@ void Run::prepareExact() {
   for (std::size_t i = 0; i < fs.size(); ++i) {
     if (!boxesMeet(bounds_[i], region, o_.tolerances.neighbourVoxels * h_))
       continue;
-    CachedFeature& c = impl_.cache[fs[i].id];
-    if (!c.exact || c.exactTolerance != tessTol)
+    const CachedFeature& c = impl_.cache.at(fs[i].id);
+    if (!c.exact || c.exactTolerance != tessTol || c.exactFingerprint != brepFingerprint(fs[i].brep))
       stale.push_back(i);
   }
   std::vector<std::shared_ptr<const ExactSolid>> made(stale.size());
   tbb::parallel_for(std::size_t{0}, stale.size(),
                     [&](std::size_t k) { made[k] = std::make_shared<ExactSolid>(fs[stale[k]].brep, tessTol); });
   for (std::size_t k = 0; k < stale.size(); ++k) {
-    CachedFeature& c = impl_.cache[fs[stale[k]].id];
+    CachedFeature& c = impl_.cache.at(fs[stale[k]].id);
     c.exact = made[k];
     c.exactTolerance = tessTol;
+    c.exactFingerprint = brepFingerprint(fs[stale[k]].brep);
   }
   for (std::size_t i = 0; i < fs.size(); ++i)
     if (boxesMeet(bounds_[i], region, o_.tolerances.neighbourVoxels * h_))
-      exact_[i] = impl_.cache[fs[i].id].exact.get();
+      exact_[i] = impl_.cache.at(fs[i].id).exact.get();
 }
 
 std::vector<int> Run::cellsAt(const std::vector<Vec3>& pts) const {

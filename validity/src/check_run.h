@@ -29,6 +29,7 @@
 #include <set>
 #include <sstream>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
 
 namespace semform::validity::detail {
@@ -58,6 +59,11 @@ struct Sample {
   nurbs::Box3 region;
 };
 
+/// What examining faces by regions cost and left open.
+struct RegionStats {
+  std::size_t cells = 0;     ///< parameter cells looked at
+  double unresolvedArea = 0; ///< area of cells still crossed at the depth limit
+};
 /// How much of a face (all B-rep faces of one class face) lies on the model boundary.
 struct RoleStatus {
   int on = 0, off = 0;
@@ -65,6 +71,8 @@ struct RoleStatus {
   /// Percentage of the face's area on the boundary.
   double onPercent() const { return onArea + offArea > 0 ? 100.0 * onArea / (onArea + offArea) : 0.0; }
   int decidedExactly = 0;
+  bool byRegions = false; ///< examined by regions (faceRegions), not the fixed grid
+  RegionStats regions;
   nurbs::Box3 onBox, offBox;
   std::vector<Vec3> onPoints, offPoints; // a few, for cells and messages
 };
@@ -72,6 +80,10 @@ struct RoleStatus {
 /// n x n samples at the parameter cells' centres; `measured` adds the
 /// areas and regions (only boundary status needs them).
 std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n, bool measured = false);
+
+/// Quadtree depth below the n x n start grid (2^-24 of a start cell: far
+/// below any tolerance; a guard, not a resolution).
+constexpr int kMaxRegionDepth = 24;
 /// Whether a face's status meets a boundary constraint.
 bool boundaryHolds(BoundaryKind kind, const RoleStatus& s);
 /// What a boundary constraint asks, in words for messages.
@@ -151,6 +163,22 @@ private:
   /// checking exactly: no distance grid is built for the query), else on
   /// the level sets.
   bool nearOtherSurface(const Vec3& p, std::size_t f) const;
+
+  /// A face of feature f examined by regions: the n x n grid of parameter
+  /// cells, each split in four while the surface of another feature near
+  /// it may cross the sheets ±eps off the cell (where the material on
+  /// either side, and so the boundary status, can change inside the cell)
+  /// and its radius exceeds Tolerances::regionRadiusOfTolerance · tol.
+  /// Every cell returned is one sample (centre, normal, area, region):
+  /// uncrossed cells have one status throughout; crossed ones are at most
+  /// that small. Needs the exact solids of f's neighbours.
+  std::vector<Sample> faceRegions(std::size_t f, const nurbs::BrepFace& bf, RegionStats* stats = nullptr) const;
+
+  /// A face of f by regions when the exact solids are there (an exact
+  /// run), else the n x n grid.
+  std::vector<Sample> probes(std::size_t f, const nurbs::BrepFace& bf) const {
+    return o_.exact && exact_[f] ? faceRegions(f, bf) : faceSamples(bf, o_.samplesPerFace);
+  }
 
   std::map<std::string, RoleStatus> boundaryStatus(std::size_t f, bool allExact) const;
 

@@ -53,8 +53,6 @@ void Checker::Impl::prepareCells(const FeatureModel& model) {
     auto it = cache.find(fs[i].id);
     if (it == cache.end() || it->second.fingerprint != fp[i] || it->second.voxelSize != h || !it->second.levelSet) {
       CachedFeature& c = cache[fs[i].id];
-      if (c.fingerprint != fp[i])
-        c.exact.reset();
       c.fingerprint = fp[i];
       c.voxelSize = h;
       c.levelSet.reset();

@@ -20,6 +20,7 @@ struct CachedFeature {
   double peakBytes = 0; ///< the memory pre-flight's estimate for this B-rep at voxelSize
   std::shared_ptr<const ExactSolid> exact;
   double exactTolerance = 0;
+  std::uint64_t exactFingerprint = 0; ///< the B-rep `exact` was made from
 };
 
 struct Checker::Impl {

@@ -54,7 +54,7 @@ bool Run::voidOpenExactly(std::size_t f) const {
         if (additive_[g] || !exact_[g])
           return;
         for (const auto& bf : feat(g).brep.faces())
-          for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
+          for (const Sample& s : probes(g, bf))
             if (!insideAnyAdditive(s.p + eps_ * s.n, g)) {
               opens[g] = 1;
               return;
@@ -66,7 +66,7 @@ bool Run::voidOpenExactly(std::size_t f) const {
         return false;
       for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}})
         for (const auto& bf : feat(x).brep.faces())
-          for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
+          for (const Sample& s : probes(x, bf))
             if (exact_[y]->contains(s.p - eps_ * s.n) || exact_[y]->contains(s.p + eps_ * s.n))
               return true; // overlapping, or touching along a face
       return false;

@@ -17,7 +17,7 @@ bool Run::connectedToBaseExactly(std::size_t f) const {
       std::swap(a, b);
     for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}})
       for (const auto& bf : feat(x).brep.faces())
-        for (const Sample& s : faceSamples(bf, o_.samplesPerFace))
+        for (const Sample& s : probes(x, bf))
           if ((exact_[y]->contains(s.p) || within(*exact_[y], s.p, tol_ + exact_[y]->errorBound())) &&
               materialExact(s.p - eps_ * s.n, x) && materialExact(s.p + eps_ * s.n, x))
             return true; // a contact with material on both sides (no later cut removed it)

@@ -7,6 +7,7 @@
 #include "semform/nurbs/tessellation.h"
 
 #include <memory>
+#include <optional>
 
 namespace semform::validity {
 
@@ -33,10 +34,27 @@ public:
   /// around p (so within r·√3 of p; every point within r is caught):
   /// cheaper than distance() when only nearness matters.
   bool near(const Vec3& p, double r) const;
-  /// Whether the tessellation intersects itself (CGAL's exact
-  /// self-intersection test over non-adjacent triangles); `where` gets a
-  /// point of the first intersecting pair found.
+  /// Whether the B-rep intersects itself: decided coarse to fine (a
+  /// coarse certified tessellation whose distant parts stay apart by more
+  /// than twice its error bound settles it; else CGAL's exact
+  /// self-intersection test over the non-adjacent triangles of this
+  /// solid's own tessellation). `where` gets a point of the first
+  /// intersecting pair. Computed once per solid (solids are cached per
+  /// feature shape, so an edit re-tests only the features it changed).
   bool selfIntersects(Vec3* where = nullptr) const;
+  /// Whether the solid's surface may cross one of the two sheets parallel
+  /// to the plane through `p` with unit normal `n` at signed offsets
+  /// ±`offset`, inside `box`: some triangle of the tessellation meets the
+  /// box and has vertices on both sides of a sheet, or within `slack` of
+  /// it (the caller's allowance for the sheet's curvature; the
+  /// tessellation's own error bound is added here). A surface parallel to
+  /// the plane and farther than slack from both sheets — a face lying on
+  /// the plane, coincident with the examined one — does not cross; nor
+  /// does a triangle within `alongside` of the plane and within 10° of
+  /// parallel to it (a face that lies along the examined one within the
+  /// model tolerance: a contact, the same on the whole cell).
+  bool crossesSheets(const nurbs::Box3& box, const Vec3& p, const Vec3& n, double offset, double slack,
+                     double alongside) const;
   double errorBound() const;
   const nurbs::Brep& brep() const;
   const nurbs::TriangleMesh& mesh() const;
@@ -46,6 +64,7 @@ public:
   struct Impl;
 
 private:
+  std::optional<Vec3> findSelfIntersection() const;
   std::unique_ptr<Impl> impl_;
 };
 

@@ -58,7 +58,7 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
         continue;
       }
       for (const auto& bf : feat(g).brep.faces())
-        for (const Sample& s : faceSamples(bf, o_.samplesPerFace)) {
+        for (const Sample& s : probes(g, bf)) {
           const Vec3 q = s.p + eps_ * s.n;
           if (!inBox(bounds_[i], q) || !exact_[i]->contains(q) || !materialExact(q, i))
             continue;

@@ -57,7 +57,7 @@ void Run::thinVolumeClearance(std::size_t i, std::vector<Violation>& out) const 
       continue;
     for (auto [x, y] : {std::pair{g, i}, std::pair{i, g}})
       for (const auto& bf : feat(x).brep.faces())
-        for (const Sample& s : faceSamples(bf, o_.samplesPerFace)) {
+        for (const Sample& s : probes(x, bf)) {
           const Vec3 q = s.p - eps_ * s.n; // just inside x
           if (exact_[y]->contains(q) && materialExact(q, i)) {
             box.extend(q);

@@ -25,7 +25,20 @@ struct Tolerances {
   /// Exact material probes sit this fraction of tol off a face.
   double probeOffsetOfTolerance = 0.5;
   /// The exact solids' certified tessellation error, as a fraction of tol.
-  double exactTessellationOfTolerance = 0.25;
+  /// Membership within twice this of a surface is decided on the NURBS
+  /// face, so it sets the cost of the exact tier, not its answers (at 1 the
+  /// error band swallows the probes and the NURBS queries cost more than
+  /// the smaller mesh saves).
+  double exactTessellationOfTolerance = 0.5;
+  /// Faces examined by regions (boundary status, thin layers) are refined
+  /// where another feature's surface crosses them down to cells of this
+  /// radius, as a multiple of tol: a region wider than about twice that is
+  /// found wherever it lies on the face ...
+  double regionRadiusOfTolerance = 1;
+  /// ... except within a strip this many tol wide along the face's sides,
+  /// which the crossing test leaves out (a face of another feature ending
+  /// on this face's edge would otherwise refine the whole edge).
+  double regionEdgeOfTolerance = 2;
   /// Continuity: largest normal angle for G1 (radians, about 0.57°) and
   /// largest curvature jump for G2 (relative to max(1, |k|)); G0 gaps use tol.
   double continuityAngle = 1e-2;
@@ -41,8 +54,10 @@ struct CheckOptions {
   /// Decide candidates on the exact geometry (DESIGN.md §4). Off: report
   /// what the voxel stage alone finds (`confirmed: "voxel"`), for diagnosis.
   bool exact = true;
-  int samplesPerFace = 10; ///< boundary samples per face and parameter direction
-  bool hints = true;       ///< search parameter intervals (semform edit)
+  /// Parameter cells per face and direction: the samples of a face, or the
+  /// start grid that examining by regions refines.
+  int samplesPerFace = 10;
+  bool hints = true; ///< search parameter intervals (semform edit)
   /// Certified tessellation error of the sampled level sets; 0: h / 20.
   /// Sessions sample at the exact tier (kExactTierTolerance · h) so that
   /// checks, cells and overlaps share one sampling.
