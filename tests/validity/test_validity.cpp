@@ -747,3 +747,19 @@ TEST(Validity, TheCrownedSlabSceneIsValid) {
   const Report r = check(m);
   EXPECT_TRUE(r.valid()) << describe(r);
 }
+
+TEST(Validity, AViolationsDecisionComesFromItsVerdict) {
+  // The one way a violation gets `confirmed` (and its evidence): the
+  // verdict it is made with; the report names the three decisions as CLI.md does.
+  for (const auto& [verdict, name] :
+       {std::pair{Verdict::exact("on the NURBS"), "exact"}, std::pair{Verdict::voxel("voxels: 3 cells"), "voxel"},
+        std::pair{Verdict::undecided("no exact solid"), "undecided"}}) {
+    const Violation v = makeViolation(ViolationKind::Splitting, Stage::Interaction, verdict);
+    EXPECT_EQ(v.confirmed, verdict.decision);
+    const auto j = toJson(v);
+    EXPECT_EQ(j["confirmed"], name);
+    EXPECT_EQ(j["evidence"], verdict.evidence);
+  }
+  // A violation nobody decided is not "exact" by default.
+  EXPECT_EQ(Violation{}.confirmed, Decision::Undecided);
+}

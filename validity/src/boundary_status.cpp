@@ -164,7 +164,9 @@ void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
     broken = brokenOf(st);
     absorbed = absorbedOf(st);
   }
-  const Decision confirmed = o_.exact && exact_[i] ? Decision::Exact : Decision::Voxel;
+  // Exact when the status was decided on the exact solids (every sample of
+  // a candidate is, above); the voxels' status otherwise.
+  const bool exactly = o_.exact && exact_[i];
   const auto evidenceOf = [&](const std::vector<std::string>& faces) {
     std::ostringstream ev;
     for (const auto& r : faces)
@@ -197,12 +199,10 @@ void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
     return std::make_pair(b, pts);
   };
   if (absorbed && forbids(i, Interaction::Absorption)) {
-    Violation v = base(i, ViolationKind::Absorption, stage);
-    v.confirmed = confirmed;
     std::vector<std::string> all;
     for (const auto& [k, x] : st)
       all.push_back(k);
-    v.evidence = evidenceOf(all);
+    Violation v = base(i, ViolationKind::Absorption, stage, verdictOf(exactly, evidenceOf(all)));
     v.bbox = bounds_[i];
     v.message = sf.id + " (" + c.name +
                 ") no longer contributes to the model's shape: none of its faces lies on "
@@ -218,10 +218,8 @@ void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
     for (const auto& b : broken)
       faces.push_back(b.face);
     if (!matches.empty() && forbids(i, Interaction::Transmutation)) {
-      Violation v = base(i, ViolationKind::Transmutation, stage);
+      Violation v = base(i, ViolationKind::Transmutation, stage, verdictOf(exactly, evidenceOf(faces)));
       v.faces = faces;
-      v.confirmed = confirmed;
-      v.evidence = evidenceOf(faces);
       std::string what;
       for (const auto& b : broken) {
         const auto& rs = st.at(b.face);
@@ -239,14 +237,12 @@ void Run::interactionChecks(std::size_t i, std::vector<Violation>& out) const {
       for (const auto& b : broken) {
         const bool offKind = b.kind == BoundaryKind::NotOnBoundary || b.kind == BoundaryKind::PartlyNotOnBoundary;
         const bool clearance = c.nature == Nature::Subtractive && offKind && forbids(i, Interaction::BoundaryClearance);
-        Violation v = base(i, ViolationKind::Boundary, Stage::Boundary);
-        if (clearance)
-          v.kind = ViolationKind::BoundaryClearance, v.stage = stage;
-        else if (forbids(i, Interaction::Topologic))
-          v.kind = ViolationKind::Topologic, v.stage = stage;
+        const ViolationKind kind = clearance                            ? ViolationKind::BoundaryClearance
+                                   : forbids(i, Interaction::Topologic) ? ViolationKind::Topologic
+                                                                        : ViolationKind::Boundary;
+        Violation v = base(i, kind, kind == ViolationKind::Boundary ? Stage::Boundary : stage,
+                           verdictOf(exactly, evidenceOf({b.face})));
         v.faces = {b.face};
-        v.confirmed = confirmed;
-        v.evidence = evidenceOf({b.face});
         const auto [bx, pts] = where({b.face}, offKind);
         if (!bx.empty())
           v.bbox = bx;

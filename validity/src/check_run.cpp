@@ -57,12 +57,10 @@ Report Run::run() {
   return r;
 }
 
-Violation Run::base(std::size_t i, ViolationKind kind, Stage stage) const {
-  Violation v;
-  v.kind = kind;
+Violation Run::base(std::size_t i, ViolationKind kind, Stage stage, Verdict verdict) const {
+  Violation v = makeViolation(kind, stage, std::move(verdict));
   v.feature = feat(i).id;
   v.className = feat(i).className;
-  v.stage = stage;
   return v;
 }
 

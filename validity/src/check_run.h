@@ -118,7 +118,19 @@ public:
 private:
   const SolvedFeature& feat(std::size_t i) const { return model_.features()[i]; }
 
-  Violation base(std::size_t i, ViolationKind kind, Stage stage) const;
+  /// A violation of feature i, decided as `verdict` says (the one place a
+  /// check's decision becomes `confirmed`).
+  Violation base(std::size_t i, ViolationKind kind, Stage stage, Verdict verdict) const;
+
+  /// The decision of a check that needs the exact stage: exact when it
+  /// decided exactly, voxel when the exact stage is off (--voxel-only),
+  /// undecided when it is on but could not decide (a solid without an exact
+  /// form), so the voxels' candidate stands.
+  Verdict verdictOf(bool decidedExactly, std::string evidence) const {
+    if (!o_.exact)
+      return Verdict::voxel(std::move(evidence));
+    return decidedExactly ? Verdict::exact(std::move(evidence)) : Verdict::undecided(std::move(evidence));
+  }
 
   // ---- step 3: dimension and algebraic constraints ----
   void parameterChecks(std::size_t i, std::vector<Violation>& out) const;

@@ -19,9 +19,7 @@ void Run::modelConstraintChecks(std::vector<Violation>& out) const {
     const auto r = model_.evaluateRelation(mc);
     if (r.holds)
       continue;
-    Violation v;
-    v.kind = ViolationKind::ModelConstraint;
-    v.stage = Stage::ModelConstraint;
+    Violation v = makeViolation(ViolationKind::ModelConstraint, Stage::ModelConstraint, Verdict::exact());
     v.constraints = {mc.id};
     v.message =
         "model constraint '" + mc.id + "' (" + mc.relationText + ") fails: " + fmt(r.lhs) + " against " + fmt(r.rhs);
@@ -98,10 +96,10 @@ void Run::curvatureCheck(std::size_t i, const std::string& role, const Curvature
     }
   }
   const auto report = [&](bool hi, double worst, const Vec3& at, double limit) {
-    Violation v = base(i, ViolationKind::Curvature, Stage::Geometry);
+    Violation v = base(i, ViolationKind::Curvature, Stage::Geometry,
+                       Verdict::exact("curvature " + fmt(worst) + " at " + fmtPoint(at))); // on the NURBS
     v.faces = {role};
     v.location = at;
-    v.evidence = "curvature " + fmt(worst) + " at " + fmtPoint(at);
     v.message = f.id + " (" + f.className + "): face " + role + (hi ? " curves too sharply: " : " is too flat: ") +
                 fmt(worst) + " /" + doc_.units + " at " + fmtPoint(at) + (hi ? ", above" : ", below") + " its limit " +
                 fmt(limit) + " (radius " + fmt(worst > 0 ? 1 / worst : INFINITY) + ")";
@@ -169,10 +167,9 @@ void Run::continuityCheck(std::size_t i, const std::string& key, int required, s
     }
   if (worst == 3)
     return;
-  Violation v = base(i, ViolationKind::Continuity, Stage::Geometry);
+  Violation v = base(i, ViolationKind::Continuity, Stage::Geometry, Verdict::exact(what)); // on the NURBS
   v.faces = bar == std::string::npos ? std::vector<std::string>{a} : std::vector<std::string>{a, b};
   v.location = at;
-  v.evidence = what;
   v.message = f.id + " (" + f.className + "): " + (bar == std::string::npos ? "face " + a : "faces " + a + "|" + b) +
               " must join with G" + std::to_string(required) + " continuity but reach only " +
               (worst < 0 ? std::string("a gap") : "G" + std::to_string(worst)) + " near " + fmtPoint(at) + " (" + what +
@@ -186,11 +183,11 @@ void Run::selfIntersection(std::size_t i, std::vector<Violation>& out) const {
   Vec3 at = Vec3::Zero();
   if (!exact_[i]->selfIntersects(&at))
     return;
-  Violation v = base(i, ViolationKind::SelfIntersection, Stage::Geometry);
+  Violation v = base(i, ViolationKind::SelfIntersection, Stage::Geometry,
+                     Verdict::exact("exact: intersecting triangles of the certified tessellation (error bound " +
+                                    fmt(exact_[i]->errorBound()) + ")"));
   v.location = at;
   v.bbox = bounds_[i];
-  v.evidence =
-      "exact: intersecting triangles of the certified tessellation (error bound " + fmt(exact_[i]->errorBound()) + ")";
   v.message = sf(i) + ": its shape intersects itself near " + fmtPoint(at);
   out.push_back(std::move(v));
 }
@@ -207,9 +204,7 @@ std::vector<Violation> parameterViolations(const FeatureClass& c, const std::str
                                            const std::vector<double>& values) {
   std::vector<Violation> out;
   const auto violation = [&](ViolationKind kind, Stage stage) {
-    Violation v;
-    v.kind = kind;
-    v.stage = stage;
+    Violation v = makeViolation(kind, stage, Verdict::exact()); // parameter arithmetic
     v.feature = featureId;
     v.className = c.name;
     return v;

@@ -115,12 +115,13 @@ void Run::closure(std::size_t i, std::vector<Violation>& out) const {
   const bool exact = o_.exact && exact_[i];
   if (exact && voidOpenExactly(i))
     return; // a passage thinner than the voxels keeps it open
-  Violation v = base(i, ViolationKind::Closure, Stage::Interaction);
+  Violation v =
+      base(i, ViolationKind::Closure, Stage::Interaction,
+           verdictOf(exact, fmt(vol) + " " + doc_.units + "³ of void in " + std::to_string(closed.size()) +
+                                " cell(s) not connected to the outside" +
+                                (exact ? "; exact: no face of it or of the voids it meets opens outside" : "")));
   v.cells = closed;
   v.bbox = box;
-  v.confirmed = exact ? Decision::Exact : Decision::Voxel;
-  v.evidence = fmt(vol) + " " + doc_.units + "³ of void in " + std::to_string(closed.size()) +
-               " cell(s) not connected to the outside";
   v.message = sf(i) + ": its void is closed inside the model (" + fmt(vol) + " " + doc_.units +
               "³ not connected to the outside)";
   out.push_back(std::move(v));

@@ -55,7 +55,7 @@ void Run::disconnection(std::size_t i, std::vector<Violation>& out) const {
       box.extend(cell.bounds.hi);
     }
   const bool voxelSays = !loose.empty();
-  Decision confirmed = Decision::Voxel;
+  bool decided = false;
   bool report = voxelSays;
   std::string evidence = voxelSays ? "voxels: " + std::to_string(loose.size()) + " material cell(s) apart from the base"
                                    : "voxels: connected to the base";
@@ -64,18 +64,16 @@ void Run::disconnection(std::size_t i, std::vector<Violation>& out) const {
     evidence += linked ? "; exact: it touches or overlaps features connected to the base"
                        : "; exact: no chain of touching or overlapping features reaches the base";
     report = !linked;
-    confirmed = Decision::Exact;
+    decided = true;
   }
   if (!report)
     return;
-  Violation v = base(i, ViolationKind::Disconnection, Stage::Interaction);
+  Violation v = base(i, ViolationKind::Disconnection, Stage::Interaction, verdictOf(decided, evidence));
   v.cells = loose;
   if (!box.empty())
     v.bbox = box;
   else
     v.bbox = bounds_[i];
-  v.confirmed = confirmed;
-  v.evidence = evidence;
   v.message = sf(i) + " is not connected to the material of the base feature " + feat(0).id;
   out.push_back(std::move(v));
 }

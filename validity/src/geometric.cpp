@@ -33,10 +33,9 @@ void Run::geometric(std::size_t i, std::vector<Violation>& out) const {
     return; // no material at all along the axis: another interaction's business
   if (t0 <= tol_)
     return;
-  Violation v = base(i, ViolationKind::Geometric, Stage::Interaction);
-  v.confirmed = Decision::Exact;
+  Violation v = base(i, ViolationKind::Geometric, Stage::Interaction,
+                     Verdict::exact("exact: the material starts " + fmt(t0) + " along the axis"));
   v.location = o + t0 * d;
-  v.evidence = "exact: the material starts " + fmt(t0) + " along the axis";
   v.message = sf(i) + ": its " + param + " is " + fmt(depth) + " but it is only " + fmt(depth - t0) +
               " deep in the material (the material starts " + fmt(t0) + " below its entrance)";
   out.push_back(std::move(v));

@@ -13,9 +13,10 @@ namespace semform::validity {
 namespace {
 
 Violation fromFeatureError(const ModelDocument& doc, const FeatureError& e) {
-  Violation v;
-  v.stage = stageFromName(e.stage());
-  v.kind = v.stage == Stage::ModelConstraint ? ViolationKind::ModelConstraint : ViolationKind::Solver;
+  const Stage stage = stageFromName(e.stage());
+  // The solver's own failure: decided on the exact geometry by definition.
+  Violation v = makeViolation(stage == Stage::ModelConstraint ? ViolationKind::ModelConstraint : ViolationKind::Solver,
+                              stage, Verdict::exact());
   v.feature = e.feature();
   const int i = doc.featureIndex(e.feature());
   if (i >= 0)
@@ -139,9 +140,7 @@ Trial trial(const FeatureModel& before, const Operation& op, Checker& checker) {
     const auto deps = before.dependents(op.feature);
     const auto cons = before.constraintsOn(op.feature);
     if (!deps.empty() || !cons.empty()) {
-      Violation v;
-      v.kind = ViolationKind::Topologic;
-      v.stage = Stage::Dependency;
+      Violation v = makeViolation(ViolationKind::Topologic, Stage::Dependency, Verdict::exact());
       v.feature = op.feature;
       v.className = before.find(op.feature)->className;
       v.constraints = cons;

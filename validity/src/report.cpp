@@ -29,7 +29,21 @@ const char* stageName(Stage s) {
   return kStageNames[static_cast<int>(s)];
 }
 const char* decisionName(Decision d) {
-  return d == Decision::Exact ? "exact" : "voxel";
+  switch (d) {
+  case Decision::Exact: return "exact";
+  case Decision::Voxel: return "voxel";
+  case Decision::Undecided: return "undecided";
+  }
+  return "undecided";
+}
+
+Violation makeViolation(ViolationKind kind, Stage stage, Verdict verdict) {
+  Violation v;
+  v.kind = kind;
+  v.stage = stage;
+  v.confirmed = verdict.decision;
+  v.evidence = std::move(verdict.evidence);
+  return v;
 }
 Stage stageFromName(const std::string& name) {
   for (int k = 0; k < static_cast<int>(std::size(kStageNames)); ++k)

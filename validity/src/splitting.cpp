@@ -42,7 +42,7 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
   // them). None of its material against any cutter (or no cutter near):
   // nothing cuts it, the pieces are the voxels' (a neck thinner than h).
   // "exact" only when every cutter was examined on its exact solid.
-  Decision confirmed = Decision::Voxel;
+  bool decided = false;
   if (o_.exact && exact_[i]) {
     bool allExact = true;
     std::size_t examined = 0;
@@ -75,14 +75,14 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
     }
     if (allExact && examined == 0)
       return;
-    confirmed = allExact ? Decision::Exact : Decision::Voxel;
+    decided = allExact;
   }
-  Violation v = base(i, ViolationKind::Splitting, Stage::Interaction);
+  Violation v =
+      base(i, ViolationKind::Splitting, Stage::Interaction,
+           verdictOf(decided, "voxels: its material falls into " + std::to_string(pieces) + " pieces" +
+                                  (decided ? "; exact: no layer of it thinner than the voxels joins them" : "")));
   v.cells = mine;
   v.bbox = bounds_[i];
-  v.confirmed = confirmed;
-  v.evidence = "voxels: its material falls into " + std::to_string(pieces) + " pieces" +
-               (confirmed == Decision::Exact ? "; exact: no layer of it thinner than the voxels joins them" : "");
   v.message = sf(i) + " has been split into " + std::to_string(pieces) + " separate pieces";
   out.push_back(std::move(v));
 }

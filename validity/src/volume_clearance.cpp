@@ -34,14 +34,16 @@ void Run::volumeClearance(std::size_t i, std::vector<Violation>& out) const {
   }
   if (!confirmed)
     return; // the voxels overlapped, the exact solids do not
-  Violation v = base(i, ViolationKind::VolumeClearance, Stage::Interaction);
+  const bool exactly = o_.exact && exact_[i];
+  Violation v =
+      base(i, ViolationKind::VolumeClearance, Stage::Interaction,
+           verdictOf(exactly, fmt(vol) + " " + doc_.units + "³ of material in " + std::to_string(cells.size()) +
+                                  " cell(s)" + (exactly ? "; exact: material at points of it" : "")));
   v.cells = cells;
   v.bbox = box;
-  v.confirmed = o_.exact && exact_[i] ? Decision::Exact : Decision::Voxel;
   std::string by;
   for (const auto& s : fillers)
     by += (by.empty() ? "" : ", ") + s;
-  v.evidence = fmt(vol) + " " + doc_.units + "³ of material in " + std::to_string(cells.size()) + " cell(s)";
   v.message =
       sf(i) + ": part of its volume (" + fmt(vol) + " " + doc_.units + "³) is filled with material again by " + by;
   out.push_back(std::move(v));
@@ -67,13 +69,13 @@ void Run::thinVolumeClearance(std::size_t i, std::vector<Violation>& out) const 
   }
   if (box.empty())
     return;
-  Violation v = base(i, ViolationKind::VolumeClearance, Stage::Interaction);
+  Violation v = base(i, ViolationKind::VolumeClearance, Stage::Interaction,
+                     Verdict::exact("voxels: no material cell in it; exact: material inside it near " +
+                                    fmtPoint(0.5 * (box.lo + box.hi))));
   v.bbox = box;
-  v.confirmed = Decision::Exact;
   std::string by;
   for (const auto& f : fillers)
     by += (by.empty() ? "" : ", ") + f;
-  v.evidence = "voxels: no material cell in it; exact: material inside it near " + fmtPoint(0.5 * (box.lo + box.hi));
   v.message = sf(i) + ": part of its volume is filled with material again by " + by +
               " (a layer thinner than the voxels, around " + fmtPoint(0.5 * (box.lo + box.hi)) + ")";
   out.push_back(std::move(v));

@@ -59,8 +59,22 @@ enum class Stage {
 };
 /// How a violation was decided (CLI.md `confirmed`): on the exact geometry
 /// (parameter arithmetic, NURBS queries, CGAL predicates on the certified
-/// tessellations) or on the voxels alone (the exact stage switched off).
-enum class Decision { Exact, Voxel };
+/// tessellations); on the voxels alone, because the exact stage was switched
+/// off (`--voxel-only`); or undecided — the exact stage ran but could not
+/// settle the candidate (a solid it needed had no exact form), so it is
+/// reported as the voxels found it rather than dismissed.
+enum class Decision { Exact, Voxel, Undecided };
+
+/// What a check concluded about one candidate and what it saw: the only
+/// way a violation gets its `confirmed` (makeViolation), so "exact" comes
+/// from an exact decision and nowhere else.
+struct Verdict {
+  Decision decision = Decision::Undecided;
+  std::string evidence;
+  static Verdict exact(std::string evidence = {}) { return {Decision::Exact, std::move(evidence)}; }
+  static Verdict voxel(std::string evidence) { return {Decision::Voxel, std::move(evidence)}; }
+  static Verdict undecided(std::string evidence) { return {Decision::Undecided, std::move(evidence)}; }
+};
 
 /// The names of the report (CLI.md): "volume_clearance", "interaction", "exact"…
 const char* kindName(ViolationKind k);
@@ -79,11 +93,14 @@ struct Violation {
   std::optional<Vec3> location;         ///< the worst point, where one is meaningful
   std::vector<std::string> constraints; ///< ids of the constraints involved
   Stage stage = Stage::Solver;
-  Decision confirmed = Decision::Exact;
-  std::string evidence; ///< what the voxel stage saw (and the exact stage, if it differed)
-  std::string message;  ///< for a designer: feature, class, face, what, where
+  Decision confirmed = Decision::Undecided; ///< from the Verdict it was made with
+  std::string evidence;                     ///< what the voxel stage saw (and the exact stage, if it differed)
+  std::string message;                      ///< for a designer: feature, class, face, what, where
   std::vector<Hint> hints;
 };
+
+/// A violation of `kind` found at `stage`, decided as `verdict` says.
+Violation makeViolation(ViolationKind kind, Stage stage, Verdict verdict);
 
 struct Report {
   std::vector<Violation> violations;
