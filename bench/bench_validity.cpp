@@ -5,6 +5,7 @@
 
 #include "semform/cells/cellular_model.h"
 #include "semform/cells/overlaps.h"
+#include "semform/cells/sampling.h"
 #include "semform/validity/checker.h"
 
 #include <benchmark/benchmark.h>
@@ -152,7 +153,7 @@ std::vector<cells::ExactOverlap> semformRodOverlaps(const std::string& document)
   implicit::SamplingOptions o;
   o.voxelSize = 0.5;
   o.tessellationTolerance = 0.5 * implicit::kExactTierTolerance;
-  const auto in = validity::sampleFeatures(m, o);
+  const auto in = cells::sampleFeatures(m, o);
   const auto cm = cells::CellularModel::build(in);
   benchmark::DoNotOptimize(cm.cells().data());
   return cells::exactOverlaps(in);
@@ -359,7 +360,7 @@ void BM_Check_editLatency(benchmark::State& state) {
 
 /// semform's cellular decomposition of the solved features (sampling + cells).
 std::set<std::pair<int, int>> semformOverlaps(const FeatureModel& m) {
-  const auto in = validity::sampleFeatures(m, {0.5});
+  const auto in = cells::sampleFeatures(m, {0.5});
   const auto cm = cells::CellularModel::build(in);
   std::set<std::pair<int, int>> out;
   for (const auto& o : cm.overlaps())
@@ -382,7 +383,7 @@ void BM_Cells_semformDecomposition(benchmark::State& state) {
 void BM_Cells_semformAfterOneEdit(benchmark::State& state) {
   const Generated g = plate(static_cast<int>(state.range(0)));
   const FeatureModel& m = *g.model;
-  auto in = validity::sampleFeatures(m, {0.5});
+  auto in = cells::sampleFeatures(m, {0.5});
   cells::CellularModel cm = cells::CellularModel::build(in);
   // The blind hole f1, 5 or 5.5 deep.
   const FeatureModel deeper = m.apply([] {

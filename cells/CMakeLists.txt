@@ -12,9 +12,10 @@ add_library(semform_cells STATIC
   src/export.cpp
   src/render.cpp
   src/text.cpp
+  src/sampling.cpp
 )
 add_library(semform::cells ALIAS semform_cells)
 target_include_directories(semform_cells PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(semform_cells PUBLIC semform::implicit PRIVATE $<BUILD_INTERFACE:semform_implicit_internal> OpenVDB::openvdb PNG::PNG Freetype::Freetype OpenEXR::OpenEXR nlohmann_json::nlohmann_json semform_build_flags)
+target_link_libraries(semform_cells PUBLIC semform::implicit semform::kernel PRIVATE $<BUILD_INTERFACE:semform_implicit_internal> OpenVDB::openvdb PNG::PNG Freetype::Freetype OpenEXR::OpenEXR nlohmann_json::nlohmann_json semform_build_flags)
 set_target_properties(semform_cells PROPERTIES EXPORT_NAME cells)
 semform_install_library(semform_cells ${CMAKE_CURRENT_SOURCE_DIR}/include)

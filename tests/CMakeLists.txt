@@ -38,8 +38,10 @@ find_package(TBB REQUIRED)
 add_executable(cells_tests
   cells/test_cellular_model.cpp
   cells/test_overlaps.cpp
+  cells/test_sampling.cpp
 )
 target_link_libraries(cells_tests PRIVATE semform::cells TBB::tbb semform_test_common GTest::gtest_main semform_build_flags)
+target_compile_definitions(cells_tests PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(cells_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(validity_tests

@@ -69,10 +69,7 @@ Sample overlapOf(const Crossing* a, const Crossing* ae, const Crossing* b, const
 using Feature = const Occupancy*;
 
 bool boxesMeet(Feature a, Feature b) {
-  for (int k = 0; k < 3; ++k)
-    if (a->boundsLo[k] > b->boundsHi[k] || b->boundsLo[k] > a->boundsHi[k])
-      return false;
-  return true;
+  return a->bounds.meets(b->bounds);
 }
 
 /// Whether the later feature b, displaced by the symbolic (−δ, −δ², +ε) of
@@ -85,9 +82,9 @@ bool boxesMeet(Feature a, Feature b) {
 /// centres runs inside it (checked), so no listing rule can hold; the pair
 /// is decided without a ray.
 bool apartWhenDisplaced(Feature a, Feature b) {
-  if (b->boundsHi[0] <= a->boundsLo[0] || b->boundsHi[1] <= a->boundsLo[1] || b->boundsLo[2] >= a->boundsHi[2])
+  if (b->bounds.hi[0] <= a->bounds.lo[0] || b->bounds.hi[1] <= a->bounds.lo[1] || b->bounds.lo[2] >= a->bounds.hi[2])
     return true;
-  const double top = a->boundsHi[2], bottom = b->boundsLo[2], h = a->h;
+  const double top = a->bounds.hi[2], bottom = b->bounds.lo[2], h = a->h;
   const double rounding = 1e-9 * (1 + std::abs(top));
   return top - bottom < rounding && std::floor(bottom / h - 0.5) == std::floor(top / h - 0.5);
 }
@@ -119,8 +116,8 @@ public:
   ExactOverlap run() {
     const double h = A_->h;
     for (int k = 0; k < 3; ++k) {
-      lo_[k] = std::max(A_->boundsLo[k], B_->boundsLo[k]);
-      hi_[k] = std::min(A_->boundsHi[k], B_->boundsHi[k]);
+      lo_[k] = std::max(A_->bounds.lo[k], B_->bounds.lo[k]);
+      hi_[k] = std::min(A_->bounds.hi[k], B_->bounds.hi[k]);
     }
     eps_ = std::max(A_->mesh.errorBound, B_->mesh.errorBound);
     ExactOverlap out;
@@ -274,8 +271,8 @@ std::vector<std::pair<int, int>> candidates(const std::vector<Feature>& feats, c
   for (std::size_t i = 0; i < order.size(); ++i)
     order[i] = static_cast<int>(i);
   std::sort(order.begin(), order.end(), [&](int x, int y) {
-    const double lx = feats[static_cast<std::size_t>(x)]->boundsLo[0],
-                 ly = feats[static_cast<std::size_t>(y)]->boundsLo[0];
+    const double lx = feats[static_cast<std::size_t>(x)]->bounds.lo[0],
+                 ly = feats[static_cast<std::size_t>(y)]->bounds.lo[0];
     return lx != ly ? lx < ly : x < y;
   });
   std::vector<std::pair<int, int>> out;
@@ -283,7 +280,7 @@ std::vector<std::pair<int, int>> candidates(const std::vector<Feature>& feats, c
     const Feature fa = feats[static_cast<std::size_t>(order[p])];
     for (std::size_t q = p + 1; q < order.size(); ++q) {
       const Feature fb = feats[static_cast<std::size_t>(order[q])];
-      if (fb->boundsLo[0] > fa->boundsHi[0])
+      if (fb->bounds.lo[0] > fa->bounds.hi[0])
         break;
       const int a = std::min(order[p], order[q]), b = std::max(order[p], order[q]);
       if (only && !(*only)[static_cast<std::size_t>(a)] && !(*only)[static_cast<std::size_t>(b)])

@@ -124,8 +124,8 @@ AxisScan scanAxis(const nurbs::TriangleMesh& m, const Occupancy& occ, int axis) 
   const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
   AxisScan s;
   s.axis = axis;
-  const auto [i0, i1] = centreRange(occ.boundsLo[a1], occ.boundsHi[a1], h);
-  const auto [j0, j1] = centreRange(occ.boundsLo[a2], occ.boundsHi[a2], h);
+  const auto [i0, i1] = centreRange(occ.bounds.lo[a1], occ.bounds.hi[a1], h);
+  const auto [j0, j1] = centreRange(occ.bounds.lo[a2], occ.bounds.hi[a2], h);
   s.i0 = i0;
   s.j0 = j0;
   s.ni = std::max(0, i1 - i0 + 1);
@@ -230,10 +230,10 @@ std::vector<Segment2> foldsOf(const Occupancy& occ) {
 ColumnBuckets bucketsOf(const Occupancy& occ) {
   const double h = occ.h;
   ColumnBuckets b;
-  b.i0 = static_cast<int>(std::floor(occ.boundsLo[0] / h));
-  b.j0 = static_cast<int>(std::floor(occ.boundsLo[1] / h));
-  b.ni = static_cast<int>(std::floor(occ.boundsHi[0] / h)) - b.i0 + 1;
-  b.nj = static_cast<int>(std::floor(occ.boundsHi[1] / h)) - b.j0 + 1;
+  b.i0 = static_cast<int>(std::floor(occ.bounds.lo[0] / h));
+  b.j0 = static_cast<int>(std::floor(occ.bounds.lo[1] / h));
+  b.ni = static_cast<int>(std::floor(occ.bounds.hi[0] / h)) - b.i0 + 1;
+  b.nj = static_cast<int>(std::floor(occ.bounds.hi[1] / h)) - b.j0 + 1;
   const std::size_t cols = static_cast<std::size_t>(b.ni) * static_cast<std::size_t>(b.nj);
   const auto squares = [&](double lx, double ly, double hx, double hy, const auto& visit) {
     const int x0 = static_cast<int>(std::floor(lx / h)) - b.i0, x1 = static_cast<int>(std::floor(hx / h)) - b.i0;
@@ -287,7 +287,7 @@ FeatureBlocks blocksOf(const Occupancy& occ, double maxBlocks) {
   FeatureBlocks fb;
   if (s.ni == 0 || s.nj == 0)
     return fb;
-  const auto [k0, k1] = centreRange(occ.boundsLo[2], occ.boundsHi[2], h);
+  const auto [k0, k1] = centreRange(occ.bounds.lo[2], occ.bounds.hi[2], h);
   if (k1 < k0)
     return fb;
   const int bx0 = floorDiv(s.i0, kBlockDim), bx1 = floorDiv(s.i0 + s.ni - 1, kBlockDim);
@@ -383,24 +383,24 @@ std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h,
   auto occ = std::make_shared<Occupancy>();
   occ->h = h;
   for (int a = 0; a < 3; ++a) {
-    occ->boundsLo[a] = std::numeric_limits<double>::infinity();
-    occ->boundsHi[a] = -std::numeric_limits<double>::infinity();
+    occ->bounds.lo[a] = std::numeric_limits<double>::infinity();
+    occ->bounds.hi[a] = -std::numeric_limits<double>::infinity();
   }
   for (const auto& v : mesh.vertices)
     for (int a = 0; a < 3; ++a) {
-      occ->boundsLo[a] = std::min(occ->boundsLo[a], v[a]);
-      occ->boundsHi[a] = std::max(occ->boundsHi[a], v[a]);
+      occ->bounds.lo[a] = std::min(occ->bounds.lo[a], v[a]);
+      occ->bounds.hi[a] = std::max(occ->bounds.hi[a], v[a]);
     }
   if (mesh.vertices.empty())
     for (int a = 0; a < 3; ++a)
-      occ->boundsLo[a] = occ->boundsHi[a] = 0;
+      occ->bounds.lo[a] = occ->bounds.hi[a] = 0;
   for (int a = 0; a < 3; ++a) {
-    checkIndex(occ->boundsLo[a] / h);
-    checkIndex(occ->boundsHi[a] / h);
+    checkIndex(occ->bounds.lo[a] / h);
+    checkIndex(occ->bounds.hi[a] / h);
   }
-  const double cols = (occ->boundsHi[0] - occ->boundsLo[0]) / h * (occ->boundsHi[1] - occ->boundsLo[1]) / h +
-                      (occ->boundsHi[1] - occ->boundsLo[1]) / h * (occ->boundsHi[2] - occ->boundsLo[2]) / h +
-                      (occ->boundsHi[2] - occ->boundsLo[2]) / h * (occ->boundsHi[0] - occ->boundsLo[0]) / h;
+  const double cols = (occ->bounds.hi[0] - occ->bounds.lo[0]) / h * (occ->bounds.hi[1] - occ->bounds.lo[1]) / h +
+                      (occ->bounds.hi[1] - occ->bounds.lo[1]) / h * (occ->bounds.hi[2] - occ->bounds.lo[2]) / h +
+                      (occ->bounds.hi[2] - occ->bounds.lo[2]) / h * (occ->bounds.hi[0] - occ->bounds.lo[0]) / h;
   if (cols > 64.0 * maxBlocks)
     throw InputError("voxel_size",
                      "the feature spans " + formatNumber(cols) + " voxel columns; use a larger voxel size");

@@ -103,8 +103,8 @@ struct Occupancy {
   std::vector<Segment2> folds;              ///< the fold edges projected along z
   /// Per mesh triangle and edge k (corners k, k+1): the triangle across it, or −1.
   std::vector<std::array<std::int32_t, 3>> adjacent;
-  FeatureBlocks blocks;                                    ///< interior blocks from the z scan
-  double boundsLo[3] = {0, 0, 0}, boundsHi[3] = {0, 0, 0}; ///< the mesh's bounding box (world)
+  FeatureBlocks blocks; ///< interior blocks from the z scan
+  nurbs::Box3 bounds;   ///< the mesh's bounding box (world)
 };
 
 /// Scan-converts a closed, outward-wound mesh: rays through every voxel

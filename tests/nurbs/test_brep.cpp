@@ -79,3 +79,24 @@ TEST(Brep, MeasuresTogetherMatchClosedFormsAndTheSeparateOnes) {
   EXPECT_TRUE(nearRel(t.volume, 2 * kPi * kPi * 3 * 1, 1e-11));
   EXPECT_TRUE(nearRel(t.area, 4 * kPi * kPi * 3 * 1, 1e-11));
 }
+
+TEST(Box3, TheOneOverlapTest) {
+  Box3 a, b, c, none;
+  a.extend(Vec3(0, 0, 0));
+  a.extend(Vec3(1, 1, 1));
+  b.extend(Vec3(1, 0.5, 0.5)); // touches a's x = 1 face
+  b.extend(Vec3(2, 2, 2));
+  c.extend(Vec3(1.5, 0, 0)); // 0.5 beyond a in x
+  c.extend(Vec3(3, 1, 1));
+  EXPECT_TRUE(a.meets(b));
+  EXPECT_TRUE(b.meets(a));
+  EXPECT_FALSE(a.meets(c));
+  EXPECT_FALSE(a.meets(c, 0.49));
+  EXPECT_TRUE(a.meets(c, 0.5));
+  EXPECT_FALSE(a.meets(none));
+  EXPECT_FALSE(none.meets(none, 1e9));
+  EXPECT_TRUE(a.contains(Vec3(1, 1, 1)));
+  EXPECT_FALSE(a.contains(Vec3(1.2, 0.5, 0.5)));
+  EXPECT_TRUE(a.contains(Vec3(1.2, 0.5, 0.5), 0.25));
+  EXPECT_FALSE(none.contains(Vec3::Zero(), 1e9));
+}

@@ -42,11 +42,10 @@ inline std::string fmtPoint(const Vec3& p) {
 }
 
 inline bool inBox(const nurbs::Box3& b, const Vec3& p, double grow = 0) {
-  return !b.empty() && (p.array() >= b.lo.array() - grow).all() && (p.array() <= b.hi.array() + grow).all();
+  return b.contains(p, grow);
 }
 inline bool boxesMeet(const nurbs::Box3& a, const nurbs::Box3& b, double grow = 0) {
-  return !a.empty() && !b.empty() && (a.lo.array() <= b.hi.array() + grow).all() &&
-         (b.lo.array() <= a.hi.array() + grow).all();
+  return a.meets(b, grow);
 }
 
 /// A point of a face with its outward normal and, when measured, the area

@@ -43,11 +43,6 @@ nurbs::Box3 boundsOf(const FeatureModel& m, const std::string& id) {
   return f ? f->brep.controlBounds() : nurbs::Box3{};
 }
 
-bool meet(const nurbs::Box3& a, const nurbs::Box3& b, double grow) {
-  return !a.empty() && !b.empty() && (a.lo.array() <= b.hi.array() + grow).all() &&
-         (b.lo.array() <= a.hi.array() + grow).all();
-}
-
 /// Features an operation changes directly (before its dependents).
 std::vector<std::string> touched(const FeatureModel& before, const Operation& op) {
   switch (op.kind) {
@@ -105,7 +100,7 @@ std::vector<std::string> interactionScope(const FeatureModel& before, const Feat
     bool in = changed.count(f.id) > 0;
     const nurbs::Box3 b = f.brep.controlBounds();
     for (const auto& r : regions)
-      in = in || meet(b, r, grow);
+      in = in || b.meets(r, grow);
     if (in)
       out.push_back(f.id);
   }
@@ -304,18 +299,6 @@ EditOutcome applyOperation(const std::shared_ptr<const FeatureModel>& model, con
     out.committed = true;
   }
   return out;
-}
-
-std::vector<cells::FeatureInput> sampleFeatures(const FeatureModel& model, const implicit::SamplingOptions& options) {
-  std::vector<implicit::SampleItem> items;
-  for (const auto& f : model.features())
-    items.push_back({&f.brep, f.id});
-  const auto sets = implicit::sampleBreps(items, options);
-  std::vector<cells::FeatureInput> in;
-  for (std::size_t i = 0; i < sets.size(); ++i)
-    in.push_back({items[i].name, model.document().findClass(model.features()[i].className)->nature == Nature::Additive,
-                  sets[i]});
-  return in;
 }
 
 std::uint64_t modelStateHash(const FeatureModel& model) {

@@ -30,6 +30,16 @@ struct Box3 {
     hi = hi.cwiseMax(p);
   }
   bool empty() const { return !(lo.x() <= hi.x()); }
+  /// The one box-overlap test: both boxes non-empty and closed, each grown
+  /// by `grow` (boxes that only touch meet).
+  bool meets(const Box3& o, double grow = 0) const {
+    return !empty() && !o.empty() && (lo.array() <= o.hi.array() + grow).all() &&
+           (o.lo.array() <= hi.array() + grow).all();
+  }
+  /// p inside the closed box grown by `grow`.
+  bool contains(const Vec3& p, double grow = 0) const {
+    return !empty() && (p.array() >= lo.array() - grow).all() && (p.array() <= hi.array() + grow).all();
+  }
   double diagonal() const { return empty() ? 0.0 : (hi - lo).norm(); }
 };
 

@@ -132,11 +132,6 @@ EditOutcome applyOperation(const std::shared_ptr<const FeatureModel>& model, con
 std::vector<std::string> interactionScope(const FeatureModel& before, const FeatureModel& after, const Operation& op,
                                           const CheckOptions& options = {});
 
-/// Every solved feature sampled (in parallel) as the cellular model takes
-/// it: id, nature from its class, level set. InputError names the feature
-/// that cannot be sampled.
-std::vector<cells::FeatureInput> sampleFeatures(const FeatureModel& model, const implicit::SamplingOptions& options);
-
 /// A fingerprint of a B-rep's exact geometry (faces, roles, orientation):
 /// equal fingerprints, same sampled form.
 std::uint64_t brepFingerprint(const nurbs::Brep& brep);
