@@ -182,13 +182,23 @@ private:
   /// and its radius exceeds Tolerances::regionRadiusOfTolerance · tol.
   /// Every cell returned is one sample (centre, normal, area, region):
   /// uncrossed cells have one status throughout; crossed ones are at most
-  /// that small. Needs the exact solids of f's neighbours.
-  std::vector<Sample> faceRegions(std::size_t f, const nurbs::BrepFace& bf, RegionStats* stats = nullptr) const;
+  /// that small. Needs the exact solids of f's neighbours. `against`: only
+  /// these features' surfaces refine it (all of f's neighbours when null).
+  std::vector<Sample> faceRegions(std::size_t f, const nurbs::BrepFace& bf, RegionStats* stats = nullptr,
+                                  const std::vector<std::size_t>* against = nullptr) const;
 
-  /// A face of f by regions when the exact solids are there (an exact
-  /// run), else the n x n grid.
-  std::vector<Sample> probes(std::size_t f, const nurbs::BrepFace& bf) const {
-    return o_.exact && exact_[f] ? faceRegions(f, bf) : faceSamples(bf, o_.samplesPerFace);
+  /// The probes of face bf of x for a search that stops at its first
+  /// hit: pass 0 is the n x n grid (a contact or an overlap usually shows
+  /// there at once); pass 1, in an exact run, the regions refined against
+  /// `against` (all of x's neighbours when null: one thinner than the
+  /// grid), and nothing otherwise.
+  std::vector<Sample> probes(std::size_t x, const nurbs::BrepFace& bf, int pass,
+                             const std::vector<std::size_t>* against = nullptr) const {
+    if (pass == 0)
+      return faceSamples(bf, o_.samplesPerFace);
+    if (o_.exact && exact_[x])
+      return faceRegions(x, bf, nullptr, against);
+    return {};
   }
 
   std::map<std::string, RoleStatus> boundaryStatus(std::size_t f, bool allExact) const;

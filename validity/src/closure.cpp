@@ -53,22 +53,26 @@ bool Run::voidOpenExactly(std::size_t f) const {
       tbb::parallel_for(std::size_t{0}, n, [&](std::size_t g) {
         if (additive_[g] || !exact_[g])
           return;
-        for (const auto& bf : feat(g).brep.faces())
-          for (const Sample& s : probes(g, bf))
-            if (!insideAnyAdditive(s.p + eps_ * s.n, g)) {
-              opens[g] = 1;
-              return;
-            }
+        for (const int pass : {0, 1})
+          for (const auto& bf : feat(g).brep.faces())
+            for (const Sample& s : probes(g, bf, pass))
+              if (!insideAnyAdditive(s.p + eps_ * s.n, g)) {
+                opens[g] = 1;
+                return;
+              }
       });
     });
     const auto overlap = [&](std::size_t a, std::size_t b) {
       if (!boxesMeet(bounds_[a], bounds_[b], tol_))
         return false;
-      for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}})
-        for (const auto& bf : feat(x).brep.faces())
-          for (const Sample& s : probes(x, bf))
-            if (exact_[y]->contains(s.p - eps_ * s.n) || exact_[y]->contains(s.p + eps_ * s.n))
-              return true; // overlapping, or touching along a face
+      for (const int pass : {0, 1})
+        for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}}) {
+          const std::vector<std::size_t> other{y};
+          for (const auto& bf : feat(x).brep.faces())
+            for (const Sample& s : probes(x, bf, pass, &other))
+              if (exact_[y]->contains(s.p - eps_ * s.n) || exact_[y]->contains(s.p + eps_ * s.n))
+                return true; // overlapping, or touching along a face
+        }
       return false;
     };
     openVoid_.assign(n, 0);

@@ -15,12 +15,15 @@ bool Run::connectedToBaseExactly(std::size_t f) const {
     // The smaller feature's samples first: its contact is a larger share of its faces.
     if ((bounds_[b].hi - bounds_[b].lo).norm() < (bounds_[a].hi - bounds_[a].lo).norm())
       std::swap(a, b);
-    for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}})
-      for (const auto& bf : feat(x).brep.faces())
-        for (const Sample& s : probes(x, bf))
-          if ((exact_[y]->contains(s.p) || within(*exact_[y], s.p, tol_ + exact_[y]->errorBound())) &&
-              materialExact(s.p - eps_ * s.n, x) && materialExact(s.p + eps_ * s.n, x))
-            return true; // a contact with material on both sides (no later cut removed it)
+    for (const int pass : {0, 1})
+      for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}}) {
+        const std::vector<std::size_t> other{y};
+        for (const auto& bf : feat(x).brep.faces())
+          for (const Sample& s : probes(x, bf, pass, &other))
+            if ((exact_[y]->contains(s.p) || within(*exact_[y], s.p, tol_ + exact_[y]->errorBound())) &&
+                materialExact(s.p - eps_ * s.n, x) && materialExact(s.p + eps_ * s.n, x))
+              return true; // a contact with material on both sides (no later cut removed it)
+      }
     return false;
   };
   std::vector<char> reached(exact_.size(), 0);

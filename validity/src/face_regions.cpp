@@ -53,7 +53,9 @@ std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n, bool measured)
   return out;
 }
 
-std::vector<Sample> Run::faceRegions(std::size_t f, const nurbs::BrepFace& bf, RegionStats* stats) const {
+std::vector<Sample> Run::faceRegions(std::size_t f, const nurbs::BrepFace& bf, RegionStats* stats,
+                                     const std::vector<std::size_t>* against) const {
+  const std::vector<std::size_t>& others = against ? *against : near_[f];
   const auto& s = bf.surface;
   const int n = o_.samplesPerFace;
   const double us = s.uStart(), ue = s.uEnd(), vs = s.vStart(), ve = s.vEnd();
@@ -103,6 +105,20 @@ std::vector<Sample> Run::faceRegions(std::size_t f, const nurbs::BrepFace& bf, R
     for (const double u : {c.u0, c.u1})
       for (const double v : {c.v0, c.v1})
         smp.region.extend(s.point(u, v));
+    // No other feature's box near the cell (its corners' box grown by half
+    // its diagonal, far more than a patch bulges between its corners, and
+    // the sheets' offset): nothing can cross it.
+    {
+      nurbs::Box3 near = smp.region;
+      const double grow = 0.5 * smp.region.diagonal() + eps_ + tol_;
+      bool any = false;
+      for (std::size_t g : others)
+        any = any || (g != f && exact_[g] && bounds_[g].meets(near, grow));
+      if (!any) {
+        out.push_back(smp);
+        continue;
+      }
+    }
     // The part of the cell the crossing test covers: the cell, less a strip
     // `edge` wide along the face's sides. A face of another feature that
     // ends on this face's edge (a rib's wall meeting the plate it stands
@@ -140,7 +156,7 @@ std::vector<Sample> Run::faceRegions(std::size_t f, const nurbs::BrepFace& bf, R
       nurbs::Box3 grown = box;
       grown.lo -= Vec3::Constant(eps_ + slack);
       grown.hi += Vec3::Constant(eps_ + slack);
-      for (std::size_t g : near_[f])
+      for (std::size_t g : others)
         if (g != f && exact_[g] && boxesMeet(bounds_[g], grown) &&
             exact_[g]->crossesSheets(grown, smp.p, nn, eps_, slack, tol_ + slack)) {
           crossed = true;

@@ -57,8 +57,10 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
         allExact = false;
         continue;
       }
+      // The cutter's faces by regions, refined where the feature's own surface crosses them.
+      const std::vector<std::size_t> self{i};
       for (const auto& bf : feat(g).brep.faces())
-        for (const Sample& s : probes(g, bf)) {
+        for (const Sample& s : probes(g, bf, 1, &self)) {
           const Vec3 q = s.p + eps_ * s.n;
           if (!inBox(bounds_[i], q) || !exact_[i]->contains(q) || !materialExact(q, i))
             continue;
