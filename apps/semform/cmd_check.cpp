@@ -118,22 +118,11 @@ int runValidateClass(std::vector<std::string> args) {
   if (!cl.parse(args))
     return kExitOk;
   const CommonOptions& common = cl.common();
-  int samples = 64;
-  if (!n.empty()) {
-    try {
-      samples = std::stoi(n);
-    } catch (const std::exception&) {
-      throw UsageError{"--samples takes a whole number, got '" + n + "'"};
-    }
-  }
-  std::uint64_t s = 1;
-  if (!seed.empty()) {
-    try {
-      s = std::stoull(seed);
-    } catch (const std::exception&) {
-      throw UsageError{"--seed takes a whole number, got '" + seed + "'"};
-    }
-  }
+  // Whole numbers by the CLI's one parser ("12abc" and "1e400" are refused,
+  // naming the option); a seed up to 2^53, exactly representable.
+  const int samples = n.empty() ? 64 : static_cast<int>(wholeNumberOption(n, "--samples", 1, 1000000));
+  const auto s = seed.empty() ? std::uint64_t{1}
+                              : static_cast<std::uint64_t>(wholeNumberOption(seed, "--seed", 0, 9007199254740992LL));
   const validity::ClassValidation v = validity::validateClass(readModel(library), className, samples, s);
   if (common.json)
     printJson(validity::toJson(v));

@@ -825,3 +825,19 @@ TEST(Cli, AHoleDrilledInAPocketFloorIsValidAndRemovesMaterial) {
       bound += c["volume_bound"].get<double>();
   EXPECT_NEAR(material, exact, bound);
 }
+
+TEST(Cli, ValidateClassCountsAreWholeNumbers) {
+  // --samples and --seed go through the CLI's one number parser: a
+  // trailing word, a fraction or a count out of range is a usage error
+  // naming the option (stoi took "12abc" as 12).
+  const std::string lib = kSrc + "/examples/classes/standard.json";
+  for (const std::string bad : {"--samples 12abc", "--samples 2.5", "--samples 0", "--seed -1", "--seed 1e300"}) {
+    const CliRun r = run("validate-class " + lib + " Block " + bad);
+    EXPECT_EQ(r.code, 2) << bad;
+    const std::string option = bad.substr(0, bad.find(' '));
+    EXPECT_NE(r.err.find(option + " expects a "), std::string::npos) << bad << ": " << r.err;
+  }
+  const CliRun ok = run("validate-class " + lib + " Block --samples 2 --seed 7 --json");
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_EQ(nlohmann::json::parse(ok.out)["samples"], 2);
+}
