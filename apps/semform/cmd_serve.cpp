@@ -126,6 +126,7 @@ bool isLoopback(const std::string& host) {
 struct Server {
   std::mutex mutex;
   session::Session session;
+  session::SceneCache scene; ///< display meshes, guarded by `mutex` with the session
   std::string savePath;
   std::string token;
   std::map<std::string, Asset> assets;
@@ -310,7 +311,7 @@ void routes(httplib::Server& http, Server& S) {
                return;
              }
              res.set_header("X-Semform-Revision", std::to_string(S.session.revision()));
-             res.set_content(session::sceneGlb(S.session), "model/gltf-binary");
+             res.set_content(session::sceneGlb(S.session, {}, &S.scene), "model/gltf-binary");
            }));
   http.Post("/api/save", api([&S](const httplib::Request&, httplib::Response& res) {
               if (S.savePath.empty()) {

@@ -7,6 +7,7 @@
 
 #include "semform/cells/render.h"
 #include "semform/nurbs/tessellation.h"
+#include "semform/validity/checker.h"
 
 #include <algorithm>
 #include <cmath>
@@ -41,7 +42,7 @@ std::string hexColour(const std::array<unsigned char, 3>& c) {
 
 } // namespace
 
-std::string sceneGlb(Session& session, const SceneOptions& options) {
+std::string sceneGlb(Session& session, const SceneOptions& options, SceneCache* cache) {
   const FeatureModel& model = session.model();
   const std::vector<cells::FeatureInput>& inputs = session.sampled();
   const cells::CellularModel& cm = session.cellularModel();
@@ -81,13 +82,22 @@ std::string sceneGlb(Session& session, const SceneOptions& options) {
   std::string bin;
   std::vector<char> listUsed(cm.ownerLists().size(), 0);
 
+  SceneCache local;
+  SceneCache& kept = cache ? *cache : local;
+  for (auto it = kept.meshes.begin(); it != kept.meshes.end();) // features no longer in the model
+    it = model.find(it->first) ? std::next(it) : kept.meshes.erase(it);
   for (std::size_t fi = 0; fi < model.features().size(); ++fi) {
     const SolvedFeature& f = model.features()[fi];
     const auto in = inputOf.find(f.id);
     const bool additive = in == inputOf.end() || inputs[in->second].additive;
-    nurbs::TessellationOptions to;
-    to.tolerance = tol;
-    const nurbs::TriangleMesh mesh = nurbs::tessellate(f.brep, to);
+    SceneCache::Entry& entry = kept.meshes[f.id];
+    const std::uint64_t fingerprint = validity::brepFingerprint(f.brep);
+    if (entry.fingerprint != fingerprint || entry.tolerance != tol || entry.mesh.triangles.empty()) {
+      nurbs::TessellationOptions to;
+      to.tolerance = tol;
+      entry = {fingerprint, tol, nurbs::tessellate(f.brep, to)};
+    }
+    const nurbs::TriangleMesh& mesh = entry.mesh;
     // Flat triangles (three vertices each) so that each carries its cell's colour.
     std::vector<float> pos, nor, col;
     pos.reserve(mesh.triangles.size() * 9);

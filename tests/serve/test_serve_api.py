@@ -191,6 +191,30 @@ def test_scene_is_binary_gltf(server):
     assert ["base"] in [l["owners"] for l in lists]
 
 
+def scene_parts(glb):
+    """The scene's nodes, accessors and binary chunk: all of it but the revision."""
+    jlen = struct.unpack_from("<I", glb, 12)[0]
+    doc = json.loads(glb[20:20 + jlen])
+    return doc["nodes"], doc["accessors"], glb[20 + jlen + 8:]
+
+
+def test_scene_meshes_kept_between_edits_are_the_current_ones(server):
+    # The server keeps each feature's display mesh while its B-rep is
+    # unchanged: after an edit the changed boss is drawn at its new height
+    # (the top of its positions moves down 1 mm with it), and after undo the
+    # scene is again the first one, byte for byte but for the revision.
+    first = scene_parts(server.request("GET", "/api/scene.glb", raw=True)[1])
+    nodes, accessors, _ = first
+    boss = lambda nodes: next(n for n in nodes if n["name"] == "boss")
+    top = lambda nodes, accessors: accessors[3 * boss(nodes)["mesh"]]["max"][2]  # POSITION comes first per mesh
+    assert server.request("POST", "/api/ops", modify("boss", height=9))[0] == 200
+    edited = scene_parts(server.request("GET", "/api/scene.glb", raw=True)[1])
+    assert abs(top(*edited[:2]) - (top(nodes, accessors) - 1)) < 1e-3
+    assert edited[2] != first[2]
+    assert server.request("POST", "/api/undo")[0] == 200
+    assert scene_parts(server.request("GET", "/api/scene.glb", raw=True)[1]) == first
+
+
 def test_save(server, model_dir):
     server.request("POST", "/api/ops", modify("boss", height=9))
     st, s = server.request("POST", "/api/save")

@@ -179,7 +179,8 @@ private:
   /// cells, each split in four while the surface of another feature near
   /// it may cross the sheets ±eps off the cell (where the material on
   /// either side, and so the boundary status, can change inside the cell)
-  /// and its radius exceeds Tolerances::regionRadiusOfTolerance · tol.
+  /// and its radius exceeds max(regionRadiusOfTolerance · tol,
+  /// regionRadiusOfVoxel · h).
   /// Every cell returned is one sample (centre, normal, area, region):
   /// uncrossed cells have one status throughout; crossed ones are at most
   /// that small. Needs the exact solids of f's neighbours. `against`: only

@@ -59,7 +59,7 @@ std::vector<Sample> Run::faceRegions(std::size_t f, const nurbs::BrepFace& bf, R
   const auto& s = bf.surface;
   const int n = o_.samplesPerFace;
   const double us = s.uStart(), ue = s.uEnd(), vs = s.vStart(), ve = s.vEnd();
-  const double rMin = o_.tolerances.regionRadiusOfTolerance * tol_;
+  const double rMin = std::max(o_.tolerances.regionRadiusOfTolerance * tol_, o_.tolerances.regionRadiusOfVoxel * h_);
   const double edge = o_.tolerances.regionEdgeOfTolerance * tol_;
   struct Cell {
     double u0, u1, v0, v1;

@@ -31,10 +31,14 @@ struct Tolerances {
   /// the smaller mesh saves).
   double exactTessellationOfTolerance = 0.5;
   /// Faces examined by regions (boundary status, thin layers) are refined
-  /// where another feature's surface crosses them down to cells of this
-  /// radius, as a multiple of tol: a region wider than about twice that is
-  /// found wherever it lies on the face ...
+  /// where another feature's surface crosses them down to cells of radius
+  /// max(this · tol, regionRadiusOfVoxel · h): a region wider than about
+  /// 1.5 times that radius is found wherever it lies on the face (every
+  /// edit pays for the cells along each crossing curve: at h = 0.5 and
+  /// tol = 0.02 a radius of tol made an edit of the freeform-boss example
+  /// 15 times dearer than none, h / 4 twice) ...
   double regionRadiusOfTolerance = 1;
+  double regionRadiusOfVoxel = 0.25;
   /// ... except within a strip this many tol wide along the face's sides,
   /// which the crossing test leaves out (a face of another feature ending
   /// on this face's edge would otherwise refine the whole edge).
