@@ -382,25 +382,16 @@ std::pair<const Crossing*, const Crossing*> AxisScan::column(int i, int j) const
 std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h, double maxBlocks) {
   auto occ = std::make_shared<Occupancy>();
   occ->h = h;
-  for (int a = 0; a < 3; ++a) {
-    occ->bounds.lo[a] = std::numeric_limits<double>::infinity();
-    occ->bounds.hi[a] = -std::numeric_limits<double>::infinity();
-  }
   for (const auto& v : mesh.vertices)
-    for (int a = 0; a < 3; ++a) {
-      occ->bounds.lo[a] = std::min(occ->bounds.lo[a], v[a]);
-      occ->bounds.hi[a] = std::max(occ->bounds.hi[a], v[a]);
-    }
+    occ->bounds.extend(v);
   if (mesh.vertices.empty())
-    for (int a = 0; a < 3; ++a)
-      occ->bounds.lo[a] = occ->bounds.hi[a] = 0;
+    occ->bounds.lo = occ->bounds.hi = nurbs::Vec3::Zero();
   for (int a = 0; a < 3; ++a) {
     checkIndex(occ->bounds.lo[a] / h);
     checkIndex(occ->bounds.hi[a] / h);
   }
-  const double cols = (occ->bounds.hi[0] - occ->bounds.lo[0]) / h * (occ->bounds.hi[1] - occ->bounds.lo[1]) / h +
-                      (occ->bounds.hi[1] - occ->bounds.lo[1]) / h * (occ->bounds.hi[2] - occ->bounds.lo[2]) / h +
-                      (occ->bounds.hi[2] - occ->bounds.lo[2]) / h * (occ->bounds.hi[0] - occ->bounds.lo[0]) / h;
+  const nurbs::Vec3 span = (occ->bounds.hi - occ->bounds.lo) / h; // in voxels
+  const double cols = span.x() * span.y() + span.y() * span.z() + span.z() * span.x();
   if (cols > 64.0 * maxBlocks)
     throw InputError("voxel_size",
                      "the feature spans " + formatNumber(cols) + " voxel columns; use a larger voxel size");

@@ -480,6 +480,10 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
   return mesh;
 }
 
+bool isPlanar(const NurbsSurface& surface) {
+  return isPlanar(surface.homogeneous());
+}
+
 bool isClosedManifold(const TriangleMesh& m, std::string* why) {
   // Directed edges as sorted (a, b, triangle) keys: a sort instead of a
   // tree map (600 000 edges of a finely tessellated freeform: 100 ms in a

@@ -81,12 +81,14 @@ void Run::prepareExact() {
     region.extend(bounds_[i].hi);
   }
   std::vector<std::size_t> stale;
+  std::vector<std::uint64_t> fingerprint(fs.size(), 0); // of the features near the scope, once each
   const double tessTol = o_.tolerances.exactTessellationOfTolerance * tol_;
   for (std::size_t i = 0; i < fs.size(); ++i) {
-    if (!boxesMeet(bounds_[i], region, o_.tolerances.neighbourVoxels * h_))
+    if (!bounds_[i].meets(region, o_.tolerances.neighbourVoxels * h_))
       continue;
     const CachedFeature& c = impl_.cache.at(fs[i].id);
-    if (!c.exact || c.exactTolerance != tessTol || c.exactFingerprint != brepFingerprint(fs[i].brep))
+    fingerprint[i] = brepFingerprint(fs[i].brep);
+    if (!c.exact || c.exactTolerance != tessTol || c.exactFingerprint != fingerprint[i])
       stale.push_back(i);
   }
   std::vector<std::shared_ptr<const ExactSolid>> made(stale.size());
@@ -96,10 +98,10 @@ void Run::prepareExact() {
     CachedFeature& c = impl_.cache.at(fs[stale[k]].id);
     c.exact = made[k];
     c.exactTolerance = tessTol;
-    c.exactFingerprint = brepFingerprint(fs[stale[k]].brep);
+    c.exactFingerprint = fingerprint[stale[k]];
   }
   for (std::size_t i = 0; i < fs.size(); ++i)
-    if (boxesMeet(bounds_[i], region, o_.tolerances.neighbourVoxels * h_))
+    if (bounds_[i].meets(region, o_.tolerances.neighbourVoxels * h_))
       exact_[i] = impl_.cache.at(fs[i].id).exact.get();
 }
 

@@ -41,13 +41,6 @@ inline std::string fmtPoint(const Vec3& p) {
   return "(" + fmt(p.x()) + ", " + fmt(p.y()) + ", " + fmt(p.z()) + ")";
 }
 
-inline bool inBox(const nurbs::Box3& b, const Vec3& p, double grow = 0) {
-  return b.contains(p, grow);
-}
-inline bool boxesMeet(const nurbs::Box3& a, const nurbs::Box3& b, double grow = 0) {
-  return a.meets(b, grow);
-}
-
 /// A point of a face with its outward normal and, when measured, the area
 /// of the parameter cell it stands for (|Su x Sv| du dv, the midpoint rule)
 /// and that cell's box (its corners): boundary fractions are fractions of
@@ -107,7 +100,7 @@ public:
     near_.resize(fs.size());
     tbb::parallel_for(std::size_t{0}, fs.size(), [&](std::size_t i) {
       for (std::size_t g = 0; g < fs.size(); ++g)
-        if (boxesMeet(bounds_[i], bounds_[g], o_.tolerances.neighbourVoxels * h_))
+        if (bounds_[i].meets(bounds_[g], o_.tolerances.neighbourVoxels * h_))
           near_[i].push_back(g);
     });
   }

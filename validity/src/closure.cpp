@@ -63,7 +63,7 @@ bool Run::voidOpenExactly(std::size_t f) const {
       });
     });
     const auto overlap = [&](std::size_t a, std::size_t b) {
-      if (!boxesMeet(bounds_[a], bounds_[b], tol_))
+      if (!bounds_[a].meets(bounds_[b], tol_))
         return false;
       for (const int pass : {0, 1})
         for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}}) {

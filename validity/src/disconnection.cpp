@@ -10,7 +10,7 @@ bool Run::connectedToBaseExactly(std::size_t f) const {
   if (exact_.empty() || !exact_[0] || !exact_[f] || !additive_[f])
     return false;
   const auto touch = [&](std::size_t a, std::size_t b) {
-    if (!boxesMeet(bounds_[a], bounds_[b], tol_))
+    if (!bounds_[a].meets(bounds_[b], tol_))
       return false;
     // The smaller feature's samples first: its contact is a larger share of its faces.
     if ((bounds_[b].hi - bounds_[b].lo).norm() < (bounds_[a].hi - bounds_[a].lo).norm())

@@ -282,9 +282,10 @@ std::optional<Vec3> ExactSolid::findSelfIntersection() const {
 bool ExactSolid::crossesSheets(const nurbs::Box3& box, const Vec3& p, const Vec3& n, double offset, double slack,
                                double alongside) const {
   const Impl& m = *impl_;
-  if (box.empty() || (box.hi.array() < m.bounds.lo.array()).any() || (box.lo.array() > m.bounds.hi.array()).any())
+  if (!box.meets(m.bounds))
     return false;
   slack += m.tri.errorBound;
+  static const double parallel = std::cos(10 * std::acos(-1.0) / 180); // within 10°
   const auto crosses = [&](std::size_t t) {
     const auto& tr = m.tri.triangles[t];
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
@@ -298,7 +299,7 @@ bool ExactSolid::crossesSheets(const nurbs::Box3& box, const Vec3& p, const Vec3
     if (std::max(hi, -lo) <= alongside) {
       // Alongside the plane within `alongside` and about parallel to it (within 10°).
       const Vec3 nt = (v[1] - v[0]).cross(v[2] - v[0]);
-      if (std::abs(nt.dot(n)) >= std::cos(10 * std::acos(-1.0) / 180) * nt.norm())
+      if (std::abs(nt.dot(n)) >= parallel * nt.norm())
         return false;
     }
     return (lo <= offset + slack && hi >= offset - slack) || (lo <= -offset + slack && hi >= -offset - slack);
@@ -309,7 +310,7 @@ bool ExactSolid::crossesSheets(const nurbs::Box3& box, const Vec3& p, const Vec3
       nurbs::Box3 tb;
       for (int k = 0; k < 3; ++k)
         tb.extend(m.tri.vertices[static_cast<std::size_t>(m.tri.triangles[t][k])]);
-      if ((tb.lo.array() <= box.hi.array()).all() && (box.lo.array() <= tb.hi.array()).all() && crosses(t))
+      if (tb.meets(box) && crosses(t))
         return true;
     }
     return false;

@@ -65,35 +65,19 @@ std::vector<Sample> Run::faceRegions(std::size_t f, const nurbs::BrepFace& bf, R
     double u0, u1, v0, v1;
     int depth;
   };
-  std::vector<Cell> todo;
+  std::vector<Cell> pending; // cells still to examine (a stack)
   for (int i = n - 1; i >= 0; --i)
     for (int j = n - 1; j >= 0; --j)
-      todo.push_back({i == 0 ? us : us + i * (ue - us) / n, i == n - 1 ? ue : us + (i + 1) * (ue - us) / n,
-                      j == 0 ? vs : vs + j * (ve - vs) / n, j == n - 1 ? ve : vs + (j + 1) * (ve - vs) / n, 0});
-  // A planar face (every control point on the plane of its centre; the
-  // weights are positive, so the face lies in its control net's plane):
-  // its sheets are planes, no curvature allowance.
-  bool planar = false;
-  {
-    const Vec3 n0 = bf.outwardNormal(0.5 * (us + ue), 0.5 * (vs + ve));
-    if (n0.allFinite() && n0.squaredNorm() > 0.25) {
-      const Vec3 p0 = s.point(0.5 * (us + ue), 0.5 * (vs + ve));
-      nurbs::Box3 net;
-      for (std::size_t i = 0; i < s.countU(); ++i)
-        for (std::size_t j = 0; j < s.countV(); ++j)
-          net.extend(s.controlPoint(i, j));
-      const double flat = 1e-9 * std::max(1.0, (net.hi - net.lo).norm());
-      planar = true;
-      for (std::size_t i = 0; i < s.countU() && planar; ++i)
-        for (std::size_t j = 0; j < s.countV() && planar; ++j)
-          planar = std::abs((s.controlPoint(i, j) - p0).dot(n0)) <= flat;
-    }
-  }
+      pending.push_back({i == 0 ? us : us + i * (ue - us) / n, i == n - 1 ? ue : us + (i + 1) * (ue - us) / n,
+                         j == 0 ? vs : vs + j * (ve - vs) / n, j == n - 1 ? ve : vs + (j + 1) * (ve - vs) / n, 0});
+  // A planar face (nurbs::isPlanar, the tessellation's test): its sheets
+  // are planes, no curvature allowance.
+  const bool planar = nurbs::isPlanar(s);
   std::vector<Sample> out;
   RegionStats local;
-  while (!todo.empty()) {
-    const Cell c = todo.back();
-    todo.pop_back();
+  while (!pending.empty()) {
+    const Cell c = pending.back();
+    pending.pop_back();
     ++local.cells;
     const double uc = 0.5 * (c.u0 + c.u1), vc = 0.5 * (c.v0 + c.v1);
     const Vec3 nn = bf.outwardNormal(uc, vc);
@@ -157,7 +141,7 @@ std::vector<Sample> Run::faceRegions(std::size_t f, const nurbs::BrepFace& bf, R
       grown.lo -= Vec3::Constant(eps_ + slack);
       grown.hi += Vec3::Constant(eps_ + slack);
       for (std::size_t g : others)
-        if (g != f && exact_[g] && boxesMeet(bounds_[g], grown) &&
+        if (g != f && exact_[g] && bounds_[g].meets(grown) &&
             exact_[g]->crossesSheets(grown, smp.p, nn, eps_, slack, tol_ + slack)) {
           crossed = true;
           break;
@@ -169,13 +153,13 @@ std::vector<Sample> Run::faceRegions(std::size_t f, const nurbs::BrepFace& bf, R
       const double lu = su * (c.u1 - c.u0), lv = sv * (c.v1 - c.v0);
       const bool splitU = lu >= 0.5 * lv, splitV = lv >= 0.5 * lu;
       const double um = splitU ? 0.5 * (c.u0 + c.u1) : c.u1, vm = splitV ? 0.5 * (c.v0 + c.v1) : c.v1;
-      todo.push_back({c.u0, um, c.v0, vm, c.depth + 1});
+      pending.push_back({c.u0, um, c.v0, vm, c.depth + 1});
       if (splitU)
-        todo.push_back({um, c.u1, c.v0, vm, c.depth + 1});
+        pending.push_back({um, c.u1, c.v0, vm, c.depth + 1});
       if (splitV)
-        todo.push_back({c.u0, um, vm, c.v1, c.depth + 1});
+        pending.push_back({c.u0, um, vm, c.v1, c.depth + 1});
       if (splitU && splitV)
-        todo.push_back({um, c.u1, vm, c.v1, c.depth + 1});
+        pending.push_back({um, c.u1, vm, c.v1, c.depth + 1});
       continue;
     }
     if (radius > rMin && c.depth >= kMaxRegionDepth)

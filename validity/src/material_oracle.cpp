@@ -12,14 +12,14 @@ bool Run::materialVoxel(const Vec3& q) const {
 bool Run::materialExact(const Vec3& q, std::size_t f, std::size_t skip) const {
   bool m = false;
   for (std::size_t g : near_[f]) // in precedence order
-    if (g != skip && exact_[g] && inBox(bounds_[g], q, tol_) && exact_[g]->contains(q))
+    if (g != skip && exact_[g] && bounds_[g].contains(q, tol_) && exact_[g]->contains(q))
       m = additive_[g];
   return m;
 }
 
 bool Run::insideAnyAdditive(const Vec3& q, std::size_t f) const {
   for (std::size_t g : near_[f])
-    if (additive_[g] && exact_[g] && inBox(bounds_[g], q, tol_) && exact_[g]->contains(q))
+    if (additive_[g] && exact_[g] && bounds_[g].contains(q, tol_) && exact_[g]->contains(q))
       return true;
   return false;
 }
@@ -27,7 +27,7 @@ bool Run::insideAnyAdditive(const Vec3& q, std::size_t f) const {
 bool Run::nearOtherSurface(const Vec3& p, std::size_t f) const {
   const double margin = o_.tolerances.nearSurfaceVoxels * h_;
   for (std::size_t g : near_[f])
-    if (g != f && inBox(bounds_[g], p, margin) &&
+    if (g != f && bounds_[g].contains(p, margin) &&
         (exact_[g] ? exact_[g]->near(p, margin) : std::abs(inputs_[g].levelSet.distance(p)) < margin))
       return true;
   return false;

@@ -62,7 +62,7 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
       for (const auto& bf : feat(g).brep.faces())
         for (const Sample& s : probes(g, bf, 1, &self)) {
           const Vec3 q = s.p + eps_ * s.n;
-          if (!inBox(bounds_[i], q) || !exact_[i]->contains(q) || !materialExact(q, i))
+          if (!bounds_[i].contains(q) || !exact_[i]->contains(q) || !materialExact(q, i))
             continue;
           ++examined;
           // Next to one of its pieces (within a voxel, any direction)?

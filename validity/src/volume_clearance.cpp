@@ -55,7 +55,7 @@ void Run::thinVolumeClearance(std::size_t i, std::vector<Violation>& out) const 
   nurbs::Box3 box;
   std::set<std::string> fillers;
   for (std::size_t g : near_[i]) {
-    if (g <= i || !additive_[g] || !exact_[g] || !boxesMeet(bounds_[g], bounds_[i], tol_))
+    if (g <= i || !additive_[g] || !exact_[g] || !bounds_[g].meets(bounds_[i], tol_))
       continue;
     for (auto [x, y] : {std::pair{g, i}, std::pair{i, g}}) {
       const std::vector<std::size_t> other{y}; // x's faces refined where y's surface crosses them

@@ -49,6 +49,11 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& options = {
 /// Every edge is used by exactly two triangles with opposite orientations.
 /// On failure `why` (if given) says which edge.
 bool isClosedManifold(const TriangleMesh& mesh, std::string* why = nullptr);
+/// Whether the surface's control points lie in one plane (the smallest
+/// principal axis of their spread is round-off): with positive weights the
+/// surface then lies in that plane. The test the tessellation uses for
+/// planar cells.
+bool isPlanar(const NurbsSurface& surface);
 double meshArea(const TriangleMesh& mesh);
 /// Signed volume enclosed by the (outward-wound) mesh.
 double meshVolume(const TriangleMesh& mesh);
