@@ -2,10 +2,13 @@
 // writer (entities, units, product structure, names) that FreeCAD and every
 // OCCT-based client reads; writing STEP by hand would mean re-deriving its
 // topology conventions (seams, poles, p-curves) for no gain.
+//
+// This file is the plugin libsemform_step.so (the only code that links OCCT),
+// loaded by step.cpp the first time a process writes STEP.
 
-#include "semform/io/step.h"
 #include "semform/nurbs/atomic_write.h"
 #include "semform/nurbs/error.h"
+#include "step_plugin.h"
 
 #include <BRepBuilderAPI_MakeFace.hxx>
 #include <BRepBuilderAPI_MakeSolid.hxx>
@@ -167,9 +170,7 @@ std::mutex& occtMutex() {
   return m;
 }
 
-} // namespace
-
-StepSummary writeStep(const std::string& path, const std::vector<StepSolid>& solids, const std::string& units) {
+StepSummary writeWithOcct(const std::string& path, const std::vector<StepSolid>& solids, const std::string& units) {
   const std::lock_guard<std::mutex> lock(occtMutex());
   StepSummary sum;
   try {
@@ -248,4 +249,22 @@ StepSummary writeStep(const std::string& path, const std::vector<StepSolid>& sol
   return sum;
 }
 
+} // namespace
+
 } // namespace semform::io
+
+extern "C" __attribute__((visibility("default"))) void semform_step_write(semform::io::detail::StepCall* call) {
+  // Nothing may unwind into the loader across the plugin boundary: every
+  // failure comes back as the call's error (item and message).
+  try {
+    call->summary = semform::io::writeWithOcct(*call->path, *call->solids, *call->units);
+  } catch (const semform::InputError& e) {
+    call->failed = true;
+    call->item = e.item();
+    call->message = e.message();
+  } catch (const std::exception& e) {
+    call->failed = true;
+    call->item = *call->path;
+    call->message = std::string("STEP export failed: ") + e.what();
+  }
+}

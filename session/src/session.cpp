@@ -487,6 +487,11 @@ void Session::checkMemory(implicit::MemoryStage stage) {
 }
 
 json Session::exportTo(const ExportRequest& request) {
+  const std::string stepPath = (std::filesystem::path(request.dir) / "features.step").string();
+  // The STEP writer is a plugin loaded on first use: without it the export is
+  // refused before any of its files is written.
+  if (std::string why; !io::stepWriterAvailable(&why))
+    throw InputError(stepPath, "STEP export: " + why);
   checkMemory(implicit::MemoryStage::Export);
   const cells::CellularModel& cm = cellularModel();
   const FeatureModel& model = impl_->model();
@@ -498,7 +503,6 @@ json Session::exportTo(const ExportRequest& request) {
   std::vector<io::StepSolid> solids;
   for (const auto& f : model.features())
     solids.push_back({f.id, &f.brep});
-  const std::string stepPath = (std::filesystem::path(request.dir) / "features.step").string();
   const io::StepSummary step = io::writeStep(stepPath, solids, model.document().units);
   json j;
   j["vdb"] = sum.vdbPath;

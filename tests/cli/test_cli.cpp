@@ -15,6 +15,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -458,6 +459,36 @@ TEST(Cli, ExportSlicesAsOpenExr) {
   EXPECT_GT(dist[static_cast<std::size_t>(row * W + iLast + 1)], 0);
   std::filesystem::remove_all(dir);
   EXPECT_EQ(run("export " + kSrc + "/examples/freeform_boss.json --out " + dir.string() + " --slices w").code, 2);
+}
+
+// Open CASCADE is a plugin loaded by `export` only: no other command pays for
+// loading its libraries, and without the plugin the export is refused
+// before any of its files is written, naming where the plugin was looked for.
+TEST(Cli, OpenCascadeIsLoadedOnlyToWriteStep) {
+  FILE* p = ::popen(("ldd " + std::string(SEMFORM_BIN)).c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string libs;
+  std::array<char, 4096> buf{};
+  for (std::size_t n; (n = std::fread(buf.data(), 1, buf.size(), p)) > 0;)
+    libs.append(buf.data(), n);
+  ASSERT_EQ(::pclose(p), 0);
+  EXPECT_NE(libs.find("libopenvdb"), std::string::npos) << libs; // the listing is real
+  EXPECT_EQ(libs.find("libTK"), std::string::npos) << libs;
+
+  const auto dir = std::filesystem::temp_directory_path() / ("semform_cli_noplugin_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  ::setenv("SEMFORM_STEP_PLUGIN", "/nonexistent/libsemform_step.so", 1);
+  const CliRun r = run("export " + kSrc + "/examples/freeform_boss.json --out " + dir.string());
+  ::unsetenv("SEMFORM_STEP_PLUGIN");
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("features.step"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("/nonexistent/libsemform_step.so"), std::string::npos) << r.err;
+  std::size_t written = 0;
+  if (std::filesystem::exists(dir))
+    for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir))
+      ++written;
+  EXPECT_EQ(written, 0u);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Cli, CheckReportsValidityWithExitCodes) {

@@ -1,9 +1,9 @@
 #pragma once
 
 // STEP export of exact NURBS B-reps (CLI.md `export`: features.step). The
-// translator is Open CASCADE's (STEPCAFControl_Writer); nothing of it shows
-// here, so only this module's .cpp files see OCCT's headers and only the
-// targets that export link its libraries.
+// translator is Open CASCADE's (STEPCAFControl_Writer), in a plugin
+// (libsemform_step.so) loaded on first use: nothing of OCCT shows here, and
+// programs that link semform::io load OCCT only when they write STEP.
 
 #include "semform/nurbs/brep.h"
 
@@ -32,5 +32,11 @@ struct StepSummary {
 /// when its faces do not sew into one closed solid, or the path when the
 /// file cannot be written.
 StepSummary writeStep(const std::string& path, const std::vector<StepSolid>& solids, const std::string& units);
+
+/// Whether the STEP plugin loads (loading it if not yet loaded); when not,
+/// `why` says where it was looked for. writeStep throws the same reason as
+/// an InputError; callers that write several files ask first, so that a
+/// missing plugin refuses the export before anything is written.
+bool stepWriterAvailable(std::string* why = nullptr);
 
 } // namespace semform::io
