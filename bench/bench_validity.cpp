@@ -6,6 +6,7 @@
 #include "semform/cells/cellular_model.h"
 #include "semform/cells/overlaps.h"
 #include "semform/cells/sampling.h"
+#include "semform/nurbs/tessellation.h"
 #include "semform/validity/checker.h"
 
 #include <benchmark/benchmark.h>
@@ -20,13 +21,25 @@
 
 #ifdef SEMFORM_HAVE_OCCT
 #include <BOPAlgo_CellsBuilder.hxx>
+#include <BRepBuilderAPI_MakeFace.hxx>
 #include <BRepGProp.hxx>
+#include <BRepMesh_IncrementalMesh.hxx>
 #include <BRepPrimAPI_MakeBox.hxx>
 #include <BRepPrimAPI_MakeCylinder.hxx>
+#include <BRepTools.hxx>
+#include <BRep_Tool.hxx>
 #include <GProp_GProps.hxx>
+#include <Geom_BSplineSurface.hxx>
+#include <Poly_Triangulation.hxx>
+#include <TColStd_Array1OfInteger.hxx>
+#include <TColStd_Array1OfReal.hxx>
+#include <TColStd_Array2OfReal.hxx>
+#include <TColgp_Array2OfPnt.hxx>
 #include <TopExp_Explorer.hxx>
 #include <TopTools_IndexedDataMapOfShapeListOfShape.hxx>
 #include <TopTools_ListOfShape.hxx>
+#include <TopoDS.hxx>
+#include <TopoDS_Face.hxx>
 #include <gp_Ax2.hxx>
 #endif
 
@@ -334,6 +347,36 @@ void BM_Check_crownedSlab(benchmark::State& state) {
 }
 BENCHMARK(BM_Check_crownedSlab)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+/// The crowned slab's B-rep tessellated at the error bound both the exact
+/// tier and the sampling ask of it (tolerance / 2 = h / 20 = 0.025 mm), as
+/// a check does it once per feature shape; beside it in the same run, the
+/// baseline: Open CASCADE's BRepMesh_IncrementalMesh meshing the same NURBS
+/// faces to that deflection (BM_Tessellate_crownedSlab_occt).
+const nurbs::Brep& crownedSlabBrep(std::size_t feature = 0) {
+  static const FeatureModel model(readModel(std::string(SEMFORM_SOURCE_DIR) + "/bench/data/crowned_slab.json"));
+  return model.features()[feature].brep;
+}
+constexpr double kSlabTessellationTolerance = 0.025;
+
+void BM_Tessellate_crownedSlab(benchmark::State& state) {
+  const nurbs::Brep& b = crownedSlabBrep(static_cast<std::size_t>(state.range(0)));
+  std::size_t triangles = 0;
+  double bound = 0;
+  for (auto _ : state) {
+    const nurbs::TriangleMesh m = nurbs::tessellate(b, {kSlabTessellationTolerance});
+    triangles = m.triangles.size();
+    bound = m.errorBound;
+    benchmark::DoNotOptimize(m.vertices.data());
+  }
+  state.counters["triangles"] = static_cast<double>(triangles);
+  state.counters["bound"] = bound;
+}
+BENCHMARK(BM_Tessellate_crownedSlab)
+    ->ArgName("feature")
+    ->DenseRange(0, 2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 /// One parameter edit on a checked model: re-solve, re-sample the changed
 /// feature, update the cells, check the interaction scope.
 void BM_Check_editLatency(benchmark::State& state) {
@@ -525,6 +568,64 @@ void BM_Cells_occtCellsBuilder(benchmark::State& state) {
   state.counters["same_pairs_as_semform"] = pairs == semformOverlaps(*g.model) ? 1 : 0;
 }
 BENCHMARK(BM_Cells_occtCellsBuilder)->Apply(featureCounts);
+
+/// OCCT face of a semform NURBS surface (poles, weights, knots as given).
+TopoDS_Face occtFace(const nurbs::NurbsSurface& s) {
+  const int nu = static_cast<int>(s.countU()), nv = static_cast<int>(s.countV());
+  TColgp_Array2OfPnt poles(1, nu, 1, nv);
+  TColStd_Array2OfReal weights(1, nu, 1, nv);
+  for (int i = 0; i < nu; ++i)
+    for (int j = 0; j < nv; ++j) {
+      const nurbs::Vec3 p = s.controlPoint(static_cast<std::size_t>(i), static_cast<std::size_t>(j));
+      poles.SetValue(i + 1, j + 1, gp_Pnt(p.x(), p.y(), p.z()));
+      weights.SetValue(i + 1, j + 1, s.weight(static_cast<std::size_t>(i), static_cast<std::size_t>(j)));
+    }
+  const auto knots = [](const nurbs::KnotVector& kv, TColStd_Array1OfReal& k, TColStd_Array1OfInteger& m) {
+    std::vector<double> values;
+    std::vector<int> counts;
+    for (double u : kv.knots())
+      if (!values.empty() && u == values.back())
+        ++counts.back();
+      else {
+        values.push_back(u);
+        counts.push_back(1);
+      }
+    k.Resize(1, static_cast<int>(values.size()), false);
+    m.Resize(1, static_cast<int>(values.size()), false);
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      k.SetValue(static_cast<int>(i) + 1, values[i]);
+      m.SetValue(static_cast<int>(i) + 1, counts[i]);
+    }
+  };
+  TColStd_Array1OfReal uk(1, 1), vk(1, 1);
+  TColStd_Array1OfInteger um(1, 1), vm(1, 1);
+  knots(s.knotsU(), uk, um);
+  knots(s.knotsV(), vk, vm);
+  const Handle(Geom_BSplineSurface) g =
+      new Geom_BSplineSurface(poles, weights, uk, vk, um, vm, s.degreeU(), s.degreeV());
+  return BRepBuilderAPI_MakeFace(g, 1e-7).Face();
+}
+
+void BM_Tessellate_crownedSlab_occt(benchmark::State& state) {
+  std::vector<TopoDS_Face> faces;
+  for (const auto& f : crownedSlabBrep().faces())
+    faces.push_back(occtFace(f.surface));
+  std::size_t triangles = 0;
+  for (auto _ : state) {
+    triangles = 0;
+    for (auto& f : faces) {
+      state.PauseTiming();
+      BRepTools::Clean(f);
+      state.ResumeTiming();
+      BRepMesh_IncrementalMesh mesh(f, kSlabTessellationTolerance, false, 0.5, false);
+      TopLoc_Location loc;
+      const Handle(Poly_Triangulation) t = BRep_Tool::Triangulation(f, loc);
+      triangles += t.IsNull() ? 0 : static_cast<std::size_t>(t->NbTriangles());
+    }
+  }
+  state.counters["triangles"] = static_cast<double>(triangles);
+}
+BENCHMARK(BM_Tessellate_crownedSlab_occt)->Unit(benchmark::kMillisecond)->UseRealTime();
 #endif
 
 } // namespace

@@ -241,6 +241,19 @@ CellBound computeCellBound(const FaceGrid& g, double t0, double t1, double r0, d
   for (int i = 0; i <= p; ++i)
     for (int j = 1; j < q; ++j)
       cb.ev = std::max(cb.ev, (pt(i, j + 1) - 2 * pt(i, j) + pt(i, j - 1)).norm());
+  // Weights that vary along a direction: the patch deviates from its
+  // bilinear interpolant by about |Δw|·|ΔP| / w along it (a ruling whose end
+  // weights differ is a straight line, not an affinely parametrised one), and
+  // that part of the bound shrinks only when that direction is split. Without
+  // it a ruled rational side was split across its rulings only: 1 757 columns
+  // on a boss whose circle needs 65 (docs/benchmarks.md, the crowned slab).
+  for (int i = 0; i <= p; ++i)
+    for (int j = 0; j <= q; ++j) {
+      if (i < p)
+        cb.eu = std::max(cb.eu, std::abs(at(i + 1, j).w() - at(i, j).w()) * (pt(i + 1, j) - pt(i, j)).norm() / minW);
+      if (j < q)
+        cb.ev = std::max(cb.ev, std::abs(at(i, j + 1).w() - at(i, j).w()) * (pt(i, j + 1) - pt(i, j)).norm() / minW);
+    }
   // Linear directions still split when the twist dominates.
   cb.eu += 0.5 * twist.norm();
   cb.ev += 0.5 * twist.norm();

@@ -5,9 +5,12 @@
 #include "semform/nurbs/tessellation.h"
 #include "test_util.h"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
 
 using namespace semform::nurbs;
 using semform::test::kPi;
@@ -15,6 +18,8 @@ using semform::test::nearRel;
 using semform::test::throwsInputError;
 
 namespace {
+Brep mixedRuled();
+
 std::vector<std::pair<std::string, Brep>> solids() {
   InterpolationOptions o;
   o.closed = true;
@@ -27,9 +32,45 @@ std::vector<std::pair<std::string, Brep>> solids() {
                                           {Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(1, 0, 2), Vec3(0, 0, 2), Vec3(0, 0, 0)}),
                                Vec3::Zero(), Vec3::UnitZ(), 360, 1e-9)},
           {"box", makeBox(Vec3(1, 2, 3), 1e-9)},
-          {"boss", extrude(outline, Vec3::UnitZ(), 8.0, 5.0, 1e-9)}};
+          {"boss", extrude(outline, Vec3::UnitZ(), 8.0, 5.0, 1e-9)},
+          {"ruled rational", mixedRuled()}};
+}
+
+/// The side of a boss standing on a freeform: ruled between a polynomial
+/// circle (interpolated, weights 1) below and an exact rational one above.
+Brep mixedRuled() {
+  std::vector<Vec3> ring;
+  for (int k = 0; k < 16; ++k)
+    ring.push_back(Vec3(8 * std::cos(2 * kPi * k / 16), 8 * std::sin(2 * kPi * k / 16), 0));
+  InterpolationOptions o;
+  o.closed = true;
+  return ruledSolid(interpolate(ring, o), makeCircle(Vec3(0, 0, 10), Vec3::UnitZ(), 8), 1e-6);
 }
 } // namespace
+
+// A ruling whose end weights differ is a straight line parametrised
+// non-affinely: the bound's part from that shrinks only by splitting along
+// the ruling (rows). Split across it instead (columns), the lateral face took
+// 29 times the columns its circle needs (84 000 triangles for one boss of the
+// crowned slab). Within the bound (above), and as many columns as a cylinder.
+TEST(Tessellation, ARuledSideBetweenAPolynomialAndARationalCircleIsNotOverRefined) {
+  const auto columns = [](const Brep& b) {
+    const TriangleMesh m = tessellate(b, {0.025});
+    EXPECT_LE(m.errorBound, 0.025);
+    const int f = b.findFace("lateral");
+    std::set<double> u;
+    for (std::size_t t = 0; t < m.triangles.size(); ++t)
+      if (m.faceIds[t] == f)
+        for (const Vec2& c : m.cornerUV[t])
+          u.insert(c.x());
+    return u.size();
+  };
+  const Brep cylinder =
+      ruledSolid(makeCircle(Vec3::Zero(), Vec3::UnitZ(), 8), makeCircle(Vec3(0, 0, 10), Vec3::UnitZ(), 8), 1e-6);
+  const std::size_t mixed = columns(mixedRuled()), plain = columns(cylinder);
+  EXPECT_GT(plain, 8u);
+  EXPECT_LE(mixed, 2 * plain) << "mixed " << mixed << ", cylinder " << plain;
+}
 
 TEST(Tessellation, WatertightWithCertifiedBound) {
   for (const auto& [name, b] : solids()) {
