@@ -9,6 +9,7 @@
 #include "semform/nurbs/tessellation.h"
 #include "semform/validity/checker.h"
 
+#include <algorithm>
 #include <benchmark/benchmark.h>
 #include <cmath>
 #include <cstdio>
@@ -346,6 +347,29 @@ void BM_Check_crownedSlab(benchmark::State& state) {
   state.counters["valid"] = valid ? 1 : 0;
 }
 BENCHMARK(BM_Check_crownedSlab)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+/// Issue 13's exact splitting (bench/data/split_boss.json): a freeform boss
+/// on a block, cut in two by a slot, with a pocket leaving a floor of 0.2
+/// (thinner than h) beside it; the split decided by CGAL booleans of the
+/// certified tessellations. From the document to the report. Arg 0, the
+/// baseline in the same run: the same check with --voxel-only (no exact
+/// stage at all); arg 1: with it.
+void BM_Check_splitBoss(benchmark::State& state) {
+  const std::string path = std::string(SEMFORM_SOURCE_DIR) + "/bench/data/split_boss.json";
+  validity::CheckOptions o;
+  o.exact = state.range(0) != 0;
+  bool split = false;
+  for (auto _ : state) {
+    const FeatureModel model(readModel(path));
+    validity::Checker checker(o);
+    const validity::Report r = checker.check(model);
+    split = std::any_of(r.violations.begin(), r.violations.end(),
+                        [](const validity::Violation& v) { return v.kind == validity::ViolationKind::Splitting; });
+    benchmark::DoNotOptimize(r.violations.data());
+  }
+  state.counters["split"] = split ? 1 : 0;
+}
+BENCHMARK(BM_Check_splitBoss)->ArgName("exact")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 /// The crowned slab's B-rep tessellated at the error bound both the exact
 /// tier and the sampling ask of it (tolerance / 2 = h / 20 = 0.025 mm), as

@@ -4,6 +4,7 @@ find_package(TBB REQUIRED)
 
 add_library(semform_validity STATIC
   src/exact_solid.cpp
+  src/exact_csg.cpp
   src/checker.cpp
   src/check_run.cpp
   src/material_oracle.cpp

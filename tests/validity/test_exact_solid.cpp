@@ -170,3 +170,41 @@ TEST(ExactSolid, SelfIntersectionDecidedCoarseToFine) {
   EXPECT_TRUE(spindle.selfIntersects(&again));
   EXPECT_EQ(again, at);
 }
+
+namespace {
+Brep placedAt(const Brep& b, const Vec3& at, const Eigen::Matrix3d& R = Eigen::Matrix3d::Identity()) {
+  Eigen::Affine3d T = Eigen::Affine3d::Identity();
+  T.translate(at);
+  T.rotate(R);
+  return b.transformed(T);
+}
+} // namespace
+
+// The pieces a solid falls into after cutters and additions in precedence
+// order (CGAL corefinement on the certified tessellations), against what
+// the closed forms say: a bar cut through is two pieces, cut to 0.2 of its
+// bottom one; a round cutter through it two; a bridge added after the cut
+// joins them again, added before the cut it is cut away too.
+TEST(ExactSolid, PiecesAfterCuttersAndAdditionsInPrecedenceOrder) {
+  const double tol = 0.025;
+  const ExactSolid bar(makeBox(Vec3(40, 10, 10), 1e-9), tol);
+  const ExactSolid through(placedAt(makeBox(Vec3(2, 20, 20), 1e-9), Vec3(19, -5, -5)), tol);
+  const ExactSolid shallow(placedAt(makeBox(Vec3(2, 20, 20), 1e-9), Vec3(19, -5, 0.2)), tol);
+  const Eigen::Matrix3d toY = Eigen::AngleAxisd(-M_PI / 2, Vec3::UnitX()).toRotationMatrix();
+  const ExactSolid round(placedAt(makeCylinder(6, 20, 1e-9), Vec3(20, -5, 5), toY), tol);
+  const ExactSolid bridge(placedAt(makeBox(Vec3(16, 2, 2), 1e-9), Vec3(12, 4, 4)), tol);
+  const auto pieces = [&](const std::vector<validity::CsgStep>& steps) {
+    const auto p = validity::piecesAfter(bar, steps);
+    EXPECT_TRUE(p.has_value());
+    EXPECT_EQ(p ? p->ambiguous : -1, 0);
+    return p ? p->significant : -1;
+  };
+  EXPECT_EQ(pieces({}), 1);
+  EXPECT_EQ(pieces({{&through, false}}), 2);
+  EXPECT_EQ(pieces({{&shallow, false}}), 1);
+  EXPECT_EQ(pieces({{&round, false}}), 2);
+  EXPECT_EQ(pieces({{&round, false}, {&bridge, true}}), 1);
+  EXPECT_EQ(pieces({{&bridge, true}, {&round, false}}), 2);
+  const ExactSolid round2(placedAt(makeCylinder(6, 20, 1e-9), Vec3(31, -5, 5), toY), tol);
+  EXPECT_EQ(pieces({{&through, false}, {&round2, false}}), 3);
+}

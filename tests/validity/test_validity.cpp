@@ -669,6 +669,30 @@ TEST(Validity, TheInteractionScopeGrowsByTheRunsVoxelSize) {
   EXPECT_TRUE(has(interactionScope(before, after, op, at(2.0)), "a"));
 }
 
+// A split is decided on the exact solids however much of the feature the
+// voxels miss elsewhere: a pocket leaving a floor of 0.2 (less than h = 0.5)
+// beside the slot used to dismiss the slot's real split (material beyond the
+// pocket's bottom that no voxel piece is near "may join them"). Both ways:
+// a slot leaving a 0.2 layer under it joins the pieces, pocket or not.
+TEST(Validity, ASplitIsDecidedExactlyBesideALayerTheVoxelsDoNotSee) {
+  const json boss =
+      attached("boss", "FreeformBoss", {{"length", 30}, {"width", 20}, {"height", 6}}, "base.top", {5, 5, 10});
+  const auto slot = [](double depth) {
+    return placed("slot", "Slot", {{"length", 40}, {"width", 4}, {"depth", depth}}, {20, 15, 16}, {0, 0, 90});
+  };
+  const json pocket =
+      attached("pocket", "Pocket", {{"length", 5}, {"width", 6}, {"depth", 5.8}}, "boss.top", {11, 15, 16});
+  const FeatureModel cut = makeModel({block(40, 30, 10), boss, slot(8), pocket});
+  const Report split = check(cut);
+  const Violation* v = find(split, "splitting", "boss");
+  ASSERT_NE(v, nullptr) << describe(split);
+  EXPECT_EQ(v->confirmed, Decision::Exact) << v->evidence;
+  const FeatureModel joined = makeModel({block(40, 30, 10), boss, slot(5.8), pocket});
+  EXPECT_NE(find(check(joined, false), "splitting", "boss"), nullptr) << "voxels alone";
+  const Report r = check(joined);
+  EXPECT_EQ(find(r, "splitting", "boss"), nullptr) << describe(r);
+}
+
 TEST(Validity, ANeckThinnerThanAVoxelWithNoCutterIsNotASplit) {
   // An hourglass boss (a meridian revolve): two cones joined by a neck of
   // radius 0.15 and length 1, thinner than the voxels (h = 0.5: no voxel

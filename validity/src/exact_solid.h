@@ -68,4 +68,25 @@ private:
   std::unique_ptr<Impl> impl_;
 };
 
+/// One step of a CSG in precedence order: the solid removed (subtractive)
+/// or, additive, its part inside the base added back.
+struct CsgStep {
+  const ExactSolid* solid = nullptr;
+  bool additive = false;
+};
+
+/// The pieces the material of `base` falls into after `steps`: closed
+/// components of positive volume of the result of CGAL's corefinement
+/// booleans on the certified tessellations (exact predicates; every mesh
+/// within its error bound e of its NURBS solid). A piece is `significant`
+/// when its mean thickness 2V/A exceeds twice the largest e involved;
+/// thinner, it may be an artefact of the tessellations, and `ambiguous`
+/// counts it. Null when CGAL cannot decide: a mesh not closed or
+/// self-intersecting, or a boolean whose result is not a closed manifold.
+struct CsgPieces {
+  int significant = 0;
+  int ambiguous = 0;
+};
+std::optional<CsgPieces> piecesAfter(const ExactSolid& base, const std::vector<CsgStep>& steps);
+
 } // namespace semform::validity

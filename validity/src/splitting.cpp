@@ -1,6 +1,10 @@
-// Splitting: a feature cut into pieces by others (a neck thinner than a voxel decided exactly).
+// Splitting: a feature cut into pieces by others, found on the voxels and
+// decided on the exact solids (CGAL booleans on the certified tessellations).
 
 #include "check_run.h"
+#include "exact_solid.h"
+
+#include <algorithm>
 
 namespace semform::validity::detail {
 
@@ -35,54 +39,55 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
   }
   if (pieces < 2)
     return;
+  const int voxelPieces = pieces;
   // Exactly: only later subtractive features can cut the feature apart
-  // (its own B-rep is one solid, and additive features add material).
-  // Look just beyond their faces for the feature's material that no voxel
-  // of its pieces is near (a layer thinner than h that may still join
-  // them). None of its material against any cutter (or no cutter near):
-  // nothing cuts it, the pieces are the voxels' (a neck thinner than h).
-  // "exact" only when every cutter was examined on its exact solid.
+  // (its own B-rep is one solid; earlier features do not override it). Its
+  // material is its solid with the later features applied in precedence
+  // order — cutters removed, later additive features that meet a cutter
+  // adding their part back — computed by CGAL's corefinement on the
+  // certified tessellations; its pieces are that result's closed
+  // components. No cutter near: nothing cuts it, the voxels' pieces are a
+  // neck thinner than h. Undecided when a solid has no exact form, CGAL
+  // cannot compute the booleans, or a piece is too thin to tell from the
+  // tessellations' error.
   bool decided = false;
+  std::string exactly;
   if (o_.exact && exact_[i]) {
+    std::vector<CsgStep> steps;
+    std::vector<std::size_t> cutters;
     bool allExact = true;
-    std::size_t examined = 0;
-    const auto inMine = [&](const Vec3& q) {
-      const int c = cm_->cellAt(q);
-      return c >= 0 && std::binary_search(mine.begin(), mine.end(), c);
-    };
-    for (std::size_t g : near_[i]) {
-      if (g <= i || additive_[g])
+    for (std::size_t g : near_[i]) { // in precedence order
+      if (g <= i)
+        continue;
+      const bool needed = !additive_[g] || std::any_of(cutters.begin(), cutters.end(),
+                                                       [&](std::size_t c) { return bounds_[c].meets(bounds_[g]); });
+      if (!needed)
         continue;
       if (!exact_[g]) {
         allExact = false;
-        continue;
+        break;
       }
-      // The cutter's faces by regions, refined where the feature's own surface crosses them.
-      const std::vector<std::size_t> self{i};
-      for (const auto& bf : feat(g).brep.faces())
-        for (const Sample& s : probes(g, bf, 1, &self)) {
-          const Vec3 q = s.p + eps_ * s.n;
-          if (!bounds_[i].contains(q) || !exact_[i]->contains(q) || !materialExact(q, i))
-            continue;
-          ++examined;
-          // Next to one of its pieces (within a voxel, any direction)?
-          bool attached = false;
-          for (int dx = -1; dx <= 1 && !attached; ++dx)
-            for (int dy = -1; dy <= 1 && !attached; ++dy)
-              for (int dz = -1; dz <= 1 && !attached; ++dz)
-                attached = inMine(q + h_ * Vec3(dx, dy, dz));
-          if (!attached)
-            return; // a layer of it the voxels do not see, away from the pieces: it may join them
-        }
+      steps.push_back({exact_[g], additive_[g]});
+      if (!additive_[g])
+        cutters.push_back(g);
     }
-    if (allExact && examined == 0)
+    if (allExact && cutters.empty())
       return;
-    decided = allExact;
+    if (allExact)
+      if (const auto p = piecesAfter(*exact_[i], steps)) {
+        if (p->significant >= 2) {
+          decided = true;
+          pieces = p->significant;
+          exactly = "; exact: the certified tessellations after its " + std::to_string(cutters.size()) +
+                    " cutter(s) leave " + std::to_string(p->significant) + " pieces (CGAL corefinement)";
+        } else if (p->ambiguous == 0) {
+          return; // one piece: a layer thinner than the voxels joins them
+        }
+      }
   }
   Violation v =
       base(i, ViolationKind::Splitting, Stage::Interaction,
-           verdictOf(decided, "voxels: its material falls into " + std::to_string(pieces) + " pieces" +
-                                  (decided ? "; exact: no layer of it thinner than the voxels joins them" : "")));
+           verdictOf(decided, "voxels: its material falls into " + std::to_string(voxelPieces) + " pieces" + exactly));
   v.cells = mine;
   v.bbox = bounds_[i];
   v.message = sf(i) + " has been split into " + std::to_string(pieces) + " separate pieces";
