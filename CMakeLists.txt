@@ -55,10 +55,10 @@ target_compile_definitions(semform_build_flags INTERFACE $<$<CONFIG:Debug,Asan,T
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.2 REQUIRED)
 
-# jemalloc with transparent huge pages for the executables users run (not in
-# the sanitizer builds, whose runtimes own malloc): sampling and the cellular
-# model fill tens of MB of fresh arrays per run, and on 4 KiB pages the page
-# faults were a fifth of `semform cells` (docs/benchmarks.md).
+# jemalloc for the executables users run (not in the sanitizer builds, whose
+# runtimes own malloc), configured by apps/jemalloc_conf.cpp: sampling, the
+# cellular model and the overlaps allocate and free hundreds of MB of arrays
+# per run from parallel threads (docs/benchmarks.md).
 string(TOUPPER "${CMAKE_BUILD_TYPE}" SEMFORM_BUILD_TYPE_UPPER)
 set(SEMFORM_USE_JEMALLOC OFF)
 if(NOT SEMFORM_BUILD_TYPE_UPPER MATCHES "^(ASAN|TSAN|FUZZ)$")

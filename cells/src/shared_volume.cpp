@@ -6,6 +6,8 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
+#include <numeric>
 #include <unordered_map>
 
 // Why by hand: CGAL's corefinement (Polygon_mesh_processing) builds the
@@ -184,15 +186,34 @@ double fanTerm(const Vec3& o, const Vec3& p, const Vec3& q, double z0) {
 
 /// The sum over one side's triangles of the integral over their parts inside the other solid.
 void integrate(Side& s, double tau, double z0, SharedVolume& out) {
-  const auto byTri = [](const auto& x, const auto& y) { return x.tri < y.tri; };
-  std::sort(s.segs.begin(), s.segs.end(), byTri);
-  std::sort(s.cuts.begin(), s.cuts.end(), [](const Cut& x, const Cut& y) {
-    return x.tri != y.tri ? x.tri < y.tri : x.edge != y.edge ? x.edge < y.edge : x.t < y.t;
-  });
+  const auto n = static_cast<std::uint32_t>(s.tris.size());
+  // Segments and cuts grouped by triangle (a counting sort: a pair of
+  // parallel rods has hundreds of thousands), cuts then ordered along each
+  // edge within their triangle's few.
+  const auto byTriangle = [n](auto& items) {
+    std::vector<std::uint32_t> start(n + 1, 0);
+    for (const auto& x : items)
+      ++start[x.tri + 1];
+    for (std::uint32_t t = 0; t < n; ++t)
+      start[t + 1] += start[t];
+    std::remove_reference_t<decltype(items)> sorted(items.size());
+    for (const auto& x : items)
+      sorted[start[x.tri]++] = x;
+    items.swap(sorted);
+  };
+  byTriangle(s.segs);
+  byTriangle(s.cuts);
+  for (std::size_t a = 0; a < s.cuts.size();) {
+    std::size_t b = a + 1;
+    while (b < s.cuts.size() && s.cuts[b].tri == s.cuts[a].tri)
+      ++b;
+    std::sort(s.cuts.begin() + static_cast<std::ptrdiff_t>(a), s.cuts.begin() + static_cast<std::ptrdiff_t>(b),
+              [](const Cut& x, const Cut& y) { return x.edge != y.edge ? x.edge < y.edge : x.t < y.t; });
+    a = b;
+  }
   std::vector<Crossing> buf;
   // Triangles the other surface does not touch, joined across edges it
   // does not cut, are all inside or all outside: one point test per group.
-  const auto n = static_cast<std::uint32_t>(s.tris.size());
   std::vector<char> touched(n, 0);
   for (const Seg& g : s.segs)
     touched[g.tri] = 1;
@@ -330,79 +351,62 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   if (A.tris.empty() && B.tris.empty())
     return out;
 
-  // Candidate triangle pairs through a uniform grid over the box: each pair
-  // whose boxes meet is tested once, in the cell holding the low corner of
-  // the boxes' intersection.
+  // Candidate triangle pairs by a sweep along the axis on which the
+  // triangles' boxes are shortest relative to the pair's box (one-way scan:
+  // each pair whose boxes meet within tau is met once, by the box that
+  // starts first). A rod's side strips run its whole length: along that
+  // axis every strip meets every other, across it only its neighbours. (A
+  // uniform grid visited each pair of overlapping strips in every cell they
+  // share — up to 256 times for two parallel rods.)
   const Vec3 ext = bhi - blo;
-  const double n = static_cast<double>(A.tris.size() + B.tris.size());
-  double g = std::cbrt(std::max(ext.prod(), 1e-300) / (2 * n));
-  std::array<int, 3> dim{};
-  for (;;) {
-    double cells = 1;
+  int axis = 0;
+  {
+    double best = std::numeric_limits<double>::infinity();
     for (int k = 0; k < 3; ++k) {
-      dim[static_cast<std::size_t>(k)] = std::clamp(static_cast<int>(std::ceil(ext[k] / g)), 1, 256);
-      cells *= dim[static_cast<std::size_t>(k)];
-    }
-    if (cells <= 8 * n + 512)
-      break;
-    g *= 1.5;
-  }
-  const auto cellOf = [&](int k, double v) {
-    return std::clamp(static_cast<int>((v - blo[k]) / ext[k] * dim[static_cast<std::size_t>(k)]), 0,
-                      dim[static_cast<std::size_t>(k)] - 1);
-  };
-  const auto index = [&](int i, int j, int k) {
-    return (static_cast<std::size_t>(i) * static_cast<std::size_t>(dim[1]) + static_cast<std::size_t>(j)) *
-               static_cast<std::size_t>(dim[2]) +
-           static_cast<std::size_t>(k);
-  };
-  const std::size_t cells =
-      static_cast<std::size_t>(dim[0]) * static_cast<std::size_t>(dim[1]) * static_cast<std::size_t>(dim[2]);
-  const auto bin = [&](const std::vector<Tri>& tris, std::vector<std::uint32_t>& start,
-                       std::vector<std::uint32_t>& items) {
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> entries;
-    for (std::uint32_t t = 0; t < tris.size(); ++t) {
-      const Tri& T = tris[t];
-      const int i0 = cellOf(0, T.lo.x()), i1 = cellOf(0, T.hi.x());
-      const int j0 = cellOf(1, T.lo.y()), j1 = cellOf(1, T.hi.y());
-      const int k0 = cellOf(2, T.lo.z()), k1 = cellOf(2, T.hi.z());
-      for (int i = i0; i <= i1; ++i)
-        for (int j = j0; j <= j1; ++j)
-          for (int k = k0; k <= k1; ++k)
-            entries.emplace_back(static_cast<std::uint32_t>(index(i, j, k)), t);
-    }
-    start.assign(cells + 1, 0);
-    for (const auto& e : entries)
-      ++start[e.first + 1];
-    for (std::size_t c = 0; c < cells; ++c)
-      start[c + 1] += start[c];
-    items.resize(entries.size());
-    std::vector<std::uint32_t> at(start.begin(), start.end() - 1);
-    for (const auto& e : entries)
-      items[at[e.first]++] = e.second;
-  };
-  std::vector<std::uint32_t> startA, itemsA, startB, itemsB;
-  bin(A.tris, startA, itemsA);
-  bin(B.tris, startB, itemsB);
-  for (int i = 0; i < dim[0]; ++i)
-    for (int j = 0; j < dim[1]; ++j)
-      for (int k = 0; k < dim[2]; ++k) {
-        const std::size_t c = index(i, j, k);
-        for (std::uint32_t x = startA[c]; x < startA[c + 1]; ++x) {
-          const Tri& ta = A.tris[itemsA[x]];
-          for (std::uint32_t y = startB[c]; y < startB[c + 1]; ++y) {
-            const Tri& tb = B.tris[itemsB[y]];
-            if (ta.n.z() == 0 && tb.n.z() == 0)
-              continue; // neither contributes
-            const Vec3 mlo = ta.lo.cwiseMax(tb.lo), mhi = ta.hi.cwiseMin(tb.hi);
-            if ((mlo.array() > mhi.array() + tau).any())
-              continue;
-            if (cellOf(0, mlo.x()) != i || cellOf(1, mlo.y()) != j || cellOf(2, mlo.z()) != k)
-              continue; // tested in another cell
-            intersect(ta, itemsA[x], tb, itemsB[y], tau, A, B);
-          }
-        }
+      double spread = 0;
+      for (const auto* tris : {&A.tris, &B.tris})
+        for (const Tri& t : *tris)
+          spread += t.hi[k] - t.lo[k];
+      const double rel = spread / std::max(ext[k], 1e-300);
+      if (rel < best) {
+        best = rel;
+        axis = k;
       }
+    }
+  }
+  const auto order = [&](const std::vector<Tri>& tris) {
+    std::vector<std::uint32_t> o(tris.size());
+    std::iota(o.begin(), o.end(), 0u);
+    std::sort(o.begin(), o.end(), [&](std::uint32_t x, std::uint32_t y) {
+      const double lx = tris[x].lo[axis], ly = tris[y].lo[axis];
+      return lx != ly ? lx < ly : x < y;
+    });
+    return o;
+  };
+  const std::vector<std::uint32_t> oa = order(A.tris), ob = order(B.tris);
+  const auto meets = [&](const Tri& ta, const Tri& tb) {
+    if (ta.n.z() == 0 && tb.n.z() == 0)
+      return false; // neither contributes
+    for (int k = 0; k < 3; ++k)
+      if (ta.lo[k] > tb.hi[k] + tau || tb.lo[k] > ta.hi[k] + tau)
+        return false;
+    return true;
+  };
+  for (std::size_t i = 0, j = 0; i < oa.size() && j < ob.size();) {
+    const Tri& ta = A.tris[oa[i]];
+    const Tri& tb = B.tris[ob[j]];
+    if (ta.lo[axis] <= tb.lo[axis]) {
+      for (std::size_t y = j; y < ob.size() && B.tris[ob[y]].lo[axis] <= ta.hi[axis] + tau; ++y)
+        if (meets(ta, B.tris[ob[y]]))
+          intersect(ta, oa[i], B.tris[ob[y]], ob[y], tau, A, B);
+      ++i;
+    } else {
+      for (std::size_t x = i; x < oa.size() && A.tris[oa[x]].lo[axis] <= tb.hi[axis] + tau; ++x)
+        if (meets(A.tris[oa[x]], tb))
+          intersect(A.tris[oa[x]], oa[x], tb, ob[j], tau, A, B);
+      ++j;
+    }
+  }
   out.crossed = !A.segs.empty() || !B.segs.empty();
   if (onlyIfCrossing && !out.crossed)
     return out;
