@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <map>
 #include <numeric>
 #include <optional>
@@ -24,11 +25,19 @@ struct CellBound {
   double eu = 0, ev = 0; // second differences along u and v (for choosing the split)
 };
 struct Key4Hash {
+  // The four values' bit patterns mixed (splitmix64 steps): std::hash<double>
+  // hashes bytes, a sixth of a fine tessellation's time.
   std::size_t operator()(const std::array<double, 4>& k) const {
-    std::size_t h = 0;
-    for (double x : k)
-      h = h * 1000003u ^ std::hash<double>{}(x);
-    return h;
+    std::uint64_t h = 0x9e3779b97f4a7c15ULL;
+    for (double x : k) {
+      std::uint64_t b;
+      std::memcpy(&b, &x, sizeof b);
+      h ^= b + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+      h = (h ^ (h >> 30)) * 0xbf58476d1ce4e5b9ULL;
+      h = (h ^ (h >> 27)) * 0x94d049bb133111ebULL;
+      h ^= h >> 31;
+    }
+    return static_cast<std::size_t>(h);
   }
 };
 
@@ -41,6 +50,8 @@ struct FaceGrid {
   std::vector<double> U, V;           // normalised grid lines (contain the knots)
   std::vector<std::vector<Vec4>> bez; // [a * (nkv.size()-1) + b]
   std::vector<char> planar;           // per patch: its control points lie in one plane
+  /// Degree elevation p → p + 1: C(p, k) / C(p + 1, i) at [i * (p + 1) + k].
+  std::vector<double> elevU, elevV;
   /// Cell bounds already computed, by the cell's four grid values (refinement
   /// revisits every cell on each pass; most are unchanged).
   mutable std::unordered_map<std::array<double, 4>, CellBound, Key4Hash> memo;
@@ -57,16 +68,32 @@ std::vector<double> normalisedKnots(const KnotVector& kv) {
   return out;
 }
 
-/// Insert t into the sorted list unless a value within kDedupe exists.
-bool insertParam(std::vector<double>& L, double t) {
-  t = std::clamp(t, 0.0, 1.0);
-  auto it = std::lower_bound(L.begin(), L.end(), t);
-  if (it != L.end() && *it - t <= kDedupe)
-    return false;
-  if (it != L.begin() && t - *(it - 1) <= kDedupe)
-    return false;
-  L.insert(it, t);
-  return true;
+/// Merges the values `add` (any order) into the sorted list, skipping those
+/// within kDedupe of a value already there or added: one pass, where
+/// inserting them one by one shifted the list for each (refinement doubles
+/// a fine grid's lines nine times over).
+bool mergeParams(std::vector<double>& L, std::vector<double> add) {
+  for (double& t : add)
+    t = std::clamp(t, 0.0, 1.0);
+  std::sort(add.begin(), add.end());
+  std::vector<double> out;
+  out.reserve(L.size() + add.size());
+  bool added = false;
+  std::size_t i = 0, j = 0;
+  while (i < L.size() || j < add.size()) {
+    if (j == add.size() || (i < L.size() && L[i] <= add[j])) {
+      out.push_back(L[i++]); // the list's own values are kept as they are
+      continue;
+    }
+    const double t = add[j++];
+    if ((!out.empty() && t - out.back() <= kDedupe) || (i < L.size() && L[i] - t <= kDedupe))
+      continue;
+    out.push_back(t);
+    added = true;
+  }
+  if (added)
+    L.swap(out);
+  return added;
 }
 
 bool isPlanar(const std::vector<Vec4>& P);
@@ -225,8 +252,8 @@ CellBound computeCellBound(const FaceGrid& g, double t0, double t1, double r0, d
           const int ii = i - k, jj = j - l;
           if (ii < 0 || ii > p || jj < 0 || jj > q)
             continue;
-          const double al = binomial(p, ii) / binomial(p + 1, i);
-          const double be = binomial(q, jj) / binomial(q + 1, j);
+          const double al = g.elevU[static_cast<std::size_t>(i * (p + 1) + ii)];
+          const double be = g.elevV[static_cast<std::size_t>(j * (q + 1) + jj)];
           const Vec4& X = at(ii, jj);
           c += al * be * (X.head<3>() - X.w() * corner[k][l]);
         }
@@ -300,10 +327,8 @@ bool refineFace(FaceGrid& g, double tol, int maxCells) {
     for (std::size_t i = 0; i + 1 < g.V.size(); ++i)
       if (splitV[i] && static_cast<int>(g.V.size()) < maxCells + 1)
         V2.push_back(0.5 * (g.V[i] + g.V[i + 1]));
-    for (double t : U2)
-      added |= insertParam(g.U, t);
-    for (double t : V2)
-      added |= insertParam(g.V, t);
+    added |= mergeParams(g.U, std::move(U2));
+    added |= mergeParams(g.V, std::move(V2));
     if (!added)
       break;
     changed = true;
@@ -403,6 +428,12 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
     g.U = g.nku;
     g.V = g.nkv;
     buildBezier(g);
+    for (auto [deg, elev] : {std::pair{g.p, &g.elevU}, std::pair{g.q, &g.elevV}}) {
+      elev->assign(static_cast<std::size_t>((deg + 2) * (deg + 1)), 0.0);
+      for (int i = 0; i <= deg + 1; ++i)
+        for (int k = 0; k <= deg; ++k)
+          (*elev)[static_cast<std::size_t>(i * (deg + 1) + k)] = binomial(deg, k) / binomial(deg + 1, i);
+    }
     refineFace(g, opt.tolerance, opt.maxCellsPerDirection);
   }
   // Make grids agree along shared edges, then re-refine, until stable.
@@ -411,11 +442,16 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
     for (const auto& e : brep.edges()) {
       auto& L0 = sideList(grids[static_cast<std::size_t>(e.face0)], e.side0);
       auto& L1 = sideList(grids[static_cast<std::size_t>(e.face1)], e.side1);
-      const std::vector<double> a = L0, b = L1;
-      for (double t : a)
-        changed |= insertParam(L1, e.sameDirection ? t : 1.0 - t);
-      for (double t : b)
-        changed |= insertParam(L0, e.sameDirection ? t : 1.0 - t);
+      const auto mapped = [&](const std::vector<double>& from) {
+        std::vector<double> out(from);
+        if (!e.sameDirection)
+          for (double& t : out)
+            t = 1.0 - t;
+        return out;
+      };
+      const std::vector<double> a = mapped(L0), b = mapped(L1);
+      changed |= mergeParams(L1, a);
+      changed |= mergeParams(L0, b);
     }
     if (!changed)
       break;
