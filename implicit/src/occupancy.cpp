@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 // Scan conversion by hand: OpenVDB's mesh-to-volume computes a narrow band
 // of distances (and needs it to find the inside), which costs a band of
@@ -244,8 +245,8 @@ ColumnBuckets bucketsOf(const Occupancy& occ) {
   };
   // Counting sort in two passes over the items' squares (no list of
   // (square, item) pairs: a long strip of a rod lies in hundreds of squares).
-  const auto bucket = [&](std::size_t count, const auto& forSquares, std::vector<std::uint32_t>& start,
-                          UninitializedVector<std::uint32_t>& items) {
+  const auto bucket = [&](std::size_t count, const auto& forSquares, std::vector<std::uint32_t>& start, auto& items) {
+    using Index = typename std::remove_reference_t<decltype(items)>::value_type;
     start.assign(cols + 1, 0);
     for (std::size_t k = 0; k < count; ++k)
       forSquares(k, [&](std::size_t c) { ++start[c + 1]; });
@@ -254,17 +255,19 @@ ColumnBuckets bucketsOf(const Occupancy& occ) {
     items.resize(start[cols]);
     std::vector<std::uint32_t> at(start.begin(), start.end() - 1);
     for (std::size_t k = 0; k < count; ++k)
-      forSquares(k, [&](std::size_t c) { items[at[c]++] = static_cast<std::uint32_t>(k); });
+      forSquares(k, [&](std::size_t c) { items[at[c]++] = static_cast<Index>(k); });
   };
-  bucket(
-      occ.projected.size(),
-      [&](std::size_t tri, const auto& visit) {
-        const ProjectedTriangle& p = occ.projected[tri];
-        if (p.area == 0)
-          return; // vertical: no z ray crosses it
-        squares(p.lo[0], p.lo[1], p.hi[0], p.hi[1], [&](int, int, std::size_t c) { visit(c); });
-      },
-      b.start, b.items);
+  const auto triangleSquares = [&](std::size_t tri, const auto& visit) {
+    const ProjectedTriangle& p = occ.projected[tri];
+    if (p.area == 0)
+      return; // vertical: no z ray crosses it
+    squares(p.lo[0], p.lo[1], p.hi[0], p.hi[1], [&](int, int, std::size_t c) { visit(c); });
+  };
+  b.wide = occ.projected.size() > 0xffff;
+  if (b.wide)
+    bucket(occ.projected.size(), triangleSquares, b.start, b.items32);
+  else
+    bucket(occ.projected.size(), triangleSquares, b.start, b.items16);
   bucket(
       occ.folds.size(),
       [&](std::size_t f, const auto& visit) {
@@ -438,21 +441,26 @@ void castZ(const Occupancy& occ, double x, double y, std::vector<Crossing>& out,
   if (cell < 0)
     return;
   const auto c = static_cast<std::size_t>(cell);
-  for (std::uint32_t k = b.start[c]; k < b.start[c + 1]; ++k) {
-    const std::size_t tri = b.items[k]; // vertical triangles are not bucketed
+  const auto test = [&](std::size_t tri) { // vertical triangles are not bucketed
     const ProjectedTriangle& pt = occ.projected[tri];
     if (x < pt.lo[0] || x > pt.hi[0] || y < pt.lo[1] || y > pt.hi[1])
-      continue;
+      return;
     const Projected p = fromStored(pt);
     double t = 0;
     if (!p.valid || !crosses(p, {x, y}, t, perturbation))
-      continue;
+      return;
     Crossing cr;
     cr.t = t;
     cr.face = occ.mesh.faceIds[tri];
     cr.dir = p.area > 0 ? -1 : 1;
     out.push_back(cr);
-  }
+  };
+  if (b.wide)
+    for (std::uint32_t k = b.start[c]; k < b.start[c + 1]; ++k)
+      test(b.items32[k]);
+  else
+    for (std::uint32_t k = b.start[c]; k < b.start[c + 1]; ++k)
+      test(b.items16[k]);
   std::sort(out.begin(), out.end(),
             [](const Crossing& a, const Crossing& b2) { return a.t != b2.t ? a.t < b2.t : a.dir < b2.dir; });
 }

@@ -80,8 +80,13 @@ struct Segment2 {
 /// interval appears, vanishes or jumps.
 struct ColumnBuckets {
   int i0 = 0, j0 = 0, ni = 0, nj = 0; ///< squares i0 <= i < i0+ni, j0 <= j < j0+nj
-  std::vector<std::uint32_t> start;   ///< ni·nj + 1 offsets into items
-  UninitializedVector<std::uint32_t> items;
+  std::vector<std::uint32_t> start;   ///< ni·nj + 1 offsets into the items
+  /// The non-vertical triangles per square, as 16-bit indices when the mesh
+  /// has at most 65 535 triangles (a rod's buckets were 600 MB of a
+  /// 1 000-rod run's 2 GB at 32 bits), else as 32-bit ones (`wide`).
+  UninitializedVector<std::uint16_t> items16;
+  UninitializedVector<std::uint32_t> items32;
+  bool wide = false;
   std::vector<std::uint32_t> foldStart;         ///< ni·nj + 1 offsets into foldItems
   UninitializedVector<std::uint32_t> foldItems; ///< indices into Occupancy::folds
 };
