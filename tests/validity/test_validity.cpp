@@ -693,6 +693,27 @@ TEST(Validity, ASplitIsDecidedExactlyBesideALayerTheVoxelsDoNotSee) {
   EXPECT_EQ(find(r, "splitting", "boss"), nullptr) << describe(r);
 }
 
+// A slot thinner than a voxel (0.5 wide at h = 1) right through a boss: no
+// voxel centre lies in it, so the voxels see one piece; a cutter that thin
+// is checked on the exact solids anyway. Both ways: the same slot 5.8 deep
+// leaves 0.2 of the boss under it, one piece.
+TEST(Validity, ASlotThinnerThanAVoxelSplitsExactly) {
+  const json boss =
+      attached("boss", "FreeformBoss", {{"length", 30}, {"width", 20}, {"height", 6}}, "base.top", {5, 5, 10});
+  const auto slot = [](double depth) {
+    return placed("slot", "Slot", {{"length", 40}, {"width", 0.5}, {"depth", depth}}, {20, 15, 16}, {0, 0, 90});
+  };
+  const FeatureModel cut = makeModel({block(40, 30, 10), boss, slot(8)}, json::object(), 1.0);
+  EXPECT_EQ(find(check(cut, false), "splitting", "boss"), nullptr) << "voxels alone see one piece";
+  const Report split = check(cut);
+  const Violation* v = find(split, "splitting", "boss");
+  ASSERT_NE(v, nullptr) << describe(split);
+  EXPECT_EQ(v->confirmed, Decision::Exact) << v->evidence;
+  EXPECT_NE(v->evidence.find("1 piece"), std::string::npos) << v->evidence;
+  const Report r = check(makeModel({block(40, 30, 10), boss, slot(5.8)}, json::object(), 1.0));
+  EXPECT_EQ(find(r, "splitting", "boss"), nullptr) << describe(r);
+}
+
 TEST(Validity, ANeckThinnerThanAVoxelWithNoCutterIsNotASplit) {
   // An hourglass boss (a meridian revolve): two cones joined by a neck of
   // radius 0.15 and length 1, thinner than the voxels (h = 0.5: no voxel

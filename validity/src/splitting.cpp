@@ -1,5 +1,6 @@
-// Splitting: a feature cut into pieces by others, found on the voxels and
-// decided on the exact solids (CGAL booleans on the certified tessellations).
+// Splitting: a feature cut into pieces by others, found on the voxels (or, for
+// a cutter thinner than they resolve, looked for anyway) and decided on the
+// exact solids (CGAL booleans on the certified tessellations).
 
 #include "check_run.h"
 #include "exact_solid.h"
@@ -17,8 +18,8 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
   for (const auto& c : cs)
     if (c.material && std::binary_search(c.owners.begin(), c.owners.end(), fi))
       mine.push_back(c.id);
-  if (mine.size() < 2)
-    return;
+  if (mine.empty())
+    return; // no material of its own: absorption's concern, not splitting's
   std::map<int, int> pieceOf;
   int pieces = 0;
   for (int s : mine) {
@@ -37,8 +38,6 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
     }
     ++pieces;
   }
-  if (pieces < 2)
-    return;
   const int voxelPieces = pieces;
   // Exactly: only later subtractive features can cut the feature apart
   // (its own B-rep is one solid; earlier features do not override it). Its
@@ -50,12 +49,14 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
   // neck thinner than h. Undecided when a solid has no exact form, CGAL
   // cannot compute the booleans, or a piece is too thin to tell from the
   // tessellations' error.
-  bool decided = false;
-  std::string exactly;
-  if (o_.exact && exact_[i]) {
-    std::vector<CsgStep> steps;
-    std::vector<std::size_t> cutters;
-    bool allExact = true;
+  //
+  // One voxel piece is not the end when a cutter is thinner than the voxels
+  // resolve (its mean thickness 2V/A below 2h: a saw cut, a thin slot): no
+  // voxel centre need lie in it, so the exact solids are asked anyway.
+  std::vector<CsgStep> steps;
+  std::vector<std::size_t> cutters;
+  bool allExact = true, thinCutter = false;
+  if (o_.exact && exact_[i])
     for (std::size_t g : near_[i]) { // in precedence order
       if (g <= i)
         continue;
@@ -68,9 +69,18 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
         break;
       }
       steps.push_back({exact_[g], additive_[g]});
-      if (!additive_[g])
+      if (!additive_[g]) {
         cutters.push_back(g);
+        const nurbs::TriangleMesh& m = exact_[g]->mesh();
+        const double area = nurbs::meshArea(m);
+        thinCutter = thinCutter || (area > 0 && 2 * std::abs(nurbs::meshVolume(m)) / area < 2 * h_);
+      }
     }
+  if (pieces < 2 && !(allExact && thinCutter))
+    return;
+  bool decided = false;
+  std::string exactly;
+  if (o_.exact && exact_[i]) {
     if (allExact && cutters.empty())
       return;
     if (allExact)
@@ -84,10 +94,12 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
           return; // one piece: a layer thinner than the voxels joins them
         }
       }
+    if (voxelPieces < 2 && !decided)
+      return; // only the thin cutter raised the question, and the exact stage did not confirm it
   }
-  Violation v =
-      base(i, ViolationKind::Splitting, Stage::Interaction,
-           verdictOf(decided, "voxels: its material falls into " + std::to_string(voxelPieces) + " pieces" + exactly));
+  Violation v = base(i, ViolationKind::Splitting, Stage::Interaction,
+                     verdictOf(decided, "voxels: its material falls into " + std::to_string(voxelPieces) +
+                                            (voxelPieces == 1 ? " piece" : " pieces") + exactly));
   v.cells = mine;
   v.bbox = bounds_[i];
   v.message = sf(i) + " has been split into " + std::to_string(pieces) + " separate pieces";
