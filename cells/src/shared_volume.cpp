@@ -8,7 +8,6 @@
 #include <cstdint>
 #include <limits>
 #include <numeric>
-#include <unordered_map>
 
 // Why by hand: CGAL's corefinement (Polygon_mesh_processing) builds the
 // intersection mesh itself, with exact constructions and a halfedge
@@ -234,14 +233,12 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
     }
   std::vector<signed char> groupInside(n, -1);
   // The side of each mesh vertex, tested once (shared by its triangles).
-  std::unordered_map<std::int32_t, bool> vertexSide;
+  std::vector<signed char> vertexSide(s.self->mesh.vertices.size(), -1);
   const auto vertexInside = [&](std::int32_t v, const Vec3& p) {
-    const auto it = vertexSide.find(v);
-    if (it != vertexSide.end())
-      return it->second;
-    const bool in = insideOther(s, p, tau, buf);
-    vertexSide.emplace(v, in);
-    return in;
+    signed char& side = vertexSide[static_cast<std::size_t>(v)];
+    if (side < 0)
+      side = insideOther(s, p, tau, buf) ? 1 : 0;
+    return side == 1;
   };
   std::vector<double> ts;
   std::size_t si = 0, ci = 0;
@@ -375,12 +372,13 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
     }
   }
   const auto order = [&](const std::vector<Tri>& tris) {
+    std::vector<std::pair<double, std::uint32_t>> keyed(tris.size());
+    for (std::uint32_t t = 0; t < tris.size(); ++t)
+      keyed[t] = {tris[t].lo[axis], t};
+    std::sort(keyed.begin(), keyed.end());
     std::vector<std::uint32_t> o(tris.size());
-    std::iota(o.begin(), o.end(), 0u);
-    std::sort(o.begin(), o.end(), [&](std::uint32_t x, std::uint32_t y) {
-      const double lx = tris[x].lo[axis], ly = tris[y].lo[axis];
-      return lx != ly ? lx < ly : x < y;
-    });
+    for (std::size_t k = 0; k < keyed.size(); ++k)
+      o[k] = keyed[k].second;
     return o;
   };
   const std::vector<std::uint32_t> oa = order(A.tris), ob = order(B.tris);
