@@ -135,14 +135,16 @@ struct Server {
 
 void sendJson(httplib::Response& res, int status, const json& body) {
   res.status = status;
-  res.set_content(body.dump(), kJson);
+  // Replace, not throw, should a byte that is not UTF-8 reach a string (a
+  // request path, a message): an answer is always sent.
+  res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), kJson);
 }
 
 void sendError(httplib::Response& res, int status, const std::string& message, int revision,
                const std::string& pointer = "") {
-  json j = {{"error", shortenQuoted(message)}};
+  json j = {{"error", validUtf8(shortenQuoted(message))}};
   if (!pointer.empty())
-    j["pointer"] = pointer;
+    j["pointer"] = validUtf8(pointer);
   j["revision"] = revision;
   sendJson(res, status, j);
 }

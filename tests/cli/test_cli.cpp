@@ -798,6 +798,28 @@ TEST(Cli, LongQuotedValuesAreShortenedInMessages) {
   EXPECT_EQ(semform::shortenQuoted("feature's 'hole' is 'short'"), "feature's 'hole' is 'short'");
 }
 
+// A byte that is not UTF-8 in a document reaches the message as \xHH, so the
+// message stays valid UTF-8 (a JSON answer, a Python exception) and still
+// names the file and pointer. The escaping against hand-made sequences:
+// multi-byte characters kept, stray, truncated, overlong and surrogate ones escaped.
+TEST(Cli, BytesThatAreNotUtf8AreEscapedInMessages) {
+  const std::string model = writeTemp("not_utf8.json", "{\"semform\": 1, \"units\": \"\xff\xfe\"}");
+  const CliRun r = run("check " + model);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("#/units"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("\\xFF"), std::string::npos) << r.err;
+  EXPECT_EQ(semform::validUtf8(r.err), r.err) << "the message is valid UTF-8";
+  EXPECT_EQ(semform::validUtf8("mm\u00b3 \u00fc \U0001D465"), "mm\u00b3 \u00fc \U0001D465");
+  EXPECT_EQ(semform::validUtf8("a\xff"
+                               "b"),
+            "a\\xFFb");
+  EXPECT_EQ(semform::validUtf8("\xc3"), "\\xC3");                            // truncated
+  EXPECT_EQ(semform::validUtf8("\xc0\x80"), "\\xC0\\x80");                   // overlong NUL
+  EXPECT_EQ(semform::validUtf8("\xed\xa0\x80"), "\\xED\\xA0\\x80");          // a surrogate
+  EXPECT_EQ(semform::validUtf8("\xf4\x90\x80\x80"), "\\xF4\\x90\\x80\\x80"); // beyond U+10FFFF
+  EXPECT_EQ(semform::InputError("it\xff", "bad\xfe").what(), std::string("it\\xFF: bad\\xFE"));
+}
+
 TEST(Cli, MisspeltNamesGetASuggestion) {
   const std::string model = kSrc + "/examples/freeform_boss.json";
   const CliRun feature =

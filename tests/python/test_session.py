@@ -298,6 +298,11 @@ def test_broken_documents_name_the_pointer(tmp_path):
     bad.write_text('{"semform": 1, "features": [}')
     with pytest.raises(semform.InputError, match=r"bad\.json"):
         semform.Model.load(bad)
+    # A byte that is not UTF-8 is escaped in the message, which still names the file.
+    broken = tmp_path / "not_utf8.json"
+    broken.write_bytes(b'{"semform": 1, "units": "\xff\xfe"}')
+    with pytest.raises(semform.InputError, match=r"not_utf8\.json#/units.*\\xFF"):
+        semform.Model.load(broken)
     with pytest.raises(semform.FileNotFoundInputError, match="missing.json") as e:
         semform.Model.load(tmp_path / "missing.json")
     assert isinstance(e.value, FileNotFoundError) and isinstance(e.value, ValueError)

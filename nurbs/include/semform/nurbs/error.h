@@ -47,6 +47,53 @@ inline std::string shortenQuoted(const std::string& message, std::size_t limit =
   return out;
 }
 
+/// `s` with every byte that is not part of well-formed UTF-8 written as the
+/// four characters \xHH. Messages echo a user's bytes (a file's broken
+/// string, what the JSON parser last read, a path), and the JSON writers and
+/// Python take only valid UTF-8: a message with one stray byte became an
+/// HTTP 500 in `serve` and an empty `InputError()` in Python. Written out
+/// here: the standard library has no UTF-8 validator, and nlohmann's only
+/// replaces bytes while dumping a JSON value.
+inline std::string validUtf8(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  const auto at = [&](std::size_t i) { return static_cast<unsigned char>(s[i]); };
+  for (std::size_t i = 0; i < s.size();) {
+    const unsigned char c = at(i);
+    int n = -1;                    // continuation bytes of the sequence
+    unsigned lo = 0x80, hi = 0xBF; // range of the first one (no overlongs, surrogates, > U+10FFFF)
+    if (c < 0x80)
+      n = 0;
+    else if (c >= 0xC2 && c <= 0xDF)
+      n = 1;
+    else if (c >= 0xE0 && c <= 0xEF) {
+      n = 2;
+      lo = c == 0xE0 ? 0xA0 : 0x80;
+      hi = c == 0xED ? 0x9F : 0xBF;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      n = 3;
+      lo = c == 0xF0 ? 0x90 : 0x80;
+      hi = c == 0xF4 ? 0x8F : 0xBF;
+    }
+    bool ok = n >= 0 && i + static_cast<std::size_t>(n) < s.size();
+    for (int k = 1; ok && k <= n; ++k) {
+      const unsigned char d = at(i + static_cast<std::size_t>(k));
+      ok = k == 1 ? (d >= lo && d <= hi) : (d >= 0x80 && d <= 0xBF);
+    }
+    if (ok) {
+      out.append(s, i, static_cast<std::size_t>(n) + 1);
+      i += static_cast<std::size_t>(n) + 1;
+    } else {
+      static const char* const kHex = "0123456789ABCDEF";
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+      ++i;
+    }
+  }
+  return out;
+}
+
 /// Bad input data (a user's file, a degenerate curve, a solver that does not
 /// converge): an expected outcome, reported with the offending item.
 ///
@@ -55,8 +102,10 @@ inline std::string shortenQuoted(const std::string& message, std::size_t limit =
 /// (a curve id, a JSON pointer) prefix it with `withContext()`.
 class InputError : public std::runtime_error {
 public:
-  InputError(std::string item, const std::string& message)
-      : std::runtime_error(item.empty() ? message : item + ": " + message), item_(std::move(item)), message_(message) {}
+  /// Both are kept as valid UTF-8 (validUtf8): what is not is escaped.
+  InputError(const std::string& item, const std::string& message)
+      : std::runtime_error(item.empty() ? validUtf8(message) : validUtf8(item) + ": " + validUtf8(message)),
+        item_(validUtf8(item)), message_(validUtf8(message)) {}
 
   /// The offending item, e.g. `knots[3]`.
   const std::string& item() const noexcept { return item_; }
