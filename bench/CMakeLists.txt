@@ -39,6 +39,7 @@ if(SEMFORM_BENCH_OCCT)
   if(SEMFORM_OCCT_INCLUDE AND SEMFORM_OCCT_TKBO AND EXISTS "${SEMFORM_OCCT_SHIM}/NCollection_AliasedArray.hxx")
     target_compile_definitions(bench_validity PRIVATE SEMFORM_HAVE_OCCT=1)
     target_include_directories(bench_validity SYSTEM PRIVATE ${SEMFORM_OCCT_INCLUDE} ${SEMFORM_OCCT_SHIM})
+    target_include_directories(bench_validity PRIVATE ${CMAKE_SOURCE_DIR}/io/src) # occt_surface.h
     target_link_libraries(bench_validity PRIVATE TKBO TKBool TKPrim TKMesh TKTopAlgo TKGeomAlgo TKBRep TKGeomBase TKG3d TKG2d TKMath TKernel)
   else()
     message(STATUS "Open CASCADE B-rep headers or the shim not found: validity benchmarks run without BOPAlgo_CellsBuilder")

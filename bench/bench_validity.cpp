@@ -21,6 +21,8 @@
 #include <set>
 
 #ifdef SEMFORM_HAVE_OCCT
+#include "occt_surface.h" // io/src: the STEP plugin's surface conversion
+
 #include <BOPAlgo_CellsBuilder.hxx>
 #include <BRepBuilderAPI_MakeFace.hxx>
 #include <BRepGProp.hxx>
@@ -30,12 +32,7 @@
 #include <BRepTools.hxx>
 #include <BRep_Tool.hxx>
 #include <GProp_GProps.hxx>
-#include <Geom_BSplineSurface.hxx>
 #include <Poly_Triangulation.hxx>
-#include <TColStd_Array1OfInteger.hxx>
-#include <TColStd_Array1OfReal.hxx>
-#include <TColStd_Array2OfReal.hxx>
-#include <TColgp_Array2OfPnt.hxx>
 #include <TopExp_Explorer.hxx>
 #include <TopTools_IndexedDataMapOfShapeListOfShape.hxx>
 #include <TopTools_ListOfShape.hxx>
@@ -593,41 +590,9 @@ void BM_Cells_occtCellsBuilder(benchmark::State& state) {
 }
 BENCHMARK(BM_Cells_occtCellsBuilder)->Apply(featureCounts);
 
-/// OCCT face of a semform NURBS surface (poles, weights, knots as given).
+/// OCCT face of a semform NURBS surface (the STEP plugin's conversion).
 TopoDS_Face occtFace(const nurbs::NurbsSurface& s) {
-  const int nu = static_cast<int>(s.countU()), nv = static_cast<int>(s.countV());
-  TColgp_Array2OfPnt poles(1, nu, 1, nv);
-  TColStd_Array2OfReal weights(1, nu, 1, nv);
-  for (int i = 0; i < nu; ++i)
-    for (int j = 0; j < nv; ++j) {
-      const nurbs::Vec3 p = s.controlPoint(static_cast<std::size_t>(i), static_cast<std::size_t>(j));
-      poles.SetValue(i + 1, j + 1, gp_Pnt(p.x(), p.y(), p.z()));
-      weights.SetValue(i + 1, j + 1, s.weight(static_cast<std::size_t>(i), static_cast<std::size_t>(j)));
-    }
-  const auto knots = [](const nurbs::KnotVector& kv, TColStd_Array1OfReal& k, TColStd_Array1OfInteger& m) {
-    std::vector<double> values;
-    std::vector<int> counts;
-    for (double u : kv.knots())
-      if (!values.empty() && u == values.back())
-        ++counts.back();
-      else {
-        values.push_back(u);
-        counts.push_back(1);
-      }
-    k.Resize(1, static_cast<int>(values.size()), false);
-    m.Resize(1, static_cast<int>(values.size()), false);
-    for (std::size_t i = 0; i < values.size(); ++i) {
-      k.SetValue(static_cast<int>(i) + 1, values[i]);
-      m.SetValue(static_cast<int>(i) + 1, counts[i]);
-    }
-  };
-  TColStd_Array1OfReal uk(1, 1), vk(1, 1);
-  TColStd_Array1OfInteger um(1, 1), vm(1, 1);
-  knots(s.knotsU(), uk, um);
-  knots(s.knotsV(), vk, vm);
-  const Handle(Geom_BSplineSurface) g =
-      new Geom_BSplineSurface(poles, weights, uk, vk, um, vm, s.degreeU(), s.degreeV());
-  return BRepBuilderAPI_MakeFace(g, 1e-7).Face();
+  return BRepBuilderAPI_MakeFace(io::detail::toOcct(s), 1e-7).Face();
 }
 
 void BM_Tessellate_crownedSlab_occt(benchmark::State& state) {

@@ -6,6 +6,7 @@
 // This file is the plugin libsemform_step.so (the only code that links OCCT),
 // loaded by step.cpp the first time a process writes STEP.
 
+#include "occt_surface.h"
 #include "semform/nurbs/atomic_write.h"
 #include "semform/nurbs/error.h"
 #include "step_plugin.h"
@@ -55,45 +56,7 @@ using nurbs::KnotVector;
 using nurbs::NurbsSurface;
 using nurbs::Vec3;
 
-/// Distinct knots and their multiplicities, as OCCT takes them.
-void knotsOf(const KnotVector& kv, TColStd_Array1OfReal& knots, TColStd_Array1OfInteger& mults) {
-  const auto& k = kv.knots();
-  std::vector<double> values;
-  std::vector<int> counts;
-  for (double u : k) {
-    if (!values.empty() && u == values.back())
-      ++counts.back();
-    else {
-      values.push_back(u);
-      counts.push_back(1);
-    }
-  }
-  knots.Resize(1, static_cast<int>(values.size()), false);
-  mults.Resize(1, static_cast<int>(values.size()), false);
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    knots.SetValue(static_cast<int>(i) + 1, values[i]);
-    mults.SetValue(static_cast<int>(i) + 1, counts[i]);
-  }
-}
-
-Handle(Geom_BSplineSurface) toOcct(const NurbsSurface& s) {
-  const int nu = static_cast<int>(s.countU()), nv = static_cast<int>(s.countV());
-  TColgp_Array2OfPnt poles(1, nu, 1, nv);
-  TColStd_Array2OfReal weights(1, nu, 1, nv);
-  for (int i = 0; i < nu; ++i)
-    for (int j = 0; j < nv; ++j) {
-      const Vec3 p = s.controlPoint(static_cast<std::size_t>(i), static_cast<std::size_t>(j));
-      poles.SetValue(i + 1, j + 1, gp_Pnt(p.x(), p.y(), p.z()));
-      weights.SetValue(i + 1, j + 1, s.weight(static_cast<std::size_t>(i), static_cast<std::size_t>(j)));
-    }
-  TColStd_Array1OfReal uk(1, 1), vk(1, 1);
-  TColStd_Array1OfInteger um(1, 1), vm(1, 1);
-  knotsOf(s.knotsU(), uk, um);
-  knotsOf(s.knotsV(), vk, vm);
-  if (s.isRational())
-    return new Geom_BSplineSurface(poles, weights, uk, vk, um, vm, s.degreeU(), s.degreeV());
-  return new Geom_BSplineSurface(poles, uk, vk, um, vm, s.degreeU(), s.degreeV());
-}
+using detail::toOcct;
 
 const char* occtUnit(const std::string& units) {
   static const std::pair<const char*, const char*> kUnits[] = {{"mm", "MM"}, {"cm", "CM"},   {"m", "M"},

@@ -4,12 +4,10 @@
 // CGAL's corefinement is used rather than a hand-written mesh boolean: its
 // predicates are exact and it handles coplanar and touching triangles.
 
-#include "exact_solid.h"
+#include "exact_solid_impl.h"
 
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/connected_components.h>
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
-#include <CGAL/Surface_mesh.h>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -17,42 +15,33 @@
 namespace semform::validity {
 
 namespace {
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Point = K::Point_3;
-using Mesh = CGAL::Surface_mesh<Point>;
+using cgal::Mesh;
+using cgal::Point;
 namespace PMP = CGAL::Polygon_mesh_processing;
 
-/// The solid's certified tessellation as a CGAL mesh; null when it is not a
-/// closed manifold (the booleans need meshes that bound a volume).
-std::optional<Mesh> meshOf(const ExactSolid& s) {
-  const nurbs::TriangleMesh& t = s.mesh();
-  if (!nurbs::isClosedManifold(t))
+/// The solid's CGAL mesh (built with it), to be consumed by a boolean; null
+/// when the tessellation is not a closed manifold (the booleans need meshes
+/// that bound a volume).
+std::optional<Mesh> meshOf(const ExactSolid::Impl& m) {
+  if (!m.side)
     return std::nullopt;
-  Mesh m;
-  std::vector<Mesh::Vertex_index> v;
-  v.reserve(t.vertices.size());
-  for (const auto& p : t.vertices)
-    v.push_back(m.add_vertex(Point(p.x(), p.y(), p.z())));
-  for (const auto& tr : t.triangles)
-    if (m.add_face(v[static_cast<std::size_t>(tr[0])], v[static_cast<std::size_t>(tr[1])],
-                   v[static_cast<std::size_t>(tr[2])]) == Mesh::null_face())
-      return std::nullopt;
-  return m;
+  return m.mesh;
 }
 } // namespace
 
 std::optional<CsgPieces> piecesAfter(const ExactSolid& base, const std::vector<CsgStep>& steps) {
   if (base.selfIntersects())
     return std::nullopt;
-  std::optional<Mesh> result = meshOf(base);
-  if (!result)
+  const std::optional<Mesh> baseMesh = meshOf(*base.impl_);
+  if (!baseMesh)
     return std::nullopt;
+  std::optional<Mesh> result = baseMesh;
   double e = base.errorBound();
   try {
     for (const CsgStep& s : steps) {
       if (s.solid->selfIntersects())
         return std::nullopt;
-      std::optional<Mesh> tool = meshOf(*s.solid);
+      std::optional<Mesh> tool = meshOf(*s.solid->impl_);
       if (!tool)
         return std::nullopt;
       e = std::max(e, s.solid->errorBound());
@@ -62,9 +51,8 @@ std::optional<CsgPieces> piecesAfter(const ExactSolid& base, const std::vector<C
         ok = PMP::corefine_and_compute_difference(*result, *tool, *result, np, np);
       } else {
         // Only its part inside the base is the base's material again.
-        std::optional<Mesh> within = meshOf(base);
-        Mesh part;
-        ok = within && PMP::corefine_and_compute_intersection(*tool, *within, part, np, np) &&
+        Mesh within = *baseMesh, part;
+        ok = PMP::corefine_and_compute_intersection(*tool, within, part, np, np) &&
              PMP::corefine_and_compute_union(*result, part, *result, np, np);
       }
       if (!ok)

@@ -1,14 +1,9 @@
-// The one translation unit that includes CGAL.
+// The exact solids: membership, distances, self-intersection (CGAL; the
+// booleans are in exact_csg.cpp).
 
-#include "exact_solid.h"
+#include "exact_solid_impl.h"
 
-#include <CGAL/AABB_face_graph_triangle_primitive.h>
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
-#include <CGAL/Side_of_triangle_mesh.h>
-#include <CGAL/Surface_mesh.h>
 #include <CGAL/box_intersection_d.h>
 #include <array>
 #include <cmath>
@@ -18,27 +13,10 @@
 
 namespace semform::validity {
 
-namespace {
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Point = K::Point_3;
-using Mesh = CGAL::Surface_mesh<Point>;
-using Primitive = CGAL::AABB_face_graph_triangle_primitive<Mesh>;
-using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
-using Side = CGAL::Side_of_triangle_mesh<Mesh, K, CGAL::Default, Tree>;
-} // namespace
-
-struct ExactSolid::Impl {
-  nurbs::Brep brep;
-  nurbs::TriangleMesh tri;
-  Mesh mesh;
-  std::vector<int> faceOf; ///< B-rep face per CGAL face index
-  std::optional<Tree> tree;
-  std::optional<Side> side; ///< null when the mesh is not a closed manifold
-  nurbs::Box3 bounds;
-  double tolerance = 0; ///< the tessellation's wanted error bound
-  std::once_flag selfOnce;
-  std::optional<Vec3> self; ///< a point of a self-intersection, once looked for
-};
+using cgal::K;
+using cgal::Mesh;
+using cgal::Point;
+using cgal::Primitive;
 
 ExactSolid::ExactSolid(const nurbs::Brep& brep, double tolerance) : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
@@ -50,6 +28,8 @@ ExactSolid::ExactSolid(const nurbs::Brep& brep, double tolerance) : impl_(std::m
     v.push_back(m.mesh.add_vertex(Point(p.x(), p.y(), p.z())));
     m.bounds.extend(p);
   }
+  if (const double area = nurbs::meshArea(m.tri); area > 0)
+    m.meanThickness = 2 * std::abs(nurbs::meshVolume(m.tri)) / area;
   m.bounds.lo -= Vec3::Constant(m.tri.errorBound);
   m.bounds.hi += Vec3::Constant(m.tri.errorBound);
   bool manifold = nurbs::isClosedManifold(m.tri);
@@ -325,6 +305,9 @@ bool ExactSolid::crossesSheets(const nurbs::Box3& box, const Vec3& p, const Vec3
   return false;
 }
 
+double ExactSolid::meanThickness() const {
+  return impl_->meanThickness;
+}
 double ExactSolid::errorBound() const {
   return impl_->tri.errorBound;
 }

@@ -8,10 +8,14 @@
 
 #include <memory>
 #include <optional>
+#include <vector>
 
 namespace semform::validity {
 
 using nurbs::Vec3;
+
+struct CsgStep;
+struct CsgPieces;
 
 /// A feature's exact B-rep with a certified tessellation and CGAL's AABB
 /// tree over it. Membership is decided by CGAL's exact-predicate
@@ -56,6 +60,9 @@ public:
   bool crossesSheets(const nurbs::Box3& box, const Vec3& p, const Vec3& n, double offset, double slack,
                      double alongside) const;
   double errorBound() const;
+  /// 2 · volume / area of the tessellation: how thick the solid is on
+  /// average (a slot of width w: about w).
+  double meanThickness() const;
   const nurbs::Brep& brep() const;
   const nurbs::TriangleMesh& mesh() const;
   /// Bounding box of the tessellation, grown by its error bound.
@@ -64,6 +71,7 @@ public:
   struct Impl;
 
 private:
+  friend std::optional<CsgPieces> piecesAfter(const ExactSolid&, const std::vector<CsgStep>&);
   std::optional<Vec3> findSelfIntersection() const;
   std::unique_ptr<Impl> impl_;
 };

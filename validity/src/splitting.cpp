@@ -56,7 +56,8 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
   std::vector<CsgStep> steps;
   std::vector<std::size_t> cutters;
   bool allExact = true, thinCutter = false;
-  if (o_.exact && exact_[i])
+  const bool exactStage = o_.exact && exact_[i];
+  if (exactStage)
     for (std::size_t g : near_[i]) { // in precedence order
       if (g <= i)
         continue;
@@ -71,32 +72,28 @@ void Run::splitting(std::size_t i, std::vector<Violation>& out) const {
       steps.push_back({exact_[g], additive_[g]});
       if (!additive_[g]) {
         cutters.push_back(g);
-        const nurbs::TriangleMesh& m = exact_[g]->mesh();
-        const double area = nurbs::meshArea(m);
-        thinCutter = thinCutter || (area > 0 && 2 * std::abs(nurbs::meshVolume(m)) / area < 2 * h_);
+        thinCutter = thinCutter || exact_[g]->meanThickness() < 2 * h_;
       }
     }
-  if (pieces < 2 && !(allExact && thinCutter))
+  if (pieces < 2 && !(exactStage && allExact && thinCutter))
+    return;
+  if (exactStage && allExact && cutters.empty())
     return;
   bool decided = false;
   std::string exactly;
-  if (o_.exact && exact_[i]) {
-    if (allExact && cutters.empty())
-      return;
-    if (allExact)
-      if (const auto p = piecesAfter(*exact_[i], steps)) {
-        if (p->significant >= 2) {
-          decided = true;
-          pieces = p->significant;
-          exactly = "; exact: the certified tessellations after its " + std::to_string(cutters.size()) +
-                    " cutter(s) leave " + std::to_string(p->significant) + " pieces (CGAL corefinement)";
-        } else if (p->ambiguous == 0) {
-          return; // one piece: a layer thinner than the voxels joins them
-        }
+  if (exactStage && allExact)
+    if (const auto p = piecesAfter(*exact_[i], steps)) {
+      if (p->significant >= 2) {
+        decided = true;
+        pieces = p->significant;
+        exactly = "; exact: the certified tessellations after its " + std::to_string(cutters.size()) +
+                  " cutter(s) leave " + std::to_string(p->significant) + " pieces (CGAL corefinement)";
+      } else if (p->ambiguous == 0) {
+        return; // one piece: a layer thinner than the voxels joins them
       }
-    if (voxelPieces < 2 && !decided)
-      return; // only the thin cutter raised the question, and the exact stage did not confirm it
-  }
+    }
+  if (voxelPieces < 2 && !decided)
+    return; // only a thin cutter raised the question, and the exact stage did not confirm it
   Violation v = base(i, ViolationKind::Splitting, Stage::Interaction,
                      verdictOf(decided, "voxels: its material falls into " + std::to_string(voxelPieces) +
                                             (voxelPieces == 1 ? " piece" : " pieces") + exactly));
