@@ -37,11 +37,34 @@ using implicit::kKeyMask;
 using implicit::kKeyStep;
 /// Offset steps to the next voxel along x, y, z inside a block.
 constexpr int kOffStep[3] = {64, 8, 1};
+constexpr int kOffShift[3] = {6, 3, 0}; ///< log2 of kOffStep (a shift, not a division, in the voxel loops)
 constexpr std::uint16_t kNoComp = 0xffff;
 constexpr std::uint8_t kSelf = 6, kUnowned = 7; // FaceRecord::dir besides the six neighbours
 
+/// The voxel of face index u (0..63) at depth d along axis a: the two other
+/// axes in order, the first of them the slower.
+constexpr int faceOffset(int a, int u, int d) {
+  const int s = u >> 3, t = u & 7;
+  int c[3] = {0, 0, 0};
+  const int lo = (a + 1) % 3 < (a + 2) % 3 ? (a + 1) % 3 : (a + 2) % 3;
+  c[a] = d;
+  c[lo] = s;
+  c[3 - a - lo] = t;
+  return c[0] * 64 + c[1] * 8 + c[2];
+}
+/// faceOffset for depth 0 ([a][0]) and 7 ([a][1]), tabulated.
+constexpr auto kFaceOffsets = [] {
+  std::array<std::array<std::array<int, 64>, 2>, 3> t{};
+  for (int a = 0; a < 3; ++a)
+    for (int u = 0; u < 64; ++u) {
+      t[static_cast<std::size_t>(a)][0][static_cast<std::size_t>(u)] = faceOffset(a, u, 0);
+      t[static_cast<std::size_t>(a)][1][static_cast<std::size_t>(u)] = faceOffset(a, u, 7);
+    }
+  return t;
+}();
+
 int local(int off, int axis) {
-  return (off / kOffStep[axis]) & 7;
+  return (off >> kOffShift[axis]) & 7;
 }
 
 bool maskBit(const BlockMask& m, int off) {
@@ -121,6 +144,77 @@ LocalBlock labelBlock(const Entry* e, std::size_t k, const std::vector<FeatureBl
     out.label[static_cast<std::size_t>(v)] = static_cast<std::uint16_t>(i + 1);
   }
   return out;
+}
+
+/// The connected components of one mixed block's equally labelled voxels
+/// (face neighbours, label 0 left out): `comp` per voxel (kNoComp for label
+/// 0), numbered in order of each component's first voxel; returns how many.
+/// Over runs of equal labels along z (a row of 8 voxels is contiguous),
+/// united with the overlapping runs of the rows at y - 1 and x - 1: a
+/// block has a few runs per row, so this does an eighth of a voxel-wise
+/// union-find's work.
+std::uint16_t blockComponents(const std::int32_t* lab, std::uint16_t* comp) {
+  struct Run {
+    std::uint16_t start; // offset of its first voxel
+    std::uint8_t end;    // z past its last voxel
+  };
+  std::array<Run, kBlockVoxels> runs;
+  std::array<std::uint16_t, kBlockDim * kBlockDim + 1> rowStart;
+  std::uint16_t nr = 0;
+  for (int row = 0; row < kBlockDim * kBlockDim; ++row) {
+    rowStart[static_cast<std::size_t>(row)] = nr;
+    const std::int32_t* l = lab + row * kBlockDim;
+    for (int z = 0; z < kBlockDim;) {
+      int e = z + 1;
+      while (e < kBlockDim && l[e] == l[z])
+        ++e;
+      if (l[z])
+        runs[nr++] = {static_cast<std::uint16_t>(row * kBlockDim + z), static_cast<std::uint8_t>(e)};
+      z = e;
+    }
+  }
+  rowStart[kBlockDim * kBlockDim] = nr;
+  // Union-find over runs; the smaller run wins, so a root is its
+  // component's first run (runs are in voxel order).
+  std::array<std::uint16_t, kBlockVoxels> parent;
+  std::iota(parent.begin(), parent.begin() + nr, std::uint16_t{0});
+  const auto find = [&](std::uint16_t x) {
+    while (parent[x] != x)
+      x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  const auto join = [&](int row, int other) { // runs of two neighbouring rows
+    std::uint16_t i = rowStart[static_cast<std::size_t>(row)], j = rowStart[static_cast<std::size_t>(other)];
+    const std::uint16_t ie = rowStart[static_cast<std::size_t>(row) + 1],
+                        je = rowStart[static_cast<std::size_t>(other) + 1];
+    while (i < ie && j < je) {
+      const int zi = runs[i].start & 7, zj = runs[j].start & 7;
+      if (zi < runs[j].end && zj < runs[i].end && lab[runs[i].start] == lab[runs[j].start]) {
+        const auto x = find(i), y = find(j);
+        if (x != y)
+          parent[std::max(x, y)] = std::min(x, y);
+      }
+      if (runs[i].end < runs[j].end)
+        ++i;
+      else
+        ++j;
+    }
+  };
+  for (int row = 0; row < kBlockDim * kBlockDim; ++row) {
+    if (row % kBlockDim)
+      join(row, row - 1); // y - 1
+    if (row >= kBlockDim)
+      join(row, row - kBlockDim); // x - 1
+  }
+  std::fill_n(comp, kBlockVoxels, kNoComp);
+  std::array<std::uint16_t, kBlockVoxels> runComp;
+  std::uint16_t next = 0;
+  for (std::uint16_t r = 0; r < nr; ++r) {
+    const std::uint16_t root = find(r);
+    runComp[r] = root == r ? next++ : runComp[root];
+    std::fill(comp + runs[r].start, comp + (runs[r].start & ~7) + runs[r].end, runComp[r]);
+  }
+  return next;
 }
 
 /// Labels the blocks of `entries` (sorted), in parallel over blocks.
@@ -313,7 +407,6 @@ private:
     impl_.compOf.assign(lb_.voxels.size(), kNoComp);
     std::vector<std::uint32_t> count(n, 1);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
-      std::vector<std::uint16_t> parent(kBlockVoxels);
       for (std::size_t b = r.begin(); b != r.end(); ++b) {
         if (lb_.uniform[b] >= 0)
           continue;
@@ -329,33 +422,7 @@ private:
             continue;
           }
         }
-        const std::int32_t* lab = &lb_.voxels[lb_.dense[b]];
-        std::iota(parent.begin(), parent.end(), std::uint16_t{0});
-        const auto find = [&](std::uint16_t x) {
-          while (parent[x] != x)
-            x = parent[x] = parent[parent[x]];
-          return x;
-        };
-        for (int off = 0; off < kBlockVoxels; ++off) {
-          if (!lab[off])
-            continue;
-          for (int a = 0; a < 3; ++a)
-            if (local(off, a) < kBlockDim - 1 && lab[off + kOffStep[a]] == lab[off]) {
-              const auto x = find(static_cast<std::uint16_t>(off)),
-                         y = find(static_cast<std::uint16_t>(off + kOffStep[a]));
-              if (x != y)
-                parent[std::max(x, y)] = std::min(x, y);
-            }
-        }
-        std::uint16_t* comp = &impl_.compOf[lb_.dense[b]];
-        std::uint16_t next = 0;
-        for (int off = 0; off < kBlockVoxels; ++off) {
-          if (!lab[off])
-            continue;
-          const auto root = find(static_cast<std::uint16_t>(off));
-          comp[off] = root == off ? next++ : comp[root];
-        }
-        count[b] = next;
+        count[b] = blockComponents(&lb_.voxels[lb_.dense[b]], &impl_.compOf[lb_.dense[b]]);
       }
     });
     impl_.compBase.assign(n, 0);
@@ -389,21 +456,31 @@ private:
           *st = {static_cast<std::uint32_t>(kBlockVoxels), 0, {0, 0, 0}, {7, 7, 7}};
           continue;
         }
+        // By runs of one component along z (a row of 8 voxels is contiguous).
         const std::uint16_t* comp = &impl_.compOf[lb_.dense[b]];
-        for (int off = 0; off < kBlockVoxels; ++off) {
-          if (comp[off] == kNoComp)
-            continue;
-          CompStat& c = st[comp[off]];
-          const std::array<std::uint8_t, 3> l{static_cast<std::uint8_t>(local(off, 0)),
-                                              static_cast<std::uint8_t>(local(off, 1)),
-                                              static_cast<std::uint8_t>(local(off, 2))};
-          if (c.voxels++ == 0) {
-            c.first = static_cast<std::uint16_t>(off);
-            c.lo = c.hi = l;
-          }
-          for (std::size_t a = 0; a < 3; ++a) {
-            c.lo[a] = std::min(c.lo[a], l[a]);
-            c.hi[a] = std::max(c.hi[a], l[a]);
+        for (int row = 0; row < kBlockDim * kBlockDim; ++row) {
+          const std::uint16_t* c = comp + row * kBlockDim;
+          const auto x = static_cast<std::uint8_t>(row >> 3), y = static_cast<std::uint8_t>(row & 7);
+          for (int z = 0; z < kBlockDim;) {
+            int e = z + 1;
+            while (e < kBlockDim && c[e] == c[z])
+              ++e;
+            if (c[z] != kNoComp) {
+              CompStat& cs = st[c[z]];
+              const std::array<std::uint8_t, 3> lo{x, y, static_cast<std::uint8_t>(z)},
+                  hi{x, y, static_cast<std::uint8_t>(e - 1)};
+              if (cs.voxels == 0) {
+                cs.first = static_cast<std::uint16_t>(row * kBlockDim + z);
+                cs.lo = lo;
+                cs.hi = hi;
+              }
+              cs.voxels += static_cast<std::uint32_t>(e - z);
+              for (std::size_t a = 0; a < 3; ++a) {
+                cs.lo[a] = std::min(cs.lo[a], lo[a]);
+                cs.hi[a] = std::max(cs.hi[a], hi[a]);
+              }
+            }
+            z = e;
           }
         }
       }
@@ -411,8 +488,9 @@ private:
     // Edges across the +x/+y/+z block faces in local component terms, kept
     // where neither block changed; stored flat (one array and per-block
     // starts: per-block vectors were 10^5 allocations per update). A block
-    // has at most 3 · 64 edges, gathered on the stack, counted in a first
-    // pass and written in a second.
+    // has at most 3 · 64 edges, gathered on the stack; chunks of blocks
+    // (fixed, so the order does not depend on the threads) are gathered in
+    // parallel and then concatenated.
     const auto blockEdges = [&](std::size_t b, LocalEdge* out) {
       std::size_t m = 0;
       const bool keptHere = kept[b] != none && kept[b] < old_->labels.keys.size();
@@ -428,13 +506,22 @@ private:
           continue;
         }
         const std::size_t first = m;
-        const bool uniform = lb_.uniform[b] >= 0 && lb_.uniform[nb] >= 0;
-        for (int u = 0; u < (uniform ? 1 : 64); ++u) {
-          // The face voxel: local[a] = 7 here, 0 in the neighbour.
-          const int p = faceOffset(a, u, kBlockDim - 1), q = faceOffset(a, u, 0);
+        const auto ax = static_cast<std::uint8_t>(a);
+        if (lb_.uniform[b] >= 0 && lb_.uniform[nb] >= 0) {
+          if (lb_.uniform[b] != 0 && lb_.uniform[b] == lb_.uniform[nb])
+            out[m++] = {0, 0, ax};
+          continue;
+        }
+        // The face voxels: local[a] = 7 here, 0 in the neighbour.
+        for (int u = 0; u < 64; ++u) {
+          const int p = kFaceOffsets[static_cast<std::size_t>(a)][1][static_cast<std::size_t>(u)],
+                    q = kFaceOffsets[static_cast<std::size_t>(a)][0][static_cast<std::size_t>(u)];
           const int lp = labelAt(b, p);
-          if (lp && lp == labelAt(nb, q))
-            out[m++] = {localComp(b, p), localComp(nb, q), static_cast<std::uint8_t>(a)};
+          if (!lp || lp != labelAt(nb, q))
+            continue;
+          const LocalEdge e{localComp(b, p), localComp(nb, q), ax};
+          if (m == first || !(out[m - 1] == e))
+            out[m++] = e;
         }
         std::sort(out + first, out + m);
         m = static_cast<std::size_t>(std::unique(out + first, out + m) - out);
@@ -442,20 +529,22 @@ private:
       return m;
     };
     impl_.edgeStart.assign(n + 1, 0);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& r) {
+    constexpr std::size_t kChunk = 256;
+    std::vector<std::vector<LocalEdge>> chunkEdges((n + kChunk - 1) / kChunk);
+    tbb::parallel_for(std::size_t{0}, chunkEdges.size(), [&](std::size_t c) {
       std::array<LocalEdge, 3 * 64> buf;
-      for (std::size_t b = r.begin(); b != r.end(); ++b)
-        impl_.edgeStart[b + 1] = static_cast<std::uint32_t>(blockEdges(b, buf.data()));
+      auto& ce = chunkEdges[c];
+      for (std::size_t b = c * kChunk; b < std::min(n, (c + 1) * kChunk); ++b) {
+        const std::size_t m = blockEdges(b, buf.data());
+        impl_.edgeStart[b + 1] = static_cast<std::uint32_t>(m);
+        ce.insert(ce.end(), buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(m));
+      }
     });
     for (std::size_t b = 0; b < n; ++b)
       impl_.edgeStart[b + 1] += impl_.edgeStart[b];
     impl_.edges.resize(impl_.edgeStart[n]);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& r) {
-      std::array<LocalEdge, 3 * 64> buf;
-      for (std::size_t b = r.begin(); b != r.end(); ++b) {
-        const std::size_t m = blockEdges(b, buf.data());
-        std::copy_n(buf.data(), m, &impl_.edges[impl_.edgeStart[b]]);
-      }
+    tbb::parallel_for(std::size_t{0}, chunkEdges.size(), [&](std::size_t c) {
+      std::copy(chunkEdges[c].begin(), chunkEdges[c].end(), impl_.edges.begin() + impl_.edgeStart[c * kChunk]);
     });
     uf_.emplace(total);
     for (std::size_t b = 0; b < n; ++b)
@@ -468,16 +557,6 @@ private:
 
   std::uint16_t localComp(std::size_t b, int off) const {
     return lb_.uniform[b] >= 0 ? std::uint16_t{0} : impl_.compOf[lb_.dense[b] + static_cast<std::size_t>(off)];
-  }
-
-  /// The voxel of face index u (0..63) at depth d along axis a.
-  static int faceOffset(int a, int u, int d) {
-    const int s = u >> 3, t = u & 7; // the two other axes, in order
-    int c[3];
-    c[a] = d;
-    c[(a + 1) % 3 < (a + 2) % 3 ? (a + 1) % 3 : (a + 2) % 3] = s;
-    c[(a + 1) % 3 < (a + 2) % 3 ? (a + 2) % 3 : (a + 1) % 3] = t;
-    return c[0] * 64 + c[1] * 8 + c[2];
   }
 
   /// Cell ids in order of each cell's first voxel (block key order, then
@@ -533,8 +612,15 @@ private:
   std::vector<FaceRecord> blockRecords(std::size_t b) const {
     const std::size_t n = lb_.keys.size();
     std::vector<FaceRecord> recs;
-    std::map<std::tuple<std::uint16_t, std::uint8_t, std::uint16_t>, std::size_t> index;
-    std::map<std::pair<int, int>, std::vector<int>> diffs; // label pair -> features changing
+    // Label pair -> the features whose membership changes across it. A block
+    // has a handful of records and label pairs, met in runs: a linear search
+    // from the last hit beats a map (this loop visits every voxel face).
+    struct Diff {
+      int a, b;
+      std::vector<int> features;
+    };
+    std::vector<Diff> diffs;
+    std::size_t lastRec = 0, lastDiff = 0;
     const Coord o = blockOrigin(lb_.keys[b]);
     const auto localComp = [&](std::size_t blk, int off) -> std::uint16_t {
       if (lb_.uniform[blk] >= 0)
@@ -544,34 +630,52 @@ private:
     // A voxel face between (b, p) and (nb, q) (nb: a neighbour direction,
     // kSelf, or kUnowned), at index coordinates pc and qc.
     const auto add = [&](int p, std::uint8_t dir, std::size_t nb, int q, const Coord& pc, const Coord& qc, int axis) {
+      const int lp = labelAt(b, p), lq = dir == kUnowned ? 0 : labelAt(nb, q);
+      // Equal labels: the two voxels are face neighbours of one component
+      // (components join equally labelled neighbours), so of one cell.
+      if (lp == lq)
+        return;
       const std::uint16_t cp = localComp(b, p);
       const std::uint16_t cq = dir == kUnowned ? kNoComp : localComp(nb, q);
-      const int lp = labelAt(b, p), lq = dir == kUnowned ? 0 : labelAt(nb, q);
-      if (lp == 0 && lq == 0)
-        return;
-      if (dir == kSelf && cp == cq)
-        return;
-      const auto key = std::make_tuple(cp, dir, cq);
-      auto [it, added] = index.emplace(key, recs.size());
-      if (added)
+      const auto findRec = [&] {
+        const auto is = [&](std::size_t i) { return recs[i].a == cp && recs[i].dir == dir && recs[i].b == cq; };
+        if (lastRec < recs.size() && is(lastRec))
+          return lastRec;
+        for (std::size_t i = 0; i < recs.size(); ++i)
+          if (is(i))
+            return i;
         recs.push_back({cp, cq, dir, 0, {}});
-      FaceRecord& r = recs[it->second];
+        return recs.size() - 1;
+      };
+      lastRec = findRec();
+      FaceRecord& r = recs[lastRec];
       ++r.count;
-      auto [dit, fresh] = diffs.try_emplace({lp, lq});
-      if (fresh) {
+      const auto findDiff = [&] {
+        const auto is = [&](std::size_t i) { return diffs[i].a == lp && diffs[i].b == lq; };
+        if (lastDiff < diffs.size() && is(lastDiff))
+          return lastDiff;
+        for (std::size_t i = 0; i < diffs.size(); ++i)
+          if (is(i))
+            return i;
+        Diff d{lp, lq, {}};
         const auto& A = impl_.lists[static_cast<std::size_t>(lp)];
         const auto& B = impl_.lists[static_cast<std::size_t>(lq)];
-        std::set_symmetric_difference(A.begin(), A.end(), B.begin(), B.end(), std::back_inserter(dit->second));
-      }
+        std::set_symmetric_difference(A.begin(), A.end(), B.begin(), B.end(), std::back_inserter(d.features));
+        diffs.push_back(std::move(d));
+        return diffs.size() - 1;
+      };
+      lastDiff = findDiff();
+      const Diff* dit = &diffs[lastDiff];
       // The lower of the two voxels along the axis: the face crossed between their centres.
       const Coord& low = pc[axis] < qc[axis] ? pc : qc;
       const int lowIjk[3] = {low.x(), low.y(), low.z()};
-      for (int feat : dit->second) {
+      for (int feat : dit->features) {
         const auto fi = static_cast<std::size_t>(feat);
         if (fi >= impl_.occupancy.size() || !impl_.occupancy[fi])
           continue;
         const int id = implicit::faceBetween(*impl_.occupancy[fi], lowIjk, axis);
-        if (id >= 0 && (r.faces.empty() || r.faces.back() != std::make_pair(feat, id)))
+        // A record meets a few faces, over and over: keep each once.
+        if (id >= 0 && std::find(r.faces.begin(), r.faces.end(), std::make_pair(feat, id)) == r.faces.end())
           r.faces.emplace_back(feat, id);
       }
     };
@@ -581,10 +685,11 @@ private:
       step[a] = 1;
       if (!uniform) {
         const std::uint16_t* comp = &impl_.compOf[lb_.dense[b]];
-        for (int p = 0; p < kBlockVoxels; ++p)
-          if (local(p, a) < kBlockDim - 1 && comp[p] != comp[p + kOffStep[a]]) {
+        const int d = kOffStep[a];
+        for (int p = 0; p < kBlockVoxels - d; ++p)
+          if (comp[p] != comp[p + d] && local(p, a) < kBlockDim - 1) {
             const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
-            add(p, kSelf, b, p + kOffStep[a], pc, pc + step, a);
+            add(p, kSelf, b, p + d, pc, pc + step, a);
           }
       }
       const std::size_t up = nbr_[b][static_cast<std::size_t>(2 * a + 1)];
@@ -592,7 +697,8 @@ private:
       if (uniform && up != n && lb_.uniform[up] >= 0 && down != n && cellAt(b, 0) == cellAt(up, 0))
         continue; // two uniform blocks of one cell: no interface here
       for (int u = 0; u < 64; ++u) {
-        const int p = faceOffset(a, u, kBlockDim - 1), q = faceOffset(a, u, 0);
+        const int p = kFaceOffsets[static_cast<std::size_t>(a)][1][static_cast<std::size_t>(u)],
+                  q = kFaceOffsets[static_cast<std::size_t>(a)][0][static_cast<std::size_t>(u)];
         const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
         if (up != n)
           add(p, static_cast<std::uint8_t>(2 * a + 1), up, q, pc, pc + step, a);

@@ -3,7 +3,9 @@
 #include "semform/nurbs/primitives.h"
 #include "test_util.h"
 
+#include <map>
 #include <random>
+#include <set>
 #include <tbb/global_control.h>
 #include <tuple>
 
@@ -254,4 +256,98 @@ TEST(CellularModel, ModelMeasuresMatchTheClosedForm) {
   EXPECT_TRUE(nearRel(in[0].levelSet.area(), 64.0, 0.02));
   // No additive feature: no material, a clear error.
   EXPECT_THROW(measureModel({in[1]}), InputError);
+}
+
+TEST(CellularModel, CellsAreTheConnectedComponentsOfTheLabels) {
+  // Random rods and boxes, some subtractive, overlapping one another (fixed
+  // seed): the cells, their voxel counts and the voxel faces between every
+  // two cells equal a flood fill of the dense label array, done here voxel by
+  // voxel with none of the model's block or run machinery.
+  const double h = 0.1;
+  std::mt19937 rng(2026);
+  std::uniform_real_distribution<double> U(0, 1);
+  std::vector<FeatureInput> in;
+  for (int k = 0; k < 12; ++k) {
+    const Vec3 at(3 * U(rng), 3 * U(rng), 3 * U(rng));
+    nurbs::Brep b = k % 3 == 2 ? unitBoxAt(at)
+                               : rod(0.2 + 0.5 * U(rng), 1 + 2 * U(rng), Vec3(U(rng) - 0.5, U(rng) - 0.5, U(rng)))
+                                     .transformed(Eigen::Affine3d(Eigen::Translation3d(at)));
+    in.push_back(feature("f" + std::to_string(k), b, h, k % 4 != 3));
+  }
+  const auto m = CellularModel::build(in);
+  const auto d = m.denseLabels();
+  const int nx = d.shape[0], ny = d.shape[1], nz = d.shape[2];
+  const auto at = [&](int x, int y, int z) {
+    return d.values[(static_cast<std::size_t>(x) * static_cast<std::size_t>(ny) + static_cast<std::size_t>(y)) *
+                        static_cast<std::size_t>(nz) +
+                    static_cast<std::size_t>(z)];
+  };
+  const auto inside = [&](int x, int y, int z) { return x >= 0 && y >= 0 && z >= 0 && x < nx && y < ny && z < nz; };
+  // Flood fill: each component's voxel count, and the model's cell at its first voxel.
+  std::vector<int> comp(d.values.size(), -1);
+  std::vector<std::size_t> voxels;
+  std::vector<int> cellOf;
+  const int step[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  const auto index = [&](int x, int y, int z) {
+    return (static_cast<std::size_t>(x) * static_cast<std::size_t>(ny) + static_cast<std::size_t>(y)) *
+               static_cast<std::size_t>(nz) +
+           static_cast<std::size_t>(z);
+  };
+  for (int x = 0; x < nx; ++x)
+    for (int y = 0; y < ny; ++y)
+      for (int z = 0; z < nz; ++z) {
+        if (!at(x, y, z) || comp[index(x, y, z)] >= 0)
+          continue;
+        const int c = static_cast<int>(voxels.size());
+        voxels.push_back(0);
+        cellOf.push_back(
+            m.cellAt(Vec3((d.origin[0] + x + 0.5) * h, (d.origin[1] + y + 0.5) * h, (d.origin[2] + z + 0.5) * h)));
+        std::vector<std::array<int, 3>> stack{{x, y, z}};
+        comp[index(x, y, z)] = c;
+        while (!stack.empty()) {
+          const auto v = stack.back();
+          stack.pop_back();
+          ++voxels.back();
+          for (const auto& s : step) {
+            const int a = v[0] + s[0], b = v[1] + s[1], e = v[2] + s[2];
+            if (inside(a, b, e) && comp[index(a, b, e)] < 0 && at(a, b, e) == at(v[0], v[1], v[2])) {
+              comp[index(a, b, e)] = c;
+              stack.push_back({a, b, e});
+            }
+          }
+        }
+      }
+  ASSERT_EQ(voxels.size(), m.cells().size());
+  std::set<int> seen;
+  for (std::size_t c = 0; c < voxels.size(); ++c) {
+    ASSERT_GE(cellOf[c], 0);
+    EXPECT_TRUE(seen.insert(cellOf[c]).second) << "two components in cell " << cellOf[c];
+    EXPECT_EQ(m.cells()[static_cast<std::size_t>(cellOf[c])].voxels, voxels[c]) << c;
+  }
+  // Voxel faces between cells (-1: unowned, also beyond the array).
+  std::map<std::pair<int, int>, std::size_t> faces;
+  for (int x = -1; x < nx; ++x)
+    for (int y = -1; y < ny; ++y)
+      for (int z = -1; z < nz; ++z)
+        for (int a = 0; a < 3; ++a) {
+          const int p[3] = {x, y, z};
+          int q[3] = {x, y, z};
+          ++q[a];
+          const bool pin = inside(p[0], p[1], p[2]), qin = inside(q[0], q[1], q[2]);
+          if (!pin && !qin)
+            continue;
+          const int lp = pin ? at(p[0], p[1], p[2]) : 0, lq = qin ? at(q[0], q[1], q[2]) : 0;
+          if (lp == lq)
+            continue;
+          const int cp = lp ? cellOf[static_cast<std::size_t>(comp[index(p[0], p[1], p[2])])] : -1;
+          const int cq = lq ? cellOf[static_cast<std::size_t>(comp[index(q[0], q[1], q[2])])] : -1;
+          const int lo = cp < 0 ? cq : cq < 0 ? cp : std::min(cp, cq);
+          const int hi = cp < 0 || cq < 0 ? -1 : std::max(cp, cq);
+          ++faces[{lo, hi}];
+        }
+  std::map<std::pair<int, int>, std::size_t> model;
+  for (const auto& f : m.cellFaces())
+    model[{f.cellA, f.cellB}] = f.voxelFaces;
+  EXPECT_GT(faces.size(), 20u);
+  EXPECT_EQ(faces, model);
 }
