@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <benchmark/benchmark.h>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -158,16 +159,32 @@ RodScene rodScene(int n) {
   return sc;
 }
 
+/// Where the time went in the last call of semformRodOverlaps, in ms (shown as
+/// counters so that a run says it: docs/benchmarks.md "where the time goes").
+struct RodStages {
+  double solve = 0, sample = 0, cells = 0, overlaps = 0;
+} rodStages;
 /// semform from the document to the cells and the exact overlaps (what `semform cells` does).
 std::vector<cells::ExactOverlap> semformRodOverlaps(const std::string& document) {
+  using clock = std::chrono::steady_clock;
+  const auto ms = [](clock::time_point a, clock::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+  };
+  const auto t0 = clock::now();
   const FeatureModel m(parseModel(document, std::string(SEMFORM_SOURCE_DIR) + "/bench/rods.json"));
   implicit::SamplingOptions o;
   o.voxelSize = 0.5;
   o.tessellationTolerance = 0.5 * implicit::kExactTierTolerance;
+  const auto t1 = clock::now();
   const auto in = cells::sampleFeatures(m, o);
+  const auto t2 = clock::now();
   const auto cm = cells::CellularModel::build(in);
   benchmark::DoNotOptimize(cm.cells().data());
-  return cells::exactOverlaps(in);
+  const auto t3 = clock::now();
+  auto overlaps = cells::exactOverlaps(in);
+  const auto t4 = clock::now();
+  rodStages = {ms(t0, t1), ms(t1, t2), ms(t2, t3), ms(t3, t4)};
+  return overlaps;
 }
 
 /// One run per rod count (up to `maxRods`), in milliseconds; the caller picks the clock.
@@ -198,6 +215,10 @@ void BM_Overlaps_rods_semform(benchmark::State& state) {
   for (auto _ : state)
     answer = semformRodOverlaps(sc.document);
   state.counters["overlapping_pairs"] = static_cast<double>(answer.size());
+  state.counters["solve_ms"] = rodStages.solve;
+  state.counters["sample_ms"] = rodStages.sample;
+  state.counters["cells_ms"] = rodStages.cells;
+  state.counters["overlaps_ms"] = rodStages.overlaps;
   semformRodAnswers[n] = std::move(answer);
 }
 BENCHMARK(BM_Overlaps_rods_semform)->Apply(rodCounts)->UseRealTime();
@@ -397,6 +418,25 @@ BENCHMARK(BM_Tessellate_crownedSlab)
     ->DenseRange(0, 2)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+/// The rods scene's tessellations at the exact tier's tolerance, one feature
+/// after another (one thread): the part of the overlap run's sampling that
+/// is not scan conversion (docs/benchmarks.md "where the time goes").
+void BM_Tessellate_rods(benchmark::State& state) {
+  const RodScene sc = rodScene(static_cast<int>(state.range(0)));
+  const FeatureModel m(parseModel(sc.document, std::string(SEMFORM_SOURCE_DIR) + "/bench/rods.json"));
+  std::size_t triangles = 0;
+  for (auto _ : state) {
+    triangles = 0;
+    for (const auto& f : m.features()) {
+      const nurbs::TriangleMesh t = nurbs::tessellate(f.brep, {0.5 * implicit::kExactTierTolerance});
+      triangles += t.triangles.size();
+      benchmark::DoNotOptimize(t.vertices.data());
+    }
+  }
+  state.counters["triangles"] = static_cast<double>(triangles);
+}
+BENCHMARK(BM_Tessellate_rods)->Arg(100)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 /// One parameter edit on a checked model: re-solve, re-sample the changed
 /// feature, update the cells, check the interaction scope.

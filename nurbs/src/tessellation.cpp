@@ -7,12 +7,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <map>
 #include <numeric>
 #include <optional>
 #include <string>
-#include <unordered_map>
 
 namespace semform::nurbs {
 
@@ -23,22 +21,6 @@ constexpr double kDedupe = 1e-12; // normalised parameters closer than this are 
 struct CellBound {
   double bound = 0;
   double eu = 0, ev = 0; // second differences along u and v (for choosing the split)
-};
-struct Key4Hash {
-  // The four values' bit patterns mixed (splitmix64 steps): std::hash<double>
-  // hashes bytes, a sixth of a fine tessellation's time.
-  std::size_t operator()(const std::array<double, 4>& k) const {
-    std::uint64_t h = 0x9e3779b97f4a7c15ULL;
-    for (double x : k) {
-      std::uint64_t b;
-      std::memcpy(&b, &x, sizeof b);
-      h ^= b + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
-      h = (h ^ (h >> 30)) * 0xbf58476d1ce4e5b9ULL;
-      h = (h ^ (h >> 27)) * 0x94d049bb133111ebULL;
-      h ^= h >> 31;
-    }
-    return static_cast<std::size_t>(h);
-  }
 };
 
 /// One face's tensor grid in normalised parameters (t in [0, 1]) and its
@@ -52,9 +34,14 @@ struct FaceGrid {
   std::vector<char> planar;           // per patch: its control points lie in one plane
   /// Degree elevation p → p + 1: C(p, k) / C(p + 1, i) at [i * (p + 1) + k].
   std::vector<double> elevU, elevV;
-  /// Cell bounds already computed, by the cell's four grid values (refinement
-  /// revisits every cell on each pass; most are unchanged).
-  mutable std::unordered_map<std::array<double, 4>, CellBound, Key4Hash> memo;
+  /// The bound of every cell of the grid (bU, bV), row-major by u cell:
+  /// refinement revisits every cell on each pass, and most are unchanged, so
+  /// syncBounds carries a cell's bound over to the new grid when both its
+  /// intervals are still there (grid lines are only ever added) and computes
+  /// the rest — array lookups where a memo by the cell's values hashed four
+  /// doubles per visit.
+  std::vector<double> bU, bV;
+  std::vector<CellBound> bounds;
   double rawU(double t) const { return S->uStart() + t * (S->uEnd() - S->uStart()); }
   double rawV(double t) const { return S->vStart() + t * (S->vEnd() - S->vStart()); }
 };
@@ -130,32 +117,46 @@ void buildBezier(FaceGrid& g) {
 }
 
 /// De Casteljau: the sub-segment [s0, s1] of a Bézier row given with stride.
+/// Works in place on a copy of the row: one pass of de Casteljau at s1 keeps
+/// the left part, a second at s0 / s1 keeps its right part. Degrees up to 15
+/// use the stack (a thread_local scratch was a TLS lookup and three resizes
+/// per call, and a tessellation makes hundreds of thousands of calls).
 void subSegment(Vec4* P, int n, int stride, double s0, double s1) {
-  thread_local std::vector<Vec4> tmp, left, right; // scratch: no allocation per call
-  const auto m = static_cast<std::size_t>(n + 1);
-  tmp.resize(m);
-  left.resize(m);
-  right.resize(m);
-  // Split at s1, keep the left part.
-  for (int i = 0; i <= n; ++i)
-    tmp[static_cast<std::size_t>(i)] = P[i * stride];
-  for (int r = 0; r <= n; ++r) {
-    left[static_cast<std::size_t>(r)] = tmp[0];
-    for (int i = 0; i < n - r; ++i)
-      tmp[static_cast<std::size_t>(i)] =
-          (1 - s1) * tmp[static_cast<std::size_t>(i)] + s1 * tmp[static_cast<std::size_t>(i + 1)];
+  if (s0 == 0 && s1 == 1)
+    return; // the whole segment
+  constexpr int kStack = 16;
+  std::array<Vec4, kStack> tmpA, leftA;
+  std::vector<Vec4> tmpV, leftV;
+  Vec4* tmp = tmpA.data();
+  Vec4* left = leftA.data();
+  if (n + 1 > kStack) {
+    tmpV.resize(static_cast<std::size_t>(n + 1));
+    leftV.resize(static_cast<std::size_t>(n + 1));
+    tmp = tmpV.data();
+    left = leftV.data();
   }
-  // Split the left part at s0 / s1, keep the right part.
+  for (int i = 0; i <= n; ++i)
+    tmp[i] = P[i * stride];
+  if (s1 < 1) // split at s1, keep the left part
+    for (int r = 0; r <= n; ++r) {
+      left[r] = tmp[0];
+      for (int i = 0; i < n - r; ++i)
+        tmp[i] = (1 - s1) * tmp[i] + s1 * tmp[i + 1];
+    }
+  else
+    std::copy(tmp, tmp + n + 1, left);
+  // Split the left part at s0 / s1, keep the right part (written straight back).
   const double s = s1 > 0 ? s0 / s1 : 0.0;
-  std::copy(left.begin(), left.end(), tmp.begin());
-  for (int r = 0; r <= n; ++r) {
-    right[static_cast<std::size_t>(n - r)] = tmp[static_cast<std::size_t>(n - r)];
-    for (int i = 0; i < n - r; ++i)
-      tmp[static_cast<std::size_t>(i)] =
-          (1 - s) * tmp[static_cast<std::size_t>(i)] + s * tmp[static_cast<std::size_t>(i + 1)];
+  if (s > 0) {
+    for (int r = 0; r <= n; ++r) {
+      P[(n - r) * stride] = left[n - r];
+      for (int i = 0; i < n - r; ++i)
+        left[i] = (1 - s) * left[i] + s * left[i + 1];
+    }
+  } else {
+    for (int i = 0; i <= n; ++i)
+      P[i * stride] = left[i];
   }
-  for (int i = 0; i <= n; ++i)
-    P[i * stride] = right[static_cast<std::size_t>(i)];
 }
 
 /// Whether control points (homogeneous, row-major (p+1)×(q+1)) lie in one
@@ -190,8 +191,20 @@ std::size_t spanOf(const std::vector<double>& knots, double t) {
 CellBound computeCellBound(const FaceGrid& g, double t0, double t1, double r0, double r1) {
   const std::size_t a = spanOf(g.nku, t0), b = spanOf(g.nkv, r0);
   const std::size_t patch = a * (g.nkv.size() - 1) + b;
-  thread_local std::vector<Vec4> P;
-  P.assign(g.bez[patch].begin(), g.bez[patch].end());
+  // The patch's control net, copied to be cut down to the cell (on the
+  // stack for nets up to 8 × 8; see subSegment).
+  constexpr std::size_t kStack = 64;
+  const std::vector<Vec4>& net = g.bez[patch];
+  std::array<Vec4, kStack> stackNet;
+  std::vector<Vec4> heapNet;
+  Vec4* P = stackNet.data();
+  if (net.size() > kStack) {
+    heapNet = net;
+    P = heapNet.data();
+  } else {
+    std::copy(net.begin(), net.end(), P);
+  }
+  const std::size_t netSize = net.size();
   const int p = g.p, q = g.q, Q1 = q + 1;
   const double ka = g.nku[a], kb = g.nku[a + 1], la = g.nkv[b], lb = g.nkv[b + 1];
   const double s0 = (t0 - ka) / (kb - ka), s1 = (t1 - ka) / (kb - ka);
@@ -208,8 +221,8 @@ CellBound computeCellBound(const FaceGrid& g, double t0, double t1, double r0, d
       corner[k][l] = c.head<3>() / c.w();
     }
   double minW = std::numeric_limits<double>::infinity();
-  for (const auto& c : P)
-    minW = std::min(minW, c.w());
+  for (std::size_t k = 0; k < netSize; ++k)
+    minW = std::min(minW, P[k].w());
   CellBound cb;
   // A planar cell (every control point in one plane; weights positive)
   // lies in that plane, inside the region its boundary curves enclose: its
@@ -287,14 +300,35 @@ CellBound computeCellBound(const FaceGrid& g, double t0, double t1, double r0, d
   return cb;
 }
 
-CellBound cellBound(const FaceGrid& g, std::size_t iu, std::size_t iv) {
-  const std::array<double, 4> key{g.U[iu], g.U[iu + 1], g.V[iv], g.V[iv + 1]};
-  const auto it = g.memo.find(key);
-  if (it != g.memo.end())
-    return it->second;
-  const CellBound cb = computeCellBound(g, key[0], key[1], key[2], key[3]);
-  g.memo.emplace(key, cb);
-  return cb;
+/// For each interval of `now`, the index of the same interval in `before`
+/// (both sorted; `now` holds every value of `before`), or -1 for a new one.
+std::vector<std::ptrdiff_t> sameIntervals(const std::vector<double>& before, const std::vector<double>& now) {
+  std::vector<std::ptrdiff_t> out(now.size() > 0 ? now.size() - 1 : 0, -1);
+  std::size_t j = 0;
+  for (std::size_t i = 0; i + 1 < now.size(); ++i) {
+    while (j < before.size() && before[j] < now[i])
+      ++j;
+    if (j + 1 < before.size() && before[j] == now[i] && before[j + 1] == now[i + 1])
+      out[i] = static_cast<std::ptrdiff_t>(j);
+  }
+  return out;
+}
+
+/// Brings g.bounds to the grid (U, V) (see FaceGrid::bounds).
+void syncBounds(FaceGrid& g) {
+  if (g.bU == g.U && g.bV == g.V)
+    return;
+  const auto mu = sameIntervals(g.bU, g.U), mv = sameIntervals(g.bV, g.V);
+  const std::size_t nv = g.V.size() - 1, onv = g.bV.empty() ? 0 : g.bV.size() - 1;
+  std::vector<CellBound> b(mu.size() * nv);
+  for (std::size_t i = 0; i < mu.size(); ++i)
+    for (std::size_t j = 0; j < nv; ++j)
+      b[i * nv + j] = mu[i] >= 0 && mv[j] >= 0
+                          ? g.bounds[static_cast<std::size_t>(mu[i]) * onv + static_cast<std::size_t>(mv[j])]
+                          : computeCellBound(g, g.U[i], g.U[i + 1], g.V[j], g.V[j + 1]);
+  g.bounds.swap(b);
+  g.bU = g.U;
+  g.bV = g.V;
 }
 
 /// Refines one face's grid until every cell's bound is <= tol (or the cap).
@@ -304,9 +338,10 @@ bool refineFace(FaceGrid& g, double tol, int maxCells) {
   for (int iter = 0; iter < 64; ++iter) {
     std::vector<char> splitU(g.U.size() - 1, 0), splitV(g.V.size() - 1, 0);
     bool any = false;
+    syncBounds(g);
     for (std::size_t iu = 0; iu + 1 < g.U.size(); ++iu)
       for (std::size_t iv = 0; iv + 1 < g.V.size(); ++iv) {
-        const CellBound cb = cellBound(g, iu, iv);
+        const CellBound& cb = g.bounds[iu * (g.V.size() - 1) + iv];
         if (cb.bound <= tol)
           continue;
         any = true;
@@ -346,6 +381,9 @@ std::vector<double>& sideList(FaceGrid& g, Side s) {
 /// not within radius/2 of an earlier one: collapsed rows, hundreds of copies
 /// of one point, cost one comparison each); only when it lies within the
 /// radius of a cell side is it compared with the points across that side.
+/// The cells are at least 1/2^21 of the points' extent, so a key packs its
+/// three cell indices into one 64-bit word (a sort of words where a sort of
+/// three 64-bit indices was a third of a tessellation of simple solids).
 void weld(const std::vector<Vec3>& pts, const std::vector<char>& mask, double radius, std::vector<int>& parent) {
   if (!(radius > 0))
     return;
@@ -359,23 +397,47 @@ void weld(const std::vector<Vec3>& pts, const std::vector<char>& mask, double ra
     if (a != b)
       parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
   };
-  const double cell = 64 * radius;
-  using Key = std::array<long long, 3>;
-  const auto key = [&](const Vec3& p) {
-    return Key{static_cast<long long>(std::floor(p.x() / cell)), static_cast<long long>(std::floor(p.y() / cell)),
-               static_cast<long long>(std::floor(p.z() / cell))};
-  };
-  std::vector<std::pair<Key, int>> order;
+  Box3 box;
   for (std::size_t i = 0; i < pts.size(); ++i)
     if (mask[i])
-      order.emplace_back(key(pts[i]), static_cast<int>(i));
+      box.extend(pts[i]);
+  if (box.empty())
+    return;
+  constexpr int kBits = 21;
+  constexpr std::int64_t kCells = std::int64_t{1} << kBits;
+  const double cell = std::max(64 * radius, (box.hi - box.lo).maxCoeff() / static_cast<double>(kCells - 4));
+  // Cells on a grid through the origin (counted from the box's first cell),
+  // not from the box's corner: a solid symmetric about its centre with a
+  // radius a multiple of the cell would put its centre — a cap's collapsed
+  // row, hundreds of copies — on a cell side, each copy then compared with
+  // every copy across it.
+  using Idx = std::array<std::int64_t, 3>;
+  Idx base;
+  for (int a = 0; a < 3; ++a)
+    base[static_cast<std::size_t>(a)] = static_cast<std::int64_t>(std::floor(box.lo[a] / cell));
+  const auto index = [&](const Vec3& p) {
+    Idx k;
+    for (int a = 0; a < 3; ++a)
+      k[static_cast<std::size_t>(a)] =
+          std::clamp(static_cast<std::int64_t>(std::floor(p[a] / cell)) - base[static_cast<std::size_t>(a)],
+                     std::int64_t{0}, kCells - 1);
+    return k;
+  };
+  const auto pack = [](const Idx& k) {
+    return (static_cast<std::uint64_t>(k[0]) << (2 * kBits)) | (static_cast<std::uint64_t>(k[1]) << kBits) |
+           static_cast<std::uint64_t>(k[2]);
+  };
+  std::vector<std::pair<std::uint64_t, int>> order;
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    if (mask[i])
+      order.emplace_back(pack(index(pts[i])), static_cast<int>(i));
   std::sort(order.begin(), order.end());
   std::vector<int> reps;
   for (std::size_t s = 0; s < order.size();) {
     std::size_t e = s + 1;
     while (e < order.size() && order[e].first == order[s].first)
       ++e;
-    const Key& k = order[s].first;
+    const Idx k = index(pts[static_cast<std::size_t>(order[s].second)]);
     reps.clear();
     for (std::size_t x = s; x < e; ++x) {
       const int i = order[x].second;
@@ -391,16 +453,17 @@ void weld(const std::vector<Vec3>& pts, const std::vector<char>& mask, double ra
         reps.push_back(i);
       int lo[3], hi[3];
       for (int a = 0; a < 3; ++a) {
-        const double off = p[a] - static_cast<double>(k[static_cast<std::size_t>(a)]) * cell;
-        lo[a] = off <= radius ? -1 : 0;
-        hi[a] = off >= cell - radius ? 1 : 0;
+        const double off =
+            p[a] - static_cast<double>(k[static_cast<std::size_t>(a)] + base[static_cast<std::size_t>(a)]) * cell;
+        lo[a] = off <= radius && k[static_cast<std::size_t>(a)] > 0 ? -1 : 0;
+        hi[a] = off >= cell - radius && k[static_cast<std::size_t>(a)] < kCells - 1 ? 1 : 0;
       }
       for (int dx = lo[0]; dx <= hi[0]; ++dx)
         for (int dy = lo[1]; dy <= hi[1]; ++dy)
           for (int dz = lo[2]; dz <= hi[2]; ++dz) {
             if (dx == 0 && dy == 0 && dz == 0)
               continue;
-            const Key n{k[0] + dx, k[1] + dy, k[2] + dz};
+            const std::uint64_t n = pack({k[0] + dx, k[1] + dy, k[2] + dz});
             for (auto it = std::lower_bound(order.begin(), order.end(), std::make_pair(n, -1));
                  it != order.end() && it->first == n; ++it)
               if ((pts[static_cast<std::size_t>(it->second)] - p).norm() <= radius)
@@ -476,8 +539,14 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
   std::iota(parent.begin(), parent.end(), 0);
   // Face boundaries weld within the B-rep tolerance; anything else only when
   // it coincides to round-off (collapsed rows of degenerate patches).
-  weld(mesh.vertices, onBoundary, std::max(brep.tolerance(), 1e-12 * bb.diagonal()), parent);
-  weld(mesh.vertices, std::vector<char>(mesh.vertices.size(), 1), 1e-12 * std::max(1.0, bb.diagonal()), parent);
+  const double boundaryRadius = std::max(brep.tolerance(), 1e-12 * bb.diagonal()),
+               roundOff = 1e-12 * std::max(1.0, bb.diagonal());
+  weld(mesh.vertices, onBoundary, boundaryRadius, parent);
+  // The round-off weld over every point finds nothing new among boundary
+  // points (the first weld joined those within twice the radius and more):
+  // without interior points it is skipped.
+  if (std::find(onBoundary.begin(), onBoundary.end(), 0) != onBoundary.end() || boundaryRadius < 2 * roundOff)
+    weld(mesh.vertices, std::vector<char>(mesh.vertices.size(), 1), roundOff, parent);
   const auto root = [&](int x) {
     while (parent[static_cast<std::size_t>(x)] != x)
       x = parent[static_cast<std::size_t>(x)];
@@ -496,12 +565,13 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
   };
   double bound = 0;
   for (std::size_t f = 0; f < faces.size(); ++f) {
-    const FaceGrid& g = grids[f];
+    FaceGrid& g = grids[f];
+    syncBounds(g);
     const std::size_t nv = g.V.size();
     mesh.faceRoles.push_back(faces[f].role);
     for (std::size_t i = 0; i + 1 < g.U.size(); ++i)
       for (std::size_t j = 0; j + 1 < nv; ++j) {
-        bound = std::max(bound, cellBound(g, i, j).bound);
+        bound = std::max(bound, g.bounds[i * (nv - 1) + j].bound);
         const std::size_t ia = base[f] + i * nv + j, ib = base[f] + (i + 1) * nv + j,
                           ic = base[f] + (i + 1) * nv + j + 1, id = base[f] + i * nv + j + 1;
         const Vec2 ua(g.rawU(g.U[i]), g.rawV(g.V[j])), ub(g.rawU(g.U[i + 1]), g.rawV(g.V[j])),
