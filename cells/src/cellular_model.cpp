@@ -15,6 +15,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 #include <tuple>
+#include <unordered_map>
 
 // The labelling works on its own block-sparse arrays rather than on an
 // OpenVDB tree: an owner list per voxel is a transition function of the
@@ -236,10 +237,10 @@ std::vector<LocalBlock> labelBlocks(const std::vector<Entry>& entries, const std
 /// interned as `ids`), or kept from a previous model (its voxels' list ids).
 struct PendingBlock {
   BlockKey key = 0;
-  std::vector<int> ids;               ///< local list i + 1 -> interned list id
-  std::vector<std::uint16_t> label;   ///< local labels (0: unowned); empty: ids[0] everywhere
-  const std::int32_t* kept = nullptr; ///< a kept mixed block's 512 list ids
-  std::int32_t keptUniform = -1;      ///< a kept uniform block's list id
+  std::vector<int> ids;                   ///< local list i + 1 -> interned list id
+  std::vector<std::uint16_t> label;       ///< local labels (0: unowned); empty: ids[0] everywhere
+  std::shared_ptr<const MixedBlock> kept; ///< a kept mixed block (its 512 list ids and components)
+  std::int32_t keptUniform = -1;          ///< a kept uniform block's list id
   /// A kept mixed block's components in the old model (always set with
   /// `kept`): their first voxels hold every list id the block uses (no scan
   /// of its 512 voxels).
@@ -268,7 +269,9 @@ void internBlocks(std::vector<LocalBlock>& blocks, std::vector<std::vector<int>>
 /// canonical order (lexicographic by content, the empty list first, unused
 /// lists dropped), so ids do not depend on how the labels were reached:
 /// a full build and an incremental update agree exactly.
-void storeLabels(CellularModel::Impl& impl, const std::vector<PendingBlock>& blocks) {
+/// Returns, per stored block, the new mixed blocks (whose components the
+/// Finisher computes), null for the rest.
+std::vector<MixedBlock*> storeLabels(CellularModel::Impl& impl, const std::vector<PendingBlock>& blocks) {
   std::vector<char> used(impl.lists.size(), 0);
   used[0] = 1;
   for (const auto& b : blocks) {
@@ -278,7 +281,7 @@ void storeLabels(CellularModel::Impl& impl, const std::vector<PendingBlock>& blo
       used[static_cast<std::size_t>(b.keptUniform)] = 1;
     if (b.kept)
       for (std::uint32_t k = 0; k < b.keptComps; ++k)
-        used[static_cast<std::size_t>(b.kept[b.keptStats[k].first])] = 1;
+        used[static_cast<std::size_t>(b.kept->labels[b.keptStats[k].first])] = 1;
   }
   std::vector<int> order(impl.lists.size());
   std::iota(order.begin(), order.end(), 0);
@@ -322,40 +325,57 @@ void storeLabels(CellularModel::Impl& impl, const std::vector<PendingBlock>& blo
       continue;
     lb.keys.push_back(blocks[i].key);
     lb.uniform.push_back(uni[i]);
-    if (uni[i] >= 0) {
-      lb.dense.push_back(0);
-    } else {
-      lb.dense.push_back(static_cast<std::uint32_t>(where.size() * kBlockVoxels));
+    if (uni[i] < 0)
       where.push_back(i);
-    }
   }
-  lb.voxels.resize(where.size() * kBlockVoxels);
+  // Mixed blocks: a kept one is shared as it is when no id moved, else
+  // copied with its ids remapped (its components stay); a new one is
+  // labelled here and left to the Finisher for its components.
+  lb.mixed.assign(lb.keys.size(), nullptr);
+  std::vector<MixedBlock*> fresh(lb.keys.size(), nullptr);
+  std::vector<std::size_t> slot; // stored index of each pending mixed block
+  for (std::size_t i = 0, stored = 0; i < blocks.size(); ++i) {
+    if (uni[i] == -2)
+      continue;
+    if (uni[i] < 0)
+      slot.push_back(stored);
+    ++stored;
+  }
   tbb::parallel_for(std::size_t{0}, where.size(), [&](std::size_t d) {
     const PendingBlock& b = blocks[where[d]];
-    std::int32_t* v = &lb.voxels[d * kBlockVoxels];
+    const std::size_t at = slot[d];
     if (b.kept && identity) {
-      std::copy_n(b.kept, kBlockVoxels, v);
+      lb.mixed[at] = b.kept;
       return;
     }
+    auto m = std::make_shared_for_overwrite<MixedBlock>(); // every voxel is written below
     for (int o = 0; o < kBlockVoxels; ++o) {
+      const auto k = static_cast<std::size_t>(o);
       if (b.kept) {
-        v[o] = remap[static_cast<std::size_t>(b.kept[o])];
+        m->labels[k] = remap[static_cast<std::size_t>(b.kept->labels[k])];
       } else {
-        const auto l = b.label[static_cast<std::size_t>(o)];
-        v[o] = l ? remap[static_cast<std::size_t>(b.ids[l - 1u])] : 0;
+        const auto l = b.label[k];
+        m->labels[k] = l ? remap[static_cast<std::size_t>(b.ids[l - 1u])] : 0;
       }
     }
+    if (b.kept)
+      m->comp = b.kept->comp;
+    else
+      fresh[at] = m.get();
+    lb.mixed[at] = std::move(m);
   });
+  return fresh;
 }
 
 /// Cells, adjacency and cell faces from the labels.
 class Finisher {
 public:
-  /// `old` and `region` (sorted): an update's previous model and the blocks
-  /// it re-labelled; blocks outside keep their components.
-  explicit Finisher(CellularModel::Impl& impl, const CellularModel::Impl* old = nullptr,
-                    const std::vector<BlockKey>* region = nullptr)
-      : impl_(impl), lb_(impl.labels), old_(old), region_(region) {}
+  /// `fresh` (from storeLabels): the mixed blocks whose components are to
+  /// be found. `old` and `region` (sorted): an update's previous model and
+  /// the blocks it re-labelled; blocks outside keep their components.
+  Finisher(CellularModel::Impl& impl, std::vector<MixedBlock*> fresh, const CellularModel::Impl* old = nullptr,
+           const std::vector<BlockKey>* region = nullptr)
+      : impl_(impl), lb_(impl.labels), fresh_(std::move(fresh)), old_(old), region_(region) {}
 
   void run() {
     const std::size_t n = lb_.keys.size();
@@ -385,13 +405,13 @@ public:
 
 private:
   int labelAt(std::size_t b, int off) const {
-    return lb_.uniform[b] >= 0 ? lb_.uniform[b] : lb_.voxels[lb_.dense[b] + static_cast<std::size_t>(off)];
+    return lb_.uniform[b] >= 0 ? lb_.uniform[b] : lb_.mixed[b]->labels[static_cast<std::size_t>(off)];
   }
   /// Component of a voxel (global index), or -1 for an unowned voxel.
   std::int64_t compAt(std::size_t b, int off) const {
     if (lb_.uniform[b] >= 0)
       return impl_.compBase[b];
-    const std::uint16_t c = impl_.compOf[lb_.dense[b] + static_cast<std::size_t>(off)];
+    const std::uint16_t c = lb_.mixed[b]->comp[static_cast<std::size_t>(off)];
     return c == kNoComp ? -1 : static_cast<std::int64_t>(impl_.compBase[b] + c);
   }
   int cellAt(std::size_t b, int off) const {
@@ -404,25 +424,22 @@ private:
   /// the result does not depend on the order).
   void components() {
     const std::size_t n = lb_.keys.size();
-    impl_.compOf.assign(lb_.voxels.size(), kNoComp);
     std::vector<std::uint32_t> count(n, 1);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
       for (std::size_t b = r.begin(); b != r.end(); ++b) {
         if (lb_.uniform[b] >= 0)
           continue;
-        if (old_ && !std::binary_search(region_->begin(), region_->end(), lb_.keys[b])) {
-          // Labels unchanged up to renumbering: so are the block's components.
-          const LabelBlocks& ol = old_->labels;
-          const std::size_t ob = indexOf(ol.keys, lb_.keys[b]);
-          if (ob < ol.keys.size() && ol.uniform[ob] < 0) {
-            std::copy_n(&old_->compOf[ol.dense[ob]], kBlockVoxels, &impl_.compOf[lb_.dense[b]]);
-            const std::uint32_t end =
-                ob + 1 < ol.keys.size() ? old_->compBase[ob + 1] : static_cast<std::uint32_t>(old_->cellOfComp.size());
-            count[b] = end - old_->compBase[ob];
-            continue;
-          }
+        if (fresh_[b]) {
+          count[b] = blockComponents(fresh_[b]->labels.data(), fresh_[b]->comp.data());
+          continue;
         }
-        count[b] = blockComponents(&lb_.voxels[lb_.dense[b]], &impl_.compOf[lb_.dense[b]]);
+        // Kept from the old model (shared, or copied with its ids
+        // remapped): labels unchanged up to renumbering, so are its components.
+        const LabelBlocks& ol = old_->labels;
+        const std::size_t ob = indexOf(ol.keys, lb_.keys[b]);
+        const std::uint32_t end =
+            ob + 1 < ol.keys.size() ? old_->compBase[ob + 1] : static_cast<std::uint32_t>(old_->cellOfComp.size());
+        count[b] = end - old_->compBase[ob];
       }
     });
     impl_.compBase.assign(n, 0);
@@ -457,7 +474,7 @@ private:
           continue;
         }
         // By runs of one component along z (a row of 8 voxels is contiguous).
-        const std::uint16_t* comp = &impl_.compOf[lb_.dense[b]];
+        const std::uint16_t* comp = lb_.mixed[b]->comp.data();
         for (int row = 0; row < kBlockDim * kBlockDim; ++row) {
           const std::uint16_t* c = comp + row * kBlockDim;
           const auto x = static_cast<std::uint8_t>(row >> 3), y = static_cast<std::uint8_t>(row & 7);
@@ -556,7 +573,7 @@ private:
   }
 
   std::uint16_t localComp(std::size_t b, int off) const {
-    return lb_.uniform[b] >= 0 ? std::uint16_t{0} : impl_.compOf[lb_.dense[b] + static_cast<std::size_t>(off)];
+    return lb_.uniform[b] >= 0 ? std::uint16_t{0} : lb_.mixed[b]->comp[static_cast<std::size_t>(off)];
   }
 
   /// Cell ids in order of each cell's first voxel (block key order, then
@@ -625,7 +642,7 @@ private:
     const auto localComp = [&](std::size_t blk, int off) -> std::uint16_t {
       if (lb_.uniform[blk] >= 0)
         return 0;
-      return impl_.compOf[lb_.dense[blk] + static_cast<std::size_t>(off)];
+      return lb_.mixed[blk]->comp[static_cast<std::size_t>(off)];
     };
     // A voxel face between (b, p) and (nb, q) (nb: a neighbour direction,
     // kSelf, or kUnowned), at index coordinates pc and qc.
@@ -684,7 +701,7 @@ private:
       Coord step(0, 0, 0);
       step[a] = 1;
       if (!uniform) {
-        const std::uint16_t* comp = &impl_.compOf[lb_.dense[b]];
+        const std::uint16_t* comp = lb_.mixed[b]->comp.data();
         const int d = kOffStep[a];
         for (int p = 0; p < kBlockVoxels - d; ++p)
           if (comp[p] != comp[p + d] && local(p, a) < kBlockDim - 1) {
@@ -737,11 +754,23 @@ private:
           impl_.faceRecords[b] = std::make_shared<const std::vector<FaceRecord>>(std::move(recs));
       }
     });
+    // Gathered by cell pair: a hash index with a last-hit cache (a block's
+    // records mostly share a pair) and each feature face kept once, then
+    // ordered by pair — the model-wide pass an update cannot skip, where a
+    // std::map lookup and a growing face list per record cost 5 ms on a
+    // 100-rod model.
     struct Acc {
+      std::pair<int, int> key;
       std::size_t count = 0;
       std::vector<std::pair<int, int>> faces;
     };
-    std::map<std::pair<int, int>, Acc> faces;
+    std::vector<Acc> acc;
+    std::unordered_map<std::uint64_t, std::size_t> where;
+    const auto packPair = [](int a, int b) {
+      return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
+    };
+    std::uint64_t lastKey = ~std::uint64_t{0};
+    std::size_t last = 0;
     for (std::size_t b = 0; b < n; ++b) {
       if (!impl_.faceRecords[b])
         continue;
@@ -754,15 +783,28 @@ private:
         if (ca == cb)
           continue;
         const bool swap = ca < 0 || (cb >= 0 && cb < ca);
-        Acc& fa = faces[{swap ? cb : ca, swap ? ca : cb}];
+        const int lo = swap ? cb : ca, hi = swap ? ca : cb;
+        const std::uint64_t key = packPair(lo, hi);
+        if (key != lastKey) {
+          const auto [it, added] = where.try_emplace(key, acc.size());
+          if (added)
+            acc.push_back({{lo, hi}, 0, {}});
+          last = it->second;
+          lastKey = key;
+        }
+        Acc& fa = acc[last];
         fa.count += r.count;
-        fa.faces.insert(fa.faces.end(), r.faces.begin(), r.faces.end());
+        for (const auto& f : r.faces)
+          if (std::find(fa.faces.begin(), fa.faces.end(), f) == fa.faces.end())
+            fa.faces.push_back(f);
       }
     }
+    std::sort(acc.begin(), acc.end(), [](const Acc& x, const Acc& y) { return x.key < y.key; });
     auto& cells = impl_.cells;
     impl_.cellFaces.clear();
     const double h2 = impl_.h * impl_.h;
-    for (auto& [key, fa] : faces) {
+    for (auto& fa : acc) {
+      const auto& key = fa.key;
       CellFace cf;
       cf.cellA = key.first;
       cf.cellB = key.second;
@@ -806,6 +848,7 @@ private:
 
   CellularModel::Impl& impl_;
   const LabelBlocks& lb_;
+  std::vector<MixedBlock*> fresh_;
   const CellularModel::Impl* old_ = nullptr;
   const std::vector<BlockKey>* region_ = nullptr;
   std::vector<std::array<std::size_t, 6>> nbr_;
@@ -863,7 +906,7 @@ openvdb::Int32Grid::Ptr labelGrid(const CellularModel::Impl& impl) {
     }
     auto* leaf = new openvdb::Int32Tree::LeafNodeType(o, 0, false);
     for (int off = 0; off < kBlockVoxels; ++off)
-      if (const int l = lb.voxels[lb.dense[b] + static_cast<std::size_t>(off)])
+      if (const int l = lb.mixed[b]->labels[static_cast<std::size_t>(off)])
         leaf->setValueOn(static_cast<openvdb::Index>(off), l);
     tree.addLeaf(leaf);
   }
@@ -900,7 +943,7 @@ implicit::DenseVoxels<std::int32_t> CellularModel::denseLabels() const {
                         static_cast<std::size_t>(o[2])];
         const int off = (x << 6) | (y << 3); // OpenVDB leaf order: z fastest
         for (int z = 0; z < kBlockDim; ++z)
-          row[z] = lb.uniform[b] >= 0 ? lb.uniform[b] : lb.voxels[lb.dense[b] + static_cast<std::size_t>(off | z)];
+          row[z] = lb.uniform[b] >= 0 ? lb.uniform[b] : lb.mixed[b]->labels[static_cast<std::size_t>(off | z)];
       }
   });
   return out;
@@ -931,8 +974,7 @@ CellularModel CellularModel::build(const std::vector<FeatureInput>& features) {
   std::map<std::vector<int>, int> intern{{{}, 0}};
   std::vector<PendingBlock> blocks;
   internBlocks(local, impl->lists, intern, blocks);
-  storeLabels(*impl, blocks);
-  Finisher(*impl).run();
+  Finisher(*impl, storeLabels(*impl, blocks)).run();
   CellularModel m;
   m.impl_ = impl;
   return m;
@@ -993,26 +1035,32 @@ CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
     intern.emplace(impl->lists[k], static_cast<int>(k));
   std::vector<PendingBlock> blocks;
   internBlocks(local, impl->lists, intern, blocks);
-  // Blocks outside the region keep their labels.
+  // Blocks outside the region keep their labels. Both lists are in key
+  // order (the labelled ones from the sorted entries): merged, not sorted.
   const LabelBlocks& ol = old.labels;
+  const std::size_t labelled = blocks.size();
+  blocks.reserve(labelled + ol.keys.size());
+  std::size_t r = 0; // region walk: ol.keys and region are both sorted
   for (std::size_t b = 0; b < ol.keys.size(); ++b) {
-    if (std::binary_search(region.begin(), region.end(), ol.keys[b]))
+    while (r < region.size() && region[r] < ol.keys[b])
+      ++r;
+    if (r < region.size() && region[r] == ol.keys[b])
       continue;
     PendingBlock p;
     p.key = ol.keys[b];
     if (ol.uniform[b] >= 0)
       p.keptUniform = ol.uniform[b];
     else {
-      p.kept = &ol.voxels[ol.dense[b]];
+      p.kept = ol.mixed[b];
       p.keptStats = &old.compStats[old.compBase[b]];
       p.keptComps = (b + 1 < ol.keys.size() ? old.compBase[b + 1] : static_cast<std::uint32_t>(old.compStats.size())) -
                     old.compBase[b];
     }
     blocks.push_back(std::move(p));
   }
-  std::sort(blocks.begin(), blocks.end(), [](const auto& x, const auto& y) { return x.key < y.key; });
-  storeLabels(*impl, blocks);
-  Finisher(*impl, &old, &region).run();
+  const auto byKey = [](const PendingBlock& x, const PendingBlock& y) { return x.key < y.key; };
+  std::inplace_merge(blocks.begin(), blocks.begin() + static_cast<std::ptrdiff_t>(labelled), blocks.end(), byKey);
+  Finisher(*impl, storeLabels(*impl, blocks), &old, &region).run();
   CellularModel m;
   m.impl_ = impl;
   return m;
@@ -1073,7 +1121,7 @@ int CellularModel::cellAt(const Vec3& w) const {
   const int off = (ijk.x() - o.x()) * 64 + (ijk.y() - o.y()) * 8 + (ijk.z() - o.z());
   std::uint32_t comp = impl_->compBase[b];
   if (lb.uniform[b] < 0) {
-    const std::uint16_t c = impl_->compOf[lb.dense[b] + static_cast<std::size_t>(off)];
+    const std::uint16_t c = lb.mixed[b]->comp[static_cast<std::size_t>(off)];
     if (c == kNoComp)
       return -1;
     comp += c;
@@ -1091,8 +1139,8 @@ std::uint64_t CellularModel::labelHash() const {
       continue;
     }
     for (int off = 0; off < kBlockVoxels; ++off)
-      h.word(static_cast<std::uint64_t>(
-          static_cast<std::uint32_t>(lb.voxels[lb.dense[b] + static_cast<std::size_t>(off)])));
+      h.word(
+          static_cast<std::uint64_t>(static_cast<std::uint32_t>(lb.mixed[b]->labels[static_cast<std::size_t>(off)])));
   }
   return h.value();
 }

@@ -5,7 +5,6 @@
 
 #include "level_set_internal.h"
 #include "semform/cells/cellular_model.h"
-#include "uninitialized.h"
 
 #include <array>
 #include <cstdint>
@@ -21,13 +20,22 @@ using implicit::FeatureBlocksPtr;
 using implicit::kBlockDim;
 using implicit::kBlockVoxels;
 
+/// A mixed block's voxels: their owner-list ids (0: no owner) and their
+/// components inside the block (0xffff: none). Immutable once its model is
+/// built, and shared with the model's updates for as long as the block's
+/// labels and list ids stay the same (copy-on-write: an update copied 32 MB
+/// of unchanged labels and components on a 100-rod model).
+struct MixedBlock {
+  std::array<std::int32_t, kBlockVoxels> labels;
+  std::array<std::uint16_t, kBlockVoxels> comp;
+};
+
 /// The labelled voxels: per block either one owner-list id (a uniform
 /// block) or 512 of them (0: no owner).
 struct LabelBlocks {
-  std::vector<BlockKey> keys;                         ///< sorted, only blocks with an owner
-  std::vector<std::int32_t> uniform;                  ///< the block's owner-list id, or -1 for a mixed block
-  std::vector<std::uint32_t> dense;                   ///< mixed: index of its 512 labels in `voxels`
-  implicit::UninitializedVector<std::int32_t> voxels; ///< written in full when stored
+  std::vector<BlockKey> keys;                           ///< sorted, only blocks with an owner
+  std::vector<std::int32_t> uniform;                    ///< the block's owner-list id, or -1 for a mixed block
+  std::vector<std::shared_ptr<const MixedBlock>> mixed; ///< per block: its voxels when mixed, else null
 };
 
 /// Voxel faces of one block between two of its components, or a component
@@ -68,7 +76,6 @@ struct CellularModel::Impl {
   LabelBlocks labels;
   std::vector<std::int32_t> cellOfComp; ///< cell of each component (see compBase)
   std::vector<std::uint32_t> compBase;  ///< per block: its first component
-  std::vector<std::uint16_t> compOf;    ///< mixed blocks: component per voxel (0xffff: none), like `dense`
   std::vector<CompStat> compStats;      ///< per component (see compBase)
   std::vector<LocalEdge> edges;         ///< per block (from edgeStart[b] to edgeStart[b + 1]), kept by updates
   std::vector<std::uint32_t> edgeStart; ///< per block, like labels.keys, plus the end
