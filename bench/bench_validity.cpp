@@ -438,6 +438,22 @@ void BM_Tessellate_rods(benchmark::State& state) {
 }
 BENCHMARK(BM_Tessellate_rods)->Arg(100)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+/// The rods scene's whole sampling stage (tessellation and scan conversion
+/// of every feature, in parallel across features), repeated: the stage's
+/// steady cost, beside the one cold run inside BM_Overlaps_rods_semform.
+void BM_Sample_rods(benchmark::State& state) {
+  const RodScene sc = rodScene(static_cast<int>(state.range(0)));
+  const FeatureModel m(parseModel(sc.document, std::string(SEMFORM_SOURCE_DIR) + "/bench/rods.json"));
+  implicit::SamplingOptions o;
+  o.voxelSize = 0.5;
+  o.tessellationTolerance = 0.5 * implicit::kExactTierTolerance;
+  for (auto _ : state) {
+    const auto in = cells::sampleFeatures(m, o);
+    benchmark::DoNotOptimize(in.data());
+  }
+}
+BENCHMARK(BM_Sample_rods)->Arg(100)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 /// One parameter edit on a checked model: re-solve, re-sample the changed
 /// feature, update the cells, check the interaction scope.
 void BM_Check_editLatency(benchmark::State& state) {

@@ -105,6 +105,14 @@ LocalBlock labelBlock(const Entry* e, std::size_t k, const std::vector<FeatureBl
     out.lists.push_back(std::move(l));
     return out;
   }
+  if (k == 1) { // one feature, part of the block: its mask is the label
+    out.lists.push_back({e[0].feature});
+    const BlockMask& m = fb[static_cast<std::size_t>(e[0].feature)]->masks[static_cast<std::size_t>(e[0].mask)];
+    out.label.resize(kBlockVoxels);
+    for (int v = 0; v < kBlockVoxels; ++v)
+      out.label[static_cast<std::size_t>(v)] = static_cast<std::uint16_t>(maskBit(m, v));
+    return out;
+  }
   // Per voxel a signature: bit j for the j-th covering feature.
   const std::size_t W = (k + 63) / 64;
   std::vector<std::uint64_t> sig(kBlockVoxels * W, 0);

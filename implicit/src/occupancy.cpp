@@ -140,17 +140,58 @@ AxisScan scanAxis(const nurbs::TriangleMesh& m, const Occupancy& occ, int axis) 
         centreRange(std::min({p.v[0].x, p.v[1].x, p.v[2].x}), std::max({p.v[0].x, p.v[1].x, p.v[2].x}), h);
     const auto [yj0, yj1] =
         centreRange(std::min({p.v[0].y, p.v[1].y, p.v[2].y}), std::max({p.v[0].y, p.v[1].y, p.v[2].y}), h);
-    for (int i = std::max(xi0, i0); i <= std::min(xi1, i1); ++i)
-      for (int j = std::max(yj0, j0); j <= std::min(yj1, j1); ++j) {
-        double t = 0;
-        if (!crosses(p, {(i + 0.5) * h, (j + 0.5) * h}, t))
+    const int ia = std::max(xi0, i0), ib = std::min(xi1, i1), ja = std::max(yj0, j0), jb = std::min(yj1, j1);
+    if (ia > ib || ja > jb)
+      continue;
+    const auto test = [&](int i, int j) {
+      double t = 0;
+      if (!crosses(p, {(i + 0.5) * h, (j + 0.5) * h}, t))
+        return;
+      Crossing c;
+      c.t = t;
+      c.face = m.faceIds[tri];
+      c.dir = p.area > 0 ? -1 : 1;
+      hits.emplace_back(static_cast<std::uint32_t>((i - i0) * s.nj + (j - j0)), c);
+    };
+    // Along the box's shorter side, line by line: only the centres of the
+    // triangle's span on that line (where its edges cross it), widened by
+    // one on each side for round-off, get the exact test, which decides
+    // every one of them. A long thin triangle's box held three misses per
+    // crossing.
+    const bool byRows = ib - ia <= jb - ja; // lines of fixed i, spans along j
+    const int oa = byRows ? ia : ja, ob = byRows ? ib : jb, na = byRows ? ja : ia, nb = byRows ? jb : ib;
+    for (int o = oa; o <= ob; ++o) {
+      const double X = (o + 0.5) * h;
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (int k = 0; k < 3; ++k) {
+        const P2& u = p.v[k];
+        const P2& v = p.v[(k + 1) % 3];
+        const double ux = byRows ? u.x : u.y, uy = byRows ? u.y : u.x;
+        const double vx = byRows ? v.x : v.y, vy = byRows ? v.y : v.x;
+        if (std::min(ux, vx) > X || std::max(ux, vx) < X)
           continue;
-        Crossing c;
-        c.t = t;
-        c.face = m.faceIds[tri];
-        c.dir = p.area > 0 ? -1 : 1;
-        hits.emplace_back(static_cast<std::uint32_t>((i - i0) * s.nj + (j - j0)), c);
+        if (ux == vx) {
+          lo = std::min({lo, uy, vy});
+          hi = std::max({hi, uy, vy});
+          continue;
+        }
+        const double y = uy + (X - ux) * (vy - uy) / (vx - ux);
+        lo = std::min(lo, y);
+        hi = std::max(hi, y);
       }
+      int a = na, b = nb;
+      if (lo <= hi) {
+        const auto [ea, eb] = centreRange(lo, hi, h);
+        a = std::max(a, ea - 1);
+        b = std::min(b, eb + 1);
+      }
+      for (int q = a; q <= b; ++q) {
+        if (byRows)
+          test(o, q);
+        else
+          test(q, o);
+      }
+    }
   }
   const std::size_t cols = static_cast<std::size_t>(s.ni) * static_cast<std::size_t>(s.nj);
   s.start.assign(cols + 1, 0);
@@ -236,47 +277,100 @@ ColumnBuckets bucketsOf(const Occupancy& occ) {
   b.ni = static_cast<int>(std::floor(occ.bounds.hi[0] / h)) - b.i0 + 1;
   b.nj = static_cast<int>(std::floor(occ.bounds.hi[1] / h)) - b.j0 + 1;
   const std::size_t cols = static_cast<std::size_t>(b.ni) * static_cast<std::size_t>(b.nj);
-  const auto squares = [&](double lx, double ly, double hx, double hy, const auto& visit) {
-    const int x0 = static_cast<int>(std::floor(lx / h)) - b.i0, x1 = static_cast<int>(std::floor(hx / h)) - b.i0;
-    const int y0 = static_cast<int>(std::floor(ly / h)) - b.j0, y1 = static_cast<int>(std::floor(hy / h)) - b.j0;
-    for (int i = std::max(x0, 0); i <= std::min(x1, b.ni - 1); ++i)
-      for (int j = std::max(y0, 0); j <= std::min(y1, b.nj - 1); ++j)
-        visit(i, j, static_cast<std::size_t>(i) * static_cast<std::size_t>(b.nj) + static_cast<std::size_t>(j));
+  // The buckets' aspect follows the triangles': kx : ky as their summed
+  // extents along x and y (powers of two up to 8, one of them 1).
+  double ex = 0, ey = 0;
+  for (const auto& p : occ.projected)
+    if (p.area != 0) {
+      ex += p.hi[0] - p.lo[0];
+      ey += p.hi[1] - p.lo[1];
+    }
+  const auto ratio = [](double a, double c) {
+    int k = 1;
+    while (k < 8 && a > 2.0 * k * c)
+      k *= 2;
+    return k;
   };
-  // Counting sort in two passes over the items' squares (no list of
-  // (square, item) pairs: a long strip of a rod lies in hundreds of squares).
-  const auto bucket = [&](std::size_t count, const auto& forSquares, std::vector<std::uint32_t>& start, auto& items) {
+  b.kx = ratio(ex, ey);
+  b.ky = b.kx > 1 ? 1 : ratio(ey, ex);
+  b.bni = (b.ni + b.kx - 1) / b.kx;
+  b.bnj = (b.nj + b.ky - 1) / b.ky;
+  const std::size_t buckets = static_cast<std::size_t>(b.bni) * static_cast<std::size_t>(b.bnj);
+  // A box's squares [x0, x1] × [y0, y1] (clamped to the range), or false when it has none.
+  const auto range = [&](double lx, double ly, double hx, double hy, int r[4]) {
+    r[0] = std::max(static_cast<int>(std::floor(lx / h)) - b.i0, 0);
+    r[1] = std::min(static_cast<int>(std::floor(hx / h)) - b.i0, b.ni - 1);
+    r[2] = std::max(static_cast<int>(std::floor(ly / h)) - b.j0, 0);
+    r[3] = std::min(static_cast<int>(std::floor(hy / h)) - b.j0, b.nj - 1);
+    return r[0] <= r[1] && r[2] <= r[3];
+  };
+  // Counting sort in two passes over the items' buckets (no list of
+  // (bucket, item) pairs: a long strip of a rod lies in hundreds of squares).
+  const auto bucket = [&](std::size_t count, std::size_t slots, const auto& forSlots, std::vector<std::uint32_t>& start,
+                          auto& items) {
     using Index = typename std::remove_reference_t<decltype(items)>::value_type;
-    start.assign(cols + 1, 0);
+    start.assign(slots + 1, 0);
     for (std::size_t k = 0; k < count; ++k)
-      forSquares(k, [&](std::size_t c) { ++start[c + 1]; });
-    for (std::size_t c = 0; c < cols; ++c)
+      forSlots(k, [&](std::size_t c) { ++start[c + 1]; });
+    for (std::size_t c = 0; c < slots; ++c)
       start[c + 1] += start[c];
-    items.resize(start[cols]);
+    items.resize(start[slots]);
     std::vector<std::uint32_t> at(start.begin(), start.end() - 1);
     for (std::size_t k = 0; k < count; ++k)
-      forSquares(k, [&](std::size_t c) { items[at[c]++] = static_cast<Index>(k); });
+      forSlots(k, [&](std::size_t c) { items[at[c]++] = static_cast<Index>(k); });
   };
-  const auto triangleSquares = [&](std::size_t tri, const auto& visit) {
+  const auto triangleBuckets = [&](std::size_t tri, const auto& visit) {
     const ProjectedTriangle& p = occ.projected[tri];
-    if (p.area == 0)
+    int r[4];
+    if (p.area == 0 || !range(p.lo[0], p.lo[1], p.hi[0], p.hi[1], r))
       return; // vertical: no z ray crosses it
-    squares(p.lo[0], p.lo[1], p.hi[0], p.hi[1], [&](int, int, std::size_t c) { visit(c); });
+    const int bi0 = r[0] / b.kx, bi1 = r[1] / b.kx, bj0 = r[2] / b.ky, bj1 = r[3] / b.ky;
+    for (int i = bi0; i <= bi1; ++i)
+      for (int j = bj0; j <= bj1; ++j)
+        visit(static_cast<std::size_t>(i) * static_cast<std::size_t>(b.bnj) + static_cast<std::size_t>(j));
   };
   b.wide = occ.projected.size() > 0xffff;
   if (b.wide)
-    bucket(occ.projected.size(), triangleSquares, b.start, b.items32);
+    bucket(occ.projected.size(), buckets, triangleBuckets, b.start, b.items32);
   else
-    bucket(occ.projected.size(), triangleSquares, b.start, b.items16);
+    bucket(occ.projected.size(), buckets, triangleBuckets, b.start, b.items16);
+  // Covered squares: each box added to a difference array, then summed.
+  {
+    const std::size_t w = static_cast<std::size_t>(b.nj) + 1;
+    std::vector<std::int32_t> diff((static_cast<std::size_t>(b.ni) + 1) * w, 0);
+    for (const auto& p : occ.projected) {
+      int r[4];
+      if (p.area == 0 || !range(p.lo[0], p.lo[1], p.hi[0], p.hi[1], r))
+        continue;
+      const auto x0 = static_cast<std::size_t>(r[0]), x1 = static_cast<std::size_t>(r[1]) + 1;
+      const auto y0 = static_cast<std::size_t>(r[2]), y1 = static_cast<std::size_t>(r[3]) + 1;
+      ++diff[x0 * w + y0];
+      --diff[x0 * w + y1];
+      --diff[x1 * w + y0];
+      ++diff[x1 * w + y1];
+    }
+    b.covered.assign(cols, 0);
+    std::vector<std::int32_t> row(w, 0); // running sums of the rows so far
+    for (std::size_t i = 0; i < static_cast<std::size_t>(b.ni); ++i) {
+      std::int32_t run = 0;
+      for (std::size_t j = 0; j < static_cast<std::size_t>(b.nj); ++j) {
+        run += diff[i * w + j];
+        row[j] += run;
+        b.covered[i * static_cast<std::size_t>(b.nj) + j] = row[j] > 0;
+      }
+    }
+  }
   bucket(
-      occ.folds.size(),
+      occ.folds.size(), cols,
       [&](std::size_t f, const auto& visit) {
         const Segment2& s = occ.folds[f];
-        squares(std::min(s.x0, s.x1), std::min(s.y0, s.y1), std::max(s.x0, s.x1), std::max(s.y0, s.y1),
-                [&](int i, int j, std::size_t c) {
-                  if (segmentMeetsBox(s, (i + b.i0) * h, (j + b.j0) * h, (i + b.i0 + 1) * h, (j + b.j0 + 1) * h))
-                    visit(c);
-                });
+        int r[4];
+        if (!range(std::min(s.x0, s.x1), std::min(s.y0, s.y1), std::max(s.x0, s.x1), std::max(s.y0, s.y1), r))
+          return;
+        for (int i = r[0]; i <= r[1]; ++i)
+          for (int j = r[2]; j <= r[3]; ++j)
+            if (segmentMeetsBox(s, (i + b.i0) * h, (j + b.j0) * h, (i + b.i0 + 1) * h, (j + b.j0 + 1) * h))
+              visit(static_cast<std::size_t>(i) * static_cast<std::size_t>(b.nj) + static_cast<std::size_t>(j));
       },
       b.foldStart, b.foldItems);
   return b;
@@ -436,11 +530,11 @@ std::ptrdiff_t bucketOf(const ColumnBuckets& b, int i, int j) {
 void castZ(const Occupancy& occ, double x, double y, std::vector<Crossing>& out, int perturbation) {
   out.clear();
   const ColumnBuckets& b = occ.buckets;
-  const std::ptrdiff_t cell =
-      bucketOf(b, static_cast<int>(std::floor(x / occ.h)), static_cast<int>(std::floor(y / occ.h)));
-  if (cell < 0)
+  const int i = static_cast<int>(std::floor(x / occ.h)) - b.i0, j = static_cast<int>(std::floor(y / occ.h)) - b.j0;
+  if (i < 0 || j < 0 || i >= b.ni || j >= b.nj)
     return;
-  const auto c = static_cast<std::size_t>(cell);
+  const std::size_t c =
+      static_cast<std::size_t>(i / b.kx) * static_cast<std::size_t>(b.bnj) + static_cast<std::size_t>(j / b.ky);
   const auto test = [&](std::size_t tri) { // vertical triangles are not bucketed
     const ProjectedTriangle& pt = occ.projected[tri];
     if (x < pt.lo[0] || x > pt.hi[0] || y < pt.lo[1] || y > pt.hi[1])
@@ -482,7 +576,7 @@ bool bucketHas(const Occupancy& occ, int i, int j, bool* folds) {
   const bool f = c >= 0 && b.foldStart[u + 1] > b.foldStart[u];
   if (folds)
     *folds = f;
-  return f || (c >= 0 && b.start[u + 1] > b.start[u]);
+  return f || (c >= 0 && b.covered[u]);
 }
 
 bool segmentMeetsBox(const Segment2& s, double x0, double y0, double x1, double y1) {

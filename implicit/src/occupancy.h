@@ -78,9 +78,21 @@ struct Segment2 {
 /// vertical (a wall), or it has one triangle only. Off the projected fold
 /// edges a feature's z intervals move smoothly with (x, y); on them an
 /// interval appears, vanishes or jumps.
+///
+/// The triangle lists are kept per bucket of kx × ky squares: a feature
+/// whose projected triangles are long along x (a rod lying along x: its side
+/// strips span its length) gets buckets long along x, so that a strip is
+/// listed a few times instead of once per square (a rod's strips lay in
+/// 185 000 squares) while a bucket holds about the triangles one square
+/// would. Which squares some triangle covers is kept per square (`covered`).
 struct ColumnBuckets {
   int i0 = 0, j0 = 0, ni = 0, nj = 0; ///< squares i0 <= i < i0+ni, j0 <= j < j0+nj
-  std::vector<std::uint32_t> start;   ///< ni·nj + 1 offsets into the items
+  int kx = 1, ky = 1;                 ///< squares per bucket along x and y
+  int bni = 0, bnj = 0;               ///< buckets along x and y
+  std::vector<std::uint32_t> start;   ///< bni·bnj + 1 offsets into the items
+  /// Per square (like foldStart): whether a non-vertical triangle's
+  /// projected bounding box covers it.
+  std::vector<std::uint8_t> covered;
   /// The non-vertical triangles per square, as 16-bit indices when the mesh
   /// has at most 65 535 triangles (a rod's buckets were 600 MB of a
   /// 1 000-rod run's 2 GB at 32 bits), else as 32-bit ones (`wide`).

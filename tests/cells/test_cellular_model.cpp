@@ -351,3 +351,44 @@ TEST(CellularModel, CellsAreTheConnectedComponentsOfTheLabels) {
   EXPECT_GT(faces.size(), 20u);
   EXPECT_EQ(faces, model);
 }
+
+TEST(CellularModel, VoxelCentresInsideObliqueRodsAreThoseOfTheClosedForm) {
+  // Scan conversion against the closed form: every voxel centre clearly
+  // inside (or outside) an oblique rod, by more than the tessellation's
+  // error, is labelled (or not) — rods along directions the triangles'
+  // spans meet at every slant, fine tessellations (error 1e-6).
+  const double h = 0.1, r = 0.7, L = 2.5, tol = 1e-6;
+  for (const Vec3& dir : {Vec3(1, 2, 3), Vec3(-3, 1, 0.5), Vec3(0.2, -0.1, 1), Vec3(1, 0, 0)}) {
+    const Vec3 a = dir.normalized();
+    implicit::SamplingOptions o;
+    o.voxelSize = h;
+    o.tessellationTolerance = tol;
+    const auto m = CellularModel::build({{"rod", true, implicit::sampleBrep(rod(r, L, a), o, "rod")}});
+    const auto d = m.denseLabels();
+    std::size_t checked = 0, wrong = 0;
+    for (int x = 0; x < d.shape[0]; ++x)
+      for (int y = 0; y < d.shape[1]; ++y)
+        for (int z = 0; z < d.shape[2]; ++z) {
+          const Vec3 p((d.origin[0] + x + 0.5) * h, (d.origin[1] + y + 0.5) * h, (d.origin[2] + z + 0.5) * h);
+          const double along = p.dot(a), radial = (p - along * a).norm();
+          // Signed distance to the rod (negative inside).
+          const double sd = std::max(radial - r, std::abs(along) - 0.5 * L);
+          if (std::abs(sd) <= 10 * tol)
+            continue;
+          ++checked;
+          const bool labelled = d.values[(static_cast<std::size_t>(x) * static_cast<std::size_t>(d.shape[1]) +
+                                          static_cast<std::size_t>(y)) *
+                                             static_cast<std::size_t>(d.shape[2]) +
+                                         static_cast<std::size_t>(z)] != 0;
+          if (labelled != (sd < 0))
+            ++wrong;
+        }
+    EXPECT_GT(checked, 5000u) << dir.transpose();
+    EXPECT_EQ(wrong, 0u) << dir.transpose();
+    // Every voxel labelled lies in the dense box, and the box holds the rod's voxels.
+    std::size_t inside = 0;
+    for (const auto& c : m.cells())
+      inside += c.voxels;
+    EXPECT_NEAR(static_cast<double>(inside) * h * h * h, kPi * r * r * L, 0.03 * kPi * r * r * L);
+  }
+}
