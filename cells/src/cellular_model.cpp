@@ -7,6 +7,7 @@
 #include "union_find.h"
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <numeric>
@@ -82,7 +83,10 @@ std::size_t indexOf(const std::vector<BlockKey>& keys, BlockKey k) {
 struct LocalBlock {
   BlockKey key = 0;
   std::vector<std::vector<int>> lists;
-  std::vector<std::uint16_t> label; ///< empty: uniform (lists[0] everywhere)
+  /// The voxels' local labels (0: unowned, i + 1: lists[i]) in the block
+  /// they will be stored in (storeLabels turns them into list ids in
+  /// place); null: uniform (lists[0] everywhere).
+  std::shared_ptr<MixedBlock> voxels;
 };
 
 struct Entry {
@@ -108,9 +112,9 @@ LocalBlock labelBlock(const Entry* e, std::size_t k, const std::vector<FeatureBl
   if (k == 1) { // one feature, part of the block: its mask is the label
     out.lists.push_back({e[0].feature});
     const BlockMask& m = fb[static_cast<std::size_t>(e[0].feature)]->masks[static_cast<std::size_t>(e[0].mask)];
-    out.label.resize(kBlockVoxels);
+    out.voxels = std::make_shared_for_overwrite<MixedBlock>(); // every label is written here
     for (int v = 0; v < kBlockVoxels; ++v)
-      out.label[static_cast<std::size_t>(v)] = static_cast<std::uint16_t>(maskBit(m, v));
+      out.voxels->labels[static_cast<std::size_t>(v)] = static_cast<std::int32_t>(maskBit(m, v));
     return out;
   }
   // Per voxel a signature: bit j for the j-th covering feature.
@@ -130,7 +134,8 @@ LocalBlock labelBlock(const Entry* e, std::size_t k, const std::vector<FeatureBl
         sig[static_cast<std::size_t>(v) * W + w] |= bit;
   }
   std::vector<std::size_t> seen; // voxel whose signature is local list i
-  out.label.assign(kBlockVoxels, 0);
+  out.voxels = std::make_shared_for_overwrite<MixedBlock>();
+  std::fill(out.voxels->labels.begin(), out.voxels->labels.end(), 0);
   std::size_t last = 0;
   for (int v = 0; v < kBlockVoxels; ++v) {
     const std::uint64_t* s = &sig[static_cast<std::size_t>(v) * W];
@@ -150,7 +155,7 @@ LocalBlock labelBlock(const Entry* e, std::size_t k, const std::vector<FeatureBl
       out.lists.push_back(std::move(l));
     }
     last = i;
-    out.label[static_cast<std::size_t>(v)] = static_cast<std::uint16_t>(i + 1);
+    out.voxels->labels[static_cast<std::size_t>(v)] = static_cast<std::int32_t>(i + 1);
   }
   return out;
 }
@@ -246,7 +251,7 @@ std::vector<LocalBlock> labelBlocks(const std::vector<Entry>& entries, const std
 struct PendingBlock {
   BlockKey key = 0;
   std::vector<int> ids;                   ///< local list i + 1 -> interned list id
-  std::vector<std::uint16_t> label;       ///< local labels (0: unowned); empty: ids[0] everywhere
+  std::shared_ptr<MixedBlock> local;      ///< local labels (see LocalBlock::voxels); null: ids[0] everywhere
   std::shared_ptr<const MixedBlock> kept; ///< a kept mixed block (its 512 list ids and components)
   std::int32_t keptUniform = -1;          ///< a kept uniform block's list id
   /// A kept mixed block's components in the old model (always set with
@@ -268,7 +273,7 @@ void internBlocks(std::vector<LocalBlock>& blocks, std::vector<std::vector<int>>
         lists.push_back(std::move(l));
       p.ids.push_back(pos->second);
     }
-    p.label = std::move(b.label);
+    p.local = std::move(b.voxels);
     out.push_back(std::move(p));
   }
 }
@@ -317,11 +322,12 @@ std::vector<MixedBlock*> storeLabels(CellularModel::Impl& impl, const std::vecto
       uni[i] = remap[static_cast<std::size_t>(b.keptUniform)];
     } else if (b.kept) {
       uni[i] = -1; // stored mixed before, labels unchanged (ids remapped one to one): mixed still
-    } else if (b.label.empty()) {
+    } else if (!b.local) {
       uni[i] = remap[static_cast<std::size_t>(b.ids[0])];
     } else {
-      const auto l0 = b.label[0];
-      const bool same = std::all_of(b.label.begin(), b.label.end(), [&](std::uint16_t l) { return l == l0; });
+      const auto& lab = b.local->labels;
+      const auto l0 = lab[0];
+      const bool same = std::all_of(lab.begin(), lab.end(), [&](std::int32_t l) { return l == l0; });
       uni[i] = same ? (l0 == 0 ? -2 : remap[static_cast<std::size_t>(b.ids[l0 - 1u])]) : -1;
     }
   });
@@ -356,20 +362,18 @@ std::vector<MixedBlock*> storeLabels(CellularModel::Impl& impl, const std::vecto
       lb.mixed[at] = b.kept;
       return;
     }
-    auto m = std::make_shared_for_overwrite<MixedBlock>(); // every voxel is written below
-    for (int o = 0; o < kBlockVoxels; ++o) {
-      const auto k = static_cast<std::size_t>(o);
-      if (b.kept) {
-        m->labels[k] = remap[static_cast<std::size_t>(b.kept->labels[k])];
-      } else {
-        const auto l = b.label[k];
-        m->labels[k] = l ? remap[static_cast<std::size_t>(b.ids[l - 1u])] : 0;
-      }
+    if (!b.kept) { // a new block: its local labels become list ids in place
+      auto& lab = b.local->labels;
+      for (auto& l : lab)
+        l = l ? remap[static_cast<std::size_t>(b.ids[static_cast<std::size_t>(l) - 1])] : 0;
+      fresh[at] = b.local.get();
+      lb.mixed[at] = b.local;
+      return;
     }
-    if (b.kept)
-      m->comp = b.kept->comp;
-    else
-      fresh[at] = m.get();
+    auto m = std::make_shared_for_overwrite<MixedBlock>(); // every voxel is written below
+    for (std::size_t k = 0; k < kBlockVoxels; ++k)
+      m->labels[k] = remap[static_cast<std::size_t>(b.kept->labels[k])];
+    m->comp = b.kept->comp;
     lb.mixed[at] = std::move(m);
   });
   return fresh;
@@ -705,31 +709,56 @@ private:
       }
     };
     const bool uniform = lb_.uniform[b] >= 0;
+    // A block's labels as a pointer, or its one label (no branch per voxel).
+    const auto labelsOf = [&](std::size_t blk) -> const std::int32_t* {
+      return lb_.uniform[blk] >= 0 ? nullptr : lb_.mixed[blk]->labels.data();
+    };
+    const std::int32_t* here = labelsOf(b);
+    const std::int32_t hereUniform = lb_.uniform[b];
+    const auto labelHere = [&](int off) { return here ? here[off] : hereUniform; };
     for (int a = 0; a < 3; ++a) {
       Coord step(0, 0, 0);
       step[a] = 1;
       if (!uniform) {
+        // Inside the block: rows of 8 voxels along z are contiguous, so
+        // whole rows equal to the next one along x or y (or rows of one
+        // component along z) are passed over without a look at a voxel.
         const std::uint16_t* comp = lb_.mixed[b]->comp.data();
         const int d = kOffStep[a];
-        for (int p = 0; p < kBlockVoxels - d; ++p)
-          if (comp[p] != comp[p + d] && local(p, a) < kBlockDim - 1) {
-            const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
-            add(p, kSelf, b, p + d, pc, pc + step, a);
+        for (int row = 0; row < kBlockDim * kBlockDim; ++row) {
+          const std::uint16_t* c = comp + row * kBlockDim;
+          if (a == 2 ? std::memcmp(c, c + 1, (kBlockDim - 1) * sizeof *c) == 0
+                     : local(row * kBlockDim, a) == kBlockDim - 1 || std::memcmp(c, c + d, kBlockDim * sizeof *c) == 0)
+            continue;
+          for (int z = 0; z < (a == 2 ? kBlockDim - 1 : kBlockDim); ++z) {
+            const int p = row * kBlockDim + z;
+            if (comp[p] != comp[p + d]) {
+              const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
+              add(p, kSelf, b, p + d, pc, pc + step, a);
+            }
           }
+        }
       }
       const std::size_t up = nbr_[b][static_cast<std::size_t>(2 * a + 1)];
       const std::size_t down = nbr_[b][static_cast<std::size_t>(2 * a)];
       if (uniform && up != n && lb_.uniform[up] >= 0 && down != n && cellAt(b, 0) == cellAt(up, 0))
         continue; // two uniform blocks of one cell: no interface here
+      const std::int32_t* there = up != n ? labelsOf(up) : nullptr;
+      const std::int32_t thereUniform = up != n ? lb_.uniform[up] : 0;
       for (int u = 0; u < 64; ++u) {
         const int p = kFaceOffsets[static_cast<std::size_t>(a)][1][static_cast<std::size_t>(u)],
                   q = kFaceOffsets[static_cast<std::size_t>(a)][0][static_cast<std::size_t>(u)];
-        const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
-        if (up != n)
-          add(p, static_cast<std::uint8_t>(2 * a + 1), up, q, pc, pc + step, a);
-        else if (labelAt(b, p))
+        const int lp = labelHere(p);
+        if (up != n) {
+          if (lp != (there ? there[q] : thereUniform)) { // equal labels: one cell (see add)
+            const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
+            add(p, static_cast<std::uint8_t>(2 * a + 1), up, q, pc, pc + step, a);
+          }
+        } else if (lp) {
+          const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
           add(p, kUnowned, n, 0, pc, pc + step, a);
-        if (down == n && labelAt(b, q)) {
+        }
+        if (down == n && labelHere(q)) {
           const Coord qc = o.offsetBy(local(q, 0), local(q, 1), local(q, 2));
           add(q, kUnowned, n, 0, qc, qc - step, a);
         }

@@ -100,6 +100,57 @@ bool crosses(const Projected& p, const P2& q, double& t, int perturbation = 1) {
   return true;
 }
 
+/// A projected triangle's edges in the canonical (lexicographic) order of
+/// `side`, made once for the many rays a scan line casts through it:
+/// crossesPrepared gives exactly crosses' answers and depths (the same
+/// floating-point operations on the same operands).
+struct PreparedTriangle {
+  struct Edge {
+    P2 a, b;   // lexicographically ordered ends
+    bool flip; // the triangle runs b -> a
+    int tie;   // side of a point on the edge for perturbation +1, before the flip
+  } e[3];
+  const Projected* p;
+};
+
+PreparedTriangle prepare(const Projected& p) {
+  PreparedTriangle q;
+  q.p = &p;
+  const int corner[3][2] = {{1, 2}, {2, 0}, {0, 1}}; // the edge opposite corner k, as crosses orders them
+  for (int k = 0; k < 3; ++k) {
+    const P2& u = p.v[corner[k][0]];
+    const P2& v = p.v[corner[k][1]];
+    auto& e = q.e[k];
+    e.flip = lexLess(v, u);
+    e.a = e.flip ? v : u;
+    e.b = e.flip ? u : v;
+    e.tie = e.b.y != e.a.y ? (e.b.y > e.a.y ? -1 : 1) : (e.b.x > e.a.x ? 1 : -1);
+  }
+  return q;
+}
+
+bool crossesPrepared(const PreparedTriangle& q, const P2& pt, double& t) {
+  const Projected& p = *q.p;
+  const int sigma = p.area > 0 ? 1 : -1;
+  double v[3];
+  for (int k = 0; k < 3; ++k) {
+    const auto& e = q.e[k];
+    double x = orient(e.a, e.b, pt);
+    int s = x > 0 ? 1 : x < 0 ? -1 : e.tie;
+    if (e.flip) {
+      x = -x;
+      s = -s;
+    }
+    if (s != sigma)
+      return false;
+    v[k] = x;
+  }
+  const double l0 = v[0] / p.area, l1 = v[1] / p.area, l2 = v[2] / p.area;
+  t = l0 * p.t[0] + l1 * p.t[1] + l2 * p.t[2];
+  t = std::clamp(t, std::min({p.t[0], p.t[1], p.t[2]}), std::max({p.t[0], p.t[1], p.t[2]}));
+  return true;
+}
+
 int floorDiv(int a, int b) {
   return a >= 0 ? a / b : -((-a + b - 1) / b);
 }
@@ -143,9 +194,10 @@ AxisScan scanAxis(const nurbs::TriangleMesh& m, const Occupancy& occ, int axis) 
     const int ia = std::max(xi0, i0), ib = std::min(xi1, i1), ja = std::max(yj0, j0), jb = std::min(yj1, j1);
     if (ia > ib || ja > jb)
       continue;
+    const PreparedTriangle prepared = prepare(p);
     const auto test = [&](int i, int j) {
       double t = 0;
-      if (!crosses(p, {(i + 0.5) * h, (j + 0.5) * h}, t))
+      if (!crossesPrepared(prepared, {(i + 0.5) * h, (j + 0.5) * h}, t))
         return;
       Crossing c;
       c.t = t;
@@ -203,9 +255,16 @@ AxisScan scanAxis(const nurbs::TriangleMesh& m, const Occupancy& occ, int axis) 
   std::vector<std::uint32_t> fill(s.start.begin(), s.start.end() - 1);
   for (const auto& [c, x] : hits)
     s.items[fill[c]++] = x;
-  for (std::size_t c = 0; c < cols; ++c)
-    std::sort(s.items.begin() + s.start[c], s.items.begin() + s.start[c + 1],
-              [](const Crossing& a, const Crossing& b) { return a.t != b.t ? a.t < b.t : a.dir < b.dir; });
+  const auto before = [](const Crossing& a, const Crossing& b) { return a.t != b.t ? a.t < b.t : a.dir < b.dir; };
+  for (std::size_t c = 0; c < cols; ++c) {
+    const std::uint32_t b = s.start[c], e = s.start[c + 1];
+    if (e - b == 2) { // most columns: one surface in, one out
+      if (before(s.items[b + 1], s.items[b]))
+        std::swap(s.items[b], s.items[b + 1]);
+    } else if (e - b > 2) {
+      std::sort(s.items.begin() + b, s.items.begin() + e, before);
+    }
+  }
   return s;
 }
 
@@ -213,28 +272,33 @@ AxisScan scanAxis(const nurbs::TriangleMesh& m, const Occupancy& occ, int axis) 
 /// (a border, or an edge shared by more than two triangles).
 std::vector<std::array<std::int32_t, 3>> adjacencyOf(const nurbs::TriangleMesh& m) {
   // Edges as (low vertex, high vertex, triangle, edge), sorted: the triangles of an edge are adjacent.
+  // The vertex pair packed in one word and the triangle and edge in
+  // another: a sort of two words (a third of the scan's set-up before).
   struct E {
-    std::int32_t a, b, tri, edge;
+    std::uint64_t ab;  ///< low vertex << 32 | high vertex
+    std::uint64_t tri; ///< triangle << 2 | edge
+    std::int32_t triangle() const { return static_cast<std::int32_t>(tri >> 2); }
+    std::size_t edge() const { return static_cast<std::size_t>(tri & 3); }
   };
   std::vector<E> edges;
   edges.reserve(3 * m.triangles.size());
   for (std::size_t t = 0; t < m.triangles.size(); ++t)
-    for (int k = 0; k < 3; ++k) {
-      const std::int32_t p = m.triangles[t][static_cast<std::size_t>(k)];
-      const std::int32_t q = m.triangles[t][static_cast<std::size_t>((k + 1) % 3)];
-      edges.push_back({std::min(p, q), std::max(p, q), static_cast<std::int32_t>(t), k});
+    for (std::size_t k = 0; k < 3; ++k) {
+      const auto p = static_cast<std::uint32_t>(m.triangles[t][k]);
+      const auto q = static_cast<std::uint32_t>(m.triangles[t][(k + 1) % 3]);
+      edges.push_back({(static_cast<std::uint64_t>(std::min(p, q)) << 32) | std::max(p, q),
+                       (static_cast<std::uint64_t>(t) << 2) | k});
     }
-  std::sort(edges.begin(), edges.end(), [](const E& x, const E& y) {
-    return x.a != y.a ? x.a < y.a : x.b != y.b ? x.b < y.b : x.tri < y.tri;
-  });
+  std::sort(edges.begin(), edges.end(),
+            [](const E& x, const E& y) { return x.ab != y.ab ? x.ab < y.ab : x.tri < y.tri; });
   std::vector<std::array<std::int32_t, 3>> adj(m.triangles.size(), {-1, -1, -1});
   for (std::size_t k = 0; k < edges.size();) {
     std::size_t e = k + 1;
-    while (e < edges.size() && edges[e].a == edges[k].a && edges[e].b == edges[k].b)
+    while (e < edges.size() && edges[e].ab == edges[k].ab)
       ++e;
     if (e - k == 2) {
-      adj[static_cast<std::size_t>(edges[k].tri)][static_cast<std::size_t>(edges[k].edge)] = edges[k + 1].tri;
-      adj[static_cast<std::size_t>(edges[k + 1].tri)][static_cast<std::size_t>(edges[k + 1].edge)] = edges[k].tri;
+      adj[static_cast<std::size_t>(edges[k].triangle())][edges[k].edge()] = edges[k + 1].triangle();
+      adj[static_cast<std::size_t>(edges[k + 1].triangle())][edges[k + 1].edge()] = edges[k].triangle();
     }
     k = e;
   }

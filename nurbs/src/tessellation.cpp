@@ -214,12 +214,22 @@ CellBound computeCellBound(const FaceGrid& g, double t0, double t1, double r0, d
   for (int i = 0; i <= p; ++i)
     subSegment(&P[static_cast<std::size_t>(i * Q1)], q, 1, w0, w1);
   const auto at = [&](int i, int j) -> const Vec4& { return P[static_cast<std::size_t>(i * Q1 + j)]; };
+  // The cell's control points projected (X / w), once each: every bound
+  // below reads them, several times over.
+  std::array<Vec3, kStack> stackPts;
+  std::vector<Vec3> heapPts;
+  Vec3* E = stackPts.data();
+  if (netSize > kStack) {
+    heapPts.resize(netSize);
+    E = heapPts.data();
+  }
+  for (std::size_t k = 0; k < netSize; ++k)
+    E[k] = P[k].head<3>() / P[k].w();
+  const auto pt = [&](int i, int j) -> const Vec3& { return E[static_cast<std::size_t>(i * Q1 + j)]; };
   Vec3 corner[2][2];
   for (int k = 0; k < 2; ++k)
-    for (int l = 0; l < 2; ++l) {
-      const Vec4& c = at(k * p, l * q);
-      corner[k][l] = c.head<3>() / c.w();
-    }
+    for (int l = 0; l < 2; ++l)
+      corner[k][l] = pt(k * p, l * q);
   double minW = std::numeric_limits<double>::infinity();
   for (std::size_t k = 0; k < netSize; ++k)
     minW = std::min(minW, P[k].w());
@@ -235,10 +245,7 @@ CellBound computeCellBound(const FaceGrid& g, double t0, double t1, double r0, d
     if (g.planar[patch] && minW > 0) {
       const auto chordDev = [&](bool alongU, int fixed) {
         const int n1 = alongU ? p : q;
-        const auto P0 = [&](int k) {
-          const Vec4& h = alongU ? at(k, fixed) : at(fixed, k);
-          return Vec3(h.head<3>() / h.w());
-        };
+        const auto P0 = [&](int k) -> const Vec3& { return alongU ? pt(k, fixed) : pt(fixed, k); };
         const Vec3 a0 = P0(0), a1 = P0(n1), d = a1 - a0;
         const double L2 = d.squaredNorm();
         double dev = 0;
@@ -274,7 +281,6 @@ CellBound computeCellBound(const FaceGrid& g, double t0, double t1, double r0, d
     }
   const Vec3 twist = corner[0][0] - corner[1][0] + corner[1][1] - corner[0][1];
   cb.bound = maxC / minW + 0.25 * twist.norm();
-  const auto pt = [&](int i, int j) { return Vec3(at(i, j).head<3>() / at(i, j).w()); };
   for (int i = 1; i < p; ++i)
     for (int j = 0; j <= q; ++j)
       cb.eu = std::max(cb.eu, (pt(i + 1, j) - 2 * pt(i, j) + pt(i - 1, j)).norm());
