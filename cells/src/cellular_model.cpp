@@ -109,15 +109,68 @@ LocalBlock labelBlock(const Entry* e, std::size_t k, const std::vector<FeatureBl
     out.lists.push_back(std::move(l));
     return out;
   }
+  const auto maskOf = [&](std::size_t j) -> const BlockMask& {
+    return fb[static_cast<std::size_t>(e[j].feature)]->masks[static_cast<std::size_t>(e[j].mask)];
+  };
   if (k == 1) { // one feature, part of the block: its mask is the label
     out.lists.push_back({e[0].feature});
-    const BlockMask& m = fb[static_cast<std::size_t>(e[0].feature)]->masks[static_cast<std::size_t>(e[0].mask)];
+    const BlockMask& m = maskOf(0);
     out.voxels = std::make_shared_for_overwrite<MixedBlock>(); // every label is written here
-    for (int v = 0; v < kBlockVoxels; ++v)
-      out.voxels->labels[static_cast<std::size_t>(v)] = static_cast<std::int32_t>(maskBit(m, v));
+    std::int32_t* lab = out.voxels->labels.data();
+    for (std::size_t w = 0; w < m.size(); ++w)
+      for (int b = 0; b < 64; ++b)
+        lab[w * 64 + static_cast<std::size_t>(b)] = static_cast<std::int32_t>((m[w] >> b) & 1u);
     return out;
   }
-  // Per voxel a signature: bit j for the j-th covering feature.
+  if (k <= 64) {
+    // Word by word (64 voxels): the voxels split into groups of one
+    // signature (bit j: inside the j-th covering feature) by each feature's
+    // mask word in turn; a group's label is its signature's local list. A
+    // few groups per word, where a signature per voxel was looked up 512
+    // times.
+    out.voxels = std::make_shared_for_overwrite<MixedBlock>();
+    std::int32_t* lab = out.voxels->labels.data();
+    std::fill_n(lab, kBlockVoxels, 0);
+    std::vector<std::uint64_t> sigs; // local list i's signature
+    struct Group {
+      std::uint64_t voxels, sig;
+    };
+    std::array<Group, 65> groups, next;
+    for (std::size_t w = 0; w < kBlockVoxels / 64; ++w) {
+      std::size_t n = 1;
+      groups[0] = {~std::uint64_t{0}, 0};
+      for (std::size_t j = 0; j < k; ++j) {
+        const std::uint64_t mw = e[j].mask < 0 ? ~std::uint64_t{0} : maskOf(j)[w];
+        std::size_t m = 0;
+        for (std::size_t g = 0; g < n; ++g) {
+          if (const std::uint64_t in = groups[g].voxels & mw)
+            next[m++] = {in, groups[g].sig | (std::uint64_t{1} << j)};
+          if (const std::uint64_t outside = groups[g].voxels & ~mw)
+            next[m++] = {outside, groups[g].sig};
+        }
+        std::copy_n(next.begin(), m, groups.begin());
+        n = m;
+      }
+      for (std::size_t g = 0; g < n; ++g) {
+        if (!groups[g].sig)
+          continue; // unowned: label 0
+        auto it = std::find(sigs.begin(), sigs.end(), groups[g].sig);
+        if (it == sigs.end()) {
+          std::vector<int> l;
+          for (std::size_t j = 0; j < k; ++j)
+            if ((groups[g].sig >> j) & 1u)
+              l.push_back(e[j].feature);
+          out.lists.push_back(std::move(l));
+          it = sigs.insert(sigs.end(), groups[g].sig);
+        }
+        const auto label = static_cast<std::int32_t>(it - sigs.begin() + 1);
+        for (std::uint64_t v = groups[g].voxels; v; v &= v - 1)
+          lab[w * 64 + static_cast<std::size_t>(__builtin_ctzll(v))] = label;
+      }
+    }
+    return out;
+  }
+  // More than 64 features over one block: a signature of W words per voxel.
   const std::size_t W = (k + 63) / 64;
   std::vector<std::uint64_t> sig(kBlockVoxels * W, 0);
   for (std::size_t j = 0; j < k; ++j) {
@@ -128,7 +181,7 @@ LocalBlock labelBlock(const Entry* e, std::size_t k, const std::vector<FeatureBl
         sig[static_cast<std::size_t>(v) * W + w] |= bit;
       continue;
     }
-    const BlockMask& m = fb[static_cast<std::size_t>(e[j].feature)]->masks[static_cast<std::size_t>(e[j].mask)];
+    const BlockMask& m = maskOf(j);
     for (int v = 0; v < kBlockVoxels; ++v)
       if (maskBit(m, v))
         sig[static_cast<std::size_t>(v) * W + w] |= bit;
@@ -178,6 +231,11 @@ std::uint16_t blockComponents(const std::int32_t* lab, std::uint16_t* comp) {
   for (int row = 0; row < kBlockDim * kBlockDim; ++row) {
     rowStart[static_cast<std::size_t>(row)] = nr;
     const std::int32_t* l = lab + row * kBlockDim;
+    if (std::memcmp(l, l + 1, (kBlockDim - 1) * sizeof *l) == 0) { // most rows: one label
+      if (l[0])
+        runs[nr++] = {static_cast<std::uint16_t>(row * kBlockDim), static_cast<std::uint8_t>(kBlockDim)};
+      continue;
+    }
     for (int z = 0; z < kBlockDim;) {
       int e = z + 1;
       while (e < kBlockDim && l[e] == l[z])
@@ -490,8 +548,9 @@ private:
         for (int row = 0; row < kBlockDim * kBlockDim; ++row) {
           const std::uint16_t* c = comp + row * kBlockDim;
           const auto x = static_cast<std::uint8_t>(row >> 3), y = static_cast<std::uint8_t>(row & 7);
+          const bool one = std::memcmp(c, c + 1, (kBlockDim - 1) * sizeof *c) == 0; // most rows
           for (int z = 0; z < kBlockDim;) {
-            int e = z + 1;
+            int e = one ? kBlockDim : z + 1;
             while (e < kBlockDim && c[e] == c[z])
               ++e;
             if (c[z] != kNoComp) {
