@@ -175,6 +175,12 @@ struct Session::Impl {
 
   const std::vector<cells::ExactOverlap>& exactOverlaps() {
     sample();
+    return overlapsOfSample();
+  }
+
+  /// The exact overlaps of what the last sample() sampled (updated for
+  /// what changed since they were found).
+  const std::vector<cells::ExactOverlap>& overlapsOfSample() {
     const auto changed = overlapsValid ? changedSince(overlapIds, overlapFingerprints) : std::nullopt;
     if (changed && changed->empty())
       return overlaps;
@@ -312,7 +318,6 @@ json Session::cells(const CellsOptions& options) {
   const auto& inputs = impl_->inputs;
   json out;
   out["voxel_size"] = cm.voxelSize();
-  out["cells"] = json::array();
   const double h3 = cm.voxelSize() * cm.voxelSize() * cm.voxelSize();
   std::vector<double> boundaryFaces(cm.cells().size(), 0.0);
   for (const auto& cf : cm.cellFaces()) {
@@ -320,21 +325,39 @@ json Session::cells(const CellsOptions& options) {
     if (cf.cellB >= 0)
       boundaryFaces[static_cast<std::size_t>(cf.cellB)] += static_cast<double>(cf.voxelFaces);
   }
+  // Objects filled member by member into reserved arrays: the
+  // initializer-list form builds a two-element array per member first, and
+  // a 1 000-rod model has 78 000 cells and 359 000 cell faces.
+  const auto array = [](std::size_t n) {
+    json a = json::array();
+    a.get_ref<json::array_t&>().reserve(n);
+    return a;
+  };
+  json& cellsOut = out["cells"];
+  cellsOut = array(cm.cells().size());
   for (const auto& c : cm.cells()) {
-    json owners = json::array();
+    json& cell = cellsOut.emplace_back(json::object());
+    cell["id"] = c.id;
+    json& owners = cell["owners"] = array(c.owners.size());
     for (int o : c.owners)
       owners.push_back(inputs[static_cast<std::size_t>(o)].id);
-    out["cells"].push_back({{"id", c.id},
-                            {"owners", owners},
-                            {"material", c.material},
-                            {"volume", c.volume},
-                            {"volume_bound", boundaryFaces[static_cast<std::size_t>(c.id)] * h3},
-                            {"neighbours", c.neighbours},
-                            {"touches_outside", c.touchesOutside}});
+    cell["material"] = c.material;
+    cell["volume"] = c.volume;
+    cell["volume_bound"] = boundaryFaces[static_cast<std::size_t>(c.id)] * h3;
+    json& neighbours = cell["neighbours"] = array(c.neighbours.size());
+    for (int n : c.neighbours)
+      neighbours.push_back(n);
+    cell["touches_outside"] = c.touchesOutside;
   }
-  out["cell_faces"] = json::array();
+  json& facesOut = out["cell_faces"];
+  facesOut = array(cm.cellFaces().size());
   for (const auto& cf : cm.cellFaces()) {
-    json faces = json::array();
+    json& face = facesOut.emplace_back(json::object());
+    json& pair = face["cells"] = array(2);
+    pair.push_back(cf.cellA);
+    pair.push_back(cf.cellB >= 0 ? json(cf.cellB) : json(nullptr));
+    face["area"] = cf.area;
+    json& faces = face["feature_faces"] = array(cf.featureFaces.size());
     for (const auto& [f, id] : cf.featureFaces) {
       const auto& brep = model.features()[static_cast<std::size_t>(f)].brep;
       faces.push_back(inputs[static_cast<std::size_t>(f)].id + "." +
@@ -342,10 +365,7 @@ json Session::cells(const CellsOptions& options) {
                            ? brep.faces()[static_cast<std::size_t>(id)].role
                            : std::to_string(id)));
     }
-    out["cell_faces"].push_back({{"cells", {cf.cellA, cf.cellB >= 0 ? json(cf.cellB) : json(nullptr)}},
-                                 {"area", cf.area},
-                                 {"feature_faces", faces},
-                                 {"model_boundary", cf.onModelBoundary}});
+    face["model_boundary"] = cf.onModelBoundary;
   }
   out["features"] = json::array();
   const auto fv = cm.featureVolumes();
@@ -374,7 +394,7 @@ json Session::cells(const CellsOptions& options) {
     for (const auto& o : cm.overlaps())
       out["overlaps"].push_back({{"features", pairName(o.a, o.b)}, {"volume", o.volume}, {"volume_bound", nullptr}});
   } else {
-    for (const auto& o : impl_->exactOverlaps())
+    for (const auto& o : impl_->overlapsOfSample()) // sampled by cellularModel() above
       out["overlaps"].push_back(
           {{"features", pairName(o.a, o.b)}, {"volume", o.volume}, {"volume_bound", o.bound}, {"depth", o.depth}});
   }
