@@ -86,10 +86,20 @@ bool ExactSolid::contains(const Vec3& p) const {
   // query that stops at the first hit), the mesh's side decides; only near
   // it is the closest point needed.
   const double band = 2 * m.tri.errorBound + 1e-12;
-  if (!m.tree->do_intersect(
-          CGAL::Bbox_3(p.x() - band, p.y() - band, p.z() - band, p.x() + band, p.y() + band, p.z() + band)))
+  const auto hit = m.tree->any_intersected_primitive(
+      CGAL::Bbox_3(p.x() - band, p.y() - band, p.z() - band, p.x() + band, p.y() + band, p.z() + band));
+  if (!hit)
     return (*m.side)(q) == CGAL::ON_BOUNDED_SIDE;
-  const auto [closest, face] = m.tree->closest_point_and_primitive(q);
+  // The closest point, searched from a hint within the band (the triangle
+  // the box met): the search then only opens nodes that near, where one
+  // from CGAL's own hint opened dozens of a rod's long side strips.
+  const auto& ht = m.tri.triangles[static_cast<std::size_t>(hit->idx())];
+  const auto corner = [&](int k) {
+    const Vec3& v = m.tri.vertices[static_cast<std::size_t>(ht[static_cast<std::size_t>(k)])];
+    return Point(v.x(), v.y(), v.z());
+  };
+  const Point hint = K().construct_projected_point_3_object()(K::Triangle_3(corner(0), corner(1), corner(2)), q);
+  const auto [closest, face] = m.tree->closest_point_and_primitive(q, std::make_pair(hint, *hit));
   const double d = std::sqrt(CGAL::squared_distance(q, closest));
   if (d > band)
     return (*m.side)(q) == CGAL::ON_BOUNDED_SIDE;
