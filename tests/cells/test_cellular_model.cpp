@@ -258,23 +258,12 @@ TEST(CellularModel, ModelMeasuresMatchTheClosedForm) {
   EXPECT_THROW(measureModel({in[1]}), InputError);
 }
 
-TEST(CellularModel, CellsAreTheConnectedComponentsOfTheLabels) {
-  // Random rods and boxes, some subtractive, overlapping one another (fixed
-  // seed): the cells, their voxel counts and the voxel faces between every
-  // two cells equal a flood fill of the dense label array, done here voxel by
-  // voxel with none of the model's block or run machinery.
-  const double h = 0.1;
-  std::mt19937 rng(2026);
-  std::uniform_real_distribution<double> U(0, 1);
-  std::vector<FeatureInput> in;
-  for (int k = 0; k < 12; ++k) {
-    const Vec3 at(3 * U(rng), 3 * U(rng), 3 * U(rng));
-    nurbs::Brep b = k % 3 == 2 ? unitBoxAt(at)
-                               : rod(0.2 + 0.5 * U(rng), 1 + 2 * U(rng), Vec3(U(rng) - 0.5, U(rng) - 0.5, U(rng)))
-                                     .transformed(Eigen::Affine3d(Eigen::Translation3d(at)));
-    in.push_back(feature("f" + std::to_string(k), b, h, k % 4 != 3));
-  }
-  const auto m = CellularModel::build(in);
+/// The cells, their voxel counts and the voxel faces between every two cells
+/// equal a flood fill of the dense label array, done here voxel by voxel
+/// with none of the model's block or run machinery.
+/// At least `minPairs` pairs of cells (or a cell and outside) meet.
+void expectCellsAreAFloodFillOfTheLabels(const CellularModel& m, std::size_t minPairs) {
+  const double h = m.voxelSize();
   const auto d = m.denseLabels();
   const int nx = d.shape[0], ny = d.shape[1], nz = d.shape[2];
   const auto at = [&](int x, int y, int z) {
@@ -348,8 +337,24 @@ TEST(CellularModel, CellsAreTheConnectedComponentsOfTheLabels) {
   std::map<std::pair<int, int>, std::size_t> model;
   for (const auto& f : m.cellFaces())
     model[{f.cellA, f.cellB}] = f.voxelFaces;
-  EXPECT_GT(faces.size(), 20u);
+  EXPECT_GE(faces.size(), minPairs);
   EXPECT_EQ(faces, model);
+}
+
+TEST(CellularModel, CellsAreTheConnectedComponentsOfTheLabels) {
+  // Random rods and boxes, some subtractive, overlapping one another (fixed seed).
+  const double h = 0.1;
+  std::mt19937 rng(2026);
+  std::uniform_real_distribution<double> U(0, 1);
+  std::vector<FeatureInput> in;
+  for (int k = 0; k < 12; ++k) {
+    const Vec3 at(3 * U(rng), 3 * U(rng), 3 * U(rng));
+    nurbs::Brep b = k % 3 == 2 ? unitBoxAt(at)
+                               : rod(0.2 + 0.5 * U(rng), 1 + 2 * U(rng), Vec3(U(rng) - 0.5, U(rng) - 0.5, U(rng)))
+                                     .transformed(Eigen::Affine3d(Eigen::Translation3d(at)));
+    in.push_back(feature("f" + std::to_string(k), b, h, k % 4 != 3));
+  }
+  expectCellsAreAFloodFillOfTheLabels(CellularModel::build(in), 20);
 }
 
 TEST(CellularModel, VoxelCentresInsideObliqueRodsAreThoseOfTheClosedForm) {
@@ -391,4 +396,38 @@ TEST(CellularModel, VoxelCentresInsideObliqueRodsAreThoseOfTheClosedForm) {
       inside += c.voxels;
     EXPECT_NEAR(static_cast<double>(inside) * h * h * h, kPi * r * r * L, 0.03 * kPi * r * r * L);
   }
+}
+
+TEST(CellularModel, SeventyFeaturesOverOneBlockAreLabelledAsTheyOverlap) {
+  // More features over one block than a 64-bit signature holds: 70 unit
+  // boxes, box k at (0.004 k, 0.004 k, 0.004 k) (no voxel centre within
+  // 0.002 of a face). Every voxel's owners are the boxes containing its
+  // centre, and the cells are a flood fill of the labels.
+  const double h = 0.1;
+  std::vector<FeatureInput> in;
+  for (int k = 0; k < 70; ++k)
+    in.push_back(feature("b" + std::to_string(k), unitBoxAt(Vec3::Constant(0.004 * k)), h));
+  const auto m = CellularModel::build(in);
+  std::size_t checked = 0, most = 0;
+  for (int x = -2; x < 14; ++x)
+    for (int y = -2; y < 14; ++y)
+      for (int z = -2; z < 14; ++z) {
+        const Vec3 p((x + 0.5) * h, (y + 0.5) * h, (z + 0.5) * h);
+        std::vector<int> owners;
+        for (int k = 0; k < 70; ++k)
+          if (((p.array() >= 0.004 * k) && (p.array() <= 1 + 0.004 * k)).all())
+            owners.push_back(k);
+        const int c = m.cellAt(p);
+        if (owners.empty()) {
+          EXPECT_EQ(c, -1) << p.transpose();
+          continue;
+        }
+        ASSERT_GE(c, 0) << p.transpose();
+        EXPECT_EQ(m.cells()[static_cast<std::size_t>(c)].owners, owners) << p.transpose();
+        most = std::max(most, owners.size());
+        ++checked;
+      }
+  EXPECT_GT(checked, 1000u);
+  EXPECT_EQ(most, 70u); // some voxels lie in all 70
+  expectCellsAreAFloodFillOfTheLabels(m, 10);
 }
