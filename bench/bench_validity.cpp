@@ -159,6 +159,18 @@ RodScene rodScene(int n) {
   return sc;
 }
 
+/// The rods scene's document solved, and the sampling the overlap tier asks
+/// of it (h = 0.5, tessellations at its tolerance).
+FeatureModel rodModel(const std::string& document) {
+  return FeatureModel(parseModel(document, std::string(SEMFORM_SOURCE_DIR) + "/bench/rods.json"));
+}
+implicit::SamplingOptions rodSampling() {
+  implicit::SamplingOptions o;
+  o.voxelSize = 0.5;
+  o.tessellationTolerance = 0.5 * implicit::kExactTierTolerance;
+  return o;
+}
+
 /// Where the time went in the last call of semformRodOverlaps, in ms (shown as
 /// counters so that a run says it: docs/benchmarks.md "where the time goes").
 struct RodStages {
@@ -171,12 +183,9 @@ std::vector<cells::ExactOverlap> semformRodOverlaps(const std::string& document)
     return std::chrono::duration<double, std::milli>(b - a).count();
   };
   const auto t0 = clock::now();
-  const FeatureModel m(parseModel(document, std::string(SEMFORM_SOURCE_DIR) + "/bench/rods.json"));
-  implicit::SamplingOptions o;
-  o.voxelSize = 0.5;
-  o.tessellationTolerance = 0.5 * implicit::kExactTierTolerance;
+  const FeatureModel m = rodModel(document);
   const auto t1 = clock::now();
-  const auto in = cells::sampleFeatures(m, o);
+  const auto in = cells::sampleFeatures(m, rodSampling());
   const auto t2 = clock::now();
   const auto cm = cells::CellularModel::build(in);
   benchmark::DoNotOptimize(cm.cells().data());
@@ -313,7 +322,7 @@ void BM_Solve_rods_semform(benchmark::State& state) {
   const RodScene sc = rodScene(static_cast<int>(state.range(0)));
   double volume = 0;
   for (auto _ : state) {
-    const FeatureModel m(parseModel(sc.document, std::string(SEMFORM_SOURCE_DIR) + "/bench/rods.json"));
+    const FeatureModel m = rodModel(sc.document);
     volume = 0;
     for (const auto& f : m.features())
       volume += f.brep.measures().volume;
@@ -423,13 +432,12 @@ BENCHMARK(BM_Tessellate_crownedSlab)
 /// after another (one thread): the part of the overlap run's sampling that
 /// is not scan conversion (docs/benchmarks.md "where the time goes").
 void BM_Tessellate_rods(benchmark::State& state) {
-  const RodScene sc = rodScene(static_cast<int>(state.range(0)));
-  const FeatureModel m(parseModel(sc.document, std::string(SEMFORM_SOURCE_DIR) + "/bench/rods.json"));
+  const FeatureModel m = rodModel(rodScene(static_cast<int>(state.range(0))).document);
   std::size_t triangles = 0;
   for (auto _ : state) {
     triangles = 0;
     for (const auto& f : m.features()) {
-      const nurbs::TriangleMesh t = nurbs::tessellate(f.brep, {0.5 * implicit::kExactTierTolerance});
+      const nurbs::TriangleMesh t = nurbs::tessellate(f.brep, {rodSampling().tessellationTolerance});
       triangles += t.triangles.size();
       benchmark::DoNotOptimize(t.vertices.data());
     }
@@ -442,13 +450,9 @@ BENCHMARK(BM_Tessellate_rods)->Arg(100)->Unit(benchmark::kMillisecond)->UseRealT
 /// of every feature, in parallel across features), repeated: the stage's
 /// steady cost, beside the one cold run inside BM_Overlaps_rods_semform.
 void BM_Sample_rods(benchmark::State& state) {
-  const RodScene sc = rodScene(static_cast<int>(state.range(0)));
-  const FeatureModel m(parseModel(sc.document, std::string(SEMFORM_SOURCE_DIR) + "/bench/rods.json"));
-  implicit::SamplingOptions o;
-  o.voxelSize = 0.5;
-  o.tessellationTolerance = 0.5 * implicit::kExactTierTolerance;
+  const FeatureModel m = rodModel(rodScene(static_cast<int>(state.range(0))).document);
   for (auto _ : state) {
-    const auto in = cells::sampleFeatures(m, o);
+    const auto in = cells::sampleFeatures(m, rodSampling());
     benchmark::DoNotOptimize(in.data());
   }
 }

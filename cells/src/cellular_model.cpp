@@ -69,8 +69,23 @@ int local(int off, int axis) {
   return (off >> kOffShift[axis]) & 7;
 }
 
-bool maskBit(const BlockMask& m, int off) {
-  return (m[static_cast<std::size_t>(off >> 6)] >> (off & 63)) & 1u;
+/// The index of the element of `v` that `is`, tried at `last` first, else
+/// of `make()` appended: for the handful of records and label pairs a block
+/// meets in runs, over and over.
+template <class T, class Is, class Make>
+[[gnu::always_inline]] inline std::size_t findFrom(std::vector<T>& v, std::size_t last, Is is, Make make) {
+  if (last < v.size() && is(v[last]))
+    return last;
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (is(v[i]))
+      return i;
+  v.push_back(make());
+  return v.size() - 1;
+}
+
+/// Whether a row of 8 voxels (contiguous along z) holds one value throughout.
+template <class T> bool oneValue(const T* row) {
+  return std::memcmp(row, row + 1, (kBlockDim - 1) * sizeof *row) == 0;
 }
 
 std::size_t indexOf(const std::vector<BlockKey>& keys, BlockKey k) {
@@ -109,106 +124,58 @@ LocalBlock labelBlock(const Entry* e, std::size_t k, const std::vector<FeatureBl
     out.lists.push_back(std::move(l));
     return out;
   }
-  const auto maskOf = [&](std::size_t j) -> const BlockMask& {
-    return fb[static_cast<std::size_t>(e[j].feature)]->masks[static_cast<std::size_t>(e[j].mask)];
-  };
-  if (k == 1) { // one feature, part of the block: its mask is the label
-    out.lists.push_back({e[0].feature});
-    const BlockMask& m = maskOf(0);
-    out.voxels = std::make_shared_for_overwrite<MixedBlock>(); // every label is written here
-    std::int32_t* lab = out.voxels->labels.data();
-    for (std::size_t w = 0; w < m.size(); ++w)
-      for (int b = 0; b < 64; ++b)
-        lab[w * 64 + static_cast<std::size_t>(b)] = static_cast<std::int32_t>((m[w] >> b) & 1u);
-    return out;
-  }
-  if (k <= 64) {
-    // Word by word (64 voxels): the voxels split into groups of one
-    // signature (bit j: inside the j-th covering feature) by each feature's
-    // mask word in turn; a group's label is its signature's local list. A
-    // few groups per word, where a signature per voxel was looked up 512
-    // times.
-    out.voxels = std::make_shared_for_overwrite<MixedBlock>();
-    std::int32_t* lab = out.voxels->labels.data();
-    std::fill_n(lab, kBlockVoxels, 0);
-    std::vector<std::uint64_t> sigs; // local list i's signature
-    struct Group {
-      std::uint64_t voxels, sig;
-    };
-    std::array<Group, 65> groups, next;
-    for (std::size_t w = 0; w < kBlockVoxels / 64; ++w) {
-      std::size_t n = 1;
-      groups[0] = {~std::uint64_t{0}, 0};
-      for (std::size_t j = 0; j < k; ++j) {
-        const std::uint64_t mw = e[j].mask < 0 ? ~std::uint64_t{0} : maskOf(j)[w];
-        std::size_t m = 0;
-        for (std::size_t g = 0; g < n; ++g) {
-          if (const std::uint64_t in = groups[g].voxels & mw)
-            next[m++] = {in, groups[g].sig | (std::uint64_t{1} << j)};
-          if (const std::uint64_t outside = groups[g].voxels & ~mw)
-            next[m++] = {outside, groups[g].sig};
-        }
-        std::copy_n(next.begin(), m, groups.begin());
-        n = m;
-      }
-      for (std::size_t g = 0; g < n; ++g) {
-        if (!groups[g].sig)
-          continue; // unowned: label 0
-        auto it = std::find(sigs.begin(), sigs.end(), groups[g].sig);
-        if (it == sigs.end()) {
-          std::vector<int> l;
-          for (std::size_t j = 0; j < k; ++j)
-            if ((groups[g].sig >> j) & 1u)
-              l.push_back(e[j].feature);
-          out.lists.push_back(std::move(l));
-          it = sigs.insert(sigs.end(), groups[g].sig);
-        }
-        const auto label = static_cast<std::int32_t>(it - sigs.begin() + 1);
-        for (std::uint64_t v = groups[g].voxels; v; v &= v - 1)
-          lab[w * 64 + static_cast<std::size_t>(__builtin_ctzll(v))] = label;
-      }
-    }
-    return out;
-  }
-  // More than 64 features over one block: a signature of W words per voxel.
+  // Word by word (64 voxels): the voxels split into groups of one signature
+  // (bit j: inside the j-th covering feature; W words for k features) by
+  // each feature's mask word in turn; a group's label is its signature's
+  // local list. A few groups per word, where a signature per voxel was looked
+  // up 512 times.
   const std::size_t W = (k + 63) / 64;
-  std::vector<std::uint64_t> sig(kBlockVoxels * W, 0);
-  for (std::size_t j = 0; j < k; ++j) {
-    const std::uint64_t bit = std::uint64_t{1} << (j & 63);
-    const std::size_t w = j >> 6;
-    if (e[j].mask < 0) {
-      for (int v = 0; v < kBlockVoxels; ++v)
-        sig[static_cast<std::size_t>(v) * W + w] |= bit;
-      continue;
-    }
-    const BlockMask& m = maskOf(j);
-    for (int v = 0; v < kBlockVoxels; ++v)
-      if (maskBit(m, v))
-        sig[static_cast<std::size_t>(v) * W + w] |= bit;
-  }
-  std::vector<std::size_t> seen; // voxel whose signature is local list i
   out.voxels = std::make_shared_for_overwrite<MixedBlock>();
-  std::fill(out.voxels->labels.begin(), out.voxels->labels.end(), 0);
-  std::size_t last = 0;
-  for (int v = 0; v < kBlockVoxels; ++v) {
-    const std::uint64_t* s = &sig[static_cast<std::size_t>(v) * W];
-    if (std::all_of(s, s + W, [](std::uint64_t x) { return x == 0; }))
-      continue;
-    const auto same = [&](std::size_t i) { return std::equal(s, s + W, &sig[seen[i] * W]); };
-    std::size_t i = last < seen.size() && same(last) ? last : seen.size();
-    for (std::size_t t = 0; i == seen.size() && t < seen.size(); ++t)
-      if (same(t))
-        i = t;
-    if (i == seen.size()) {
-      seen.push_back(static_cast<std::size_t>(v));
-      std::vector<int> l;
-      for (std::size_t j = 0; j < k; ++j)
-        if ((s[j >> 6] >> (j & 63)) & 1u)
-          l.push_back(e[j].feature);
-      out.lists.push_back(std::move(l));
+  std::int32_t* lab = out.voxels->labels.data();
+  std::fill_n(lab, kBlockVoxels, 0);
+  std::vector<std::uint64_t> sigs; // local list i's signature at [i·W, (i+1)·W)
+  // Groups of one word: their voxels and signatures (at most 64 groups).
+  std::vector<std::uint64_t> voxels(64), next(64), sig(64 * W), nextSig(64 * W);
+  for (std::size_t w = 0; w < kBlockVoxels / 64; ++w) {
+    std::size_t n = 1;
+    voxels[0] = ~std::uint64_t{0};
+    std::fill_n(sig.begin(), W, 0);
+    for (std::size_t j = 0; j < k; ++j) {
+      const std::uint64_t mw =
+          e[j].mask < 0 ? ~std::uint64_t{0}
+                        : fb[static_cast<std::size_t>(e[j].feature)]->masks[static_cast<std::size_t>(e[j].mask)][w];
+      std::size_t m = 0;
+      for (std::size_t g = 0; g < n; ++g)
+        for (const bool in : {true, false})
+          if (const std::uint64_t part = voxels[g] & (in ? mw : ~mw)) {
+            next[m] = part;
+            std::copy_n(&sig[g * W], W, &nextSig[m * W]);
+            if (in)
+              nextSig[m * W + j / 64] |= std::uint64_t{1} << (j % 64);
+            ++m;
+          }
+      voxels.swap(next);
+      sig.swap(nextSig);
+      n = m;
     }
-    last = i;
-    out.voxels->labels[static_cast<std::size_t>(v)] = static_cast<std::int32_t>(i + 1);
+    for (std::size_t g = 0; g < n; ++g) {
+      const std::uint64_t* s = &sig[g * W];
+      if (std::all_of(s, s + W, [](std::uint64_t x) { return x == 0; }))
+        continue; // unowned: label 0
+      std::size_t i = 0;
+      while (i < out.lists.size() && !std::equal(s, s + W, &sigs[i * W]))
+        ++i;
+      if (i == out.lists.size()) {
+        std::vector<int> l;
+        for (std::size_t j = 0; j < k; ++j)
+          if ((s[j / 64] >> (j % 64)) & 1u)
+            l.push_back(e[j].feature);
+        out.lists.push_back(std::move(l));
+        sigs.insert(sigs.end(), s, s + W);
+      }
+      for (std::uint64_t v = voxels[g]; v; v &= v - 1)
+        lab[w * 64 + static_cast<std::size_t>(__builtin_ctzll(v))] = static_cast<std::int32_t>(i + 1);
+    }
   }
   return out;
 }
@@ -231,7 +198,7 @@ std::uint16_t blockComponents(const std::int32_t* lab, std::uint16_t* comp) {
   for (int row = 0; row < kBlockDim * kBlockDim; ++row) {
     rowStart[static_cast<std::size_t>(row)] = nr;
     const std::int32_t* l = lab + row * kBlockDim;
-    if (std::memcmp(l, l + 1, (kBlockDim - 1) * sizeof *l) == 0) { // most rows: one label
+    if (oneValue(l)) { // most rows
       if (l[0])
         runs[nr++] = {static_cast<std::uint16_t>(row * kBlockDim), static_cast<std::uint8_t>(kBlockDim)};
       continue;
@@ -391,31 +358,24 @@ std::vector<MixedBlock*> storeLabels(CellularModel::Impl& impl, const std::vecto
   });
   LabelBlocks& lb = impl.labels;
   lb = {};
-  std::vector<std::size_t> where; // pending index of each stored mixed block
+  // Each stored mixed block: its pending index and its stored one.
+  std::vector<std::pair<std::size_t, std::size_t>> where;
   for (std::size_t i = 0; i < blocks.size(); ++i) {
     if (uni[i] == -2)
       continue;
+    if (uni[i] < 0)
+      where.emplace_back(i, lb.keys.size());
     lb.keys.push_back(blocks[i].key);
     lb.uniform.push_back(uni[i]);
-    if (uni[i] < 0)
-      where.push_back(i);
   }
   // Mixed blocks: a kept one is shared as it is when no id moved, else
   // copied with its ids remapped (its components stay); a new one is
   // labelled here and left to the Finisher for its components.
   lb.mixed.assign(lb.keys.size(), nullptr);
   std::vector<MixedBlock*> fresh(lb.keys.size(), nullptr);
-  std::vector<std::size_t> slot; // stored index of each pending mixed block
-  for (std::size_t i = 0, stored = 0; i < blocks.size(); ++i) {
-    if (uni[i] == -2)
-      continue;
-    if (uni[i] < 0)
-      slot.push_back(stored);
-    ++stored;
-  }
   tbb::parallel_for(std::size_t{0}, where.size(), [&](std::size_t d) {
-    const PendingBlock& b = blocks[where[d]];
-    const std::size_t at = slot[d];
+    const PendingBlock& b = blocks[where[d].first];
+    const std::size_t at = where[d].second;
     if (b.kept && identity) {
       lb.mixed[at] = b.kept;
       return;
@@ -494,6 +454,15 @@ private:
   /// the result does not depend on the order).
   void components() {
     const std::size_t n = lb_.keys.size();
+    // Per block: where it was in the old model when its labels are unchanged
+    // (outside the re-labelled region), so its components' statistics and
+    // its edges to unchanged neighbours are kept rather than recomputed.
+    kept_.assign(n, kNone);
+    if (old_)
+      tbb::parallel_for(std::size_t{0}, n, [&](std::size_t b) {
+        if (!std::binary_search(region_->begin(), region_->end(), lb_.keys[b]))
+          kept_[b] = indexOf(old_->labels.keys, lb_.keys[b]);
+      });
     std::vector<std::uint32_t> count(n, 1);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
       for (std::size_t b = r.begin(); b != r.end(); ++b) {
@@ -506,7 +475,7 @@ private:
         // Kept from the old model (shared, or copied with its ids
         // remapped): labels unchanged up to renumbering, so are its components.
         const LabelBlocks& ol = old_->labels;
-        const std::size_t ob = indexOf(ol.keys, lb_.keys[b]);
+        const std::size_t ob = kept_[b];
         const std::uint32_t end =
             ob + 1 < ol.keys.size() ? old_->compBase[ob + 1] : static_cast<std::uint32_t>(old_->cellOfComp.size());
         count[b] = end - old_->compBase[ob];
@@ -519,15 +488,6 @@ private:
       total += count[b];
     }
     comps_ = total;
-    // Per block: where it was in the old model when its labels are unchanged
-    // (outside the re-labelled region), so its components' statistics and
-    // its edges to unchanged neighbours are kept rather than recomputed.
-    kept_.assign(n, kNone);
-    if (old_)
-      tbb::parallel_for(std::size_t{0}, n, [&](std::size_t b) {
-        if (!std::binary_search(region_->begin(), region_->end(), lb_.keys[b]))
-          kept_[b] = indexOf(old_->labels.keys, lb_.keys[b]);
-      });
     const std::size_t none = kNone;
     const std::vector<std::size_t>& kept = kept_;
     // Component statistics: voxels, first voxel, local bounds.
@@ -548,7 +508,7 @@ private:
         for (int row = 0; row < kBlockDim * kBlockDim; ++row) {
           const std::uint16_t* c = comp + row * kBlockDim;
           const auto x = static_cast<std::uint8_t>(row >> 3), y = static_cast<std::uint8_t>(row & 7);
-          const bool one = std::memcmp(c, c + 1, (kBlockDim - 1) * sizeof *c) == 0; // most rows
+          const bool one = oneValue(c); // most rows
           for (int z = 0; z < kBlockDim;) {
             int e = one ? kBlockDim : z + 1;
             while (e < kBlockDim && c[e] == c[z])
@@ -717,42 +677,28 @@ private:
     };
     // A voxel face between (b, p) and (nb, q) (nb: a neighbour direction,
     // kSelf, or kUnowned), at index coordinates pc and qc.
-    const auto add = [&](int p, std::uint8_t dir, std::size_t nb, int q, const Coord& pc, const Coord& qc, int axis) {
-      const int lp = labelAt(b, p), lq = dir == kUnowned ? 0 : labelAt(nb, q);
-      // Equal labels: the two voxels are face neighbours of one component
-      // (components join equally labelled neighbours), so of one cell.
-      if (lp == lq)
-        return;
+    // Their labels lp != lq (the callers' test: equally labelled face
+    // neighbours are one component, so one cell, and no interface).
+    const auto add = [&](int p, int lp, std::uint8_t dir, std::size_t nb, int q, int lq, const Coord& pc,
+                         const Coord& qc, int axis) {
       const std::uint16_t cp = localComp(b, p);
       const std::uint16_t cq = dir == kUnowned ? kNoComp : localComp(nb, q);
-      const auto findRec = [&] {
-        const auto is = [&](std::size_t i) { return recs[i].a == cp && recs[i].dir == dir && recs[i].b == cq; };
-        if (lastRec < recs.size() && is(lastRec))
-          return lastRec;
-        for (std::size_t i = 0; i < recs.size(); ++i)
-          if (is(i))
-            return i;
-        recs.push_back({cp, cq, dir, 0, {}});
-        return recs.size() - 1;
-      };
-      lastRec = findRec();
+      lastRec = findFrom(
+          recs, lastRec, [&](const FaceRecord& x) { return x.a == cp && x.dir == dir && x.b == cq; },
+          [&] {
+            return FaceRecord{cp, cq, dir, 0, {}};
+          });
       FaceRecord& r = recs[lastRec];
       ++r.count;
-      const auto findDiff = [&] {
-        const auto is = [&](std::size_t i) { return diffs[i].a == lp && diffs[i].b == lq; };
-        if (lastDiff < diffs.size() && is(lastDiff))
-          return lastDiff;
-        for (std::size_t i = 0; i < diffs.size(); ++i)
-          if (is(i))
-            return i;
-        Diff d{lp, lq, {}};
-        const auto& A = impl_.lists[static_cast<std::size_t>(lp)];
-        const auto& B = impl_.lists[static_cast<std::size_t>(lq)];
-        std::set_symmetric_difference(A.begin(), A.end(), B.begin(), B.end(), std::back_inserter(d.features));
-        diffs.push_back(std::move(d));
-        return diffs.size() - 1;
-      };
-      lastDiff = findDiff();
+      lastDiff = findFrom(
+          diffs, lastDiff, [&](const Diff& x) { return x.a == lp && x.b == lq; },
+          [&] {
+            Diff d{lp, lq, {}};
+            const auto& A = impl_.lists[static_cast<std::size_t>(lp)];
+            const auto& B = impl_.lists[static_cast<std::size_t>(lq)];
+            std::set_symmetric_difference(A.begin(), A.end(), B.begin(), B.end(), std::back_inserter(d.features));
+            return d;
+          });
       const Diff* dit = &diffs[lastDiff];
       // The lower of the two voxels along the axis: the face crossed between their centres.
       const Coord& low = pc[axis] < qc[axis] ? pc : qc;
@@ -786,14 +732,14 @@ private:
         const int d = kOffStep[a];
         for (int row = 0; row < kBlockDim * kBlockDim; ++row) {
           const std::uint16_t* c = comp + row * kBlockDim;
-          if (a == 2 ? std::memcmp(c, c + 1, (kBlockDim - 1) * sizeof *c) == 0
+          if (a == 2 ? oneValue(c)
                      : local(row * kBlockDim, a) == kBlockDim - 1 || std::memcmp(c, c + d, kBlockDim * sizeof *c) == 0)
             continue;
           for (int z = 0; z < (a == 2 ? kBlockDim - 1 : kBlockDim); ++z) {
             const int p = row * kBlockDim + z;
             if (comp[p] != comp[p + d]) {
               const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
-              add(p, kSelf, b, p + d, pc, pc + step, a);
+              add(p, here[p], kSelf, b, p + d, here[p + d], pc, pc + step, a); // other components: other labels
             }
           }
         }
@@ -809,24 +755,22 @@ private:
                   q = kFaceOffsets[static_cast<std::size_t>(a)][0][static_cast<std::size_t>(u)];
         const int lp = labelHere(p);
         if (up != n) {
-          if (lp != (there ? there[q] : thereUniform)) { // equal labels: one cell (see add)
+          if (const int lq = there ? there[q] : thereUniform; lp != lq) {
             const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
-            add(p, static_cast<std::uint8_t>(2 * a + 1), up, q, pc, pc + step, a);
+            add(p, lp, static_cast<std::uint8_t>(2 * a + 1), up, q, lq, pc, pc + step, a);
           }
         } else if (lp) {
           const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
-          add(p, kUnowned, n, 0, pc, pc + step, a);
+          add(p, lp, kUnowned, n, 0, 0, pc, pc + step, a);
         }
-        if (down == n && labelHere(q)) {
+        if (const int lq = labelHere(q); down == n && lq) {
           const Coord qc = o.offsetBy(local(q, 0), local(q, 1), local(q, 2));
-          add(q, kUnowned, n, 0, qc, qc - step, a);
+          add(q, lq, kUnowned, n, 0, 0, qc, qc - step, a);
         }
       }
     }
-    for (auto& r : recs) {
-      std::sort(r.faces.begin(), r.faces.end());
-      r.faces.erase(std::unique(r.faces.begin(), r.faces.end()), r.faces.end());
-    }
+    for (auto& r : recs)
+      std::sort(r.faces.begin(), r.faces.end()); // each kept once (see add)
     return recs;
   }
 
@@ -906,8 +850,7 @@ private:
       cf.cellB = key.second;
       cf.voxelFaces = fa.count;
       cf.area = static_cast<double>(fa.count) * h2;
-      std::sort(fa.faces.begin(), fa.faces.end());
-      fa.faces.erase(std::unique(fa.faces.begin(), fa.faces.end()), fa.faces.end());
+      std::sort(fa.faces.begin(), fa.faces.end()); // each kept once when gathered
       cf.featureFaces = std::move(fa.faces);
       Cell& a = cells[static_cast<std::size_t>(cf.cellA)];
       const bool mb = cf.cellB >= 0 && cells[static_cast<std::size_t>(cf.cellB)].material;

@@ -29,32 +29,6 @@ double orient(const P2& u, const P2& v, const P2& p) {
   return (v.x - u.x) * (p.y - u.y) - (v.y - u.y) * (p.x - u.x);
 }
 
-/// The side of p w.r.t. the directed edge (u, v): +1 left, -1 right, never 0.
-/// Computed on the lexicographically ordered edge, so the two triangles
-/// sharing an edge see exactly opposite values; a point on the edge takes
-/// the side of p + σ·δ·(1, δ) for an infinitesimal δ (σ = ±1).
-int side(const P2& u, const P2& v, const P2& p, double& value, int sigma = 1) {
-  const bool flip = lexLess(v, u);
-  const P2& a = flip ? v : u;
-  const P2& b = flip ? u : v;
-  double e = orient(a, b, p);
-  int s = 0;
-  if (e > 0)
-    s = 1;
-  else if (e < 0)
-    s = -1;
-  else if (b.y != a.y) // orient(a, b, p + σδ(1, δ)) = σ((b.x - a.x)·δ² - (b.y - a.y)·δ)
-    s = b.y > a.y ? -sigma : sigma;
-  else
-    s = b.x > a.x ? sigma : -sigma;
-  if (flip) {
-    e = -e;
-    s = -s;
-  }
-  value = e;
-  return s;
-}
-
 /// One triangle projected along an axis.
 struct Projected {
   P2 v[3];
@@ -87,23 +61,12 @@ Projected fromStored(const ProjectedTriangle& s) {
   return p;
 }
 
-/// Whether the ray at q crosses the projected triangle, and where.
-bool crosses(const Projected& p, const P2& q, double& t, int perturbation = 1) {
-  const int sigma = p.area > 0 ? 1 : -1;
-  double e0 = 0, e1 = 0, e2 = 0;
-  if (side(p.v[1], p.v[2], q, e0, perturbation) != sigma || side(p.v[2], p.v[0], q, e1, perturbation) != sigma ||
-      side(p.v[0], p.v[1], q, e2, perturbation) != sigma)
-    return false;
-  const double l0 = e0 / p.area, l1 = e1 / p.area, l2 = e2 / p.area;
-  t = l0 * p.t[0] + l1 * p.t[1] + l2 * p.t[2];
-  t = std::clamp(t, std::min({p.t[0], p.t[1], p.t[2]}), std::max({p.t[0], p.t[1], p.t[2]}));
-  return true;
-}
-
-/// A projected triangle's edges in the canonical (lexicographic) order of
-/// `side`, made once for the many rays a scan line casts through it:
-/// crossesPrepared gives exactly crosses' answers and depths (the same
-/// floating-point operations on the same operands).
+/// A projected triangle's edges, each in lexicographic order of its ends, so
+/// that the two triangles sharing an edge compute exactly opposite sides for
+/// a point; a point on an edge takes the side of p + σ·δ·(1, δ) for an
+/// infinitesimal δ (σ = ±1, the perturbation): orient(a, b, p + σδ(1, δ)) =
+/// σ((b.x − a.x)·δ² − (b.y − a.y)·δ). Made once per triangle for the many
+/// rays a scan line casts through it.
 struct PreparedTriangle {
   struct Edge {
     P2 a, b;   // lexicographically ordered ends
@@ -129,14 +92,18 @@ PreparedTriangle prepare(const Projected& p) {
   return q;
 }
 
-bool crossesPrepared(const PreparedTriangle& q, const P2& pt, double& t) {
+/// Whether the ray at pt crosses the prepared triangle, and where. Kept
+/// inline: the scan runs it for every column of a triangle's span, millions
+/// of times per model.
+[[gnu::always_inline]] inline bool crossesPrepared(const PreparedTriangle& q, const P2& pt, double& t,
+                                                   int perturbation = 1) {
   const Projected& p = *q.p;
   const int sigma = p.area > 0 ? 1 : -1;
   double v[3];
   for (int k = 0; k < 3; ++k) {
     const auto& e = q.e[k];
     double x = orient(e.a, e.b, pt);
-    int s = x > 0 ? 1 : x < 0 ? -1 : e.tie;
+    int s = x > 0 ? 1 : x < 0 ? -1 : e.tie * perturbation;
     if (e.flip) {
       x = -x;
       s = -s;
@@ -149,6 +116,11 @@ bool crossesPrepared(const PreparedTriangle& q, const P2& pt, double& t) {
   t = l0 * p.t[0] + l1 * p.t[1] + l2 * p.t[2];
   t = std::clamp(t, std::min({p.t[0], p.t[1], p.t[2]}), std::max({p.t[0], p.t[1], p.t[2]}));
   return true;
+}
+
+/// Whether the ray at q crosses the projected triangle, and where.
+bool crosses(const Projected& p, const P2& q, double& t, int perturbation = 1) {
+  return crossesPrepared(prepare(p), q, t, perturbation);
 }
 
 int floorDiv(int a, int b) {

@@ -93,7 +93,7 @@ struct ColumnBuckets {
   /// Per square (like foldStart): whether a non-vertical triangle's
   /// projected bounding box covers it.
   std::vector<std::uint8_t> covered;
-  /// The non-vertical triangles per square, as 16-bit indices when the mesh
+  /// The non-vertical triangles per bucket, as 16-bit indices when the mesh
   /// has at most 65 535 triangles (a rod's buckets were 600 MB of a
   /// 1 000-rod run's 2 GB at 32 bits), else as 32-bit ones (`wide`).
   UninitializedVector<std::uint16_t> items16;

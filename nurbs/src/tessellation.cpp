@@ -116,25 +116,30 @@ void buildBezier(FaceGrid& g) {
     g.planar[k] = isPlanar(g.bez[k]);
 }
 
+/// n elements of scratch space, on the stack up to N (a thread_local
+/// vector was a TLS lookup and a resize per use, and a tessellation makes
+/// hundreds of thousands of cell bounds), on the heap beyond.
+template <class T, std::size_t N> class Scratch {
+public:
+  explicit Scratch(std::size_t n) : data_(n <= N ? stack_.data() : (heap_.resize(n), heap_.data())) {}
+  T* data() { return data_; }
+  T& operator[](std::size_t i) { return data_[i]; }
+
+private:
+  std::array<T, N> stack_;
+  std::vector<T> heap_;
+  T* data_;
+};
+
 /// De Casteljau: the sub-segment [s0, s1] of a Bézier row given with stride.
 /// Works in place on a copy of the row: one pass of de Casteljau at s1 keeps
-/// the left part, a second at s0 / s1 keeps its right part. Degrees up to 15
-/// use the stack (a thread_local scratch was a TLS lookup and three resizes
-/// per call, and a tessellation makes hundreds of thousands of calls).
+/// the left part, a second at s0 / s1 keeps its right part.
 void subSegment(Vec4* P, int n, int stride, double s0, double s1) {
   if (s0 == 0 && s1 == 1)
     return; // the whole segment
-  constexpr int kStack = 16;
-  std::array<Vec4, kStack> tmpA, leftA;
-  std::vector<Vec4> tmpV, leftV;
-  Vec4* tmp = tmpA.data();
-  Vec4* left = leftA.data();
-  if (n + 1 > kStack) {
-    tmpV.resize(static_cast<std::size_t>(n + 1));
-    leftV.resize(static_cast<std::size_t>(n + 1));
-    tmp = tmpV.data();
-    left = leftV.data();
-  }
+  Scratch<Vec4, 16> tmpS(static_cast<std::size_t>(n + 1)), leftS(static_cast<std::size_t>(n + 1));
+  Vec4* tmp = tmpS.data();
+  Vec4* left = leftS.data();
   for (int i = 0; i <= n; ++i)
     tmp[i] = P[i * stride];
   if (s1 < 1) // split at s1, keep the left part
@@ -191,20 +196,12 @@ std::size_t spanOf(const std::vector<double>& knots, double t) {
 CellBound computeCellBound(const FaceGrid& g, double t0, double t1, double r0, double r1) {
   const std::size_t a = spanOf(g.nku, t0), b = spanOf(g.nkv, r0);
   const std::size_t patch = a * (g.nkv.size() - 1) + b;
-  // The patch's control net, copied to be cut down to the cell (on the
-  // stack for nets up to 8 × 8; see subSegment).
-  constexpr std::size_t kStack = 64;
+  // The patch's control net, copied to be cut down to the cell.
   const std::vector<Vec4>& net = g.bez[patch];
-  std::array<Vec4, kStack> stackNet;
-  std::vector<Vec4> heapNet;
-  Vec4* P = stackNet.data();
-  if (net.size() > kStack) {
-    heapNet = net;
-    P = heapNet.data();
-  } else {
-    std::copy(net.begin(), net.end(), P);
-  }
   const std::size_t netSize = net.size();
+  Scratch<Vec4, 64> netS(netSize);
+  Vec4* P = netS.data();
+  std::copy(net.begin(), net.end(), P);
   const int p = g.p, q = g.q, Q1 = q + 1;
   const double ka = g.nku[a], kb = g.nku[a + 1], la = g.nkv[b], lb = g.nkv[b + 1];
   const double s0 = (t0 - ka) / (kb - ka), s1 = (t1 - ka) / (kb - ka);
@@ -216,13 +213,7 @@ CellBound computeCellBound(const FaceGrid& g, double t0, double t1, double r0, d
   const auto at = [&](int i, int j) -> const Vec4& { return P[static_cast<std::size_t>(i * Q1 + j)]; };
   // The cell's control points projected (X / w), once each: every bound
   // below reads them, several times over.
-  std::array<Vec3, kStack> stackPts;
-  std::vector<Vec3> heapPts;
-  Vec3* E = stackPts.data();
-  if (netSize > kStack) {
-    heapPts.resize(netSize);
-    E = heapPts.data();
-  }
+  Scratch<Vec3, 64> E(netSize);
   for (std::size_t k = 0; k < netSize; ++k)
     E[k] = P[k].head<3>() / P[k].w();
   const auto pt = [&](int i, int j) -> const Vec3& { return E[static_cast<std::size_t>(i * Q1 + j)]; };
@@ -433,6 +424,11 @@ void weld(const std::vector<Vec3>& pts, const std::vector<char>& mask, double ra
     return (static_cast<std::uint64_t>(k[0]) << (2 * kBits)) | (static_cast<std::uint64_t>(k[1]) << kBits) |
            static_cast<std::uint64_t>(k[2]);
   };
+  const auto unpack = [](std::uint64_t key) {
+    constexpr std::uint64_t low = (std::uint64_t{1} << kBits) - 1;
+    return Idx{static_cast<std::int64_t>(key >> (2 * kBits)), static_cast<std::int64_t>((key >> kBits) & low),
+               static_cast<std::int64_t>(key & low)};
+  };
   std::vector<std::pair<std::uint64_t, int>> order;
   for (std::size_t i = 0; i < pts.size(); ++i)
     if (mask[i])
@@ -443,7 +439,7 @@ void weld(const std::vector<Vec3>& pts, const std::vector<char>& mask, double ra
     std::size_t e = s + 1;
     while (e < order.size() && order[e].first == order[s].first)
       ++e;
-    const Idx k = index(pts[static_cast<std::size_t>(order[s].second)]);
+    const Idx k = unpack(order[s].first);
     reps.clear();
     for (std::size_t x = s; x < e; ++x) {
       const int i = order[x].second;

@@ -104,8 +104,7 @@ class InputError : public std::runtime_error {
 public:
   /// Both are kept as valid UTF-8 (validUtf8): what is not is escaped.
   InputError(const std::string& item, const std::string& message)
-      : std::runtime_error(item.empty() ? validUtf8(message) : validUtf8(item) + ": " + validUtf8(message)),
-        item_(validUtf8(item)), message_(validUtf8(message)) {}
+      : InputError(Valid{validUtf8(item), validUtf8(message)}) {}
 
   /// The offending item, e.g. `knots[3]`.
   const std::string& item() const noexcept { return item_; }
@@ -118,6 +117,13 @@ public:
   }
 
 private:
+  struct Valid {
+    std::string item, message; ///< already valid UTF-8
+  };
+  explicit InputError(Valid v)
+      : std::runtime_error(v.item.empty() ? v.message : v.item + ": " + v.message), item_(std::move(v.item)),
+        message_(std::move(v.message)) {}
+
   std::string item_;
   std::string message_;
 };
