@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
 #include <type_traits>
 
 // Scan conversion by hand: OpenVDB's mesh-to-volume computes a narrow band
@@ -148,8 +149,11 @@ AxisScan scanAxis(const nurbs::TriangleMesh& m, const Occupancy& occ, int axis) 
   const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
   AxisScan s;
   s.axis = axis;
-  const auto [i0, i1] = centreRange(occ.bounds.lo[a1], occ.bounds.hi[a1], h);
-  const auto [j0, j1] = centreRange(occ.bounds.lo[a2], occ.bounds.hi[a2], h);
+  // Plain ints, not structured bindings: the lambda below captures them,
+  // which clang before 16 refuses for bindings.
+  int i0 = 0, i1 = 0, j0 = 0, j1 = 0;
+  std::tie(i0, i1) = centreRange(occ.bounds.lo[a1], occ.bounds.hi[a1], h);
+  std::tie(j0, j1) = centreRange(occ.bounds.lo[a2], occ.bounds.hi[a2], h);
   s.i0 = i0;
   s.j0 = j0;
   s.ni = std::max(0, i1 - i0 + 1);
