@@ -247,36 +247,71 @@ AxisScan scanAxis(const nurbs::TriangleMesh& m, const Occupancy& occ, int axis) 
 /// Per triangle and edge k (corners k, k+1): the triangle across it, or −1
 /// (a border, or an edge shared by more than two triangles).
 std::vector<std::array<std::int32_t, 3>> adjacencyOf(const nurbs::TriangleMesh& m) {
-  // Edges as (low vertex, high vertex, triangle, edge), sorted: the triangles of an edge are adjacent.
-  // The vertex pair packed in one word and the triangle and edge in
-  // another: a sort of two words (a third of the scan's set-up before).
+  // The edges bucketed by their lower vertex (a counting sort: a sort of
+  // all 3·T edges was 5 % of a 100-rod model from the document to the
+  // overlaps); within a vertex's few edges, those to the same higher vertex
+  // are one edge, whose two triangles are adjacent. Buckets fill in
+  // triangle order, so an edge's triangles are met in that order.
   struct E {
-    std::uint64_t ab;  ///< low vertex << 32 | high vertex
-    std::uint64_t tri; ///< triangle << 2 | edge
-    std::int32_t triangle() const { return static_cast<std::int32_t>(tri >> 2); }
-    std::size_t edge() const { return static_cast<std::size_t>(tri & 3); }
+    std::uint32_t high; ///< the edge's higher vertex
+    std::uint32_t tri;  ///< triangle << 2 | edge (the memory pre-flight keeps meshes far below 2^30 triangles)
   };
-  std::vector<E> edges;
-  edges.reserve(3 * m.triangles.size());
+  const std::size_t nv = m.vertices.size();
+  std::vector<std::uint32_t> start(nv + 1, 0);
+  const auto low = [&](std::size_t t, std::size_t k) {
+    return std::min(static_cast<std::uint32_t>(m.triangles[t][k]),
+                    static_cast<std::uint32_t>(m.triangles[t][(k + 1) % 3]));
+  };
   for (std::size_t t = 0; t < m.triangles.size(); ++t)
-    for (std::size_t k = 0; k < 3; ++k) {
-      const auto p = static_cast<std::uint32_t>(m.triangles[t][k]);
-      const auto q = static_cast<std::uint32_t>(m.triangles[t][(k + 1) % 3]);
-      edges.push_back({(static_cast<std::uint64_t>(std::min(p, q)) << 32) | std::max(p, q),
-                       (static_cast<std::uint64_t>(t) << 2) | k});
-    }
-  std::sort(edges.begin(), edges.end(),
-            [](const E& x, const E& y) { return x.ab != y.ab ? x.ab < y.ab : x.tri < y.tri; });
+    for (std::size_t k = 0; k < 3; ++k)
+      ++start[low(t, k) + 1];
+  for (std::size_t v = 0; v < nv; ++v)
+    start[v + 1] += start[v];
+  std::vector<E> edges(start[nv]);
+  {
+    std::vector<std::uint32_t> at(start.begin(), start.end() - 1);
+    for (std::size_t t = 0; t < m.triangles.size(); ++t)
+      for (std::size_t k = 0; k < 3; ++k) {
+        const auto p = static_cast<std::uint32_t>(m.triangles[t][k]);
+        const auto q = static_cast<std::uint32_t>(m.triangles[t][(k + 1) % 3]);
+        edges[at[std::min(p, q)]++] = {std::max(p, q), static_cast<std::uint32_t>(t << 2 | k)};
+      }
+  }
   std::vector<std::array<std::int32_t, 3>> adj(m.triangles.size(), {-1, -1, -1});
-  for (std::size_t k = 0; k < edges.size();) {
-    std::size_t e = k + 1;
-    while (e < edges.size() && edges[e].ab == edges[k].ab)
-      ++e;
-    if (e - k == 2) {
-      adj[static_cast<std::size_t>(edges[k].triangle())][edges[k].edge()] = edges[k + 1].triangle();
-      adj[static_cast<std::size_t>(edges[k + 1].triangle())][edges[k + 1].edge()] = edges[k].triangle();
+  const auto link = [&](const E& a, const E& b) {
+    adj[a.tri >> 2][a.tri & 3] = static_cast<std::int32_t>(b.tri >> 2);
+    adj[b.tri >> 2][b.tri & 3] = static_cast<std::int32_t>(a.tri >> 2);
+  };
+  for (std::size_t v = 0; v < nv; ++v) {
+    E* b = edges.data() + start[v];
+    E* e = edges.data() + start[v + 1];
+    // A cap's centre has hundreds of edges: sorted there (stable: triangle
+    // order kept), compared pairwise elsewhere.
+    if (e - b > 16) {
+      std::stable_sort(b, e, [](const E& x, const E& y) { return x.high < y.high; });
+      for (E* k = b; k != e;) {
+        E* r = k + 1;
+        while (r != e && r->high == k->high)
+          ++r;
+        if (r - k == 2)
+          link(k[0], k[1]);
+        k = r;
+      }
+      continue;
     }
-    k = e;
+    for (E* k = b; k != e; ++k) {
+      E* other = nullptr;
+      int count = 0;
+      for (E* r = b; r != e; ++r)
+        if (r->high == k->high) {
+          ++count;
+          if (r > k && !other)
+            other = r;
+        }
+      // Each edge of exactly two triangles once, from its first triangle.
+      if (count == 2 && other)
+        link(*k, *other);
+    }
   }
   return adj;
 }
