@@ -373,10 +373,12 @@ def test_random_operations_never_break_the_session():
 
 
 def test_the_gil_is_released_while_the_session_works():
-    """A check from nothing (~1 s) runs in a thread while this one keeps
-    looping: had the call kept the GIL, the loop would stall for the whole
-    call; released, its longest pause is a scheduling hiccup."""
-    m = semform.Model.load(os.path.join(EXAMPLES, "perforated_plate.json"))
+    """A check from nothing (~0.6 s: the plate at a finer voxel size than
+    its document's, so that the call stays long however fast checks get)
+    runs in a thread while this one keeps looping: had the call kept the
+    GIL, the loop would stall for the whole call; released, its longest
+    pause is a scheduling hiccup."""
+    m = semform.Model.load(os.path.join(EXAMPLES, "perforated_plate.json"), voxel_size=0.15)
     box = {}
 
     def work():

@@ -496,6 +496,49 @@ TEST(Validity, RollbackLeavesTheModelUnchangedOver200RandomEdits) {
   EXPECT_TRUE(check(*model).valid()) << describe(check(*model));
 }
 
+// A checker that keeps exact judgements between runs (boundary-status probes
+// remembered by point and by the solids that decide them) reports after each
+// edit what a fresh checker reports on the same model: rods crossing each
+// other and a block, edited at random (kept with accept, so the invalid states
+// and their exact evidence are compared too), full checks and scoped ones.
+TEST(Validity, ReportsAfterEditsEqualThoseOfAFreshChecker) {
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> u(0, 1);
+  json features = json::array({block(60, 60, 10)});
+  const std::vector<std::vector<double>> rot = {{0, 90, 0}, {-90, 0, 0}, {0, 0, 0}};
+  for (int k = 0; k < 12; ++k) {
+    const int axis = k % 3;
+    const double length = 20 + 30 * u(rng);
+    std::vector<double> c = {60 * u(rng), 60 * u(rng), -5 + 25 * u(rng)};
+    c[static_cast<std::size_t>(axis)] -= length / 2;
+    features.push_back(placed("rod" + std::to_string(k), "CylindricalBoss", {{"radius", 3}, {"height", length}}, c,
+                              rot[static_cast<std::size_t>(axis)]));
+  }
+  auto model = std::make_shared<const FeatureModel>(makeModel(features, json::object(), 1.0));
+  CheckOptions o;
+  o.hints = false;
+  Checker kept(o);
+  const auto same = [&](const FeatureModel& m, const std::vector<std::string>& scope, const std::string& what) {
+    Checker fresh(o);
+    const Report a = kept.check(m, scope), b = fresh.check(m, scope);
+    EXPECT_EQ(toJson(a).dump(), toJson(b).dump()) << what;
+    return a;
+  };
+  const Report first = same(*model, {}, "from nothing");
+  ASSERT_FALSE(first.valid()); // crossing rods break the bosses' boundary rules
+  std::uniform_int_distribution<int> pick(0, 11);
+  for (int k = 0; k < 12; ++k) {
+    const std::string rod = "rod" + std::to_string(pick(rng));
+    const bool radius = k % 3 != 0;
+    const double value = radius ? 1.5 + 3.5 * u(rng) : 15 + 40 * u(rng);
+    const EditOutcome e = applyOperation(model, modify(rod, radius ? "radius" : "height", value), kept, true);
+    ASSERT_TRUE(e.committed) << "edit " << k;
+    model = e.model;
+    same(*model, {rod}, "edit " + std::to_string(k) + ": " + rod + " alone");
+    same(*model, {}, "edit " + std::to_string(k) + ": the whole model");
+  }
+}
+
 TEST(Validity, SelfIntersectingSweepIsFlagged) {
   const auto rib = [](double rise) {
     return attached("rib", "SweptRib", {{"radius", 2.4}, {"span", 10}, {"rise", rise}}, "base.top", {10, 15, 10});

@@ -37,7 +37,7 @@ std::map<std::string, RoleStatus> Run::boundaryStatus(std::size_t f, bool allExa
       bool on;
       const bool exact = o_.exact && exact_[f] && (allExact || nearOtherSurface(s.p, f));
       if (exact)
-        on = materialExact(s.p + eps_ * s.n, f) != materialExact(s.p - eps_ * s.n, f);
+        on = judgedMaterial(s.p + eps_ * s.n, f) != judgedMaterial(s.p - eps_ * s.n, f);
       else
         on = materialVoxel(s.p + delta * s.n) != materialVoxel(s.p - delta * s.n);
       rs.decidedExactly += exact ? 1 : 0;

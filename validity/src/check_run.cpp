@@ -2,6 +2,8 @@
 
 #include "check_run.h"
 
+#include "semform/nurbs/hash.h"
+
 namespace semform::validity::detail {
 
 Report Run::run() {
@@ -40,6 +42,23 @@ Report Run::run() {
   }
   std::vector<std::vector<Violation>> inter(scope_.size());
   if (!o_.geometryOnly) {
+    // Each feature in the scope gets its judged probes (made here, so the
+    // parallel checks below only read the map); what the run before the
+    // last one judged for it is let go.
+    const std::uint64_t runId = ++impl_.runs;
+    judged_.assign(model_.features().size(), nullptr);
+    for (std::size_t i : scope_) {
+      JudgedPoints& jp = impl_.judged[feat(i).id];
+      if (jp.run != runId) {
+        jp.previous = std::move(jp.current);
+        jp.current.clear();
+        jp.run = runId;
+      }
+      judged_[i] = &jp;
+    }
+    // Removed features' probes go too.
+    for (auto it = impl_.judged.begin(); it != impl_.judged.end();)
+      it = model_.find(it->first) ? std::next(it) : impl_.judged.erase(it);
     ProgressStage progress("checking interactions", scope_.size());
     tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) {
       interactionChecks(scope_[k], inter[k]);
@@ -103,6 +122,8 @@ void Run::prepareExact() {
   for (std::size_t i = 0; i < fs.size(); ++i)
     if (bounds_[i].meets(region, o_.tolerances.neighbourVoxels * h_))
       exact_[i] = impl_.cache.at(fs[i].id).exact.get();
+  exactFingerprint_ = std::move(fingerprint);
+  judgedSeed_ = nurbs::Hasher().number(tessTol).number(tol_).value();
 }
 
 std::vector<int> Run::cellsAt(const std::vector<Vec3>& pts) const {

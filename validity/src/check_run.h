@@ -158,6 +158,12 @@ private:
   /// neighbours can contain it.
   bool materialExact(const Vec3& q, std::size_t f, std::size_t skip = SIZE_MAX) const;
 
+  /// materialExact(q, f), remembered across runs for f's boundary-status
+  /// probes (Checker::Impl::judged): looked up by the point and the
+  /// signature of the solids whose boxes hold it, decided and kept when
+  /// not found.
+  bool judgedMaterial(const Vec3& q, std::size_t f) const;
+
   /// Inside some additive feature (exactly): not outside the stock.
   bool insideAnyAdditive(const Vec3& q, std::size_t f) const;
 
@@ -276,6 +282,9 @@ private:
   std::vector<cells::FeatureInput> inputs_;
   const cells::CellularModel* cm_ = nullptr;
   std::vector<const ExactSolid*> exact_;
+  std::vector<std::uint64_t> exactFingerprint_; ///< B-rep fingerprints of the features with exact_ (else 0)
+  std::vector<JudgedPoints*> judged_;           ///< per feature in the scope: its judged probes (else null)
+  std::uint64_t judgedSeed_ = 0;                ///< the solids' tolerances, folded into every signature
   std::vector<std::vector<std::size_t>>
       near_; ///< per feature: features whose bounds meet its own (grown by 3h), in order
   std::vector<int> voidGroup_, materialGroup_; ///< per cell: its group (-1: other kind)

@@ -24,6 +24,10 @@ std::uint64_t brepFingerprint(const nurbs::Brep& brep) {
   return h.value();
 }
 
+std::size_t PointKeyHash::operator()(const PointKey& k) const {
+  return static_cast<std::size_t>(nurbs::Hasher().number(k.x).number(k.y).number(k.z).value());
+}
+
 Checker::Checker(CheckOptions options) : impl_(std::make_unique<Impl>()) {
   impl_->options = options;
 }

@@ -6,9 +6,12 @@
 #include "semform/cells/cellular_model.h"
 #include "semform/validity/checker.h"
 
+#include <cstdint>
+#include <cstring>
 #include <map>
 #include <memory>
 #include <optional>
+#include <unordered_map>
 
 namespace semform::validity {
 
@@ -23,8 +26,36 @@ struct CachedFeature {
   std::uint64_t exactFingerprint = 0; ///< the B-rep `exact` was made from
 };
 
+/// A probe point's coordinates, compared bit for bit (a key, not a tolerance).
+struct PointKey {
+  double x, y, z;
+  bool operator==(const PointKey& o) const { return std::memcmp(this, &o, sizeof o) == 0; }
+};
+struct PointKeyHash {
+  std::size_t operator()(const PointKey& k) const;
+};
+/// Material at a probe point as the exact solids decided it, with the
+/// signature of what decided it: the fingerprints, natures and order of
+/// the solids whose boxes hold the point. The same point with the same
+/// signature has the same material, whatever else changed in the model.
+struct JudgedPoint {
+  std::uint64_t signature = 0;
+  bool material = false;
+};
+/// One feature's judged probe points: those of the last run it was
+/// checked in and of the one before (what a run does not meet again is
+/// dropped, so memory stays that of one feature's probes).
+struct JudgedPoints {
+  std::uint64_t run = 0;
+  std::unordered_map<PointKey, JudgedPoint, PointKeyHash> current, previous;
+};
+
 struct Checker::Impl {
   CheckOptions options;
+  /// Boundary-status probes judged exactly, per feature id (an edit
+  /// re-judges only the probes the changed features' boxes reach).
+  std::map<std::string, JudgedPoints> judged;
+  std::uint64_t runs = 0; ///< check runs so far (JudgedPoints::run)
   std::map<std::string, CachedFeature> cache;
   /// The last model's sampled features and cellular model (for incremental updates).
   std::vector<cells::FeatureInput> inputs;
