@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 #include <set>
+#include <sys/resource.h>
 
 #ifdef SEMFORM_HAVE_OCCT
 #include "occt_surface.h" // io/src: the STEP plugin's surface conversion
@@ -175,24 +176,42 @@ implicit::SamplingOptions rodSampling() {
 /// counters so that a run says it: docs/benchmarks.md "where the time goes").
 struct RodStages {
   double solve = 0, sample = 0, cells = 0, overlaps = 0;
+  /// The process's CPU time (user + system, every thread) per stage: how
+  /// parallel a stage is, and a figure steal time on a shared host moves
+  /// less than the clock.
+  double solveCpu = 0, sampleCpu = 0, cellsCpu = 0, overlapsCpu = 0;
 } rodStages;
+
+double processCpuMs() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  const auto ms = [](const timeval& t) {
+    return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_usec) / 1e3;
+  };
+  return ms(u.ru_utime) + ms(u.ru_stime);
+}
 /// semform from the document to the cells and the exact overlaps (what `semform cells` does).
 std::vector<cells::ExactOverlap> semformRodOverlaps(const std::string& document) {
   using clock = std::chrono::steady_clock;
   const auto ms = [](clock::time_point a, clock::time_point b) {
     return std::chrono::duration<double, std::milli>(b - a).count();
   };
+  const double c0 = processCpuMs();
   const auto t0 = clock::now();
   const FeatureModel m = rodModel(document);
   const auto t1 = clock::now();
+  const double c1 = processCpuMs();
   const auto in = cells::sampleFeatures(m, rodSampling());
   const auto t2 = clock::now();
+  const double c2 = processCpuMs();
   const auto cm = cells::CellularModel::build(in);
   benchmark::DoNotOptimize(cm.cells().data());
   const auto t3 = clock::now();
+  const double c3 = processCpuMs();
   auto overlaps = cells::exactOverlaps(in);
   const auto t4 = clock::now();
-  rodStages = {ms(t0, t1), ms(t1, t2), ms(t2, t3), ms(t3, t4)};
+  const double c4 = processCpuMs();
+  rodStages = {ms(t0, t1), ms(t1, t2), ms(t2, t3), ms(t3, t4), c1 - c0, c2 - c1, c3 - c2, c4 - c3};
   return overlaps;
 }
 
@@ -228,6 +247,10 @@ void BM_Overlaps_rods_semform(benchmark::State& state) {
   state.counters["sample_ms"] = rodStages.sample;
   state.counters["cells_ms"] = rodStages.cells;
   state.counters["overlaps_ms"] = rodStages.overlaps;
+  state.counters["cpu_ms"] = rodStages.solveCpu + rodStages.sampleCpu + rodStages.cellsCpu + rodStages.overlapsCpu;
+  state.counters["sample_cpu_ms"] = rodStages.sampleCpu;
+  state.counters["cells_cpu_ms"] = rodStages.cellsCpu;
+  state.counters["overlaps_cpu_ms"] = rodStages.overlapsCpu;
   semformRodAnswers[n] = std::move(answer);
 }
 BENCHMARK(BM_Overlaps_rods_semform)->Apply(rodCounts)->UseRealTime();
