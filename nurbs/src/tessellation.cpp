@@ -332,8 +332,19 @@ void syncBounds(FaceGrid& g) {
 /// Returns true when anything was added.
 bool refineFace(FaceGrid& g, double tol, int maxCells) {
   bool changed = false;
+  // A cell over the tolerance is split into k equal parts along the
+  // direction(s) its bound says, k predicted from the bound: a cell's
+  // deviation from its two triangles shrinks with the square of its size,
+  // so k = ⌈√(bound / tol)⌉ (2 to 8 per pass, so that a first guess from a
+  // cell too large for the square law is corrected on smaller ones, where
+  // it holds). Halving overshot by up to twice the parts needed: a circle
+  // that needs 222 chords got 512 when its bound sat just above the
+  // tolerance at 256.
+  const auto parts = [&](double bound) {
+    return static_cast<int>(std::clamp(std::ceil(1.02 * std::sqrt(bound / tol)), 2.0, 256.0));
+  };
   for (int iter = 0; iter < 64; ++iter) {
-    std::vector<char> splitU(g.U.size() - 1, 0), splitV(g.V.size() - 1, 0);
+    std::vector<int> splitU(g.U.size() - 1, 0), splitV(g.V.size() - 1, 0);
     bool any = false;
     syncBounds(g);
     for (std::size_t iu = 0; iu + 1 < g.U.size(); ++iu)
@@ -342,23 +353,38 @@ bool refineFace(FaceGrid& g, double tol, int maxCells) {
         if (cb.bound <= tol)
           continue;
         any = true;
-        if (cb.eu > 2 * cb.ev)
-          splitU[iu] = 1;
-        else if (cb.ev > 2 * cb.eu)
-          splitV[iv] = 1;
-        else
-          splitU[iu] = splitV[iv] = 1;
+        const int k = parts(cb.bound);
+        if (cb.eu > 2 * cb.ev) {
+          splitU[iu] = std::max(splitU[iu], k);
+        } else if (cb.ev > 2 * cb.eu) {
+          splitV[iv] = std::max(splitV[iv], k);
+        } else {
+          splitU[iu] = std::max(splitU[iu], k);
+          splitV[iv] = std::max(splitV[iv], k);
+        }
       }
     if (!any)
       break;
     bool added = false;
     std::vector<double> U2, V2;
-    for (std::size_t i = 0; i + 1 < g.U.size(); ++i)
-      if (splitU[i] && static_cast<int>(g.U.size()) < maxCells + 1)
-        U2.push_back(0.5 * (g.U[i] + g.U[i + 1]));
-    for (std::size_t i = 0; i + 1 < g.V.size(); ++i)
-      if (splitV[i] && static_cast<int>(g.V.size()) < maxCells + 1)
-        V2.push_back(0.5 * (g.V[i] + g.V[i + 1]));
+    const auto split = [&](const std::vector<double>& L, const std::vector<int>& k, std::vector<double>& out) {
+      if (static_cast<int>(L.size()) >= maxCells + 1)
+        return;
+      // Near the cap on grid lines the cells are halved, as many as are
+      // over the tolerance (at most doubling the lines, as before the
+      // k-part splits): the cap stays a guard against a runaway bound.
+      std::size_t want = 0;
+      for (int x : k)
+        want += x > 0 ? static_cast<std::size_t>(x - 1) : 0;
+      const bool halve = L.size() + want > static_cast<std::size_t>(maxCells) + 1;
+      for (std::size_t i = 0; i + 1 < L.size(); ++i) {
+        const int n = halve && k[i] ? 2 : k[i];
+        for (int j = 1; j < n; ++j)
+          out.push_back(L[i] + (L[i + 1] - L[i]) * j / n);
+      }
+    };
+    split(g.U, splitU, U2);
+    split(g.V, splitV, V2);
     added |= mergeParams(g.U, std::move(U2));
     added |= mergeParams(g.V, std::move(V2));
     if (!added)
@@ -498,6 +524,21 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
       for (int i = 0; i <= deg + 1; ++i)
         for (int k = 0; k <= deg; ++k)
           (*elev)[static_cast<std::size_t>(i * (deg + 1) + k)] = binomial(deg, k) / binomial(deg + 1, i);
+    }
+    // The grid lines an earlier face put on a shared edge first: subdivisions
+    // into unequal numbers of parts do not nest, so a face refined on its
+    // own and then merged with its neighbour's lines could carry both sets.
+    for (const auto& e : brep.edges()) {
+      const bool here0 = static_cast<std::size_t>(e.face0) == f && static_cast<std::size_t>(e.face1) < f;
+      const bool here1 = static_cast<std::size_t>(e.face1) == f && static_cast<std::size_t>(e.face0) < f;
+      if (!here0 && !here1)
+        continue;
+      std::vector<double> from = here0 ? sideList(grids[static_cast<std::size_t>(e.face1)], e.side1)
+                                       : sideList(grids[static_cast<std::size_t>(e.face0)], e.side0);
+      if (!e.sameDirection)
+        for (double& t : from)
+          t = 1.0 - t;
+      mergeParams(here0 ? sideList(g, e.side0) : sideList(g, e.side1), std::move(from));
     }
     refineFace(g, opt.tolerance, opt.maxCellsPerDirection);
   }

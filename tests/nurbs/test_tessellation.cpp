@@ -72,6 +72,29 @@ TEST(Tessellation, ARuledSideBetweenAPolynomialAndARationalCircleIsNotOverRefine
   EXPECT_LE(mixed, 2 * plain) << "mixed " << mixed << ", cylinder " << plain;
 }
 
+// Cells over the tolerance are split into the number of parts their bound
+// predicts (it falls with the square of a cell's size), so a cylinder's
+// circle gets few more chords than the fewest that meet the tolerance:
+// n_min = π / acos(1 − tol / r) (chords of a circle deviate by r(1 − cos(π/n))),
+// where halving gave up to twice that. Caps and side agree along the circle,
+// the mesh stays within the tolerance and watertight.
+TEST(Tessellation, ACylindersCircleGetsCloseToTheFewestChordsTheToleranceAllows) {
+  for (const auto& [r, tol] : {std::pair{5.0, 5e-4}, std::pair{1.0, 1e-3}, std::pair{20.0, 1e-3}}) {
+    const Brep b = makeCylinder(r, 2 * r, 1e-9);
+    const TriangleMesh m = tessellate(b, {tol});
+    EXPECT_LE(m.errorBound, tol);
+    std::string why;
+    EXPECT_TRUE(isClosedManifold(m, &why)) << why;
+    std::set<std::pair<double, double>> rim; // the distinct mesh vertices on the bottom circle
+    for (const Vec3& v : m.vertices)
+      if (std::abs(v.z()) < 1e-9 && std::abs(v.head<2>().norm() - r) < 1e-9)
+        rim.insert({v.x(), v.y()});
+    const double fewest = kPi / std::acos(1 - tol / r);
+    EXPECT_GE(static_cast<double>(rim.size()), fewest) << "r " << r;
+    EXPECT_LE(static_cast<double>(rim.size()), 1.75 * fewest) << "r " << r << ": " << rim.size() << " chords";
+  }
+}
+
 TEST(Tessellation, WatertightWithCertifiedBound) {
   for (const auto& [name, b] : solids()) {
     for (double tol : {0.05, 0.005}) {
