@@ -234,18 +234,28 @@ CellBound computeCellBound(const FaceGrid& g, double t0, double t1, double r0, d
   {
     // A sub-patch of a planar patch is planar; a curved polynomial patch has no planar part.
     if (g.planar[patch] && minW > 0) {
+      // A boundary curve's distance from its chord is at most |C(t) − L(t)|,
+      // L the chord traversed linearly: |X − W·L| / W, with X − W·L in the
+      // degree n + 1 Bernstein basis (its end coefficients vanish) bounded
+      // by its largest coefficient and W by its smallest weight. The control
+      // polygon's distance from the chord, the bound before, is about twice
+      // a circle arc's sagitta: a fan cap then needed more chords than the
+      // side it closes.
       const auto chordDev = [&](bool alongU, int fixed) {
         const int n1 = alongU ? p : q;
-        const auto P0 = [&](int k) -> const Vec3& { return alongU ? pt(k, fixed) : pt(fixed, k); };
-        const Vec3 a0 = P0(0), a1 = P0(n1), d = a1 - a0;
-        const double L2 = d.squaredNorm();
-        double dev = 0;
-        for (int k = 1; k < n1; ++k) {
-          const Vec3 x = P0(k) - a0;
-          const double t = L2 > 0 ? std::clamp(x.dot(d) / L2, 0.0, 1.0) : 0.0;
-          dev = std::max(dev, (x - t * d).norm());
+        if (n1 < 2)
+          return 0.0; // a straight edge is its chord
+        const auto H = [&](int k) -> const Vec4& { return alongU ? at(k, fixed) : at(fixed, k); };
+        const Vec3 A = H(0).head<3>() / H(0).w(), B = H(n1).head<3>() / H(n1).w();
+        double dev = 0, rowMinW = std::numeric_limits<double>::infinity();
+        for (int i = 1; i <= n1; ++i) { // e_0 = e_{n+1} = 0
+          const double al = static_cast<double>(i) / (n1 + 1);
+          const Vec3 e = (1 - al) * (H(i).head<3>() - H(i).w() * A) + al * (H(i - 1).head<3>() - H(i - 1).w() * B);
+          dev = std::max(dev, e.norm());
         }
-        return dev;
+        for (int i = 0; i <= n1; ++i)
+          rowMinW = std::min(rowMinW, H(i).w());
+        return dev / rowMinW;
       };
       cb.eu = std::max(chordDev(true, 0), chordDev(true, q));
       cb.ev = std::max(chordDev(false, 0), chordDev(false, p));
@@ -333,18 +343,38 @@ void syncBounds(FaceGrid& g) {
 bool refineFace(FaceGrid& g, double tol, int maxCells) {
   bool changed = false;
   // A cell over the tolerance is split into k equal parts along the
-  // direction(s) its bound says, k predicted from the bound: a cell's
+  // direction its bound says, k predicted from the bound: a cell's
   // deviation from its two triangles shrinks with the square of its size,
-  // so k = ⌈√(bound / tol)⌉ (2 to 8 per pass, so that a first guess from a
-  // cell too large for the square law is corrected on smaller ones, where
-  // it holds). Halving overshot by up to twice the parts needed: a circle
-  // that needs 222 chords got 512 when its bound sat just above the
-  // tolerance at 256.
+  // so k = ⌈1.02·√(bound / tol)⌉ (at least 2), then checked on the first,
+  // middle and last of its parts and raised while one is still over (a
+  // twist shrinks only with the size, not its square): a column whose parts
+  // just miss would be halved on the next pass, doubling it. Halving
+  // overshot by up to twice the parts needed: a circle that needs 222
+  // chords got 512 when its bound sat just above the tolerance at 256.
   const auto parts = [&](double bound) {
     return static_cast<int>(std::clamp(std::ceil(1.02 * std::sqrt(bound / tol)), 2.0, 256.0));
   };
+  const auto checked = [&](int k, bool alongU, std::size_t i, std::size_t j) {
+    const std::vector<double>& L = alongU ? g.U : g.V;
+    const std::size_t c = alongU ? i : j;
+    for (int tries = 0; tries < 4 && k < 256; ++tries) {
+      bool over = false;
+      for (const int part : {0, k / 2, k - 1}) {
+        const double a = L[c] + (L[c + 1] - L[c]) * part / k, b = L[c] + (L[c + 1] - L[c]) * (part + 1) / k;
+        const CellBound cb =
+            alongU ? computeCellBound(g, a, b, g.V[j], g.V[j + 1]) : computeCellBound(g, g.U[i], g.U[i + 1], a, b);
+        over = over || cb.bound > tol;
+      }
+      if (!over)
+        break;
+      k += std::max(1, k / 8);
+    }
+    return k;
+  };
   for (int iter = 0; iter < 64; ++iter) {
     std::vector<int> splitU(g.U.size() - 1, 0), splitV(g.V.size() - 1, 0);
+    // Per column (row): the cell that asked for its largest split along u (v).
+    std::vector<std::size_t> worstU(splitU.size(), SIZE_MAX), worstV(splitV.size(), SIZE_MAX);
     bool any = false;
     syncBounds(g);
     for (std::size_t iu = 0; iu + 1 < g.U.size(); ++iu)
@@ -355,16 +385,27 @@ bool refineFace(FaceGrid& g, double tol, int maxCells) {
         any = true;
         const int k = parts(cb.bound);
         if (cb.eu > 2 * cb.ev) {
-          splitU[iu] = std::max(splitU[iu], k);
+          if (k > splitU[iu])
+            splitU[iu] = k, worstU[iu] = iv;
         } else if (cb.ev > 2 * cb.eu) {
-          splitV[iv] = std::max(splitV[iv], k);
+          if (k > splitV[iv])
+            splitV[iv] = k, worstV[iv] = iu;
         } else {
-          splitU[iu] = std::max(splitU[iu], k);
-          splitV[iv] = std::max(splitV[iv], k);
+          // Both directions count: which share of the bound each carries is
+          // not known, so they are halved (a k-part split of both over-refines
+          // the one that needed less).
+          splitU[iu] = std::max(splitU[iu], 2);
+          splitV[iv] = std::max(splitV[iv], 2);
         }
       }
     if (!any)
       break;
+    for (std::size_t iu = 0; iu < splitU.size(); ++iu)
+      if (worstU[iu] != SIZE_MAX)
+        splitU[iu] = std::max(splitU[iu], checked(splitU[iu], true, iu, worstU[iu]));
+    for (std::size_t iv = 0; iv < splitV.size(); ++iv)
+      if (worstV[iv] != SIZE_MAX)
+        splitV[iv] = std::max(splitV[iv], checked(splitV[iv], false, worstV[iv], iv));
     bool added = false;
     std::vector<double> U2, V2;
     const auto split = [&](const std::vector<double>& L, const std::vector<int>& k, std::vector<double>& out) {
