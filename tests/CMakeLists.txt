@@ -24,7 +24,7 @@ add_executable(kernel_tests
   kernel/test_json_reader.cpp
   kernel/test_model.cpp
 )
-target_link_libraries(kernel_tests PRIVATE semform::kernel semform_test_common GTest::gtest_main semform_build_flags)
+target_link_libraries(kernel_tests PRIVATE semform::kernel TBB::tbb semform_test_common GTest::gtest_main semform_build_flags)
 target_compile_definitions(kernel_tests PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(kernel_tests DISCOVERY_TIMEOUT 60)
 

@@ -9,7 +9,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
+#include <optional>
 #include <set>
+#include <tbb/parallel_for.h>
 
 namespace semform {
 
@@ -458,9 +461,59 @@ void FeatureModel::solveFrom(std::size_t first, const std::vector<char>* keep) {
   solved_.resize(first);
   if (keep)
     std::move(old.begin(), old.begin() + static_cast<std::ptrdiff_t>(first), solved_.begin());
+  // A distance model constraint moves its later feature.
+  const auto movedByConstraint = [&](std::size_t i) {
+    for (const auto& mc : doc_.modelConstraints) {
+      if (mc.kind != ModelConstraint::Kind::Distance)
+        continue;
+      const int ia = doc_.featureIndex(mc.pointA.substr(0, mc.pointA.find('.')));
+      const int ib = doc_.featureIndex(mc.pointB.substr(0, mc.pointB.find('.')));
+      if (std::max(ia, ib) == static_cast<int>(i) && std::min(ia, ib) >= 0 && ia != ib)
+        return true;
+    }
+    return false;
+  };
+  // Features placed in the world (no attachment, no blended faces, no
+  // distance constraint moving them) need no other feature: they are solved
+  // side by side first, and the loop below takes each result (or rethrows
+  // its failure) where it comes in order. One by one, a model of a hundred
+  // placed rods spent 5 % of `semform cells` solving on one core.
+  std::vector<std::optional<SolvedFeature>> presolved(doc_.features.size());
+  std::vector<std::exception_ptr> prefailed(doc_.features.size());
+  {
+    std::vector<std::size_t> free;
+    for (std::size_t i = first; i < doc_.features.size(); ++i) {
+      if (keep && i < keep->size() && (*keep)[i] && i < old.size())
+        continue;
+      const FeatureInstance& f = doc_.features[i];
+      const FeatureClass* c = doc_.findClass(f.className);
+      if (c && f.placement && !f.attach && c->shape.blendFaces.empty() && !movedByConstraint(i))
+        free.push_back(i);
+    }
+    if (free.size() > 1)
+      tbb::parallel_for(std::size_t{0}, free.size(), [&](std::size_t k) {
+        const std::size_t i = free[k];
+        const FeatureInstance& f = doc_.features[i];
+        const FeatureClass* c = doc_.findClass(f.className);
+        try {
+          ShapeContext ctx;
+          ctx.frame = featureFrame(doc_, i, solved_); // from the placement alone
+          ctx.fitTolerance = doc_.sampling.effectiveTolerance();
+          presolved[i] = solveClassShape(*c, parameterValues(*c, f.params), f.id, &ctx);
+        } catch (...) {
+          prefailed[i] = std::current_exception();
+        }
+      });
+  }
   for (std::size_t i = first; i < doc_.features.size(); ++i) {
     if (keep && i < keep->size() && (*keep)[i] && i < old.size()) {
       solved_.push_back(std::move(old[i]));
+      continue;
+    }
+    if (prefailed[i])
+      std::rethrow_exception(prefailed[i]);
+    if (presolved[i]) {
+      solved_.push_back(std::move(*presolved[i]));
       continue;
     }
     // Distance model constraints whose later feature is this one take

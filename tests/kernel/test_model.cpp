@@ -5,6 +5,7 @@
 #include <fstream>
 #include <map>
 #include <random>
+#include <tbb/global_control.h>
 
 using namespace semform;
 using semform::test::kPi;
@@ -680,4 +681,70 @@ TEST(FeatureSolving, SkinSectionsJoinCornerToCorner) {
                  "Slab2"));
   const auto& l2 = q.find("f")->brep.faces()[static_cast<std::size_t>(q.find("f")->brep.findFace("side"))].surface;
   EXPECT_LT((l2.closestPoint(Vec3(90, 50, 25)).point - Vec3(90, 50, 25)).norm(), 1e-7);
+}
+
+// Features placed in the world are solved side by side before the others:
+// the model is the same whatever the thread count (every control point and
+// weight, bit for bit), and a failure is reported where the order meets it
+// — the first failing feature, placed or attached, not the first to fail on
+// some thread.
+TEST(FeatureModel, PlacedFeaturesSolvedInParallelGiveTheSameModelAndTheFirstFailure) {
+  std::string features = kBase;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int k = 0; k < 24; ++k)
+    features += R"(, {"id": "rod)" + std::to_string(k) + R"(", "class": "CylindricalBoss", "params": {"radius": )" +
+                std::to_string(1 + 3 * u(rng)) + R"(, "height": )" + std::to_string(5 + 20 * u(rng)) +
+                R"(}, "placement": {"origin": [)" + std::to_string(100 * u(rng)) + ", " + std::to_string(60 * u(rng)) +
+                R"(, 10], "rotation": [)" + std::to_string(90 * u(rng)) + R"(, 0, 0]}})";
+  features += R"(, {"id": "peg", "class": "CylindricalBoss", "params": {"radius": 2, "height": 4},
+                    "attach": {"to": "base.top", "at": [50, 30, 20]}})";
+  const ModelDocument doc = parse(R"("features": [)" + features + "]");
+  const auto solveWith = [&](int threads) {
+    tbb::global_control c(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+    return FeatureModel(doc);
+  };
+  const FeatureModel one = solveWith(1), many = solveWith(8);
+  ASSERT_EQ(one.features().size(), many.features().size());
+  for (std::size_t i = 0; i < one.features().size(); ++i) {
+    const auto& a = one.features()[i].brep.faces();
+    const auto& b = many.features()[i].brep.faces();
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t f = 0; f < a.size(); ++f)
+      EXPECT_TRUE(a[f].surface.homogeneous() == b[f].surface.homogeneous()) << one.features()[i].id << " face " << f;
+    EXPECT_EQ(one.features()[i].brep.volume(), many.features()[i].brep.volume());
+  }
+  ASSERT_NE(one.find("peg"), nullptr); // the attached feature, solved in order on its placed parent
+
+  // Two placed features fail (a zero radius): the earlier one is reported,
+  // on any number of threads; an attached one failing before both is
+  // reported instead.
+  const std::string zero = R"({"id": "%", "class": "CylindricalBoss", "params": {"radius": 0, "height": 5},
+                               "placement": {"origin": [10, 10, 20], "rotation": [0, 0, 0]}})";
+  const auto named = [&](const std::string& id) {
+    std::string z = zero;
+    z.replace(z.find('%'), 1, id);
+    return z;
+  };
+  for (int threads : {1, 2, 8}) {
+    tbb::global_control c(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+    const ModelDocument placedFail =
+        parse(R"("features": [)" + kBase + ", " + named("first") + ", " + named("second") + "]");
+    try {
+      FeatureModel m(placedFail);
+      ADD_FAILURE() << "the model solved";
+    } catch (const FeatureError& e) {
+      EXPECT_EQ(e.feature(), "first") << threads << " threads";
+    }
+    const ModelDocument attachedFirst = parse(R"("features": [)" + kBase + R"(,
+        {"id": "early", "class": "CylindricalBoss", "params": {"radius": 0, "height": 5},
+         "attach": {"to": "base.top", "at": [50, 30, 20]}}, )" +
+                                              named("late") + "]");
+    try {
+      FeatureModel m(attachedFirst);
+      ADD_FAILURE() << "the model solved";
+    } catch (const FeatureError& e) {
+      EXPECT_EQ(e.feature(), "early") << threads << " threads";
+    }
+  }
 }
