@@ -172,13 +172,17 @@ public:
             crossDepth_ = std::max(crossDepth_, overlapOf(a, ae, b, be).depth);
         }
     }
-    // No ray certifies it: the meshes decide. Where their surfaces cross
-    // and their intersection is on average thicker than twice the
-    // tessellations' error (2·volume / boundary area: a sliver smaller than
-    // the rays' spacing in every direction, not a tessellation artefact
-    // where two surfaces meet tangentially), the pair is listed.
+    // Either way the meshes' intersection must be on average thicker than
+    // twice the tessellations' error (2·volume / boundary area). Where no
+    // ray certifies the pair, that tells a sliver smaller than the rays'
+    // spacing in every direction from a tessellation artefact where two
+    // surfaces meet tangentially. Where a ray does, it still can be such an
+    // artefact: a ray along a wall that another feature's face meets
+    // tangentially runs inside both meshes' slivers for as long as the
+    // contact is (a fillet on a boss's side: 0.99 mm shared, 0.002 mm³).
     const detail::SharedVolume v = detail::sharedVolume(*A_, *B_, lo_, hi_, !found());
-    listed_ = found() || (v.crossed && v.area > 0 && 2 * v.volume / v.area > 2 * eps_ + 1e-12);
+    const bool thick = v.area > 0 && 2 * v.volume / v.area > 2 * eps_ + 1e-12;
+    listed_ = (found() || v.crossed) && thick;
     if (!listed_)
       return out;
     out.volume = v.volume;

@@ -862,14 +862,17 @@ TEST(Cli, AHoleDrilledInAPocketFloorIsValidAndRemovesMaterial) {
   const CliRun cells = run("cells " + model + " --json");
   ASSERT_EQ(cells.code, 0) << cells.err;
   const auto j = nlohmann::json::parse(cells.out);
-  // Exact: the block less its exact overlaps with the two cutters.
-  double removed = 0;
+  // Exact: the block less its exact overlaps with the two cutters, within
+  // their reported bounds (3·10⁻⁴ of the hole's volume here).
+  double removed = 0, removedBound = 0;
   for (const auto& o : j["overlaps"]) {
     EXPECT_EQ(o["features"][0], "base");
     removed += o["volume"].get<double>();
+    removedBound += o["volume_bound"].get<double>();
   }
   const double exact = 120000 - 8000 - 3.14159265358979 * 16 * 12;
-  EXPECT_NEAR(120000 - removed, exact, 0.05);
+  EXPECT_NEAR(120000 - removed, exact, removedBound);
+  EXPECT_LT(removedBound, 0.5);
   // The voxel material cell agrees within its bound.
   const double material = j["model"]["material_volume"].get<double>();
   double bound = 0;
