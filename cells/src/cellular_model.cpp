@@ -309,7 +309,7 @@ void internBlocks(std::vector<LocalBlock>& blocks, std::vector<std::vector<int>>
 /// a full build and an incremental update agree exactly.
 /// Returns, per stored block, the new mixed blocks (whose components the
 /// Finisher computes), null for the rest.
-std::vector<MixedBlock*> storeLabels(CellularModel::Impl& impl, const std::vector<PendingBlock>& blocks) {
+std::vector<MixedBlock*> storeLabels(CellularModel::Impl& impl, std::vector<PendingBlock>& blocks) {
   std::vector<char> used(impl.lists.size(), 0);
   used[0] = 1;
   for (const auto& b : blocks) {
@@ -374,10 +374,10 @@ std::vector<MixedBlock*> storeLabels(CellularModel::Impl& impl, const std::vecto
   lb.mixed.assign(lb.keys.size(), nullptr);
   std::vector<MixedBlock*> fresh(lb.keys.size(), nullptr);
   tbb::parallel_for(std::size_t{0}, where.size(), [&](std::size_t d) {
-    const PendingBlock& b = blocks[where[d].first];
+    PendingBlock& b = blocks[where[d].first];
     const std::size_t at = where[d].second;
     if (b.kept && identity) {
-      lb.mixed[at] = b.kept;
+      lb.mixed[at] = std::move(b.kept); // the pending list is dropped after this
       return;
     }
     if (!b.kept) { // a new block: its local labels become list ids in place
@@ -403,9 +403,11 @@ public:
   /// `fresh` (from storeLabels): the mixed blocks whose components are to
   /// be found. `old` and `region` (sorted): an update's previous model and
   /// the blocks it re-labelled; blocks outside keep their components.
+  /// `steal`: the old model itself when its kept interface records may be
+  /// moved out of it (nothing else holds it).
   Finisher(CellularModel::Impl& impl, std::vector<MixedBlock*> fresh, const CellularModel::Impl* old = nullptr,
-           const std::vector<BlockKey>* region = nullptr)
-      : impl_(impl), lb_(impl.labels), fresh_(std::move(fresh)), old_(old), region_(region) {}
+           const std::vector<BlockKey>* region = nullptr, CellularModel::Impl* steal = nullptr)
+      : impl_(impl), lb_(impl.labels), fresh_(std::move(fresh)), old_(old), region_(region), steal_(steal) {}
 
   void run() {
     const std::size_t n = lb_.keys.size();
@@ -785,7 +787,8 @@ private:
         if (old_ && reusable(b)) {
           const std::size_t ob = kept_[b];
           if (ob < old_->faceRecords.size()) {
-            impl_.faceRecords[b] = old_->faceRecords[ob];
+            // Each kept block has its own old index: moved in parallel safely.
+            impl_.faceRecords[b] = steal_ ? std::move(steal_->faceRecords[ob]) : old_->faceRecords[ob];
             continue;
           }
         }
@@ -890,6 +893,7 @@ private:
   std::vector<MixedBlock*> fresh_;
   const CellularModel::Impl* old_ = nullptr;
   const std::vector<BlockKey>* region_ = nullptr;
+  CellularModel::Impl* steal_ = nullptr;
   std::vector<std::array<std::size_t, 6>> nbr_;
   std::uint32_t comps_ = 0;
   std::optional<UnionFind> uf_;
@@ -1019,9 +1023,13 @@ CellularModel CellularModel::build(const std::vector<FeatureInput>& features) {
   return m;
 }
 
-CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
-                                     const std::vector<std::size_t>& changed) const {
-  const Impl& old = *impl_;
+namespace {
+/// CellularModel::updated: `steal` is `old` itself when what the update
+/// keeps may be moved out of it, else null (shared).
+std::shared_ptr<CellularModel::Impl> updatedImpl(const CellularModel::Impl& old, CellularModel::Impl* steal,
+                                                 const std::vector<FeatureInput>& features,
+                                                 const std::vector<std::size_t>& changed) {
+  using Impl = CellularModel::Impl;
   if (features.size() != old.featureCount && features.size() != old.featureCount + 1)
     throw InputError("features",
                      "an incremental update takes the same features or one more at the end; rebuild otherwise");
@@ -1090,7 +1098,7 @@ CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
     if (ol.uniform[b] >= 0)
       p.keptUniform = ol.uniform[b];
     else {
-      p.kept = ol.mixed[b];
+      p.kept = steal ? std::move(steal->labels.mixed[b]) : ol.mixed[b];
       p.keptStats = &old.compStats[old.compBase[b]];
       p.keptComps = (b + 1 < ol.keys.size() ? old.compBase[b + 1] : static_cast<std::uint32_t>(old.compStats.size())) -
                     old.compBase[b];
@@ -1099,9 +1107,26 @@ CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
   }
   const auto byKey = [](const PendingBlock& x, const PendingBlock& y) { return x.key < y.key; };
   std::inplace_merge(blocks.begin(), blocks.begin() + static_cast<std::ptrdiff_t>(labelled), blocks.end(), byKey);
-  Finisher(*impl, storeLabels(*impl, blocks), &old, &region).run();
+  Finisher(*impl, storeLabels(*impl, blocks), &old, &region, steal).run();
+  return impl;
+}
+} // namespace
+
+CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
+                                     const std::vector<std::size_t>& changed) const& {
   CellularModel m;
-  m.impl_ = impl;
+  m.impl_ = updatedImpl(*impl_, nullptr, features, changed);
+  return m;
+}
+
+CellularModel CellularModel::updated(const std::vector<FeatureInput>& features,
+                                     const std::vector<std::size_t>& changed) && {
+  // Made non-const by make_shared<Impl> (build, updatedImpl) and held by
+  // this model alone: its parts may be moved out.
+  Impl* own = impl_.use_count() == 1 ? const_cast<Impl*>(impl_.get()) : nullptr;
+  CellularModel m;
+  m.impl_ = updatedImpl(*impl_, own, features, changed);
+  impl_.reset();
   return m;
 }
 

@@ -4,6 +4,7 @@
 #include "test_util.h"
 
 #include <map>
+#include <optional>
 #include <random>
 #include <set>
 #include <tbb/global_control.h>
@@ -149,6 +150,13 @@ TEST(CellularModel, IncrementalUpdatesEqualFullRebuilds) {
                                   feature("cut", sphereAt(Vec3(1, 1, 1), 0.6), h, false)};
   CellularModel m = CellularModel::build(feats);
   for (int step = 0; step < 6; ++step) {
+    // Odd steps update from a model about to be replaced (what is kept is
+    // moved out of it); at step 5 another copy holds it, so nothing may be
+    // taken from it, and that copy must stay the model it was.
+    std::optional<CellularModel> held;
+    const std::vector<FeatureInput> before = feats;
+    if (step == 5)
+      held = m;
     std::vector<std::size_t> changed;
     if (step == 3) {
       feats.push_back(feature("extra", sphereAt(Vec3(3, 2, 1), 0.7), h));
@@ -159,8 +167,14 @@ TEST(CellularModel, IncrementalUpdatesEqualFullRebuilds) {
       feats[i] = feature(feats[i].id, sphereAt(c, 0.6 + 0.3 * std::abs(U(rng))), h, feats[i].additive);
       changed.push_back(i);
     }
-    m = m.updated(feats, changed);
+    m = step % 2 ? std::move(m).updated(feats, changed) : m.updated(feats, changed);
     const CellularModel full = CellularModel::build(feats);
+    if (held) {
+      const CellularModel old = CellularModel::build(before);
+      EXPECT_EQ(held->labelHash(), old.labelHash());
+      EXPECT_EQ(held->cells().size(), old.cells().size());
+      expectSameCellFaces(*held, old);
+    }
     EXPECT_EQ(m.labelHash(), full.labelHash()) << "step " << step;
     ASSERT_EQ(m.cells().size(), full.cells().size()) << "step " << step;
     for (std::size_t k = 0; k < full.cells().size(); ++k) {

@@ -102,10 +102,10 @@ void Checker::Impl::prepareCells(const FeatureModel& model) {
     else if (fp[i] != cellFingerprints[i])
       changed.push_back(i);
   }
-  if (incremental)
-    cells = changed.empty() ? *cells : cells->updated(inputs, changed);
-  else
+  if (!incremental)
     cells = cells::CellularModel::build(inputs);
+  else if (!changed.empty())
+    cells = std::move(*cells).updated(inputs, changed); // the old model goes: its kept parts are moved
   cellIds = std::move(ids);
   cellFingerprints = std::move(fp);
   cellNatures = std::move(natures);
