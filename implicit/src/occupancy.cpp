@@ -249,9 +249,8 @@ AxisScan scanAxis(const nurbs::TriangleMesh& m, const Occupancy& occ, int axis) 
 std::vector<std::array<std::int32_t, 3>> adjacencyOf(const nurbs::TriangleMesh& m) {
   // The edges bucketed by their lower vertex (a counting sort: a sort of
   // all 3·T edges was 5 % of a 100-rod model from the document to the
-  // overlaps); within a vertex's few edges, those to the same higher vertex
-  // are one edge, whose two triangles are adjacent. Buckets fill in
-  // triangle order, so an edge's triangles are met in that order.
+  // overlaps); within a vertex's bucket, those to the same higher vertex
+  // are one edge, whose two triangles are adjacent.
   struct E {
     std::uint32_t high; ///< the edge's higher vertex
     std::uint32_t tri;  ///< triangle << 2 | edge (the memory pre-flight keeps meshes far below 2^30 triangles)
@@ -283,34 +282,18 @@ std::vector<std::array<std::int32_t, 3>> adjacencyOf(const nurbs::TriangleMesh& 
     adj[b.tri >> 2][b.tri & 3] = static_cast<std::int32_t>(a.tri >> 2);
   };
   for (std::size_t v = 0; v < nv; ++v) {
+    // A vertex's few edges (a cap centre's hundreds) by higher vertex, then
+    // triangle: the sort of every edge before, bucket by bucket.
     E* b = edges.data() + start[v];
     E* e = edges.data() + start[v + 1];
-    // A cap's centre has hundreds of edges: sorted there (stable: triangle
-    // order kept), compared pairwise elsewhere.
-    if (e - b > 16) {
-      std::stable_sort(b, e, [](const E& x, const E& y) { return x.high < y.high; });
-      for (E* k = b; k != e;) {
-        E* r = k + 1;
-        while (r != e && r->high == k->high)
-          ++r;
-        if (r - k == 2)
-          link(k[0], k[1]);
-        k = r;
-      }
-      continue;
-    }
-    for (E* k = b; k != e; ++k) {
-      E* other = nullptr;
-      int count = 0;
-      for (E* r = b; r != e; ++r)
-        if (r->high == k->high) {
-          ++count;
-          if (r > k && !other)
-            other = r;
-        }
-      // Each edge of exactly two triangles once, from its first triangle.
-      if (count == 2 && other)
-        link(*k, *other);
+    std::sort(b, e, [](const E& x, const E& y) { return x.high != y.high ? x.high < y.high : x.tri < y.tri; });
+    for (E* k = b; k != e;) {
+      E* r = k + 1;
+      while (r != e && r->high == k->high)
+        ++r;
+      if (r - k == 2) // an edge of exactly two triangles
+        link(k[0], k[1]);
+      k = r;
     }
   }
   return adj;
@@ -543,6 +526,14 @@ BlockKey blockKeyOf(int x, int y, int z) {
   return k;
 }
 
+std::pair<const Crossing*, const Crossing*> AxisScan::column(int i, int j) const {
+  if (i < i0 || j < j0 || i >= i0 + ni || j >= j0 + nj)
+    return {nullptr, nullptr};
+  const std::size_t c =
+      static_cast<std::size_t>(i - i0) * static_cast<std::size_t>(nj) + static_cast<std::size_t>(j - j0);
+  return {items.data() + start[c], items.data() + start[c + 1]};
+}
+
 std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h, double maxBlocks) {
   auto occ = std::make_shared<Occupancy>();
   occ->h = h;
@@ -666,6 +657,23 @@ bool segmentMeetsBox(const Segment2& s, double x0, double y0, double x1, double 
       return false;
   }
   return true;
+}
+
+int faceBetween(const Occupancy& occ, const int ijk[3], int axis) {
+  const AxisScan& s = occ.scans[static_cast<std::size_t>(axis)];
+  const auto [b, e] = s.column(ijk[(axis + 1) % 3], ijk[(axis + 2) % 3]);
+  if (b == e)
+    return -1;
+  const double lo = (ijk[axis] + 0.5) * occ.h, hi = lo + occ.h, mid = lo + 0.5 * occ.h;
+  const Crossing* c = std::lower_bound(b, e, lo, [](const Crossing& x, double v) { return x.t < v; });
+  int best = -1;
+  double dist = 0;
+  for (; c != e && c->t <= hi; ++c)
+    if (best < 0 || std::abs(c->t - mid) < dist) {
+      best = c->face;
+      dist = std::abs(c->t - mid);
+    }
+  return best;
 }
 
 } // namespace semform::implicit

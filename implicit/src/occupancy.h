@@ -7,12 +7,9 @@
 #include "semform/nurbs/tessellation.h"
 #include "uninitialized.h"
 
-#include <algorithm>
 #include <array>
-#include <cmath>
 #include <cstdint>
 #include <memory>
-#include <utility>
 #include <vector>
 
 namespace semform::implicit {
@@ -151,33 +148,9 @@ bool bucketHas(const Occupancy& occ, int i, int j, bool* folds = nullptr);
 /// Whether segment s meets the box [x0, x1] × [y0, y1] (closed).
 bool segmentMeetsBox(const Segment2& s, double x0, double y0, double x1, double y1);
 
-inline std::pair<const Crossing*, const Crossing*> AxisScan::column(int i, int j) const {
-  if (i < i0 || j < j0 || i >= i0 + ni || j >= j0 + nj)
-    return {nullptr, nullptr};
-  const std::size_t c =
-      static_cast<std::size_t>(i - i0) * static_cast<std::size_t>(nj) + static_cast<std::size_t>(j - j0);
-  return {items.data() + start[c], items.data() + start[c + 1]};
-}
-
 /// The B-rep face crossed between the centre of voxel `ijk` and the centre
 /// of its neighbour along +axis (the crossing nearest the voxel face), or -1
-/// when the ray does not cross there. Inline: the interface scan asks it for
-/// every voxel face where a feature's membership changes.
-inline int faceBetween(const Occupancy& occ, const int ijk[3], int axis) {
-  const AxisScan& s = occ.scans[static_cast<std::size_t>(axis)];
-  const auto [b, e] = s.column(ijk[(axis + 1) % 3], ijk[(axis + 2) % 3]);
-  if (b == e)
-    return -1;
-  const double lo = (ijk[axis] + 0.5) * occ.h, hi = lo + occ.h, mid = lo + 0.5 * occ.h;
-  const Crossing* c = std::lower_bound(b, e, lo, [](const Crossing& x, double v) { return x.t < v; });
-  int best = -1;
-  double dist = 0;
-  for (; c != e && c->t <= hi; ++c)
-    if (best < 0 || std::abs(c->t - mid) < dist) {
-      best = c->face;
-      dist = std::abs(c->t - mid);
-    }
-  return best;
-}
+/// when the ray does not cross there.
+int faceBetween(const Occupancy& occ, const int ijk[3], int axis);
 
 } // namespace semform::implicit

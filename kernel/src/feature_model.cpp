@@ -461,17 +461,20 @@ void FeatureModel::solveFrom(std::size_t first, const std::vector<char>* keep) {
   solved_.resize(first);
   if (keep)
     std::move(old.begin(), old.begin() + static_cast<std::ptrdiff_t>(first), solved_.begin());
-  // A distance model constraint moves its later feature.
-  const auto movedByConstraint = [&](std::size_t i) {
+  const auto kept = [&](std::size_t i) { return keep && i < keep->size() && (*keep)[i] && i < old.size(); };
+  // The distance model constraints whose later feature is feature i: they
+  // move it (taking precedence over its attachment position).
+  const auto distancesMoving = [&](std::size_t i) {
+    std::vector<const ModelConstraint*> out;
     for (const auto& mc : doc_.modelConstraints) {
       if (mc.kind != ModelConstraint::Kind::Distance)
         continue;
       const int ia = doc_.featureIndex(mc.pointA.substr(0, mc.pointA.find('.')));
       const int ib = doc_.featureIndex(mc.pointB.substr(0, mc.pointB.find('.')));
       if (std::max(ia, ib) == static_cast<int>(i) && std::min(ia, ib) >= 0 && ia != ib)
-        return true;
+        out.push_back(&mc);
     }
-    return false;
+    return out;
   };
   // Features placed in the world (no attachment, no blended faces, no
   // distance constraint moving them) need no other feature: they are solved
@@ -483,11 +486,9 @@ void FeatureModel::solveFrom(std::size_t first, const std::vector<char>* keep) {
   {
     std::vector<std::size_t> free;
     for (std::size_t i = first; i < doc_.features.size(); ++i) {
-      if (keep && i < keep->size() && (*keep)[i] && i < old.size())
-        continue;
       const FeatureInstance& f = doc_.features[i];
       const FeatureClass* c = doc_.findClass(f.className);
-      if (c && f.placement && !f.attach && c->shape.blendFaces.empty() && !movedByConstraint(i))
+      if (!kept(i) && c && f.placement && !f.attach && c->shape.blendFaces.empty() && distancesMoving(i).empty())
         free.push_back(i);
     }
     if (free.size() > 1)
@@ -506,7 +507,7 @@ void FeatureModel::solveFrom(std::size_t first, const std::vector<char>* keep) {
       });
   }
   for (std::size_t i = first; i < doc_.features.size(); ++i) {
-    if (keep && i < keep->size() && (*keep)[i] && i < old.size()) {
+    if (kept(i)) {
       solved_.push_back(std::move(old[i]));
       continue;
     }
@@ -516,20 +517,11 @@ void FeatureModel::solveFrom(std::size_t first, const std::vector<char>* keep) {
       solved_.push_back(std::move(*presolved[i]));
       continue;
     }
-    // Distance model constraints whose later feature is this one take
-    // precedence over its attachment position: the attachment point is
-    // moved (on the parent face) until they hold.
+    // The attachment point (or placement) is moved until the distance
+    // constraints on this feature hold.
     FeatureInstance f = doc_.features[i];
     const FeatureClass* c = doc_.findClass(f.className);
-    std::vector<const ModelConstraint*> distances;
-    for (const auto& mc : doc_.modelConstraints) {
-      if (mc.kind != ModelConstraint::Kind::Distance)
-        continue;
-      const int ia = doc_.featureIndex(mc.pointA.substr(0, mc.pointA.find('.')));
-      const int ib = doc_.featureIndex(mc.pointB.substr(0, mc.pointB.find('.')));
-      if (std::max(ia, ib) == static_cast<int>(i) && std::min(ia, ib) >= 0 && ia != ib)
-        distances.push_back(&mc);
-    }
+    const std::vector<const ModelConstraint*> distances = distancesMoving(i);
     SolvedFeature sf;
     for (int iter = 0;; ++iter) {
       ShapeContext ctx;

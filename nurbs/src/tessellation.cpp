@@ -439,6 +439,14 @@ std::vector<double>& sideList(FaceGrid& g, Side s) {
   return (s == Side::VMin || s == Side::VMax) ? g.U : g.V;
 }
 
+/// Grid lines of one side of a shared edge, as the other side's parameters.
+std::vector<double> acrossEdge(std::vector<double> lines, bool sameDirection) {
+  if (!sameDirection)
+    for (double& t : lines)
+      t = 1.0 - t;
+  return lines;
+}
+
 /// Union-find welding of points within `radius`, restricted to `mask`.
 /// Points are sorted by a grid key of cells much larger than the radius. In
 /// its own cell a point is compared with the cell's representatives (points
@@ -574,12 +582,10 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
       const bool here1 = static_cast<std::size_t>(e.face1) == f && static_cast<std::size_t>(e.face0) < f;
       if (!here0 && !here1)
         continue;
-      std::vector<double> from = here0 ? sideList(grids[static_cast<std::size_t>(e.face1)], e.side1)
-                                       : sideList(grids[static_cast<std::size_t>(e.face0)], e.side0);
-      if (!e.sameDirection)
-        for (double& t : from)
-          t = 1.0 - t;
-      mergeParams(here0 ? sideList(g, e.side0) : sideList(g, e.side1), std::move(from));
+      mergeParams(here0 ? sideList(g, e.side0) : sideList(g, e.side1),
+                  acrossEdge(here0 ? sideList(grids[static_cast<std::size_t>(e.face1)], e.side1)
+                                   : sideList(grids[static_cast<std::size_t>(e.face0)], e.side0),
+                             e.sameDirection));
     }
     refineFace(g, opt.tolerance, opt.maxCellsPerDirection);
   }
@@ -589,14 +595,7 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
     for (const auto& e : brep.edges()) {
       auto& L0 = sideList(grids[static_cast<std::size_t>(e.face0)], e.side0);
       auto& L1 = sideList(grids[static_cast<std::size_t>(e.face1)], e.side1);
-      const auto mapped = [&](const std::vector<double>& from) {
-        std::vector<double> out(from);
-        if (!e.sameDirection)
-          for (double& t : out)
-            t = 1.0 - t;
-        return out;
-      };
-      const std::vector<double> a = mapped(L0), b = mapped(L1);
+      const std::vector<double> a = acrossEdge(L0, e.sameDirection), b = acrossEdge(L1, e.sameDirection);
       changed |= mergeParams(L1, a);
       changed |= mergeParams(L0, b);
     }

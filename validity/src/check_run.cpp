@@ -56,9 +56,15 @@ Report Run::run() {
       }
       judged_[i] = &jp;
     }
-    // Removed features' probes go too.
-    for (auto it = impl_.judged.begin(); it != impl_.judged.end();)
-      it = model_.find(it->first) ? std::next(it) : impl_.judged.erase(it);
+    // Removed features' probes go too, once they could outnumber the
+    // features (a lookup per entry and run would be quadratic in them).
+    if (impl_.judged.size() > model_.features().size()) {
+      std::set<std::string> ids;
+      for (const auto& f : model_.features())
+        ids.insert(f.id);
+      for (auto it = impl_.judged.begin(); it != impl_.judged.end();)
+        it = ids.count(it->first) ? std::next(it) : impl_.judged.erase(it);
+    }
     ProgressStage progress("checking interactions", scope_.size());
     tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) {
       interactionChecks(scope_[k], inter[k]);
