@@ -3,6 +3,7 @@
 find_package(TBB REQUIRED)
 add_library(semform_kernel STATIC
   src/json_reader.cpp
+  src/json_writer.cpp
   src/expression.cpp
   src/point_solver.cpp
   src/feature_class.cpp

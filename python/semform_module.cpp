@@ -147,7 +147,7 @@ PYBIND11_MODULE(_semform, m) {
       .def(
           "cells",
           [](PySession& s, bool voxelOnly, bool measures) {
-            return s.run([&](Session& x) { return x.cells({voxelOnly, measures}).dump(); });
+            return s.run([&](Session& x) { return x.cellsText({voxelOnly, measures}); });
           },
           py::arg("voxel_only") = false, py::arg("measures") = false)
       .def(

@@ -22,6 +22,7 @@ add_executable(kernel_tests
   kernel/test_point_solver.cpp
   kernel/test_expression.cpp
   kernel/test_json_reader.cpp
+  kernel/test_json_writer.cpp
   kernel/test_model.cpp
 )
 target_link_libraries(kernel_tests PRIVATE semform::kernel TBB::tbb semform_test_common GTest::gtest_main semform_build_flags)

@@ -4,6 +4,7 @@
 #include "cli_common.h"
 #include "semform/kernel/feature_model.h"
 #include "semform/kernel/json_reader.h"
+#include "semform/kernel/json_writer.h"
 #include "semform/nurbs/error.h"
 #include "semform/nurbs/progress.h"
 #include "semform/nurbs/suggest.h"
@@ -45,8 +46,7 @@ std::string firstNonFinite(const nlohmann::ordered_json& j, const std::string& a
 
 void printJson(const nlohmann::ordered_json& document) {
   if (const std::string at = firstNonFinite(document, ""); !at.empty())
-    throw InputError("result#" + at, "the value is not a finite number: the input's numbers (weights, coordinates, "
-                                     "knot spacing) are too extreme to evaluate in double precision");
+    throw nonFiniteResult(at);
   std::cout << document.dump(2) << "\n";
 }
 

@@ -39,11 +39,13 @@ int runCells(std::vector<std::string> args) {
   session::CellsOptions co;
   co.voxelOnly = voxelOnly;
   co.measures = measures;
-  const json out = session.cells(co);
   if (common.json) {
-    printJson(out);
+    // Written as text (the module's cells() is the same text, compact): a
+    // 1 000-rod model's document is 100 MB.
+    std::cout << session.cellsText(co, 2) << "\n";
     return kExitOk;
   }
+  const json out = session.cells(co);
   if (common.quiet)
     return kExitOk;
   std::printf("voxel size %g, %zu cells\n\n%5s  %-9s %14s %12s  %-24s %s\n", out["voxel_size"].get<double>(),

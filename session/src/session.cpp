@@ -3,6 +3,7 @@
 #include "semform/cells/export.h"
 #include "semform/io/step.h"
 #include "semform/kernel/json_reader.h"
+#include "semform/kernel/json_writer.h"
 #include "semform/nurbs/hash.h"
 #include "semform/validity/report.h"
 
@@ -313,11 +314,18 @@ const implicit::LevelSet& Session::levelSet(const std::string& featureId) {
 }
 
 json Session::cells(const CellsOptions& options) {
+  return json::parse(cellsText(options));
+}
+
+std::string Session::cellsText(const CellsOptions& options, int indent) {
   const cells::CellularModel& cm = cellularModel();
   const FeatureModel& model = impl_->model();
   const auto& inputs = impl_->inputs;
-  json out;
-  out["voxel_size"] = cm.voxelSize();
+  // Written straight to text (JsonWriter): built as a document and dumped,
+  // this was a third of an edit's cells() on a 100-rod model.
+  JsonWriter w(indent);
+  w.beginObject();
+  w.key("voxel_size").value(cm.voxelSize());
   const double h3 = cm.voxelSize() * cm.voxelSize() * cm.voxelSize();
   std::vector<double> boundaryFaces(cm.cells().size(), 0.0);
   for (const auto& cf : cm.cellFaces()) {
@@ -325,80 +333,105 @@ json Session::cells(const CellsOptions& options) {
     if (cf.cellB >= 0)
       boundaryFaces[static_cast<std::size_t>(cf.cellB)] += static_cast<double>(cf.voxelFaces);
   }
-  // Objects filled member by member into reserved arrays: the
-  // initializer-list form builds a two-element array per member first, and
-  // a 1 000-rod model has 78 000 cells and 359 000 cell faces.
-  const auto array = [](std::size_t n) {
-    json a = json::array();
-    a.get_ref<json::array_t&>().reserve(n);
-    return a;
-  };
-  json& cellsOut = out["cells"];
-  cellsOut = array(cm.cells().size());
+  w.key("cells").beginArray();
   for (const auto& c : cm.cells()) {
-    json& cell = cellsOut.emplace_back(json::object());
-    cell["id"] = c.id;
-    json& owners = cell["owners"] = array(c.owners.size());
+    w.beginObject();
+    w.key("id").value(c.id);
+    w.key("owners").beginArray();
     for (int o : c.owners)
-      owners.push_back(inputs[static_cast<std::size_t>(o)].id);
-    cell["material"] = c.material;
-    cell["volume"] = c.volume;
-    cell["volume_bound"] = boundaryFaces[static_cast<std::size_t>(c.id)] * h3;
-    json& neighbours = cell["neighbours"] = array(c.neighbours.size());
+      w.value(inputs[static_cast<std::size_t>(o)].id);
+    w.endArray();
+    w.key("material").value(c.material);
+    w.key("volume").value(c.volume);
+    w.key("volume_bound").value(boundaryFaces[static_cast<std::size_t>(c.id)] * h3);
+    w.key("neighbours").beginArray();
     for (int n : c.neighbours)
-      neighbours.push_back(n);
-    cell["touches_outside"] = c.touchesOutside;
+      w.value(n);
+    w.endArray();
+    w.key("touches_outside").value(c.touchesOutside);
+    w.endObject();
   }
-  json& facesOut = out["cell_faces"];
-  facesOut = array(cm.cellFaces().size());
+  w.endArray();
+  w.key("cell_faces").beginArray();
+  std::string name;
   for (const auto& cf : cm.cellFaces()) {
-    json& face = facesOut.emplace_back(json::object());
-    json& pair = face["cells"] = array(2);
-    pair.push_back(cf.cellA);
-    pair.push_back(cf.cellB >= 0 ? json(cf.cellB) : json(nullptr));
-    face["area"] = cf.area;
-    json& faces = face["feature_faces"] = array(cf.featureFaces.size());
+    w.beginObject();
+    w.key("cells").beginArray().value(cf.cellA);
+    if (cf.cellB >= 0)
+      w.value(cf.cellB);
+    else
+      w.null();
+    w.endArray();
+    w.key("area").value(cf.area);
+    w.key("feature_faces").beginArray();
     for (const auto& [f, id] : cf.featureFaces) {
       const auto& brep = model.features()[static_cast<std::size_t>(f)].brep;
-      faces.push_back(inputs[static_cast<std::size_t>(f)].id + "." +
-                      (static_cast<std::size_t>(id) < brep.faces().size()
-                           ? brep.faces()[static_cast<std::size_t>(id)].role
-                           : std::to_string(id)));
+      name.assign(inputs[static_cast<std::size_t>(f)].id).append(".");
+      if (static_cast<std::size_t>(id) < brep.faces().size())
+        name.append(brep.faces()[static_cast<std::size_t>(id)].role);
+      else
+        name.append(std::to_string(id));
+      w.value(name);
     }
-    face["model_boundary"] = cf.onModelBoundary;
+    w.endArray();
+    w.key("model_boundary").value(cf.onModelBoundary);
+    w.endObject();
   }
-  out["features"] = json::array();
+  w.endArray();
+  w.key("features").beginArray();
   const auto fv = cm.featureVolumes();
   for (std::size_t i = 0; i < inputs.size(); ++i) {
-    json f = {{"id", inputs[i].id}, {"volume", fv[i].volume}, {"contributed_volume", fv[i].contributed}};
+    w.beginObject();
+    w.key("id").value(inputs[i].id);
+    w.key("volume").value(fv[i].volume);
+    w.key("contributed_volume").value(fv[i].contributed);
     if (options.measures) {
-      f["level_set_volume"] = inputs[i].levelSet.volume();
-      f["level_set_area"] = inputs[i].levelSet.area();
+      w.key("level_set_volume").value(inputs[i].levelSet.volume());
+      w.key("level_set_area").value(inputs[i].levelSet.area());
     }
-    out["features"].push_back(std::move(f));
+    w.endObject();
   }
+  w.endArray();
   double material = 0;
   for (const auto& c : cm.cells())
     material += c.material ? c.volume : 0.0;
-  out["model"] = {{"material_volume", material}};
+  w.key("model").beginObject();
+  w.key("material_volume").value(material);
   if (options.measures && std::any_of(inputs.begin(), inputs.end(), [](const auto& f) { return f.additive; })) {
     const cells::ModelMeasures mm = cells::measureModel(inputs);
-    out["model"]["level_set_volume"] = mm.volume;
-    out["model"]["level_set_area"] = mm.area;
+    w.key("level_set_volume").value(mm.volume);
+    w.key("level_set_area").value(mm.area);
   }
-  out["overlaps"] = json::array();
-  const auto pairName = [&](int a, int b) {
-    return json::array({inputs[static_cast<std::size_t>(a)].id, inputs[static_cast<std::size_t>(b)].id});
+  w.endObject();
+  w.key("overlaps").beginArray();
+  const auto pair = [&](int a, int b) {
+    w.key("features").beginArray();
+    w.value(inputs[static_cast<std::size_t>(a)].id).value(inputs[static_cast<std::size_t>(b)].id);
+    w.endArray();
   };
   if (options.voxelOnly) {
-    for (const auto& o : cm.overlaps())
-      out["overlaps"].push_back({{"features", pairName(o.a, o.b)}, {"volume", o.volume}, {"volume_bound", nullptr}});
+    for (const auto& o : cm.overlaps()) {
+      w.beginObject();
+      pair(o.a, o.b);
+      w.key("volume").value(o.volume);
+      w.key("volume_bound").null();
+      w.endObject();
+    }
   } else {
-    for (const auto& o : impl_->overlapsOfSample()) // sampled by cellularModel() above
-      out["overlaps"].push_back(
-          {{"features", pairName(o.a, o.b)}, {"volume", o.volume}, {"volume_bound", o.bound}, {"depth", o.depth}});
+    for (const auto& o : impl_->overlapsOfSample()) { // sampled by cellularModel() above
+      w.beginObject();
+      pair(o.a, o.b);
+      w.key("volume").value(o.volume);
+      w.key("volume_bound").value(o.bound);
+      w.key("depth").value(o.depth);
+      w.endObject();
+    }
   }
-  return out;
+  w.endArray();
+  w.endObject();
+  if (!w.nonFinite().empty())
+    throw nonFiniteResult(w.nonFinite());
+  return w.take();
 }
 
 EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& options) {

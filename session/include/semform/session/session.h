@@ -113,8 +113,12 @@ public:
   /// `semform check --json`: every check on the current state.
   json check();
   const validity::Report& checkReport();
-  /// `semform cells --json`.
+  /// `semform cells --json`: cellsText() parsed.
   json cells(const CellsOptions& options = {});
+  /// The same document as text, written directly (no document built first;
+  /// dump(indent) of cells() is the same text): indent < 0 compact. Throws
+  /// InputError (`result#` and the JSON pointer) when a number is not finite.
+  std::string cellsText(const CellsOptions& options = {}, int indent = -1);
   /// The operations one by one with validity maintenance: each committed
   /// one advances the session (and clears the redo stack), a refused one
   /// leaves it exactly as it was and stops the list (see EditOptions for

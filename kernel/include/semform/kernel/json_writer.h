@@ -1,0 +1,81 @@
+#pragma once
+
+#include "semform/nurbs/error.h"
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace semform {
+
+/// Writes a JSON document straight to text, exactly as nlohmann's
+/// ordered_json would print the same values with dump(indent) — indent < 0
+/// compact, else that many spaces per level — without building the
+/// document first.
+///
+/// Why by hand: nlohmann::json has no streaming writer (its SAX interface
+/// reads), and a document built node by node and then dumped costs ten
+/// times the writing: a 100-rod model's `cells` document took 40 M
+/// instructions per edit that way, a third of the whole edit's cells().
+/// Numbers use nlohmann's own shortest-round-trip formatting; strings that
+/// need more than escaping quotes and backslashes go through nlohmann's
+/// serializer, so the text is byte-identical to dump() (a test holds the
+/// two equal on random documents).
+///
+/// A number that is not finite is written as null, as dump() does, and the
+/// JSON pointer of the first one is kept (nonFinite()), for callers that
+/// refuse such results.
+class JsonWriter {
+public:
+  explicit JsonWriter(int indent = -1);
+
+  JsonWriter& beginObject();
+  JsonWriter& endObject();
+  JsonWriter& beginArray();
+  JsonWriter& endArray();
+  /// The next member's key (inside an object; the value follows).
+  JsonWriter& key(std::string_view k);
+
+  JsonWriter& value(double v);
+  JsonWriter& value(std::int64_t v);
+  JsonWriter& value(int v) { return value(static_cast<std::int64_t>(v)); }
+  JsonWriter& value(std::size_t v);
+  JsonWriter& value(bool v);
+  JsonWriter& value(std::string_view s);
+  JsonWriter& value(const char* s) { return value(std::string_view(s)); }
+  JsonWriter& value(const std::string& s) { return value(std::string_view(s)); }
+  JsonWriter& null();
+
+  /// The text so far (complete once every container is closed).
+  const std::string& text() const { return out_; }
+  std::string take() { return std::move(out_); }
+  /// The JSON pointer of the first non-finite number written ("" if none;
+  /// "/" for a bare top-level number).
+  const std::string& nonFinite() const { return nonFinite_; }
+
+private:
+  struct Level {
+    bool object = false;
+    std::size_t count = 0; ///< members or elements so far
+    std::string key;       ///< the current member's key (for nonFinite)
+  };
+  /// Separator and indentation before a value (none right after a key).
+  void element();
+  void newline(std::size_t depth);
+  void close(char bracket);
+  std::string pointer() const;
+
+  std::string out_;
+  int indent_;
+  std::vector<Level> levels_;
+  bool afterKey_ = false;
+  std::string nonFinite_;
+};
+
+/// The error for a result document holding a number that is not finite at
+/// `pointer` (item `result#pointer`): the CLI and the Python module refuse
+/// such results rather than print null.
+InputError nonFiniteResult(const std::string& pointer);
+
+} // namespace semform
