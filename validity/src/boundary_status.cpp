@@ -70,7 +70,7 @@ std::map<std::string, RoleStatus> Run::boundaryStatus(std::size_t f, bool allExa
   };
   for (const auto& bf : sf.brep.faces())
     if (!whole(bf.role))
-      judge(faceSamples(bf, o_.samplesPerFace, true), st[bf.role]);
+      judge(*gridSamples(f, bf), st[bf.role]);
   for (const auto& [role, kind] : spec.boundary) {
     const auto it = st.find(role);
     if (whole(role) || (regions && it != st.end() && !boundaryHolds(kind, it->second)))

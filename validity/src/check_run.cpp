@@ -65,6 +65,7 @@ Report Run::run() {
       for (auto it = impl_.judged.begin(); it != impl_.judged.end();)
         it = ids.count(it->first) ? std::next(it) : impl_.judged.erase(it);
     }
+    prepareGrids();
     ProgressStage progress("checking interactions", scope_.size());
     tbb::parallel_for(std::size_t{0}, scope_.size(), [&](std::size_t k) {
       interactionChecks(scope_[k], inter[k]);
@@ -130,6 +131,42 @@ void Run::prepareExact() {
       exact_[i] = impl_.cache.at(fs[i].id).exact.get();
   exactFingerprint_ = std::move(fingerprint);
   judgedSeed_ = nurbs::Hasher().number(tessTol).number(tol_).value();
+}
+
+void Run::prepareGrids() {
+  const auto& fs = model_.features();
+  grid_.assign(fs.size(), nullptr);
+  std::vector<char> probed(fs.size(), 0);
+  for (std::size_t i : scope_)
+    probed[i] = 1;
+  for (std::size_t i = 0; i < fs.size(); ++i)
+    probed[i] = probed[i] || (i < exact_.size() && exact_[i]);
+  std::vector<std::size_t> stale;
+  std::vector<std::uint64_t> fingerprint(fs.size(), 0);
+  for (std::size_t i = 0; i < fs.size(); ++i) {
+    if (!probed[i])
+      continue;
+    fingerprint[i] =
+        i < exactFingerprint_.size() && exactFingerprint_[i] ? exactFingerprint_[i] : brepFingerprint(fs[i].brep);
+    const CachedFeature& c = impl_.cache.at(fs[i].id);
+    if (c.gridFingerprint != fingerprint[i] || c.gridN != o_.samplesPerFace ||
+        c.grid.size() != fs[i].brep.faces().size())
+      stale.push_back(i);
+  }
+  std::vector<std::vector<SampleList>> made(stale.size());
+  tbb::parallel_for(std::size_t{0}, stale.size(), [&](std::size_t k) {
+    for (const auto& bf : fs[stale[k]].brep.faces())
+      made[k].push_back(std::make_shared<const std::vector<Sample>>(faceSamples(bf, o_.samplesPerFace, true)));
+  });
+  for (std::size_t k = 0; k < stale.size(); ++k) {
+    CachedFeature& c = impl_.cache.at(fs[stale[k]].id);
+    c.grid = std::move(made[k]);
+    c.gridFingerprint = fingerprint[stale[k]];
+    c.gridN = o_.samplesPerFace;
+  }
+  for (std::size_t i = 0; i < fs.size(); ++i)
+    if (probed[i])
+      grid_[i] = &impl_.cache.at(fs[i].id).grid;
 }
 
 std::vector<int> Run::cellsAt(const std::vector<Vec3>& pts) const {

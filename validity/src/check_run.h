@@ -41,16 +41,6 @@ inline std::string fmtPoint(const Vec3& p) {
   return "(" + fmt(p.x()) + ", " + fmt(p.y()) + ", " + fmt(p.z()) + ")";
 }
 
-/// A point of a face with its outward normal and, when measured, the area
-/// of the parameter cell it stands for (|Su x Sv| du dv, the midpoint rule)
-/// and that cell's box (its corners): boundary fractions are fractions of
-/// area and boxes cover the region, not only the sample points.
-struct Sample {
-  Vec3 p, n;
-  double area = 0;
-  nurbs::Box3 region;
-};
-
 /// What examining faces by regions cost and left open.
 struct RegionStats {
   std::size_t cells = 0;     ///< parameter cells looked at
@@ -192,14 +182,27 @@ private:
   /// there at once); pass 1, in an exact run, the regions refined against
   /// `against` (all of x's neighbours when null: one thinner than the
   /// grid), and nothing otherwise.
-  std::vector<Sample> probes(std::size_t x, const nurbs::BrepFace& bf, int pass,
-                             const std::vector<std::size_t>* against = nullptr) const {
+  /// Hold the result in a local: a range-for over `*probes(...)` would
+  /// outlive it.
+  SampleList probes(std::size_t x, const nurbs::BrepFace& bf, int pass,
+                    const std::vector<std::size_t>* against = nullptr) const {
     if (pass == 0)
-      return faceSamples(bf, o_.samplesPerFace);
+      return gridSamples(x, bf);
     if (o_.exact && exact_[x])
-      return faceRegions(x, bf, nullptr, against);
-    return {};
+      return std::make_shared<const std::vector<Sample>>(faceRegions(x, bf, nullptr, against));
+    return std::make_shared<const std::vector<Sample>>();
   }
+
+  /// faceSamples(bf, samplesPerFace, measured) of face bf of feature x, kept
+  /// between runs while x's B-rep is unchanged (CachedFeature::grid; made
+  /// for the features a run can probe before its checks start).
+  const SampleList& gridSamples(std::size_t x, const nurbs::BrepFace& bf) const {
+    if (!grid_[x])
+      throw std::logic_error("the grid samples of feature '" + feat(x).id + "' were not prepared for this run");
+    return (*grid_[x])[static_cast<std::size_t>(&bf - feat(x).brep.faces().data())];
+  }
+  /// Fills grid_ for the scope and the features with exact solids.
+  void prepareGrids();
 
   std::map<std::string, RoleStatus> boundaryStatus(std::size_t f, bool allExact) const;
 
@@ -282,9 +285,10 @@ private:
   std::vector<cells::FeatureInput> inputs_;
   const cells::CellularModel* cm_ = nullptr;
   std::vector<const ExactSolid*> exact_;
-  std::vector<std::uint64_t> exactFingerprint_; ///< B-rep fingerprints of the features with exact_ (else 0)
-  std::vector<JudgedPoints*> judged_;           ///< per feature in the scope: its judged probes (else null)
-  std::uint64_t judgedSeed_ = 0;                ///< the solids' tolerances, folded into every signature
+  std::vector<std::uint64_t> exactFingerprint_;      ///< B-rep fingerprints of the features with exact_ (else 0)
+  std::vector<JudgedPoints*> judged_;                ///< per feature in the scope: its judged probes (else null)
+  std::vector<const std::vector<SampleList>*> grid_; ///< per feature: its faces' grid samples (prepareGrids)
+  std::uint64_t judgedSeed_ = 0;                     ///< the solids' tolerances, folded into every signature
   std::vector<std::vector<std::size_t>>
       near_; ///< per feature: features whose bounds meet its own (grown by 3h), in order
   std::vector<int> voidGroup_, materialGroup_; ///< per cell: its group (-1: other kind)

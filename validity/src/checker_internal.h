@@ -15,6 +15,20 @@
 
 namespace semform::validity {
 
+namespace detail {
+/// A point of a face with its outward normal and, when measured, the area
+/// of the parameter cell it stands for (|Su x Sv| du dv, the midpoint rule)
+/// and that cell's box (its corners): boundary fractions are fractions of
+/// area and boxes cover the region, not only the sample points.
+struct Sample {
+  Vec3 p, n;
+  double area = 0;
+  nurbs::Box3 region;
+};
+/// Samples shared between a run's checks (and, for a face's grid, between runs).
+using SampleList = std::shared_ptr<const std::vector<Sample>>;
+} // namespace detail
+
 /// A feature's sampled and exact forms, kept while its B-rep is unchanged.
 struct CachedFeature {
   std::uint64_t fingerprint = 0;
@@ -24,6 +38,11 @@ struct CachedFeature {
   std::shared_ptr<const ExactSolid> exact;
   double exactTolerance = 0;
   std::uint64_t exactFingerprint = 0; ///< the B-rep `exact` was made from
+  /// Each face's n x n grid samples (measured), of the B-rep `gridFingerprint`
+  /// at n = gridN (an edit re-evaluated every face near it in every run).
+  std::vector<detail::SampleList> grid;
+  std::uint64_t gridFingerprint = 0;
+  int gridN = 0;
 };
 
 /// A probe point's coordinates, compared bit for bit (a key, not a tolerance).

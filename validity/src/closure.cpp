@@ -54,12 +54,14 @@ bool Run::voidOpenExactly(std::size_t f) const {
         if (additive_[g] || !exact_[g])
           return;
         for (const int pass : {0, 1})
-          for (const auto& bf : feat(g).brep.faces())
-            for (const Sample& s : probes(g, bf, pass))
+          for (const auto& bf : feat(g).brep.faces()) {
+            const SampleList probed = probes(g, bf, pass);
+            for (const Sample& s : *probed)
               if (!insideAnyAdditive(s.p + eps_ * s.n, g)) {
                 opens[g] = 1;
                 return;
               }
+          }
       });
     });
     const auto overlap = [&](std::size_t a, std::size_t b) {
@@ -68,10 +70,12 @@ bool Run::voidOpenExactly(std::size_t f) const {
       for (const int pass : {0, 1})
         for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}}) {
           const std::vector<std::size_t> other{y};
-          for (const auto& bf : feat(x).brep.faces())
-            for (const Sample& s : probes(x, bf, pass, &other))
+          for (const auto& bf : feat(x).brep.faces()) {
+            const SampleList probed = probes(x, bf, pass, &other);
+            for (const Sample& s : *probed)
               if (exact_[y]->contains(s.p - eps_ * s.n) || exact_[y]->contains(s.p + eps_ * s.n))
                 return true; // overlapping, or touching along a face
+          }
         }
       return false;
     };

@@ -18,11 +18,13 @@ bool Run::connectedToBaseExactly(std::size_t f) const {
     for (const int pass : {0, 1})
       for (auto [x, y] : {std::pair{a, b}, std::pair{b, a}}) {
         const std::vector<std::size_t> other{y};
-        for (const auto& bf : feat(x).brep.faces())
-          for (const Sample& s : probes(x, bf, pass, &other))
+        for (const auto& bf : feat(x).brep.faces()) {
+          const SampleList probed = probes(x, bf, pass, &other);
+          for (const Sample& s : *probed)
             if ((exact_[y]->contains(s.p) || within(*exact_[y], s.p, tol_ + exact_[y]->errorBound())) &&
                 materialExact(s.p - eps_ * s.n, x) && materialExact(s.p + eps_ * s.n, x))
               return true; // a contact with material on both sides (no later cut removed it)
+        }
       }
     return false;
   };

@@ -59,14 +59,16 @@ void Run::thinVolumeClearance(std::size_t i, std::vector<Violation>& out) const 
       continue;
     for (auto [x, y] : {std::pair{g, i}, std::pair{i, g}}) {
       const std::vector<std::size_t> other{y}; // x's faces refined where y's surface crosses them
-      for (const auto& bf : feat(x).brep.faces())
-        for (const Sample& s : probes(x, bf, 1, &other)) {
+      for (const auto& bf : feat(x).brep.faces()) {
+        const SampleList probed = probes(x, bf, 1, &other);
+        for (const Sample& s : *probed) {
           const Vec3 q = s.p - eps_ * s.n; // just inside x
           if (exact_[y]->contains(q) && materialExact(q, i)) {
             box.extend(q);
             fillers.insert(feat(g).id);
           }
         }
+      }
     }
   }
   if (box.empty())
