@@ -41,7 +41,15 @@ using implicit::kKeyStep;
 constexpr int kOffStep[3] = {64, 8, 1};
 constexpr int kOffShift[3] = {6, 3, 0}; ///< log2 of kOffStep (a shift, not a division, in the voxel loops)
 constexpr std::uint16_t kNoComp = 0xffff;
-constexpr std::uint8_t kSelf = 6, kUnowned = 7; // FaceRecord::dir besides the six neighbours
+// FaceRecord::dir besides the six neighbours: this block, or unowned space
+// across face d (kUnowned + d), so that an update can replace one face's
+// records of a block next to the re-labelled region and keep the rest.
+constexpr std::uint8_t kSelf = 6, kUnowned = 8;
+/// blockRecords' parts: the block's inside, and each of its six faces (bit 1 + d).
+constexpr unsigned kInside = 1u, kAllParts = 0x7fu;
+constexpr unsigned facePart(int d) {
+  return 1u << (1 + d);
+}
 
 /// The voxel of face index u (0..63) at depth d along axis a: the two other
 /// axes in order, the first of them the slower.
@@ -271,19 +279,12 @@ std::vector<LocalBlock> labelBlocks(const std::vector<Entry>& entries, const std
   return out;
 }
 
-/// A block on its way into LabelBlocks: labelled locally (its own lists,
-/// interned as `ids`), or kept from a previous model (its voxels' list ids).
+/// A block labelled locally on its way into LabelBlocks: its own lists,
+/// interned as `ids`.
 struct PendingBlock {
   BlockKey key = 0;
-  std::vector<int> ids;                   ///< local list i + 1 -> interned list id
-  std::shared_ptr<MixedBlock> local;      ///< local labels (see LocalBlock::voxels); null: ids[0] everywhere
-  std::shared_ptr<const MixedBlock> kept; ///< a kept mixed block (its 512 list ids and components)
-  std::int32_t keptUniform = -1;          ///< a kept uniform block's list id
-  /// A kept mixed block's components in the old model (always set with
-  /// `kept`): their first voxels hold every list id the block uses (no scan
-  /// of its 512 voxels).
-  const CompStat* keptStats = nullptr;
-  std::uint32_t keptComps = 0;
+  std::vector<int> ids;              ///< local list i + 1 -> interned list id
+  std::shared_ptr<MixedBlock> local; ///< local labels (see LocalBlock::voxels); null: ids[0] everywhere
 };
 
 /// Interns the local blocks' lists in `lists`.
@@ -303,23 +304,55 @@ void internBlocks(std::vector<LocalBlock>& blocks, std::vector<std::vector<int>>
   }
 }
 
-/// Pending blocks (sorted by key) -> LabelBlocks with owner-list ids in
-/// canonical order (lexicographic by content, the empty list first, unused
-/// lists dropped), so ids do not depend on how the labels were reached:
-/// a full build and an incremental update agree exactly.
-/// Returns, per stored block, the new mixed blocks (whose components the
-/// Finisher computes), null for the rest.
-std::vector<MixedBlock*> storeLabels(CellularModel::Impl& impl, std::vector<PendingBlock>& blocks) {
+/// What storeLabels keeps of an update's previous model: its blocks
+/// outside the re-labelled region (sorted), their mixed voxels moved out
+/// of `steal` when that is the old model and nothing else holds it.
+struct KeptBlocks {
+  const CellularModel::Impl* old = nullptr;
+  const std::vector<BlockKey>* region = nullptr;
+  CellularModel::Impl* steal = nullptr;
+};
+
+/// Per stored block, the new mixed blocks (whose components the Finisher
+/// computes), null for the rest; and how the old list ids were renumbered.
+struct StoredLabels {
+  std::vector<MixedBlock*> fresh;
+  std::vector<int> remap; ///< old list id -> new
+  bool identity = true;   ///< no id used moved
+  /// Per stored block: its index in the old model when kept from it
+  /// (outside the re-labelled region), else SIZE_MAX.
+  std::vector<std::size_t> kept;
+};
+
+/// The labelled blocks (sorted by key) and the kept ones -> LabelBlocks
+/// with owner-list ids in canonical order (lexicographic by content, the
+/// empty list first, unused lists dropped), so ids do not depend on how the
+/// labels were reached: a full build and an incremental update agree
+/// exactly. The kept blocks are walked in place (a pending entry per kept
+/// block was a tenth of an edit on a 100-rod model).
+StoredLabels storeLabels(CellularModel::Impl& impl, std::vector<PendingBlock>& blocks, const KeptBlocks& from = {}) {
+  const CellularModel::Impl* old = from.old;
+  const std::size_t nOld = old ? old->labels.keys.size() : 0;
+  // The old blocks kept (outside the region), by a walk of both sorted lists.
+  std::vector<std::size_t> keptOld;
+  keptOld.reserve(nOld);
+  for (std::size_t b = 0, r = 0; b < nOld; ++b) {
+    const BlockKey k = old->labels.keys[b];
+    while (r < from.region->size() && (*from.region)[r] < k)
+      ++r;
+    if (r == from.region->size() || (*from.region)[r] != k)
+      keptOld.push_back(b);
+  }
   std::vector<char> used(impl.lists.size(), 0);
   used[0] = 1;
-  for (const auto& b : blocks) {
+  for (const auto& b : blocks)
     for (int l : b.ids)
       used[static_cast<std::size_t>(l)] = 1;
-    if (b.keptUniform >= 0)
-      used[static_cast<std::size_t>(b.keptUniform)] = 1;
-    if (b.kept)
-      for (std::uint32_t k = 0; k < b.keptComps; ++k)
-        used[static_cast<std::size_t>(b.kept->labels[b.keptStats[k].first])] = 1;
+  // A kept block's components' labels are every list id it uses (no scan of its voxels).
+  for (const std::size_t b : keptOld) {
+    const std::uint32_t end = b + 1 < nOld ? old->compBase[b + 1] : static_cast<std::uint32_t>(old->compStats.size());
+    for (std::uint32_t k = old->compBase[b]; k < end; ++k)
+      used[static_cast<std::size_t>(old->compStats[k].label)] = 1;
   }
   std::vector<int> order(impl.lists.size());
   std::iota(order.begin(), order.end(), 0);
@@ -335,19 +368,15 @@ std::vector<MixedBlock*> storeLabels(CellularModel::Impl& impl, std::vector<Pend
     }
   impl.lists = std::move(lists);
   // An update that adds no list before an existing one and drops none keeps
-  // every id: kept blocks are then copied, not remapped voxel by voxel.
+  // every id: kept blocks are then shared or moved, not remapped voxel by voxel.
   bool identity = true;
   for (std::size_t l = 0; l < remap.size() && identity; ++l)
     identity = !used[l] || remap[l] == static_cast<int>(l);
-  // Per block: uniform list (remapped), -1 for mixed, or -2 for unowned (dropped).
+  // Per labelled block: uniform list (remapped), -1 for mixed, or -2 for unowned (dropped).
   std::vector<std::int32_t> uni(blocks.size());
   tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t i) {
     const PendingBlock& b = blocks[i];
-    if (b.keptUniform >= 0) {
-      uni[i] = remap[static_cast<std::size_t>(b.keptUniform)];
-    } else if (b.kept) {
-      uni[i] = -1; // stored mixed before, labels unchanged (ids remapped one to one): mixed still
-    } else if (!b.local) {
+    if (!b.local) {
       uni[i] = remap[static_cast<std::size_t>(b.ids[0])];
     } else {
       const auto& lab = b.local->labels;
@@ -358,56 +387,85 @@ std::vector<MixedBlock*> storeLabels(CellularModel::Impl& impl, std::vector<Pend
   });
   LabelBlocks& lb = impl.labels;
   lb = {};
-  // Each stored mixed block: its pending index and its stored one.
-  std::vector<std::pair<std::size_t, std::size_t>> where;
-  for (std::size_t i = 0; i < blocks.size(); ++i) {
+  const std::size_t most = blocks.size() + keptOld.size();
+  lb.keys.reserve(most);
+  lb.uniform.reserve(most);
+  lb.mixed.reserve(most);
+  std::vector<std::size_t> kept;
+  kept.reserve(most);
+  std::vector<MixedBlock*> fresh;
+  fresh.reserve(most);
+  // Mixed blocks to finish in parallel: a labelled one (pending index) or a
+  // kept one to copy with its ids remapped (old index), and where it goes.
+  struct Todo {
+    std::size_t from, at;
+    bool labelled;
+  };
+  std::vector<Todo> todo;
+  const auto addLabelled = [&](std::size_t i) {
     if (uni[i] == -2)
-      continue;
+      return;
     if (uni[i] < 0)
-      where.emplace_back(i, lb.keys.size());
+      todo.push_back({i, lb.keys.size(), true});
     lb.keys.push_back(blocks[i].key);
     lb.uniform.push_back(uni[i]);
+    lb.mixed.emplace_back();
+    kept.push_back(SIZE_MAX);
+    fresh.push_back(nullptr);
+  };
+  std::size_t l = 0;
+  for (const std::size_t b : keptOld) {
+    const BlockKey k = old->labels.keys[b];
+    while (l < blocks.size() && blocks[l].key < k)
+      addLabelled(l++);
+    const std::int32_t u = old->labels.uniform[b];
+    if (u < 0 && !identity)
+      todo.push_back({b, lb.keys.size(), false});
+    lb.keys.push_back(k);
+    lb.uniform.push_back(u >= 0 ? remap[static_cast<std::size_t>(u)] : -1);
+    if (u < 0 && identity) // labels unchanged and ids too: the block as it is
+      lb.mixed.push_back(from.steal ? std::move(from.steal->labels.mixed[b]) : old->labels.mixed[b]);
+    else
+      lb.mixed.emplace_back();
+    kept.push_back(b);
+    fresh.push_back(nullptr);
   }
-  // Mixed blocks: a kept one is shared as it is when no id moved, else
-  // copied with its ids remapped (its components stay); a new one is
-  // labelled here and left to the Finisher for its components.
-  lb.mixed.assign(lb.keys.size(), nullptr);
-  std::vector<MixedBlock*> fresh(lb.keys.size(), nullptr);
-  tbb::parallel_for(std::size_t{0}, where.size(), [&](std::size_t d) {
-    PendingBlock& b = blocks[where[d].first];
-    const std::size_t at = where[d].second;
-    if (b.kept && identity) {
-      lb.mixed[at] = std::move(b.kept); // the pending list is dropped after this
+  while (l < blocks.size())
+    addLabelled(l++);
+  // A new mixed block's local labels become list ids in place (its
+  // components are left to the Finisher); a kept one is copied with its ids
+  // remapped (its components stay).
+  tbb::parallel_for(std::size_t{0}, todo.size(), [&](std::size_t d) {
+    const Todo& t = todo[d];
+    if (t.labelled) {
+      PendingBlock& b = blocks[t.from];
+      for (auto& lab : b.local->labels)
+        lab = lab ? remap[static_cast<std::size_t>(b.ids[static_cast<std::size_t>(lab) - 1])] : 0;
+      fresh[t.at] = b.local.get();
+      lb.mixed[t.at] = b.local;
       return;
     }
-    if (!b.kept) { // a new block: its local labels become list ids in place
-      auto& lab = b.local->labels;
-      for (auto& l : lab)
-        l = l ? remap[static_cast<std::size_t>(b.ids[static_cast<std::size_t>(l) - 1])] : 0;
-      fresh[at] = b.local.get();
-      lb.mixed[at] = b.local;
-      return;
-    }
+    const MixedBlock& was = *old->labels.mixed[t.from];
     auto m = std::make_shared_for_overwrite<MixedBlock>(); // every voxel is written below
     for (std::size_t k = 0; k < kBlockVoxels; ++k)
-      m->labels[k] = remap[static_cast<std::size_t>(b.kept->labels[k])];
-    m->comp = b.kept->comp;
-    lb.mixed[at] = std::move(m);
+      m->labels[k] = remap[static_cast<std::size_t>(was.labels[k])];
+    m->comp = was.comp;
+    lb.mixed[t.at] = std::move(m);
   });
-  return fresh;
+  return {std::move(fresh), std::move(remap), identity, std::move(kept)};
 }
 
 /// Cells, adjacency and cell faces from the labels.
 class Finisher {
 public:
-  /// `fresh` (from storeLabels): the mixed blocks whose components are to
-  /// be found. `old` and `region` (sorted): an update's previous model and
-  /// the blocks it re-labelled; blocks outside keep their components.
-  /// `steal`: the old model itself when its kept interface records may be
-  /// moved out of it (nothing else holds it).
-  Finisher(CellularModel::Impl& impl, std::vector<MixedBlock*> fresh, const CellularModel::Impl* old = nullptr,
-           const std::vector<BlockKey>* region = nullptr, CellularModel::Impl* steal = nullptr)
-      : impl_(impl), lb_(impl.labels), fresh_(std::move(fresh)), old_(old), region_(region), steal_(steal) {}
+  /// `stored` (from storeLabels): the mixed blocks whose components are to
+  /// be found, and how list ids moved. `old` and `region` (sorted): an
+  /// update's previous model and the blocks it re-labelled; blocks outside
+  /// keep their components, edges and interface records.
+  Finisher(CellularModel::Impl& impl, StoredLabels stored, const CellularModel::Impl* old = nullptr,
+           const std::vector<BlockKey>* region = nullptr)
+      : impl_(impl), lb_(impl.labels), fresh_(std::move(stored.fresh)), remap_(std::move(stored.remap)),
+        identity_(stored.identity), old_(old), region_(region), kept_(std::move(stored.kept)) {}
 
   void run() {
     const std::size_t n = lb_.keys.size();
@@ -459,12 +517,7 @@ private:
     // Per block: where it was in the old model when its labels are unchanged
     // (outside the re-labelled region), so its components' statistics and
     // its edges to unchanged neighbours are kept rather than recomputed.
-    kept_.assign(n, kNone);
-    if (old_)
-      tbb::parallel_for(std::size_t{0}, n, [&](std::size_t b) {
-        if (!std::binary_search(region_->begin(), region_->end(), lb_.keys[b]))
-          kept_[b] = indexOf(old_->labels.keys, lb_.keys[b]);
-      });
+    // (kept_ comes from storeLabels, which knows each block's origin.)
     std::vector<std::uint32_t> count(n, 1);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
       for (std::size_t b = r.begin(); b != r.end(); ++b) {
@@ -499,12 +552,16 @@ private:
         CompStat* st = &impl_.compStats[impl_.compBase[b]];
         if (kept[b] != none && kept[b] < old_->labels.keys.size()) {
           std::copy_n(&old_->compStats[old_->compBase[kept[b]]], count[b], st);
+          if (!identity_)
+            for (std::uint32_t k = 0; k < count[b]; ++k)
+              st[k].label = remap_[static_cast<std::size_t>(st[k].label)];
           continue;
         }
         if (lb_.uniform[b] >= 0) {
-          *st = {static_cast<std::uint32_t>(kBlockVoxels), 0, {0, 0, 0}, {7, 7, 7}};
+          *st = {static_cast<std::uint32_t>(kBlockVoxels), lb_.uniform[b], {0, 0, 0}, {7, 7, 7}};
           continue;
         }
+        const std::int32_t* labels = lb_.mixed[b]->labels.data();
         // By runs of one component along z (a row of 8 voxels is contiguous).
         const std::uint16_t* comp = lb_.mixed[b]->comp.data();
         for (int row = 0; row < kBlockDim * kBlockDim; ++row) {
@@ -520,7 +577,7 @@ private:
               const std::array<std::uint8_t, 3> lo{x, y, static_cast<std::uint8_t>(z)},
                   hi{x, y, static_cast<std::uint8_t>(e - 1)};
               if (cs.voxels == 0) {
-                cs.first = static_cast<std::uint16_t>(row * kBlockDim + z);
+                cs.label = labels[row * kBlockDim + z];
                 cs.lo = lo;
                 cs.hi = hi;
               }
@@ -638,7 +695,7 @@ private:
           continue;
         const auto c = static_cast<std::size_t>(impl_.cellOfComp[k]);
         cells[c].voxels += st.voxels;
-        label[c] = labelAt(b, st.first);
+        label[c] = st.label;
         lo[c].minComponent(o.offsetBy(st.lo[0], st.lo[1], st.lo[2]));
         hi[c].maxComponent(o.offsetBy(st.hi[0], st.hi[1], st.hi[2]));
       }
@@ -659,9 +716,18 @@ private:
   /// face once — inside the block, across its +x/+y/+z faces, and across
   /// the -x/-y/-z faces that have no block beyond. Feature faces are read
   /// from the face grids of the features whose membership changes there.
-  std::vector<FaceRecord> blockRecords(std::size_t b) const {
+  /// Appended to `out` and `faces` (faceStart relative to faces' size);
+  /// `parts` (kInside, facePart(d)): which of them.
+  void blockRecords(std::size_t b, std::vector<FaceRecord>& out, std::vector<std::pair<int, int>>& faces,
+                    unsigned parts) const {
     const std::size_t n = lb_.keys.size();
-    std::vector<FaceRecord> recs;
+    struct Rec {
+      std::uint16_t a, b;
+      std::uint8_t dir;
+      std::uint32_t count;
+      std::vector<std::pair<int, int>> faces;
+    };
+    std::vector<Rec> recs;
     // Label pair -> the features whose membership changes across it. A block
     // has a handful of records and label pairs, met in runs: a linear search
     // from the last hit beats a map (this loop visits every voxel face).
@@ -684,13 +750,13 @@ private:
     const auto add = [&](int p, int lp, std::uint8_t dir, std::size_t nb, int q, int lq, const Coord& pc,
                          const Coord& qc, int axis) {
       const std::uint16_t cp = localComp(b, p);
-      const std::uint16_t cq = dir == kUnowned ? kNoComp : localComp(nb, q);
+      const std::uint16_t cq = dir >= kUnowned ? kNoComp : localComp(nb, q);
       lastRec = findFrom(
-          recs, lastRec, [&](const FaceRecord& x) { return x.a == cp && x.dir == dir && x.b == cq; },
+          recs, lastRec, [&](const Rec& x) { return x.a == cp && x.dir == dir && x.b == cq; },
           [&] {
-            return FaceRecord{cp, cq, dir, 0, {}};
+            return Rec{cp, cq, dir, 0, {}};
           });
-      FaceRecord& r = recs[lastRec];
+      Rec& r = recs[lastRec];
       ++r.count;
       lastDiff = findFrom(
           diffs, lastDiff, [&](const Diff& x) { return x.a == lp && x.b == lq; },
@@ -726,7 +792,7 @@ private:
     for (int a = 0; a < 3; ++a) {
       Coord step(0, 0, 0);
       step[a] = 1;
-      if (!uniform) {
+      if (!uniform && (parts & kInside)) {
         // Inside the block: rows of 8 voxels along z are contiguous, so
         // whole rows equal to the next one along x or y (or rows of one
         // component along z) are passed over without a look at a voxel.
@@ -750,30 +816,36 @@ private:
       const std::size_t down = nbr_[b][static_cast<std::size_t>(2 * a)];
       if (uniform && up != n && lb_.uniform[up] >= 0 && down != n && cellAt(b, 0) == cellAt(up, 0))
         continue; // two uniform blocks of one cell: no interface here
+      const bool upPart = parts & facePart(2 * a + 1), downPart = (parts & facePart(2 * a)) && down == n;
+      if (!upPart && !downPart)
+        continue;
       const std::int32_t* there = up != n ? labelsOf(up) : nullptr;
       const std::int32_t thereUniform = up != n ? lb_.uniform[up] : 0;
       for (int u = 0; u < 64; ++u) {
         const int p = kFaceOffsets[static_cast<std::size_t>(a)][1][static_cast<std::size_t>(u)],
                   q = kFaceOffsets[static_cast<std::size_t>(a)][0][static_cast<std::size_t>(u)];
         const int lp = labelHere(p);
-        if (up != n) {
+        if (upPart && up != n) {
           if (const int lq = there ? there[q] : thereUniform; lp != lq) {
             const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
             add(p, lp, static_cast<std::uint8_t>(2 * a + 1), up, q, lq, pc, pc + step, a);
           }
-        } else if (lp) {
+        } else if (upPart && lp) {
           const Coord pc = o.offsetBy(local(p, 0), local(p, 1), local(p, 2));
-          add(p, lp, kUnowned, n, 0, 0, pc, pc + step, a);
+          add(p, lp, static_cast<std::uint8_t>(kUnowned + 2 * a + 1), n, 0, 0, pc, pc + step, a);
         }
-        if (const int lq = labelHere(q); down == n && lq) {
+        if (const int lq = labelHere(q); downPart && lq) {
           const Coord qc = o.offsetBy(local(q, 0), local(q, 1), local(q, 2));
-          add(q, lq, kUnowned, n, 0, 0, qc, qc - step, a);
+          add(q, lq, static_cast<std::uint8_t>(kUnowned + 2 * a), n, 0, 0, qc, qc - step, a);
         }
       }
     }
-    for (auto& r : recs)
+    for (auto& r : recs) {
       std::sort(r.faces.begin(), r.faces.end()); // each kept once (see add)
-    return recs;
+      out.push_back({r.a, r.b, r.dir, r.count, static_cast<std::uint32_t>(faces.size()),
+                     static_cast<std::uint32_t>(r.faces.size())});
+      faces.insert(faces.end(), r.faces.begin(), r.faces.end());
+    }
   }
 
   /// Interfaces: per-block records (in parallel; an update reuses those of
@@ -781,68 +853,125 @@ private:
   /// gathered by cell pair.
   void interfaces() {
     const std::size_t n = lb_.keys.size();
-    impl_.faceRecords.assign(n, {});
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
-      for (std::size_t b = r.begin(); b != r.end(); ++b) {
-        if (old_ && reusable(b)) {
+    // Per fixed chunk of blocks (so the layout does not depend on the
+    // threads): the kept blocks' ranges copied, the others' records made,
+    // then the chunks concatenated.
+    constexpr std::size_t kChunk = 256;
+    const std::size_t chunks = (n + kChunk - 1) / kChunk;
+    std::vector<std::vector<FaceRecord>> chunkRecs(chunks);
+    std::vector<std::vector<std::pair<int, int>>> chunkFaces(chunks);
+    impl_.recordStart.assign(n + 1, 0);
+    tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+      auto& recs = chunkRecs[c];
+      auto& faces = chunkFaces[c];
+      for (std::size_t b = c * kChunk; b < std::min(n, (c + 1) * kChunk); ++b) {
+        const std::size_t before = recs.size();
+        const unsigned stale = old_ ? staleParts(b) : kAllParts;
+        if (stale != kAllParts) { // kept_[b] is set
           const std::size_t ob = kept_[b];
-          if (ob < old_->faceRecords.size()) {
-            // Each kept block has its own old index: moved in parallel safely.
-            impl_.faceRecords[b] = steal_ ? std::move(steal_->faceRecords[ob]) : old_->faceRecords[ob];
-            continue;
+          for (std::uint32_t k = old_->recordStart[ob]; k < old_->recordStart[ob + 1]; ++k) {
+            FaceRecord r = old_->records[k];
+            if (partOf(r) & stale)
+              continue;
+            const auto* f = &old_->recordFaces[r.faceStart];
+            r.faceStart = static_cast<std::uint32_t>(faces.size());
+            faces.insert(faces.end(), f, f + r.faceCount);
+            recs.push_back(r);
           }
         }
-        auto recs = blockRecords(b);
-        if (!recs.empty())
-          impl_.faceRecords[b] = std::make_shared<const std::vector<FaceRecord>>(std::move(recs));
+        if (stale)
+          blockRecords(b, recs, faces, stale);
+        impl_.recordStart[b + 1] = static_cast<std::uint32_t>(recs.size() - before);
       }
     });
+    for (std::size_t b = 0; b < n; ++b)
+      impl_.recordStart[b + 1] += impl_.recordStart[b];
+    std::vector<std::size_t> faceBase(chunks + 1, 0);
+    for (std::size_t c = 0; c < chunks; ++c)
+      faceBase[c + 1] = faceBase[c] + chunkFaces[c].size();
+    impl_.records.resize(impl_.recordStart[n]);
+    impl_.recordFaces.resize(faceBase[chunks]);
+    tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+      FaceRecord* out = impl_.records.data() + impl_.recordStart[c * kChunk];
+      for (FaceRecord r : chunkRecs[c]) {
+        r.faceStart += static_cast<std::uint32_t>(faceBase[c]);
+        *out++ = r;
+      }
+      std::copy(chunkFaces[c].begin(), chunkFaces[c].end(), impl_.recordFaces.begin() + faceBase[c]);
+    });
     // Gathered by cell pair: a hash index with a last-hit cache (a block's
-    // records mostly share a pair) and each feature face kept once, then
-    // ordered by pair — the model-wide pass an update cannot skip, where a
-    // std::map lookup and a growing face list per record cost 5 ms on a
-    // 100-rod model.
+    // records mostly share a pair) and each feature face kept once — the
+    // model-wide pass an update cannot skip, where a std::map lookup and a
+    // growing face list per record cost 5 ms on a 100-rod model. In fixed
+    // chunks of blocks side by side, then merged by pair (counts summed,
+    // faces united and sorted: the result does not depend on the chunks).
     struct Acc {
       std::pair<int, int> key;
       std::size_t count = 0;
       std::vector<std::pair<int, int>> faces;
     };
-    std::vector<Acc> acc;
-    std::unordered_map<std::uint64_t, std::size_t> where;
     const auto packPair = [](int a, int b) {
       return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
     };
-    std::uint64_t lastKey = ~std::uint64_t{0};
-    std::size_t last = 0;
-    for (std::size_t b = 0; b < n; ++b) {
-      if (!impl_.faceRecords[b])
-        continue;
-      for (const FaceRecord& r : *impl_.faceRecords[b]) {
-        const auto cellOf = [&](std::size_t blk, std::uint16_t c) {
-          return c == kNoComp ? -1 : impl_.cellOfComp[impl_.compBase[blk] + c];
-        };
-        const int ca = cellOf(b, r.a);
-        const int cb = r.dir == kUnowned ? -1 : cellOf(r.dir == kSelf ? b : nbr_[b][r.dir], r.b);
-        if (ca == cb)
-          continue;
-        const bool swap = ca < 0 || (cb >= 0 && cb < ca);
-        const int lo = swap ? cb : ca, hi = swap ? ca : cb;
-        const std::uint64_t key = packPair(lo, hi);
-        if (key != lastKey) {
-          const auto [it, added] = where.try_emplace(key, acc.size());
-          if (added)
-            acc.push_back({{lo, hi}, 0, {}});
-          last = it->second;
-          lastKey = key;
+    constexpr std::size_t kGatherChunk = 2048;
+    std::vector<std::vector<Acc>> chunkAcc((n + kGatherChunk - 1) / kGatherChunk);
+    tbb::parallel_for(std::size_t{0}, chunkAcc.size(), [&](std::size_t c) {
+      std::vector<Acc>& acc = chunkAcc[c];
+      std::unordered_map<std::uint64_t, std::size_t> where;
+      std::uint64_t lastKey = ~std::uint64_t{0};
+      std::size_t last = 0;
+      for (std::size_t b = c * kGatherChunk; b < std::min(n, (c + 1) * kGatherChunk); ++b) {
+        for (std::uint32_t k = impl_.recordStart[b]; k < impl_.recordStart[b + 1]; ++k) {
+          const FaceRecord& r = impl_.records[k];
+          const auto cellOf = [&](std::size_t blk, std::uint16_t cp) {
+            return cp == kNoComp ? -1 : impl_.cellOfComp[impl_.compBase[blk] + cp];
+          };
+          const int ca = cellOf(b, r.a);
+          const int cb = r.dir >= kUnowned ? -1 : cellOf(r.dir == kSelf ? b : nbr_[b][r.dir], r.b);
+          if (ca == cb)
+            continue;
+          const bool swap = ca < 0 || (cb >= 0 && cb < ca);
+          const int lo = swap ? cb : ca, hi = swap ? ca : cb;
+          const std::uint64_t key = packPair(lo, hi);
+          if (key != lastKey) {
+            const auto [it, added] = where.try_emplace(key, acc.size());
+            if (added)
+              acc.push_back({{lo, hi}, 0, {}});
+            last = it->second;
+            lastKey = key;
+          }
+          Acc& fa = acc[last];
+          fa.count += r.count;
+          for (std::uint32_t i = r.faceStart; i < r.faceStart + r.faceCount; ++i)
+            if (const auto& f = impl_.recordFaces[i]; std::find(fa.faces.begin(), fa.faces.end(), f) == fa.faces.end())
+              fa.faces.push_back(f);
         }
-        Acc& fa = acc[last];
-        fa.count += r.count;
-        for (const auto& f : r.faces)
-          if (std::find(fa.faces.begin(), fa.faces.end(), f) == fa.faces.end())
-            fa.faces.push_back(f);
+      }
+      std::sort(acc.begin(), acc.end(), [](const Acc& x, const Acc& y) { return x.key < y.key; });
+    });
+    // A k-way merge of the sorted chunks (a handful of them).
+    std::vector<Acc> acc;
+    std::vector<std::size_t> at(chunkAcc.size(), 0);
+    for (;;) {
+      std::size_t best = chunkAcc.size();
+      for (std::size_t c = 0; c < chunkAcc.size(); ++c)
+        if (at[c] < chunkAcc[c].size() &&
+            (best == chunkAcc.size() || chunkAcc[c][at[c]].key < chunkAcc[best][at[best]].key))
+          best = c;
+      if (best == chunkAcc.size())
+        break;
+      Acc& next = chunkAcc[best][at[best]++];
+      if (!acc.empty() && acc.back().key == next.key) {
+        acc.back().count += next.count;
+        acc.back().faces.insert(acc.back().faces.end(), next.faces.begin(), next.faces.end());
+      } else {
+        acc.push_back(std::move(next));
       }
     }
-    std::sort(acc.begin(), acc.end(), [](const Acc& x, const Acc& y) { return x.key < y.key; });
+    for (Acc& fa : acc) {
+      std::sort(fa.faces.begin(), fa.faces.end());
+      fa.faces.erase(std::unique(fa.faces.begin(), fa.faces.end()), fa.faces.end());
+    }
     auto& cells = impl_.cells;
     impl_.cellFaces.clear();
     const double h2 = impl_.h * impl_.h;
@@ -853,7 +982,6 @@ private:
       cf.cellB = key.second;
       cf.voxelFaces = fa.count;
       cf.area = static_cast<double>(fa.count) * h2;
-      std::sort(fa.faces.begin(), fa.faces.end()); // each kept once when gathered
       cf.featureFaces = std::move(fa.faces);
       Cell& a = cells[static_cast<std::size_t>(cf.cellA)];
       const bool mb = cf.cellB >= 0 && cells[static_cast<std::size_t>(cf.cellB)].material;
@@ -872,28 +1000,36 @@ private:
     }
   }
 
-  /// Neither the block nor any of its six neighbours was re-labelled (from
-  /// kept_: blocks outside the region; a missing neighbour is looked up).
-  bool reusable(std::size_t b) const {
+  /// The parts of block b whose records an update makes anew (blockRecords'
+  /// `parts`): all of a re-labelled block; of a kept one, the faces towards
+  /// re-labelled blocks (from kept_; a missing neighbour is looked up in
+  /// the region: it may have been removed), none when there is no such face.
+  unsigned staleParts(std::size_t b) const {
     const std::size_t n = lb_.keys.size();
     if (kept_[b] == kNone)
-      return false;
+      return kAllParts;
+    unsigned parts = 0;
     for (int d = 0; d < 6; ++d) {
       const std::size_t nb = nbr_[b][static_cast<std::size_t>(d)];
       if (nb != n ? kept_[nb] == kNone
                   : std::binary_search(region_->begin(), region_->end(),
                                        d % 2 ? lb_.keys[b] + kKeyStep[d / 2] : lb_.keys[b] - kKeyStep[d / 2]))
-        return false;
+        parts |= facePart(d);
     }
-    return true;
+    return parts;
+  }
+  /// The part a record belongs to.
+  static unsigned partOf(const FaceRecord& r) {
+    return r.dir == kSelf ? kInside : facePart(r.dir >= kUnowned ? r.dir - kUnowned : r.dir);
   }
 
   CellularModel::Impl& impl_;
   const LabelBlocks& lb_;
   std::vector<MixedBlock*> fresh_;
+  std::vector<int> remap_; ///< old list id -> new (kept components' labels)
+  bool identity_ = true;
   const CellularModel::Impl* old_ = nullptr;
   const std::vector<BlockKey>* region_ = nullptr;
-  CellularModel::Impl* steal_ = nullptr;
   std::vector<std::array<std::size_t, 6>> nbr_;
   std::uint32_t comps_ = 0;
   std::optional<UnionFind> uf_;
@@ -1082,32 +1218,8 @@ std::shared_ptr<CellularModel::Impl> updatedImpl(const CellularModel::Impl& old,
     intern.emplace(impl->lists[k], static_cast<int>(k));
   std::vector<PendingBlock> blocks;
   internBlocks(local, impl->lists, intern, blocks);
-  // Blocks outside the region keep their labels. Both lists are in key
-  // order (the labelled ones from the sorted entries): merged, not sorted.
-  const LabelBlocks& ol = old.labels;
-  const std::size_t labelled = blocks.size();
-  blocks.reserve(labelled + ol.keys.size());
-  std::size_t r = 0; // region walk: ol.keys and region are both sorted
-  for (std::size_t b = 0; b < ol.keys.size(); ++b) {
-    while (r < region.size() && region[r] < ol.keys[b])
-      ++r;
-    if (r < region.size() && region[r] == ol.keys[b])
-      continue;
-    PendingBlock p;
-    p.key = ol.keys[b];
-    if (ol.uniform[b] >= 0)
-      p.keptUniform = ol.uniform[b];
-    else {
-      p.kept = steal ? std::move(steal->labels.mixed[b]) : ol.mixed[b];
-      p.keptStats = &old.compStats[old.compBase[b]];
-      p.keptComps = (b + 1 < ol.keys.size() ? old.compBase[b + 1] : static_cast<std::uint32_t>(old.compStats.size())) -
-                    old.compBase[b];
-    }
-    blocks.push_back(std::move(p));
-  }
-  const auto byKey = [](const PendingBlock& x, const PendingBlock& y) { return x.key < y.key; };
-  std::inplace_merge(blocks.begin(), blocks.begin() + static_cast<std::ptrdiff_t>(labelled), blocks.end(), byKey);
-  Finisher(*impl, storeLabels(*impl, blocks), &old, &region, steal).run();
+  // Blocks outside the region keep their labels.
+  Finisher(*impl, storeLabels(*impl, blocks, {&old, &region, steal}), &old, &region).run();
   return impl;
 }
 } // namespace

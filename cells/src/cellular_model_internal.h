@@ -44,15 +44,22 @@ struct LabelBlocks {
 /// not touch.
 struct FaceRecord {
   std::uint16_t a = 0, b = 0; ///< local components (0xffff: an unowned voxel)
-  std::uint8_t dir = 0;       ///< b's block: 0..5 the neighbour (-x, +x, -y, +y, -z, +z), 6 this one, 7 none
-  std::uint32_t count = 0;    ///< voxel faces
-  std::vector<std::pair<int, int>> faces; ///< (feature, face) lying there, sorted
+  /// b's block: 0..5 the neighbour (-x, +x, -y, +y, -z, +z), 6 this one;
+  /// 8 + d: none (unowned space across face d)
+  std::uint8_t dir = 0;
+  std::uint32_t count = 0;     ///< voxel faces
+  std::uint32_t faceStart = 0; ///< its (feature, face) pairs: recordFaces[faceStart, faceStart + faceCount), sorted
+  std::uint32_t faceCount = 0;
 };
 
 /// One connected component of a block's equally labelled voxels.
 struct CompStat {
   std::uint32_t voxels = 0;
-  std::uint16_t first = 0;                ///< offset of its first voxel (its label is read there)
+  /// Its owner-list id, kept here rather than read from the block's voxels:
+  /// the passes over every component (cells, the lists in use) read these
+  /// in order, where a look into each mixed block was a cache miss per
+  /// block (most of those passes' time on a 100-rod model).
+  std::int32_t label = 0;
   std::array<std::uint8_t, 3> lo{}, hi{}; ///< bounds in block coordinates (0..7)
 };
 
@@ -80,9 +87,15 @@ struct CellularModel::Impl {
   std::vector<LocalEdge> edges;         ///< per block (from edgeStart[b] to edgeStart[b + 1]), kept by updates
   std::vector<std::uint32_t> edgeStart; ///< per block, like labels.keys, plus the end
   std::vector<CellFace> cellFaces;
-  /// Per block, like labels.keys (null: none). Shared, so an update keeps an
-  /// untouched block's records by reference rather than by a deep copy.
-  std::vector<std::shared_ptr<const std::vector<FaceRecord>>> faceRecords;
+  /// Every block's interface records, flat: block b's are
+  /// records[recordStart[b], recordStart[b + 1]), their (feature, face)
+  /// pairs in recordFaces. An update copies an untouched block's range: the
+  /// model-wide gather then reads them in order, where records kept per
+  /// block behind a pointer each (shared between models) were a cache miss
+  /// per block and per record.
+  std::vector<FaceRecord> records;
+  std::vector<std::uint32_t> recordStart;
+  std::vector<std::pair<int, int>> recordFaces;
 };
 
 BlockKey blockKey(const openvdb::Coord& origin);

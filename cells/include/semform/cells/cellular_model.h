@@ -71,11 +71,10 @@ public:
   /// `changed` lists the indices whose level sets differ (an added feature
   /// included). The result is identical to build(features).
   CellularModel updated(const std::vector<FeatureInput>& features, const std::vector<std::size_t>& changed) const&;
-  /// The same, from a model about to be replaced: what the update keeps of
-  /// it (untouched blocks' labels and interface records) is moved rather
-  /// than shared when nothing else holds this model (reference counts
-  /// touched per block were a tenth of an edit on a 100-rod model). This
-  /// model is left empty.
+  /// The same, from a model about to be replaced: the untouched blocks'
+  /// labels are moved rather than shared when nothing else holds this model
+  /// (reference counts touched per block were a tenth of an edit on a
+  /// 100-rod model). This model is left empty.
   CellularModel updated(const std::vector<FeatureInput>& features, const std::vector<std::size_t>& changed) &&;
 
   double voxelSize() const;
