@@ -423,8 +423,12 @@ StoredLabels storeLabels(CellularModel::Impl& impl, std::vector<PendingBlock>& b
       todo.push_back({b, lb.keys.size(), false});
     lb.keys.push_back(k);
     lb.uniform.push_back(u >= 0 ? remap[static_cast<std::size_t>(u)] : -1);
-    if (u < 0 && identity) // labels unchanged and ids too: the block as it is
-      lb.mixed.push_back(from.steal ? std::move(from.steal->labels.mixed[b]) : old->labels.mixed[b]);
+    // Labels unchanged and ids too: the block as it is. (Not by `?:`: with
+    // a const operand its result is a const copy, so nothing would move.)
+    if (u < 0 && identity && from.steal)
+      lb.mixed.push_back(std::move(from.steal->labels.mixed[b]));
+    else if (u < 0 && identity)
+      lb.mixed.push_back(old->labels.mixed[b]);
     else
       lb.mixed.emplace_back();
     kept.push_back(b);
@@ -519,7 +523,7 @@ private:
     // its edges to unchanged neighbours are kept rather than recomputed.
     // (kept_ comes from storeLabels, which knows each block's origin.)
     std::vector<std::uint32_t> count(n, 1);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& r) {
       for (std::size_t b = r.begin(); b != r.end(); ++b) {
         if (lb_.uniform[b] >= 0)
           continue;
@@ -547,7 +551,7 @@ private:
     const std::vector<std::size_t>& kept = kept_;
     // Component statistics: voxels, first voxel, local bounds.
     impl_.compStats.assign(total, {});
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const auto& r) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const auto& r) {
       for (std::size_t b = r.begin(); b != r.end(); ++b) {
         CompStat* st = &impl_.compStats[impl_.compBase[b]];
         if (kept[b] != none && kept[b] < old_->labels.keys.size()) {
@@ -864,6 +868,11 @@ private:
     tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
       auto& recs = chunkRecs[c];
       auto& faces = chunkFaces[c];
+      if (old_ && !old_->labels.keys.empty()) { // sized as the old model's blocks were, on average
+        const double per = static_cast<double>(kChunk) / static_cast<double>(old_->labels.keys.size()) * 1.25;
+        recs.reserve(static_cast<std::size_t>(per * static_cast<double>(old_->records.size())) + 16);
+        faces.reserve(static_cast<std::size_t>(per * static_cast<double>(old_->recordFaces.size())) + 16);
+      }
       for (std::size_t b = c * kChunk; b < std::min(n, (c + 1) * kChunk); ++b) {
         const std::size_t before = recs.size();
         const unsigned stale = old_ ? staleParts(b) : kAllParts;

@@ -218,6 +218,40 @@ TEST(CellularModel, UpdatesFarFromMostBlocksKeepTheRestExactly) {
   }
 }
 
+TEST(CellularModel, UpdatesAddingAndRemovingBlocksBesideKeptOnesEqualFullRebuilds) {
+  // A peg through a thin plate, moved in steps of a fraction of a block and
+  // grown and shrunk, so that blocks above and below the plate appear and
+  // disappear beside blocks the update keeps: the kept blocks' faces
+  // towards them (interfaces with the peg, or with unowned space) are the
+  // ones an update re-scans, and the rest of their records is kept.
+  const double h = 0.1;
+  const auto pegAt = [&](double x, double y, double z0, double len) {
+    return nurbs::makeBox(Vec3(0.5, 0.35, len), 1e-9).transformed(Eigen::Affine3d(Eigen::Translation3d(x, y, z0)));
+  };
+  // A post beside the peg's first places (its blocks are on their +x side,
+  // so the post's blocks keep their labels while their -x faces change).
+  std::vector<FeatureInput> feats{
+      feature("plate", nurbs::makeBox(Vec3(4, 3, 0.4), 1e-9), h), feature("peg", pegAt(1.0, 0.9, -0.55, 1.5), h),
+      feature("slot", pegAt(2.6, 1.7, 0.1, 0.6), h, false), feature("post", pegAt(1.6, 0.85, 0.2, 1.2), h)};
+  CellularModel m = CellularModel::build(feats);
+  const double steps[][4] = {{0.3, 0.4, -0.55, 1.5}, {1.0, 0.9, -0.55, 1.5}, {1.13, 0.93, -1.3, 2.9},
+                             {0.2, 1.02, -0.2, 0.9}, {2.45, 1.6, -0.9, 1.8}, {1.05, 0.95, 0.05, 1.3},
+                             {2.5, 1.66, 0.05, 0.3}, {1.0, 0.9, -0.55, 1.5}};
+  for (std::size_t step = 0; step < std::size(steps); ++step) {
+    const double* s = steps[step];
+    feats[1] = feature("peg", pegAt(s[0], s[1], s[2], s[3]), h);
+    m = step % 2 ? std::move(m).updated(feats, {1}) : m.updated(feats, {1});
+    const CellularModel full = CellularModel::build(feats);
+    EXPECT_EQ(m.labelHash(), full.labelHash()) << "step " << step;
+    ASSERT_EQ(m.cells().size(), full.cells().size()) << "step " << step;
+    for (std::size_t k = 0; k < full.cells().size(); ++k) {
+      EXPECT_EQ(m.cells()[k].neighbours, full.cells()[k].neighbours) << "step " << step;
+      EXPECT_EQ(m.cells()[k].touchesOutside, full.cells()[k].touchesOutside) << "step " << step;
+    }
+    expectSameCellFaces(m, full);
+  }
+}
+
 TEST(CellularModel, CellFacesCarryTheFeatureFacesAndTheModelBoundary) {
   // A block with a blind pocket from its top: the pocket's entrance lies on
   // the block's top and is not on the model boundary; its walls and floor are.
