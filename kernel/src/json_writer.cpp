@@ -60,14 +60,14 @@ void JsonWriter::element() {
 JsonWriter& JsonWriter::beginObject() {
   element();
   out_ += '{';
-  levels_.push_back({true, 0, {}});
+  levels_.push_back({true, 0, 0, 0});
   return *this;
 }
 
 JsonWriter& JsonWriter::beginArray() {
   element();
   out_ += '[';
-  levels_.push_back({false, 0, {}});
+  levels_.push_back({false, 0, 0, 0});
   return *this;
 }
 
@@ -91,8 +91,10 @@ JsonWriter& JsonWriter::endArray() {
 
 JsonWriter& JsonWriter::key(std::string_view k) {
   element();
-  levels_.back().key.assign(k);
+  Level& l = levels_.back();
+  l.keyAt = out_.size();
   quoted(out_, k);
+  l.keyLength = out_.size() - l.keyAt;
   out_ += indent_ >= 0 ? ": " : ":";
   afterKey_ = true;
   return *this;
@@ -103,7 +105,9 @@ std::string JsonWriter::pointer() const {
     return "/";
   std::string p;
   for (const Level& l : levels_)
-    p += "/" + (l.object ? jsonPointerEscape(l.key) : std::to_string(l.count - 1));
+    p +=
+        "/" + (l.object ? jsonPointerEscape(nlohmann::json::parse(out_.substr(l.keyAt, l.keyLength)).get<std::string>())
+                        : std::to_string(l.count - 1));
   return p;
 }
 

@@ -58,7 +58,9 @@ private:
   struct Level {
     bool object = false;
     std::size_t count = 0; ///< members or elements so far
-    std::string key;       ///< the current member's key (for nonFinite)
+    /// Where the current member's key stands in the text, quoted (read
+    /// back only for nonFinite: a copy per key cost more than the writing).
+    std::size_t keyAt = 0, keyLength = 0;
   };
   /// Separator and indentation before a value (none right after a key).
   void element();
