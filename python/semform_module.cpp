@@ -1,12 +1,15 @@
 // The extension behind the `semform` Python package (PYTHON.md): a thin
 // binding of session::Session. Documents cross as JSON text made by the
-// session (the CLI's own serialiser), turned into dicts by the package;
+// session (the CLI's own serialiser), turned into dicts by the package —
+// except `cells`, which the session's one document writer writes straight
+// into dicts and lists (PyDocument: the same values, without the text);
 // voxel arrays cross as numpy arrays that own their buffers. The GIL is
 // released while the session works; a mutex per session keeps a Model
 // shared between threads by mistake from corrupting it.
 
 #include "semform/kernel/feature_model.h"
 #include "semform/kernel/json_reader.h"
+#include "semform/kernel/json_writer.h"
 #include "semform/nurbs/error.h"
 #include "semform/session/session.h"
 
@@ -59,6 +62,95 @@ template <class T> py::array toNumpy(semform::implicit::DenseVoxels<T>&& d) {
   const std::vector<py::ssize_t> shape{d.shape[0], d.shape[1], d.shape[2]};
   return py::array_t<T>(shape, values->data(), owner);
 }
+
+/// Session::writeCells' document built as Python dicts and lists directly
+/// (the GIL held): the same values json.loads would make of the CLI's text,
+/// without writing and scanning 200 kB of it per edit on a 100-rod model
+/// (a quarter of an edit's apply + cells() there). Keys repeat by the
+/// thousand and are few: each is made once per document.
+class PyDocument final : public semform::DocumentSink {
+public:
+  using DocumentSink::value;
+  ~PyDocument() override {
+    Py_XDECREF(root_);
+    for (auto& k : keys_)
+      Py_DECREF(k.second);
+  }
+  PyDocument& beginObject() override { return open(PyDict_New()); }
+  PyDocument& beginArray() override { return open(PyList_New(0)); }
+  PyDocument& endObject() override {
+    stack_.pop_back();
+    return *this;
+  }
+  PyDocument& endArray() override {
+    stack_.pop_back();
+    return *this;
+  }
+  PyDocument& key(std::string_view k) override {
+    for (auto& [text, obj] : keys_)
+      if (text == k) {
+        key_ = obj;
+        return *this;
+      }
+    PyObject* obj = check(PyUnicode_FromStringAndSize(k.data(), static_cast<Py_ssize_t>(k.size())));
+    keys_.emplace_back(std::string(k), obj);
+    key_ = obj;
+    return *this;
+  }
+  PyDocument& value(double v) override {
+    nonFinite_ = nonFinite_ || !std::isfinite(v);
+    return put(PyFloat_FromDouble(v));
+  }
+  PyDocument& value(std::int64_t v) override { return put(PyLong_FromLongLong(v)); }
+  PyDocument& value(std::size_t v) override { return put(PyLong_FromSize_t(v)); }
+  PyDocument& value(bool v) override { return put(PyBool_FromLong(v)); }
+  PyDocument& value(std::string_view v) override {
+    return put(PyUnicode_FromStringAndSize(v.data(), static_cast<Py_ssize_t>(v.size())));
+  }
+  PyDocument& null() override {
+    Py_INCREF(Py_None);
+    return put(Py_None);
+  }
+  /// The document (a new reference); whether a number was not finite.
+  py::object take() {
+    PyObject* r = root_;
+    root_ = nullptr;
+    return py::reinterpret_steal<py::object>(r);
+  }
+  bool nonFinite() const { return nonFinite_; }
+
+private:
+  static PyObject* check(PyObject* o) {
+    if (!o)
+      throw py::error_already_set();
+    return o;
+  }
+  /// Adds a new reference to the open container (or makes it the root).
+  PyDocument& put(PyObject* o) {
+    check(o);
+    if (stack_.empty()) {
+      root_ = o;
+      return *this;
+    }
+    PyObject* into = stack_.back();
+    const int failed = PyDict_Check(into) ? PyDict_SetItem(into, key_, o) : PyList_Append(into, o);
+    Py_DECREF(o);
+    if (failed)
+      throw py::error_already_set();
+    return *this;
+  }
+  PyDocument& open(PyObject* c) {
+    put(c); // its parent (or root_) holds it now
+    stack_.push_back(c);
+    return *this;
+  }
+
+  PyObject* root_ = nullptr;
+  std::vector<PyObject*> stack_; ///< open containers (borrowed: their parents or root_ hold them)
+  PyObject* key_ = nullptr;      ///< the pending member's key (borrowed from keys_)
+  std::vector<std::pair<std::string, PyObject*>> keys_;
+  bool nonFinite_ = false;
+};
 
 py::tuple originOf(const std::array<int, 3>& o) {
   return py::make_tuple(o[0], o[1], o[2]);
@@ -148,6 +240,23 @@ PYBIND11_MODULE(_semform, m) {
           "cells",
           [](PySession& s, bool voxelOnly, bool measures) {
             return s.run([&](Session& x) { return x.cellsText({voxelOnly, measures}); });
+          },
+          py::arg("voxel_only") = false, py::arg("measures") = false)
+      .def(
+          "cells_dict",
+          [](PySession& s, bool voxelOnly, bool measures) -> py::object {
+            const semform::session::CellsOptions o{voxelOnly, measures};
+            if (measures) // the level-set measures are computed while writing: not under the GIL
+              return py::module_::import("json").attr("loads")(s.run([&](Session& x) { return x.cellsText(o); }));
+            s.run([&](Session& x) { x.prepareCells(o); }); // the heavy part, without the GIL
+            PyDocument doc;
+            {
+              std::lock_guard<std::mutex> guard(s.lock);
+              s.session.writeCells(doc, o);
+            }
+            if (doc.nonFinite()) // refused as the CLI refuses it, naming the pointer
+              s.run([&](Session& x) { return x.cellsText(o); });
+            return doc.take();
           },
           py::arg("voxel_only") = false, py::arg("measures") = false)
       .def(

@@ -72,6 +72,8 @@ struct Session::Impl {
   std::vector<cells::FeatureInput> inputs; ///< the current model's, in order
   std::vector<std::uint64_t> inputFingerprints;
   const cells::CellularModel* cells = nullptr;
+  std::shared_ptr<const FeatureModel> sampledModel; ///< the model `inputs` and `cells` were fetched for
+  std::uint64_t sampledGeneration = 0;              ///< the checker's samplingGeneration() then
   std::vector<cells::ExactOverlap> overlaps;
   std::vector<std::string> overlapIds;
   std::vector<std::uint64_t> overlapFingerprints;
@@ -155,18 +157,25 @@ struct Session::Impl {
   /// current one's again costs only fingerprints.
   void sample() {
     const FeatureModel& m = model();
+    // The state sampled last, and the checker not moved on since: nothing to fetch.
+    if (cells && sampledModel == state.model && sampledGeneration == checker.samplingGeneration())
+      return;
     // `cells` and `export` refuse a voxel size larger than a feature (a
     // user's mistake there; the checks sample such features anyway).
     for (const auto& f : m.features())
       implicit::refuseCoarseVoxels(f.brep, voxelSize(), f.id);
     inputs = naming([&] { return checker.sampled(m); });
-    cells = &checker.cellularModel(m);
+    cells = &checker.lastCellularModel();
+    const std::vector<std::uint64_t>& fp = checker.lastFingerprints(); // of m's B-reps, in order
     inputFingerprints.clear();
-    for (const auto& f : m.features())
-      inputFingerprints.push_back(nurbs::Hasher()
-                                      .word(validity::brepFingerprint(f.brep))
-                                      .word(m.document().findClass(f.className)->nature == Nature::Additive ? 1 : 2)
-                                      .value());
+    for (std::size_t i = 0; i < m.features().size(); ++i)
+      inputFingerprints.push_back(
+          nurbs::Hasher()
+              .word(fp[i])
+              .word(m.document().findClass(m.features()[i].className)->nature == Nature::Additive ? 1 : 2)
+              .value());
+    sampledModel = state.model;
+    sampledGeneration = checker.samplingGeneration();
   }
 
   const cells::CellularModel& cellularModel() {
@@ -318,12 +327,25 @@ json Session::cells(const CellsOptions& options) {
 }
 
 std::string Session::cellsText(const CellsOptions& options, int indent) {
+  // Written straight to text: built as a document and dumped, this was a
+  // third of an edit's cells() on a 100-rod model.
+  JsonWriter w(indent);
+  writeCells(w, options);
+  if (!w.nonFinite().empty())
+    throw nonFiniteResult(w.nonFinite());
+  return w.take();
+}
+
+void Session::prepareCells(const CellsOptions& options) {
+  cellularModel();
+  if (!options.voxelOnly)
+    impl_->overlapsOfSample();
+}
+
+void Session::writeCells(DocumentSink& w, const CellsOptions& options) {
   const cells::CellularModel& cm = cellularModel();
   const FeatureModel& model = impl_->model();
   const auto& inputs = impl_->inputs;
-  // Written straight to text (JsonWriter): built as a document and dumped,
-  // this was a third of an edit's cells() on a 100-rod model.
-  JsonWriter w(indent);
   w.beginObject();
   w.key("voxel_size").value(cm.voxelSize());
   const double h3 = cm.voxelSize() * cm.voxelSize() * cm.voxelSize();
@@ -429,9 +451,6 @@ std::string Session::cellsText(const CellsOptions& options, int indent) {
   }
   w.endArray();
   w.endObject();
-  if (!w.nonFinite().empty())
-    throw nonFiniteResult(w.nonFinite());
-  return w.take();
 }
 
 EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& options) {

@@ -109,11 +109,27 @@ void Checker::Impl::prepareCells(const FeatureModel& model) {
   cellIds = std::move(ids);
   cellFingerprints = std::move(fp);
   cellNatures = std::move(natures);
+  ++generation;
 }
 
 const std::vector<cells::FeatureInput>& Checker::sampled(const FeatureModel& model) {
   impl_->prepareCells(model);
   return impl_->inputs;
+}
+
+const std::vector<cells::FeatureInput>& Checker::lastSampled() const {
+  return impl_->inputs;
+}
+const cells::CellularModel& Checker::lastCellularModel() const {
+  if (!impl_->cells)
+    throw std::logic_error("the checker has sampled nothing yet");
+  return *impl_->cells;
+}
+const std::vector<std::uint64_t>& Checker::lastFingerprints() const {
+  return impl_->cellFingerprints;
+}
+std::uint64_t Checker::samplingGeneration() const {
+  return impl_->generation;
 }
 
 const cells::CellularModel& Checker::cellularModel(const FeatureModel& model) {

@@ -82,6 +82,7 @@ struct Checker::Impl {
   std::vector<std::string> cellIds;
   std::vector<std::uint64_t> cellFingerprints;
   std::vector<bool> cellNatures;
+  std::uint64_t generation = 0; ///< changes whenever inputs and cells do (Checker::samplingGeneration)
 
   /// Samples what changed since the last model and updates the cellular
   /// model to `model` (nothing when it is the last model's).

@@ -9,6 +9,30 @@
 
 namespace semform {
 
+/// Receives a JSON document value by value, in document order: what the
+/// writers of result documents (Session::writeCells) write to, so that one
+/// piece of code makes the document whatever it becomes — text
+/// (JsonWriter) or, in the Python module, the dicts and lists themselves.
+class DocumentSink {
+public:
+  virtual ~DocumentSink() = default;
+  virtual DocumentSink& beginObject() = 0;
+  virtual DocumentSink& endObject() = 0;
+  virtual DocumentSink& beginArray() = 0;
+  virtual DocumentSink& endArray() = 0;
+  /// The next member's key (inside an object; the value follows).
+  virtual DocumentSink& key(std::string_view k) = 0;
+  virtual DocumentSink& value(double v) = 0;
+  virtual DocumentSink& value(std::int64_t v) = 0;
+  virtual DocumentSink& value(std::size_t v) = 0;
+  virtual DocumentSink& value(bool v) = 0;
+  virtual DocumentSink& value(std::string_view s) = 0;
+  virtual DocumentSink& null() = 0;
+  DocumentSink& value(int v) { return value(static_cast<std::int64_t>(v)); }
+  DocumentSink& value(const char* s) { return value(std::string_view(s)); }
+  DocumentSink& value(const std::string& s) { return value(std::string_view(s)); }
+};
+
 /// Writes a JSON document straight to text, exactly as nlohmann's
 /// ordered_json would print the same values with dump(indent) — indent < 0
 /// compact, else that many spaces per level — without building the
@@ -26,26 +50,22 @@ namespace semform {
 /// A number that is not finite is written as null, as dump() does, and the
 /// JSON pointer of the first one is kept (nonFinite()), for callers that
 /// refuse such results.
-class JsonWriter {
+class JsonWriter final : public DocumentSink {
 public:
   explicit JsonWriter(int indent = -1);
 
-  JsonWriter& beginObject();
-  JsonWriter& endObject();
-  JsonWriter& beginArray();
-  JsonWriter& endArray();
-  /// The next member's key (inside an object; the value follows).
-  JsonWriter& key(std::string_view k);
-
-  JsonWriter& value(double v);
-  JsonWriter& value(std::int64_t v);
-  JsonWriter& value(int v) { return value(static_cast<std::int64_t>(v)); }
-  JsonWriter& value(std::size_t v);
-  JsonWriter& value(bool v);
-  JsonWriter& value(std::string_view s);
-  JsonWriter& value(const char* s) { return value(std::string_view(s)); }
-  JsonWriter& value(const std::string& s) { return value(std::string_view(s)); }
-  JsonWriter& null();
+  using DocumentSink::value;
+  JsonWriter& beginObject() override;
+  JsonWriter& endObject() override;
+  JsonWriter& beginArray() override;
+  JsonWriter& endArray() override;
+  JsonWriter& key(std::string_view k) override;
+  JsonWriter& value(double v) override;
+  JsonWriter& value(std::int64_t v) override;
+  JsonWriter& value(std::size_t v) override;
+  JsonWriter& value(bool v) override;
+  JsonWriter& value(std::string_view s) override;
+  JsonWriter& null() override;
 
   /// The text so far (complete once every container is closed).
   const std::string& text() const { return out_; }

@@ -9,6 +9,7 @@
 #include "semform/cells/cellular_model.h"
 #include "semform/cells/overlaps.h"
 #include "semform/kernel/feature_model.h"
+#include "semform/kernel/json_writer.h"
 #include "semform/validity/checker.h"
 
 #include <cstdint>
@@ -119,6 +120,14 @@ public:
   /// dump(indent) of cells() is the same text): indent < 0 compact. Throws
   /// InputError (`result#` and the JSON pointer) when a number is not finite.
   std::string cellsText(const CellsOptions& options = {}, int indent = -1);
+  /// The same document written to `sink` (the one code that makes it; the
+  /// Python module writes it into dicts and lists). Numbers are passed as
+  /// they are, non-finite ones included.
+  void writeCells(DocumentSink& sink, const CellsOptions& options = {});
+  /// Computes what writeCells reads (sampling, the cellular model, the
+  /// exact overlap pairs), so that writing it does no heavy work: the
+  /// module does this without the GIL and then writes with it.
+  void prepareCells(const CellsOptions& options = {});
   /// The operations one by one with validity maintenance: each committed
   /// one advances the session (and clears the redo stack), a refused one
   /// leaves it exactly as it was and stops the list (see EditOptions for

@@ -97,6 +97,15 @@ public:
   /// the next call on this checker.
   const std::vector<cells::FeatureInput>& sampled(const FeatureModel& model);
   const cells::CellularModel& cellularModel(const FeatureModel& model);
+  /// What the last sampled() / cellularModel() / check() sampled, without
+  /// looking at a model again: the inputs, the cellular model, each
+  /// feature's B-rep fingerprint (brepFingerprint), and a number that
+  /// changes whenever they do (a caller holding the model they were made
+  /// from knows they are still its own while it stays the same).
+  const std::vector<cells::FeatureInput>& lastSampled() const;
+  const cells::CellularModel& lastCellularModel() const;
+  const std::vector<std::uint64_t>& lastFingerprints() const;
+  std::uint64_t samplingGeneration() const;
 
   struct Impl;
 
