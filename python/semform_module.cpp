@@ -238,12 +238,6 @@ PYBIND11_MODULE(_semform, m) {
       .def("check", [](PySession& s) { return s.run([](Session& x) { return x.check().dump(); }); })
       .def(
           "cells",
-          [](PySession& s, bool voxelOnly, bool measures) {
-            return s.run([&](Session& x) { return x.cellsText({voxelOnly, measures}); });
-          },
-          py::arg("voxel_only") = false, py::arg("measures") = false)
-      .def(
-          "cells_dict",
           [](PySession& s, bool voxelOnly, bool measures) -> py::object {
             const semform::session::CellsOptions o{voxelOnly, measures};
             if (measures) // the level-set measures are computed while writing: not under the GIL

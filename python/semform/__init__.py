@@ -121,7 +121,7 @@ class Model:
 
     def cells(self, *, voxel_only=False, measures=False):
         """The cellular model and the overlapping pairs, as ``semform cells --json``."""
-        return self._s.cells_dict(voxel_only, measures)
+        return self._s.cells(voxel_only, measures)
 
     def apply(self, ops, *, accept=False, keep_going=False):
         """Applies MODEL_FORMAT operations one by one with validity maintenance,
