@@ -40,8 +40,8 @@ int runCells(std::vector<std::string> args) {
   co.voxelOnly = voxelOnly;
   co.measures = measures;
   if (common.json) {
-    // Written as text (the module's cells() is the same text, compact): a
-    // 1 000-rod model's document is 100 MB.
+    // Written straight to text by the session's one cells writer (a
+    // 1 000-rod model's document is 100 MB; no document is built first).
     std::cout << session.cellsText(co, 2) << "\n";
     return kExitOk;
   }

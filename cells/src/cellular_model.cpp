@@ -397,16 +397,16 @@ StoredLabels storeLabels(CellularModel::Impl& impl, std::vector<PendingBlock>& b
   fresh.reserve(most);
   // Mixed blocks to finish in parallel: a labelled one (pending index) or a
   // kept one to copy with its ids remapped (old index), and where it goes.
-  struct Todo {
+  struct Unfinished {
     std::size_t from, at;
     bool labelled;
   };
-  std::vector<Todo> todo;
+  std::vector<Unfinished> unfinished;
   const auto addLabelled = [&](std::size_t i) {
     if (uni[i] == -2)
       return;
     if (uni[i] < 0)
-      todo.push_back({i, lb.keys.size(), true});
+      unfinished.push_back({i, lb.keys.size(), true});
     lb.keys.push_back(blocks[i].key);
     lb.uniform.push_back(uni[i]);
     lb.mixed.emplace_back();
@@ -420,7 +420,7 @@ StoredLabels storeLabels(CellularModel::Impl& impl, std::vector<PendingBlock>& b
       addLabelled(l++);
     const std::int32_t u = old->labels.uniform[b];
     if (u < 0 && !identity)
-      todo.push_back({b, lb.keys.size(), false});
+      unfinished.push_back({b, lb.keys.size(), false});
     lb.keys.push_back(k);
     lb.uniform.push_back(u >= 0 ? remap[static_cast<std::size_t>(u)] : -1);
     // Labels unchanged and ids too: the block as it is. (Not by `?:`: with
@@ -439,8 +439,8 @@ StoredLabels storeLabels(CellularModel::Impl& impl, std::vector<PendingBlock>& b
   // A new mixed block's local labels become list ids in place (its
   // components are left to the Finisher); a kept one is copied with its ids
   // remapped (its components stay).
-  tbb::parallel_for(std::size_t{0}, todo.size(), [&](std::size_t d) {
-    const Todo& t = todo[d];
+  tbb::parallel_for(std::size_t{0}, unfinished.size(), [&](std::size_t d) {
+    const Unfinished& t = unfinished[d];
     if (t.labelled) {
       PendingBlock& b = blocks[t.from];
       for (auto& lab : b.local->labels)
@@ -956,20 +956,14 @@ private:
               fa.faces.push_back(f);
         }
       }
-      std::sort(acc.begin(), acc.end(), [](const Acc& x, const Acc& y) { return x.key < y.key; });
     });
-    // A k-way merge of the sorted chunks (a handful of them).
+    // The chunks' pairs together, by pair, each pair once.
+    std::vector<Acc> all;
+    for (auto& ca : chunkAcc)
+      std::move(ca.begin(), ca.end(), std::back_inserter(all));
+    std::sort(all.begin(), all.end(), [](const Acc& x, const Acc& y) { return x.key < y.key; });
     std::vector<Acc> acc;
-    std::vector<std::size_t> at(chunkAcc.size(), 0);
-    for (;;) {
-      std::size_t best = chunkAcc.size();
-      for (std::size_t c = 0; c < chunkAcc.size(); ++c)
-        if (at[c] < chunkAcc[c].size() &&
-            (best == chunkAcc.size() || chunkAcc[c][at[c]].key < chunkAcc[best][at[best]].key))
-          best = c;
-      if (best == chunkAcc.size())
-        break;
-      Acc& next = chunkAcc[best][at[best]++];
+    for (Acc& next : all) {
       if (!acc.empty() && acc.back().key == next.key) {
         acc.back().count += next.count;
         acc.back().faces.insert(acc.back().faces.end(), next.faces.begin(), next.faces.end());

@@ -426,28 +426,28 @@ void Session::writeCells(DocumentSink& w, const CellsOptions& options) {
   }
   w.endObject();
   w.key("overlaps").beginArray();
-  const auto pair = [&](int a, int b) {
+  // One pair: its features and volume, then its bound (null when the voxels
+  // alone decide) and the exact tier's depth.
+  const auto overlap = [&](int a, int b, double volume, const cells::ExactOverlap* exact) {
+    w.beginObject();
     w.key("features").beginArray();
     w.value(inputs[static_cast<std::size_t>(a)].id).value(inputs[static_cast<std::size_t>(b)].id);
     w.endArray();
+    w.key("volume").value(volume);
+    if (exact) {
+      w.key("volume_bound").value(exact->bound);
+      w.key("depth").value(exact->depth);
+    } else {
+      w.key("volume_bound").null();
+    }
+    w.endObject();
   };
   if (options.voxelOnly) {
-    for (const auto& o : cm.overlaps()) {
-      w.beginObject();
-      pair(o.a, o.b);
-      w.key("volume").value(o.volume);
-      w.key("volume_bound").null();
-      w.endObject();
-    }
+    for (const auto& o : cm.overlaps())
+      overlap(o.a, o.b, o.volume, nullptr);
   } else {
-    for (const auto& o : impl_->overlapsOfSample()) { // sampled by cellularModel() above
-      w.beginObject();
-      pair(o.a, o.b);
-      w.key("volume").value(o.volume);
-      w.key("volume_bound").value(o.bound);
-      w.key("depth").value(o.depth);
-      w.endObject();
-    }
+    for (const auto& o : impl_->overlapsOfSample()) // sampled by cellularModel() above
+      overlap(o.a, o.b, o.volume, &o);
   }
   w.endArray();
   w.endObject();

@@ -156,7 +156,7 @@ void Run::prepareGrids() {
   std::vector<std::vector<SampleList>> made(stale.size());
   tbb::parallel_for(std::size_t{0}, stale.size(), [&](std::size_t k) {
     for (const auto& bf : fs[stale[k]].brep.faces())
-      made[k].push_back(std::make_shared<const std::vector<Sample>>(faceSamples(bf, o_.samplesPerFace, true)));
+      made[k].push_back(std::make_shared<const std::vector<Sample>>(faceSamples(bf, o_.samplesPerFace)));
   });
   for (std::size_t k = 0; k < stale.size(); ++k) {
     CachedFeature& c = impl_.cache.at(fs[stale[k]].id);

@@ -59,9 +59,10 @@ struct RoleStatus {
   std::vector<Vec3> onPoints, offPoints; // a few, for cells and messages
 };
 
-/// n x n samples at the parameter cells' centres; `measured` adds the
-/// areas and regions (only boundary status needs them).
-std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n, bool measured = false);
+/// n x n samples at the parameter cells' centres, with their areas and
+/// regions (boundary status reads them; the probes of other checks only
+/// the points and normals of the same samples, kept per face between runs).
+std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n);
 
 /// Quadtree depth below the n x n start grid (2^-24 of a start cell: far
 /// below any tolerance; a guard, not a resolution).
@@ -190,10 +191,11 @@ private:
       return gridSamples(x, bf);
     if (o_.exact && exact_[x])
       return std::make_shared<const std::vector<Sample>>(faceRegions(x, bf, nullptr, against));
-    return std::make_shared<const std::vector<Sample>>();
+    static const SampleList none = std::make_shared<const std::vector<Sample>>();
+    return none;
   }
 
-  /// faceSamples(bf, samplesPerFace, measured) of face bf of feature x, kept
+  /// faceSamples(bf, samplesPerFace) of face bf of feature x, kept
   /// between runs while x's B-rep is unchanged (CachedFeature::grid; made
   /// for the features a run can probe before its checks start).
   const SampleList& gridSamples(std::size_t x, const nurbs::BrepFace& bf) const {

@@ -117,9 +117,6 @@ const std::vector<cells::FeatureInput>& Checker::sampled(const FeatureModel& mod
   return impl_->inputs;
 }
 
-const std::vector<cells::FeatureInput>& Checker::lastSampled() const {
-  return impl_->inputs;
-}
 const cells::CellularModel& Checker::lastCellularModel() const {
   if (!impl_->cells)
     throw std::logic_error("the checker has sampled nothing yet");

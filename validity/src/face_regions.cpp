@@ -12,23 +12,19 @@
 
 namespace semform::validity::detail {
 
-/// n x n samples at the parameter cells' centres; `measured` adds the
-/// areas and regions (only boundary status needs them).
-std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n, bool measured) {
+/// n x n samples at the parameter cells' centres, with their areas and regions.
+std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n) {
   std::vector<Sample> out;
   const auto& s = bf.surface;
   const double du = (s.uEnd() - s.uStart()) / n, dv = (s.vEnd() - s.vStart()) / n;
   // The grid's corners, shared by neighbouring cells.
   std::vector<double> us, vs;
-  std::vector<Vec3> corner;
-  if (measured) {
-    for (int k = 0; k <= n; ++k) {
-      us.push_back(k == n ? s.uEnd() : s.uStart() + k * du);
-      vs.push_back(k == n ? s.vEnd() : s.vStart() + k * dv);
-    }
-    corner.resize(us.size() * vs.size());
-    s.evaluateGrid(us, vs, corner.data());
+  for (int k = 0; k <= n; ++k) {
+    us.push_back(k == n ? s.uEnd() : s.uStart() + k * du);
+    vs.push_back(k == n ? s.vEnd() : s.vStart() + k * dv);
   }
+  std::vector<Vec3> corner(us.size() * vs.size());
+  s.evaluateGrid(us, vs, corner.data());
   const auto at = [&](int i, int j) {
     return corner[static_cast<std::size_t>(i) * vs.size() + static_cast<std::size_t>(j)];
   };
@@ -41,13 +37,11 @@ std::vector<Sample> faceSamples(const nurbs::BrepFace& bf, int n, bool measured)
         continue; // a degenerate point (pole, collapsed side)
       // The point as S(u, v) itself (not the derivatives' d[0], which differs in the last bits).
       Sample smp{s.point(u, v), nn, 0, {}};
-      if (measured) {
-        Vec3 d[4];
-        s.derivatives(u, v, 1, d);
-        smp.area = d[2].cross(d[1]).norm() * du * dv; // d[1] = Sv, d[2] = Su
-        for (const auto& [a, b] : {std::pair{i, j}, std::pair{i + 1, j}, std::pair{i, j + 1}, std::pair{i + 1, j + 1}})
-          smp.region.extend(at(a, b));
-      }
+      Vec3 d[4];
+      s.derivatives(u, v, 1, d);
+      smp.area = d[2].cross(d[1]).norm() * du * dv; // d[1] = Sv, d[2] = Su
+      for (const auto& [a, b] : {std::pair{i, j}, std::pair{i + 1, j}, std::pair{i, j + 1}, std::pair{i + 1, j + 1}})
+        smp.region.extend(at(a, b));
       out.push_back(smp);
     }
   return out;

@@ -98,11 +98,10 @@ public:
   const std::vector<cells::FeatureInput>& sampled(const FeatureModel& model);
   const cells::CellularModel& cellularModel(const FeatureModel& model);
   /// What the last sampled() / cellularModel() / check() sampled, without
-  /// looking at a model again: the inputs, the cellular model, each
-  /// feature's B-rep fingerprint (brepFingerprint), and a number that
-  /// changes whenever they do (a caller holding the model they were made
-  /// from knows they are still its own while it stays the same).
-  const std::vector<cells::FeatureInput>& lastSampled() const;
+  /// looking at a model again: the cellular model, each feature's B-rep
+  /// fingerprint (brepFingerprint), and a number that changes whenever they
+  /// do (a caller holding the model they were made from knows they are
+  /// still its own while it stays the same).
   const cells::CellularModel& lastCellularModel() const;
   const std::vector<std::uint64_t>& lastFingerprints() const;
   std::uint64_t samplingGeneration() const;
