@@ -16,6 +16,7 @@ add_library(semform_cli STATIC
   semform/cmd_render.cpp
   semform/cmd_check.cpp
   semform/cmd_serve.cpp
+  semform/serve_connections.cpp
 )
 target_include_directories(semform_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/semform)
 target_link_libraries(semform_cli PUBLIC semform::session semform::validity semform::cells semform::kernel semform::nurbs

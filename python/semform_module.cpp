@@ -14,6 +14,7 @@
 #include "semform/session/session.h"
 
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <mutex>
 #include <pybind11/numpy.h>
@@ -152,6 +153,10 @@ private:
   bool nonFinite_ = false;
 };
 
+std::size_t voxelCount(const std::array<int, 3>& shape) {
+  return static_cast<std::size_t>(shape[0]) * static_cast<std::size_t>(shape[1]) * static_cast<std::size_t>(shape[2]);
+}
+
 py::tuple originOf(const std::array<int, 3>& o) {
   return py::make_tuple(o[0], o[1], o[2]);
 }
@@ -170,6 +175,19 @@ PYBIND11_MODULE(_semform, m) {
                                 notFoundBases.ptr(), nullptr);
   internalErrorType = PyErr_NewExceptionWithDoc("semform.InternalError", "A defect in semform (please report it).",
                                                 PyExc_RuntimeError, nullptr);
+  // pybind11 (2.10) finds numpy's C API on first use through C++ function
+  // statics whose initialiser imports numpy: two threads making their first
+  // array at once (labels() on two models) deadlock there, one holding the
+  // static's guard and waiting for the GIL, the other holding the GIL and
+  // waiting on the guard. Made here, while the import lock serialises us,
+  // the statics are ready before any thread can race on them. Without numpy
+  // the module still loads; the array calls then raise ImportError.
+  try {
+    py::array_t<float>(std::vector<py::ssize_t>{0, 0, 0});
+    py::array_t<std::int32_t>(std::vector<py::ssize_t>{0, 0, 0});
+  } catch (const py::error_already_set&) {
+    PyErr_Clear();
+  }
   m.attr("InputError") = py::handle(inputErrorType);
   m.attr("FileNotFoundInputError") = py::handle(fileNotFoundType);
   m.attr("InternalError") = py::handle(internalErrorType);
@@ -218,7 +236,8 @@ PYBIND11_MODULE(_semform, m) {
              bool exactTier) {
             const auto o = options(voxelSize, hints, exactTier);
             py::gil_scoped_release release;
-            return std::make_unique<PySession>(Session(semform::parseModel(text, name), o));
+            return std::make_unique<PySession>(
+                Session(semform::parseModel(text, name, semform::session::documentLimits(o)), o));
           },
           py::arg("text"), py::arg("name"), py::arg("voxel_size") = py::none(), py::arg("hints") = true,
           py::arg("exact_tier") = true)
@@ -233,9 +252,9 @@ PYBIND11_MODULE(_semform, m) {
                return x.options().voxelSize > 0 ? x.options().voxelSize : x.document().sampling.voxelSize;
              });
            })
-      .def("document", [](PySession& s) { return s.run([](Session& x) { return x.documentJson().dump(); }); })
-      .def("solve", [](PySession& s) { return s.run([](Session& x) { return x.solve().dump(); }); })
-      .def("check", [](PySession& s) { return s.run([](Session& x) { return x.check().dump(); }); })
+      .def("document", [](PySession& s) { return s.run([](Session& x) { return semform::dumpFinite(x.documentJson()); }); })
+      .def("solve", [](PySession& s) { return s.run([](Session& x) { return semform::dumpFinite(x.solve()); }); })
+      .def("check", [](PySession& s) { return s.run([](Session& x) { return semform::dumpFinite(x.check()); }); })
       .def(
           "cells",
           [](PySession& s, bool voxelOnly, bool measures) -> py::object {
@@ -258,8 +277,10 @@ PYBIND11_MODULE(_semform, m) {
           [](PySession& s, const std::string& opsText, bool accept, bool keepGoing) {
             return s.run([&](Session& x) {
               const auto ops =
-                  semform::parseOperations(semform::parseJsonText(opsText, "<operations>"), "<operations>");
-              return x.apply(ops, {accept, keepGoing}).dump();
+                  semform::parseOperations(
+                  semform::parseJsonText(opsText, "<operations>", semform::session::documentLimits(x.options())),
+                  "<operations>");
+              return semform::dumpFinite(x.apply(ops, {accept, keepGoing}));
             });
           },
           py::arg("ops"), py::arg("accept") = false, py::arg("keep_going") = false)
@@ -271,7 +292,7 @@ PYBIND11_MODULE(_semform, m) {
           [](PySession& s, const std::string& dir, const std::string& slices) {
             if (!slices.empty() && (slices.size() != 1 || std::string("xyz").find(slices) == std::string::npos))
               throw semform::InputError("slices", "expects an axis: 'x', 'y' or 'z', got '" + slices + "'");
-            return s.run([&](Session& x) { return x.exportTo({dir, slices.empty() ? '\0' : slices[0]}).dump(); });
+            return s.run([&](Session& x) { return semform::dumpFinite(x.exportTo({dir, slices.empty() ? '\0' : slices[0]})); });
           },
           py::arg("dir"), py::arg("slices") = "")
       .def("level_set",
@@ -284,6 +305,8 @@ PYBIND11_MODULE(_semform, m) {
              };
              Out o = s.run([&](Session& x) {
                const auto& ls = x.levelSet(id);
+               x.checkDenseMemory(voxelCount(ls.denseShape()), sizeof(float) + sizeof(std::int32_t),
+                                  "level_set('" + id + "')");
                Out r;
                r.distance = ls.denseDistance();
                r.face = ls.denseFaceIds();
@@ -311,6 +334,7 @@ PYBIND11_MODULE(_semform, m) {
         };
         Out o = s.run([](Session& x) {
           const auto& cm = x.cellularModel();
+          x.checkDenseMemory(voxelCount(cm.denseShape()), sizeof(std::int32_t), "labels()");
           Out r;
           r.grid = cm.denseLabels();
           r.h = cm.voxelSize();

@@ -24,6 +24,7 @@ add_executable(kernel_tests
   kernel/test_json_reader.cpp
   kernel/test_json_writer.cpp
   kernel/test_model.cpp
+  kernel/test_hostile_input.cpp
 )
 target_link_libraries(kernel_tests PRIVATE semform::kernel TBB::tbb semform_test_common GTest::gtest_main semform_build_flags)
 target_compile_definitions(kernel_tests PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -153,6 +154,12 @@ if(TARGET semform)
   add_test(NAME serve_api COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
                                   ${CMAKE_CURRENT_SOURCE_DIR}/serve/test_serve_api.py)
   set_tests_properties(serve_api PROPERTIES ENVIRONMENT
+                       "SEMFORM_BIN=$<TARGET_FILE:semform>;SEMFORM_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+  # Hostile and broken clients (issue 31): forged origins, unframed and
+  # oversized bodies, slow and stalled connections, SIGTERM mid-list.
+  add_test(NAME serve_hostile COMMAND /usr/bin/python3 -m pytest -q -s -p no:cacheprovider
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/serve/test_serve_hostile.py)
+  set_tests_properties(serve_hostile PROPERTIES TIMEOUT 300 ENVIRONMENT
                        "SEMFORM_BIN=$<TARGET_FILE:semform>;SEMFORM_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
   find_program(SEMFORM_NODE node)
   find_program(SEMFORM_CHROMIUM chromium)

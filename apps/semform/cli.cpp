@@ -26,28 +26,9 @@
 
 namespace semform::cli {
 
-namespace {
-/// The pointer of the first non-finite number in j, or "" when all are finite.
-std::string firstNonFinite(const nlohmann::ordered_json& j, const std::string& at) {
-  if (j.is_number_float())
-    return std::isfinite(j.get<double>()) ? "" : (at.empty() ? "/" : at);
-  if (j.is_array()) {
-    for (std::size_t i = 0; i < j.size(); ++i)
-      if (auto p = firstNonFinite(j[i], at + "/" + std::to_string(i)); !p.empty())
-        return p;
-  } else if (j.is_object()) {
-    for (auto it = j.begin(); it != j.end(); ++it)
-      if (auto p = firstNonFinite(it.value(), at + "/" + semform::jsonPointerEscape(it.key())); !p.empty())
-        return p;
-  }
-  return "";
-}
-} // namespace
 
 void printJson(const nlohmann::ordered_json& document) {
-  if (const std::string at = firstNonFinite(document, ""); !at.empty())
-    throw nonFiniteResult(at);
-  std::cout << document.dump(2) << "\n";
+  std::cout << dumpFinite(document, 2) << "\n";
 }
 
 namespace {
@@ -315,8 +296,11 @@ int run(std::vector<std::string> args) {
     std::cerr << "semform: " << semform::shortenQuoted(e.what()) << "\n";
     return kExitBadInput;
   } catch (const std::bad_alloc&) {
-    std::cerr << "semform: out of memory\n";
-    return kExitInternal;
+    // The machine (or an address-space limit) gave less than the budget
+    // promised: a refusal of the input's size, not a defect.
+    std::cerr << "semform: out of memory: the input needs more memory than this process can have; use a larger voxel "
+                 "size, a smaller document, or a smaller --memory budget than the machine's limit\n";
+    return kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "semform: internal error: " << e.what() << "\n";
     return kExitInternal;

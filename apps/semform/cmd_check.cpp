@@ -70,7 +70,8 @@ int runEdit(std::vector<std::string> args) {
   session::SessionOptions so = sessionOptions(common);
   so.hints = !noHints;
   so.exactTier = false;
-  const std::vector<Operation> ops = readOperations(opsPath);
+  so.historyLimit = 0; // one list, no undo: nothing to keep
+  const std::vector<Operation> ops = readOperations(opsPath, session::documentLimits(so));
   session::Session session = session::Session::load(model, so);
   const session::EditRun run = session.edit(ops, eo);
   const validity::Report& r = run.report;

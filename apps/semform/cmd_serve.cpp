@@ -9,12 +9,16 @@
 // how long a slow or silent client holds a worker.
 
 #include "cli_common.h"
+#include "serve_connections.h"
+#include "semform/kernel/json_writer.h"
+#include "semform/nurbs/atomic_write.h"
 #include "semform/kernel/json_reader.h"
 #include "semform/kernel/model_document.h"
 #include "semform/nurbs/error.h"
 #include "semform/session/scene.h"
 #include "semform/validity/class_validation.h"
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -29,6 +33,10 @@
 #include <pthread.h>
 #include <set>
 #include <sstream>
+#include <arpa/inet.h>
+#include <cstring>
+#include <netinet/in.h>
+#include <poll.h>
 #include <sys/socket.h>
 #include <thread>
 
@@ -45,8 +53,11 @@ namespace fs = std::filesystem;
 
 const char* kServeUsage = "semform serve MODEL [--port N] [--host ADDR] [--save FILE] [--token T]";
 
-constexpr std::size_t kMaxBody = 16u << 20; // SERVE.md: 413 past 16 MiB
+constexpr std::size_t kMaxBody = 16u << 20; // SERVE.md: 413 past 16 MiB (less under a small --memory)
 constexpr int kMaxClassSamples = 4096;
+/// Operations one request may carry: at tens of milliseconds each, a list
+/// this long holds the session for under a minute (and is cancellable).
+constexpr std::size_t kMaxOperations = 1000;
 
 // Debian's cpp-httplib compresses answers whose type is exactly
 // "application/json", "application/javascript" or text/* with brotli at its
@@ -113,9 +124,122 @@ std::map<std::string, Asset> loadAssets(const fs::path& dir) {
 /// cpp-httplib 0.11 listens with a backlog of 5 (compiled into Debian's
 /// library): a burst of clients past it can be refused. listen() again on
 /// the bound socket raises it (Linux updates the backlog of a listening socket).
+/// Set while a request is handled when its connection must close after the
+/// answer (a body left unread: what follows it is not a request).
+thread_local bool closeAfterAnswer = false;
+
+/// A connection's socket as httplib's Stream: reads buffered, each read and
+/// write bounded by its timeout (as httplib's own SocketStream, which is not
+/// part of its interface).
+class ConnectionStream final : public httplib::Stream {
+public:
+  ConnectionStream(int fd, int readTimeoutMs, int writeTimeoutMs)
+      : fd_(fd), readMs_(readTimeoutMs), writeMs_(writeTimeoutMs) {}
+  bool is_readable() const override { return begin_ < end_ || wait(POLLIN, readMs_); }
+  bool is_writable() const override { return wait(POLLOUT, writeMs_); }
+  ssize_t read(char* ptr, size_t size) override {
+    if (begin_ == end_) {
+      if (!wait(POLLIN, readMs_))
+        return -1;
+      const ssize_t n = ::recv(fd_, buffer_, sizeof(buffer_), 0);
+      if (n <= 0)
+        return n;
+      begin_ = 0;
+      end_ = static_cast<std::size_t>(n);
+    }
+    const std::size_t n = std::min(size, end_ - begin_);
+    std::memcpy(ptr, buffer_ + begin_, n);
+    begin_ += n;
+    return static_cast<ssize_t>(n);
+  }
+  ssize_t write(const char* ptr, size_t size) override {
+    if (!is_writable())
+      return -1;
+    return ::send(fd_, ptr, size, MSG_NOSIGNAL);
+  }
+  void get_remote_ip_and_port(std::string& ip, int& port) const override { address(::getpeername, ip, port); }
+  void get_local_ip_and_port(std::string& ip, int& port) const override { address(::getsockname, ip, port); }
+  socket_t socket() const override { return fd_; }
+
+private:
+  bool wait(short events, int ms) const {
+    pollfd p{fd_, events, 0};
+    return ::poll(&p, 1, ms) > 0 && (p.revents & events);
+  }
+  template <class Get> void address(Get get, std::string& ip, int& port) const {
+    sockaddr_storage a{};
+    socklen_t len = sizeof(a);
+    ip.clear();
+    port = 0;
+    if (get(fd_, reinterpret_cast<sockaddr*>(&a), &len) != 0)
+      return;
+    char text[INET6_ADDRSTRLEN] = {};
+    if (a.ss_family == AF_INET) {
+      const auto* v4 = reinterpret_cast<const sockaddr_in*>(&a);
+      ::inet_ntop(AF_INET, &v4->sin_addr, text, sizeof(text));
+      port = ntohs(v4->sin_port);
+    } else if (a.ss_family == AF_INET6) {
+      const auto* v6 = reinterpret_cast<const sockaddr_in6*>(&a);
+      ::inet_ntop(AF_INET6, &v6->sin6_addr, text, sizeof(text));
+      port = ntohs(v6->sin6_port);
+    }
+    ip = text;
+  }
+  int fd_, readMs_, writeMs_;
+  char buffer_[4096];
+  std::size_t begin_ = 0, end_ = 0;
+};
+
+/// cpp-httplib 0.11 listens with a backlog of 5 (compiled into Debian's
+/// library): a burst of clients past it can be refused. listen() again on
+/// the bound socket raises it (Linux updates the backlog of a listening socket).
+///
+/// Each accepted connection is served here rather than by the library's
+/// own loop, which bounds each read but neither the request as a whole nor
+/// the connections open (see serve_connections.h): admitted under the caps
+/// (a 503 past them), timed by the guard while it is read, its requests
+/// handed to the library's process_request one after another (keep-alive).
 class HttpServer : public httplib::Server {
 public:
+  explicit HttpServer(ConnectionGuard& guard) : guard_(guard) {}
   void raiseBacklog(int n) { ::listen(svr_sock_, n); }
+
+private:
+  static constexpr int kRequestsPerConnection = 100;
+  static constexpr int kKeepAliveMs = 2000;
+
+  bool process_and_close_socket(socket_t sock) override {
+    if (const auto refusal = guard_.admit(sock)) {
+      guard_.release();
+      answerAndClose(sock, 503, "Service Unavailable", json({{"error", *refusal}, {"revision", -1}}).dump());
+      return true;
+    }
+    ConnectionStream stream(sock, static_cast<int>(read_timeout_sec_ * 1000 + read_timeout_usec_ / 1000),
+                            static_cast<int>(write_timeout_sec_ * 1000 + write_timeout_usec_ / 1000));
+    bool ok = false;
+    for (int left = kRequestsPerConnection; left > 0 && svr_sock_ != INVALID_SOCKET; --left) {
+      // The next request, or the end of the keep-alive wait (the stop of the
+      // server is seen within a tenth of a second).
+      bool ready = false;
+      for (int waited = 0; waited < kKeepAliveMs && svr_sock_ != INVALID_SOCKET && !ready; waited += 100) {
+        pollfd p{sock, POLLIN, 0};
+        ready = ::poll(&p, 1, 100) > 0;
+      }
+      if (!ready)
+        break;
+      bool closed = false;
+      closeAfterAnswer = false;
+      ok = process_request(stream, left == 1, closed, nullptr);
+      if (!ok || closed || closeAfterAnswer)
+        break;
+    }
+    guard_.release();
+    ::shutdown(sock, SHUT_RDWR);
+    ::close(sock);
+    return ok;
+  }
+
+  ConnectionGuard& guard_;
 };
 
 bool isLoopback(const std::string& host) {
@@ -130,10 +254,83 @@ struct Server {
   std::string savePath;
   std::string token;
   std::map<std::string, Asset> assets;
+  /// Host header values that name this server ("127.0.0.1:8737", ...);
+  /// empty for a wildcard address (then --token guards it).
+  std::set<std::string> hosts;
+  std::size_t maxBody = kMaxBody;
+  JsonLimits limits; ///< for request bodies (within the memory budget)
+  ConnectionGuard* guard = nullptr;
+  // The edit in progress, read without the session's lock (GET /api/status).
+  std::atomic<bool> busy{false}, cancel{false}, stopping{false};
+  std::atomic<int> progress{0}, total{0}, revision{0};
   explicit Server(session::Session s) : session(std::move(s)) {}
 };
 
+/// The Host header values a browser sends for this server: the address it
+/// listens on, and for a loopback one every loopback name, with the port
+/// (without it too on port 80).
+std::set<std::string> hostNames(const std::string& host, int port) {
+  if (host == "0.0.0.0" || host == "::")
+    return {};
+  std::vector<std::string> names{host.find(':') != std::string::npos ? "[" + host + "]" : host};
+  if (isLoopback(host))
+    for (const char* n : {"127.0.0.1", "localhost", "[::1]"})
+      names.emplace_back(n);
+  std::set<std::string> out;
+  for (const auto& n : names) {
+    out.insert(n + ":" + std::to_string(port));
+    if (port == 80)
+      out.insert(n);
+  }
+  return out;
+}
+
+std::string lower(std::string s) {
+  for (char& c : s)
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+/// Why a request is refused as one a page of another site could have sent
+/// (cross-site request forgery, DNS rebinding), as (status, message); or
+/// nullopt. A page served by this server passes every rule.
+std::optional<std::pair<int, std::string>> crossSite(const httplib::Request& req, const Server& S) {
+  const std::string host = lower(req.get_header_value("Host"));
+  if (!S.hosts.empty() && !S.hosts.count(host))
+    return std::make_pair(421, "Host '" + host + "' is not this server's address (" + *S.hosts.begin() +
+                                   "): a request for another name is refused (DNS rebinding)");
+  if (req.has_header("Origin") && lower(req.get_header_value("Origin")) != "http://" + host)
+    return std::make_pair(403, "Origin '" + req.get_header_value("Origin") +
+                                   "' is not this server's page: requests from other sites are refused");
+  const std::string site = lower(req.get_header_value("Sec-Fetch-Site"));
+  if (!site.empty() && site != "same-origin" && site != "none")
+    return std::make_pair(403, "the browser says this request comes from another site (Sec-Fetch-Site: " + site +
+                                   "): refused");
+  if (req.method == "POST") {
+    std::string type = lower(req.get_header_value("Content-Type"));
+    type = type.substr(0, type.find(';'));
+    while (!type.empty() && type.back() == ' ')
+      type.pop_back();
+    if (type != "application/json")
+      return std::make_pair(415, "a POST needs 'Content-Type: application/json'" +
+                                     (type.empty() ? std::string(" (none was given)") : " (got '" + type + "')") +
+                                     ", which a page of another site cannot send without asking first");
+  }
+  return std::nullopt;
+}
+
+void sendError(httplib::Response& res, int status, const std::string& message, int revision,
+               const std::string& pointer = "");
+
 void sendJson(httplib::Response& res, int status, const json& body) {
+  // No answer carries null for a number that is not finite (as the CLI
+  // refuses to print one): the request is refused, naming where.
+  if (const std::string at = firstNonFinite(body); !at.empty()) {
+    const InputError e = nonFiniteResult(at);
+    const int revision = body.contains("revision") && body["revision"].is_number_integer() ? body["revision"].get<int>() : -1;
+    sendError(res, 400, e.what(), revision, at);
+    return;
+  }
   res.status = status;
   // Replace, not throw, should a byte that is not UTF-8 reach a string (a
   // request path, a message): an answer is always sent.
@@ -141,7 +338,7 @@ void sendJson(httplib::Response& res, int status, const json& body) {
 }
 
 void sendError(httplib::Response& res, int status, const std::string& message, int revision,
-               const std::string& pointer = "") {
+               const std::string& pointer) {
   json j = {{"error", validUtf8(shortenQuoted(message))}};
   if (!pointer.empty())
     j["pointer"] = validUtf8(pointer);
@@ -215,16 +412,108 @@ bool truthy(const httplib::Request& req, const char* name) {
   return v.empty() || v == "1" || v == "true" || v == "yes";
 }
 
+std::string sizeText(std::size_t bytes) {
+  return bytes % (1u << 20) == 0 ? std::to_string(bytes >> 20) + " MiB" : std::to_string(bytes) + " bytes";
+}
+
+/// Whether the request may go on (else the refusal is in `res`): not
+/// cross-site, and carrying the token when the server has one.
+bool admitted(const httplib::Request& req, httplib::Response& res, const Server& S) {
+  if (const auto refusal = crossSite(req, S)) {
+    sendError(res, refusal->first, refusal->second, -1);
+    return false;
+  }
+  if (S.token.empty() || req.path.rfind("/api/", 0) != 0)
+    return true;
+  if (req.get_header_value("Authorization") == "Bearer " + S.token)
+    return true;
+  res.set_header("WWW-Authenticate", "Bearer");
+  sendError(res, 401, "this server needs 'Authorization: Bearer <token>' (the --token it was started with)", -1);
+  return false;
+}
+
+/// A POST handler: the body read through `reader`, counted as it arrives
+/// (chunked or not) and refused past the limit, then the request judged
+/// (admitted()) before `handle(req, body, res)` runs.
+template <class Handle> httplib::Server::HandlerWithContentReader withBody(Server& S, Handle handle) {
+  return [&S, handle](const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& reader) {
+    std::string body;
+    bool over = false;
+    const bool read = reader([&](const char* data, std::size_t n) {
+      if (body.size() + n > S.maxBody) {
+        over = true;
+        return false;
+      }
+      body.append(data, n);
+      return true;
+    });
+    S.guard->handling();
+    if (over || !read) {
+      res.set_header("Connection", "close");
+      closeAfterAnswer = true;
+      if (over || res.status == 413)
+        sendError(res, 413, "request body over the limit of " + sizeText(S.maxBody), -1);
+      else
+        sendError(res, 400, "the request body could not be read (the client stopped sending it)", -1);
+      return;
+    }
+    if (!admitted(req, res, S))
+      return;
+    handle(req, body, res);
+  };
+}
+
+/// The body parsed as JSON within the server's limits; an empty body is
+/// named as such (not a syntax error at line 1).
+nlohmann::json parseBody(const std::string& body, const Server& S, const char* expected) {
+  if (body.empty())
+    throw DocumentError("request body", "", std::string("the body is empty: expected ") + expected);
+  return parseJsonText(body, "request body", S.limits);
+}
+
 void routes(httplib::Server& http, Server& S) {
-  // Bearer token on every /api request when --token is given.
+  // Before a request is routed (its headers read, its body not yet): a POST
+  // must frame its body (no Content-Length and no chunking would be read
+  // until the client closes) within the size limit; every other request is
+  // judged here (cross-site, token), a POST once its body is read (so that
+  // no unread body is left on the connection).
   http.set_pre_routing_handler([&S](const httplib::Request& req, httplib::Response& res) {
-    if (S.token.empty() || req.path.rfind("/api/", 0) != 0)
+    if (req.method == "POST") {
+      const bool chunked = lower(req.get_header_value("Transfer-Encoding")).find("chunked") != std::string::npos;
+      if (!chunked && !req.has_header("Content-Length")) {
+        sendError(res, 411, "a POST needs a Content-Length header (0 when it has no body)", -1);
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      const std::string declared = req.get_header_value("Content-Length");
+      if (!chunked && (declared.empty() || declared.size() > 19 ||
+                       declared.find_first_not_of("0123456789") != std::string::npos)) {
+        res.set_header("Connection", "close");
+        closeAfterAnswer = true;
+        sendError(res, 400, "Content-Length '" + declared + "' is not a number of bytes", -1);
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      const std::size_t length = chunked ? S.maxBody : std::stoull(declared);
+      // A body somewhat over the limit is read and dropped (httplib does,
+      // bounded by the body deadline), so that a client still sending it
+      // sees the 413; one claimed far over it is not waited for.
+      if (length > 4 * S.maxBody) {
+        res.set_header("Connection", "close");
+        closeAfterAnswer = true;
+        sendError(res, 413, "request body of " + std::to_string(length) + " bytes, over the limit of " +
+                                sizeText(S.maxBody),
+                  -1);
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      S.guard->readingBody(length);
       return httplib::Server::HandlerResponse::Unhandled;
-    if (req.get_header_value("Authorization") == "Bearer " + S.token)
-      return httplib::Server::HandlerResponse::Unhandled;
-    res.set_header("WWW-Authenticate", "Bearer");
-    sendError(res, 401, "this server needs 'Authorization: Bearer <token>' (the --token it was started with)", -1);
-    return httplib::Server::HandlerResponse::Handled;
+    }
+    S.guard->handling();
+    return admitted(req, res, S) ? httplib::Server::HandlerResponse::Unhandled
+                                 : httplib::Server::HandlerResponse::Handled;
+  });
+  // After every answer: the connection waits for its next request.
+  http.set_logger([&S](const httplib::Request&, const httplib::Response&) {
+    S.guard->awaitRequest(std::chrono::seconds(2));
   });
   http.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty())
@@ -280,8 +569,29 @@ void routes(httplib::Server& http, Server& S) {
              o.voxelOnly = truthy(req, "voxel_only");
              sendJson(res, 200, withRevision(S.session.cells(o), S.session.revision()));
            }));
-  http.Post("/api/ops", api([&S](const httplib::Request& req, httplib::Response& res) {
-              const nlohmann::json body = parseJsonText(req.body, "request body");
+  // A POST's body under the session's lock as well.
+  const auto apiBody = [&S](auto body) {
+    return withBody(S, [&S, body](const httplib::Request& req, const std::string& text, httplib::Response& res) {
+      std::lock_guard<std::mutex> lock(S.mutex);
+      try {
+        body(req, text, res);
+      } catch (const session::Cancelled& e) {
+        sendError(res, S.stopping ? 503 : 409, e.what(), S.session.revision());
+      } catch (const InputError& e) {
+        sendInputError(res, e, 400, S.session.revision());
+      }
+      S.revision = S.session.revision();
+    });
+  };
+  http.Post("/api/ops", apiBody([&S](const httplib::Request& req, const std::string& text, httplib::Response& res) {
+              const nlohmann::json body = parseBody(text, S, "an operation list");
+              if (body.is_array() && body.size() > kMaxOperations) {
+                sendError(res, 413,
+                          "request body: " + std::to_string(body.size()) + " operations, more than the " +
+                              std::to_string(kMaxOperations) + " one request may carry; send them in several requests",
+                          S.session.revision());
+                return;
+              }
               const std::vector<Operation> ops = parseOperations(body, "request body");
               if (const auto bad = unknownFeature(ops, S.session.featureIds())) {
                 sendError(res, 404, "request body#" + bad->first + ": " + bad->second, S.session.revision(),
@@ -291,11 +601,36 @@ void routes(httplib::Server& http, Server& S) {
               session::EditOptions eo;
               eo.accept = truthy(req, "accept");
               eo.keepGoing = truthy(req, "keep_going");
+              eo.cancel = &S.cancel;
+              eo.progress = &S.progress;
+              S.progress = 0;
+              S.total = static_cast<int>(ops.size());
+              S.cancel = S.stopping.load();
+              S.busy = true;
+              struct Idle {
+                Server& S;
+                ~Idle() { S.busy = false; }
+              } idle{S};
               const json out = S.session.apply(ops, eo);
               sendJson(res, 200, withRevision(out, S.session.revision()));
             }));
-  const auto history = [&S, api](bool undo) {
-    return api([&S, undo](const httplib::Request&, httplib::Response& res) {
+  // The edit in progress, answered without waiting for it; and its cancellation.
+  http.Get("/api/status", [&S](const httplib::Request&, httplib::Response& res) {
+    sendJson(res, 200,
+             {{"revision", S.revision.load()},
+              {"busy", S.busy.load()},
+              {"operation", S.progress.load()},
+              {"operations", S.total.load()},
+              {"connections", S.guard->open()}});
+  });
+  http.Post("/api/cancel", withBody(S, [&S](const httplib::Request&, const std::string&, httplib::Response& res) {
+              const bool busy = S.busy.load();
+              if (busy)
+                S.cancel = true;
+              sendJson(res, 200, {{"revision", S.revision.load()}, {"cancelling", busy}});
+            }));
+  const auto history = [&S, apiBody](bool undo) {
+    return apiBody([&S, undo](const httplib::Request&, const std::string&, httplib::Response& res) {
       if (!(undo ? S.session.undo() : S.session.redo())) {
         sendError(res, 409, undo ? "nothing to undo" : "nothing to redo", S.session.revision());
         return;
@@ -315,7 +650,7 @@ void routes(httplib::Server& http, Server& S) {
              res.set_header("X-Semform-Revision", std::to_string(S.session.revision()));
              res.set_content(session::sceneGlb(S.session, {}, &S.scene), "model/gltf-binary");
            }));
-  http.Post("/api/save", api([&S](const httplib::Request&, httplib::Response& res) {
+  http.Post("/api/save", apiBody([&S](const httplib::Request&, const std::string&, httplib::Response& res) {
               if (S.savePath.empty()) {
                 sendError(res, 403, "saving is off: start the server with --save FILE", S.session.revision());
                 return;
@@ -325,12 +660,13 @@ void routes(httplib::Server& http, Server& S) {
             }));
   // Class validation reads a copy of the class library, so it runs outside
   // the session's lock: a long validation does not hold up edits.
-  http.Post("/api/validate-class", [&S](const httplib::Request& req, httplib::Response& res) {
+  http.Post("/api/validate-class", withBody(S, [&S](const httplib::Request&, const std::string& text,
+                                                     httplib::Response& res) {
     int revision = -1;
     ModelDocument library;
     std::string name;
     try {
-      const nlohmann::json body = parseJsonText(req.body, "request body");
+      const nlohmann::json body = parseBody(text, S, "{\"class\": NAME}");
       JsonView v(body, "request body", "");
       v.expectObject({"class", "samples", "seed", "definition"});
       name = v["class"].string();
@@ -368,7 +704,7 @@ void routes(httplib::Server& http, Server& S) {
       const bool unknown = !library.classes.empty() && !library.findClass(name);
       sendInputError(res, e, unknown ? 404 : 400, revision);
     }
-  });
+  }));
 
   // The page: only the assets read at start.
   http.Get(R"(/(.*))", [&S](const httplib::Request& req, httplib::Response& res) {
@@ -417,6 +753,8 @@ int runServe(std::vector<std::string> args) {
   const std::string host = hostText.empty() ? "127.0.0.1" : hostText;
   if (!isLoopback(host) && token.empty())
     throw UsageError{"--host " + host + " is reachable from other machines: give --token T as well"};
+  if (!save.empty())
+    requireValidPath(save, "--save");
   if (!save.empty() && fs::is_directory(save))
     throw UsageError{"--save " + save + " is a directory; name the file to write"};
 
@@ -424,6 +762,8 @@ int runServe(std::vector<std::string> args) {
   Server S(session::Session::load(modelPath, so));
   S.savePath = save;
   S.token = token;
+  S.limits = session::documentLimits(so);
+  S.maxBody = std::min(kMaxBody, S.limits.maxBytes);
   const fs::path page = webDir();
   S.assets = loadAssets(page);
   if (S.assets.empty())
@@ -437,10 +777,14 @@ int runServe(std::vector<std::string> args) {
   sigaddset(&stopSignals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stopSignals, nullptr);
 
-  HttpServer http;
-  http.new_task_queue = [] { return new httplib::ThreadPool(32); };
-  http.set_payload_max_length(kMaxBody);
-  http.set_read_timeout(10, 0);
+  ConnectionGuard guard({});
+  S.guard = &guard;
+  HttpServer http(guard);
+  // More workers than admitted connections: an admitted one never waits
+  // for a worker, and one past the caps still gets its 503 at once.
+  http.new_task_queue = [] { return new httplib::ThreadPool(72); };
+  http.set_payload_max_length(S.maxBody);
+  http.set_read_timeout(5, 0);
   http.set_write_timeout(10, 0);
   http.set_keep_alive_timeout(2);
   http.set_tcp_nodelay(true); // headers and body go out as written (no Nagle delay on small answers)
@@ -450,6 +794,7 @@ int runServe(std::vector<std::string> args) {
     throw InputError("--port", "cannot listen on " + host + ":" + std::to_string(port) +
                                    " (in use, or not an address of this machine)");
   http.raiseBacklog(256);
+  S.hosts = hostNames(host, bound);
   const bool v6 = host.find(':') != std::string::npos;
   std::cout << "serving http://" << (v6 ? "[" + host + "]" : host) << ":" << bound << "/" << std::endl;
 
@@ -457,8 +802,19 @@ int runServe(std::vector<std::string> args) {
   std::thread signalWaiter([&] {
     int sig = 0;
     sigwait(&stopSignals, &sig);
-    if (!stopping.exchange(true))
-      http.stop();
+    if (stopping.exchange(true))
+      return;
+    // An edit in progress stops at its next operation (rolled back whole);
+    // one operation that still runs past the grace period (a long check) is
+    // not waited for: the session is in memory only, and a save in progress
+    // writes a temporary file that is renamed only when complete.
+    S.stopping = true;
+    S.cancel = true;
+    std::thread([] {
+      std::this_thread::sleep_for(std::chrono::seconds(10));
+      std::_Exit(kExitOk);
+    }).detach();
+    http.stop();
   });
   http.listen_after_bind();
   if (!stopping.exchange(true)) {
@@ -467,6 +823,34 @@ int runServe(std::vector<std::string> args) {
   }
   signalWaiter.join();
   return kExitOk;
+}
+
+int startServerForFuzzing(const std::string& modelPath) {
+  // One server for the process, as `semform serve MODEL --port 0` but with
+  // no Host rule (the fuzzer cannot know the port) and no page.
+  struct Running {
+    Server S;
+    ConnectionGuard guard{ConnectionLimits{}};
+    HttpServer http{guard};
+    std::thread thread;
+    int port = -1;
+    explicit Running(session::Session s) : S(std::move(s)) {}
+  };
+  static Running* r = [&] {
+    session::SessionOptions so;
+    so.exactTier = false;
+    so.hints = false;
+    auto* run = new Running(session::Session::load(modelPath, so));
+    run->S.guard = &run->guard;
+    run->S.limits = session::documentLimits(so);
+    run->http.new_task_queue = [] { return new httplib::ThreadPool(8); };
+    run->http.set_read_timeout(1, 0);
+    routes(run->http, run->S);
+    run->port = run->http.bind_to_any_port("127.0.0.1");
+    run->thread = std::thread([run] { run->http.listen_after_bind(); });
+    return run;
+  }();
+  return r->port;
 }
 
 } // namespace semform::cli

@@ -1097,21 +1097,35 @@ openvdb::Int32Grid::Ptr labelGrid(const CellularModel::Impl& impl) {
   return grid;
 }
 
-implicit::DenseVoxels<std::int32_t> CellularModel::denseLabels() const {
-  // Straight from the label blocks (no grid in between).
-  const LabelBlocks& lb = impl_->labels;
-  implicit::DenseVoxels<std::int32_t> out;
+namespace {
+/// The box of the label blocks (lowest block origin, shape in voxels).
+std::pair<Coord, std::array<int, 3>> labelBox(const LabelBlocks& lb) {
   if (lb.keys.empty())
-    return out;
+    return {Coord(0), {0, 0, 0}};
   Coord lo = blockOrigin(lb.keys[0]), hi = lo;
   for (const BlockKey k : lb.keys) {
     const Coord o = blockOrigin(k);
     lo.minComponent(o);
     hi.maxComponent(o);
   }
+  return {lo, {hi[0] - lo[0] + kBlockDim, hi[1] - lo[1] + kBlockDim, hi[2] - lo[2] + kBlockDim}};
+}
+} // namespace
+
+std::array<int, 3> CellularModel::denseShape() const {
+  return labelBox(impl_->labels).second;
+}
+
+implicit::DenseVoxels<std::int32_t> CellularModel::denseLabels() const {
+  // Straight from the label blocks (no grid in between).
+  const LabelBlocks& lb = impl_->labels;
+  implicit::DenseVoxels<std::int32_t> out;
+  if (lb.keys.empty())
+    return out;
+  const auto [lo, shape] = labelBox(lb);
   for (int a = 0; a < 3; ++a) {
     out.origin[static_cast<std::size_t>(a)] = lo[a];
-    out.shape[static_cast<std::size_t>(a)] = hi[a] - lo[a] + kBlockDim;
+    out.shape[static_cast<std::size_t>(a)] = shape[static_cast<std::size_t>(a)];
   }
   const std::size_t nx = static_cast<std::size_t>(out.shape[0]), ny = static_cast<std::size_t>(out.shape[1]),
                     nz = static_cast<std::size_t>(out.shape[2]);

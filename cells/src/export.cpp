@@ -105,6 +105,7 @@ private:
 ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput>& features, const CellularModel& cm,
                           const std::vector<std::vector<std::string>>& faceNames, const ExportOptions& options) {
   std::error_code ec;
+  requireValidPath(dir, "the output folder");
   fs::create_directories(dir, ec);
   if (ec)
     throw InputError(dir, "cannot create the output folder: " + ec.message());

@@ -101,6 +101,15 @@ DenseVoxels<float> LevelSet::denseDistance() const {
   return toDense<float>(g, g.evalActiveVoxelBoundingBox());
 }
 
+std::array<int, 3> LevelSet::denseShape() const {
+  if (!impl_->occupancy)
+    return {0, 0, 0};
+  const openvdb::CoordBBox box = impl_->sdf()->evalActiveVoxelBoundingBox();
+  if (box.empty())
+    return {0, 0, 0};
+  return {box.dim()[0], box.dim()[1], box.dim()[2]};
+}
+
 DenseVoxels<std::int32_t> LevelSet::denseFaceIds() const {
   if (!impl_->occupancy)
     return {};

@@ -174,4 +174,19 @@ void checkMemoryBudget(double featureBytes, std::size_t features, double voxelSi
                                    "SEMFORM_MEMORY_MIB)");
 }
 
+void checkDenseBudget(double featureBytes, std::size_t features, double denseBytes, const std::string& what,
+                      double voxelSize, std::size_t requestedBudget) {
+  const std::size_t budget = memoryBudget(requestedBudget);
+  if (!budget)
+    return;
+  const double need = kProcessBytes + featureBytes + denseBytes;
+  if (!(need <= static_cast<double>(budget)))
+    throw InputError("memory", what + " makes a dense array of " + mib(denseBytes) + " MiB at voxel size " +
+                                   formatNumber(voxelSize) + "; with the " + std::to_string(features) +
+                                   " features' own data that is about " + mib(need) + " MiB, more than the budget of " +
+                                   std::to_string(budget >> 20) +
+                                   " MiB; use a larger voxel size, the sparse results (cells(), export), or a larger "
+                                   "budget (--memory MiB or SEMFORM_MEMORY_MIB)");
+}
+
 } // namespace semform::implicit

@@ -21,6 +21,7 @@ struct ExpressionParser {
   const VariableResolver& resolve;
   const std::string& item;
   std::size_t pos = 0;
+  int depth = 0; ///< nested sub-expressions (brackets, signs, powers) now open
   std::vector<Expression::Instr> code;
   std::vector<int> slots;
 
@@ -74,6 +75,14 @@ struct ExpressionParser {
   void parseUnary() {
     skip();
     const std::size_t at = pos;
+    // Every recursion of the grammar passes here: bounded as the document
+    // reader bounds JSON nesting, so no input can exhaust the stack.
+    if (++depth > kMaxExpressionDepth)
+      fail("nesting is deeper than " + std::to_string(kMaxExpressionDepth) + " levels", at);
+    struct Leave {
+      int& d;
+      ~Leave() { --d; }
+    } leave{depth};
     if (eat("-") || eat("\xE2\x88\x92")) {
       parseUnary();
       emit(Expression::Op::Neg, at);
@@ -173,7 +182,7 @@ struct ExpressionParser {
 };
 
 Expression Expression::parse(const std::string& text, const VariableResolver& resolver, const std::string& item) {
-  ExpressionParser p{text, resolver, item, 0, {}, {}};
+  ExpressionParser p{text, resolver, item, 0, 0, {}, {}};
   p.skip();
   if (p.pos >= text.size())
     throw InputError(item, "empty expression");

@@ -744,90 +744,39 @@ int FeatureModel::precedence(const std::string& id) const {
 
 FeatureModel FeatureModel::apply(const Operation& op) const {
   FeatureModel m;
-  m.doc_ = doc_;
   m.solved_ = solved_;
-  // Errors in the operation name the file it came from and its pointer there.
   const std::string& file = op.file.empty() ? doc_.path : op.file;
-  const auto fail = [&](const std::string& sub, const std::string& msg) {
-    throw DocumentError(file, op.pointer + sub, msg);
-  };
-  const auto inOperation = [&](auto&& validate) {
-    try {
-      validate();
-    } catch (const DocumentError& e) {
-      throw DocumentError(file, e.pointer(), e.message());
-    }
-  };
+  if (op.kind == Operation::Kind::Remove && doc_.featureIndex(op.feature) >= 0) {
+    // The dependency graph is the solved model's: checked here, not in applyToDocument.
+    const auto fail = [&](const std::string& msg) { throw DocumentError(file, op.pointer + "/feature", msg); };
+    if (const auto deps = dependents(op.feature); !deps.empty())
+      fail("feature '" + op.feature + "' cannot be removed: " + joinIds(deps) +
+           " depend(s) on it; remove or re-attach them first");
+    if (const auto cons = constraintsOn(op.feature); !cons.empty())
+      fail("feature '" + op.feature + "' cannot be removed: model constraint(s) " + joinIds(cons) + " refer to it");
+  }
+  m.doc_ = doc_;
+  applyToDocument(m.doc_, op);
   switch (op.kind) {
   case Operation::Kind::Modify: {
-    const int i = doc_.featureIndex(op.feature);
-    if (i < 0)
-      fail("/feature", "unknown feature '" + op.feature + "'" + didYouMean(op.feature, doc_.featureIds()));
-    FeatureInstance& f = m.doc_.features[static_cast<std::size_t>(i)];
-    const FeatureClass* c = doc_.findClass(f.className);
-    for (const auto& param : op.params) {
-      const std::string& name = param.first; // not a structured binding: clang 14 cannot capture one
-      const auto& value = param.second;
-      if (c->parameterIndex(name) < 0)
-        fail("/params/" + jsonPointerEscape(name),
-             "class " + c->name + " has no parameter '" + name + "'" + didYouMean(name, c->parameterNames()));
-      auto it = std::find_if(f.params.begin(), f.params.end(), [&](const auto& p) { return p.first == name; });
-      if (it == f.params.end())
-        f.params.emplace_back(name, value);
-      else
-        it->second = value;
-    }
     // Re-solve the feature and what depends on it (the dependency graph:
     // attachments, model constraints, blends of its faces); the others keep
     // their solution.
+    const auto i = static_cast<std::size_t>(doc_.featureIndex(op.feature));
     std::vector<char> keep(m.doc_.features.size(), 1);
-    keep[static_cast<std::size_t>(i)] = 0;
+    keep[i] = 0;
     for (const auto& d : dependents(op.feature))
       keep[static_cast<std::size_t>(m.doc_.featureIndex(d))] = 0;
-    m.solveFrom(static_cast<std::size_t>(i), &keep);
+    m.solveFrom(i, &keep);
     break;
   }
-  case Operation::Kind::Add: {
-    const FeatureInstance& f = *op.added;
-    inOperation([&] { validateFeature(m.doc_, f, m.doc_.features.size(), op.pointer + "/feature"); });
-    m.doc_.features.push_back(f);
-    m.solveFrom(m.doc_.features.size() - 1);
-    break;
-  }
-  case Operation::Kind::Remove: {
-    const int i = doc_.featureIndex(op.feature);
-    if (i < 0)
-      fail("/feature", "unknown feature '" + op.feature + "'" + didYouMean(op.feature, doc_.featureIds()));
-    const auto deps = dependents(op.feature);
-    if (!deps.empty())
-      fail("/feature", "feature '" + op.feature + "' cannot be removed: " + joinIds(deps) +
-                           " depend(s) on it; remove or re-attach them first");
-    const auto cons = constraintsOn(op.feature);
-    if (!cons.empty())
-      fail("/feature",
-           "feature '" + op.feature + "' cannot be removed: model constraint(s) " + joinIds(cons) + " refer to it");
-    m.doc_.features.erase(m.doc_.features.begin() + i);
-    m.solveFrom(static_cast<std::size_t>(i));
-    break;
-  }
-  case Operation::Kind::AddConstraint: {
-    const ModelConstraint& c = *op.constraint;
-    for (const auto& e : doc_.modelConstraints)
-      if (e.id == c.id)
-        fail("/constraint/id", "duplicate model constraint id '" + c.id + "'");
-    inOperation([&] { validateModelConstraint(m.doc_, c, op.pointer + "/constraint"); });
-    m.doc_.modelConstraints.push_back(c);
-    m.resolveFromConstraint(c);
-    break;
-  }
+  case Operation::Kind::Add: m.solveFrom(m.doc_.features.size() - 1); break;
+  case Operation::Kind::Remove: m.solveFrom(static_cast<std::size_t>(doc_.featureIndex(op.feature))); break;
+  case Operation::Kind::AddConstraint: m.resolveFromConstraint(*op.constraint); break;
   case Operation::Kind::RemoveConstraint: {
-    auto it = std::find_if(m.doc_.modelConstraints.begin(), m.doc_.modelConstraints.end(),
-                           [&](const auto& c) { return c.id == op.constraintId; });
-    if (it == m.doc_.modelConstraints.end())
-      fail("/constraint", "unknown model constraint '" + op.constraintId + "'");
-    const ModelConstraint removed = *it;
-    m.doc_.modelConstraints.erase(it);
-    m.resolveFromConstraint(removed);
+    for (const auto& c : doc_.modelConstraints)
+      if (c.id == op.constraintId)
+        m.resolveFromConstraint(c);
     break;
   }
   }

@@ -1,4 +1,5 @@
 #include "semform/kernel/json_reader.h"
+#include "semform/nurbs/atomic_write.h"
 
 #include "semform/nurbs/suggest.h"
 
@@ -185,7 +186,7 @@ json parseJsonText(const std::string& text, const std::string& file, const JsonL
   if (text.size() > limits.maxBytes)
     throw DocumentError(file, "",
                         "the document is " + std::to_string(text.size()) + " bytes, more than the limit of " +
-                            std::to_string(limits.maxBytes));
+                            std::to_string(limits.maxBytes) + limits.reason);
   StrictSax sax(file, text, limits.maxDepth);
   json::sax_parse(text, &sax, json::input_format_t::json, true);
   return std::move(sax.result);
@@ -197,6 +198,7 @@ json readJsonFile(const std::string& path, const JsonLimits& limits) {
   // memory runs out or block forever, and a stated size can be wrong
   // (/proc files say 0).
   namespace fs = std::filesystem;
+  requireValidPath(path);
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);
   if (ec)
@@ -218,7 +220,8 @@ json readJsonFile(const std::string& path, const JsonLimits& limits) {
                         std::string("cannot open the file: ") + (errno ? std::strerror(errno) : "unknown reason"));
   const auto tooLarge = [&](const std::string& size) {
     return DocumentError(path, "",
-                         "the file is " + size + " bytes, more than the limit of " + std::to_string(limits.maxBytes));
+                         "the file is " + size + " bytes, more than the limit of " + std::to_string(limits.maxBytes) +
+                             limits.reason);
   };
   const std::uintmax_t stated = fs::file_size(path, ec);
   if (!ec && stated > limits.maxBytes)

@@ -161,4 +161,31 @@ InputError nonFiniteResult(const std::string& pointer) {
                                          "coordinates, knot spacing) are too extreme to evaluate in double precision");
 }
 
+namespace {
+std::string firstNonFiniteAt(const nlohmann::ordered_json& j, const std::string& at) {
+  if (j.is_number_float())
+    return std::isfinite(j.get<double>()) ? "" : (at.empty() ? "/" : at);
+  if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i)
+      if (auto p = firstNonFiniteAt(j[i], at + "/" + std::to_string(i)); !p.empty())
+        return p;
+  } else if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it)
+      if (auto p = firstNonFiniteAt(it.value(), at + "/" + jsonPointerEscape(it.key())); !p.empty())
+        return p;
+  }
+  return "";
+}
+} // namespace
+
+std::string firstNonFinite(const nlohmann::ordered_json& j) {
+  return firstNonFiniteAt(j, "");
+}
+
+std::string dumpFinite(const nlohmann::ordered_json& j, int indent) {
+  if (const std::string at = firstNonFinite(j); !at.empty())
+    throw nonFiniteResult(at);
+  return j.dump(indent);
+}
+
 } // namespace semform

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <map>
 #include <set>
 
 namespace semform {
@@ -565,6 +566,31 @@ ModelConstraint readModelConstraint(const JsonView& v) {
 struct Reader {
   JsonLimits limits;
   std::vector<std::string> stack; // include chain (canonical paths)
+  /// The classes of every library read so far, by canonical path: a file
+  /// reached along several paths of the include graph is read once (a
+  /// graph where each library includes the next twice would otherwise be
+  /// read 2^depth times).
+  std::map<std::string, std::map<std::string, std::shared_ptr<const FeatureClass>>> libraries;
+  std::uintmax_t includedBytes = 0; ///< all included files together, bounded by limits.maxBytes
+
+  const std::map<std::string, std::shared_ptr<const FeatureClass>>& library(const JsonView& e, const fs::path& p,
+                                                                          const std::string& canon) {
+    if (const auto it = libraries.find(canon); it != libraries.end())
+      return it->second;
+    if (static_cast<int>(stack.size()) >= limits.maxDepth)
+      e.fail("includes are nested deeper than " + std::to_string(limits.maxDepth) + " levels");
+    std::error_code ec;
+    includedBytes += fs::file_size(p, ec);
+    if (!ec && includedBytes > limits.maxBytes)
+      e.fail("the included files come to more than " + std::to_string(limits.maxBytes) +
+             " bytes in all (the limit of one document)");
+    stack.push_back(canon);
+    const json inc = readJsonFile(p.string(), limits);
+    ModelDocument lib;
+    readDocument(inc, p.string(), lib, true);
+    stack.pop_back();
+    return libraries[canon] = std::move(lib.classes);
+  }
 
   void readDocument(const json& j, const std::string& path, ModelDocument& doc, bool isInclude) {
     const JsonView root(j, path);
@@ -578,6 +604,8 @@ struct Reader {
     if (auto inc = root.optional("include"))
       for (const auto& e : inc->elements()) {
         const std::string rel = e.string();
+        if (rel.find('\0') != std::string::npos)
+          e.fail("an include path cannot hold a NUL byte");
         const fs::path p = fs::path(path).parent_path() / rel;
         std::error_code ec;
         const std::string canon = fs::weakly_canonical(p, ec).string();
@@ -589,13 +617,9 @@ struct Reader {
           e.fail("cannot read the included file '" + p.string() + "': " + ex.message());
         if (!found)
           e.fail("cannot find the included file '" + p.string() + "'");
-        stack.push_back(canon);
-        const json inc2 = readJsonFile(p.string(), limits);
-        ModelDocument lib;
-        readDocument(inc2, p.string(), lib, true);
-        stack.pop_back();
-        for (auto& [name, cls] : lib.classes) {
-          if (doc.classes.count(name))
+        for (const auto& [name, cls] : library(e, p, canon)) {
+          // The same library reached twice brings the same classes: no conflict.
+          if (const auto it = doc.classes.find(name); it != doc.classes.end() && it->second != cls)
             e.fail("class '" + name + "' is defined twice (here and in an earlier include)");
           doc.classes[name] = cls;
         }
@@ -756,10 +780,83 @@ void validateModelConstraint(const ModelDocument& doc, const ModelConstraint& c,
   }
 }
 
+void applyToDocument(ModelDocument& doc, const Operation& op) {
+  // Errors name the file the operation came from and its pointer there.
+  const std::string& file = op.file.empty() ? doc.path : op.file;
+  const auto fail = [&](const std::string& sub, const std::string& msg) {
+    throw DocumentError(file, op.pointer + sub, msg);
+  };
+  const auto inOperation = [&](auto&& validate) {
+    try {
+      validate();
+    } catch (const DocumentError& e) {
+      throw DocumentError(file, e.pointer(), e.message());
+    }
+  };
+  const auto featureAt = [&]() -> std::size_t {
+    const int i = doc.featureIndex(op.feature);
+    if (i < 0)
+      fail("/feature", "unknown feature '" + op.feature + "'" + didYouMean(op.feature, doc.featureIds()));
+    return static_cast<std::size_t>(i);
+  };
+  switch (op.kind) {
+  case Operation::Kind::Modify: {
+    const std::size_t i = featureAt();
+    const FeatureClass* c = doc.findClass(doc.features[i].className);
+    for (const auto& param : op.params)
+      if (c->parameterIndex(param.first) < 0)
+        fail("/params/" + jsonPointerEscape(param.first), "class " + c->name + " has no parameter '" + param.first +
+                                                              "'" + didYouMean(param.first, c->parameterNames()));
+    auto& ps = doc.features[i].params;
+    for (const auto& [name, value] : op.params) {
+      auto it = std::find_if(ps.begin(), ps.end(), [&](const auto& p) { return p.first == name; });
+      if (it == ps.end())
+        ps.emplace_back(name, value);
+      else
+        it->second = value;
+    }
+    break;
+  }
+  case Operation::Kind::Add:
+    inOperation([&] { validateFeature(doc, *op.added, doc.features.size(), op.pointer + "/feature"); });
+    doc.features.push_back(*op.added);
+    break;
+  case Operation::Kind::Remove: doc.features.erase(doc.features.begin() + static_cast<std::ptrdiff_t>(featureAt())); break;
+  case Operation::Kind::AddConstraint: {
+    const ModelConstraint& c = *op.constraint;
+    for (const auto& e : doc.modelConstraints)
+      if (e.id == c.id)
+        fail("/constraint/id", "duplicate model constraint id '" + c.id + "'");
+    inOperation([&] { validateModelConstraint(doc, c, op.pointer + "/constraint"); });
+    doc.modelConstraints.push_back(c);
+    break;
+  }
+  case Operation::Kind::RemoveConstraint: {
+    auto it = std::find_if(doc.modelConstraints.begin(), doc.modelConstraints.end(),
+                           [&](const auto& c) { return c.id == op.constraintId; });
+    if (it == doc.modelConstraints.end())
+      fail("/constraint", "unknown model constraint '" + op.constraintId + "'" + didYouMean(op.constraintId, [&] {
+                            std::vector<std::string> ids;
+                            for (const auto& c : doc.modelConstraints)
+                              ids.push_back(c.id);
+                            return ids;
+                          }()));
+    doc.modelConstraints.erase(it);
+    break;
+  }
+  }
+}
+
+void validateOperations(const ModelDocument& doc, const std::vector<Operation>& ops) {
+  ModelDocument copy = doc;
+  for (const Operation& op : ops)
+    applyToDocument(copy, op);
+}
+
 ModelDocument parseModel(const std::string& text, const std::string& path, const JsonLimits& limits) {
   ModelDocument doc;
   doc.path = path;
-  Reader r{limits, {}};
+  Reader r{limits, {}, {}, 0};
   std::error_code ec;
   r.stack.push_back(fs::weakly_canonical(fs::path(path), ec).string());
   r.readDocument(parseJsonText(text, path, limits), path, doc, false);
@@ -769,7 +866,7 @@ ModelDocument parseModel(const std::string& text, const std::string& path, const
 ModelDocument readModel(const std::string& path, const JsonLimits& limits) {
   ModelDocument doc;
   doc.path = path;
-  Reader r{limits, {}};
+  Reader r{limits, {}, {}, 0};
   std::error_code ec;
   r.stack.push_back(fs::weakly_canonical(fs::path(path), ec).string());
   r.readDocument(readJsonFile(path, limits), path, doc, false);
@@ -865,8 +962,8 @@ void writeModel(const ModelDocument& doc, const std::string& path) {
   writeFileAtomically(path, [&](std::ostream& o) { o << text; });
 }
 
-std::vector<Operation> readOperations(const std::string& path) {
-  return parseOperations(readJsonFile(path), path);
+std::vector<Operation> readOperations(const std::string& path, const JsonLimits& limits) {
+  return parseOperations(readJsonFile(path, limits), path);
 }
 
 std::vector<Operation> parseOperations(const nlohmann::json& j, const std::string& file) {

@@ -27,7 +27,20 @@ std::string writeFailure(int err) {
 }
 } // namespace
 
+void requireValidPath(const std::string& path, const std::string& what) {
+  if (path.empty())
+    throw InputError(what, "the path is empty");
+  if (const auto nul = path.find('\0'); nul != std::string::npos) {
+    std::string shown;
+    for (char c : path)
+      shown += c == '\0' ? std::string("\\0") : std::string(1, c);
+    throw InputError(shown, what + " holds a NUL byte at position " + std::to_string(nul + 1) +
+                                ", which no file name can hold (the path would be cut there)");
+  }
+}
+
 void writeFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write, bool binary) {
+  requireValidPath(path);
   // Temporary name in the same folder so that rename() is atomic.
   std::random_device rd;
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rd());

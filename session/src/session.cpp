@@ -4,6 +4,7 @@
 #include "semform/io/step.h"
 #include "semform/kernel/json_reader.h"
 #include "semform/kernel/json_writer.h"
+#include "semform/nurbs/atomic_write.h"
 #include "semform/nurbs/hash.h"
 #include "semform/validity/report.h"
 
@@ -38,6 +39,38 @@ State stateOf(ModelDocument doc) {
     s.failure = std::make_shared<const FeatureError>(e);
   }
   return s;
+}
+
+/// Whether an InputError is a sampling refusal (the memory budget, the voxel
+/// size), which the session names by where the voxel size came from.
+bool isSamplingError(const InputError& e) {
+  const std::string& m = e.message();
+  return e.item() == "memory" || e.item() == "voxel_size" || m.rfind("memory: ", 0) == 0 ||
+         m.rfind("voxel_size: ", 0) == 0;
+}
+
+/// Where an operation was read: its file (the model's when it has none) and pointer.
+std::string operationItem(const Operation& op, const ModelDocument& doc) {
+  return (op.file.empty() ? doc.path : op.file) + "#" + (op.pointer.empty() ? "/" : op.pointer);
+}
+
+/// Runs one operation's work, naming the operation (file, pointer, feature)
+/// in an InputError found deep inside it — a degenerate curve of a
+/// feature's geometry says which operation made it so.
+template <class F> auto inOperation(const Operation& op, const ModelDocument& doc, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const DocumentError&) {
+    throw;
+  } catch (const InputError& e) {
+    if (isSamplingError(e))
+      throw;
+    const std::string subject = !op.feature.empty() ? "feature '" + op.feature + "'"
+                                : op.added          ? "feature '" + op.added->id + "'"
+                                : op.constraint     ? "model constraint '" + op.constraint->id + "'"
+                                                    : "operation";
+    throw DocumentError(op.file.empty() ? doc.path : op.file, op.pointer, subject + ": " + e.what());
+  }
 }
 
 State stateOf(std::shared_ptr<const FeatureModel> model) {
@@ -120,10 +153,7 @@ struct Session::Impl {
     } catch (const DocumentError&) {
       throw;
     } catch (const InputError& e) {
-      const std::string& m = e.message();
-      const bool sampling = e.item() == "memory" || e.item() == "voxel_size" || m.rfind("memory: ", 0) == 0 ||
-                            m.rfind("voxel_size: ", 0) == 0;
-      if (!sampling)
+      if (!isSamplingError(e))
         throw;
       if (options.voxelSize > 0)
         throw InputError("--voxel-size " + formatNumber(options.voxelSize), e.what());
@@ -215,14 +245,32 @@ struct Session::Impl {
     return true;
   }
 
+  /// Drops the oldest undo states past SessionOptions::historyLimit.
+  void trimHistory() {
+    if (undo.size() > options.historyLimit)
+      undo.erase(undo.begin(), undo.begin() + static_cast<std::ptrdiff_t>(undo.size() - options.historyLimit));
+  }
+
   void moveTo(State s) {
     state = std::move(s);
     cells = nullptr;
   }
 };
 
+JsonLimits documentLimits(const SessionOptions& options) {
+  JsonLimits limits;
+  const std::size_t budget = implicit::memoryBudget(options.memoryBudget);
+  constexpr std::size_t kParseFactor = 32; // measured: 16 MB of JSON peaked at 433 MiB
+  if (budget && budget / kParseFactor < limits.maxBytes) {
+    limits.maxBytes = budget / kParseFactor;
+    limits.reason = " (reading JSON takes up to " + std::to_string(kParseFactor) + " times its size, and the memory "
+                    "budget is " + std::to_string(budget >> 20) + " MiB: --memory MiB or SEMFORM_MEMORY_MIB)";
+  }
+  return limits;
+}
+
 Session Session::load(const std::string& path, SessionOptions options) {
-  return Session(readModel(path), options);
+  return Session(readModel(path, documentLimits(options)), options);
 }
 
 Session Session::fromJson(const nlohmann::json& document, const std::string& name, SessionOptions options) {
@@ -463,40 +511,68 @@ EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& opti
     run.report.committed = 0;
     return run;
   }
+  // All or nothing for bad input: names checked on the document first ...
+  validateOperations(*s.state.doc, ops);
+  // ... and whatever is found later undoes the whole list.
+  struct Saved {
+    State state;
+    std::vector<State> undo, redo;
+    int revision;
+  } saved{s.state, s.undo, s.redo, s.revision};
+  const auto rollBack = [&] {
+    s.undo = std::move(saved.undo);
+    s.redo = std::move(saved.redo);
+    s.revision = saved.revision;
+    s.moveTo(std::move(saved.state));
+  };
   int committed = 0;
   bool reported = false;
   // A clean commit from a state known valid is known valid: the operation's
   // checks covered everything it could change (its interaction scope), so
   // the next check() need not run them all again.
   bool knownValid = s.state.report && s.state.report->valid();
-  for (std::size_t k = 0; k < ops.size(); ++k) {
-    validity::EditOutcome e =
-        s.naming([&] { return validity::applyOperation(s.state.model, ops[k], s.checker, options.accept); });
-    OperationResult& result = run.operations[k];
-    result.report = e.report;
-    result.report.operation = static_cast<int>(k);
-    result.status = !e.committed       ? OperationResult::Status::Refused
-                    : e.report.valid() ? OperationResult::Status::Committed
-                                       : OperationResult::Status::CommittedInvalid;
-    // The reported one: the first refusal (the list's outcome), or with
-    // accept the last invalid state (the model as it now stands).
-    if (!e.report.valid() && (options.accept || !reported)) {
-      run.report = result.report;
-      reported = true;
+  std::size_t k = 0;
+  try {
+    for (; k < ops.size(); ++k) {
+      if (options.cancel && options.cancel->load())
+        throw Cancelled(operationItem(ops[k], *s.state.doc));
+      validity::EditOutcome e = s.naming([&] {
+        return inOperation(ops[k], *s.state.doc, [&] {
+          return validity::applyOperation(s.state.model, ops[k], s.checker, options.accept);
+        });
+      });
+      OperationResult& result = run.operations[k];
+      result.report = e.report;
+      result.report.operation = static_cast<int>(k);
+      result.status = !e.committed       ? OperationResult::Status::Refused
+                      : e.report.valid() ? OperationResult::Status::Committed
+                                         : OperationResult::Status::CommittedInvalid;
+      // The reported one: the first refusal (the list's outcome), or with
+      // accept the last invalid state (the model as it now stands).
+      if (!e.report.valid() && (options.accept || !reported)) {
+        run.report = result.report;
+        reported = true;
+      }
+      if (e.committed) {
+        s.undo.push_back(s.state);
+        s.trimHistory();
+        s.redo.clear();
+        ++s.revision;
+        State next = stateOf(e.model);
+        knownValid = knownValid && result.status == OperationResult::Status::Committed;
+        if (knownValid)
+          next.report = std::make_shared<const validity::Report>();
+        s.moveTo(std::move(next));
+        ++committed;
+      }
+      if (options.progress)
+        options.progress->store(static_cast<int>(k + 1));
+      if (!e.report.valid() && !options.accept && !options.keepGoing)
+        break;
     }
-    if (e.committed) {
-      s.undo.push_back(s.state);
-      s.redo.clear();
-      ++s.revision;
-      State next = stateOf(e.model);
-      knownValid = knownValid && result.status == OperationResult::Status::Committed;
-      if (knownValid)
-        next.report = std::make_shared<const validity::Report>();
-      s.moveTo(std::move(next));
-      ++committed;
-    }
-    if (!e.report.valid() && !options.accept && !options.keepGoing)
-      break;
+  } catch (...) {
+    rollBack();
+    throw;
   }
   run.report.committed = committed;
   return run;
@@ -558,7 +634,23 @@ void Session::checkMemory(implicit::MemoryStage stage) {
   });
 }
 
+void Session::checkDenseMemory(std::size_t voxels, std::size_t bytesPerVoxel, const std::string& what) {
+  const FeatureModel& m = impl_->model();
+  const double h = impl_->voxelSize();
+  const double tol = impl_->options.exactTier ? h * implicit::kExactTierTolerance : 0;
+  double features = 0;
+  for (const auto& f : m.features())
+    features += static_cast<double>(implicit::estimatePeakBytes(f.brep, h, implicit::MemoryStage::Cells,
+                                                                m.document().sampling.narrowBand, tol));
+  impl_->naming([&] {
+    implicit::checkDenseBudget(features, m.features().size(),
+                               static_cast<double>(voxels) * static_cast<double>(bytesPerVoxel), what, h,
+                               impl_->options.memoryBudget);
+  });
+}
+
 json Session::exportTo(const ExportRequest& request) {
+  requireValidPath(request.dir, "the output folder");
   const std::string stepPath = (std::filesystem::path(request.dir) / "features.step").string();
   // The STEP writer is a plugin loaded on first use: without it the export is
   // refused before any of its files is written.

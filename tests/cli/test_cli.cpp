@@ -598,6 +598,33 @@ TEST(Cli, EditCommitsValidOperationsAndRollsBackTheFirstInvalidOne) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
+TEST(Cli, AListWithABadLaterOperationIsRefusedWholeAndNamesIt) {
+  // The first operation alone would commit; a bad second one refuses the
+  // whole list (exit 2, nothing written), named by file and pointer —
+  // including a failure found deep in the geometry, and an expression
+  // nested past any stack (a crash before).
+  const std::string model = kSrc + "/examples/freeform_boss.json";
+  const auto out = std::filesystem::temp_directory_path() / ("semform_whole_" + std::to_string(::getpid()) + ".json");
+  const std::string first = R"({"op": "modify", "feature": "hole", "params": {"radius": 3}}, )";
+  const std::string deep(15000, '(');
+  const std::pair<std::string, std::string> bad[] = {
+      {R"({"op": "modify", "feature": "hole", "params": {"radus": 3}})", "#/1/params/radus"},
+      {R"({"op": "remove_constraint", "constraint": "c9"})", "#/1/constraint"},
+      {R"({"op": "add_constraint", "constraint": {"id": "c", "relation": ")" + deep + "1" + std::string(15000, ')') +
+           R"( == 1"}})",
+       "#/1/constraint"},
+      {R"({"op": "modify", "feature": "boss", "params": {"height": 1e-300}})", "#/1"},
+  };
+  for (const auto& [op, pointer] : bad) {
+    const std::string ops = writeTemp("whole.json", "[" + first + op + "]");
+    const CliRun r = run("edit " + model + " " + ops + " --out " + out.string());
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("whole.json" + pointer), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << op;
+    std::filesystem::remove(out);
+  }
+}
+
 TEST(Cli, InputsThatCannotBeReadAreRefusedWithTheReason) {
   // Regular files only: a device, a FIFO nobody writes to and a folder are
   // refused at once (they were read until memory ran out, or blocked forever).

@@ -34,7 +34,10 @@ class Server:
 
     def request(self, method, path, body=None, headers=None, raw=False):
         data = body if isinstance(body, (bytes, type(None))) else json.dumps(body).encode()
-        req = urllib.request.Request(self.url.rstrip("/") + path, data=data, method=method, headers=headers or {})
+        headers = dict(headers or {})
+        if method == "POST":  # as the page sends them (a POST of another type is refused)
+            headers.setdefault("Content-Type", "application/json")
+        req = urllib.request.Request(self.url.rstrip("/") + path, data=data, method=method, headers=headers)
         if method == "POST" and data is None:
             req.data = b""
         try:

@@ -27,7 +27,9 @@ const token = new URLSearchParams(location.search).get('token');
 async function api(method, path, body) {
   const headers = {};
   if (token) headers.Authorization = `Bearer ${token}`;
-  if (body !== undefined) headers['Content-Type'] = 'application/json';
+  // Every POST says it is JSON: the server refuses POSTs that a page of
+  // another site could send without asking (cross-site request forgery).
+  if (method !== 'GET') headers['Content-Type'] = 'application/json';
   const r = await fetch(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
   const isJson = (r.headers.get('content-type') || '').includes('json');
   const data = isJson ? await r.json() : await r.arrayBuffer();

@@ -2,6 +2,7 @@
 
 #include "semform/implicit/level_set.h"
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -89,6 +90,8 @@ public:
   /// The label grid as a dense array of owner-list ids (0: no owner) over
   /// the bounding box of the owned voxels.
   implicit::DenseVoxels<std::int32_t> denseLabels() const;
+  /// The shape denseLabels() would have, without making it (for the memory budget).
+  std::array<int, 3> denseShape() const;
   /// The cell at a world point, or -1.
   int cellAt(const Vec3& world) const;
   /// A hash of the label grid (coordinates and owner-list ids), for

@@ -89,6 +89,9 @@ public:
   /// The closest-face grid on the same box: B-rep face index in the narrow
   /// band, -1 elsewhere.
   DenseVoxels<std::int32_t> denseFaceIds() const;
+  /// The shape of denseDistance() and denseFaceIds(), without making them
+  /// (builds the grid): for the memory budget.
+  std::array<int, 3> denseShape() const;
   /// The scan conversion, for the cells module's sources (null for a
   /// default-constructed level set).
   std::shared_ptr<const Occupancy> occupancy() const;

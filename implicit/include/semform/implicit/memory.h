@@ -43,6 +43,12 @@ void checkMemoryBudget(const std::vector<const nurbs::Brep*>& breps, double voxe
 void checkMemoryBudget(double featureBytes, std::size_t features, double voxelSize, MemoryStage stage,
                        std::size_t requestedBudget);
 
+/// The same for a dense copy of `denseBytes` (what `what` makes, e.g.
+/// "labels()") made on top of the features' estimate: refused at `memory`
+/// naming the array's size when the two together exceed the budget.
+void checkDenseBudget(double featureBytes, std::size_t features, double denseBytes, const std::string& what,
+                      double voxelSize, std::size_t requestedBudget);
+
 /// Physical memory of the machine in bytes (0 when unknown).
 std::size_t physicalMemoryBytes();
 

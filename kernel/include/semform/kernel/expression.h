@@ -13,6 +13,10 @@ namespace semform {
 /// nullopt when the name is unknown.
 using VariableResolver = std::function<std::optional<int>(const std::string&)>;
 
+/// Sub-expressions (brackets, signs, powers) nested deeper than this are
+/// refused, as JSON nesting is (JsonLimits::maxDepth).
+inline constexpr int kMaxExpressionDepth = 64;
+
 /// A parsed arithmetic expression over named variables, compiled once to a
 /// postfix program and evaluated without allocation.
 ///
@@ -24,7 +28,8 @@ class Expression {
 public:
   Expression() = default;
   /// Parses `text`; throws InputError naming `item` with the position of the
-  /// problem (unknown name, syntax error). A null resolver admits no variables.
+  /// problem (unknown name, syntax error, nesting deeper than
+  /// kMaxExpressionDepth). A null resolver admits no variables.
   static Expression parse(const std::string& text, const VariableResolver& resolver,
                           const std::string& item = "expression");
   /// A constant.

@@ -29,6 +29,8 @@ private:
 struct JsonLimits {
   std::size_t maxBytes = 64u << 20; ///< documents larger than this are refused before parsing
   int maxDepth = 64;                ///< nesting deeper than this is refused
+  /// Why maxBytes is what it is, appended to the refusal (e.g. the memory budget it comes from).
+  std::string reason;
 };
 
 /// Parses a JSON document strictly: syntax errors with line and column,

@@ -3,6 +3,7 @@
 #include "semform/nurbs/error.h"
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -99,5 +100,13 @@ private:
 /// `pointer` (item `result#pointer`): the CLI and the Python module refuse
 /// such results rather than print null.
 InputError nonFiniteResult(const std::string& pointer);
+
+/// The JSON pointer of the first number in `j` that is not finite ("" when
+/// every number is): nlohmann would print it as null.
+std::string firstNonFinite(const nlohmann::ordered_json& j);
+/// j.dump(indent), refusing (nonFiniteResult) a document holding a number
+/// that is not finite: every writer of a result (the CLI, the server, the
+/// Python module) goes through this or JsonWriter.
+std::string dumpFinite(const nlohmann::ordered_json& j, int indent = -1);
 
 } // namespace semform

@@ -101,8 +101,20 @@ nlohmann::ordered_json modelToJson(const ModelDocument& doc);
 /// Writes the document atomically.
 void writeModel(const ModelDocument& doc, const std::string& path);
 
+/// Applies one operation to the document alone (no solving): the checks
+/// that need no geometry — the feature, parameter, class, face, point and
+/// constraint names, duplicate ids, relations that parse — each a
+/// DocumentError naming the operation's file and JSON pointer. A removal
+/// is not checked for dependents here (that is a validity question,
+/// answered on the solved model). `doc` is changed only when it returns.
+void applyToDocument(ModelDocument& doc, const Operation& op);
+/// Every operation of the list applied in turn to a copy of the document
+/// (applyToDocument): a list that names anything that does not exist when
+/// its turn comes is refused whole, before any of it is applied.
+void validateOperations(const ModelDocument& doc, const std::vector<Operation>& ops);
+
 /// Reads an operations list for `semform edit`.
-std::vector<Operation> readOperations(const std::string& path);
+std::vector<Operation> readOperations(const std::string& path, const JsonLimits& limits = {});
 /// The same from a parsed JSON value; `file` names it in messages.
 std::vector<Operation> parseOperations(const nlohmann::json& j, const std::string& file);
 

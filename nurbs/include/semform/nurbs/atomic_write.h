@@ -6,6 +6,12 @@
 
 namespace semform {
 
+/// Refuses (InputError naming the path, the NUL shown as `\0`) a path the
+/// file system cannot hold: empty, or with a NUL byte, which the C library
+/// would silently cut it at (so `out.json\0.bak` would write `out.json`).
+/// Every read and write of a named file goes through this.
+void requireValidPath(const std::string& path, const std::string& what = "path");
+
 /// Writes a file atomically: `write` fills a temporary file next to `path`,
 /// which is flushed and renamed over `path` only when everything succeeded.
 /// On any failure (the callback throws, the disk is full, the folder does

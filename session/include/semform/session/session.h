@@ -9,9 +9,11 @@
 #include "semform/cells/cellular_model.h"
 #include "semform/cells/overlaps.h"
 #include "semform/kernel/feature_model.h"
+#include "semform/kernel/json_reader.h"
 #include "semform/kernel/json_writer.h"
 #include "semform/validity/checker.h"
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -35,6 +37,10 @@ struct SessionOptions {
   /// Bytes the session's work may take; 0: implicit::memoryBudget(0)
   /// ($SEMFORM_MEMORY_MIB, else a quarter of physical memory).
   std::size_t memoryBudget = 0;
+  /// Undo states kept (the oldest are dropped past it): each holds a model,
+  /// about 15 kB on a small model, so an all-day session stays bounded.
+  /// One-shot commands keep none.
+  std::size_t historyLimit = 1000;
 };
 
 /// What `cells` reports besides the cells themselves.
@@ -56,6 +62,17 @@ struct EditOptions {
   /// Leave the model at its last valid state and go on with the next
   /// operation (`semform edit --keep-going`); without it the list stops.
   bool keepGoing = false;
+  /// Set (by another thread) to stop the list at the next operation: the
+  /// whole list is then rolled back and edit() throws Cancelled.
+  const std::atomic<bool>* cancel = nullptr;
+  /// Where edit() counts the operations it has finished (for progress).
+  std::atomic<int>* progress = nullptr;
+};
+
+/// An edit stopped through EditOptions::cancel (the session is as it was before the list).
+class Cancelled : public InputError {
+public:
+  explicit Cancelled(const std::string& item) : InputError(item, "cancelled: nothing of the list was applied") {}
 };
 
 /// What became of one operation of an edit.
@@ -131,7 +148,12 @@ public:
   /// The operations one by one with validity maintenance: each committed
   /// one advances the session (and clears the redo stack), a refused one
   /// leaves it exactly as it was and stops the list (see EditOptions for
-  /// going on); what became of each.
+  /// going on); what became of each. A list that is bad input is refused
+  /// whole: it is validated against the document before anything is
+  /// applied (validateOperations), and an InputError found later (deep in
+  /// a feature's geometry, a sampling refusal) or a cancellation rolls
+  /// back every operation of the list before it is thrown, named by the
+  /// operation's file and pointer.
   EditRun edit(const std::vector<Operation>& ops, const EditOptions& options = {});
   /// `semform edit --json` of edit(): editDocument(edit(ops, options)).
   json apply(const std::vector<Operation>& ops, const EditOptions& options = {});
@@ -145,6 +167,10 @@ public:
   /// budget; cells, checks and edits check MemoryStage::Cells themselves,
   /// exportTo checks Export.
   void checkMemory(implicit::MemoryStage stage);
+  /// Refuses (as checkMemory, naming `what`) a dense array of `voxels`
+  /// voxels of `bytesPerVoxel` bytes made on top of the Cells stage: the
+  /// Python module's labels() and level_set() ask before they allocate.
+  void checkDenseMemory(std::size_t voxels, std::size_t bytesPerVoxel, const std::string& what);
   /// Writes the current document atomically.
   void save(const std::string& path) const;
   /// `semform export --json`: level sets, labels, boundary mesh, slices.
@@ -162,6 +188,11 @@ private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The limits a document is read under within the memory budget: reading
+/// JSON takes up to about 32 times the text's size, so a document may be at
+/// most budget / 32 (and never more than JsonLimits' 64 MiB).
+JsonLimits documentLimits(const SessionOptions& options);
 
 /// `semform edit --json` of an edit run: the reported operation's report
 /// with `committed`, `operations` (their count) and `results` (each
