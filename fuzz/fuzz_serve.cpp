@@ -61,7 +61,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // Still serving: a well-formed request is answered after whatever came before.
   static int calls = 0;
   if (++calls % 64 == 0 &&
-      exchange(port, "GET /api/status HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").rfind("HTTP/1.1 200", 0) != 0) {
+      exchange(port, "GET /api/status HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").rfind("HTTP/1.1 200", 0) !=
+          0) {
     std::fprintf(stderr, "finding: the server stopped answering\n");
     std::abort();
   }

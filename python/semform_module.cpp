@@ -252,7 +252,8 @@ PYBIND11_MODULE(_semform, m) {
                return x.options().voxelSize > 0 ? x.options().voxelSize : x.document().sampling.voxelSize;
              });
            })
-      .def("document", [](PySession& s) { return s.run([](Session& x) { return semform::dumpFinite(x.documentJson()); }); })
+      .def("document",
+           [](PySession& s) { return s.run([](Session& x) { return semform::dumpFinite(x.documentJson()); }); })
       .def("solve", [](PySession& s) { return s.run([](Session& x) { return semform::dumpFinite(x.solve()); }); })
       .def("check", [](PySession& s) { return s.run([](Session& x) { return semform::dumpFinite(x.check()); }); })
       .def(
@@ -276,8 +277,7 @@ PYBIND11_MODULE(_semform, m) {
           "apply",
           [](PySession& s, const std::string& opsText, bool accept, bool keepGoing) {
             return s.run([&](Session& x) {
-              const auto ops =
-                  semform::parseOperations(
+              const auto ops = semform::parseOperations(
                   semform::parseJsonText(opsText, "<operations>", semform::session::documentLimits(x.options())),
                   "<operations>");
               return semform::dumpFinite(x.apply(ops, {accept, keepGoing}));
@@ -292,7 +292,9 @@ PYBIND11_MODULE(_semform, m) {
           [](PySession& s, const std::string& dir, const std::string& slices) {
             if (!slices.empty() && (slices.size() != 1 || std::string("xyz").find(slices) == std::string::npos))
               throw semform::InputError("slices", "expects an axis: 'x', 'y' or 'z', got '" + slices + "'");
-            return s.run([&](Session& x) { return semform::dumpFinite(x.exportTo({dir, slices.empty() ? '\0' : slices[0]})); });
+            return s.run([&](Session& x) {
+              return semform::dumpFinite(x.exportTo({dir, slices.empty() ? '\0' : slices[0]}));
+            });
           },
           py::arg("dir"), py::arg("slices") = "")
       .def("level_set",

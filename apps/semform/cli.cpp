@@ -26,7 +26,6 @@
 
 namespace semform::cli {
 
-
 void printJson(const nlohmann::ordered_json& document) {
   std::cout << dumpFinite(document, 2) << "\n";
 }

@@ -9,19 +9,21 @@
 // how long a slow or silent client holds a worker.
 
 #include "cli_common.h"
-#include "serve_connections.h"
-#include "semform/kernel/json_writer.h"
-#include "semform/nurbs/atomic_write.h"
 #include "semform/kernel/json_reader.h"
+#include "semform/kernel/json_writer.h"
 #include "semform/kernel/model_document.h"
+#include "semform/nurbs/atomic_write.h"
 #include "semform/nurbs/error.h"
 #include "semform/session/scene.h"
 #include "semform/validity/class_validation.h"
+#include "serve_connections.h"
 
 #include <algorithm>
+#include <arpa/inet.h>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <httplib.h>
@@ -29,14 +31,12 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <netinet/in.h>
 #include <optional>
+#include <poll.h>
 #include <pthread.h>
 #include <set>
 #include <sstream>
-#include <arpa/inet.h>
-#include <cstring>
-#include <netinet/in.h>
-#include <poll.h>
 #include <sys/socket.h>
 #include <thread>
 
@@ -327,7 +327,8 @@ void sendJson(httplib::Response& res, int status, const json& body) {
   // refuses to print one): the request is refused, naming where.
   if (const std::string at = firstNonFinite(body); !at.empty()) {
     const InputError e = nonFiniteResult(at);
-    const int revision = body.contains("revision") && body["revision"].is_number_integer() ? body["revision"].get<int>() : -1;
+    const int revision =
+        body.contains("revision") && body["revision"].is_number_integer() ? body["revision"].get<int>() : -1;
     sendError(res, 400, e.what(), revision, at);
     return;
   }
@@ -485,8 +486,8 @@ void routes(httplib::Server& http, Server& S) {
         return httplib::Server::HandlerResponse::Handled;
       }
       const std::string declared = req.get_header_value("Content-Length");
-      if (!chunked && (declared.empty() || declared.size() > 19 ||
-                       declared.find_first_not_of("0123456789") != std::string::npos)) {
+      if (!chunked &&
+          (declared.empty() || declared.size() > 19 || declared.find_first_not_of("0123456789") != std::string::npos)) {
         res.set_header("Connection", "close");
         closeAfterAnswer = true;
         sendError(res, 400, "Content-Length '" + declared + "' is not a number of bytes", -1);
@@ -499,9 +500,8 @@ void routes(httplib::Server& http, Server& S) {
       if (length > 4 * S.maxBody) {
         res.set_header("Connection", "close");
         closeAfterAnswer = true;
-        sendError(res, 413, "request body of " + std::to_string(length) + " bytes, over the limit of " +
-                                sizeText(S.maxBody),
-                  -1);
+        sendError(res, 413,
+                  "request body of " + std::to_string(length) + " bytes, over the limit of " + sizeText(S.maxBody), -1);
         return httplib::Server::HandlerResponse::Handled;
       }
       S.guard->readingBody(length);
@@ -512,9 +512,8 @@ void routes(httplib::Server& http, Server& S) {
                                  : httplib::Server::HandlerResponse::Handled;
   });
   // After every answer: the connection waits for its next request.
-  http.set_logger([&S](const httplib::Request&, const httplib::Response&) {
-    S.guard->awaitRequest(std::chrono::seconds(2));
-  });
+  http.set_logger(
+      [&S](const httplib::Request&, const httplib::Response&) { S.guard->awaitRequest(std::chrono::seconds(2)); });
   http.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty())
       return;
@@ -660,51 +659,52 @@ void routes(httplib::Server& http, Server& S) {
             }));
   // Class validation reads a copy of the class library, so it runs outside
   // the session's lock: a long validation does not hold up edits.
-  http.Post("/api/validate-class", withBody(S, [&S](const httplib::Request&, const std::string& text,
-                                                     httplib::Response& res) {
-    int revision = -1;
-    ModelDocument library;
-    std::string name;
-    try {
-      const nlohmann::json body = parseBody(text, S, "{\"class\": NAME}");
-      JsonView v(body, "request body", "");
-      v.expectObject({"class", "samples", "seed", "definition"});
-      name = v["class"].string();
-      const int samples = v.has("samples") ? v["samples"].integer(1, kMaxClassSamples) : 64;
-      const std::uint64_t seed =
-          v.has("seed") ? static_cast<std::uint64_t>(v["seed"].integer(0, std::numeric_limits<int>::max())) : 1;
-      {
-        std::lock_guard<std::mutex> lock(S.mutex);
-        revision = S.session.revision();
-        library = S.session.document();
-      }
-      library.features.clear();
-      library.modelConstraints.clear();
-      if (v.has("definition")) {
-        // A draft of the class from the class editor, validated in place of
-        // the library's (the session's classes are left as they are).
-        nlohmann::json lib = {{"semform", 1}, {"classes", {{name, body["definition"]}}}};
-        ModelDocument draft;
-        try {
-          draft = parseModel(lib.dump(), library.path);
-        } catch (const DocumentError& e) {
-          std::string p = e.pointer();
-          const std::string prefix = "/classes/" + name;
-          if (p.rfind(prefix, 0) == 0)
-            p = "/definition" + p.substr(prefix.size());
-          sendError(res, 400, "request body#" + p + ": " + e.message(), revision, p);
-          return;
-        }
-        library.classes[name] = draft.classes.at(name);
-      }
-      const validity::ClassValidation cv = validity::validateClass(library, name, samples, seed);
-      sendJson(res, 200, withRevision(validity::toJson(cv), revision));
-    } catch (const InputError& e) {
-      // An unknown class is a missing resource (the message says "did you mean").
-      const bool unknown = !library.classes.empty() && !library.findClass(name);
-      sendInputError(res, e, unknown ? 404 : 400, revision);
-    }
-  }));
+  http.Post("/api/validate-class",
+            withBody(S, [&S](const httplib::Request&, const std::string& text, httplib::Response& res) {
+              int revision = -1;
+              ModelDocument library;
+              std::string name;
+              try {
+                const nlohmann::json body = parseBody(text, S, "{\"class\": NAME}");
+                JsonView v(body, "request body", "");
+                v.expectObject({"class", "samples", "seed", "definition"});
+                name = v["class"].string();
+                const int samples = v.has("samples") ? v["samples"].integer(1, kMaxClassSamples) : 64;
+                const std::uint64_t seed =
+                    v.has("seed") ? static_cast<std::uint64_t>(v["seed"].integer(0, std::numeric_limits<int>::max()))
+                                  : 1;
+                {
+                  std::lock_guard<std::mutex> lock(S.mutex);
+                  revision = S.session.revision();
+                  library = S.session.document();
+                }
+                library.features.clear();
+                library.modelConstraints.clear();
+                if (v.has("definition")) {
+                  // A draft of the class from the class editor, validated in place of
+                  // the library's (the session's classes are left as they are).
+                  nlohmann::json lib = {{"semform", 1}, {"classes", {{name, body["definition"]}}}};
+                  ModelDocument draft;
+                  try {
+                    draft = parseModel(lib.dump(), library.path);
+                  } catch (const DocumentError& e) {
+                    std::string p = e.pointer();
+                    const std::string prefix = "/classes/" + name;
+                    if (p.rfind(prefix, 0) == 0)
+                      p = "/definition" + p.substr(prefix.size());
+                    sendError(res, 400, "request body#" + p + ": " + e.message(), revision, p);
+                    return;
+                  }
+                  library.classes[name] = draft.classes.at(name);
+                }
+                const validity::ClassValidation cv = validity::validateClass(library, name, samples, seed);
+                sendJson(res, 200, withRevision(validity::toJson(cv), revision));
+              } catch (const InputError& e) {
+                // An unknown class is a missing resource (the message says "did you mean").
+                const bool unknown = !library.classes.empty() && !library.findClass(name);
+                sendInputError(res, e, unknown ? 404 : 400, revision);
+              }
+            }));
 
   // The page: only the assets read at start.
   http.Get(R"(/(.*))", [&S](const httplib::Request& req, httplib::Response& res) {

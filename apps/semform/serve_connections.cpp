@@ -47,7 +47,8 @@ std::optional<std::string> ConnectionGuard::admit(int fd) {
   if (connections_.size() >= limits_.total)
     refusal = "the server has " + std::to_string(connections_.size()) + " connections open, its limit; try again";
   else if (mine >= limits_.perClient)
-    refusal = "client " + client + " has " + std::to_string(mine) + " connections open, the limit per client; "
+    refusal = "client " + client + " has " + std::to_string(mine) +
+              " connections open, the limit per client; "
               "close some (or reuse them) and try again";
   Connection c;
   c.fd = refusal ? -1 : ::dup(fd);

@@ -1122,10 +1122,11 @@ implicit::DenseVoxels<std::int32_t> CellularModel::denseLabels() const {
   implicit::DenseVoxels<std::int32_t> out;
   if (lb.keys.empty())
     return out;
-  const auto [lo, shape] = labelBox(lb);
+  const auto box = labelBox(lb);
+  const Coord lo = box.first; // not a structured binding: clang 14 cannot capture one
   for (int a = 0; a < 3; ++a) {
     out.origin[static_cast<std::size_t>(a)] = lo[a];
-    out.shape[static_cast<std::size_t>(a)] = shape[static_cast<std::size_t>(a)];
+    out.shape[static_cast<std::size_t>(a)] = box.second[static_cast<std::size_t>(a)];
   }
   const std::size_t nx = static_cast<std::size_t>(out.shape[0]), ny = static_cast<std::size_t>(out.shape[1]),
                     nz = static_cast<std::size_t>(out.shape[2]);

@@ -1,6 +1,6 @@
 #include "semform/kernel/json_reader.h"
-#include "semform/nurbs/atomic_write.h"
 
+#include "semform/nurbs/atomic_write.h"
 #include "semform/nurbs/suggest.h"
 
 #include <array>

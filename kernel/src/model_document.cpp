@@ -574,7 +574,7 @@ struct Reader {
   std::uintmax_t includedBytes = 0; ///< all included files together, bounded by limits.maxBytes
 
   const std::map<std::string, std::shared_ptr<const FeatureClass>>& library(const JsonView& e, const fs::path& p,
-                                                                          const std::string& canon) {
+                                                                            const std::string& canon) {
     if (const auto it = libraries.find(canon); it != libraries.end())
       return it->second;
     if (static_cast<int>(stack.size()) >= limits.maxDepth)
@@ -808,12 +808,12 @@ void applyToDocument(ModelDocument& doc, const Operation& op) {
         fail("/params/" + jsonPointerEscape(param.first), "class " + c->name + " has no parameter '" + param.first +
                                                               "'" + didYouMean(param.first, c->parameterNames()));
     auto& ps = doc.features[i].params;
-    for (const auto& [name, value] : op.params) {
-      auto it = std::find_if(ps.begin(), ps.end(), [&](const auto& p) { return p.first == name; });
+    for (const auto& param : op.params) { // not a structured binding: clang 14 cannot capture one
+      auto it = std::find_if(ps.begin(), ps.end(), [&](const auto& p) { return p.first == param.first; });
       if (it == ps.end())
-        ps.emplace_back(name, value);
+        ps.push_back(param);
       else
-        it->second = value;
+        it->second = param.second;
     }
     break;
   }
@@ -821,7 +821,9 @@ void applyToDocument(ModelDocument& doc, const Operation& op) {
     inOperation([&] { validateFeature(doc, *op.added, doc.features.size(), op.pointer + "/feature"); });
     doc.features.push_back(*op.added);
     break;
-  case Operation::Kind::Remove: doc.features.erase(doc.features.begin() + static_cast<std::ptrdiff_t>(featureAt())); break;
+  case Operation::Kind::Remove:
+    doc.features.erase(doc.features.begin() + static_cast<std::ptrdiff_t>(featureAt()));
+    break;
   case Operation::Kind::AddConstraint: {
     const ModelConstraint& c = *op.constraint;
     for (const auto& e : doc.modelConstraints)

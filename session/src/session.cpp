@@ -263,8 +263,10 @@ JsonLimits documentLimits(const SessionOptions& options) {
   constexpr std::size_t kParseFactor = 32; // measured: 16 MB of JSON peaked at 433 MiB
   if (budget && budget / kParseFactor < limits.maxBytes) {
     limits.maxBytes = budget / kParseFactor;
-    limits.reason = " (reading JSON takes up to " + std::to_string(kParseFactor) + " times its size, and the memory "
-                    "budget is " + std::to_string(budget >> 20) + " MiB: --memory MiB or SEMFORM_MEMORY_MIB)";
+    limits.reason = " (reading JSON takes up to " + std::to_string(kParseFactor) +
+                    " times its size, and the memory "
+                    "budget is " +
+                    std::to_string(budget >> 20) + " MiB: --memory MiB or SEMFORM_MEMORY_MIB)";
   }
   return limits;
 }
@@ -537,9 +539,8 @@ EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& opti
       if (options.cancel && options.cancel->load())
         throw Cancelled(operationItem(ops[k], *s.state.doc));
       validity::EditOutcome e = s.naming([&] {
-        return inOperation(ops[k], *s.state.doc, [&] {
-          return validity::applyOperation(s.state.model, ops[k], s.checker, options.accept);
-        });
+        return inOperation(ops[k], *s.state.doc,
+                           [&] { return validity::applyOperation(s.state.model, ops[k], s.checker, options.accept); });
       });
       OperationResult& result = run.operations[k];
       result.report = e.report;
@@ -640,8 +641,8 @@ void Session::checkDenseMemory(std::size_t voxels, std::size_t bytesPerVoxel, co
   const double tol = impl_->options.exactTier ? h * implicit::kExactTierTolerance : 0;
   double features = 0;
   for (const auto& f : m.features())
-    features += static_cast<double>(implicit::estimatePeakBytes(f.brep, h, implicit::MemoryStage::Cells,
-                                                                m.document().sampling.narrowBand, tol));
+    features += static_cast<double>(
+        implicit::estimatePeakBytes(f.brep, h, implicit::MemoryStage::Cells, m.document().sampling.narrowBand, tol));
   impl_->naming([&] {
     implicit::checkDenseBudget(features, m.features().size(),
                                static_cast<double>(voxels) * static_cast<double>(bytesPerVoxel), what, h,

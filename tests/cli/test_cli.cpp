@@ -625,6 +625,23 @@ TEST(Cli, AListWithABadLaterOperationIsRefusedWholeAndNamesIt) {
   }
 }
 
+TEST(Cli, ADocumentLargerThanTheBudgetCanReadIsRefusedBeforeParsing) {
+  // 3 MB of document under a 64 MiB budget: reading JSON takes up to 32
+  // times its size, so at most 2 MiB is read (a 16 MB document peaked at
+  // 433 MiB under --memory 100 before).
+  std::ifstream in(kSrc + "/examples/freeform_boss.json");
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  std::string inc = "\"classes/standard.json\"";
+  text.replace(text.find(inc), inc.size(), "\"" + kSrc + "/examples/classes/standard.json\"");
+  text.insert(text.rfind('}'), std::string(3 << 20, ' '));
+  const std::string doc = writeTemp("padded.json", text);
+  const CliRun r = run("check " + doc + " --memory 64");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("more than the limit of 2097152"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("memory budget is 64 MiB"), std::string::npos) << r.err;
+  EXPECT_EQ(run("check " + doc).code, 0); // the default budget reads it
+}
+
 TEST(Cli, InputsThatCannotBeReadAreRefusedWithTheReason) {
   // Regular files only: a device, a FIFO nobody writes to and a folder are
   // refused at once (they were read until memory ran out, or blocked forever).

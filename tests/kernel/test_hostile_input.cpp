@@ -88,8 +88,8 @@ TEST(HostileInput, IncludesAreReadOncePerFileWhateverTheGraph) {
   fs::copy_file(dir.path / ("lib" + std::to_string(levels) + ".json"), dir.path / "copy.json");
   doc["include"] = {"lib0.json", "copy.json"};
   std::ofstream(dir.path / "m2.json") << doc.dump();
-  EXPECT_TRUE(throwsInputError([&] { readModel((dir.path / "m2.json").string()); }, "m2.json#/include/1",
-                               "defined twice"));
+  EXPECT_TRUE(
+      throwsInputError([&] { readModel((dir.path / "m2.json").string()); }, "m2.json#/include/1", "defined twice"));
 }
 
 TEST(HostileInput, IncludeDepthAndTotalSizeAreBounded) {
@@ -112,8 +112,8 @@ TEST(HostileInput, IncludeDepthAndTotalSizeAreBounded) {
     list += (k ? ", " : "") + std::string("\"s") + std::to_string(k) + ".json\"";
   }
   std::ofstream(dir.path / "many.json") << R"({"semform": 1, "include": [)" << list << R"(], "features": []})";
-  EXPECT_TRUE(throwsInputError([&] { readModel((dir.path / "many.json").string(), small); }, "many.json#/include/",
-                               "in all"));
+  EXPECT_TRUE(
+      throwsInputError([&] { readModel((dir.path / "many.json").string(), small); }, "many.json#/include/", "in all"));
 }
 
 TEST(HostileInput, PathsWithANulByteAreRefusedNotCut) {
@@ -150,8 +150,8 @@ TEST(HostileInput, AnOperationListIsValidatedWholeBeforeAnythingIsApplied) {
        "ops.json#/1/feature/attach/to", "no face"},
       {R"({"op": "add", "feature": {"id": "boss", "class": "Rib", "attach": {"to": "base.top", "at": [1, 1, 20]}}})",
        "ops.json#/1/feature/id", "duplicate feature id"},
-      {R"({"op": "add_constraint", "constraint": {"id": "c", "relation": "boss.hieght == 3"}})", "ops.json#/1/constraint",
-       "unknown name"},
+      {R"({"op": "add_constraint", "constraint": {"id": "c", "relation": "boss.hieght == 3"}})",
+       "ops.json#/1/constraint", "unknown name"},
       {R"({"op": "add_constraint", "constraint": {"id": "c", "distance": ["boss.nope", "base.o"], "value": 1}})",
        "ops.json#/1/constraint", "no point"},
       {R"({"op": "remove_constraint", "constraint": "none"})", "ops.json#/1/constraint", "unknown model constraint"},
@@ -164,7 +164,8 @@ TEST(HostileInput, AnOperationListIsValidatedWholeBeforeAnythingIsApplied) {
   }
   // Later operations see the earlier ones: a feature the list adds can be modified, one it removes cannot.
   EXPECT_NO_THROW(validateOperations(
-      doc, ops(R"({"op": "add", "feature": {"id": "rib", "class": "Rib", "attach": {"to": "base.top", "at": [10, 5, 20]}}},
+      doc,
+      ops(R"({"op": "add", "feature": {"id": "rib", "class": "Rib", "attach": {"to": "base.top", "at": [10, 5, 20]}}},
                   {"op": "modify", "feature": "rib", "params": {"height": 4}})")));
   EXPECT_TRUE(throwsInputError(
       [&] {

@@ -43,7 +43,7 @@ def test_several_models_in_several_threads_through_every_call_that_releases_the_
                 r["level_set"] = m.level_set("boss")["distance"].shape
                 r["cells"] = len(m.cells()["cells"])
                 r["check"] = m.check()["valid"]
-                r["apply"] = m.apply([{{"op": "modify", "feature": "boss", "params": {{"height": 9 + 0.1 * k}}}}])["committed"]
+                r["apply"] = m.apply([{{"op": "modify", "feature": "boss", "params": {{"height": [9, 9.05, 9.1, 9.2][k]}}}}])["committed"]
                 r["export"] = os.path.basename(m.export(os.path.join(out, "e%d" % k))["vdb"])
                 results[k] = r
             except Exception as e:

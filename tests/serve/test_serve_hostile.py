@@ -5,34 +5,13 @@ half-applied lists, slow and stalled clients beside normal ones, SIGTERM in
 the middle of a long list. Loopback only; every loop is bounded in count
 and time. Figures: docs/reliability.md."""
 
-import http.client
 import json
-import os
 import signal
 import socket
 import threading
 import time
 
-import pytest
-
-from test_serve_api import Server, modify  # the same server harness
-
-SRC = os.environ.get("SEMFORM_SOURCE_DIR", ".")
-
-
-@pytest.fixture()
-def model_dir(tmp_path):
-    import shutil
-    shutil.copy(os.path.join(SRC, "examples", "freeform_boss.json"), tmp_path / "model.json")
-    shutil.copytree(os.path.join(SRC, "examples", "classes"), tmp_path / "classes")
-    return tmp_path
-
-
-@pytest.fixture()
-def server(model_dir):
-    s = Server(str(model_dir / "model.json"))
-    yield s
-    assert s.stop() == 0
+from test_serve_api import Server, model_dir, modify, server  # noqa: F401 (fixtures) the same harness
 
 
 def raw(server, data, source="127.0.0.1", timeout=10):
