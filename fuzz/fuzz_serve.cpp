@@ -19,7 +19,7 @@
 
 namespace {
 
-std::string exchange(int port, const std::string& request) {
+std::string roundTrip(int port, const std::string& request) {
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
@@ -53,7 +53,7 @@ std::string exchange(int port, const std::string& request) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const int port =
       semform::cli::startServerForFuzzing(std::string(SEMFORM_SOURCE_DIR) + "/fuzz/seeds/ops_model.json");
-  const std::string answer = exchange(port, std::string(reinterpret_cast<const char*>(data), size));
+  const std::string answer = roundTrip(port, std::string(reinterpret_cast<const char*>(data), size));
   if (answer.rfind("HTTP/1.1 5", 0) == 0 && answer.rfind("HTTP/1.1 503", 0) != 0) {
     std::fprintf(stderr, "finding: an internal error answered:\n%.2000s\n", answer.c_str());
     std::abort();
@@ -61,7 +61,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // Still serving: a well-formed request is answered after whatever came before.
   static int calls = 0;
   if (++calls % 64 == 0 &&
-      exchange(port, "GET /api/status HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").rfind("HTTP/1.1 200", 0) !=
+      roundTrip(port, "GET /api/status HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").rfind("HTTP/1.1 200", 0) !=
           0) {
     std::fprintf(stderr, "finding: the server stopped answering\n");
     std::abort();
