@@ -58,6 +58,8 @@ constexpr int kMaxClassSamples = 4096;
 /// Operations one request may carry: at tens of milliseconds each, a list
 /// this long holds the session for under a minute (and is cancellable).
 constexpr std::size_t kMaxOperations = 1000;
+/// How long a connection may wait idle for its next request.
+constexpr int kKeepAliveSeconds = 2;
 
 // Debian's cpp-httplib compresses answers whose type is exactly
 // "application/json", "application/javascript" or text/* with brotli at its
@@ -121,12 +123,15 @@ std::map<std::string, Asset> loadAssets(const fs::path& dir) {
   return out;
 }
 
-/// cpp-httplib 0.11 listens with a backlog of 5 (compiled into Debian's
-/// library): a burst of clients past it can be refused. listen() again on
-/// the bound socket raises it (Linux updates the backlog of a listening socket).
 /// Set while a request is handled when its connection must close after the
 /// answer (a body left unread: what follows it is not a request).
 thread_local bool closeAfterAnswer = false;
+
+/// The answer in `res` ends its connection (see closeAfterAnswer).
+void closeAfter(httplib::Response& res) {
+  res.set_header("Connection", "close");
+  closeAfterAnswer = true;
+}
 
 /// A connection's socket as httplib's Stream: reads buffered, each read and
 /// write bounded by its timeout (as httplib's own SocketStream, which is not
@@ -157,33 +162,14 @@ public:
       return -1;
     return ::send(fd_, ptr, size, MSG_NOSIGNAL);
   }
-  void get_remote_ip_and_port(std::string& ip, int& port) const override { address(::getpeername, ip, port); }
-  void get_local_ip_and_port(std::string& ip, int& port) const override { address(::getsockname, ip, port); }
+  void get_remote_ip_and_port(std::string& ip, int& port) const override { socketAddress(fd_, true, ip, port); }
+  void get_local_ip_and_port(std::string& ip, int& port) const override { socketAddress(fd_, false, ip, port); }
   socket_t socket() const override { return fd_; }
 
 private:
   bool wait(short events, int ms) const {
     pollfd p{fd_, events, 0};
     return ::poll(&p, 1, ms) > 0 && (p.revents & events);
-  }
-  template <class Get> void address(Get get, std::string& ip, int& port) const {
-    sockaddr_storage a{};
-    socklen_t len = sizeof(a);
-    ip.clear();
-    port = 0;
-    if (get(fd_, reinterpret_cast<sockaddr*>(&a), &len) != 0)
-      return;
-    char text[INET6_ADDRSTRLEN] = {};
-    if (a.ss_family == AF_INET) {
-      const auto* v4 = reinterpret_cast<const sockaddr_in*>(&a);
-      ::inet_ntop(AF_INET, &v4->sin_addr, text, sizeof(text));
-      port = ntohs(v4->sin_port);
-    } else if (a.ss_family == AF_INET6) {
-      const auto* v6 = reinterpret_cast<const sockaddr_in6*>(&a);
-      ::inet_ntop(AF_INET6, &v6->sin6_addr, text, sizeof(text));
-      port = ntohs(v6->sin6_port);
-    }
-    ip = text;
   }
   int fd_, readMs_, writeMs_;
   char buffer_[4096];
@@ -206,7 +192,6 @@ public:
 
 private:
   static constexpr int kRequestsPerConnection = 100;
-  static constexpr int kKeepAliveMs = 2000;
 
   bool process_and_close_socket(socket_t sock) override {
     if (const auto refusal = guard_.admit(sock)) {
@@ -221,7 +206,7 @@ private:
       // The next request, or the end of the keep-alive wait (the stop of the
       // server is seen within a tenth of a second).
       bool ready = false;
-      for (int waited = 0; waited < kKeepAliveMs && svr_sock_ != INVALID_SOCKET && !ready; waited += 100) {
+      for (int waited = 0; waited < kKeepAliveSeconds * 1000 && svr_sock_ != INVALID_SOCKET && !ready; waited += 100) {
         pollfd p{sock, POLLIN, 0};
         ready = ::poll(&p, 1, 100) > 0;
       }
@@ -450,8 +435,7 @@ template <class Handle> httplib::Server::HandlerWithContentReader withBody(Serve
     });
     S.guard->handling();
     if (over || !read) {
-      res.set_header("Connection", "close");
-      closeAfterAnswer = true;
+      closeAfter(res);
       if (over || res.status == 413)
         sendError(res, 413, "request body over the limit of " + sizeText(S.maxBody), -1);
       else
@@ -488,8 +472,7 @@ void routes(httplib::Server& http, Server& S) {
       const std::string declared = req.get_header_value("Content-Length");
       if (!chunked &&
           (declared.empty() || declared.size() > 19 || declared.find_first_not_of("0123456789") != std::string::npos)) {
-        res.set_header("Connection", "close");
-        closeAfterAnswer = true;
+        closeAfter(res);
         sendError(res, 400, "Content-Length '" + declared + "' is not a number of bytes", -1);
         return httplib::Server::HandlerResponse::Handled;
       }
@@ -498,8 +481,7 @@ void routes(httplib::Server& http, Server& S) {
       // bounded by the body deadline), so that a client still sending it
       // sees the 413; one claimed far over it is not waited for.
       if (length > 4 * S.maxBody) {
-        res.set_header("Connection", "close");
-        closeAfterAnswer = true;
+        closeAfter(res);
         sendError(res, 413,
                   "request body of " + std::to_string(length) + " bytes, over the limit of " + sizeText(S.maxBody), -1);
         return httplib::Server::HandlerResponse::Handled;
@@ -512,13 +494,14 @@ void routes(httplib::Server& http, Server& S) {
                                  : httplib::Server::HandlerResponse::Handled;
   });
   // After every answer: the connection waits for its next request.
-  http.set_logger(
-      [&S](const httplib::Request&, const httplib::Response&) { S.guard->awaitRequest(std::chrono::seconds(2)); });
-  http.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
+  http.set_logger([&S](const httplib::Request&, const httplib::Response&) {
+    S.guard->awaitRequest(std::chrono::seconds(kKeepAliveSeconds));
+  });
+  http.set_error_handler([&S](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty())
       return;
     if (res.status == 413)
-      sendError(res, 413, "request body over " + std::to_string(kMaxBody >> 20) + " MiB", -1);
+      sendError(res, 413, "request body over the limit of " + sizeText(S.maxBody), -1);
     else if (res.status == 404)
       sendError(res, 404, "no such path: " + req.method + " " + req.path, -1);
     else
@@ -730,6 +713,23 @@ void routes(httplib::Server& http, Server& S) {
   });
 }
 
+/// The server as `semform serve` runs it: limits within the session's
+/// memory budget, the worker pool, timeouts and the routes.
+void configure(HttpServer& http, Server& S, ConnectionGuard& guard, const session::SessionOptions& so) {
+  S.guard = &guard;
+  S.limits = session::documentLimits(so);
+  S.maxBody = std::min(kMaxBody, S.limits.maxBytes);
+  // More workers than admitted connections: an admitted one never waits
+  // for a worker, and one past the caps still gets its 503 at once.
+  http.new_task_queue = [] { return new httplib::ThreadPool(72); };
+  http.set_payload_max_length(S.maxBody);
+  http.set_read_timeout(5, 0);
+  http.set_write_timeout(10, 0);
+  http.set_keep_alive_timeout(kKeepAliveSeconds);
+  http.set_tcp_nodelay(true); // headers and body go out as written (no Nagle delay on small answers)
+  routes(http, S);
+}
+
 } // namespace
 
 int runServe(std::vector<std::string> args) {
@@ -762,8 +762,6 @@ int runServe(std::vector<std::string> args) {
   Server S(session::Session::load(modelPath, so));
   S.savePath = save;
   S.token = token;
-  S.limits = session::documentLimits(so);
-  S.maxBody = std::min(kMaxBody, S.limits.maxBytes);
   const fs::path page = webDir();
   S.assets = loadAssets(page);
   if (S.assets.empty())
@@ -778,17 +776,8 @@ int runServe(std::vector<std::string> args) {
   pthread_sigmask(SIG_BLOCK, &stopSignals, nullptr);
 
   ConnectionGuard guard({});
-  S.guard = &guard;
   HttpServer http(guard);
-  // More workers than admitted connections: an admitted one never waits
-  // for a worker, and one past the caps still gets its 503 at once.
-  http.new_task_queue = [] { return new httplib::ThreadPool(72); };
-  http.set_payload_max_length(S.maxBody);
-  http.set_read_timeout(5, 0);
-  http.set_write_timeout(10, 0);
-  http.set_keep_alive_timeout(2);
-  http.set_tcp_nodelay(true); // headers and body go out as written (no Nagle delay on small answers)
-  routes(http, S);
+  configure(http, S, guard, so);
   const int bound = port == 0 ? http.bind_to_any_port(host) : (http.bind_to_port(host, port) ? port : -1);
   if (bound < 0)
     throw InputError("--port", "cannot listen on " + host + ":" + std::to_string(port) +
@@ -841,11 +830,7 @@ int startServerForFuzzing(const std::string& modelPath) {
     so.exactTier = false;
     so.hints = false;
     auto* run = new Running(session::Session::load(modelPath, so));
-    run->S.guard = &run->guard;
-    run->S.limits = session::documentLimits(so);
-    run->http.new_task_queue = [] { return new httplib::ThreadPool(8); };
-    run->http.set_read_timeout(1, 0);
-    routes(run->http, run->S);
+    configure(run->http, run->S, run->guard, so);
     run->port = run->http.bind_to_any_port("127.0.0.1");
     run->thread = std::thread([run] { run->http.listen_after_bind(); });
     return run;

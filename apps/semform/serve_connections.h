@@ -78,6 +78,10 @@ private:
   std::thread watchdog_;
 };
 
+/// The address of a socket's peer (`peer`) or of its own end, as text and
+/// port; false (and "", 0) when it has none.
+bool socketAddress(int fd, bool peer, std::string& ip, int& port);
+
 /// Writes a short HTTP answer straight to a socket that httplib will not
 /// serve (refused at admission) and lets the client read it before closing.
 void answerAndClose(int fd, int status, const std::string& reason, const std::string& jsonBody);

@@ -174,12 +174,16 @@ void checkMemoryBudget(double featureBytes, std::size_t features, double voxelSi
                                    "SEMFORM_MEMORY_MIB)");
 }
 
-void checkDenseBudget(double featureBytes, std::size_t features, double denseBytes, const std::string& what,
-                      double voxelSize, std::size_t requestedBudget) {
+void checkDenseBudget(const std::vector<const nurbs::Brep*>& breps, double voxelSize, int narrowBand,
+                      double tessellationTolerance, double denseBytes, const std::string& what,
+                      std::size_t requestedBudget) {
   const std::size_t budget = memoryBudget(requestedBudget);
   if (!budget)
     return;
-  const double need = kProcessBytes + featureBytes + denseBytes;
+  double need = kProcessBytes + denseBytes;
+  for (const nurbs::Brep* b : breps)
+    need += estimate(*b, voxelSize, MemoryStage::Cells, narrowBand, tessellationTolerance);
+  const std::size_t features = breps.size();
   if (!(need <= static_cast<double>(budget)))
     throw InputError("memory", what + " makes a dense array of " + mib(denseBytes) + " MiB at voxel size " +
                                    formatNumber(voxelSize) + "; with the " + std::to_string(features) +

@@ -745,7 +745,7 @@ int FeatureModel::precedence(const std::string& id) const {
 FeatureModel FeatureModel::apply(const Operation& op) const {
   FeatureModel m;
   m.solved_ = solved_;
-  const std::string& file = op.file.empty() ? doc_.path : op.file;
+  const std::string& file = operationFile(op, doc_);
   if (op.kind == Operation::Kind::Remove && doc_.featureIndex(op.feature) >= 0) {
     // The dependency graph is the solved model's: checked here, not in applyToDocument.
     const auto fail = [&](const std::string& msg) { throw DocumentError(file, op.pointer + "/feature", msg); };

@@ -782,7 +782,7 @@ void validateModelConstraint(const ModelDocument& doc, const ModelConstraint& c,
 
 void applyToDocument(ModelDocument& doc, const Operation& op) {
   // Errors name the file the operation came from and its pointer there.
-  const std::string& file = op.file.empty() ? doc.path : op.file;
+  const std::string& file = operationFile(op, doc);
   const auto fail = [&](const std::string& sub, const std::string& msg) {
     throw DocumentError(file, op.pointer + sub, msg);
   };

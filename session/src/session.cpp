@@ -51,7 +51,7 @@ bool isSamplingError(const InputError& e) {
 
 /// Where an operation was read: its file (the model's when it has none) and pointer.
 std::string operationItem(const Operation& op, const ModelDocument& doc) {
-  return (op.file.empty() ? doc.path : op.file) + "#" + (op.pointer.empty() ? "/" : op.pointer);
+  return operationFile(op, doc) + "#" + (op.pointer.empty() ? "/" : op.pointer);
 }
 
 /// Runs one operation's work, naming the operation (file, pointer, feature)
@@ -69,7 +69,7 @@ template <class F> auto inOperation(const Operation& op, const ModelDocument& do
                                 : op.added          ? "feature '" + op.added->id + "'"
                                 : op.constraint     ? "model constraint '" + op.constraint->id + "'"
                                                     : "operation";
-    throw DocumentError(op.file.empty() ? doc.path : op.file, op.pointer, subject + ": " + e.what());
+    throw DocumentError(operationFile(op, doc), op.pointer, subject + ": " + e.what());
   }
 }
 
@@ -143,6 +143,15 @@ struct Session::Impl {
   }
 
   double voxelSize() const { return options.voxelSize > 0 ? options.voxelSize : state.doc->sampling.voxelSize; }
+  /// The sampling's certified tessellation error (0: the checks' own, h / 20).
+  double tessellationTolerance() const { return options.exactTier ? voxelSize() * implicit::kExactTierTolerance : 0; }
+  /// The current model's B-reps, for the memory estimates.
+  std::vector<const nurbs::Brep*> breps() const {
+    std::vector<const nurbs::Brep*> out;
+    for (const auto& f : model().features())
+      out.push_back(&f.brep);
+    return out;
+  }
 
   /// Runs f, naming where the voxel size came from in a sampling refusal
   /// (memory budget, voxel size): the document's `#/sampling/voxel_size`,
@@ -263,10 +272,8 @@ JsonLimits documentLimits(const SessionOptions& options) {
   constexpr std::size_t kParseFactor = 32; // measured: 16 MB of JSON peaked at 433 MiB
   if (budget && budget / kParseFactor < limits.maxBytes) {
     limits.maxBytes = budget / kParseFactor;
-    limits.reason = " (reading JSON takes up to " + std::to_string(kParseFactor) +
-                    " times its size, and the memory "
-                    "budget is " +
-                    std::to_string(budget >> 20) + " MiB: --memory MiB or SEMFORM_MEMORY_MIB)";
+    limits.reason = " (reading JSON takes up to " + std::to_string(kParseFactor) + " times its size, and the " +
+                    "memory budget is " + std::to_string(budget >> 20) + " MiB: --memory MiB or SEMFORM_MEMORY_MIB)";
   }
   return limits;
 }
@@ -515,17 +522,23 @@ EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& opti
   }
   // All or nothing for bad input: names checked on the document first ...
   validateOperations(*s.state.doc, ops);
-  // ... and whatever is found later undoes the whole list.
-  struct Saved {
-    State state;
-    std::vector<State> undo, redo;
-    int revision;
-  } saved{s.state, s.undo, s.redo, s.revision};
+  // ... and whatever is found later undoes the whole list. What the list
+  // changes of the history is kept aside as it goes, not copied up front:
+  // the redo stack when the first commit clears it, and the original undo
+  // states only when the history limit would drop one.
+  const State start = s.state;
+  const int startRevision = s.revision;
+  const std::size_t startUndo = s.undo.size();
+  std::optional<std::vector<State>> startRedo, startUndoStates;
   const auto rollBack = [&] {
-    s.undo = std::move(saved.undo);
-    s.redo = std::move(saved.redo);
-    s.revision = saved.revision;
-    s.moveTo(std::move(saved.state));
+    if (startUndoStates)
+      s.undo = std::move(*startUndoStates);
+    else
+      s.undo.erase(s.undo.begin() + static_cast<std::ptrdiff_t>(startUndo), s.undo.end());
+    if (startRedo)
+      s.redo = std::move(*startRedo);
+    s.revision = startRevision;
+    s.moveTo(start);
   };
   int committed = 0;
   bool reported = false;
@@ -533,9 +546,8 @@ EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& opti
   // checks covered everything it could change (its interaction scope), so
   // the next check() need not run them all again.
   bool knownValid = s.state.report && s.state.report->valid();
-  std::size_t k = 0;
   try {
-    for (; k < ops.size(); ++k) {
+    for (std::size_t k = 0; k < ops.size(); ++k) {
       if (options.cancel && options.cancel->load())
         throw Cancelled(operationItem(ops[k], *s.state.doc));
       validity::EditOutcome e = s.naming([&] {
@@ -556,7 +568,11 @@ EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& opti
       }
       if (e.committed) {
         s.undo.push_back(s.state);
+        if (!startUndoStates && s.undo.size() > s.options.historyLimit && startUndo > 0)
+          startUndoStates.emplace(s.undo.begin(), s.undo.begin() + static_cast<std::ptrdiff_t>(startUndo));
         s.trimHistory();
+        if (!startRedo)
+          startRedo = std::move(s.redo);
         s.redo.clear();
         ++s.revision;
         State next = stateOf(e.model);
@@ -624,29 +640,19 @@ void Session::save(const std::string& path) const {
 }
 
 void Session::checkMemory(implicit::MemoryStage stage) {
-  const FeatureModel& m = impl_->model();
-  std::vector<const nurbs::Brep*> breps;
-  for (const auto& f : m.features())
-    breps.push_back(&f.brep);
+  const std::vector<const nurbs::Brep*> breps = impl_->breps();
   impl_->naming([&] {
     implicit::checkMemoryBudget(breps, impl_->voxelSize(), stage, impl_->options.memoryBudget,
-                                m.document().sampling.narrowBand,
-                                impl_->options.exactTier ? impl_->voxelSize() * implicit::kExactTierTolerance : 0);
+                                impl_->model().document().sampling.narrowBand, impl_->tessellationTolerance());
   });
 }
 
 void Session::checkDenseMemory(std::size_t voxels, std::size_t bytesPerVoxel, const std::string& what) {
-  const FeatureModel& m = impl_->model();
-  const double h = impl_->voxelSize();
-  const double tol = impl_->options.exactTier ? h * implicit::kExactTierTolerance : 0;
-  double features = 0;
-  for (const auto& f : m.features())
-    features += static_cast<double>(
-        implicit::estimatePeakBytes(f.brep, h, implicit::MemoryStage::Cells, m.document().sampling.narrowBand, tol));
+  const std::vector<const nurbs::Brep*> breps = impl_->breps();
   impl_->naming([&] {
-    implicit::checkDenseBudget(features, m.features().size(),
-                               static_cast<double>(voxels) * static_cast<double>(bytesPerVoxel), what, h,
-                               impl_->options.memoryBudget);
+    implicit::checkDenseBudget(
+        breps, impl_->voxelSize(), impl_->model().document().sampling.narrowBand, impl_->tessellationTolerance(),
+        static_cast<double>(voxels) * static_cast<double>(bytesPerVoxel), what, impl_->options.memoryBudget);
   });
 }
 

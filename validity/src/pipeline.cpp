@@ -158,19 +158,7 @@ Trial trial(const FeatureModel& before, const Operation& op, Checker& checker) {
     // The parameters the operation set may already be out of range.
     if (op.kind == Operation::Kind::Modify || op.kind == Operation::Kind::Add) {
       ModelDocument d = before.document();
-      if (op.kind == Operation::Kind::Add)
-        d.features.push_back(*op.added);
-      else if (const int i = d.featureIndex(op.feature); i >= 0)
-        for (const auto& param : op.params) {
-          const std::string& n = param.first; // not a structured binding: clang 14 cannot capture one
-          const auto& v = param.second;
-          auto& ps = d.features[static_cast<std::size_t>(i)].params;
-          auto it = std::find_if(ps.begin(), ps.end(), [&](const auto& q) { return q.first == n; });
-          if (it == ps.end())
-            ps.emplace_back(n, v);
-          else
-            it->second = v;
-        }
+      applyToDocument(d, op); // validated already: apply() got as far as solving
       t.report.violations = documentParameterViolations(d, op.kind == Operation::Kind::Add ? op.added->id : op.feature);
     }
     t.report.violations.push_back(fromFeatureError(before.document(), e));

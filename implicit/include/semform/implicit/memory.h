@@ -44,10 +44,11 @@ void checkMemoryBudget(double featureBytes, std::size_t features, double voxelSi
                        std::size_t requestedBudget);
 
 /// The same for a dense copy of `denseBytes` (what `what` makes, e.g.
-/// "labels()") made on top of the features' estimate: refused at `memory`
-/// naming the array's size when the two together exceed the budget.
-void checkDenseBudget(double featureBytes, std::size_t features, double denseBytes, const std::string& what,
-                      double voxelSize, std::size_t requestedBudget);
+/// "labels()") made on top of the B-reps' Cells-stage estimate: refused at
+/// `memory` naming the array's size when the two together exceed the budget.
+void checkDenseBudget(const std::vector<const nurbs::Brep*>& breps, double voxelSize, int narrowBand,
+                      double tessellationTolerance, double denseBytes, const std::string& what,
+                      std::size_t requestedBudget);
 
 /// Physical memory of the machine in bytes (0 when unknown).
 std::size_t physicalMemoryBytes();

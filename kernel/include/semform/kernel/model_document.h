@@ -101,6 +101,11 @@ nlohmann::ordered_json modelToJson(const ModelDocument& doc);
 /// Writes the document atomically.
 void writeModel(const ModelDocument& doc, const std::string& path);
 
+/// The file an operation was read from: its own, else the model's.
+inline const std::string& operationFile(const Operation& op, const ModelDocument& doc) {
+  return op.file.empty() ? doc.path : op.file;
+}
+
 /// Applies one operation to the document alone (no solving): the checks
 /// that need no geometry — the feature, parameter, class, face, point and
 /// constraint names, duplicate ids, relations that parse — each a
