@@ -45,3 +45,19 @@ if(SEMFORM_BENCH_OCCT)
     message(STATUS "Open CASCADE B-rep headers or the shim not found: validity benchmarks run without BOPAlgo_CellsBuilder")
   endif()
 endif()
+
+# The benchmark families of issue 26 (bench/families/families.py), against
+# OCCT's General Fuse on the solids semform exports as STEP.
+add_executable(bench_families bench_families.cpp)
+semform_use_jemalloc(bench_families)
+target_link_libraries(bench_families PRIVATE semform::cells semform::io semform::kernel benchmark::benchmark semform_build_flags)
+target_compile_definitions(bench_families PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+if(SEMFORM_BENCH_OCCT AND SEMFORM_OCCT_INCLUDE AND SEMFORM_OCCT_TKBO AND EXISTS "${SEMFORM_OCCT_SHIM}/NCollection_AliasedArray.hxx")
+  find_library(SEMFORM_OCCT_TKSTEP TKSTEP)
+  if(SEMFORM_OCCT_TKSTEP)
+    target_compile_definitions(bench_families PRIVATE SEMFORM_HAVE_OCCT=1)
+    target_include_directories(bench_families SYSTEM PRIVATE ${SEMFORM_OCCT_INCLUDE} ${SEMFORM_OCCT_SHIM})
+    target_link_libraries(bench_families PRIVATE TKSTEP TKSTEPAttr TKSTEPBase TKSTEP209 TKXSBase TKShHealing TKBO TKBool
+                                                 TKTopAlgo TKGeomAlgo TKBRep TKGeomBase TKG3d TKG2d TKMath TKernel)
+  endif()
+endif()

@@ -4,6 +4,7 @@ find_package(OpenVDB REQUIRED)
 find_package(PNG REQUIRED)
 find_package(Freetype REQUIRED) # legend text in render.cpp (text.cpp)
 find_package(OpenEXR REQUIRED CONFIG)
+find_package(CGAL REQUIRED) # box intersection of triangle boxes (shared_volume.cpp)
 
 add_library(semform_cells STATIC
   src/cellular_model.cpp
@@ -16,6 +17,6 @@ add_library(semform_cells STATIC
 )
 add_library(semform::cells ALIAS semform_cells)
 target_include_directories(semform_cells PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(semform_cells PUBLIC semform::implicit semform::kernel PRIVATE $<BUILD_INTERFACE:semform_implicit_internal> OpenVDB::openvdb PNG::PNG Freetype::Freetype OpenEXR::OpenEXR nlohmann_json::nlohmann_json semform_build_flags)
+target_link_libraries(semform_cells PUBLIC semform::implicit semform::kernel PRIVATE $<BUILD_INTERFACE:semform_implicit_internal> OpenVDB::openvdb CGAL::CGAL PNG::PNG Freetype::Freetype OpenEXR::OpenEXR nlohmann_json::nlohmann_json semform_build_flags)
 set_target_properties(semform_cells PROPERTIES EXPORT_NAME cells)
 semform_install_library(semform_cells ${CMAKE_CURRENT_SOURCE_DIR}/include)

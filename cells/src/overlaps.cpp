@@ -2,9 +2,11 @@
 
 #include "features_internal.h"
 #include "occupancy.h"
+#include "semform/implicit/level_set.h"
 #include "semform/nurbs/error.h"
 #include "semform/nurbs/hash.h"
 #include "semform/nurbs/progress.h"
+#include "semform/nurbs/tessellation.h"
 #include "shared_volume.h"
 
 #include <algorithm>
@@ -111,7 +113,9 @@ bool meets(const std::vector<Segment2>& folds, double x0, double y0, double x1, 
 /// the triangles near the other feature.
 class PairDecider {
 public:
-  PairDecider(Feature a, Feature b, int maxDepth) : A_(a), B_(b), maxDepth_(maxDepth) {}
+  PairDecider(Feature a, Feature b, const OverlapOptions& o)
+      : A_(a), B_(b), maxDepth_(o.maxRefinement), options_(o),
+        finest_(o.finestTolerance > 0 ? o.finestTolerance : a->h * implicit::kExactTierTolerance) {}
 
   ExactOverlap run() {
     const double h = A_->h;
@@ -137,7 +141,11 @@ public:
         depth_ = std::max(depth_, s.depth);
       }
     const auto sigAt = [&](int i, int j) { return i < i0 || i > i1 || j < j0 || j > j1 ? 0 : at(i, j); };
-    for (int i = i0; i <= i1 && !found(); ++i)
+    // Meshes coarser than the finest tolerance are refined where the two
+    // can meet (contact()); their crossing then finds the slivers the
+    // refined rays below look for.
+    const bool refine = refinable(A_) || refinable(B_);
+    for (int i = i0; i <= i1 && !found() && !refine; ++i)
       for (int j = j0; j <= j1 && !found(); ++j) {
         const std::uint64_t s = at(i, j);
         bool foldA = false, foldB = false;
@@ -180,13 +188,15 @@ public:
     // artefact: a ray along a wall that another feature's face meets
     // tangentially runs inside both meshes' slivers for as long as the
     // contact is (a fillet on a boss's side: 0.99 mm shared, 0.002 mm³).
+    if (refine)
+      return contact(out);
     const detail::SharedVolume v = detail::sharedVolume(*A_, *B_, lo_, hi_, !found());
     const bool thick = v.area > 0 && 2 * v.volume / v.area > 2 * eps_ + 1e-12;
     listed_ = (found() || v.crossed) && thick;
     if (!listed_)
       return out;
     out.volume = v.volume;
-    out.bound = A_->mesh.errorBound * v.nearAreaA + B_->mesh.errorBound * v.nearAreaB + v.unresolved;
+    out.bound = A_->mesh.errorBound * v.boundAreaA + B_->mesh.errorBound * v.boundAreaB + v.unresolved;
     return out;
   }
 
@@ -197,6 +207,107 @@ public:
   bool found() const { return std::max(depth_, crossDepth_) > 2 * eps_ + 1e-12; }
 
 private:
+  /// Whether the feature's sampled mesh is coarser than the finest
+  /// tolerance and its B-rep is known (it can be tessellated again).
+  bool refinable(Feature f) const { return f->brep && f->mesh.regionErrorBound > finest_ * (1 + 1e-9); }
+
+  /// The bound a pair of shared volume v should reach.
+  double targetBound(double v) const {
+    const double h = A_->h;
+    return std::max(options_.relativeBound * std::abs(v), options_.absoluteBound * h * h * h);
+  }
+
+  /// The feature's mesh for this pair at error `tol` where the pair's
+  /// boxes meet (plus a margin wider than its coarse parts' error, so that
+  /// no point the pair tests lies near a coarse part) and at its sampling's
+  /// tolerance elsewhere: the sampled occupancy itself when that is fine
+  /// enough.
+  Feature refined(Feature f, double tol, std::shared_ptr<const Occupancy>& keep) const {
+    if (!f->brep || f->mesh.regionErrorBound <= tol * (1 + 1e-9))
+      return f;
+    nurbs::TessellationOptions to;
+    to.tolerance = tol;
+    to.coarseTolerance = std::max(f->tolerance, tol);
+    const double m = 3 * f->mesh.errorBound + 1e-3 * f->h;
+    nurbs::Box3 region;
+    region.lo = nurbs::Vec3(lo_[0], lo_[1], lo_[2]) - nurbs::Vec3::Constant(m);
+    region.hi = nurbs::Vec3(hi_[0], hi_[1], hi_[2]) + nurbs::Vec3::Constant(m);
+    to.fineRegions = {region};
+    // Rays are cast only at points the pair tests: outside the pair's
+    // (grown) box a point of one feature is outside the other's box, hence
+    // outside it, which a ray that sees nothing says too.
+    nurbs::Box3 pairBox;
+    pairBox.lo = nurbs::Vec3(lo_[0], lo_[1], lo_[2]) - nurbs::Vec3::Constant(f->h);
+    pairBox.hi = nurbs::Vec3(hi_[0], hi_[1], hi_[2]) + nurbs::Vec3::Constant(f->h);
+    keep = implicit::contactOccupancy(nurbs::tessellate(*f->brep, to), f->h, pairBox);
+    return keep.get();
+  }
+
+  /// The pair decided and measured on meshes refined where it can meet:
+  /// pairs the rays certified are first measured on the sampled meshes, and
+  /// refined only as far as their bound needs; the others are decided at
+  /// the finest tolerance.
+  ExactOverlap contact(ExactOverlap out) {
+    double want = finest_;
+    if (!found()) {
+      // No ray certifies the pair: sampled meshes that neither cross, nest
+      // nor come within their errors of each other bound solids that are apart.
+      const detail::SharedVolume v = detail::sharedVolume(*A_, *B_, lo_, hi_, true, true);
+      if (!v.crossed && !v.contained && !v.near)
+        return out;
+    } else {
+      const detail::SharedVolume v = detail::sharedVolume(*A_, *B_, lo_, hi_);
+      const double eA = A_->mesh.regionErrorBound, eB = B_->mesh.regionErrorBound;
+      const double bound = eA * v.boundAreaA + eB * v.boundAreaB + v.unresolved;
+      const double target = targetBound(v.volume);
+      if (bound <= target && v.area > 0 && 2 * v.volume / v.area > 2 * std::max(eA, eB) + 1e-12) {
+        listed_ = true;
+        out.volume = v.volume;
+        out.bound = bound;
+        return out;
+      }
+      // The bound is each mesh's tolerance times its area near the pair:
+      // the tolerance that reaches the target on the meshes that can be
+      // refined (a planar block's bound is 0 at any tolerance), with a margin.
+      double fixed = v.unresolved, area = 0;
+      (refinable(A_) ? area : fixed) += refinable(A_) ? v.boundAreaA : eA * v.boundAreaA;
+      (refinable(B_) ? area : fixed) += refinable(B_) ? v.boundAreaB : eB * v.boundAreaB;
+      if (area > 0 && target > fixed)
+        want = std::clamp(0.8 * (target - fixed) / area, finest_, std::max(eA, eB));
+    }
+    // The exact solids lie within their sampled meshes' errors of those
+    // meshes' boxes: the refined meshes are looked at over the pair's box
+    // grown by that much (a coarse circle's vertices miss its extremes).
+    const double grow = std::max(A_->mesh.errorBound, B_->mesh.errorBound);
+    for (int k = 0; k < 3; ++k) {
+      lo_[k] -= grow;
+      hi_[k] += grow;
+    }
+    for (int pass = 0; pass < 3; ++pass) {
+      std::shared_ptr<const Occupancy> ka, kb;
+      const Feature a = refined(A_, want, ka), b = refined(B_, want, kb);
+      const detail::SharedVolume v = detail::sharedVolume(*a, *b, lo_, hi_, !found(), true);
+      const double eA = a->mesh.regionErrorBound, eB = b->mesh.regionErrorBound;
+      const double bound = eA * v.boundAreaA + eB * v.boundAreaB + v.unresolved;
+      const bool thick = v.area > 0 && 2 * v.volume / v.area > 2 * std::max(eA, eB) + 1e-12;
+      listed_ = (found() || v.crossed || v.contained) && thick;
+      if (!listed_) {
+        if (found() && want > finest_) { // a ray said yes: measure at the finest before saying no
+          want = finest_;
+          continue;
+        }
+        return out;
+      }
+      out.volume = v.volume;
+      out.bound = bound;
+      const double target = targetBound(v.volume);
+      if (bound <= target || want <= finest_)
+        return out;
+      want = std::max(finest_, 0.8 * want * target / bound); // bound ∝ tolerance (or less)
+    }
+    return out;
+  }
+
   Sample sampleAt(double x, double y) {
     implicit::castZ(*A_, x, y, ca_);
     implicit::castZ(*B_, x, y, cb_);
@@ -228,6 +339,8 @@ private:
   Feature A_;
   Feature B_;
   int maxDepth_;
+  const OverlapOptions& options_;
+  double finest_;
   double lo_[3] = {0, 0, 0}, hi_[3] = {0, 0, 0};
   double eps_ = 0, depth_ = 0, crossDepth_ = 0; ///< crossDepth_: along x or y
   bool listed_ = false;
@@ -242,7 +355,7 @@ std::vector<ExactOverlap> decide(const std::vector<Feature>& feats, const std::v
   ProgressStage progress("deciding overlaps", pairs.size());
   tbb::parallel_for(std::size_t{0}, pairs.size(), [&](std::size_t k) {
     const auto [a, b] = pairs[k];
-    PairDecider pd(feats[static_cast<std::size_t>(a)], feats[static_cast<std::size_t>(b)], o.maxRefinement);
+    PairDecider pd(feats[static_cast<std::size_t>(a)], feats[static_cast<std::size_t>(b)], o);
     result[k] = pd.run();
     result[k].a = a;
     result[k].b = b;

@@ -2,6 +2,7 @@
 
 #include "union_find.h"
 
+#include <CGAL/box_intersection_d.h>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -59,7 +60,25 @@ struct Side {
   std::vector<Tri> tris;
   std::vector<Seg> segs;
   std::vector<Cut> cuts;
+  /// Per triangle: within the meshes' errors of a triangle of the other
+  /// mesh (no plane test separates them by more).
+  std::vector<char> near;
 };
+
+/// Whether some plane of the two triangles has all three corners of the
+/// other farther than `d` on one side: then they are more than d apart.
+bool apart(const Tri& t, const Tri& u, double d) {
+  const auto side = [d](const Tri& x, const Tri& plane) {
+    int above = 0, below = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double s = plane.n.dot(x.p[k] - plane.p[0]) / plane.nlen;
+      above += s > d;
+      below += s < -d;
+    }
+    return above == 3 || below == 3;
+  };
+  return side(t, u) || side(u, t);
+}
 
 /// The mesh's triangles whose boxes meet [lo, hi], and their area.
 std::vector<Tri> trianglesIn(const nurbs::TriangleMesh& m, const Vec3& lo, const Vec3& hi, double& area) {
@@ -250,8 +269,11 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
       ++si;
     while (ci < s.cuts.size() && s.cuts[ci].tri == t)
       ++ci;
-    if (T.n.z() == 0)
-      continue; // vertical: (z − z0) n_z vanishes on it
+    double& boundArea = s.lower ? out.boundAreaA : out.boundAreaB;
+    if (T.n.z() == 0) {
+      boundArea += 0.5 * T.nlen; // not classified: counted
+      continue;                  // vertical: (z − z0) n_z vanishes on it
+    }
     const Vec3 o = (T.p[0] + T.p[1] + T.p[2]) / 3;
     const double whole = 0.5 * T.n.z() * (o.z() - z0);
     if (s0 == si && c0 == ci) {
@@ -262,8 +284,11 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
         out.volume += whole;
         out.area += 0.5 * T.nlen;
       }
+      if (in || s.near[t])
+        boundArea += 0.5 * T.nlen;
       continue;
     }
+    boundArea += 0.5 * T.nlen; // cut by the other surface
     boundary.clear();
     for (std::size_t k = s0; k < si; ++k)
       boundary.emplace_back(s.segs[k].p, s.segs[k].q);
@@ -328,14 +353,17 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
 } // namespace
 
 SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double lo[3], const double hi[3],
-                          bool onlyIfCrossing) {
+                          bool onlyIfCrossing, bool orInside) {
   SharedVolume out;
   Vec3 blo(lo[0], lo[1], lo[2]), bhi(hi[0], hi[1], hi[2]);
   const double scale = 1 + std::max(blo.cwiseAbs().maxCoeff(), bhi.cwiseAbs().maxCoeff());
   // Faces closer than this are one face (decided by the +z lift).
-  const double tau = std::max(1e-3 * std::min(a.mesh.errorBound, b.mesh.errorBound), 1e-10 * scale);
-  blo.array() -= 4 * tau;
-  bhi.array() += 4 * tau;
+  // Regional meshes (the exact tier's contact meshes) are fine in the box: their fine bound counts.
+  const double tau = std::max(1e-3 * std::min(a.mesh.regionErrorBound, b.mesh.regionErrorBound), 1e-10 * scale);
+  // Triangles within the two errors of the other mesh can move the volume (boundArea).
+  const double reach = a.mesh.regionErrorBound + b.mesh.regionErrorBound + tau;
+  blo.array() -= 4 * tau + reach;
+  bhi.array() += 4 * tau + reach;
   Side A, B;
   A.self = &a;
   A.other = &b;
@@ -348,66 +376,59 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   if (A.tris.empty() && B.tris.empty())
     return out;
 
-  // Candidate triangle pairs by a sweep along the axis on which the
-  // triangles' boxes are shortest relative to the pair's box (one-way scan:
-  // each pair whose boxes meet within tau is met once, by the box that
-  // starts first). A rod's side strips run its whole length: along that
-  // axis every strip meets every other, across it only its neighbours. (A
-  // uniform grid visited each pair of overlapping strips in every cell they
-  // share — up to 256 times for two parallel rods.)
-  const Vec3 ext = bhi - blo;
-  int axis = 0;
-  {
-    double best = std::numeric_limits<double>::infinity();
+  // Candidate triangle pairs: CGAL's box intersection (a streaming segment
+  // tree over the three axes) on the triangles' boxes, A's grown by `grow`.
+  // A one-way sweep along one axis met every pair overlapping along that
+  // axis: two revolved knobs meeting at a random angle held tens of millions.
+  A.near.assign(A.tris.size(), 0);
+  B.near.assign(B.tris.size(), 0);
+  const double grow = std::max(tau, reach);
+  using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::uint32_t>;
+  const auto boxes = [](const std::vector<Tri>& tris, double g) {
+    std::vector<Box> list;
+    list.reserve(tris.size());
+    for (std::uint32_t t = 0; t < tris.size(); ++t) {
+      double lo3[3] = {tris[t].lo.x() - g, tris[t].lo.y() - g, tris[t].lo.z() - g};
+      double hi3[3] = {tris[t].hi.x() + g, tris[t].hi.y() + g, tris[t].hi.z() + g};
+      list.emplace_back(lo3, hi3, t);
+    }
+    return list;
+  };
+  std::vector<Box> ba = boxes(A.tris, grow), bb = boxes(B.tris, 0);
+  // Boxes within `grow`: the pair is looked at for nearness, and crossed
+  // when both boxes meet within tau and one of them is not vertical
+  // (vertical pairs contribute nothing to the integral).
+  const auto visit = [&](std::uint32_t ia, std::uint32_t ib) {
+    const Tri& ta = A.tris[ia];
+    const Tri& tb = B.tris[ib];
+    bool crossing = !(ta.n.z() == 0 && tb.n.z() == 0);
     for (int k = 0; k < 3; ++k) {
-      double spread = 0;
-      for (const auto* tris : {&A.tris, &B.tris})
-        for (const Tri& t : *tris)
-          spread += t.hi[k] - t.lo[k];
-      const double rel = spread / std::max(ext[k], 1e-300);
-      if (rel < best) {
-        best = rel;
-        axis = k;
-      }
+      const double gap = std::max(ta.lo[k] - tb.hi[k], tb.lo[k] - ta.hi[k]);
+      if (gap > grow)
+        return;
+      crossing = crossing && gap <= tau;
     }
-  }
-  const auto order = [&](const std::vector<Tri>& tris) {
-    std::vector<std::pair<double, std::uint32_t>> keyed(tris.size());
-    for (std::uint32_t t = 0; t < tris.size(); ++t)
-      keyed[t] = {tris[t].lo[axis], t};
-    std::sort(keyed.begin(), keyed.end());
-    std::vector<std::uint32_t> o(tris.size());
-    for (std::size_t k = 0; k < keyed.size(); ++k)
-      o[k] = keyed[k].second;
-    return o;
+    if ((!A.near[ia] || !B.near[ib]) && !apart(ta, tb, reach))
+      A.near[ia] = B.near[ib] = 1;
+    if (crossing)
+      intersect(ta, ia, tb, ib, tau, A, B);
   };
-  const std::vector<std::uint32_t> oa = order(A.tris), ob = order(B.tris);
-  const auto meets = [&](const Tri& ta, const Tri& tb) {
-    if (ta.n.z() == 0 && tb.n.z() == 0)
-      return false; // neither contributes
-    for (int k = 0; k < 3; ++k)
-      if (ta.lo[k] > tb.hi[k] + tau || tb.lo[k] > ta.hi[k] + tau)
-        return false;
-    return true;
-  };
-  for (std::size_t i = 0, j = 0; i < oa.size() && j < ob.size();) {
-    const Tri& ta = A.tris[oa[i]];
-    const Tri& tb = B.tris[ob[j]];
-    if (ta.lo[axis] <= tb.lo[axis]) {
-      for (std::size_t y = j; y < ob.size() && B.tris[ob[y]].lo[axis] <= ta.hi[axis] + tau; ++y)
-        if (meets(ta, B.tris[ob[y]]))
-          intersect(ta, oa[i], B.tris[ob[y]], ob[y], tau, A, B);
-      ++i;
-    } else {
-      for (std::size_t x = i; x < oa.size() && A.tris[oa[x]].lo[axis] <= tb.hi[axis] + tau; ++x)
-        if (meets(A.tris[oa[x]], tb))
-          intersect(A.tris[oa[x]], oa[x], tb, ob[j], tau, A, B);
-      ++j;
-    }
-  }
+  CGAL::box_intersection_d(ba.begin(), ba.end(), bb.begin(), bb.end(),
+                           [&](const Box& x, const Box& y) { visit(x.info(), y.info()); });
   out.crossed = !A.segs.empty() || !B.segs.empty();
-  if (onlyIfCrossing && !out.crossed)
-    return out;
+  out.near = std::find(A.near.begin(), A.near.end(), 1) != A.near.end();
+  if (onlyIfCrossing && !out.crossed) {
+    if (!orInside)
+      return out;
+    // Surfaces that do not cross: one solid inside the other, or apart.
+    std::vector<Crossing> buf;
+    const auto someInside = [&](const Side& s) {
+      return !s.tris.empty() && insideOther(s, (s.tris[0].p[0] + s.tris[0].p[1] + s.tris[0].p[2]) / 3, tau, buf);
+    };
+    out.contained = someInside(A) || someInside(B);
+    if (!out.contained)
+      return out;
+  }
   const double z0 = 0.5 * (lo[2] + hi[2]);
   integrate(A, tau, z0, out);
   integrate(B, tau, z0, out);

@@ -15,9 +15,22 @@ struct SharedVolume {
   double unresolved = 0;
   /// Whether the two meshes' surfaces cross anywhere in the box.
   bool crossed = false;
-  /// Area of each mesh's triangles whose boxes meet the box (where its
-  /// tessellation error can move the shared volume).
+  /// Where they do not cross (asked with orInside): one solid lies inside the other.
+  bool contained = false;
+  /// Some triangles of the two meshes are within the two meshes' errors of
+  /// each other (no plane test separates them): without that, a crossing or
+  /// nesting, the exact solids are apart.
+  bool near = false;
+  /// Area of each mesh's triangles whose boxes meet the box.
   double nearAreaA = 0, nearAreaB = 0;
+  /// Area of each mesh's triangles that can move the shared volume: those
+  /// inside the other mesh's solid or within the two meshes' errors of its
+  /// surface (no plane test separates them). The exact solids' shared
+  /// volume lies within errorA · boundAreaA + errorB · boundAreaB +
+  /// unresolved of `volume`: it differs from the meshes' only inside each
+  /// solid's error band where that band meets the other solid, and the other
+  /// solid lies within its error of its mesh.
+  double boundAreaA = 0, boundAreaB = 0;
   /// Area of the intersection's boundary (the parts of both meshes inside
   /// the other): 2·volume / area is its mean thickness.
   double area = 0;
@@ -40,8 +53,10 @@ struct SharedVolume {
 /// amount along +z: a rod standing on a block shares nothing with it, and
 /// two flush faces are counted once.
 /// With onlyIfCrossing, nothing is integrated (volume 0) unless the
-/// surfaces cross: one solid inside the other is then not looked for.
+/// surfaces cross (or, with orInside, unless one point of a mesh in the box
+/// lies inside the other solid: surfaces that do not cross are nested or
+/// apart); without orInside one solid inside the other is not looked for.
 SharedVolume sharedVolume(const implicit::Occupancy& a, const implicit::Occupancy& b, const double lo[3],
-                          const double hi[3], bool onlyIfCrossing = false);
+                          const double hi[3], bool onlyIfCrossing = false, bool orInside = false);
 
 } // namespace semform::cells::detail

@@ -10,6 +10,7 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/MeshToVolume.h>
+#include <optional>
 #include <tbb/parallel_for.h>
 
 namespace semform::implicit {
@@ -59,7 +60,7 @@ int LevelSet::narrowBand() const {
   return impl_->narrowBand;
 }
 double LevelSet::tessellationError() const {
-  return impl_->occupancy ? impl_->occupancy->mesh.errorBound : 0.0;
+  return impl_->occupancy ? impl_->distanceError() : 0.0;
 }
 std::size_t LevelSet::activeVoxelCount() const {
   return impl_->occupancy ? static_cast<std::size_t>(impl_->sdf()->activeVoxelCount()) : 0;
@@ -136,6 +137,13 @@ std::shared_ptr<const Occupancy> LevelSet::occupancy() const {
   return impl_->occupancy;
 }
 
+double LevelSet::Impl::distanceError() const {
+  if (!(distanceTolerance > 0 && occupancy->brep && distanceTolerance < occupancy->mesh.errorBound))
+    return occupancy->mesh.errorBound;
+  sdf(); // the finer mesh's bound, known once it is made
+  return distanceError_;
+}
+
 const openvdb::FloatGrid::Ptr& LevelSet::Impl::sdf() const {
   std::call_once(once_, [this] { build(); });
   return sdf_;
@@ -147,7 +155,14 @@ const openvdb::Int32Grid::Ptr& LevelSet::Impl::faces() const {
 
 void LevelSet::Impl::build() const {
   initOpenVdb();
-  const nurbs::TriangleMesh& mesh = occupancy->mesh;
+  // The distances from a finer tessellation than the occupancy's when one
+  // is asked for (sessions sample at h / 20 and export level sets exact to
+  // kExactTierTolerance·h).
+  std::optional<nurbs::TriangleMesh> finer;
+  if (distanceTolerance > 0 && occupancy->brep && distanceTolerance < occupancy->mesh.errorBound)
+    finer = nurbs::tessellate(*occupancy->brep, {distanceTolerance});
+  const nurbs::TriangleMesh& mesh = finer ? *finer : occupancy->mesh;
+  distanceError_ = mesh.errorBound;
   auto xform = sharedTransform(voxelSize);
   auto index = openvdb::Int32Grid::create(-1);
   const MeshAdapter adapter{mesh, *xform};
@@ -197,7 +212,8 @@ LevelSet sampleBrep(const nurbs::Brep& brep, const SamplingOptions& o, const std
   impl->name = name;
   impl->voxelSize = h;
   impl->narrowBand = o.narrowBand;
-  impl->occupancy = scanConvert(std::move(mesh), h);
+  impl->distanceTolerance = o.distanceTolerance;
+  impl->occupancy = scanConvert(std::move(mesh), h, 1e8, std::make_shared<const nurbs::Brep>(brep), to.tolerance);
   return LevelSet(std::move(impl));
 }
 

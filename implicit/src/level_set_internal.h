@@ -20,6 +20,10 @@ struct LevelSet::Impl {
   double voxelSize = 0;
   int narrowBand = 3;
   std::shared_ptr<const Occupancy> occupancy;
+  /// SamplingOptions::distanceTolerance (0: the distances come from the occupancy's mesh).
+  double distanceTolerance = 0;
+  /// The certified error of the mesh the distances come from.
+  double distanceError() const;
 
   /// The distance grid (negative inside, interior as tiles); built on first use, thread-safe.
   const openvdb::FloatGrid::Ptr& sdf() const;
@@ -31,6 +35,7 @@ private:
   mutable std::once_flag once_;
   mutable openvdb::FloatGrid::Ptr sdf_;
   mutable openvdb::Int32Grid::Ptr faces_;
+  mutable double distanceError_ = -1;
 };
 
 /// The transform every semform grid of voxel size h uses.

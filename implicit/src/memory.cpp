@@ -13,28 +13,41 @@ namespace semform::implicit {
 namespace {
 
 // Bytes per boundary voxel (control-net area / h²) at the peak of each
-// stage, at the default narrow band of 3 voxels; measured peaks (RSS of
-// the whole process, docs/reliability.md) were at most 150 (cells, check,
-// edit), 360 (render) and 550 (export) on the bracket, the rods and the
-// 5 000-feature plates, so these leave a margin of about 1.4 or more
-// (tests/faults/test_memory_budget.py holds every accepted run to the budget).
-constexpr double kCellsBytes = 250;
+// stage, at the default narrow band of 3 voxels. Sampling at h / 20 (the
+// sessions' and the checks' own), measured peaks less the process were
+// 75–100 per voxel of the control nets' area on the benchmark families
+// (docs/benchmarks.md "Memory estimate"), so these leave a margin of about
+// 1.3 or more (tests/faults/test_memory_budget.py holds every accepted run
+// to the budget and to the estimate).
+constexpr double kCellsBytes = 110;
 constexpr double kBandBytesRender = 50; ///< per narrow-band layer (2·band + 1 of them)
 constexpr double kBandBytesExport = 95;
 constexpr double kBlockBytes = 32;          ///< per block of 8³ voxels in the box (tiles, keys, labels)
 constexpr double kFeatureBytes = 256 << 10; ///< per feature (solids, records)
-/// Per estimated triangle of the certified tessellation (the mesh, its scan
-/// conversion's projections, adjacency and buckets, the refinement's
-/// temporaries). The count estimated from the net is close on faces curved
-/// one way (cylinders, extrusions, ruled faces) and runs low by up to 4 on
-/// faces curved both ways (lofts, sweeps; high by up to 10 on revolves),
-/// whose certified bounds refine further: a larger figure there.
-constexpr double kTriangleBytesSingly = 600;
-constexpr double kTriangleBytesDoubly = 6000;
+/// Per estimated triangle of the certified tessellation the occupancy is
+/// made from (the mesh, its scan conversion's projections, adjacency and
+/// buckets, the refinement's temporaries). The count estimated from the
+/// net is close on faces curved one way (cylinders, extrusions, ruled
+/// faces) and runs low by up to 4 on polynomial faces curved both ways
+/// (lofts, sweeps), whose certified bounds refine further: a larger figure
+/// there; on rational faces curved both ways (revolves: their nets turn
+/// through the circle's weighted corners) it runs high by up to 10.
+struct TriangleBytes {
+  double singly, doubly, rationalDoubly;
+};
+constexpr TriangleBytes kSampledTriangle{270, 3400, 450};
+/// The same for the exact overlap tier's refined meshes, per B-rep, counted
+/// as if the whole B-rep were refined to the finest tolerance (the mesh, its
+/// projections, buckets and adjacency, the shared volume's triangle
+/// records); a pair holds two such meshes. Fitted on the benchmark families:
+/// only the part near the other feature is refined, and only as far as the
+/// pair needs, so the figures are well below the full meshes' (a loft's
+/// pair held about a quarter of its full mesh, a swept rib's most of it).
+constexpr TriangleBytes kContactTriangle{6000, 1500, 1100};
 /// The process itself (libraries, thread stacks): `semform --version` holds
-/// 66 MiB, about 19 of them Open CASCADE's libraries (STEP export), which
-/// every semform process loads.
-constexpr double kProcessBytes = 84 << 20;
+/// 40 MiB (Open CASCADE's libraries load only with STEP export, a plugin);
+/// a check of a small model peaks at about 55 MiB.
+constexpr double kProcessBytes = 56 << 20;
 
 const char* stageName(MemoryStage s) {
   switch (s) {
@@ -71,10 +84,15 @@ bool planar(const nurbs::NurbsSurface& s) {
 /// corner turning θ between edges of mean length ℓ takes about
 /// sqrt(θ·ℓ / (8·tol)) segments; the face gets the largest count of its
 /// rows times that of its columns, twice (two triangles a cell).
-double tessellationBytes(const nurbs::NurbsSurface& s, double tol) {
+double tessellationBytes(const nurbs::NurbsSurface& s, double tol, const TriangleBytes& bytes) {
   const auto segments = [&](bool alongU) {
     const std::size_t n = alongU ? s.countU() : s.countV(), m = alongU ? s.countV() : s.countU();
     double best = 1;
+    // Degree 1: straight spans, whose corners are knots (grid lines the
+    // tessellation starts from): one segment per span, nothing to refine
+    // (a revolved polyline's profile direction).
+    if ((alongU ? s.degreeU() : s.degreeV()) == 1)
+      return std::max(best, static_cast<double>(n) - 1);
     for (std::size_t j = 0; j < m; ++j) {
       double count = 1;
       for (std::size_t i = 1; i + 1 < n; ++i) {
@@ -92,15 +110,22 @@ double tessellationBytes(const nurbs::NurbsSurface& s, double tol) {
   };
   // A planar face (a cap, a block's side) is refined along its boundary only.
   if (planar(s))
-    return 2 * (segments(true) + segments(false)) * kTriangleBytesSingly;
+    return 2 * (segments(true) + segments(false)) * bytes.singly;
   const double nu = segments(true), nv = segments(false);
-  return 2 * nu * nv * (nu > 1.5 && nv > 1.5 ? kTriangleBytesDoubly : kTriangleBytesSingly);
+  // Curved both ways (a straight direction, degree 1, splits at its knots only).
+  if (!(nu > 1.5 && nv > 1.5 && s.degreeU() > 1 && s.degreeV() > 1))
+    return 2 * nu * nv * bytes.singly;
+  bool rational = false;
+  for (std::size_t i = 0; i < s.countU() && !rational; ++i)
+    for (std::size_t j = 0; j < s.countV() && !rational; ++j)
+      rational = s.weight(i, j) != s.weight(0, 0);
+  return 2 * nu * nv * (rational ? bytes.rationalDoubly : bytes.doubly);
 }
 
 double estimate(const nurbs::Brep& brep, double h, MemoryStage stage, int band, double tol) {
   double area = 0, triangles = 0; // triangles: their bytes
   for (const auto& f : brep.faces()) {
-    triangles += tessellationBytes(f.surface, tol > 0 ? tol : h / 20);
+    triangles += tessellationBytes(f.surface, tol > 0 ? tol : h / 20, kSampledTriangle);
     const auto& s = f.surface;
     for (std::size_t i = 0; i + 1 < s.countU(); ++i)
       for (std::size_t j = 0; j + 1 < s.countV(); ++j) {
@@ -117,6 +142,11 @@ double estimate(const nurbs::Brep& brep, double h, MemoryStage stage, int band, 
     perVoxel += kBandBytesRender * layers;
   if (stage == MemoryStage::Export)
     perVoxel += kBandBytesExport * layers;
+  // A picture's and an export's distance grids come from the B-rep
+  // tessellated again at the finest tolerance (sessions' level sets).
+  if (stage != MemoryStage::Cells)
+    for (const auto& f : brep.faces())
+      triangles += tessellationBytes(f.surface, h * kFinestTolerance, kContactTriangle);
   const double blocks = (ext.x() / (8 * h) + 1) * (ext.y() / (8 * h) + 1) * (ext.z() / (8 * h) + 1);
   return kFeatureBytes + perVoxel * area / (h * h) + kBlockBytes * blocks + triangles;
 }
@@ -135,6 +165,13 @@ std::size_t physicalMemoryBytes() {
 std::size_t estimatePeakBytes(const nurbs::Brep& brep, double voxelSize, MemoryStage stage, int narrowBand,
                               double tessellationTolerance) {
   const double b = estimate(brep, voxelSize, stage, narrowBand, tessellationTolerance);
+  return b < 1.8e19 ? static_cast<std::size_t>(b) : std::numeric_limits<std::size_t>::max();
+}
+
+std::size_t estimateContactBytes(const nurbs::Brep& brep, double voxelSize) {
+  double b = 0;
+  for (const auto& f : brep.faces())
+    b += tessellationBytes(f.surface, voxelSize * kFinestTolerance, kContactTriangle);
   return b < 1.8e19 ? static_cast<std::size_t>(b) : std::numeric_limits<std::size_t>::max();
 }
 
@@ -161,11 +198,11 @@ void checkMemoryBudget(const std::vector<const nurbs::Brep*>& breps, double voxe
 }
 
 void checkMemoryBudget(double featureBytes, std::size_t features, double voxelSize, MemoryStage stage,
-                       std::size_t requestedBudget) {
+                       std::size_t requestedBudget, double transientBytes) {
   const std::size_t budget = memoryBudget(requestedBudget);
   if (!budget)
     return; // unknown machine memory and no budget given
-  const double need = kProcessBytes + featureBytes;
+  const double need = kProcessBytes + featureBytes + transientBytes;
   if (!(need <= static_cast<double>(budget)))
     throw InputError("memory", std::string(stageName(stage)) + " of the " + std::to_string(features) +
                                    " features at voxel size " + formatNumber(voxelSize) + " need about " + mib(need) +

@@ -327,13 +327,53 @@ std::vector<Segment2> foldsOf(const Occupancy& occ) {
 
 /// Buckets of the triangles projected along z (occ.projected) and of the
 /// fold edges (occ.folds) over the column squares.
-ColumnBuckets bucketsOf(const Occupancy& occ) {
+/// The extent along u of the part of a projected triangle (corners (u[k],
+/// v[k])) inside the band lo <= v <= hi, widened by `slack` on every side
+/// (the band too), as [a, b]; false when the triangle misses the band. That
+/// part is convex, its corners the triangle's corners in the band and its
+/// edges' crossings of the band's two lines.
+bool bandExtent(const double u[3], const double v[3], double lo, double hi, double slack, double& a, double& b) {
+  lo -= slack;
+  hi += slack;
+  a = std::numeric_limits<double>::infinity();
+  b = -a;
+  for (int k = 0; k < 3; ++k) {
+    if (v[k] >= lo && v[k] <= hi) {
+      a = std::min(a, u[k]);
+      b = std::max(b, u[k]);
+    }
+    const int j = (k + 1) % 3;
+    for (const double line : {lo, hi})
+      if ((v[k] < line && v[j] > line) || (v[k] > line && v[j] < line)) {
+        const double x = u[k] + (line - v[k]) / (v[j] - v[k]) * (u[j] - u[k]);
+        a = std::min(a, x);
+        b = std::max(b, x);
+      }
+  }
+  if (!(a <= b))
+    return false;
+  a -= slack;
+  b += slack;
+  return true;
+}
+
+/// The column buckets over the mesh's (x, y) extent, or over `footprint`'s
+/// part of it (rays outside it then see nothing); with `folds`, also the
+/// covered squares and the fold edges per square (the refined rays' search).
+ColumnBuckets bucketsOf(const Occupancy& occ, const nurbs::Box3* footprint = nullptr, bool folds = true) {
   const double h = occ.h;
   ColumnBuckets b;
-  b.i0 = static_cast<int>(std::floor(occ.bounds.lo[0] / h));
-  b.j0 = static_cast<int>(std::floor(occ.bounds.lo[1] / h));
-  b.ni = static_cast<int>(std::floor(occ.bounds.hi[0] / h)) - b.i0 + 1;
-  b.nj = static_cast<int>(std::floor(occ.bounds.hi[1] / h)) - b.j0 + 1;
+  double x0 = occ.bounds.lo[0], y0 = occ.bounds.lo[1], x1 = occ.bounds.hi[0], y1 = occ.bounds.hi[1];
+  if (footprint) {
+    x0 = std::max(x0, footprint->lo[0]);
+    y0 = std::max(y0, footprint->lo[1]);
+    x1 = std::max(x0, std::min(x1, footprint->hi[0]));
+    y1 = std::max(y0, std::min(y1, footprint->hi[1]));
+  }
+  b.i0 = static_cast<int>(std::floor(x0 / h));
+  b.j0 = static_cast<int>(std::floor(y0 / h));
+  b.ni = static_cast<int>(std::floor(x1 / h)) - b.i0 + 1;
+  b.nj = static_cast<int>(std::floor(y1 / h)) - b.j0 + 1;
   const std::size_t cols = static_cast<std::size_t>(b.ni) * static_cast<std::size_t>(b.nj);
   // The buckets' aspect follows the triangles': kx : ky as their summed
   // extents along x and y (powers of two up to 8, one of them 1).
@@ -377,44 +417,79 @@ ColumnBuckets bucketsOf(const Occupancy& occ) {
     for (std::size_t k = 0; k < count; ++k)
       forSlots(k, [&](std::size_t c) { items[at[c]++] = static_cast<Index>(k); });
   };
+  // A triangle is listed in the buckets its projection meets (not in
+  // every bucket of its box: an oblique rod's side strips are long
+  // diagonal slivers whose boxes cover its whole shadow, so a z ray there
+  // tested every strip), band by band along the box's shorter side.
+  const double slack = 1e-9 * h;
   const auto triangleBuckets = [&](std::size_t tri, const auto& visit) {
     const ProjectedTriangle& p = occ.projected[tri];
     int r[4];
     if (p.area == 0 || !range(p.lo[0], p.lo[1], p.hi[0], p.hi[1], r))
       return; // vertical: no z ray crosses it
     const int bi0 = r[0] / b.kx, bi1 = r[1] / b.kx, bj0 = r[2] / b.ky, bj1 = r[3] / b.ky;
-    for (int i = bi0; i <= bi1; ++i)
-      for (int j = bj0; j <= bj1; ++j)
-        visit(static_cast<std::size_t>(i) * static_cast<std::size_t>(b.bnj) + static_cast<std::size_t>(j));
+    const auto at = [&](int i, int j) {
+      visit(static_cast<std::size_t>(i) * static_cast<std::size_t>(b.bnj) + static_cast<std::size_t>(j));
+    };
+    if (bi1 - bi0 <= bj1 - bj0) {
+      for (int i = bi0; i <= bi1; ++i) { // bands of fixed x, the triangle's y extent in each
+        double lo = 0, hi = 0;
+        if (!bandExtent(p.y, p.x, (b.i0 + i * b.kx) * h, (b.i0 + (i + 1) * b.kx) * h, slack, lo, hi))
+          continue;
+        const int ja = std::max(static_cast<int>(std::floor(lo / h)) - b.j0, r[2]) / b.ky;
+        const int jb = std::min(static_cast<int>(std::floor(hi / h)) - b.j0, r[3]) / b.ky;
+        for (int j = ja; j <= jb; ++j)
+          at(i, j);
+      }
+    } else {
+      for (int j = bj0; j <= bj1; ++j) {
+        double lo = 0, hi = 0;
+        if (!bandExtent(p.x, p.y, (b.j0 + j * b.ky) * h, (b.j0 + (j + 1) * b.ky) * h, slack, lo, hi))
+          continue;
+        const int ia = std::max(static_cast<int>(std::floor(lo / h)) - b.i0, r[0]) / b.kx;
+        const int ib = std::min(static_cast<int>(std::floor(hi / h)) - b.i0, r[1]) / b.kx;
+        for (int i = ia; i <= ib; ++i)
+          at(i, j);
+      }
+    }
   };
   b.wide = occ.projected.size() > 0xffff;
   if (b.wide)
     bucket(occ.projected.size(), buckets, triangleBuckets, b.start, b.items32);
   else
     bucket(occ.projected.size(), buckets, triangleBuckets, b.start, b.items16);
-  // Covered squares: each box added to a difference array, then summed.
+  if (!folds) {
+    b.foldStart.assign(cols + 1, 0);
+    return b;
+  }
+  // Covered squares: per row of squares (fixed x), the squares each
+  // triangle's projection meets, added to a difference array along the
+  // row, then summed.
   {
     const std::size_t w = static_cast<std::size_t>(b.nj) + 1;
-    std::vector<std::int32_t> diff((static_cast<std::size_t>(b.ni) + 1) * w, 0);
+    std::vector<std::int32_t> diff(static_cast<std::size_t>(b.ni) * w, 0);
     for (const auto& p : occ.projected) {
       int r[4];
       if (p.area == 0 || !range(p.lo[0], p.lo[1], p.hi[0], p.hi[1], r))
         continue;
-      const auto x0 = static_cast<std::size_t>(r[0]), x1 = static_cast<std::size_t>(r[1]) + 1;
-      const auto y0 = static_cast<std::size_t>(r[2]), y1 = static_cast<std::size_t>(r[3]) + 1;
-      ++diff[x0 * w + y0];
-      --diff[x0 * w + y1];
-      --diff[x1 * w + y0];
-      ++diff[x1 * w + y1];
+      for (int i = r[0]; i <= r[1]; ++i) {
+        double lo = 0, hi = 0;
+        if (!bandExtent(p.y, p.x, (b.i0 + i) * h, (b.i0 + i + 1) * h, slack, lo, hi))
+          continue;
+        const int ja = std::max(static_cast<int>(std::floor(lo / h)) - b.j0, r[2]);
+        const int jb = std::min(static_cast<int>(std::floor(hi / h)) - b.j0, r[3]);
+        if (ja > jb)
+          continue;
+        ++diff[static_cast<std::size_t>(i) * w + static_cast<std::size_t>(ja)];
+        --diff[static_cast<std::size_t>(i) * w + static_cast<std::size_t>(jb) + 1];
+      }
     }
     b.covered.assign(cols, 0);
-    std::vector<std::int32_t> row(w, 0); // running sums of the rows so far
     for (std::size_t i = 0; i < static_cast<std::size_t>(b.ni); ++i) {
       std::int32_t run = 0;
       for (std::size_t j = 0; j < static_cast<std::size_t>(b.nj); ++j) {
         run += diff[i * w + j];
-        row[j] += run;
-        b.covered[i * static_cast<std::size_t>(b.nj) + j] = row[j] > 0;
+        b.covered[i * static_cast<std::size_t>(b.nj) + j] = run > 0;
       }
     }
   }
@@ -534,28 +609,27 @@ std::pair<const Crossing*, const Crossing*> AxisScan::column(int i, int j) const
   return {items.data() + start[c], items.data() + start[c + 1]};
 }
 
-std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h, double maxBlocks) {
-  auto occ = std::make_shared<Occupancy>();
-  occ->h = h;
+namespace {
+
+/// The mesh's box, checked against the block keys' range.
+void boundsOf(const nurbs::TriangleMesh& mesh, Occupancy& occ) {
   for (const auto& v : mesh.vertices)
-    occ->bounds.extend(v);
+    occ.bounds.extend(v);
   if (mesh.vertices.empty())
-    occ->bounds.lo = occ->bounds.hi = nurbs::Vec3::Zero();
+    occ.bounds.lo = occ.bounds.hi = nurbs::Vec3::Zero();
   for (int a = 0; a < 3; ++a) {
-    checkIndex(occ->bounds.lo[a] / h);
-    checkIndex(occ->bounds.hi[a] / h);
+    checkIndex(occ.bounds.lo[a] / occ.h);
+    checkIndex(occ.bounds.hi[a] / occ.h);
   }
-  const nurbs::Vec3 span = (occ->bounds.hi - occ->bounds.lo) / h; // in voxels
-  const double cols = span.x() * span.y() + span.y() * span.z() + span.z() * span.x();
-  if (cols > 64.0 * maxBlocks)
-    throw InputError("voxel_size",
-                     "the feature spans " + formatNumber(cols) + " voxel columns; use a larger voxel size");
-  for (int a = 0; a < 3; ++a)
-    occ->scans[static_cast<std::size_t>(a)] = scanAxis(mesh, *occ, a);
-  occ->projected.resize(mesh.triangles.size());
+}
+
+/// What castZ and the exact tier read: the triangles projected along z,
+/// their adjacency, the fold edges and the column buckets (see bucketsOf).
+void prepareRays(nurbs::TriangleMesh mesh, Occupancy& occ, const nurbs::Box3* footprint = nullptr, bool folds = true) {
+  occ.projected.resize(mesh.triangles.size());
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     const Projected p = project(mesh, t, 2);
-    ProjectedTriangle& q = occ->projected[t];
+    ProjectedTriangle& q = occ.projected[t];
     for (int k = 0; k < 3; ++k) {
       q.x[k] = p.v[k].x;
       q.y[k] = p.v[k].y;
@@ -567,10 +641,38 @@ std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h,
     q.hi[1] = std::max({q.y[0], q.y[1], q.y[2]});
     q.area = p.valid ? p.area : 0.0;
   }
-  occ->adjacent = adjacencyOf(mesh);
-  occ->mesh = std::move(mesh);
-  occ->folds = foldsOf(*occ);
-  occ->buckets = bucketsOf(*occ);
+  occ.adjacent = adjacencyOf(mesh);
+  occ.mesh = std::move(mesh);
+  if (folds)
+    occ.folds = foldsOf(occ);
+  occ.buckets = bucketsOf(occ, footprint, folds);
+}
+
+} // namespace
+
+std::shared_ptr<const Occupancy> contactOccupancy(nurbs::TriangleMesh mesh, double h, const nurbs::Box3& footprint) {
+  auto occ = std::make_shared<Occupancy>();
+  occ->h = h;
+  boundsOf(mesh, *occ);
+  prepareRays(std::move(mesh), *occ, &footprint, false);
+  return occ;
+}
+
+std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h, double maxBlocks,
+                                             std::shared_ptr<const nurbs::Brep> brep, double tolerance) {
+  auto occ = std::make_shared<Occupancy>();
+  occ->h = h;
+  occ->brep = std::move(brep);
+  occ->tolerance = tolerance;
+  boundsOf(mesh, *occ);
+  const nurbs::Vec3 span = (occ->bounds.hi - occ->bounds.lo) / h; // in voxels
+  const double cols = span.x() * span.y() + span.y() * span.z() + span.z() * span.x();
+  if (cols > 64.0 * maxBlocks)
+    throw InputError("voxel_size",
+                     "the feature spans " + formatNumber(cols) + " voxel columns; use a larger voxel size");
+  for (int a = 0; a < 3; ++a)
+    occ->scans[static_cast<std::size_t>(a)] = scanAxis(mesh, *occ, a);
+  prepareRays(std::move(mesh), *occ);
   occ->blocks = blocksOf(*occ, maxBlocks);
   return occ;
 }

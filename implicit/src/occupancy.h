@@ -122,6 +122,11 @@ struct Occupancy {
   std::vector<std::array<std::int32_t, 3>> adjacent;
   FeatureBlocks blocks; ///< interior blocks from the z scan
   nurbs::Box3 bounds;   ///< the mesh's bounding box (world)
+  /// The B-rep the mesh was made from and the tolerance asked of it (the
+  /// exact tier tessellates it again, finer where another feature can meet
+  /// it); null for a mesh given as is.
+  std::shared_ptr<const nurbs::Brep> brep;
+  double tolerance = 0;
 };
 
 /// Scan-converts a closed, outward-wound mesh: rays through every voxel
@@ -131,7 +136,14 @@ struct Occupancy {
 /// triangle (a symbolic perturbation of the ray by (+δ, +δ²) in the column
 /// plane), so a watertight mesh has as many entries as exits on every ray.
 /// Throws InputError when the interior spans more than `maxBlocks` blocks.
-std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h, double maxBlocks = 1e8);
+std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h, double maxBlocks = 1e8,
+                                             std::shared_ptr<const nurbs::Brep> brep = nullptr, double tolerance = 0);
+
+/// Only what the exact tier's shared volumes need: the projected triangles,
+/// adjacency and column buckets over the (x, y) footprint of `footprint`
+/// (castZ outside it sees nothing: the caller tests no point there that
+/// could lie inside); no voxel-centre scans, blocks, folds or covered squares.
+std::shared_ptr<const Occupancy> contactOccupancy(nurbs::TriangleMesh mesh, double h, const nurbs::Box3& footprint);
 
 /// The crossings of a z ray at any (x, y) (world), sorted by z, from the
 /// triangles bucketed at its column square (same tie rule as the scan: a ray

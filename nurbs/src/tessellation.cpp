@@ -21,6 +21,7 @@ constexpr double kDedupe = 1e-12; // normalised parameters closer than this are 
 struct CellBound {
   double bound = 0;
   double eu = 0, ev = 0; // second differences along u and v (for choosing the split)
+  bool fine = true;      // the cell's control box meets a fine region (or none are given)
 };
 
 /// One face's tensor grid in normalised parameters (t in [0, 1]) and its
@@ -42,6 +43,8 @@ struct FaceGrid {
   /// doubles per visit.
   std::vector<double> bU, bV;
   std::vector<CellBound> bounds;
+  /// TessellationOptions::fineRegions (none: every cell is fine).
+  const std::vector<Box3>* regions = nullptr;
   double rawU(double t) const { return S->uStart() + t * (S->uEnd() - S->uStart()); }
   double rawV(double t) const { return S->vStart() + t * (S->vEnd() - S->vStart()); }
 };
@@ -225,6 +228,19 @@ CellBound computeCellBound(const FaceGrid& g, double t0, double t1, double r0, d
   for (std::size_t k = 0; k < netSize; ++k)
     minW = std::min(minW, P[k].w());
   CellBound cb;
+  // The cell lies in its control points' convex hull (positive weights), so
+  // in their box: a cell whose box meets no fine region lies outside them.
+  if (g.regions && !g.regions->empty()) {
+    Box3 box;
+    for (std::size_t k = 0; k < netSize; ++k)
+      box.extend(E[k]);
+    cb.fine = false;
+    for (const Box3& r : *g.regions)
+      if (box.meets(r)) {
+        cb.fine = true;
+        break;
+      }
+  }
   // A planar cell (every control point in one plane; weights positive)
   // lies in that plane, inside the region its boundary curves enclose: its
   // distance to the two triangles is at most its boundary curves' distance
@@ -340,8 +356,9 @@ void syncBounds(FaceGrid& g) {
 
 /// Refines one face's grid until every cell's bound is <= tol (or the cap).
 /// Returns true when anything was added.
-bool refineFace(FaceGrid& g, double tol, int maxCells) {
+bool refineFace(FaceGrid& g, double fineTol, double coarseTol, int maxCells) {
   bool changed = false;
+  const auto tolOf = [&](const CellBound& cb) { return cb.fine ? fineTol : coarseTol; };
   // A cell over the tolerance is split into k equal parts along the
   // direction its bound says, k predicted from the bound: a cell's
   // deviation from its two triangles shrinks with the square of its size,
@@ -351,8 +368,8 @@ bool refineFace(FaceGrid& g, double tol, int maxCells) {
   // just miss would be halved on the next pass, doubling it. Halving
   // overshot by up to twice the parts needed: a circle that needs 222
   // chords got 512 when its bound sat just above the tolerance at 256.
-  const auto parts = [&](double bound) {
-    return static_cast<int>(std::clamp(std::ceil(1.02 * std::sqrt(bound / tol)), 2.0, 256.0));
+  const auto parts = [&](const CellBound& cb) {
+    return static_cast<int>(std::clamp(std::ceil(1.02 * std::sqrt(cb.bound / tolOf(cb))), 2.0, 256.0));
   };
   const auto checked = [&](int k, bool alongU, std::size_t i, std::size_t j) {
     const std::vector<double>& L = alongU ? g.U : g.V;
@@ -363,7 +380,7 @@ bool refineFace(FaceGrid& g, double tol, int maxCells) {
         const double a = L[c] + (L[c + 1] - L[c]) * part / k, b = L[c] + (L[c + 1] - L[c]) * (part + 1) / k;
         const CellBound cb =
             alongU ? computeCellBound(g, a, b, g.V[j], g.V[j + 1]) : computeCellBound(g, g.U[i], g.U[i + 1], a, b);
-        over = over || cb.bound > tol;
+        over = over || cb.bound > tolOf(cb);
       }
       if (!over)
         break;
@@ -380,10 +397,10 @@ bool refineFace(FaceGrid& g, double tol, int maxCells) {
     for (std::size_t iu = 0; iu + 1 < g.U.size(); ++iu)
       for (std::size_t iv = 0; iv + 1 < g.V.size(); ++iv) {
         const CellBound& cb = g.bounds[iu * (g.V.size() - 1) + iv];
-        if (cb.bound <= tol)
+        if (cb.bound <= tolOf(cb))
           continue;
         any = true;
-        const int k = parts(cb.bound);
+        const int k = parts(cb);
         if (cb.eu > 2 * cb.ev) {
           if (k > splitU[iu])
             splitU[iu] = k, worstU[iu] = iv;
@@ -556,11 +573,17 @@ void weld(const std::vector<Vec3>& pts, const std::vector<char>& mask, double ra
 TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
   if (!(std::isfinite(opt.tolerance) && opt.tolerance > 0))
     throw InputError("tolerance", "tessellation tolerance must be a positive finite number");
+  // Fine regions: cells away from them are refined to the coarse tolerance only.
+  const bool regional = !opt.fineRegions.empty() && opt.coarseTolerance > opt.tolerance;
+  if (regional && !std::isfinite(opt.coarseTolerance))
+    throw InputError("coarse_tolerance", "the coarse tessellation tolerance must be finite");
+  const double coarse = regional ? opt.coarseTolerance : opt.tolerance;
   const auto& faces = brep.faces();
   std::vector<FaceGrid> grids(faces.size());
   for (std::size_t f = 0; f < faces.size(); ++f) {
     FaceGrid& g = grids[f];
     g.S = &faces[f].surface;
+    g.regions = regional ? &opt.fineRegions : nullptr;
     g.p = g.S->degreeU();
     g.q = g.S->degreeV();
     g.nku = normalisedKnots(g.S->knotsU());
@@ -587,7 +610,7 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
                                    : sideList(grids[static_cast<std::size_t>(e.face0)], e.side0),
                              e.sameDirection));
     }
-    refineFace(g, opt.tolerance, opt.maxCellsPerDirection);
+    refineFace(g, opt.tolerance, coarse, opt.maxCellsPerDirection);
   }
   // Make grids agree along shared edges, then re-refine, until stable.
   for (int round = 0; round < 16; ++round) {
@@ -602,7 +625,7 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
     if (!changed)
       break;
     for (auto& g : grids)
-      refineFace(g, opt.tolerance, opt.maxCellsPerDirection);
+      refineFace(g, opt.tolerance, coarse, opt.maxCellsPerDirection);
   }
   // Vertices and triangles.
   TriangleMesh mesh;
@@ -646,7 +669,7 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
     }
     return m;
   };
-  double bound = 0;
+  double bound = 0, fineBound = 0;
   for (std::size_t f = 0; f < faces.size(); ++f) {
     FaceGrid& g = grids[f];
     syncBounds(g);
@@ -654,7 +677,10 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
     mesh.faceRoles.push_back(faces[f].role);
     for (std::size_t i = 0; i + 1 < g.U.size(); ++i)
       for (std::size_t j = 0; j + 1 < nv; ++j) {
-        bound = std::max(bound, g.bounds[i * (nv - 1) + j].bound);
+        const CellBound& cb = g.bounds[i * (nv - 1) + j];
+        bound = std::max(bound, cb.bound);
+        if (cb.fine)
+          fineBound = std::max(fineBound, cb.bound);
         const std::size_t ia = base[f] + i * nv + j, ib = base[f] + (i + 1) * nv + j,
                           ic = base[f] + (i + 1) * nv + j + 1, id = base[f] + i * nv + j + 1;
         const Vec2 ua(g.rawU(g.U[i]), g.rawV(g.V[j])), ub(g.rawU(g.U[i + 1]), g.rawV(g.V[j])),
@@ -679,6 +705,7 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
   }
   mesh.vertices = std::move(verts);
   mesh.errorBound = bound;
+  mesh.regionErrorBound = regional ? fineBound : bound;
   return mesh;
 }
 

@@ -120,12 +120,14 @@ struct Session::Impl {
     c.memoryBudget = o.memoryBudget;
     c.hints = o.hints;
     c.exact = o.exact;
-    // The exact tier: overlap volumes are computed on these tessellations.
-    // Off: the checker's own h / 20 (cells() then reports overlaps on the
-    // coarser tessellations, their bounds as much larger).
-    if (o.exactTier)
-      c.tessellationTolerance =
-          (o.voxelSize > 0 ? o.voxelSize : doc.sampling.voxelSize) * implicit::kExactTierTolerance;
+    // The sampling is the checks' own (h / 20): the exact overlap tier
+    // refines each pair's meshes where the two can meet (overlapOptions),
+    // and level sets (export, level_set()) are made from the B-reps at the
+    // exact tier's tolerance.
+    if (o.exactTier) {
+      c.distanceTolerance = (o.voxelSize > 0 ? o.voxelSize : doc.sampling.voxelSize) * implicit::kExactTierTolerance;
+      c.exactOverlaps = true;
+    }
     return c;
   }
 
@@ -144,7 +146,15 @@ struct Session::Impl {
 
   double voxelSize() const { return options.voxelSize > 0 ? options.voxelSize : state.doc->sampling.voxelSize; }
   /// The sampling's certified tessellation error (0: the checks' own, h / 20).
-  double tessellationTolerance() const { return options.exactTier ? voxelSize() * implicit::kExactTierTolerance : 0; }
+  double tessellationTolerance() const { return 0; }
+  /// The exact tier refines to kExactTierTolerance·h where features meet;
+  /// without it overlaps are measured on the sampling's meshes.
+  cells::OverlapOptions overlapOptions() const {
+    cells::OverlapOptions o;
+    if (!options.exactTier)
+      o.finestTolerance = voxelSize() / 20;
+    return o;
+  }
   /// The current model's B-reps, for the memory estimates.
   std::vector<const nurbs::Brep*> breps() const {
     std::vector<const nurbs::Brep*> out;
@@ -233,7 +243,8 @@ struct Session::Impl {
     const auto changed = overlapsValid ? changedSince(overlapIds, overlapFingerprints) : std::nullopt;
     if (changed && changed->empty())
       return overlaps;
-    overlaps = changed ? cells::updatedOverlaps(overlaps, inputs, *changed) : cells::exactOverlaps(inputs);
+    overlaps = changed ? cells::updatedOverlaps(overlaps, inputs, *changed, overlapOptions())
+                       : cells::exactOverlaps(inputs, overlapOptions());
     overlapIds.clear();
     for (const auto& in : inputs)
       overlapIds.push_back(in.id);

@@ -276,3 +276,128 @@ TEST(ExactOverlaps, BoxesWithCoincidentFacesMatchTheProductOfRanges) {
     }
   EXPECT_EQ(ov.size(), expected);
 }
+
+// Sessions sample at h / 20 and the exact tier refines each pair's meshes
+// where the two can meet (to kExactTierTolerance·h at the finest, as far
+// as the pair's bound needs). The answers against closed forms, nested
+// solids no ray sees, thread counts, and the same pairs as sampling every
+// feature at the finest tolerance.
+namespace {
+FeatureInput sampledCoarse(const std::string& id, const nurbs::Brep& b) {
+  implicit::SamplingOptions o;
+  o.voxelSize = kH; // tessellationTolerance 0: h / 20, the sessions' sampling
+  return {id, true, implicit::sampleBrep(b, o, id)};
+}
+/// A cylinder of radius r from `start` along the unit direction `dir` over length L.
+nurbs::Brep rodAlong(const Vec3& start, const Vec3& dir, double r, double L) {
+  return nurbs::extrude(nurbs::makeCircle(start, dir, r), dir, L, 0, 1e-9);
+}
+void expectSameAnswer(const std::vector<ExactOverlap>& coarse, const std::vector<ExactOverlap>& fine) {
+  ASSERT_EQ(coarse.size(), fine.size());
+  for (std::size_t i = 0; i < coarse.size(); ++i) {
+    EXPECT_EQ(coarse[i].a, fine[i].a);
+    EXPECT_EQ(coarse[i].b, fine[i].b);
+    EXPECT_LE(std::abs(coarse[i].volume - fine[i].volume), coarse[i].bound + fine[i].bound)
+        << coarse[i].a << "," << coarse[i].b;
+  }
+}
+} // namespace
+
+TEST(ExactOverlaps, CoarselySampledFeaturesAreRefinedWhereTheyMeet) {
+  const double r = 5, h3 = kH * kH * kH;
+  // A rod lying d deep in a block: the circular segment, inside the bound.
+  for (double d : {0.1, 0.3, 2.0}) {
+    SCOPED_TRACE("d = " + std::to_string(d));
+    const nurbs::Brep block = boxAt(Vec3(0, 0, 0), Vec3(200, 200, 20));
+    const nurbs::Brep rod = rodAt(Vec3(50.3, 73.7, 20 + r - d), 0, r, 100);
+    const auto ov = exactOverlaps({sampledCoarse("block", block), sampledCoarse("rod", rod)});
+    ASSERT_EQ(ov.size(), 1u);
+    const double exact = 100 * (r * r * std::acos((r - d) / r) - (r - d) * std::sqrt(2 * r * d - d * d));
+    EXPECT_LE(std::abs(ov[0].volume - exact), ov[0].bound) << "the exact value lies inside the bound";
+    EXPECT_NEAR(ov[0].volume, exact, 0.005 * exact);
+    expectSameAnswer(ov, exactOverlaps({sampled("block", block), sampled("rod", rod)}));
+  }
+  // Cylinders crossing at 60°: 16 r³ / (3 sin 60°), the bound no wider
+  // than 1 % of the volume (and no wider than sampling both at the finest
+  // tolerance gives).
+  {
+    const Vec3 d1(1, 0, 0), d2(0.5, std::sqrt(3.0) / 2, 0);
+    const auto ov = exactOverlaps({sampledCoarse("a", rodAlong(Vec3(0.13, 0.07, 0.21) - 20 * d1, d1, r, 40)),
+                                   sampledCoarse("b", rodAlong(Vec3(0.13, 0.07, 0.21) - 20 * d2, d2, r, 40))});
+    ASSERT_EQ(ov.size(), 1u);
+    const double exact = 16 * r * r * r / (3 * std::sin(kPi / 3));
+    EXPECT_LE(std::abs(ov[0].volume - exact), ov[0].bound);
+    EXPECT_LE(ov[0].bound, std::max(1e-2 * exact, 0.08 * h3));
+    EXPECT_NEAR(ov[0].volume, exact, 1e-3 * exact);
+    const auto fine = exactOverlaps({sampled("a", rodAlong(Vec3(0.13, 0.07, 0.21) - 20 * d1, d1, r, 40)),
+                                     sampled("b", rodAlong(Vec3(0.13, 0.07, 0.21) - 20 * d2, d2, r, 40))});
+    ASSERT_EQ(fine.size(), 1u);
+    EXPECT_LE(ov[0].bound, fine[0].bound * 1.25) << "about the finest sampling's bound";
+  }
+  // Touching rods share nothing; 0.05 closer they share a lens no voxel
+  // centre lies in, found by the refined meshes' crossing.
+  EXPECT_TRUE(exactOverlaps({sampledCoarse("a", rodAt(Vec3(20.1, 30.2, 0), 2, r, 40)),
+                             sampledCoarse("b", rodAt(Vec3(30.1, 30.2, 0), 2, r, 40))})
+                  .empty());
+  {
+    const auto ov = exactOverlaps({sampledCoarse("a", rodAt(Vec3(20.1, 30.2, 0), 2, r, 40)),
+                                   sampledCoarse("b", rodAt(Vec3(30.05, 30.2, 0), 2, r, 40))});
+    ASSERT_EQ(ov.size(), 1u);
+    const double D = 9.95, lens = 2 * r * r * std::acos(D / (2 * r)) - 0.5 * D * std::sqrt(4 * r * r - D * D);
+    EXPECT_LE(std::abs(ov[0].volume - 40 * lens), ov[0].bound);
+  }
+  // A ball of radius 0.3 inside a block, centred on a voxel corner (no
+  // voxel centre is inside it, no ray through the centres meets it):
+  // nested, 4/3 π r³.
+  {
+    const nurbs::Brep ball =
+        nurbs::makeSphere(0.3, 1e-9).transformed(Eigen::Affine3d(Eigen::Translation3d(Vec3(10, 10, 10))));
+    const auto ov =
+        exactOverlaps({sampledCoarse("block", boxAt(Vec3(0, 0, 0), Vec3(20, 20, 20))), sampledCoarse("ball", ball)});
+    ASSERT_EQ(ov.size(), 1u);
+    const double exact = 4.0 / 3.0 * kPi * 0.027;
+    EXPECT_LE(std::abs(ov[0].volume - exact), ov[0].bound);
+    EXPECT_NEAR(ov[0].volume, exact, 0.01 * exact);
+  }
+}
+
+// Oblique rods of mixed radii at random (fixed seed): the same pairs as
+// sampling every feature at the finest tolerance, volumes within the two
+// bounds, and the same answer at every thread count and after an edit.
+TEST(ExactOverlaps, CoarselySampledObliqueRodsMatchTheFinestSampling) {
+  std::mt19937 rng(26);
+  std::uniform_real_distribution<double> U(0, 1);
+  std::vector<nurbs::Brep> breps{boxAt(Vec3(0, 0, 0), Vec3(60, 60, 10))};
+  for (int k = 0; k < 14; ++k) {
+    Vec3 d(U(rng) - 0.5, U(rng) - 0.5, U(rng) - 0.5);
+    d.normalize();
+    const double radius = std::vector<double>{1.5, 2, 3, 5}[static_cast<std::size_t>(k % 4)];
+    breps.push_back(rodAlong(Vec3(60 * U(rng), 60 * U(rng), 15 * U(rng) - 3) - 15 * d, d, radius, 30));
+  }
+  std::vector<FeatureInput> coarse, fine;
+  for (std::size_t k = 0; k < breps.size(); ++k) {
+    coarse.push_back(sampledCoarse("f" + std::to_string(k), breps[k]));
+    fine.push_back(sampled("f" + std::to_string(k), breps[k]));
+  }
+  const auto ref = exactOverlaps(coarse);
+  EXPECT_GE(ref.size(), 10u) << "the scene has overlaps to compare";
+  expectSameAnswer(ref, exactOverlaps(fine));
+  for (int threads : {1, 2}) {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+    const auto ov = exactOverlaps(coarse);
+    ASSERT_EQ(ov.size(), ref.size());
+    for (std::size_t i = 0; i < ov.size(); ++i) {
+      EXPECT_EQ(ov[i].volume, ref[i].volume);
+      EXPECT_EQ(ov[i].bound, ref[i].bound);
+    }
+  }
+  coarse[5] = sampledCoarse("f5", rodAlong(Vec3(30, 30, 5), Vec3(0, 0.6, 0.8), 2, 20));
+  const auto upd = updatedOverlaps(ref, coarse, {5});
+  const auto full = exactOverlaps(coarse);
+  ASSERT_EQ(upd.size(), full.size());
+  for (std::size_t i = 0; i < upd.size(); ++i) {
+    EXPECT_EQ(upd[i].a, full[i].a);
+    EXPECT_EQ(upd[i].b, full[i].b);
+    EXPECT_EQ(upd[i].volume, full[i].volume);
+  }
+}

@@ -138,6 +138,64 @@ TEST(Tessellation, DenseSamplingStaysWithinTheBound) {
   }
 }
 
+// Fine regions (the exact overlap tier's contact meshes): fine where asked,
+// coarse elsewhere, still closed, and the fine bound holds at every surface
+// point inside the region.
+TEST(Tessellation, FineRegionsAreRefinedOnlyWhereAsked) {
+  std::mt19937 rng(26);
+  std::uniform_real_distribution<double> U01(0, 1);
+  for (const auto& [name, b] : solids()) {
+    const Box3 box = b.controlBounds();
+    Box3 region; // a slab across one end of the solid, a fifth of its length along x
+    region.lo = box.lo - Vec3::Constant(1);
+    region.hi = box.hi + Vec3::Constant(1);
+    region.hi.x() = box.lo.x() + 0.2 * (box.hi.x() - box.lo.x());
+    const double fine = 0.0005, coarse = 0.02;
+    TessellationOptions o;
+    o.tolerance = fine;
+    o.coarseTolerance = coarse;
+    o.fineRegions = {region};
+    const TriangleMesh m = tessellate(b, o);
+    const TriangleMesh all = tessellate(b, {fine});
+    std::string why;
+    EXPECT_TRUE(isClosedManifold(m, &why)) << name << ": " << why;
+    EXPECT_LE(m.regionErrorBound, fine) << name;
+    EXPECT_LE(m.errorBound, coarse) << name;
+    EXPECT_EQ(all.regionErrorBound, all.errorBound) << name << ": no regions, one bound";
+    if (name != "box") { // a box's planar faces need no refinement anywhere
+      EXPECT_LT(m.triangles.size(), all.triangles.size()) << name;
+    }
+    EXPECT_NEAR(meshVolume(m), b.volume(), 2 * b.area() * m.errorBound + 1e-9) << name;
+    // Surface points in the region are within the fine bound of the mesh.
+    int inside = 0;
+    for (std::size_t f = 0; f < b.faces().size(); ++f) {
+      const NurbsSurface& S = b.faces()[f].surface;
+      for (int k = 0; k < 200; ++k) {
+        const double u = S.uStart() + U01(rng) * (S.uEnd() - S.uStart());
+        const double v = S.vStart() + U01(rng) * (S.vEnd() - S.vStart());
+        Vec3 d[4];
+        S.derivatives(u, v, 1, d);
+        const Vec3 p = S.point(u, v);
+        if (d[2].cross(d[1]).norm() < 1e-9 || !region.contains(p))
+          continue;
+        ++inside;
+        EXPECT_LE(distanceToMesh(m, p), m.regionErrorBound + 1e-12) << name << " face " << f;
+      }
+    }
+    EXPECT_GT(inside, 0) << name << ": the region holds part of the surface";
+  }
+  // A region meeting nothing: coarse everywhere, the same mesh as at the coarse tolerance.
+  TessellationOptions o;
+  o.tolerance = 0.0005;
+  o.coarseTolerance = 0.02;
+  Box3 far;
+  far.lo = Vec3::Constant(100);
+  far.hi = Vec3::Constant(101);
+  o.fineRegions = {far};
+  const Brep sphere = makeSphere(2.0, 1e-9);
+  EXPECT_EQ(tessellate(sphere, o).triangles.size(), tessellate(sphere, {0.02}).triangles.size());
+}
+
 TEST(Tessellation, InsideTestAndRayHits) {
   const double r = 2.0;
   const Brep s = makeSphere(r, 1e-9);

@@ -5,6 +5,9 @@
 #include "check_run.h"
 #include "semform/nurbs/hash.h"
 
+#include <algorithm>
+#include <tbb/global_control.h>
+
 namespace semform::validity {
 
 std::uint64_t brepFingerprint(const nurbs::Brep& brep) {
@@ -62,16 +65,25 @@ void Checker::Impl::prepareCells(const FeatureModel& model) {
       c.levelSet.reset();
       c.peakBytes = static_cast<double>(implicit::estimatePeakBytes(
           fs[i].brep, h, implicit::MemoryStage::Cells, doc.sampling.narrowBand, options.tessellationTolerance));
+      c.contactBytes = static_cast<double>(implicit::estimateContactBytes(fs[i].brep, h));
       stale.push_back(i);
     }
   }
   // The whole model's peak against the budget (what is cached counts too,
   // each feature's estimate kept with it), before anything is sampled; then
   // only the stale features are.
-  double need = 0;
-  for (const auto& f : fs)
+  double need = 0, contact = 0;
+  for (const auto& f : fs) {
     need += cache[f.id].peakBytes;
-  implicit::checkMemoryBudget(need, fs.size(), h, implicit::MemoryStage::Cells, options.memoryBudget);
+    contact = std::max(contact, cache[f.id].contactBytes);
+  }
+  // The exact overlap tier holds one pair's refined meshes (two B-reps') per thread.
+  const double transient =
+      options.exactOverlaps
+          ? 2 * contact *
+                static_cast<double>(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism))
+          : 0.0;
+  implicit::checkMemoryBudget(need, fs.size(), h, implicit::MemoryStage::Cells, options.memoryBudget, transient);
   std::vector<implicit::SampleItem> items;
   for (std::size_t i : stale)
     items.push_back({&fs[i].brep, fs[i].id});
@@ -79,6 +91,7 @@ void Checker::Impl::prepareCells(const FeatureModel& model) {
   so.voxelSize = h;
   so.narrowBand = doc.sampling.narrowBand;
   so.tessellationTolerance = options.tessellationTolerance;
+  so.distanceTolerance = options.distanceTolerance;
   so.refuseCoarse = false;
   so.checkBudget = false;
   const auto sets = implicit::sampleBreps(items, so);

@@ -21,6 +21,17 @@ struct OverlapOptions {
   /// crosses it, looking for a sliver thinner than a voxel: h / 2^maxRefinement
   /// is the finest ray spacing.
   int maxRefinement = 4;
+  /// The finest certified tessellation error the exact tier refines a
+  /// feature to, where another feature can meet it (0: kExactTierTolerance·h).
+  /// A feature sampled more coarsely is tessellated again for each pair it
+  /// is a candidate in: finely inside the two boxes' intersection (plus a
+  /// margin), at its sampling's tolerance elsewhere, and only as finely as
+  /// the pair's volume needs (see exactOverlaps).
+  double finestTolerance = 0;
+  /// The error the shared volume's bound aims at, relative to the volume
+  /// (never below `absoluteBound`, in model units cubed per h³).
+  double relativeBound = 1e-3;
+  double absoluteBound = 0.08;
 };
 
 /// Every pair of features whose solids share volume, however thin, with the
@@ -40,7 +51,19 @@ struct OverlapOptions {
 /// sampling), so it is exact up to the tessellations' error: `bound` is
 /// their certified error times the area of each feature's mesh inside the
 /// other's box (plus any triangle a degenerate configuration left to a
-/// point test). Coincident faces are decided as if the later feature were
+/// point test).
+///
+/// Features sampled more coarsely than `finestTolerance` (the sessions'
+/// voxel tier samples at h / 20) are refined per pair, only where the two
+/// can meet: on the sampling's meshes the voxel-centre rays decide pairs that
+/// certainly overlap and the shared volume is measured a first time; its
+/// bound must reach max(relativeBound · volume, absoluteBound · h³), so each
+/// feature is tessellated again at the tolerance that bound needs (down to
+/// finestTolerance) inside the pair's box and at its own tolerance outside,
+/// and the volume measured on those meshes. A pair no ray certifies is
+/// decided on meshes at finestTolerance: their surfaces cross, or one lies
+/// inside the other, and their intersection is thicker than twice the error.
+/// Coincident faces are decided as if the later feature were
 /// lifted by an infinitesimal along +z (a rod standing on a block shares
 /// nothing; flush faces are counted once). Sorted by (a, b); in parallel
 /// over pairs, the same for any thread count.

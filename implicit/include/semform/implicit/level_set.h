@@ -26,16 +26,22 @@ template <class T> struct DenseVoxels {
 };
 
 /// The tessellation tolerance, as a fraction of h, that the exact overlap
-/// tier samples at (cells::exactOverlaps): fine enough that a lens 0.1 h
-/// deep is measured within 0.5 %.
-constexpr double kExactTierTolerance = 1.0 / 1000;
+/// tier refines to where features meet (cells::exactOverlaps) and that
+/// sessions' distance grids are made at: fine enough that a lens 0.1 h deep
+/// is measured within 0.5 %.
+constexpr double kExactTierTolerance = kFinestTolerance;
 
 /// How B-reps are sampled. Lengths in model units.
 struct SamplingOptions {
   double voxelSize = 0.5;           ///< h: the shared transform's voxel size
   int narrowBand = 3;               ///< half-width of the narrow band, in voxels
-  double tessellationTolerance = 0; ///< certified mesh error; 0: h / 20 (kExactTierTolerance for overlap volumes)
-  std::size_t memoryBudget = 0;     ///< bytes the command may use; 0: memoryBudget(0) (memory.h)
+  double tessellationTolerance = 0; ///< certified mesh error of the occupancy; 0: h / 20
+  /// Certified mesh error of the distance grids (made on first use) when
+  /// finer than the occupancy's: the B-rep is tessellated again for them.
+  /// Sessions sample at h / 20 and ask kExactTierTolerance·h here, so that
+  /// exported and queried level sets are exact to it. 0: the occupancy's mesh.
+  double distanceTolerance = 0;
+  std::size_t memoryBudget = 0; ///< bytes the command may use; 0: memoryBudget(0) (memory.h)
   /// Check the budget in sampleBreps (off where the caller has checked the
   /// whole model and samples only part of it: the checker's incremental sampling).
   bool checkBudget = true;

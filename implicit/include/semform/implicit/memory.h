@@ -29,6 +29,17 @@ enum class MemoryStage {
 std::size_t estimatePeakBytes(const nurbs::Brep& brep, double voxelSize, MemoryStage stage, int narrowBand = 3,
                               double tessellationTolerance = 0);
 
+/// The finest tessellation tolerance of the exact overlap tier, as a
+/// fraction of h (level_set.h's kExactTierTolerance).
+constexpr double kFinestTolerance = 1.0 / 1000;
+
+/// Estimated peak bytes of the exact overlap tier's refined meshes for one
+/// pair this B-rep is in (counted as if the whole B-rep were refined to the
+/// finest tolerance; only the part near the other feature is, and only as
+/// far as the pair needs). The tier holds one pair per thread at a time:
+/// the pre-flight adds twice the largest figure per thread.
+std::size_t estimateContactBytes(const nurbs::Brep& brep, double voxelSize);
+
 /// The budget in bytes: `requested` when not 0, else $SEMFORM_MEMORY_MIB
 /// (InputError naming it when it is not a whole number of MiB from 1), else
 /// a quarter of the machine's physical memory.
@@ -39,9 +50,10 @@ std::size_t memoryBudget(std::size_t requested);
 void checkMemoryBudget(const std::vector<const nurbs::Brep*>& breps, double voxelSize, MemoryStage stage,
                        std::size_t requestedBudget, int narrowBand = 3, double tessellationTolerance = 0);
 /// The same from the features' estimates already summed (`featureBytes`, of
-/// `features` features): for callers that keep each feature's estimate.
+/// `features` features): for callers that keep each feature's estimate;
+/// `transientBytes` on top (the exact overlap tier's refined meshes).
 void checkMemoryBudget(double featureBytes, std::size_t features, double voxelSize, MemoryStage stage,
-                       std::size_t requestedBudget);
+                       std::size_t requestedBudget, double transientBytes = 0);
 
 /// The same for a dense copy of `denseBytes` (what `what` makes, e.g.
 /// "labels()") made on top of the B-reps' Cells-stage estimate: refused at

@@ -27,11 +27,27 @@ struct TriangleMesh {
   /// a revolution axis, are not on the boundary: their triangles collapse
   /// and are dropped).
   double errorBound = 0;
+  /// The same bound over the parts of the surface inside the options'
+  /// fineRegions (every triangle meeting a fine region is bounded by it);
+  /// errorBound when no regions were given.
+  double regionErrorBound = 0;
 };
 
 struct TessellationOptions {
-  double tolerance = 0.01;         ///< wanted error bound (model units)
-  int maxCellsPerDirection = 4096; ///< per face; past it the bound achieved is reported as is
+  TessellationOptions() = default;
+  /// `tessellate(brep, {tolerance})`, as everywhere the whole B-rep is wanted at one tolerance.
+  TessellationOptions(double tol) : tolerance(tol) {} // NOLINT(google-explicit-constructor)
+  double tolerance = 0.01;                            ///< wanted error bound (model units)
+  int maxCellsPerDirection = 4096;                    ///< per face; past it the bound achieved is reported as is
+  /// Where `tolerance` is wanted: when given (with a coarseTolerance larger
+  /// than tolerance), a parameter cell whose control points' box meets none
+  /// of these boxes is refined to coarseTolerance only. The mesh stays
+  /// closed (the grids are tensor grids that agree along shared edges); its
+  /// errorBound is then the coarse one and regionErrorBound the fine one.
+  /// The exact overlap tier refines a feature only where another one can
+  /// meet it (cells::exactOverlaps).
+  std::vector<Box3> fineRegions;
+  double coarseTolerance = 0;
 };
 
 /// Adaptive tessellation with a certified error bound.

@@ -28,11 +28,12 @@ struct SessionOptions {
   double voxelSize = 0; ///< 0: the document's `sampling.voxel_size`
   bool hints = true;    ///< refused edits carry recovery hints (interval search)
   bool exact = true;    ///< checks confirm on the exact geometry (off: `check --voxel-only`)
-  /// Sample at the exact tier (certified tessellation error
-  /// kExactTierTolerance·h), the tessellations overlap volumes are computed
-  /// on, so that checks, cells and overlaps share one sampling. Off: the
-  /// checks' h / 20, several times cheaper from nothing on freeform
-  /// features (what `semform check` and `edit` use: they report no overlaps).
+  /// Overlap volumes at the exact tier: every feature is sampled at the
+  /// checks' h / 20, and the exact overlap tier tessellates each pair again
+  /// where the two can meet, down to kExactTierTolerance·h as the pair's
+  /// volume bound needs (cells::exactOverlaps). Off: overlaps measured on
+  /// the sampling's meshes (what `semform check` and `edit` use: they report
+  /// no overlaps).
   bool exactTier = true;
   /// Bytes the session's work may take; 0: implicit::memoryBudget(0)
   /// ($SEMFORM_MEMORY_MIB, else a quarter of physical memory).

@@ -62,10 +62,15 @@ struct CheckOptions {
   /// start grid that examining by regions refines.
   int samplesPerFace = 10;
   bool hints = true; ///< search parameter intervals (semform edit)
-  /// Certified tessellation error of the sampled level sets; 0: h / 20.
-  /// Sessions sample at the exact tier (kExactTierTolerance · h) so that
-  /// checks, cells and overlaps share one sampling.
+  /// Certified tessellation error of the sampled occupancies; 0: h / 20
+  /// (what sessions use: the exact overlap tier refines where features meet).
   double tessellationTolerance = 0;
+  /// Certified tessellation error of the level sets' distance grids when
+  /// finer (implicit::SamplingOptions::distanceTolerance); 0: the occupancy's.
+  double distanceTolerance = 0;
+  /// The caller computes exact overlaps of this sampling (cells::exactOverlaps):
+  /// the memory pre-flight counts their refined meshes.
+  bool exactOverlaps = false;
   /// Only the checks of the features on their own (parameters, solving,
   /// curvature, continuity, self-intersection): no sampling, cells or
   /// interactions (class validation).
