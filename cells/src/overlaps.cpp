@@ -190,7 +190,8 @@ public:
     // contact is (a fillet on a boss's side: 0.99 mm shared, 0.002 mm³).
     if (refine)
       return contact(out);
-    const detail::SharedVolume v = detail::sharedVolume(*A_, *B_, lo_, hi_, !found());
+    const detail::SharedVolume v =
+        detail::sharedVolume(*A_, *B_, lo_, hi_, !found(), false, options_.relativeBound, absoluteTarget());
     const bool thick = v.area > 0 && 2 * v.volume / v.area > 2 * eps_ + 1e-12;
     listed_ = (found() || v.crossed) && thick;
     if (!listed_)
@@ -211,11 +212,14 @@ private:
   /// tolerance and its B-rep is known (it can be tessellated again).
   bool refinable(Feature f) const { return f->brep && f->mesh.regionErrorBound > finest_ * (1 + 1e-9); }
 
-  /// The bound a pair of shared volume v should reach.
-  double targetBound(double v) const {
+  /// The bound's absolute floor (model units cubed): absoluteBound · h³.
+  double absoluteTarget() const {
     const double h = A_->h;
-    return std::max(options_.relativeBound * std::abs(v), options_.absoluteBound * h * h * h);
+    return options_.absoluteBound * h * h * h;
   }
+
+  /// The bound a pair of shared volume v should reach.
+  double targetBound(double v) const { return std::max(options_.relativeBound * std::abs(v), absoluteTarget()); }
 
   /// The feature's mesh for this pair at error `tol` where the pair's
   /// boxes meet (plus a margin wider than its coarse parts' error, so that
@@ -233,6 +237,7 @@ private:
     region.lo = nurbs::Vec3(lo_[0], lo_[1], lo_[2]) - nurbs::Vec3::Constant(m);
     region.hi = nurbs::Vec3(hi_[0], hi_[1], hi_[2]) + nurbs::Vec3::Constant(m);
     to.fineRegions = {region};
+    to.cornerUV = false;
     // Rays are cast only at points the pair tests: outside the pair's
     // (grown) box a point of one feature is outside the other's box, hence
     // outside it, which a ray that sees nothing says too.
@@ -256,7 +261,8 @@ private:
       if (!v.crossed && !v.contained && !v.near)
         return out;
     } else {
-      const detail::SharedVolume v = detail::sharedVolume(*A_, *B_, lo_, hi_);
+      const detail::SharedVolume v =
+          detail::sharedVolume(*A_, *B_, lo_, hi_, false, false, options_.relativeBound, absoluteTarget());
       const double eA = A_->mesh.regionErrorBound, eB = B_->mesh.regionErrorBound;
       const double bound = eA * v.boundAreaA + eB * v.boundAreaB + v.unresolved;
       const double target = targetBound(v.volume);
@@ -286,7 +292,8 @@ private:
     for (int pass = 0; pass < 3; ++pass) {
       std::shared_ptr<const Occupancy> ka, kb;
       const Feature a = refined(A_, want, ka), b = refined(B_, want, kb);
-      const detail::SharedVolume v = detail::sharedVolume(*a, *b, lo_, hi_, !found(), true);
+      const detail::SharedVolume v =
+          detail::sharedVolume(*a, *b, lo_, hi_, !found(), true, options_.relativeBound, absoluteTarget());
       const double eA = a->mesh.regionErrorBound, eB = b->mesh.regionErrorBound;
       const double bound = eA * v.boundAreaA + eB * v.boundAreaB + v.unresolved;
       const bool thick = v.area > 0 && 2 * v.volume / v.area > 2 * std::max(eA, eB) + 1e-12;

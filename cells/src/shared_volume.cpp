@@ -63,7 +63,84 @@ struct Side {
   /// Per triangle: within the meshes' errors of a triangle of the other
   /// mesh (no plane test separates them by more).
   std::vector<char> near;
+  /// The other mesh's triangles each triangle is near (by triangle: CSR
+  /// offsets into nearWith), for nearArea.
+  std::vector<std::uint32_t> nearStart, nearWith;
+  const Side* otherSide = nullptr;
+  double reach = 0;
+  /// Triangles counted whole in the bound area for now, with the area
+  /// counted: nearArea may replace it (tightBound).
+  std::vector<std::pair<std::uint32_t, double>> deferred;
 };
+
+/// Area of the part of triangle t within `reach` of triangle u's box and of
+/// u's plane: t clipped (Sutherland–Hodgman) by the box's six planes and the
+/// slab's two, then the polygon's vector area. The part of t within reach
+/// of u lies there.
+double areaNear(const Tri& t, const Tri& u, double reach) {
+  struct Plane {
+    Vec3 n;
+    double c; ///< inside: n · p <= c
+  };
+  std::array<Plane, 8> planes;
+  const Vec3 n = u.n / u.nlen;
+  planes[0] = {n, n.dot(u.p[0]) + reach}; // the slab first: it cuts most
+  planes[1] = {-n, -n.dot(u.p[0]) + reach};
+  for (int k = 0; k < 3; ++k) {
+    Vec3 e = Vec3::Zero();
+    e[k] = 1;
+    planes[static_cast<std::size_t>(2 + 2 * k)] = {e, u.hi[k] + reach};
+    planes[static_cast<std::size_t>(3 + 2 * k)] = {-e, -(u.lo[k] - reach)};
+  }
+  std::array<Vec3, 12> bufA, bufB;
+  Vec3* a = bufA.data();
+  Vec3* b = bufB.data();
+  std::size_t m = 3;
+  for (int k = 0; k < 3; ++k)
+    a[k] = t.p[k];
+  std::array<double, 12> d;
+  bool clipped = false;
+  for (const Plane& pl : planes) {
+    bool all = true, none = true;
+    for (std::size_t i = 0; i < m; ++i) {
+      d[i] = pl.n.dot(a[i]) - pl.c;
+      all = all && d[i] <= 0;
+      none = none && d[i] > 0;
+    }
+    if (none)
+      return 0;
+    if (all)
+      continue; // the polygon is on the inside of this plane
+    std::size_t out = 0;
+    for (std::size_t i = 0; i < m && out + 2 <= bufB.size(); ++i) {
+      const std::size_t j = (i + 1) % m;
+      if (d[i] <= 0)
+        b[out++] = a[i];
+      if ((d[i] <= 0) != (d[j] <= 0))
+        b[out++] = a[i] + d[i] / (d[i] - d[j]) * (a[j] - a[i]);
+    }
+    std::swap(a, b);
+    m = out;
+    clipped = true;
+  }
+  if (!clipped)
+    return 0.5 * t.nlen;
+  Vec3 area = Vec3::Zero();
+  for (std::size_t i = 1; i + 1 < m; ++i)
+    area += (a[i] - a[0]).cross(a[i + 1] - a[0]);
+  return 0.5 * area.norm();
+}
+
+/// The area of triangle t's parts within the two errors of the triangles
+/// of the other mesh it is near (their boxes' and planes' neighbourhoods,
+/// summed), at most its area: made only for the triangles whose error can
+/// move the volume there (not those wholly inside the other solid).
+double nearArea(const Side& s, std::uint32_t t, double limit) {
+  double a = 0;
+  for (std::uint32_t k = s.nearStart[t]; k < s.nearStart[t + 1] && a < limit; ++k)
+    a += areaNear(s.tris[t], s.otherSide->tris[s.nearWith[k]], s.reach);
+  return std::min(a, limit);
+}
 
 /// Whether some plane of the two triangles has all three corners of the
 /// other farther than `d` on one side: then they are more than d apart.
@@ -271,8 +348,16 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
       ++ci;
     double& boundArea = s.lower ? out.boundAreaA : out.boundAreaB;
     if (T.n.z() == 0) {
-      boundArea += 0.5 * T.nlen; // not classified: counted
-      continue;                  // vertical: (z − z0) n_z vanishes on it
+      // Vertical: (z − z0) n_z vanishes on it; its error still counts where
+      // it is inside the other solid (untouched: one point test) or near it.
+      const Vec3 centre = (T.p[0] + T.p[1] + T.p[2]) / 3;
+      const bool outside = s0 == si && c0 == ci && !insideOther(s, centre, tau, buf);
+      if (outside && s.nearStart[t + 1] == s.nearStart[t])
+        continue; // neither inside nor near
+      boundArea += 0.5 * T.nlen;
+      if (outside)
+        s.deferred.emplace_back(t, 0.5 * T.nlen);
+      continue;
     }
     const Vec3 o = (T.p[0] + T.p[1] + T.p[2]) / 3;
     const double whole = 0.5 * T.n.z() * (o.z() - z0);
@@ -284,11 +369,14 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
         out.volume += whole;
         out.area += 0.5 * T.nlen;
       }
-      if (in || s.near[t])
+      if (!in && s.nearStart[t + 1] > s.nearStart[t]) {
         boundArea += 0.5 * T.nlen;
+        s.deferred.emplace_back(t, 0.5 * T.nlen);
+      } else if (in) {
+        boundArea += 0.5 * T.nlen;
+      }
       continue;
     }
-    boundArea += 0.5 * T.nlen; // cut by the other surface
     boundary.clear();
     for (std::size_t k = s0; k < si; ++k)
       boundary.emplace_back(s.segs[k].p, s.segs[k].q);
@@ -339,6 +427,7 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
         out.area += 0.5 * T.nlen;
       }
       out.unresolved += std::abs(whole);
+      boundArea += 0.5 * T.nlen;
       continue;
     }
     Vec3 vectorArea = Vec3::Zero();
@@ -346,14 +435,18 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
       out.volume += fanTerm(o, p, q, z0);
       vectorArea += (p - o).cross(q - o);
     }
-    out.area += 0.5 * std::abs(vectorArea.dot(T.n)) / T.nlen;
+    const double inside = 0.5 * std::abs(vectorArea.dot(T.n)) / T.nlen;
+    out.area += inside;
+    // Cut by the other surface: its part inside, and its part near that surface.
+    boundArea += 0.5 * T.nlen;
+    s.deferred.emplace_back(t, std::max(0.0, 0.5 * T.nlen - inside));
   }
 }
 
 } // namespace
 
 SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double lo[3], const double hi[3],
-                          bool onlyIfCrossing, bool orInside) {
+                          bool onlyIfCrossing, bool orInside, double relativeTarget, double absoluteTarget) {
   SharedVolume out;
   Vec3 blo(lo[0], lo[1], lo[2]), bhi(hi[0], hi[1], hi[2]);
   const double scale = 1 + std::max(blo.cwiseAbs().maxCoeff(), bhi.cwiseAbs().maxCoeff());
@@ -382,6 +475,7 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   // axis: two revolved knobs meeting at a random angle held tens of millions.
   A.near.assign(A.tris.size(), 0);
   B.near.assign(B.tris.size(), 0);
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> nearPairs;
   const double grow = std::max(tau, reach);
   using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::uint32_t>;
   const auto boxes = [](const std::vector<Tri>& tris, double g) {
@@ -408,13 +502,31 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
         return;
       crossing = crossing && gap <= tau;
     }
-    if ((!A.near[ia] || !B.near[ib]) && !apart(ta, tb, reach))
+    if (!apart(ta, tb, reach)) {
       A.near[ia] = B.near[ib] = 1;
+      nearPairs.emplace_back(ia, ib);
+    }
     if (crossing)
       intersect(ta, ia, tb, ib, tau, A, B);
   };
   CGAL::box_intersection_d(ba.begin(), ba.end(), bb.begin(), bb.end(),
                            [&](const Box& x, const Box& y) { visit(x.info(), y.info()); });
+  // The near pairs by triangle, for each side (counting sorts).
+  const auto byTriangle = [&](Side& side, bool first) {
+    const std::size_t n = side.tris.size();
+    side.nearStart.assign(n + 1, 0);
+    for (const auto& pr : nearPairs)
+      ++side.nearStart[(first ? pr.first : pr.second) + 1];
+    for (std::size_t t = 0; t < n; ++t)
+      side.nearStart[t + 1] += side.nearStart[t];
+    side.nearWith.resize(nearPairs.size());
+    std::vector<std::uint32_t> at(side.nearStart.begin(), side.nearStart.end() - 1);
+    for (const auto& pr : nearPairs)
+      side.nearWith[at[first ? pr.first : pr.second]++] = first ? pr.second : pr.first;
+    side.reach = reach;
+  };
+  A.otherSide = &B;
+  B.otherSide = &A;
   out.crossed = !A.segs.empty() || !B.segs.empty();
   out.near = std::find(A.near.begin(), A.near.end(), 1) != A.near.end();
   if (onlyIfCrossing && !out.crossed) {
@@ -429,9 +541,19 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
     if (!out.contained)
       return out;
   }
+  byTriangle(A, true);
+  byTriangle(B, false);
   const double z0 = 0.5 * (lo[2] + hi[2]);
   integrate(A, tau, z0, out);
   integrate(B, tau, z0, out);
+  // Over the target, the triangles near the other surface count only their
+  // parts near it (clipped: costly, so only when the whole ones do not do).
+  const double eA = a.mesh.regionErrorBound, eB = b.mesh.regionErrorBound;
+  if (eA * out.boundAreaA + eB * out.boundAreaB + out.unresolved >
+      std::max(relativeTarget * std::abs(out.volume), absoluteTarget))
+    for (Side* side : {&A, &B})
+      for (const auto& [t, counted] : side->deferred)
+        (side == &A ? out.boundAreaA : out.boundAreaB) -= counted - nearArea(*side, t, counted);
   return out;
 }
 

@@ -23,9 +23,12 @@ struct SharedVolume {
   bool near = false;
   /// Area of each mesh's triangles whose boxes meet the box.
   double nearAreaA = 0, nearAreaB = 0;
-  /// Area of each mesh's triangles that can move the shared volume: those
-  /// inside the other mesh's solid or within the two meshes' errors of its
-  /// surface (no plane test separates them). The exact solids' shared
+  /// Area of each mesh's surface that can move the shared volume: its parts
+  /// inside the other mesh's solid, and of its triangles near the other
+  /// surface (no plane test separates them by more than the two meshes'
+  /// errors) the parts within the two errors of the boxes and planes of the
+  /// triangles they are near; a vertical or unresolved triangle counts
+  /// whole. The exact solids' shared
   /// volume lies within errorA · boundAreaA + errorB · boundAreaB +
   /// unresolved of `volume`: it differs from the meshes' only inside each
   /// solid's error band where that band meets the other solid, and the other
@@ -56,7 +59,13 @@ struct SharedVolume {
 /// surfaces cross (or, with orInside, unless one point of a mesh in the box
 /// lies inside the other solid: surfaces that do not cross are nested or
 /// apart); without orInside one solid inside the other is not looked for.
+///
+/// The bound areas count whole the triangles near the other surface unless
+/// errorA · boundAreaA + errorB · boundAreaB + unresolved would exceed
+/// max(relativeTarget · volume, absoluteTarget); then only their parts near
+/// it (clipped triangle by triangle: costly, so only where it matters).
 SharedVolume sharedVolume(const implicit::Occupancy& a, const implicit::Occupancy& b, const double lo[3],
-                          const double hi[3], bool onlyIfCrossing = false, bool orInside = false);
+                          const double hi[3], bool onlyIfCrossing = false, bool orInside = false,
+                          double relativeTarget = 0, double absoluteTarget = 0);
 
 } // namespace semform::cells::detail

@@ -630,6 +630,19 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
   // Vertices and triangles.
   TriangleMesh mesh;
   std::vector<char> onBoundary;
+  {
+    std::size_t points = 0, cells = 0;
+    for (const auto& g : grids) {
+      points += g.U.size() * g.V.size();
+      cells += (g.U.size() - 1) * (g.V.size() - 1);
+    }
+    mesh.vertices.reserve(points);
+    onBoundary.reserve(points);
+    mesh.triangles.reserve(2 * cells);
+    mesh.faceIds.reserve(2 * cells);
+    if (opt.cornerUV)
+      mesh.cornerUV.reserve(2 * cells);
+  }
   std::vector<std::size_t> base(faces.size());
   for (std::size_t f = 0; f < faces.size(); ++f) {
     const FaceGrid& g = grids[f];
@@ -660,6 +673,7 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
   };
   std::vector<int> remap(mesh.vertices.size(), -1);
   std::vector<Vec3> verts;
+  verts.reserve(mesh.vertices.size());
   const auto vid = [&](std::size_t raw) {
     const int r = root(static_cast<int>(raw));
     int& m = remap[static_cast<std::size_t>(r)];
@@ -699,7 +713,8 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
             continue;
           mesh.triangles.push_back({vid(t[0]), vid(t[1]), vid(t[2])});
           mesh.faceIds.push_back(static_cast<int>(f));
-          mesh.cornerUV.push_back(uv);
+          if (opt.cornerUV)
+            mesh.cornerUV.push_back(uv);
         }
       }
   }

@@ -318,8 +318,7 @@ TEST(ExactOverlaps, CoarselySampledFeaturesAreRefinedWhereTheyMeet) {
     expectSameAnswer(ov, exactOverlaps({sampled("block", block), sampled("rod", rod)}));
   }
   // Cylinders crossing at 60°: 16 r³ / (3 sin 60°), the bound no wider
-  // than 1 % of the volume (and no wider than sampling both at the finest
-  // tolerance gives).
+  // than 1 % of the volume, and at the refinement's target.
   {
     const Vec3 d1(1, 0, 0), d2(0.5, std::sqrt(3.0) / 2, 0);
     const auto ov = exactOverlaps({sampledCoarse("a", rodAlong(Vec3(0.13, 0.07, 0.21) - 20 * d1, d1, r, 40)),
@@ -332,7 +331,8 @@ TEST(ExactOverlaps, CoarselySampledFeaturesAreRefinedWhereTheyMeet) {
     const auto fine = exactOverlaps({sampled("a", rodAlong(Vec3(0.13, 0.07, 0.21) - 20 * d1, d1, r, 40)),
                                      sampled("b", rodAlong(Vec3(0.13, 0.07, 0.21) - 20 * d2, d2, r, 40))});
     ASSERT_EQ(fine.size(), 1u);
-    EXPECT_LE(ov[0].bound, fine[0].bound * 1.25) << "about the finest sampling's bound";
+    // The target max(10⁻³ · volume, 0.08 h³), or about what the finest sampling reaches when that is wider.
+    EXPECT_LE(ov[0].bound, std::max(1e-3 * ov[0].volume * 1.0001, fine[0].bound * 1.25));
   }
   // Touching rods share nothing; 0.05 closer they share a lens no voxel
   // centre lies in, found by the refined meshes' crossing.

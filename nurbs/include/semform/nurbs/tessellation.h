@@ -15,7 +15,7 @@ struct TriangleMesh {
   std::vector<Vec3> vertices;
   std::vector<std::array<int, 3>> triangles;
   std::vector<int> faceIds;                  ///< per triangle: index into the B-rep's faces
-  std::vector<std::array<Vec2, 3>> cornerUV; ///< per triangle: surface parameters of its corners
+  std::vector<std::array<Vec2, 3>> cornerUV; ///< per triangle: surface parameters of its corners (unless not asked)
   std::vector<std::string> faceRoles;        ///< per B-rep face
   /// Certified bound (model units) on the distance from every surface point
   /// to the mesh and from every mesh point to the surface. On curved cells
@@ -48,6 +48,9 @@ struct TessellationOptions {
   /// meet it (cells::exactOverlaps).
   std::vector<Box3> fineRegions;
   double coarseTolerance = 0;
+  /// Keep each triangle's corner parameters (TriangleMesh::cornerUV); off,
+  /// that list is left empty (the exact overlap tier's refined meshes).
+  bool cornerUV = true;
 };
 
 /// Adaptive tessellation with a certified error bound.
