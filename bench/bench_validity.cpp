@@ -160,15 +160,15 @@ RodScene rodScene(int n) {
   return sc;
 }
 
-/// The rods scene's document solved, and the sampling the overlap tier asks
-/// of it (h = 0.5, tessellations at its tolerance).
+/// The rods scene's document solved, and the sampling `semform cells` makes
+/// of it (h = 0.5, tessellations at h / 20; the exact tier refines each pair
+/// where the two can meet).
 FeatureModel rodModel(const std::string& document) {
   return FeatureModel(parseModel(document, std::string(SEMFORM_SOURCE_DIR) + "/bench/rods.json"));
 }
 implicit::SamplingOptions rodSampling() {
   implicit::SamplingOptions o;
   o.voxelSize = 0.5;
-  o.tessellationTolerance = 0.5 * implicit::kExactTierTolerance;
   return o;
 }
 
@@ -460,7 +460,7 @@ void BM_Tessellate_rods(benchmark::State& state) {
   for (auto _ : state) {
     triangles = 0;
     for (const auto& f : m.features()) {
-      const nurbs::TriangleMesh t = nurbs::tessellate(f.brep, {rodSampling().tessellationTolerance});
+      const nurbs::TriangleMesh t = nurbs::tessellate(f.brep, {rodSampling().voxelSize / 20}); // the sampling's h / 20
       triangles += t.triangles.size();
       benchmark::DoNotOptimize(t.vertices.data());
     }

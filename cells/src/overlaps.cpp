@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <tbb/parallel_for.h>
 
 // The exact tier of overlap analysis. Candidate pairs are the features
@@ -98,6 +99,50 @@ bool meets(const std::vector<Segment2>& folds, double x0, double y0, double x1, 
   return false;
 }
 
+/// A small feature's whole surface at the finest tolerance, made once per
+/// call for all its pairs (a rod's is a thousand triangles: tessellating it
+/// again for each of its pairs cost more than the pairs).
+struct FineMesh {
+  std::once_flag once;
+  std::shared_ptr<const Occupancy> occ;
+};
+/// Sampled meshes of at most this many triangles, of B-reps whose faces are
+/// all planar or extrusions (cylinders: their fine mesh is a fan of strips,
+/// about a thousand triangles), are refined whole, once.
+constexpr std::size_t kSmallMesh = 2000;
+
+/// Whether the face is planar, or an extrusion: degree 1 along one
+/// direction with every ruling the same vector.
+bool planarOrExtruded(const nurbs::NurbsSurface& s) {
+  if (nurbs::isPlanar(s))
+    return true;
+  for (const bool alongU : {true, false}) {
+    if ((alongU ? s.degreeU() : s.degreeV()) != 1 || (alongU ? s.countU() : s.countV()) != 2)
+      continue;
+    const std::size_t n = alongU ? s.countV() : s.countU();
+    const auto ruling = [&](std::size_t i) {
+      return alongU ? nurbs::Vec3(s.controlPoint(1, i) - s.controlPoint(0, i))
+                    : nurbs::Vec3(s.controlPoint(i, 1) - s.controlPoint(i, 0));
+    };
+    const nurbs::Vec3 r0 = ruling(0);
+    bool same = r0.norm() > 0;
+    for (std::size_t i = 1; i < n && same; ++i)
+      same = (ruling(i) - r0).norm() <= 1e-9 * r0.norm();
+    if (same)
+      return true;
+  }
+  return false;
+}
+
+bool smallFeature(const Occupancy& f) {
+  if (!f.brep || f.mesh.triangles.size() > kSmallMesh)
+    return false;
+  for (const auto& face : f.brep->faces())
+    if (!planarOrExtruded(face.surface))
+      return false;
+  return true;
+}
+
 /// One pair: decided on rays, measured on the meshes.
 ///
 /// The decision looks for a ray that shares more than twice the
@@ -113,8 +158,9 @@ bool meets(const std::vector<Segment2>& folds, double x0, double y0, double x1, 
 /// the triangles near the other feature.
 class PairDecider {
 public:
-  PairDecider(Feature a, Feature b, const OverlapOptions& o)
-      : A_(a), B_(b), maxDepth_(o.maxRefinement), options_(o),
+  PairDecider(Feature a, Feature b, const OverlapOptions& o, FineMesh* fineA, FineMesh* fineB)
+      : A_(a), B_(b), fineA_(fineA), fineB_(fineB), smallA_(smallFeature(*a)), smallB_(smallFeature(*b)),
+        maxDepth_(o.maxRefinement), options_(o),
         finest_(o.finestTolerance > 0 ? o.finestTolerance : a->h * implicit::kExactTierTolerance) {}
 
   ExactOverlap run() {
@@ -229,6 +275,19 @@ private:
   Feature refined(Feature f, double tol, std::shared_ptr<const Occupancy>& keep) const {
     if (!f->brep || f->mesh.regionErrorBound <= tol * (1 + 1e-9))
       return f;
+    if (f == A_ ? smallA_ : smallB_) {
+      // Small: the whole surface at the finest tolerance, shared by its pairs.
+      FineMesh& fm = *(f == A_ ? fineA_ : fineB_);
+      std::call_once(fm.once, [&] {
+        nurbs::TessellationOptions whole(finest_);
+        whole.cornerUV = false;
+        nurbs::Box3 all = f->bounds; // grown: the finer mesh reaches past the sampled one's vertices
+        all.lo -= nurbs::Vec3::Constant(f->h);
+        all.hi += nurbs::Vec3::Constant(f->h);
+        fm.occ = implicit::contactOccupancy(nurbs::tessellate(*f->brep, whole), f->h, all);
+      });
+      return fm.occ.get();
+    }
     nurbs::TessellationOptions to;
     to.tolerance = tol;
     to.coarseTolerance = std::max(f->tolerance, tol);
@@ -345,6 +404,9 @@ private:
 
   Feature A_;
   Feature B_;
+  FineMesh* fineA_;
+  FineMesh* fineB_;
+  bool smallA_, smallB_;
   int maxDepth_;
   const OverlapOptions& options_;
   double finest_;
@@ -359,10 +421,12 @@ std::vector<ExactOverlap> decide(const std::vector<Feature>& feats, const std::v
                                  const OverlapOptions& o) {
   std::vector<ExactOverlap> result(pairs.size());
   std::vector<char> listed(pairs.size(), 0);
+  std::vector<FineMesh> fine(feats.size());
   ProgressStage progress("deciding overlaps", pairs.size());
   tbb::parallel_for(std::size_t{0}, pairs.size(), [&](std::size_t k) {
     const auto [a, b] = pairs[k];
-    PairDecider pd(feats[static_cast<std::size_t>(a)], feats[static_cast<std::size_t>(b)], o);
+    PairDecider pd(feats[static_cast<std::size_t>(a)], feats[static_cast<std::size_t>(b)], o,
+                   &fine[static_cast<std::size_t>(a)], &fine[static_cast<std::size_t>(b)]);
     result[k] = pd.run();
     result[k].a = a;
     result[k].b = b;

@@ -478,13 +478,53 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   std::vector<std::pair<std::uint32_t, std::uint32_t>> nearPairs;
   const double grow = std::max(tau, reach);
   using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::uint32_t>;
-  const auto boxes = [](const std::vector<Tri>& tris, double g) {
+  // A long thin triangle (an oblique rod's side strip) is given one box per
+  // slice across its length (up to 16, about 4 h long): its own box is a
+  // diagonal's cube and met every strip of the other rod.
+  const double slice = 4 * a.h;
+  const auto boxes = [slice](const std::vector<Tri>& tris, double g) {
     std::vector<Box> list;
     list.reserve(tris.size());
-    for (std::uint32_t t = 0; t < tris.size(); ++t) {
-      double lo3[3] = {tris[t].lo.x() - g, tris[t].lo.y() - g, tris[t].lo.z() - g};
-      double hi3[3] = {tris[t].hi.x() + g, tris[t].hi.y() + g, tris[t].hi.z() + g};
+    const auto add = [&](const Vec3& from, const Vec3& to, std::uint32_t t) {
+      double lo3[3] = {from.x() - g, from.y() - g, from.z() - g};
+      double hi3[3] = {to.x() + g, to.y() + g, to.z() + g};
       list.emplace_back(lo3, hi3, t);
+    };
+    for (std::uint32_t t = 0; t < tris.size(); ++t) {
+      const Tri& x = tris[t];
+      // The apex: the corner opposite the shortest edge.
+      int apex = 0;
+      double shortest = std::numeric_limits<double>::infinity(), longest = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double e = (x.p[(k + 2) % 3] - x.p[(k + 1) % 3]).norm();
+        longest = std::max(longest, e);
+        if (e < shortest) {
+          shortest = e;
+          apex = k;
+        }
+      }
+      // Only where the box is fat: its middle extent well over the
+      // triangle's width (an axis-aligned strip's box is already thin).
+      Vec3 ext = x.hi - x.lo;
+      std::sort(ext.data(), ext.data() + 3);
+      const double width = x.nlen / std::max(longest, 1e-300);
+      const int n = ext[1] > 4 * width ? static_cast<int>(std::clamp(std::ceil(longest / slice), 1.0, 16.0)) : 1;
+      if (n == 1) {
+        add(x.lo, x.hi, t);
+        continue;
+      }
+      const Vec3& A0 = x.p[apex];
+      const Vec3 u = x.p[(apex + 1) % 3] - A0, v = x.p[(apex + 2) % 3] - A0;
+      for (int i = 0; i < n; ++i) {
+        const double s0 = static_cast<double>(i) / n, s1 = static_cast<double>(i + 1) / n;
+        const Vec3 c[4] = {A0 + s0 * u, A0 + s0 * v, A0 + s1 * u, A0 + s1 * v};
+        Vec3 from = c[0], to = c[0];
+        for (const Vec3& q : c) {
+          from = from.cwiseMin(q);
+          to = to.cwiseMax(q);
+        }
+        add(from, to, t);
+      }
     }
     return list;
   };
@@ -509,8 +549,15 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
     if (crossing)
       intersect(ta, ia, tb, ib, tau, A, B);
   };
-  CGAL::box_intersection_d(ba.begin(), ba.end(), bb.begin(), bb.end(),
-                           [&](const Box& x, const Box& y) { visit(x.info(), y.info()); });
+  // Triangle pairs met by several slices are visited once, in order.
+  std::vector<std::uint64_t> candidates;
+  CGAL::box_intersection_d(ba.begin(), ba.end(), bb.begin(), bb.end(), [&](const Box& x, const Box& y) {
+    candidates.push_back(static_cast<std::uint64_t>(x.info()) << 32 | y.info());
+  });
+  std::sort(candidates.begin(), candidates.end());
+  candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+  for (const std::uint64_t c : candidates)
+    visit(static_cast<std::uint32_t>(c >> 32), static_cast<std::uint32_t>(c & 0xffffffffu));
   // The near pairs by triangle, for each side (counting sorts).
   const auto byTriangle = [&](Side& side, bool first) {
     const std::size_t n = side.tris.size();
