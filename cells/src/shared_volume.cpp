@@ -131,17 +131,6 @@ double areaNear(const Tri& t, const Tri& u, double reach) {
   return 0.5 * area.norm();
 }
 
-/// The area of triangle t's parts within the two errors of the triangles
-/// of the other mesh it is near (their boxes' and planes' neighbourhoods,
-/// summed), at most its area: made only for the triangles whose error can
-/// move the volume there (not those wholly inside the other solid).
-double nearArea(const Side& s, std::uint32_t t, double limit) {
-  double a = 0;
-  for (std::uint32_t k = s.nearStart[t]; k < s.nearStart[t + 1] && a < limit; ++k)
-    a += areaNear(s.tris[t], s.otherSide->tris[s.nearWith[k]], s.reach);
-  return std::min(a, limit);
-}
-
 /// Whether some plane of the two triangles has all three corners of the
 /// other farther than `d` on one side: then they are more than d apart.
 bool apart(const Tri& t, const Tri& u, double d) {
@@ -155,6 +144,20 @@ bool apart(const Tri& t, const Tri& u, double d) {
     return above == 3 || below == 3;
   };
   return side(t, u) || side(u, t);
+}
+
+/// The area of triangle t's parts within the two errors of the triangles
+/// of the other mesh it is near (their boxes' and planes' neighbourhoods,
+/// summed), at most its area: made only for the triangles whose error can
+/// move the volume there (not those wholly inside the other solid).
+double nearArea(const Side& s, std::uint32_t t, double limit) {
+  double a = 0;
+  for (std::uint32_t k = s.nearStart[t]; k < s.nearStart[t + 1] && a < limit; ++k) {
+    const Tri& u = s.otherSide->tris[s.nearWith[k]];
+    if (!apart(s.tris[t], u, s.reach))
+      a += areaNear(s.tris[t], u, s.reach);
+  }
+  return std::min(a, limit);
 }
 
 /// The mesh's triangles whose boxes meet [lo, hi], and their area.
@@ -542,10 +545,10 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
         return;
       crossing = crossing && gap <= tau;
     }
-    if (!apart(ta, tb, reach)) {
-      A.near[ia] = B.near[ib] = 1;
-      nearPairs.emplace_back(ia, ib);
-    }
+    // Near for now (boxes within the two errors); the plane test that may
+    // separate them runs only where it matters (nearArea, out.near).
+    A.near[ia] = B.near[ib] = 1;
+    nearPairs.emplace_back(ia, ib);
     if (crossing)
       intersect(ta, ia, tb, ib, tau, A, B);
   };
@@ -575,7 +578,8 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   A.otherSide = &B;
   B.otherSide = &A;
   out.crossed = !A.segs.empty() || !B.segs.empty();
-  out.near = std::find(A.near.begin(), A.near.end(), 1) != A.near.end();
+  out.near = std::any_of(nearPairs.begin(), nearPairs.end(),
+                         [&](const auto& pr) { return !apart(A.tris[pr.first], B.tris[pr.second], reach); });
   if (onlyIfCrossing && !out.crossed) {
     if (!orInside)
       return out;
