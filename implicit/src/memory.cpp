@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <tbb/global_control.h>
 #include <unistd.h>
 
 namespace semform::implicit {
@@ -34,8 +35,9 @@ constexpr double kFeatureBytes = 256 << 10; ///< per feature (solids, records)
 /// through the circle's weighted corners) it runs high by up to 10.
 struct TriangleBytes {
   double singly, doubly, rationalDoubly;
+  double twisted; ///< straight one way, its rulings not parallel (a cone): the twist splits that way too
 };
-constexpr TriangleBytes kSampledTriangle{270, 3400, 450};
+constexpr TriangleBytes kSampledTriangle{270, 3400, 450, 270};
 /// The same for the exact overlap tier's refined meshes, per B-rep, counted
 /// as if the whole B-rep were refined to the finest tolerance (the mesh, its
 /// projections, buckets and adjacency, the shared volume's triangle
@@ -43,7 +45,7 @@ constexpr TriangleBytes kSampledTriangle{270, 3400, 450};
 /// only the part near the other feature is refined, and only as far as the
 /// pair needs, so the figures are well below the full meshes' (a loft's
 /// pair held about a quarter of its full mesh, a swept rib's most of it).
-constexpr TriangleBytes kContactTriangle{6000, 1500, 1100};
+constexpr TriangleBytes kContactTriangle{6000, 1500, 1100, 600};
 /// The process itself (libraries, thread stacks): `semform --version` holds
 /// 40 MiB (Open CASCADE's libraries load only with STEP export, a plugin);
 /// a check of a small model peaks at about 55 MiB.
@@ -92,7 +94,7 @@ double tessellationBytes(const nurbs::NurbsSurface& s, double tol, const Triangl
     // tessellation starts from): one segment per span, nothing to refine
     // (a revolved polyline's profile direction).
     if ((alongU ? s.degreeU() : s.degreeV()) == 1)
-      return std::max(best, static_cast<double>(n) - 1);
+      return std::max(best, static_cast<double>(n) - 1); // see `twisted` below
     for (std::size_t j = 0; j < m; ++j) {
       double count = 1;
       for (std::size_t i = 1; i + 1 < n; ++i) {
@@ -112,7 +114,29 @@ double tessellationBytes(const nurbs::NurbsSurface& s, double tol, const Triangl
   if (planar(s))
     return 2 * (segments(true) + segments(false)) * bytes.singly;
   const double nu = segments(true), nv = segments(false);
-  // Curved both ways (a straight direction, degree 1, splits at its knots only).
+  // Straight one way (degree 1): an extrusion (parallel rulings) splits at
+  // its knots only; a cone's twist splits it about as often as the curved
+  // way (a revolved polyline's knob: 111 000 triangles at h/1000 where the
+  // curved way alone counts 264 segments; fitted at 0.8).
+  for (const bool alongU : {true, false}) {
+    if ((alongU ? s.degreeU() : s.degreeV()) != 1 || (alongU ? nv : nu) <= 1.5)
+      continue;
+    const std::size_t n = alongU ? s.countU() : s.countV(), m = alongU ? s.countV() : s.countU();
+    bool parallel = true;
+    for (std::size_t i = 0; i + 1 < n && parallel; ++i) {
+      const auto at = [&](std::size_t a, std::size_t b) {
+        return alongU ? s.controlPoint(a, b) : s.controlPoint(b, a);
+      };
+      const nurbs::Vec3 r0 = at(i + 1, 0) - at(i, 0);
+      for (std::size_t j = 1; j < m && parallel; ++j)
+        parallel = (at(i + 1, j) - at(i, j) - r0).norm() <= 1e-9 * (1 + r0.norm());
+    }
+    if (!parallel) {
+      const double curved = alongU ? nv : nu;
+      return 2 * curved * std::max(alongU ? nu : nv, 0.8 * curved) * bytes.twisted;
+    }
+  }
+  // Curved both ways.
   if (!(nu > 1.5 && nv > 1.5 && s.degreeU() > 1 && s.degreeV() > 1))
     return 2 * nu * nv * bytes.singly;
   bool rational = false;
@@ -189,12 +213,21 @@ std::size_t memoryBudget(std::size_t requested) {
   return physicalMemoryBytes() / 4;
 }
 
+double exactTierTransientBytes(double largestContactBytes) {
+  return 2 * largestContactBytes *
+         static_cast<double>(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+}
+
 void checkMemoryBudget(const std::vector<const nurbs::Brep*>& breps, double voxelSize, MemoryStage stage,
-                       std::size_t requestedBudget, int narrowBand, double tessellationTolerance) {
-  double need = 0;
-  for (const nurbs::Brep* b : breps)
+                       std::size_t requestedBudget, int narrowBand, double tessellationTolerance, bool exactOverlaps) {
+  double need = 0, contact = 0;
+  for (const nurbs::Brep* b : breps) {
     need += estimate(*b, voxelSize, stage, narrowBand, tessellationTolerance);
-  checkMemoryBudget(need, breps.size(), voxelSize, stage, requestedBudget);
+    if (exactOverlaps)
+      contact = std::max(contact, static_cast<double>(estimateContactBytes(*b, voxelSize)));
+  }
+  checkMemoryBudget(need, breps.size(), voxelSize, stage, requestedBudget,
+                    exactOverlaps ? exactTierTransientBytes(contact) : 0.0);
 }
 
 void checkMemoryBudget(double featureBytes, std::size_t features, double voxelSize, MemoryStage stage,

@@ -654,7 +654,8 @@ void Session::checkMemory(implicit::MemoryStage stage) {
   const std::vector<const nurbs::Brep*> breps = impl_->breps();
   impl_->naming([&] {
     implicit::checkMemoryBudget(breps, impl_->voxelSize(), stage, impl_->options.memoryBudget,
-                                impl_->model().document().sampling.narrowBand, impl_->tessellationTolerance());
+                                impl_->model().document().sampling.narrowBand, impl_->tessellationTolerance(),
+                                impl_->options.exactTier);
   });
 }
 

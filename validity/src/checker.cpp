@@ -6,7 +6,6 @@
 #include "semform/nurbs/hash.h"
 
 #include <algorithm>
-#include <tbb/global_control.h>
 
 namespace semform::validity {
 
@@ -77,12 +76,7 @@ void Checker::Impl::prepareCells(const FeatureModel& model) {
     need += cache[f.id].peakBytes;
     contact = std::max(contact, cache[f.id].contactBytes);
   }
-  // The exact overlap tier holds one pair's refined meshes (two B-reps') per thread.
-  const double transient =
-      options.exactOverlaps
-          ? 2 * contact *
-                static_cast<double>(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism))
-          : 0.0;
+  const double transient = options.exactOverlaps ? implicit::exactTierTransientBytes(contact) : 0.0;
   implicit::checkMemoryBudget(need, fs.size(), h, implicit::MemoryStage::Cells, options.memoryBudget, transient);
   std::vector<implicit::SampleItem> items;
   for (std::size_t i : stale)

@@ -39,6 +39,10 @@ constexpr double kFinestTolerance = 1.0 / 1000;
 /// far as the pair needs). The tier holds one pair per thread at a time:
 /// the pre-flight adds twice the largest figure per thread.
 std::size_t estimateContactBytes(const nurbs::Brep& brep, double voxelSize);
+/// What the exact overlap tier adds at its peak: one pair's refined meshes
+/// per thread (the threads TBB may use now), each pair counted as twice
+/// the largest B-rep's estimateContactBytes.
+double exactTierTransientBytes(double largestContactBytes);
 
 /// The budget in bytes: `requested` when not 0, else $SEMFORM_MEMORY_MIB
 /// (InputError naming it when it is not a whole number of MiB from 1), else
@@ -47,8 +51,11 @@ std::size_t memoryBudget(std::size_t requested);
 
 /// Throws InputError at `memory` (with the estimate, the budget and what to
 /// change) when the B-reps' estimates at h together exceed the budget.
+/// With `exactOverlaps`, the exact tier's refined meshes count too
+/// (exactTierTransientBytes).
 void checkMemoryBudget(const std::vector<const nurbs::Brep*>& breps, double voxelSize, MemoryStage stage,
-                       std::size_t requestedBudget, int narrowBand = 3, double tessellationTolerance = 0);
+                       std::size_t requestedBudget, int narrowBand = 3, double tessellationTolerance = 0,
+                       bool exactOverlaps = false);
 /// The same from the features' estimates already summed (`featureBytes`, of
 /// `features` features): for callers that keep each feature's estimate;
 /// `transientBytes` on top (the exact overlap tier's refined meshes).
