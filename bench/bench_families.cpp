@@ -26,13 +26,10 @@
 #include <string>
 
 #ifdef SEMFORM_HAVE_OCCT
-#include <BOPAlgo_CellsBuilder.hxx>
-#include <BRepGProp.hxx>
-#include <GProp_GProps.hxx>
+#include "occt_peer.h"
+
 #include <STEPControl_Reader.hxx>
 #include <TopExp_Explorer.hxx>
-#include <TopTools_IndexedDataMapOfShapeListOfShape.hxx>
-#include <TopTools_ListOfShape.hxx>
 #include <TopoDS.hxx>
 #endif
 
@@ -132,54 +129,6 @@ void familyRuns(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_Overlaps_family_semform)->Apply(familyRuns)->UseRealTime();
 
 #ifdef SEMFORM_HAVE_OCCT
-/// General Fuse on the shapes, and the pairs sharing a solid part with the part volumes (BRepGProp, 1e-9).
-std::set<std::pair<int, int>> occtOverlaps(const std::vector<TopoDS_Shape>& shapes,
-                                           std::map<std::pair<int, int>, double>& volumes) {
-  BOPAlgo_CellsBuilder cb;
-  TopTools_ListOfShape args;
-  for (const auto& s : shapes)
-    args.Append(s);
-  cb.SetArguments(args);
-  cb.SetRunParallel(Standard_True);
-  cb.Perform();
-  TopTools_IndexedDataMapOfShapeListOfShape owners;
-  std::vector<std::vector<int>> ownersOf;
-  const auto addPart = [&](const TopoDS_Shape& part, int arg) {
-    int idx = owners.FindIndex(part);
-    if (idx == 0) {
-      idx = owners.Add(part, TopTools_ListOfShape());
-      ownersOf.emplace_back();
-    }
-    ownersOf[static_cast<std::size_t>(idx - 1)].push_back(arg);
-  };
-  for (std::size_t i = 0; i < shapes.size(); ++i)
-    for (TopExp_Explorer ex(shapes[i], TopAbs_SOLID); ex.More(); ex.Next()) {
-      if (!cb.Images().IsBound(ex.Current())) {
-        addPart(ex.Current(), static_cast<int>(i));
-        continue;
-      }
-      for (const auto& part : cb.Images().Find(ex.Current()))
-        addPart(part, static_cast<int>(i));
-    }
-  std::set<std::pair<int, int>> out;
-  for (std::size_t p = 0; p < ownersOf.size(); ++p) {
-    const auto& o = ownersOf[p];
-    if (o.size() < 2)
-      continue;
-    GProp_GProps g;
-    // An explicit precision: the default rule integrates each face with a
-    // fixed number of points per span and is inexact across C0 knots.
-    BRepGProp::VolumeProperties(owners.FindKey(static_cast<int>(p) + 1), g, 1e-9);
-    for (std::size_t a = 0; a < o.size(); ++a)
-      for (std::size_t b = a + 1; b < o.size(); ++b) {
-        const std::pair<int, int> k{std::min(o[a], o[b]), std::max(o[a], o[b])};
-        out.insert(k);
-        volumes[k] += g.Mass();
-      }
-  }
-  return out;
-}
-
 /// The family's solids as semform exports them (features.step), read back by OCCT's STEP reader.
 std::vector<TopoDS_Shape> stepShapes(const Answer& a, const std::string& family, int n) {
   std::vector<io::StepSolid> solids;
@@ -219,7 +168,7 @@ void BM_Overlaps_family_occt(benchmark::State& state) {
   std::set<std::pair<int, int>> pairs;
   for (auto _ : state) {
     vol.clear();
-    pairs = occtOverlaps(shapes, vol);
+    pairs = semform::bench::occtOverlaps(shapes, &vol);
   }
   state.SetLabel(family);
   std::set<std::pair<int, int>> ourPairs;

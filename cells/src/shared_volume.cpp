@@ -60,9 +60,6 @@ struct Side {
   std::vector<Tri> tris;
   std::vector<Seg> segs;
   std::vector<Cut> cuts;
-  /// Per triangle: within the meshes' errors of a triangle of the other
-  /// mesh (no plane test separates them by more).
-  std::vector<char> near;
   /// The other mesh's triangles each triangle is near (by triangle: CSR
   /// offsets into nearWith), for nearArea.
   std::vector<std::uint32_t> nearStart, nearWith;
@@ -160,10 +157,9 @@ double nearArea(const Side& s, std::uint32_t t, double limit) {
   return std::min(a, limit);
 }
 
-/// The mesh's triangles whose boxes meet [lo, hi], and their area.
-std::vector<Tri> trianglesIn(const nurbs::TriangleMesh& m, const Vec3& lo, const Vec3& hi, double& area) {
+/// The mesh's triangles whose boxes meet [lo, hi].
+std::vector<Tri> trianglesIn(const nurbs::TriangleMesh& m, const Vec3& lo, const Vec3& hi) {
   std::vector<Tri> out;
-  area = 0;
   for (std::size_t i = 0; i < m.triangles.size(); ++i) {
     const auto& t = m.triangles[i];
     Tri x;
@@ -180,7 +176,6 @@ std::vector<Tri> trianglesIn(const nurbs::TriangleMesh& m, const Vec3& lo, const
     x.nlen = x.n.norm();
     if (!(x.nlen > 0))
       continue; // a collapsed triangle bounds nothing
-    area += 0.5 * x.nlen;
     out.push_back(x);
   }
   return out;
@@ -467,8 +462,8 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   B.self = &b;
   B.other = &a;
   B.lower = false;
-  A.tris = trianglesIn(a.mesh, blo, bhi, out.nearAreaA);
-  B.tris = trianglesIn(b.mesh, blo, bhi, out.nearAreaB);
+  A.tris = trianglesIn(a.mesh, blo, bhi);
+  B.tris = trianglesIn(b.mesh, blo, bhi);
   if (A.tris.empty() && B.tris.empty())
     return out;
 
@@ -476,8 +471,6 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   // tree over the three axes) on the triangles' boxes, A's grown by `grow`.
   // A one-way sweep along one axis met every pair overlapping along that
   // axis: two revolved knobs meeting at a random angle held tens of millions.
-  A.near.assign(A.tris.size(), 0);
-  B.near.assign(B.tris.size(), 0);
   std::vector<std::pair<std::uint32_t, std::uint32_t>> nearPairs;
   const double grow = std::max(tau, reach);
   using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::uint32_t>;
@@ -547,7 +540,6 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
     }
     // Near for now (boxes within the two errors); the plane test that may
     // separate them runs only where it matters (nearArea, out.near).
-    A.near[ia] = B.near[ib] = 1;
     nearPairs.emplace_back(ia, ib);
     if (crossing)
       intersect(ta, ia, tb, ib, tau, A, B);

@@ -21,8 +21,6 @@ struct SharedVolume {
   /// each other (no plane test separates them): without that, a crossing or
   /// nesting, the exact solids are apart.
   bool near = false;
-  /// Area of each mesh's triangles whose boxes meet the box.
-  double nearAreaA = 0, nearAreaB = 0;
   /// Area of each mesh's surface that can move the shared volume: its parts
   /// inside the other mesh's solid, and of its triangles near the other
   /// surface (no plane test separates them by more than the two meshes'

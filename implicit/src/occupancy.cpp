@@ -431,26 +431,21 @@ ColumnBuckets bucketsOf(const Occupancy& occ, const nurbs::Box3* footprint = nul
     const auto at = [&](int i, int j) {
       visit(static_cast<std::size_t>(i) * static_cast<std::size_t>(b.bnj) + static_cast<std::size_t>(j));
     };
-    if (bi1 - bi0 <= bj1 - bj0) {
-      for (int i = bi0; i <= bi1; ++i) { // bands of fixed x, the triangle's y extent in each
-        double lo = 0, hi = 0;
-        if (!bandExtent(p.y, p.x, (b.i0 + i * b.kx) * h, (b.i0 + (i + 1) * b.kx) * h, slack, lo, hi))
-          continue;
-        const int ja = std::max(static_cast<int>(std::floor(lo / h)) - b.j0, r[2]) / b.ky;
-        const int jb = std::min(static_cast<int>(std::floor(hi / h)) - b.j0, r[3]) / b.ky;
-        for (int j = ja; j <= jb; ++j)
-          at(i, j);
-      }
-    } else {
-      for (int j = bj0; j <= bj1; ++j) {
-        double lo = 0, hi = 0;
-        if (!bandExtent(p.x, p.y, (b.j0 + j * b.ky) * h, (b.j0 + (j + 1) * b.ky) * h, slack, lo, hi))
-          continue;
-        const int ia = std::max(static_cast<int>(std::floor(lo / h)) - b.i0, r[0]) / b.kx;
-        const int ib = std::min(static_cast<int>(std::floor(hi / h)) - b.i0, r[1]) / b.kx;
-        for (int i = ia; i <= ib; ++i)
-          at(i, j);
-      }
+    // Bands across the box's shorter side (in buckets), the triangle's
+    // extent along the other side in each.
+    const bool ofX = bi1 - bi0 <= bj1 - bj0; // bands of fixed x
+    const double* across = ofX ? p.x : p.y;
+    const double* along = ofX ? p.y : p.x;
+    const int k = ofX ? b.kx : b.ky, kAlong = ofX ? b.ky : b.kx, o0 = ofX ? b.i0 : b.j0, a0 = ofX ? b.j0 : b.i0;
+    const int first = ofX ? r[2] : r[0], last = ofX ? r[3] : r[1];
+    for (int band = ofX ? bi0 : bj0; band <= (ofX ? bi1 : bj1); ++band) {
+      double e0 = 0, e1 = 0;
+      if (!bandExtent(along, across, (o0 + band * k) * h, (o0 + (band + 1) * k) * h, slack, e0, e1))
+        continue;
+      const int c0 = std::max(static_cast<int>(std::floor(e0 / h)) - a0, first) / kAlong;
+      const int c1 = std::min(static_cast<int>(std::floor(e1 / h)) - a0, last) / kAlong;
+      for (int c = c0; c <= c1; ++c)
+        at(ofX ? band : c, ofX ? c : band);
     }
   };
   b.wide = occ.projected.size() > 0xffff;
