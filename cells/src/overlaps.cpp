@@ -242,8 +242,8 @@ public:
     listed_ = (found() || v.crossed) && thick;
     if (!listed_)
       return out;
-    out.volume = v.volume;
-    out.bound = A_->mesh.errorBound * v.boundAreaA + B_->mesh.errorBound * v.boundAreaB + v.unresolved;
+    out.volume = v.volume + v.curvature;
+    out.bound = boundOf(v);
     return out;
   }
 
@@ -264,6 +264,12 @@ private:
     return options_.absoluteBound * h * h * h;
   }
 
+  /// The bound on the curvature-corrected volume (volume + curvature): the
+  /// meshes' certified one (around volume) plus the correction.
+  static double boundOf(const detail::SharedVolume& v) {
+    return v.boundA + v.boundB + v.unresolved + std::abs(v.curvature);
+  }
+
   /// The bound a pair of shared volume v should reach.
   double targetBound(double v) const { return std::max(options_.relativeBound * std::abs(v), absoluteTarget()); }
 
@@ -280,11 +286,10 @@ private:
       FineMesh& fm = *(f == A_ ? fineA_ : fineB_);
       std::call_once(fm.once, [&] {
         nurbs::TessellationOptions whole(finest_);
-        whole.cornerUV = false;
         nurbs::Box3 all = f->bounds; // grown: the finer mesh reaches past the sampled one's vertices
         all.lo -= nurbs::Vec3::Constant(f->h);
         all.hi += nurbs::Vec3::Constant(f->h);
-        fm.occ = implicit::contactOccupancy(nurbs::tessellate(*f->brep, whole), f->h, all);
+        fm.occ = implicit::contactOccupancy(nurbs::tessellate(*f->brep, whole), f->h, all, f->brep);
       });
       return fm.occ.get();
     }
@@ -296,14 +301,13 @@ private:
     region.lo = nurbs::Vec3(lo_[0], lo_[1], lo_[2]) - nurbs::Vec3::Constant(m);
     region.hi = nurbs::Vec3(hi_[0], hi_[1], hi_[2]) + nurbs::Vec3::Constant(m);
     to.fineRegions = {region};
-    to.cornerUV = false;
     // Rays are cast only at points the pair tests: outside the pair's
     // (grown) box a point of one feature is outside the other's box, hence
     // outside it, which a ray that sees nothing says too.
     nurbs::Box3 pairBox;
     pairBox.lo = nurbs::Vec3(lo_[0], lo_[1], lo_[2]) - nurbs::Vec3::Constant(f->h);
     pairBox.hi = nurbs::Vec3(hi_[0], hi_[1], hi_[2]) + nurbs::Vec3::Constant(f->h);
-    keep = implicit::contactOccupancy(nurbs::tessellate(*f->brep, to), f->h, pairBox);
+    keep = implicit::contactOccupancy(nurbs::tessellate(*f->brep, to), f->h, pairBox, f->brep);
     return keep.get();
   }
 
@@ -323,22 +327,23 @@ private:
       const detail::SharedVolume v =
           detail::sharedVolume(*A_, *B_, lo_, hi_, false, false, options_.relativeBound, absoluteTarget());
       const double eA = A_->mesh.regionErrorBound, eB = B_->mesh.regionErrorBound;
-      const double bound = eA * v.boundAreaA + eB * v.boundAreaB + v.unresolved;
+      const double bound = boundOf(v);
       const double target = targetBound(v.volume);
       if (bound <= target && v.area > 0 && 2 * v.volume / v.area > 2 * std::max(eA, eB) + 1e-12) {
         listed_ = true;
-        out.volume = v.volume;
+        out.volume = v.volume + v.curvature;
         out.bound = bound;
         return out;
       }
-      // The bound is each mesh's tolerance times its area near the pair:
-      // the tolerance that reaches the target on the meshes that can be
-      // refined (a planar block's bound is 0 at any tolerance), with a margin.
-      double fixed = v.unresolved, area = 0;
-      (refinable(A_) ? area : fixed) += refinable(A_) ? v.boundAreaA : eA * v.boundAreaA;
-      (refinable(B_) ? area : fixed) += refinable(B_) ? v.boundAreaB : eB * v.boundAreaB;
-      if (area > 0 && target > fixed)
-        want = std::clamp(0.8 * (target - fixed) / area, finest_, std::max(eA, eB));
+      // A refinable mesh's bound shrinks in proportion to its tolerance (a
+      // planar block's is 0 at any tolerance), and so does the curvature
+      // correction: bound(w) ≈ fixed + perTolerance · w. The tolerance that
+      // reaches the target, with a margin.
+      double fixed = v.unresolved, perTolerance = std::abs(v.curvature) / std::max({eA, eB, 1e-300});
+      (refinable(A_) ? perTolerance : fixed) += refinable(A_) ? v.boundA / eA : v.boundA;
+      (refinable(B_) ? perTolerance : fixed) += refinable(B_) ? v.boundB / eB : v.boundB;
+      if (perTolerance > 0 && target > fixed)
+        want = std::clamp(0.8 * (target - fixed) / perTolerance, finest_, std::max(eA, eB));
     }
     // The exact solids lie within their sampled meshes' errors of those
     // meshes' boxes: the refined meshes are looked at over the pair's box
@@ -354,7 +359,7 @@ private:
       const detail::SharedVolume v =
           detail::sharedVolume(*a, *b, lo_, hi_, !found(), true, options_.relativeBound, absoluteTarget());
       const double eA = a->mesh.regionErrorBound, eB = b->mesh.regionErrorBound;
-      const double bound = eA * v.boundAreaA + eB * v.boundAreaB + v.unresolved;
+      const double bound = boundOf(v);
       const bool thick = v.area > 0 && 2 * v.volume / v.area > 2 * std::max(eA, eB) + 1e-12;
       listed_ = (found() || v.crossed || v.contained) && thick;
       if (!listed_) {
@@ -364,7 +369,7 @@ private:
         }
         return out;
       }
-      out.volume = v.volume;
+      out.volume = v.volume + v.curvature;
       out.bound = bound;
       const double target = targetBound(v.volume);
       if (bound <= target || want <= finest_)

@@ -1,5 +1,6 @@
 #include "shared_volume.h"
 
+#include "semform/nurbs/brep.h"
 #include "union_find.h"
 
 #include <CGAL/box_intersection_d.h>
@@ -30,6 +31,7 @@ struct Tri {
   std::int32_t id;   ///< the mesh's triangle index
   Vec3 n;            ///< (p1 − p0) × (p2 − p0): twice the area along the outward normal
   double nlen = 0;
+  double eps = 0; ///< certified distance from the exact surface over it (its cell's bound)
   Vec3 lo, hi;
 };
 
@@ -65,8 +67,8 @@ struct Side {
   std::vector<std::uint32_t> nearStart, nearWith;
   const Side* otherSide = nullptr;
   double reach = 0;
-  /// Triangles counted whole in the bound area for now, with the area
-  /// counted: nearArea may replace it (tightBound).
+  /// Triangles counted whole in the bound for now, with the area counted:
+  /// nearArea may replace it (see sharedVolume).
   std::vector<std::pair<std::uint32_t, double>> deferred;
 };
 
@@ -157,13 +159,16 @@ double nearArea(const Side& s, std::uint32_t t, double limit) {
   return std::min(a, limit);
 }
 
-/// The mesh's triangles whose boxes meet [lo, hi].
+/// The mesh's triangles whose boxes meet [lo, hi], each with its certified
+/// error (the mesh's regional bound when it has none per triangle).
 std::vector<Tri> trianglesIn(const nurbs::TriangleMesh& m, const Vec3& lo, const Vec3& hi) {
   std::vector<Tri> out;
+  const bool each = m.triangleBounds.size() == m.triangles.size();
   for (std::size_t i = 0; i < m.triangles.size(); ++i) {
     const auto& t = m.triangles[i];
     Tri x;
     x.id = static_cast<std::int32_t>(i);
+    x.eps = each ? static_cast<double>(m.triangleBounds[i]) : m.regionErrorBound;
     for (int k = 0; k < 3; ++k) {
       x.v[k] = t[static_cast<std::size_t>(k)];
       x.p[k] = m.vertices[static_cast<std::size_t>(x.v[k])];
@@ -277,8 +282,45 @@ double fanTerm(const Vec3& o, const Vec3& p, const Vec3& q, double z0) {
   return 0.5 * cz * ((o.z() + p.z() + q.z()) / 3 - z0);
 }
 
+/// The volume between triangle T and the exact surface it was made from
+/// (positive where the surface bulges outward of it), to second order: the
+/// surface's offset from the flat triangle is quadratic over it to leading
+/// order, vanishes at the corners, and a quadratic's integral over a
+/// triangle is a third of its area times the sum of its values at the edge
+/// midpoints (so (1/6) n · Σ (S(edge midpoint's parameters) − chord
+/// midpoint), n twice the area along the normal). 0 without the B-rep or
+/// the corners' parameters, and on planar faces.
+double capOf(const Side& s, const std::vector<char>& planarFace, const Tri& T) {
+  const Occupancy& o = *s.self;
+  if (!o.brep || o.mesh.cornerUV.empty())
+    return 0;
+  const auto id = static_cast<std::size_t>(T.id);
+  const auto face = static_cast<std::size_t>(o.mesh.faceIds[id]);
+  if (planarFace[face])
+    return 0;
+  const nurbs::NurbsSurface& S = o.brep->faces()[face].surface;
+  const auto& uv = o.mesh.cornerUV[id];
+  Vec3 d = Vec3::Zero();
+  for (std::size_t k = 0; k < 3; ++k) {
+    const std::size_t j = (k + 1) % 3;
+    const nurbs::Vec2 m = 0.5 * (uv[k] + uv[j]);
+    d += S.point(m.x(), m.y()) - 0.5 * (T.p[k] + T.p[j]);
+  }
+  return T.n.dot(d) / 6;
+}
+
 /// The sum over one side's triangles of the integral over their parts inside the other solid.
 void integrate(Side& s, double tau, double z0, SharedVolume& out) {
+  // Each triangle's part inside the other solid also adds that part of its
+  // cap (capOf): the exact surface's volume, not the flat triangle's.
+  std::vector<char> planarFace;
+  if (s.self->brep)
+    for (const auto& f : s.self->brep->faces())
+      planarFace.push_back(nurbs::isPlanar(f.surface) ? 1 : 0);
+  const auto addCap = [&](const Tri& T, double fraction) {
+    if (fraction > 0)
+      out.curvature += fraction * capOf(s, planarFace, T);
+  };
   const auto n = static_cast<std::uint32_t>(s.tris.size());
   // Segments and cuts grouped by triangle (a counting sort: a pair of
   // parallel rods has hundreds of thousands), cuts then ordered along each
@@ -344,7 +386,10 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
       ++si;
     while (ci < s.cuts.size() && s.cuts[ci].tri == t)
       ++ci;
-    double& boundArea = s.lower ? out.boundAreaA : out.boundAreaB;
+    // The bound: the triangle's error times the area of its part that can
+    // move the volume (see SharedVolume::boundA).
+    double& bound = s.lower ? out.boundA : out.boundB;
+    const auto count = [&](double area) { bound += T.eps * area; };
     if (T.n.z() == 0) {
       // Vertical: (z − z0) n_z vanishes on it; its error still counts where
       // it is inside the other solid (untouched: one point test) or near it.
@@ -352,7 +397,9 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
       const bool outside = s0 == si && c0 == ci && !insideOther(s, centre, tau, buf);
       if (outside && s.nearStart[t + 1] == s.nearStart[t])
         continue; // neither inside nor near
-      boundArea += 0.5 * T.nlen;
+      // Not clipped (vertical pairs are not intersected): a cut one counts half its cap.
+      addCap(T, outside ? 0 : (s0 == si && c0 == ci ? 1 : 0.5));
+      count(0.5 * T.nlen);
       if (outside)
         s.deferred.emplace_back(t, 0.5 * T.nlen);
       continue;
@@ -366,12 +413,13 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
       if (in) {
         out.volume += whole;
         out.area += 0.5 * T.nlen;
+        addCap(T, 1);
       }
       if (!in && s.nearStart[t + 1] > s.nearStart[t]) {
-        boundArea += 0.5 * T.nlen;
+        count(0.5 * T.nlen);
         s.deferred.emplace_back(t, 0.5 * T.nlen);
       } else if (in) {
-        boundArea += 0.5 * T.nlen;
+        count(0.5 * T.nlen);
       }
       continue;
     }
@@ -423,9 +471,10 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
       if (insideOther(s, o, tau, buf)) {
         out.volume += whole;
         out.area += 0.5 * T.nlen;
+        addCap(T, 1);
       }
       out.unresolved += std::abs(whole);
-      boundArea += 0.5 * T.nlen;
+      count(0.5 * T.nlen);
       continue;
     }
     Vec3 vectorArea = Vec3::Zero();
@@ -435,8 +484,9 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
     }
     const double inside = 0.5 * std::abs(vectorArea.dot(T.n)) / T.nlen;
     out.area += inside;
+    addCap(T, std::min(1.0, inside / (0.5 * T.nlen)));
     // Cut by the other surface: its part inside, and its part near that surface.
-    boundArea += 0.5 * T.nlen;
+    count(0.5 * T.nlen);
     s.deferred.emplace_back(t, std::max(0.0, 0.5 * T.nlen - inside));
   }
 }
@@ -451,7 +501,7 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   // Faces closer than this are one face (decided by the +z lift).
   // Regional meshes (the exact tier's contact meshes) are fine in the box: their fine bound counts.
   const double tau = std::max(1e-3 * std::min(a.mesh.regionErrorBound, b.mesh.regionErrorBound), 1e-10 * scale);
-  // Triangles within the two errors of the other mesh can move the volume (boundArea).
+  // Triangles within the two errors of the other mesh can move the volume (boundA, boundB).
   const double reach = a.mesh.regionErrorBound + b.mesh.regionErrorBound + tau;
   blo.array() -= 4 * tau + reach;
   bhi.array() += 4 * tau + reach;
@@ -591,12 +641,11 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   integrate(B, tau, z0, out);
   // Over the target, the triangles near the other surface count only their
   // parts near it (clipped: costly, so only when the whole ones do not do).
-  const double eA = a.mesh.regionErrorBound, eB = b.mesh.regionErrorBound;
-  if (eA * out.boundAreaA + eB * out.boundAreaB + out.unresolved >
-      std::max(relativeTarget * std::abs(out.volume), absoluteTarget))
+  if (out.boundA + out.boundB + out.unresolved + std::abs(out.curvature) >
+      std::max(relativeTarget * std::abs(out.volume + out.curvature), absoluteTarget))
     for (Side* side : {&A, &B})
       for (const auto& [t, counted] : side->deferred)
-        (side == &A ? out.boundAreaA : out.boundAreaB) -= counted - nearArea(*side, t, counted);
+        (side == &A ? out.boundA : out.boundB) -= side->tris[t].eps * (counted - nearArea(*side, t, counted));
   return out;
 }
 

@@ -21,17 +21,26 @@ struct SharedVolume {
   /// each other (no plane test separates them): without that, a crossing or
   /// nesting, the exact solids are apart.
   bool near = false;
-  /// Area of each mesh's surface that can move the shared volume: its parts
-  /// inside the other mesh's solid, and of its triangles near the other
-  /// surface (no plane test separates them by more than the two meshes'
-  /// errors) the parts within the two errors of the boxes and planes of the
-  /// triangles they are near; a vertical or unresolved triangle counts
-  /// whole. The exact solids' shared
-  /// volume lies within errorA · boundAreaA + errorB · boundAreaB +
-  /// unresolved of `volume`: it differs from the meshes' only inside each
-  /// solid's error band where that band meets the other solid, and the other
-  /// solid lies within its error of its mesh.
-  double boundAreaA = 0, boundAreaB = 0;
+  /// Each mesh's bound on the shared volume's error: over its surface that
+  /// can move the shared volume, the area times the triangle's certified
+  /// error (TriangleMesh::triangleBounds). That surface is its parts inside
+  /// the other mesh's solid and, of its triangles near the other surface (no
+  /// plane test separates them by more than the two meshes' errors), the
+  /// parts within the two errors of the boxes and planes of the triangles
+  /// they are near; a vertical or unresolved triangle counts whole. The
+  /// exact solids' shared volume lies within boundA + boundB + unresolved
+  /// of `volume`: it differs from the meshes' only inside each solid's error
+  /// band where that band meets the other solid, and the other solid lies
+  /// within its error of its mesh.
+  double boundA = 0, boundB = 0;
+  /// The curvature correction (model units cubed): the part of each
+  /// triangle's cap (the volume between it and the exact surface, to second
+  /// order) inside the other solid, summed over both meshes where their
+  /// B-reps and corner parameters are known; volume + curvature estimates
+  /// the exact solids' shared volume far closer than volume does (the
+  /// chordal error cancels to leading order). Not certified: a bound around
+  /// volume + curvature is the meshes' bound plus |curvature|.
+  double curvature = 0;
   /// Area of the intersection's boundary (the parts of both meshes inside
   /// the other): 2·volume / area is its mean thickness.
   double area = 0;
@@ -58,10 +67,11 @@ struct SharedVolume {
 /// lies inside the other solid: surfaces that do not cross are nested or
 /// apart); without orInside one solid inside the other is not looked for.
 ///
-/// The bound areas count whole the triangles near the other surface unless
-/// errorA · boundAreaA + errorB · boundAreaB + unresolved would exceed
-/// max(relativeTarget · volume, absoluteTarget); then only their parts near
-/// it (clipped triangle by triangle: costly, so only where it matters).
+/// The bounds count whole the triangles near the other surface unless
+/// boundA + boundB + unresolved + |curvature| would exceed
+/// max(relativeTarget · |volume + curvature|, absoluteTarget); then only
+/// their parts near it (clipped triangle by triangle: costly, so only where
+/// it matters).
 SharedVolume sharedVolume(const implicit::Occupancy& a, const implicit::Occupancy& b, const double lo[3],
                           const double hi[3], bool onlyIfCrossing = false, bool orInside = false,
                           double relativeTarget = 0, double absoluteTarget = 0);

@@ -645,9 +645,11 @@ void prepareRays(nurbs::TriangleMesh mesh, Occupancy& occ, const nurbs::Box3* fo
 
 } // namespace
 
-std::shared_ptr<const Occupancy> contactOccupancy(nurbs::TriangleMesh mesh, double h, const nurbs::Box3& footprint) {
+std::shared_ptr<const Occupancy> contactOccupancy(nurbs::TriangleMesh mesh, double h, const nurbs::Box3& footprint,
+                                                  std::shared_ptr<const nurbs::Brep> brep) {
   auto occ = std::make_shared<Occupancy>();
   occ->h = h;
+  occ->brep = std::move(brep);
   boundsOf(mesh, *occ);
   prepareRays(std::move(mesh), *occ, &footprint, false);
   return occ;

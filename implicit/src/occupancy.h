@@ -143,7 +143,9 @@ std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h,
 /// adjacency and column buckets over the (x, y) footprint of `footprint`
 /// (castZ outside it sees nothing: the caller tests no point there that
 /// could lie inside); no voxel-centre scans, blocks, folds or covered squares.
-std::shared_ptr<const Occupancy> contactOccupancy(nurbs::TriangleMesh mesh, double h, const nurbs::Box3& footprint);
+/// `brep`: the B-rep the mesh was made from (the shared volume's curvature correction evaluates it).
+std::shared_ptr<const Occupancy> contactOccupancy(nurbs::TriangleMesh mesh, double h, const nurbs::Box3& footprint,
+                                                  std::shared_ptr<const nurbs::Brep> brep = nullptr);
 
 /// The crossings of a z ray at any (x, y) (world), sorted by z, from the
 /// triangles bucketed at its column square (same tie rule as the scan: a ray

@@ -640,6 +640,7 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
     onBoundary.reserve(points);
     mesh.triangles.reserve(2 * cells);
     mesh.faceIds.reserve(2 * cells);
+    mesh.triangleBounds.reserve(2 * cells);
     if (opt.cornerUV)
       mesh.cornerUV.reserve(2 * cells);
   }
@@ -713,6 +714,7 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
             continue;
           mesh.triangles.push_back({vid(t[0]), vid(t[1]), vid(t[2])});
           mesh.faceIds.push_back(static_cast<int>(f));
+          mesh.triangleBounds.push_back(std::nextafter(static_cast<float>(cb.bound), HUGE_VALF));
           if (opt.cornerUV)
             mesh.cornerUV.push_back(uv);
         }

@@ -314,11 +314,14 @@ TEST(ExactOverlaps, CoarselySampledFeaturesAreRefinedWhereTheyMeet) {
     ASSERT_EQ(ov.size(), 1u);
     const double exact = 100 * (r * r * std::acos((r - d) / r) - (r - d) * std::sqrt(2 * r * d - d * d));
     EXPECT_LE(std::abs(ov[0].volume - exact), ov[0].bound) << "the exact value lies inside the bound";
-    EXPECT_NEAR(ov[0].volume, exact, 0.005 * exact);
+    // The curvature correction: the flat triangles' volume alone is off by
+    // about half the bound (up to 1 %).
+    EXPECT_NEAR(ov[0].volume, exact, 1e-4 * exact);
     expectSameAnswer(ov, exactOverlaps({sampled("block", block), sampled("rod", rod)}));
   }
   // Cylinders crossing at 60°: 16 r³ / (3 sin 60°), the bound no wider
-  // than 1 % of the volume, and at the refinement's target.
+  // than 1 % of the volume, and at the refinement's target; the volume,
+  // corrected for the curvature over each triangle, far closer.
   {
     const Vec3 d1(1, 0, 0), d2(0.5, std::sqrt(3.0) / 2, 0);
     const auto ov = exactOverlaps({sampledCoarse("a", rodAlong(Vec3(0.13, 0.07, 0.21) - 20 * d1, d1, r, 40)),
@@ -327,12 +330,13 @@ TEST(ExactOverlaps, CoarselySampledFeaturesAreRefinedWhereTheyMeet) {
     const double exact = 16 * r * r * r / (3 * std::sin(kPi / 3));
     EXPECT_LE(std::abs(ov[0].volume - exact), ov[0].bound);
     EXPECT_LE(ov[0].bound, std::max(1e-2 * exact, 0.08 * h3));
-    EXPECT_NEAR(ov[0].volume, exact, 1e-3 * exact);
+    EXPECT_NEAR(ov[0].volume, exact, 1e-6 * exact);
     const auto fine = exactOverlaps({sampled("a", rodAlong(Vec3(0.13, 0.07, 0.21) - 20 * d1, d1, r, 40)),
                                      sampled("b", rodAlong(Vec3(0.13, 0.07, 0.21) - 20 * d2, d2, r, 40))});
     ASSERT_EQ(fine.size(), 1u);
-    // The target max(10⁻³ · volume, 0.08 h³), or about what the finest sampling reaches when that is wider.
-    EXPECT_LE(ov[0].bound, std::max(1e-3 * ov[0].volume * 1.0001, fine[0].bound * 1.25));
+    // The target max(10⁻² · volume, 0.08 h³), or about what the finest sampling reaches when that is wider.
+    EXPECT_LE(ov[0].bound, std::max(1e-2 * ov[0].volume * 1.0001, fine[0].bound * 1.25));
+    EXPECT_NEAR(fine[0].volume, exact, 1e-6 * exact);
   }
   // Touching rods share nothing; 0.05 closer they share a lens no voxel
   // centre lies in, found by the refined meshes' crossing.
@@ -357,7 +361,7 @@ TEST(ExactOverlaps, CoarselySampledFeaturesAreRefinedWhereTheyMeet) {
     ASSERT_EQ(ov.size(), 1u);
     const double exact = 4.0 / 3.0 * kPi * 0.027;
     EXPECT_LE(std::abs(ov[0].volume - exact), ov[0].bound);
-    EXPECT_NEAR(ov[0].volume, exact, 0.01 * exact);
+    EXPECT_NEAR(ov[0].volume, exact, 1e-5 * exact);
   }
 }
 

@@ -29,8 +29,10 @@ struct OverlapOptions {
   /// the pair's volume needs (see exactOverlaps).
   double finestTolerance = 0;
   /// The error the shared volume's bound aims at, relative to the volume
-  /// (never below `absoluteBound`, in model units cubed per h³).
-  double relativeBound = 1e-3;
+  /// (never below `absoluteBound`, in model units cubed per h³). The volume
+  /// itself is far closer than its bound: it is corrected for the
+  /// curvature of the surfaces over each triangle (see exactOverlaps).
+  double relativeBound = 1e-2;
   double absoluteBound = 0.08;
 };
 
@@ -48,10 +50,14 @@ struct OverlapOptions {
 /// than twice the error (2 · volume / boundary area). The volume of a listed pair is that of the
 /// intersection of the two tessellations, computed on the meshes by the
 /// divergence theorem (each triangle clipped to the other solid; no
-/// sampling), so it is exact up to the tessellations' error: `bound` is
-/// their certified error times the area of each feature's mesh inside the
-/// other's box (plus any triangle a degenerate configuration left to a
-/// point test).
+/// sampling), plus each triangle's cap inside the other solid (the volume
+/// between the flat triangle and the exact surface over it, from the
+/// surface at its edges' midpoints: the chordal error cancels to second
+/// order, so the volume is far closer than its bound); `bound` is the
+/// tessellations' certified error times the area of each feature's mesh
+/// that can move the volume (plus any triangle a degenerate configuration
+/// left to a point test) plus the size of that curvature correction, so it
+/// holds whether the correction helps or not.
 ///
 /// Features sampled more coarsely than `finestTolerance` (the sessions'
 /// voxel tier samples at h / 20) are refined per pair, only where the two

@@ -17,6 +17,10 @@ struct TriangleMesh {
   std::vector<int> faceIds;                  ///< per triangle: index into the B-rep's faces
   std::vector<std::array<Vec2, 3>> cornerUV; ///< per triangle: surface parameters of its corners (unless not asked)
   std::vector<std::string> faceRoles;        ///< per B-rep face
+  /// Per triangle: the certified bound of its parameter cell (as errorBound,
+  /// over that cell alone; rounded up to a float). The exact overlap tier
+  /// bounds a shared volume's error triangle by triangle.
+  std::vector<float> triangleBounds;
   /// Certified bound (model units) on the distance from every surface point
   /// to the mesh and from every mesh point to the surface. On curved cells
   /// it is parametric — |S(u, v) - T(u, v)| <= errorBound, T the mesh's
