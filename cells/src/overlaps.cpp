@@ -99,12 +99,18 @@ bool meets(const std::vector<Segment2>& folds, double x0, double y0, double x1, 
   return false;
 }
 
-/// A small feature's whole surface at the finest tolerance, made once per
-/// call for all its pairs (a rod's is a thousand triangles: tessellating it
-/// again for each of its pairs cost more than the pairs).
+/// A pair no ray certifies is decided first at this fraction of its sampled
+/// meshes' error (then, if still undecided, at the finest tolerance).
+constexpr double kFirstStep = 0.1;
+
+/// A small feature's whole surface refined, made once per call for all its
+/// pairs (a rod's is a thousand triangles at the finest tolerance:
+/// tessellating it again for each of its pairs cost more than the pairs).
 struct FineMesh {
-  std::once_flag once;
-  std::shared_ptr<const Occupancy> occ;
+  /// Two levels: kFirstStep of the sampling's error (most pairs need no
+  /// finer), and the finest tolerance.
+  std::once_flag once[2];
+  std::shared_ptr<const Occupancy> occ[2];
 };
 /// Sampled meshes of at most this many triangles, of B-reps whose faces are
 /// all planar or extrusions (cylinders: their fine mesh is a fan of strips,
@@ -282,25 +288,36 @@ private:
     if (!f->brep || f->mesh.regionErrorBound <= tol * (1 + 1e-9))
       return f;
     if (f == A_ ? smallA_ : smallB_) {
-      // Small: the whole surface at the finest tolerance, shared by its pairs.
+      // Small: the whole surface, shared by its pairs, at the coarser of the
+      // two levels that is fine enough.
       FineMesh& fm = *(f == A_ ? fineA_ : fineB_);
-      std::call_once(fm.once, [&] {
-        nurbs::TessellationOptions whole(finest_);
+      const double first = std::max(finest_, kFirstStep * f->mesh.errorBound);
+      const int level = tol >= first * (1 - 1e-9) ? 0 : 1;
+      std::call_once(fm.once[level], [&] {
+        nurbs::TessellationOptions whole(level == 0 ? first : finest_);
         nurbs::Box3 all = f->bounds; // grown: the finer mesh reaches past the sampled one's vertices
         all.lo -= nurbs::Vec3::Constant(f->h);
         all.hi += nurbs::Vec3::Constant(f->h);
-        fm.occ = implicit::contactOccupancy(nurbs::tessellate(*f->brep, whole), f->h, all, f->brep);
+        fm.occ[level] = implicit::contactOccupancy(nurbs::tessellate(*f->brep, whole), f->h, all, f->brep);
       });
-      return fm.occ.get();
+      return fm.occ[level].get();
     }
     nurbs::TessellationOptions to;
     to.tolerance = tol;
     to.coarseTolerance = std::max(f->tolerance, tol);
     const double m = 3 * f->mesh.errorBound + 1e-3 * f->h;
-    nurbs::Box3 region;
-    region.lo = nurbs::Vec3(lo_[0], lo_[1], lo_[2]) - nurbs::Vec3::Constant(m);
-    region.hi = nurbs::Vec3(hi_[0], hi_[1], hi_[2]) + nurbs::Vec3::Constant(m);
-    to.fineRegions = {region};
+    if (regions_.empty()) {
+      nurbs::Box3 region;
+      region.lo = nurbs::Vec3(lo_[0], lo_[1], lo_[2]);
+      region.hi = nurbs::Vec3(hi_[0], hi_[1], hi_[2]);
+      to.fineRegions = {region};
+    } else {
+      to.fineRegions = regions_;
+    }
+    for (nurbs::Box3& r : to.fineRegions) {
+      r.lo -= nurbs::Vec3::Constant(m);
+      r.hi += nurbs::Vec3::Constant(m);
+    }
     // Rays are cast only at points the pair tests: outside the pair's
     // (grown) box a point of one feature is outside the other's box, hence
     // outside it, which a ray that sees nothing says too.
@@ -323,6 +340,16 @@ private:
       const detail::SharedVolume v = detail::sharedVolume(*A_, *B_, lo_, hi_, true, true);
       if (!v.crossed && !v.contained && !v.near)
         return out;
+      focus(v, A_->mesh.errorBound + B_->mesh.errorBound);
+      // Otherwise decided a tenth of the way to the sampling's error first
+      // (most such pairs are apart, or cross thickly, there), at the finest
+      // only when that leaves them near or thinly crossing.
+      want = std::max(finest_, kFirstStep * std::max(A_->mesh.regionErrorBound, B_->mesh.regionErrorBound));
+    } else if ((!refinable(A_) || smallA_) && (!refinable(B_) || smallB_)) {
+      // Small features' refined meshes are made once for all their pairs,
+      // and a rod's sampled mesh rarely reaches the target (a rod's pair
+      // reached it there 78 times in 13 669): measured there directly.
+      want = std::max(finest_, kFirstStep * std::max(A_->mesh.regionErrorBound, B_->mesh.regionErrorBound));
     } else {
       const detail::SharedVolume v =
           detail::sharedVolume(*A_, *B_, lo_, hi_, false, false, options_.relativeBound, absoluteTarget());
@@ -339,11 +366,14 @@ private:
       // planar block's is 0 at any tolerance), and so does the curvature
       // correction: bound(w) ≈ fixed + perTolerance · w. The tolerance that
       // reaches the target, with a margin.
-      double fixed = v.unresolved, perTolerance = std::abs(v.curvature) / std::max({eA, eB, 1e-300});
+      // Unresolved triangles are the coarse meshes' near-degenerate
+      // configurations: they too shrink with the tolerance.
+      double fixed = 0, perTolerance = (std::abs(v.curvature) + v.unresolved) / std::max({eA, eB, 1e-300});
       (refinable(A_) ? perTolerance : fixed) += refinable(A_) ? v.boundA / eA : v.boundA;
       (refinable(B_) ? perTolerance : fixed) += refinable(B_) ? v.boundB / eB : v.boundB;
       if (perTolerance > 0 && target > fixed)
         want = std::clamp(0.8 * (target - fixed) / perTolerance, finest_, std::max(eA, eB));
+      focus(v, A_->mesh.errorBound + B_->mesh.errorBound);
     }
     // The exact solids lie within their sampled meshes' errors of those
     // meshes' boxes: the refined meshes are looked at over the pair's box
@@ -363,8 +393,11 @@ private:
       const bool thick = v.area > 0 && 2 * v.volume / v.area > 2 * std::max(eA, eB) + 1e-12;
       listed_ = (found() || v.crossed || v.contained) && thick;
       if (!listed_) {
-        if (found() && want > finest_) { // a ray said yes: measure at the finest before saying no
+        // A ray said yes, or the meshes still cross, nest or come within
+        // their errors of each other: decide at the finest before saying no.
+        if (want > finest_ && (found() || v.crossed || v.contained || v.near)) {
           want = finest_;
+          focus(v, a->mesh.errorBound + b->mesh.errorBound);
           continue;
         }
         return out;
@@ -375,8 +408,31 @@ private:
       if (bound <= target || want <= finest_)
         return out;
       want = std::max(finest_, 0.8 * want * target / bound); // bound ∝ tolerance (or less)
+      focus(v, a->mesh.errorBound + b->mesh.errorBound);
     }
     return out;
+  }
+
+  /// Refine next only where the last measure's intersection and movers lie
+  /// (a lens in the corner of two large boxes, a blend's seam): the next
+  /// meshes lie within `errors` (the last meshes' two largest errors) of
+  /// the last ones, so their intersection and movers lie inside those boxes
+  /// grown by twice that. Nothing when nothing was integrated.
+  void focus(const detail::SharedVolume& v, double errors) {
+    if (v.movers.empty())
+      return;
+    const nurbs::Vec3 m = nurbs::Vec3::Constant(2 * errors + 1e-3 * A_->h);
+    regions_.clear();
+    nurbs::Box3 all;
+    for (const nurbs::Box3& b : v.movers) {
+      regions_.push_back({b.lo - m, b.hi + m});
+      all.extend(b.lo - m);
+      all.extend(b.hi + m);
+    }
+    for (int k = 0; k < 3; ++k) {
+      lo_[k] = std::max(lo_[k], all.lo[k]);
+      hi_[k] = std::min(hi_[k], all.hi[k]);
+    }
   }
 
   Sample sampleAt(double x, double y) {
@@ -416,6 +472,7 @@ private:
   const OverlapOptions& options_;
   double finest_;
   double lo_[3] = {0, 0, 0}, hi_[3] = {0, 0, 0};
+  std::vector<nurbs::Box3> regions_;            ///< where the next refinement is fine (none: the box)
   double eps_ = 0, depth_ = 0, crossDepth_ = 0; ///< crossDepth_: along x or y
   bool listed_ = false;
   std::vector<Crossing> ca_, cb_;

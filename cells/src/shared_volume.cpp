@@ -66,7 +66,9 @@ struct Side {
   /// offsets into nearWith), for nearArea.
   std::vector<std::uint32_t> nearStart, nearWith;
   const Side* otherSide = nullptr;
-  double reach = 0;
+  double tau = 0; ///< two triangles t, u are near within t.eps + u.eps + tau
+  /// The triangles counted in the bound (inside the other solid or near its surface).
+  std::vector<std::uint32_t> movers;
   /// Triangles counted whole in the bound for now, with the area counted:
   /// nearArea may replace it (see sharedVolume).
   std::vector<std::pair<std::uint32_t, double>> deferred;
@@ -153,8 +155,9 @@ double nearArea(const Side& s, std::uint32_t t, double limit) {
   double a = 0;
   for (std::uint32_t k = s.nearStart[t]; k < s.nearStart[t + 1] && a < limit; ++k) {
     const Tri& u = s.otherSide->tris[s.nearWith[k]];
-    if (!apart(s.tris[t], u, s.reach))
-      a += areaNear(s.tris[t], u, s.reach);
+    const double reach = s.tris[t].eps + u.eps + s.tau;
+    if (!apart(s.tris[t], u, reach))
+      a += areaNear(s.tris[t], u, reach);
   }
   return std::min(a, limit);
 }
@@ -389,7 +392,10 @@ void integrate(Side& s, double tau, double z0, SharedVolume& out) {
     // The bound: the triangle's error times the area of its part that can
     // move the volume (see SharedVolume::boundA).
     double& bound = s.lower ? out.boundA : out.boundB;
-    const auto count = [&](double area) { bound += T.eps * area; };
+    const auto count = [&](double area) {
+      bound += T.eps * area;
+      s.movers.push_back(t);
+    };
     if (T.n.z() == 0) {
       // Vertical: (z − z0) n_z vanishes on it; its error still counts where
       // it is inside the other solid (untouched: one point test) or near it.
@@ -501,8 +507,10 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   // Faces closer than this are one face (decided by the +z lift).
   // Regional meshes (the exact tier's contact meshes) are fine in the box: their fine bound counts.
   const double tau = std::max(1e-3 * std::min(a.mesh.regionErrorBound, b.mesh.regionErrorBound), 1e-10 * scale);
-  // Triangles within the two errors of the other mesh can move the volume (boundA, boundB).
-  const double reach = a.mesh.regionErrorBound + b.mesh.regionErrorBound + tau;
+  // Triangles within their two errors of the other mesh can move the
+  // volume (boundA, boundB): each triangle's own error (a regional mesh's
+  // coarse parts have the sampling's), so the box is grown by the largest.
+  const double reach = a.mesh.errorBound + b.mesh.errorBound + tau;
   blo.array() -= 4 * tau + reach;
   bhi.array() += 4 * tau + reach;
   Side A, B;
@@ -516,21 +524,26 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   B.tris = trianglesIn(b.mesh, blo, bhi);
   if (A.tris.empty() && B.tris.empty())
     return out;
+  A.tau = B.tau = tau;
+  double epsB = 0;
+  for (const Tri& t : B.tris)
+    epsB = std::max(epsB, t.eps);
 
   // Candidate triangle pairs: CGAL's box intersection (a streaming segment
-  // tree over the three axes) on the triangles' boxes, A's grown by `grow`.
+  // tree over the three axes) on the triangles' boxes, each of A's grown by
+  // its error plus B's largest (and tau).
   // A one-way sweep along one axis met every pair overlapping along that
   // axis: two revolved knobs meeting at a random angle held tens of millions.
   std::vector<std::pair<std::uint32_t, std::uint32_t>> nearPairs;
-  const double grow = std::max(tau, reach);
   using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::uint32_t>;
   // A long thin triangle (an oblique rod's side strip) is given one box per
   // slice across its length (up to 16, about 4 h long): its own box is a
   // diagonal's cube and met every strip of the other rod.
   const double slice = 4 * a.h;
-  const auto boxes = [slice](const std::vector<Tri>& tris, double g) {
+  const auto boxes = [slice, tau](const std::vector<Tri>& tris, double other) {
     std::vector<Box> list;
     list.reserve(tris.size());
+    double g = 0;
     const auto add = [&](const Vec3& from, const Vec3& to, std::uint32_t t) {
       double lo3[3] = {from.x() - g, from.y() - g, from.z() - g};
       double hi3[3] = {to.x() + g, to.y() + g, to.z() + g};
@@ -538,6 +551,7 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
     };
     for (std::uint32_t t = 0; t < tris.size(); ++t) {
       const Tri& x = tris[t];
+      g = other < 0 ? 0.0 : x.eps + other + tau;
       // The apex: the corner opposite the shortest edge.
       int apex = 0;
       double shortest = std::numeric_limits<double>::infinity(), longest = 0;
@@ -574,14 +588,15 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
     }
     return list;
   };
-  std::vector<Box> ba = boxes(A.tris, grow), bb = boxes(B.tris, 0);
-  // Boxes within `grow`: the pair is looked at for nearness, and crossed
+  std::vector<Box> ba = boxes(A.tris, epsB), bb = boxes(B.tris, -1);
+  // Boxes within their two errors: the pair is looked at for nearness, and crossed
   // when both boxes meet within tau and one of them is not vertical
   // (vertical pairs contribute nothing to the integral).
   const auto visit = [&](std::uint32_t ia, std::uint32_t ib) {
     const Tri& ta = A.tris[ia];
     const Tri& tb = B.tris[ib];
     bool crossing = !(ta.n.z() == 0 && tb.n.z() == 0);
+    const double grow = std::max(tau, ta.eps + tb.eps + tau);
     for (int k = 0; k < 3; ++k) {
       const double gap = std::max(ta.lo[k] - tb.hi[k], tb.lo[k] - ta.hi[k]);
       if (gap > grow)
@@ -615,13 +630,15 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
     std::vector<std::uint32_t> at(side.nearStart.begin(), side.nearStart.end() - 1);
     for (const auto& pr : nearPairs)
       side.nearWith[at[first ? pr.first : pr.second]++] = first ? pr.second : pr.first;
-    side.reach = reach;
   };
   A.otherSide = &B;
   B.otherSide = &A;
   out.crossed = !A.segs.empty() || !B.segs.empty();
-  out.near = std::any_of(nearPairs.begin(), nearPairs.end(),
-                         [&](const auto& pr) { return !apart(A.tris[pr.first], B.tris[pr.second], reach); });
+  out.near = std::any_of(nearPairs.begin(), nearPairs.end(), [&](const auto& pr) {
+    const Tri& ta = A.tris[pr.first];
+    const Tri& tb = B.tris[pr.second];
+    return !apart(ta, tb, ta.eps + tb.eps + tau);
+  });
   if (onlyIfCrossing && !out.crossed) {
     if (!orInside)
       return out;
@@ -646,6 +663,32 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
     for (Side* side : {&A, &B})
       for (const auto& [t, counted] : side->deferred)
         (side == &A ? out.boundA : out.boundB) -= side->tris[t].eps * (counted - nearArea(*side, t, counted));
+  // The movers' boxes, gathered in up to 4 × 4 × 4 cells of their extent by
+  // their centres (the exact tier refines only there).
+  nurbs::Box3 all;
+  for (const Side* side : {&A, &B})
+    for (const std::uint32_t t : side->movers) {
+      all.extend(side->tris[t].lo);
+      all.extend(side->tris[t].hi);
+    }
+  if (!all.empty()) {
+    const Vec3 ext = all.hi - all.lo;
+    const double cell = std::max(ext.maxCoeff() / 4, 1e-300);
+    std::array<nurbs::Box3, 64> grid;
+    for (const Side* side : {&A, &B})
+      for (const std::uint32_t t : side->movers) {
+        const Tri& T = side->tris[t];
+        const Vec3 c = 0.5 * (T.lo + T.hi) - all.lo;
+        std::size_t key = 0;
+        for (int k = 0; k < 3; ++k)
+          key = 4 * key + static_cast<std::size_t>(std::clamp(static_cast<int>(c[k] / cell), 0, 3));
+        grid[key].extend(T.lo);
+        grid[key].extend(T.hi);
+      }
+    for (const nurbs::Box3& g : grid)
+      if (!g.empty())
+        out.movers.push_back(g);
+  }
   return out;
 }
 

@@ -5,6 +5,8 @@
 
 #include "occupancy.h"
 
+#include <vector>
+
 namespace semform::cells::detail {
 
 struct SharedVolume {
@@ -17,7 +19,7 @@ struct SharedVolume {
   bool crossed = false;
   /// Where they do not cross (asked with orInside): one solid lies inside the other.
   bool contained = false;
-  /// Some triangles of the two meshes are within the two meshes' errors of
+  /// Some triangles of the two meshes are within their two errors of
   /// each other (no plane test separates them): without that, a crossing or
   /// nesting, the exact solids are apart.
   bool near = false;
@@ -41,6 +43,11 @@ struct SharedVolume {
   /// chordal error cancels to leading order). Not certified: a bound around
   /// volume + curvature is the meshes' bound plus |curvature|.
   double curvature = 0;
+  /// Boxes holding the triangles counted in the bounds (inside the other
+  /// solid or near its surface), up to 64: the meshes' intersection and
+  /// every part of them that can move its volume lie inside them; none
+  /// when nothing was integrated.
+  std::vector<nurbs::Box3> movers;
   /// Area of the intersection's boundary (the parts of both meshes inside
   /// the other): 2·volume / area is its mean thickness.
   double area = 0;

@@ -38,18 +38,21 @@ struct TriangleBytes {
   double twisted; ///< straight one way, its rulings not parallel (a cone): the twist splits that way too
 };
 constexpr TriangleBytes kSampledTriangle{270, 3400, 450, 270};
-/// The same for the exact overlap tier's refined meshes, per B-rep, counted
-/// as if the whole B-rep were refined to the finest tolerance (the mesh, its
-/// projections, buckets and adjacency, the shared volume's triangle
-/// records); a pair holds two such meshes. Fitted on the benchmark families:
-/// only the part near the other feature is refined, and only as far as the
-/// pair needs, so the figures are well below the full meshes' (a loft's
-/// pair held about a quarter of its full mesh, a swept rib's most of it).
+/// The same for a whole B-rep tessellated again at the finest tolerance
+/// (the distance grids of a picture or an export are made from it).
 constexpr TriangleBytes kContactTriangle{6000, 1500, 1100, 600};
+/// The exact overlap tier's refined meshes, per B-rep, counted as if the
+/// whole B-rep were refined to the finest tolerance (the mesh, its corner
+/// parameters, projections, buckets and adjacency, the shared volume's
+/// triangle records); a pair holds two such meshes. Fitted on the benchmark
+/// families: only the part near the other feature is refined, and only as
+/// far as a bound of 1 % of the shared volume needs (h/50 to h/200 on most
+/// pairs), so a pair holds about a tenth of kContactTriangle's figure.
+constexpr TriangleBytes kPairTriangle{1500, 400, 220, 120};
 /// The process itself (libraries, thread stacks): `semform --version` holds
 /// 40 MiB (Open CASCADE's libraries load only with STEP export, a plugin);
-/// a check of a small model peaks at about 55 MiB.
-constexpr double kProcessBytes = 56 << 20;
+/// `cells` of the bracket example (11 features) peaks at 50 MiB.
+constexpr double kProcessBytes = 50 << 20;
 
 const char* stageName(MemoryStage s) {
   switch (s) {
@@ -195,7 +198,7 @@ std::size_t estimatePeakBytes(const nurbs::Brep& brep, double voxelSize, MemoryS
 std::size_t estimateContactBytes(const nurbs::Brep& brep, double voxelSize) {
   double b = 0;
   for (const auto& f : brep.faces())
-    b += tessellationBytes(f.surface, voxelSize * kFinestTolerance, kContactTriangle);
+    b += tessellationBytes(f.surface, voxelSize * kFinestTolerance, kPairTriangle);
   return b < 1.8e19 ? static_cast<std::size_t>(b) : std::numeric_limits<std::size_t>::max();
 }
 

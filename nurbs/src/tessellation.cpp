@@ -714,7 +714,7 @@ TriangleMesh tessellate(const Brep& brep, const TessellationOptions& opt) {
             continue;
           mesh.triangles.push_back({vid(t[0]), vid(t[1]), vid(t[2])});
           mesh.faceIds.push_back(static_cast<int>(f));
-          mesh.triangleBounds.push_back(std::nextafter(static_cast<float>(cb.bound), HUGE_VALF));
+          mesh.triangleBounds.push_back(cb.bound > 0 ? std::nextafter(static_cast<float>(cb.bound), HUGE_VALF) : 0.0f);
           if (opt.cornerUV)
             mesh.cornerUV.push_back(uv);
         }

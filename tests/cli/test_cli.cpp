@@ -907,7 +907,8 @@ TEST(Cli, AHoleDrilledInAPocketFloorIsValidAndRemovesMaterial) {
   ASSERT_EQ(cells.code, 0) << cells.err;
   const auto j = nlohmann::json::parse(cells.out);
   // Exact: the block less its exact overlaps with the two cutters, within
-  // their reported bounds (3·10⁻⁴ of the hole's volume here).
+  // their reported bounds (at most 1 % of each volume), and far closer
+  // (the volumes are corrected for the curvature over each triangle).
   double removed = 0, removedBound = 0;
   for (const auto& o : j["overlaps"]) {
     EXPECT_EQ(o["features"][0], "base");
@@ -916,7 +917,8 @@ TEST(Cli, AHoleDrilledInAPocketFloorIsValidAndRemovesMaterial) {
   }
   const double exact = 120000 - 8000 - 3.14159265358979 * 16 * 12;
   EXPECT_NEAR(120000 - removed, exact, removedBound);
-  EXPECT_LT(removedBound, 0.5);
+  EXPECT_LT(removedBound, 0.01 * (120000 - exact));
+  EXPECT_NEAR(120000 - removed, exact, 0.01);
   // The voxel material cell agrees within its bound.
   const double material = j["model"]["material_volume"].get<double>();
   double bound = 0;

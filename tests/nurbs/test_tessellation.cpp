@@ -138,6 +138,49 @@ TEST(Tessellation, DenseSamplingStaysWithinTheBound) {
   }
 }
 
+// Each triangle's own bound (its parameter cell's) holds over it: the
+// surface at the parameters of points across the triangle lies within it of
+// the triangle's point there (on planar cells, whose bound is geometric, of
+// the cell's two triangles). The grids split whole rows and columns, so
+// most cells end well inside the tolerance: on a freeform boss the
+// triangles' bounds average well below the mesh's (the exact overlap tier
+// sums them).
+TEST(Tessellation, EachTrianglesBoundHoldsOverIt) {
+  const double bary[4][3] = {{1.0 / 3, 1.0 / 3, 1.0 / 3}, {0.6, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.1, 0.3, 0.6}};
+  for (const auto& [name, b] : solids()) {
+    const TriangleMesh m = tessellate(b, {0.02});
+    ASSERT_EQ(m.triangleBounds.size(), m.triangles.size()) << name;
+    double sum = 0;
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+      const double e = m.triangleBounds[t];
+      sum += e;
+      EXPECT_LE(e, m.errorBound * (1 + 1e-6)) << name;
+      if (t % 3 != 0)
+        continue;
+      const BrepFace& face = b.faces()[static_cast<std::size_t>(m.faceIds[t])];
+      // The cell's triangles: t and its neighbours in the list on the same face.
+      TriangleMesh cell;
+      cell.vertices = m.vertices;
+      for (std::size_t k = t > 0 ? t - 1 : 0; k <= t + 1 && k < m.triangles.size(); ++k)
+        if (m.faceIds[k] == m.faceIds[t])
+          cell.triangles.push_back(m.triangles[k]);
+      for (const auto& w : bary) {
+        Vec2 uv = Vec2::Zero();
+        Vec3 p = Vec3::Zero();
+        for (std::size_t k = 0; k < 3; ++k) {
+          uv += w[k] * m.cornerUV[t][k];
+          p += w[k] * m.vertices[static_cast<std::size_t>(m.triangles[t][k])];
+        }
+        const Vec3 x = face.surface.point(uv.x(), uv.y());
+        if ((x - p).norm() > e + 1e-12)
+          EXPECT_LE(distanceToMesh(cell, x), e + 1e-12) << name << " triangle " << t;
+      }
+    }
+    if (name == "boss")
+      EXPECT_LT(sum / static_cast<double>(m.triangles.size()), 0.8 * m.errorBound) << name;
+  }
+}
+
 // Fine regions (the exact overlap tier's contact meshes): fine where asked,
 // coarse elsewhere, still closed, and the fine bound holds at every surface
 // point inside the region.
