@@ -202,7 +202,7 @@ void BM_Overlaps_family_occt(benchmark::State& state) {
 }
 void occtRuns(benchmark::internal::Benchmark* b) {
   for (int f = 0; f < 5; ++f)
-    for (int n : {20, 100})
+    for (int n : {20, 100, 200})
       b->Args({f, n});
   b->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(1)->ArgNames({"family", "n"});
 }
