@@ -610,10 +610,15 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
       intersect(ta, ia, tb, ib, tau, A, B);
   };
   // Triangle pairs met by several slices are visited once, in order.
+  // The cutoff below which CGAL scans instead of splitting its segment tree:
+  // 500 rather than its default 10 (fastest on the benchmark families'
+  // pairs: a few hundred to tens of thousands of boxes a side; 200 oblique
+  // cylinders 3.9 s → 2.8 s, 200 lofts 5.4 s → 4.8 s; the same pairs).
   std::vector<std::uint64_t> candidates;
-  CGAL::box_intersection_d(ba.begin(), ba.end(), bb.begin(), bb.end(), [&](const Box& x, const Box& y) {
-    candidates.push_back(static_cast<std::uint64_t>(x.info()) << 32 | y.info());
-  });
+  CGAL::box_intersection_d(
+      ba.begin(), ba.end(), bb.begin(), bb.end(),
+      [&](const Box& x, const Box& y) { candidates.push_back(static_cast<std::uint64_t>(x.info()) << 32 | y.info()); },
+      std::ptrdiff_t{500});
   std::sort(candidates.begin(), candidates.end());
   candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
   for (const std::uint64_t c : candidates)
