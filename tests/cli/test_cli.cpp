@@ -601,8 +601,10 @@ TEST(Cli, EditCommitsValidOperationsAndRollsBackTheFirstInvalidOne) {
 TEST(Cli, AListWithABadLaterOperationIsRefusedWholeAndNamesIt) {
   // The first operation alone would commit; a bad second one refuses the
   // whole list (exit 2, nothing written), named by file and pointer —
-  // including a failure found deep in the geometry, and an expression
-  // nested past any stack (a crash before).
+  // including an expression nested past any stack (a crash before). (A
+  // height of 1e-300, which failed deep in the geometry, is outside its
+  // range: a violation found on the document now, see
+  // Validity.AnOutOfRangeEditIsRefusedOnTheDocumentAlone.)
   const std::string model = kSrc + "/examples/freeform_boss.json";
   const auto out = std::filesystem::temp_directory_path() / ("semform_whole_" + std::to_string(::getpid()) + ".json");
   const std::string first = R"({"op": "modify", "feature": "hole", "params": {"radius": 3}}, )";
@@ -613,7 +615,6 @@ TEST(Cli, AListWithABadLaterOperationIsRefusedWholeAndNamesIt) {
       {R"({"op": "add_constraint", "constraint": {"id": "c", "relation": ")" + deep + "1" + std::string(15000, ')') +
            R"( == 1"}})",
        "#/1/constraint"},
-      {R"({"op": "modify", "feature": "boss", "params": {"height": 1e-300}})", "#/1"},
   };
   for (const auto& [op, pointer] : bad) {
     const std::string ops = writeTemp("whole.json", "[" + first + op + "]");

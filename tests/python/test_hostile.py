@@ -79,7 +79,6 @@ BAD_SECOND_OPERATIONS = [
     ({"op": "add_constraint", "constraint": {"id": "c", "relation": "(" * 20000 + "boss.height" + ")" * 20000
                                              + " == 3"}}, "#/1/constraint"),
     ({"op": "remove_constraint", "constraint": "none"}, "#/1/constraint"),
-    ({"op": "modify", "feature": "boss", "params": {"height": 1e-300}}, "#/1"),
 ]
 
 
@@ -94,12 +93,17 @@ def test_a_refused_list_leaves_the_model_exactly_as_it_was(bad, pointer):
     assert m.document() == before
 
 
-def test_a_degenerate_geometry_names_the_operation_and_feature():
+def test_an_out_of_range_value_is_refused_before_any_geometry():
+    # A height of 1e-300 (range [2, 15]) degenerated the geometry deep in
+    # sampling; the range is checked first now: a refusal naming the range,
+    # the model exactly as it was.
     m = semform.Model.load(BOSS)
-    with pytest.raises(semform.InputError) as e:
-        m.apply([{"op": "modify", "feature": "boss", "params": {"height": 1e-300}}])
-    msg = str(e.value)
-    assert "<operations>#/0" in msg and "feature 'boss'" in msg, msg
+    before = m.document()
+    r = m.apply([{"op": "modify", "feature": "boss", "params": {"height": 1e-300}}])
+    assert r["valid"] is False and r["committed"] == 0, r
+    assert {v["kind"] for v in r["violations"]} <= {"dimension", "algebraic"}, r
+    assert any("outside its range [2, 15]" in v["message"] for v in r["violations"]), r
+    assert m.revision == 0 and m.document() == before
 
 
 def test_paths_with_a_nul_byte_are_refused(tmp_path):

@@ -456,6 +456,43 @@ TEST(Validity, SolverFailuresAndBlockedRemovalsAreViolations) {
   EXPECT_THROW(applyOperation(m, modify("nope", "depth", 1), checker), InputError);
 }
 
+// The cheapest checks first: a dimension outside its range is refused on
+// the document alone, before anything is sampled — only the document's
+// violations (the range, the class's relations), with the range as the hint, and no interval searched (which would run
+// the geometric checks); the model is untouched, or, accepted, the edit kept.
+TEST(Validity, AnOutOfRangeEditIsRefusedOnTheDocumentAlone) {
+  const auto m = std::make_shared<const FeatureModel>(makeModel(
+      {block(40, 30, 10), attached("hole", "BlindHole", {{"radius", 3}, {"depth", 6}}, "base.top", {20, 15, 10})}));
+  Checker checker; // with hints
+  // 350 breaks the range [0.2, 100] — and would swallow the block whole.
+  const EditOutcome e = applyOperation(m, modify("hole", "radius", 350), checker);
+  EXPECT_FALSE(e.committed);
+  EXPECT_EQ(e.model, m);
+  for (const auto& v : e.report.violations) // the range, and the class's relations it breaks
+    EXPECT_TRUE(v.kind == ViolationKind::Dimension || v.kind == ViolationKind::Algebraic) << kinds(e.report);
+  const Violation* dim = find(e.report, "dimension", "hole");
+  ASSERT_NE(dim, nullptr) << kinds(e.report);
+  ASSERT_EQ(dim->hints.size(), 1u);
+  EXPECT_EQ(dim->hints[0].parameter, "radius");
+  ASSERT_TRUE(dim->hints[0].interval.has_value());
+  EXPECT_EQ(dim->hints[0].interval->first, 0.2);
+  EXPECT_EQ(dim->hints[0].interval->second, 100);
+  // Accepted, the edit is kept as asked.
+  const EditOutcome a = applyOperation(m, modify("hole", "radius", 350), checker, true);
+  EXPECT_TRUE(a.committed);
+  ASSERT_NE(a.model->find("hole"), nullptr);
+  bool set = false;
+  for (const auto& [n, v] : a.model->find("hole")->parameters)
+    set = set || (n == "radius" && v == 350);
+  EXPECT_TRUE(set);
+  // In range, the geometric checks run as before: a radius of 20 breaks
+  // through the block's sides (its boundary), not a range.
+  const EditOutcome g = applyOperation(m, modify("hole", "radius", 20), checker);
+  EXPECT_FALSE(g.committed);
+  EXPECT_EQ(find(g.report, "dimension", "hole"), nullptr) << kinds(g.report);
+  EXPECT_FALSE(g.report.violations.empty());
+}
+
 TEST(Validity, RollbackLeavesTheModelUnchangedOver200RandomEdits) {
   auto model = std::make_shared<const FeatureModel>(makeModel(
       {block(40, 30, 10), attached("boss", "CylindricalBoss", {{"radius", 5}, {"height", 4}}, "base.top", {12, 15, 10}),

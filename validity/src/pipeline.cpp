@@ -126,6 +126,9 @@ namespace {
 struct Trial {
   std::shared_ptr<const FeatureModel> model;
   Report report;
+  /// Refused on the document alone (a parameter out of its range, a
+  /// relation broken): no geometry was checked.
+  bool documentOnly = false;
 };
 
 Trial trial(const FeatureModel& before, const Operation& op, Checker& checker) {
@@ -148,6 +151,25 @@ Trial trial(const FeatureModel& before, const Operation& op, Checker& checker) {
       if (!deps.empty())
         v.hints.push_back({"remove_dependents", op.feature, "", std::nullopt, "", deps});
       t.report.violations.push_back(std::move(v));
+      return t;
+    }
+  }
+  // 2a. The cheapest checks first: parameter ranges and relations, read
+  // from the edited document. A typo (350 for a radius whose range is
+  // [0.2, 20]) is refused at once, before anything is sampled; the model is
+  // still solved, so that an accepted edit keeps it.
+  if (op.kind == Operation::Kind::Modify || op.kind == Operation::Kind::Add) {
+    ModelDocument d = before.document();
+    applyToDocument(d, op);
+    auto found = documentParameterViolations(d, op.kind == Operation::Kind::Add ? op.added->id : op.feature);
+    if (!found.empty()) {
+      t.documentOnly = true;
+      try {
+        t.model = std::make_shared<const FeatureModel>(before.apply(op));
+      } catch (const FeatureError& e) {
+        found.push_back(fromFeatureError(before.document(), e));
+      }
+      t.report.violations = std::move(found);
       return t;
     }
   }
@@ -264,8 +286,10 @@ EditOutcome applyOperation(const std::shared_ptr<const FeatureModel>& model, con
   const std::string what = describeOperation(*model, op);
   for (auto& v : out.report.violations)
     v.message = what + ": " + v.message;
-  // 10. Recovery: hints for the parameters this operation changed.
-  if (checker.options().hints && op.kind == Operation::Kind::Modify) {
+  // 10. Recovery: hints for the parameters this operation changed (not for
+  // an edit the document alone refused: its violations carry their ranges,
+  // and searching an interval would run the geometric checks it skipped).
+  if (checker.options().hints && op.kind == Operation::Kind::Modify && !t.documentOnly) {
     const SolvedFeature* sf = model->find(op.feature);
     for (const auto& [param, value] : op.params) {
       double current = value;
