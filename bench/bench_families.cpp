@@ -21,7 +21,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 
@@ -127,6 +129,76 @@ void familyRuns(benchmark::internal::Benchmark* b) {
   b->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(1)->ArgNames({"family", "n"});
 }
 BENCHMARK(BM_Overlaps_family_semform)->Apply(familyRuns)->UseRealTime();
+
+/// Manifold (manifold-3d from npm, WASM, one thread) on the oblique family:
+/// the block and the cylinders as mesh solids, 128 segments per circle, each
+/// pair whose boxes meet intersected (bench/manifold/overlaps.mjs); the time
+/// is the node program's own, from the scene to the answers. scripts/bench
+/// installs it and names its folder in SEMFORM_MANIFOLD_DIR. Manifold's
+/// polygons make its volumes smaller than the exact ones by about
+/// 4·10⁻⁴ of a cylinder's, so only the pairs are compared.
+void BM_Overlaps_family_manifold(benchmark::State& state) {
+  const char* dir = std::getenv("SEMFORM_MANIFOLD_DIR");
+  if (!dir || !*dir) {
+    state.SkipWithError("SEMFORM_MANIFOLD_DIR is not set (scripts/bench installs manifold-3d and sets it)");
+    return;
+  }
+  const std::string family = familyName(state);
+  const int n = static_cast<int>(state.range(1));
+  const nlohmann::json doc = nlohmann::json::parse(familyDocument(family, n));
+  const auto& features = doc.at("features");
+  const auto& base = features.at(0);
+  nlohmann::json scene{
+      {"block", {base.at("params").at("length"), base.at("params").at("width"), base.at("params").at("height")}},
+      {"tolerance", 1e-9},
+      {"cylinders", nlohmann::json::array()}};
+  for (std::size_t i = 1; i < features.size(); ++i) {
+    const auto& f = features[i];
+    scene["cylinders"].push_back({{"origin", f.at("placement").at("origin")},
+                                  {"rotation", f.at("placement").at("rotation")},
+                                  {"radius", f.at("params").at("radius")},
+                                  {"height", f.at("params").at("height")}});
+  }
+  const std::string path = std::string(dir) + "/" + family + "_" + std::to_string(n) + ".scene.json";
+  std::ofstream(path) << scene.dump();
+  std::set<std::pair<int, int>> pairs;
+  for (auto _ : state) {
+    const std::string cmd = "node '" + std::string(dir) + "/overlaps.mjs' '" + path + "'";
+    FILE* p = popen(cmd.c_str(), "r");
+    std::string out;
+    char buf[4096];
+    while (p && std::fgets(buf, sizeof buf, p))
+      out += buf;
+    if (!p || pclose(p) != 0) {
+      state.SkipWithError(("the Manifold peer failed: " + cmd).c_str());
+      return;
+    }
+    const nlohmann::json r = nlohmann::json::parse(out);
+    pairs.clear();
+    for (const auto& q : r.at("pairs"))
+      pairs.insert({q[0].get<int>(), q[1].get<int>()});
+    state.SetIterationTime(r.at("ms").get<double>() / 1000);
+  }
+  if (!answers.count({family, n})) {
+    double stages[4];
+    answers.insert_or_assign({family, n}, semformRun(family, n, stages));
+  }
+  std::set<std::pair<int, int>> ours;
+  for (const auto& o : answers.at({family, n}).overlaps)
+    ours.insert({o.a, o.b});
+  state.SetLabel(family);
+  state.counters["overlapping_pairs"] = static_cast<double>(pairs.size());
+  state.counters["pairs_only_manifold"] =
+      static_cast<double>(std::count_if(pairs.begin(), pairs.end(), [&](const auto& q) { return !ours.count(q); }));
+  state.counters["pairs_only_semform"] =
+      static_cast<double>(std::count_if(ours.begin(), ours.end(), [&](const auto& q) { return !pairs.count(q); }));
+}
+void manifoldRuns(benchmark::internal::Benchmark* b) {
+  for (int n : {20, 100, 200})
+    b->Args({0, n}); // the oblique family: cylinders, which Manifold can model
+  b->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(1)->ArgNames({"family", "n"});
+}
+BENCHMARK(BM_Overlaps_family_manifold)->Apply(manifoldRuns)->UseManualTime();
 
 #ifdef SEMFORM_HAVE_OCCT
 /// The family's solids as semform exports them (features.step), read back by OCCT's STEP reader.

@@ -1,6 +1,8 @@
 // The Manifold peer of the rods-scene overlap benchmark (bench_validity,
-// BM_Overlaps_rods_manifold). Reads the scene the benchmark wrote (a block
-// and axis-aligned rods), builds the same solids as mesh solids, keeps the
+// BM_Overlaps_rods_manifold) and of the oblique family (bench_families,
+// BM_Overlaps_family_manifold). Reads the scene the benchmark wrote (a block
+// and axis-aligned rods, or cylinders in any direction), builds the same
+// solids as mesh solids, keeps the
 // pairs whose bounding boxes meet and measures each pair's
 // intersection().volume(); one thread (WASM). Prints
 //   {"ms": <time from the scene to the answers>, "pairs": [[a, b, volume], ...]}
@@ -23,11 +25,18 @@ const t0 = performance.now();
 // The feature order of the document: the block first, then the rods.
 const solids = [Manifold.cube(scene.block, false)];
 const rotation = [[0, 90, 0], [-90, 0, 0], [0, 0, 0]]; // z onto x, y, z (as the document)
-for (const r of scene.rods) {
+for (const r of scene.rods ?? []) {
   solids.push(
     Manifold.cylinder(r.len, scene.radius, scene.radius, segments, false)
       .rotate(rotation[r.axis])
       .translate([r.x, r.y, r.z]));
+}
+// Cylinders in any direction (the oblique family): the class frame turned
+// by the document's rotation [rx, ry, rz] (about x, then y, then z, in
+// degrees, as Manifold's rotate applies them), then moved to its origin.
+for (const c of scene.cylinders ?? []) {
+  solids.push(
+    Manifold.cylinder(c.height, c.radius, c.radius, segments, false).rotate(c.rotation).translate(c.origin));
 }
 const boxes = solids.map((s) => s.boundingBox());
 const meets = (a, b) =>
