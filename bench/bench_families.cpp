@@ -8,6 +8,7 @@
 // very solids semform exports (features.step, read back by OCCT's own STEP
 // reader), with BRepGProp at an explicit precision for the shared volumes.
 
+#include "manifold_peer.h"
 #include "semform/cells/cellular_model.h"
 #include "semform/cells/overlaps.h"
 #include "semform/cells/sampling.h"
@@ -163,17 +164,13 @@ void BM_Overlaps_family_manifold(benchmark::State& state) {
   std::ofstream(path) << scene.dump();
   std::set<std::pair<int, int>> pairs;
   for (auto _ : state) {
-    const std::string cmd = "node '" + std::string(dir) + "/overlaps.mjs' '" + path + "'";
-    FILE* p = popen(cmd.c_str(), "r");
-    std::string out;
-    char buf[4096];
-    while (p && std::fgets(buf, sizeof buf, p))
-      out += buf;
-    if (!p || pclose(p) != 0) {
+    std::string cmd;
+    const auto answer = semform::bench::runManifold(dir, path, cmd);
+    if (!answer) {
       state.SkipWithError(("the Manifold peer failed: " + cmd).c_str());
       return;
     }
-    const nlohmann::json r = nlohmann::json::parse(out);
+    const nlohmann::json& r = *answer;
     pairs.clear();
     for (const auto& q : r.at("pairs"))
       pairs.insert({q[0].get<int>(), q[1].get<int>()});

@@ -3,6 +3,7 @@
 // cellular decomposition against Open CASCADE's BOPAlgo_CellsBuilder on the
 // same shapes (time and which feature pairs overlap), in the same run.
 
+#include "manifold_peer.h"
 #include "semform/cells/cellular_model.h"
 #include "semform/cells/overlaps.h"
 #include "semform/cells/sampling.h"
@@ -314,17 +315,13 @@ void BM_Overlaps_rods_manifold(benchmark::State& state) {
   std::set<std::pair<int, int>> pairs;
   std::map<std::pair<int, int>, double> vol;
   for (auto _ : state) {
-    const std::string cmd = "node '" + std::string(dir) + "/overlaps.mjs' '" + base + ".scene.json'";
-    FILE* p = popen(cmd.c_str(), "r");
-    std::string out;
-    char buf[4096];
-    while (p && std::fgets(buf, sizeof buf, p))
-      out += buf;
-    if (!p || pclose(p) != 0) {
+    std::string cmd;
+    const auto answer = semform::bench::runManifold(dir, base + ".scene.json", cmd);
+    if (!answer) {
       state.SkipWithError(("the Manifold peer failed: " + cmd).c_str());
       return;
     }
-    const json r = json::parse(out);
+    const json& r = *answer;
     pairs.clear();
     vol.clear();
     for (const auto& q : r.at("pairs")) {
