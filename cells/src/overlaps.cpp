@@ -2,6 +2,7 @@
 
 #include "features_internal.h"
 #include "occupancy.h"
+#include "oriented_box.h"
 #include "semform/implicit/level_set.h"
 #include "semform/nurbs/error.h"
 #include "semform/nurbs/hash.h"
@@ -9,7 +10,6 @@
 #include "semform/nurbs/tessellation.h"
 #include "shared_volume.h"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -92,63 +92,6 @@ bool apartWhenDisplaced(Feature a, Feature b) {
   const double top = a->bounds.hi[2], bottom = b->bounds.lo[2], h = a->h;
   const double rounding = 1e-9 * (1 + std::abs(top));
   return top - bottom < rounding && std::floor(bottom / h - 0.5) == std::floor(top / h - 0.5);
-}
-
-/// A feature's sampled mesh in an oriented box (axes from the vertices'
-/// principal directions), grown by the mesh's error so that it holds the
-/// exact solid: long oblique features' axis-aligned boxes meet far more
-/// often than the features do.
-struct OrientedBox {
-  nurbs::Vec3 centre;
-  Eigen::Matrix3d axes; ///< columns: unit axes
-  nurbs::Vec3 half;
-};
-
-OrientedBox orientedBox(Feature f) {
-  const auto& V = f->mesh.vertices;
-  OrientedBox b;
-  nurbs::Vec3 mean = nurbs::Vec3::Zero();
-  for (const auto& v : V)
-    mean += v;
-  mean /= static_cast<double>(std::max<std::size_t>(V.size(), 1));
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto& v : V)
-    cov += (v - mean) * (v - mean).transpose();
-  b.axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors();
-  nurbs::Vec3 lo = nurbs::Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-  for (const auto& v : V) {
-    const nurbs::Vec3 q = b.axes.transpose() * v;
-    lo = lo.cwiseMin(q);
-    hi = hi.cwiseMax(q);
-  }
-  b.centre = b.axes * (0.5 * (lo + hi));
-  b.half = 0.5 * (hi - lo) + nurbs::Vec3::Constant(f->mesh.errorBound + 1e-9 * (1 + b.centre.norm()));
-  return b;
-}
-
-/// Whether a separating axis (the 15 of two boxes) parts the two oriented
-/// boxes: then the features' exact solids share nothing. Conservative: near-
-/// parallel cross axes, and margins within rounding, never separate.
-bool separated(const OrientedBox& a, const OrientedBox& b) {
-  const nurbs::Vec3 T = b.centre - a.centre;
-  const double scale = 1 + T.norm() + a.half.sum() + b.half.sum();
-  const auto parts = [&](const nurbs::Vec3& L) {
-    const double n = L.squaredNorm();
-    if (n < 1e-12)
-      return false;
-    double r = 0;
-    for (int k = 0; k < 3; ++k)
-      r += a.half[k] * std::abs(a.axes.col(k).dot(L)) + b.half[k] * std::abs(b.axes.col(k).dot(L));
-    return std::abs(T.dot(L)) > r + 1e-9 * scale * std::sqrt(n);
-  };
-  for (int i = 0; i < 3; ++i)
-    if (parts(a.axes.col(i)) || parts(b.axes.col(i)))
-      return true;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      if (parts(a.axes.col(i).cross(b.axes.col(j))))
-        return true;
-  return false;
 }
 
 bool meets(const std::vector<Segment2>& folds, double x0, double y0, double x1, double y1) {
@@ -585,12 +528,12 @@ std::vector<std::pair<int, int>> candidates(const std::vector<Feature>& feats, c
     return lx != ly ? lx < ly : x < y;
   });
   // Oriented boxes made on first use (an update looks at the changed features' neighbours only).
-  std::vector<OrientedBox> boxes(feats.size());
+  std::vector<detail::OrientedBox> boxes(feats.size());
   std::vector<char> made(feats.size(), 0);
-  const auto oriented = [&](int i) -> const OrientedBox& {
+  const auto oriented = [&](int i) -> const detail::OrientedBox& {
     const auto k = static_cast<std::size_t>(i);
     if (!made[k]) {
-      boxes[k] = orientedBox(feats[k]);
+      boxes[k] = detail::orientedBox(feats[k]->mesh);
       made[k] = 1;
     }
     return boxes[k];
@@ -607,7 +550,7 @@ std::vector<std::pair<int, int>> candidates(const std::vector<Feature>& feats, c
         continue;
       if (boxesMeet(fa, fb) &&
           !apartWhenDisplaced(feats[static_cast<std::size_t>(a)], feats[static_cast<std::size_t>(b)]) &&
-          !separated(oriented(a), oriented(b)))
+          !detail::separated(oriented(a), oriented(b)))
         out.emplace_back(a, b);
     }
   }

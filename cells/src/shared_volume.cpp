@@ -1,5 +1,6 @@
 #include "shared_volume.h"
 
+#include "oriented_box.h"
 #include "semform/nurbs/brep.h"
 #include "union_find.h"
 
@@ -522,12 +523,27 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   B.lower = false;
   A.tris = trianglesIn(a.mesh, blo, bhi);
   B.tris = trianglesIn(b.mesh, blo, bhi);
+  // A triangle outside the other mesh's oriented box (grown by the two
+  // errors) is outside the other solid and not near its surface: it can
+  // move nothing (two long oblique rods' boxes hold most of both).
+  double epsA = 0, epsB = 0;
+  for (const Tri& t : A.tris)
+    epsA = std::max(epsA, t.eps);
+  for (const Tri& t : B.tris)
+    epsB = std::max(epsB, t.eps);
+  const auto keepNear = [&](std::vector<Tri>& tris, const Occupancy& other, double otherEps) {
+    if (tris.empty())
+      return;
+    const OrientedBox box = orientedBox(other.mesh);
+    tris.erase(std::remove_if(tris.begin(), tris.end(),
+                              [&](const Tri& t) { return outside(box, t.p, t.eps + otherEps + 5 * tau); }),
+               tris.end());
+  };
+  keepNear(A.tris, b, epsB);
+  keepNear(B.tris, a, epsA);
   if (A.tris.empty() && B.tris.empty())
     return out;
   A.tau = B.tau = tau;
-  double epsB = 0;
-  for (const Tri& t : B.tris)
-    epsB = std::max(epsB, t.eps);
 
   // Candidate triangle pairs: CGAL's box intersection (a streaming segment
   // tree over the three axes) on the triangles' boxes, each of A's grown by
