@@ -24,7 +24,7 @@ constexpr double kCellsBytes = 110;
 constexpr double kBandBytesRender = 50; ///< per narrow-band layer (2·band + 1 of them)
 constexpr double kBandBytesExport = 95;
 constexpr double kBlockBytes = 32;          ///< per block of 8³ voxels in the box (tiles, keys, labels)
-constexpr double kFeatureBytes = 256 << 10; ///< per feature (solids, records)
+constexpr double kFeatureBytes = 384 << 10; ///< per feature (solids, records, its pairs' results)
 /// Per estimated triangle of the certified tessellation the occupancy is
 /// made from (the mesh, its scan conversion's projections, adjacency and
 /// buckets, the refinement's temporaries). The count estimated from the
