@@ -2,7 +2,6 @@
 
 #include "features_internal.h"
 #include "occupancy.h"
-#include "oriented_box.h"
 #include "semform/implicit/level_set.h"
 #include "semform/nurbs/error.h"
 #include "semform/nurbs/hash.h"
@@ -12,7 +11,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <mutex>
 #include <tbb/parallel_for.h>
 
@@ -278,14 +276,21 @@ private:
     return v.boundA + v.boundB + v.unresolved + std::abs(v.curvature);
   }
 
+  /// The first refinement of a pair not measured on its sampled meshes:
+  /// kFirstStep of the coarser sampled mesh's error.
+  double firstStep() const {
+    return std::max(finest_, kFirstStep * std::max(A_->mesh.regionErrorBound, B_->mesh.regionErrorBound));
+  }
+
   /// The bound a pair of shared volume v should reach.
   double targetBound(double v) const { return std::max(options_.relativeBound * std::abs(v), absoluteTarget()); }
 
-  /// The feature's mesh for this pair at error `tol` where the pair's
-  /// boxes meet (plus a margin wider than its coarse parts' error, so that
-  /// no point the pair tests lies near a coarse part) and at its sampling's
+  /// The feature's mesh for this pair at error `tol` inside the refinement
+  /// regions (focus(); the pair's box before any measure), each grown by a
+  /// margin wider than the coarse parts' error, and at its sampling's
   /// tolerance elsewhere: the sampled occupancy itself when that is fine
-  /// enough.
+  /// enough; a small feature's whole mesh at the coarser of its two levels
+  /// that is fine enough.
   Feature refined(Feature f, double tol, std::shared_ptr<const Occupancy>& keep) const {
     if (!f->brep || f->mesh.regionErrorBound <= tol * (1 + 1e-9))
       return f;
@@ -331,9 +336,10 @@ private:
   }
 
   /// The pair decided and measured on meshes refined where it can meet:
-  /// pairs the rays certified are first measured on the sampled meshes, and
+  /// pairs the rays certified are first measured on the sampled meshes
+  /// (small features' pairs go straight to their whole refined meshes), and
   /// refined only as far as their bound needs; the others are decided at
-  /// the finest tolerance.
+  /// firstStep(), and at the finest tolerance when still undecided.
   ExactOverlap contact(ExactOverlap out) {
     double want = finest_;
     if (!found()) {
@@ -346,12 +352,12 @@ private:
       // Otherwise decided a tenth of the way to the sampling's error first
       // (most such pairs are apart, or cross thickly, there), at the finest
       // only when that leaves them near or thinly crossing.
-      want = std::max(finest_, kFirstStep * std::max(A_->mesh.regionErrorBound, B_->mesh.regionErrorBound));
+      want = firstStep();
     } else if ((!refinable(A_) || smallA_) && (!refinable(B_) || smallB_)) {
       // Small features' refined meshes are made once for all their pairs,
       // and a rod's sampled mesh rarely reaches the target (a rod's pair
       // reached it there 78 times in 13 669): measured there directly.
-      want = std::max(finest_, kFirstStep * std::max(A_->mesh.regionErrorBound, B_->mesh.regionErrorBound));
+      want = firstStep();
     } else {
       const detail::SharedVolume v =
           detail::sharedVolume(*A_, *B_, lo_, hi_, false, false, options_.relativeBound, absoluteTarget());
@@ -527,17 +533,6 @@ std::vector<std::pair<int, int>> candidates(const std::vector<Feature>& feats, c
                  ly = feats[static_cast<std::size_t>(y)]->bounds.lo[0];
     return lx != ly ? lx < ly : x < y;
   });
-  // Oriented boxes made on first use (an update looks at the changed features' neighbours only).
-  std::vector<detail::OrientedBox> boxes(feats.size());
-  std::vector<char> made(feats.size(), 0);
-  const auto oriented = [&](int i) -> const detail::OrientedBox& {
-    const auto k = static_cast<std::size_t>(i);
-    if (!made[k]) {
-      boxes[k] = detail::orientedBox(feats[k]->mesh);
-      made[k] = 1;
-    }
-    return boxes[k];
-  };
   std::vector<std::pair<int, int>> out;
   for (std::size_t p = 0; p < order.size(); ++p) {
     const Feature fa = feats[static_cast<std::size_t>(order[p])];
@@ -550,7 +545,8 @@ std::vector<std::pair<int, int>> candidates(const std::vector<Feature>& feats, c
         continue;
       if (boxesMeet(fa, fb) &&
           !apartWhenDisplaced(feats[static_cast<std::size_t>(a)], feats[static_cast<std::size_t>(b)]) &&
-          !detail::separated(oriented(a), oriented(b)))
+          !implicit::separated(feats[static_cast<std::size_t>(a)]->oriented,
+                               feats[static_cast<std::size_t>(b)]->oriented))
         out.emplace_back(a, b);
     }
   }

@@ -1,6 +1,5 @@
 #include "shared_volume.h"
 
-#include "oriented_box.h"
 #include "semform/nurbs/brep.h"
 #include "union_find.h"
 
@@ -532,11 +531,9 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   for (const Tri& t : B.tris)
     epsB = std::max(epsB, t.eps);
   const auto keepNear = [&](std::vector<Tri>& tris, const Occupancy& other, double otherEps) {
-    if (tris.empty())
-      return;
-    const OrientedBox box = orientedBox(other.mesh);
-    tris.erase(std::remove_if(tris.begin(), tris.end(),
-                              [&](const Tri& t) { return outside(box, t.p, t.eps + otherEps + 5 * tau); }),
+    tris.erase(std::remove_if(
+                   tris.begin(), tris.end(),
+                   [&](const Tri& t) { return implicit::outside(other.oriented, t.p, t.eps + otherEps + 5 * tau); }),
                tris.end());
   };
   keepNear(A.tris, b, epsB);
@@ -612,7 +609,7 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
     const Tri& ta = A.tris[ia];
     const Tri& tb = B.tris[ib];
     bool crossing = !(ta.n.z() == 0 && tb.n.z() == 0);
-    const double grow = std::max(tau, ta.eps + tb.eps + tau);
+    const double grow = ta.eps + tb.eps + tau;
     for (int k = 0; k < 3; ++k) {
       const double gap = std::max(ta.lo[k] - tb.hi[k], tb.lo[k] - ta.hi[k]);
       if (gap > grow)

@@ -47,7 +47,9 @@ constexpr TriangleBytes kContactTriangle{6000, 1500, 1100, 600};
 /// triangle records); a pair holds two such meshes. Fitted on the benchmark
 /// families: only the part near the other feature is refined, and only as
 /// far as a bound of 1 % of the shared volume needs (h/50 to h/200 on most
-/// pairs), so a pair holds about a tenth of kContactTriangle's figure.
+/// pairs), so the figures are a quarter to a fifth of kContactTriangle's;
+/// high enough that a blend refined to h/1000 along its whole seam is
+/// covered (the `lofted_and_swept` example).
 constexpr TriangleBytes kPairTriangle{1500, 400, 220, 120};
 /// The process itself (libraries, thread stacks): `semform --version` holds
 /// 40 MiB (Open CASCADE's libraries load only with STEP export, a plugin);

@@ -2,6 +2,7 @@
 
 #include "semform/nurbs/error.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -604,6 +605,28 @@ std::pair<const Crossing*, const Crossing*> AxisScan::column(int i, int j) const
   return {items.data() + start[c], items.data() + start[c + 1]};
 }
 
+OrientedBox orientedBox(const nurbs::TriangleMesh& mesh) {
+  const auto& V = mesh.vertices;
+  OrientedBox b;
+  nurbs::Vec3 mean = nurbs::Vec3::Zero();
+  for (const auto& v : V)
+    mean += v;
+  mean /= static_cast<double>(std::max<std::size_t>(V.size(), 1));
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& v : V)
+    cov += (v - mean) * (v - mean).transpose();
+  b.axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors();
+  nurbs::Vec3 lo = nurbs::Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const auto& v : V) {
+    const nurbs::Vec3 q = b.axes.transpose() * v;
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  b.centre = b.axes * (0.5 * (lo + hi));
+  b.half = 0.5 * (hi - lo) + nurbs::Vec3::Constant(mesh.errorBound + 1e-9 * (1 + b.centre.norm()));
+  return b;
+}
+
 namespace {
 
 /// The mesh's box, checked against the block keys' range.
@@ -612,6 +635,7 @@ void boundsOf(const nurbs::TriangleMesh& mesh, Occupancy& occ) {
     occ.bounds.extend(v);
   if (mesh.vertices.empty())
     occ.bounds.lo = occ.bounds.hi = nurbs::Vec3::Zero();
+  occ.oriented = orientedBox(mesh);
   for (int a = 0; a < 3; ++a) {
     checkIndex(occ.bounds.lo[a] / occ.h);
     checkIndex(occ.bounds.hi[a] / occ.h);

@@ -4,6 +4,7 @@
 // tessellation — the crossings of the rays through the voxel centres along
 // each axis, and the 8³ blocks its interior covers. No OpenVDB here.
 
+#include "oriented_box.h"
 #include "semform/nurbs/tessellation.h"
 #include "uninitialized.h"
 
@@ -122,6 +123,7 @@ struct Occupancy {
   std::vector<std::array<std::int32_t, 3>> adjacent;
   FeatureBlocks blocks; ///< interior blocks from the z scan
   nurbs::Box3 bounds;   ///< the mesh's bounding box (world)
+  OrientedBox oriented; ///< the mesh in an oriented box grown by its error (holds the exact solid)
   /// The B-rep the mesh was made from and the tolerance asked of it (the
   /// exact tier tessellates it again, finer where another feature can meet
   /// it); null for a mesh given as is.

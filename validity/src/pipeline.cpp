@@ -156,34 +156,25 @@ Trial trial(const FeatureModel& before, const Operation& op, Checker& checker) {
   }
   // 2a. The cheapest checks first: parameter ranges and relations, read
   // from the edited document. A typo (350 for a radius whose range is
-  // [0.2, 20]) is refused at once, before anything is sampled; the model is
+  // [0.2, 20]) is refused once solved, before anything is sampled; it is
   // still solved, so that an accepted edit keeps it.
+  std::vector<Violation> onDocument;
   if (op.kind == Operation::Kind::Modify || op.kind == Operation::Kind::Add) {
     ModelDocument d = before.document();
     applyToDocument(d, op);
-    auto found = documentParameterViolations(d, op.kind == Operation::Kind::Add ? op.added->id : op.feature);
-    if (!found.empty()) {
-      t.documentOnly = true;
-      try {
-        t.model = std::make_shared<const FeatureModel>(before.apply(op));
-      } catch (const FeatureError& e) {
-        found.push_back(fromFeatureError(before.document(), e));
-      }
-      t.report.violations = std::move(found);
-      return t;
-    }
+    onDocument = documentParameterViolations(d, op.kind == Operation::Kind::Add ? op.added->id : op.feature);
   }
+  t.documentOnly = !onDocument.empty();
   // 3–4. Solving and shape (FeatureError: a violation; DocumentError: bad input, thrown on).
   try {
     t.model = std::make_shared<const FeatureModel>(before.apply(op));
   } catch (const FeatureError& e) {
-    // The parameters the operation set may already be out of range.
-    if (op.kind == Operation::Kind::Modify || op.kind == Operation::Kind::Add) {
-      ModelDocument d = before.document();
-      applyToDocument(d, op); // validated already: apply() got as far as solving
-      t.report.violations = documentParameterViolations(d, op.kind == Operation::Kind::Add ? op.added->id : op.feature);
-    }
+    t.report.violations = std::move(onDocument); // the parameters the operation set may be out of range too
     t.report.violations.push_back(fromFeatureError(before.document(), e));
+    return t;
+  }
+  if (t.documentOnly) {
+    t.report.violations = std::move(onDocument);
     return t;
   }
   // 2, 5–9. The checks over the interaction scope.

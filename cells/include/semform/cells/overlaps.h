@@ -65,10 +65,13 @@ struct OverlapOptions {
 /// certainly overlap and the shared volume is measured a first time; its
 /// bound must reach max(relativeBound · volume, absoluteBound · h³), so each
 /// feature is tessellated again at the tolerance that bound needs (down to
-/// finestTolerance) inside the pair's box and at its own tolerance outside,
-/// and the volume measured on those meshes. A pair no ray certifies is
-/// decided on meshes at finestTolerance: their surfaces cross, or one lies
-/// inside the other, and their intersection is thicker than twice the error.
+/// finestTolerance) inside the boxes of the triangles that can move the
+/// volume and at its own tolerance outside, and the volume measured on
+/// those meshes. A pair no ray certifies is decided on meshes refined to a
+/// tenth of the sampling's error, then, if still near or thinly crossing,
+/// at finestTolerance: their surfaces cross, or one lies inside the other,
+/// and their intersection is thicker than twice the error. Pairs whose
+/// oriented boxes part are apart without a measure.
 /// Coincident faces are decided as if the later feature were
 /// lifted by an infinitesimal along +z (a rod standing on a block shares
 /// nothing; flush faces are counted once). Sorted by (a, b); in parallel

@@ -1,17 +1,17 @@
 #pragma once
 
-// Internal: a mesh in an oriented box, for parting the exact tier's
-// candidates (long oblique features' axis-aligned boxes meet far more often
-// than the features do). No OpenVDB here.
+// Internal: a mesh in an oriented box, made once per occupancy
+// (Occupancy::oriented), for the exact tier: it parts candidate pairs and
+// leaves out the triangles far from the other feature (long oblique
+// features' axis-aligned boxes meet far more often than the features do).
+// No OpenVDB here.
 
 #include "semform/nurbs/tessellation.h"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
-namespace semform::cells::detail {
+namespace semform::implicit {
 
 /// Axes from the vertices' principal directions; the half extents grown by
 /// the mesh's error, so that the box holds the exact solid.
@@ -21,27 +21,8 @@ struct OrientedBox {
   nurbs::Vec3 half;
 };
 
-inline OrientedBox orientedBox(const nurbs::TriangleMesh& mesh) {
-  const auto& V = mesh.vertices;
-  OrientedBox b;
-  nurbs::Vec3 mean = nurbs::Vec3::Zero();
-  for (const auto& v : V)
-    mean += v;
-  mean /= static_cast<double>(std::max<std::size_t>(V.size(), 1));
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto& v : V)
-    cov += (v - mean) * (v - mean).transpose();
-  b.axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors();
-  nurbs::Vec3 lo = nurbs::Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-  for (const auto& v : V) {
-    const nurbs::Vec3 q = b.axes.transpose() * v;
-    lo = lo.cwiseMin(q);
-    hi = hi.cwiseMax(q);
-  }
-  b.centre = b.axes * (0.5 * (lo + hi));
-  b.half = 0.5 * (hi - lo) + nurbs::Vec3::Constant(mesh.errorBound + 1e-9 * (1 + b.centre.norm()));
-  return b;
-}
+/// The box of the mesh's vertices along their principal directions.
+OrientedBox orientedBox(const nurbs::TriangleMesh& mesh);
 
 /// Whether a separating axis (the 15 of two boxes) parts the two oriented
 /// boxes: then the solids they hold share nothing. Conservative: near-
@@ -86,4 +67,4 @@ inline bool outside(const OrientedBox& b, const nurbs::Vec3 (&p)[3], double grow
   return false;
 }
 
-} // namespace semform::cells::detail
+} // namespace semform::implicit
