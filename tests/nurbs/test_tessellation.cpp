@@ -172,12 +172,14 @@ TEST(Tessellation, EachTrianglesBoundHoldsOverIt) {
           p += w[k] * m.vertices[static_cast<std::size_t>(m.triangles[t][k])];
         }
         const Vec3 x = face.surface.point(uv.x(), uv.y());
-        if ((x - p).norm() > e + 1e-12)
+        if ((x - p).norm() > e + 1e-12) {
           EXPECT_LE(distanceToMesh(cell, x), e + 1e-12) << name << " triangle " << t;
+        }
       }
     }
-    if (name == "boss")
+    if (name == "boss") {
       EXPECT_LT(sum / static_cast<double>(m.triangles.size()), 0.8 * m.errorBound) << name;
+    }
   }
 }
 
