@@ -61,3 +61,10 @@ if(SEMFORM_BENCH_OCCT AND SEMFORM_OCCT_INCLUDE AND SEMFORM_OCCT_TKBO AND EXISTS 
                                                  TKTopAlgo TKGeomAlgo TKBRep TKGeomBase TKG3d TKG2d TKMath TKernel)
   endif()
 endif()
+
+# Process start-up from the shell: the executable against everything linked up front.
+add_executable(bench_startup bench_startup.cpp)
+target_link_libraries(bench_startup PRIVATE benchmark::benchmark semform_build_flags)
+target_compile_definitions(bench_startup PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SEMFORM_BIN="$<TARGET_FILE:semform>"
+                                                 SEMFORM_WHOLE="$<TARGET_FILE:semform_whole>")
+add_dependencies(bench_startup semform semform_engine semform_whole)

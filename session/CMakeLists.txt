@@ -2,6 +2,7 @@
 # runs, the Python module, `semform serve`): history and the incremental pipeline.
 add_library(semform_session STATIC
   src/session.cpp
+  src/documents.cpp
   src/scene.cpp
 )
 add_library(semform::session ALIAS semform_session)

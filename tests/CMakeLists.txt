@@ -80,8 +80,9 @@ if(TARGET semform)
   add_executable(cli_tests cli/test_cli.cpp)
   find_package(OpenEXR REQUIRED CONFIG)
   target_link_libraries(cli_tests PRIVATE semform::nurbs OpenEXR::OpenEXR nlohmann_json::nlohmann_json semform_test_common GTest::gtest_main semform_build_flags)
-  target_compile_definitions(cli_tests PRIVATE SEMFORM_BIN="$<TARGET_FILE:semform>" SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  add_dependencies(cli_tests semform)
+  target_compile_definitions(cli_tests PRIVATE SEMFORM_BIN="$<TARGET_FILE:semform>" SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                             SEMFORM_ENGINE="$<TARGET_FILE:semform_engine>" SEMFORM_WHOLE="$<TARGET_FILE:semform_whole>")
+  add_dependencies(cli_tests semform semform_engine semform_whole)
   gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60 ${SEMFORM_OCCT_TEST_PROPERTIES})
   # Progress on a terminal (a pseudo-terminal from Python's pty), none in pipes.
   find_package(Python COMPONENTS Interpreter)

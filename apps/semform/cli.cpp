@@ -1,5 +1,6 @@
-// The semform command line (CLI.md): sub-commands in the style of git,
-// dispatched by run() (the executable's main and the fuzz targets call it).
+// The semform command line (CLI.md): sub-commands in the style of git. The
+// options of every command and what the executable runs without the voxel
+// engine (runHere); dispatch.cpp runs the rest.
 
 #include "cli_common.h"
 #include "semform/kernel/feature_model.h"
@@ -17,9 +18,11 @@
 #include <cstdlib>
 #include <deque>
 #include <exception>
+#include <functional>
 #include <iostream>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <tbb/global_control.h>
 #include <thread>
 #include <unistd.h>
@@ -256,35 +259,16 @@ const char* kUsage =
     "\n"
     "common options: --json, --quiet, --threads N, --voxel-size H, --memory MiB, --help\n"
     "exit codes: 0 success/valid, 1 model invalid, 2 bad input or usage, 3 internal error\n";
-}
+
+const char* const kCommandNames[] = {"nurbs", "solve", "cells", "export",        "render",
+                                     "check", "edit",  "serve", "validate-class"};
+} // namespace
 
 namespace semform::cli {
 
-int run(std::vector<std::string> args) {
+int guarded(const std::function<int()>& command) {
   try {
-    if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
-      std::cout << kUsage;
-      return args.empty() ? kExitBadInput : kExitOk;
-    }
-    if (args[0] == "--version") {
-      std::cout << "semform 0.1.0\n";
-      return kExitOk;
-    }
-    const std::string cmd = args[0];
-    args.erase(args.begin());
-    using Command = int (*)(std::vector<std::string>);
-    static const std::pair<const char*, Command> kCommands[] = {
-        {"nurbs", runNurbs},   {"solve", runSolve}, {"cells", runCells}, {"export", runExport},
-        {"render", runRender}, {"check", runCheck}, {"edit", runEdit},   {"validate-class", runValidateClass},
-        {"serve", runServe}};
-    for (const auto& [name, command] : kCommands)
-      if (cmd == name)
-        return command(std::move(args));
-    std::vector<std::string> names;
-    for (const auto& entry : kCommands)
-      names.emplace_back(entry.first);
-    std::cerr << "semform: unknown command '" << cmd << "'" << didYouMean(cmd, names) << "\n\n" << kUsage;
-    return kExitBadInput;
+    return command();
   } catch (const UsageError& e) {
     std::cerr << "semform: " << semform::shortenQuoted(e.message) << "\n";
     return kExitBadInput;
@@ -304,6 +288,36 @@ int run(std::vector<std::string> args) {
     std::cerr << "semform: internal error: " << e.what() << "\n";
     return kExitInternal;
   }
+}
+
+std::optional<int> runHere(const std::vector<std::string>& args, bool refuseEdits) {
+  std::optional<int> done;
+  const int code = guarded([&]() -> int {
+    if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+      std::cout << kUsage;
+      return *(done = args.empty() ? kExitBadInput : kExitOk);
+    }
+    if (args[0] == "--version") {
+      std::cout << "semform 0.1.0\n";
+      return *(done = kExitOk);
+    }
+    const std::string& cmd = args[0];
+    const std::vector<std::string> rest(args.begin() + 1, args.end());
+    if (cmd == "nurbs")
+      return *(done = runNurbs(rest));
+    if (cmd == "solve")
+      return *(done = runSolve(rest));
+    if (cmd == "edit" && refuseEdits)
+      return (done = editRefusedOnDocument(rest)).value_or(kExitOk);
+    if (std::find(std::begin(kCommandNames), std::end(kCommandNames), cmd) != std::end(kCommandNames))
+      return kExitOk; // the engine's
+    const std::vector<std::string> names(std::begin(kCommandNames), std::end(kCommandNames));
+    std::cerr << "semform: unknown command '" << cmd << "'" << didYouMean(cmd, names) << "\n\n" << kUsage;
+    return *(done = kExitBadInput);
+  });
+  if (code != kExitOk && !done)
+    done = code; // thrown: its message is printed
+  return done;
 }
 
 } // namespace semform::cli

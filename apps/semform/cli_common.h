@@ -6,8 +6,10 @@
 #include "semform/kernel/feature_model.h"
 #include "semform/session/session.h"
 
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -84,7 +86,43 @@ session::SessionOptions sessionOptions(const CommonOptions& common);
 
 /// Runs one command line (without the program name): the sub-command's exit
 /// code, errors printed to stderr as CLI.md says (3 only for internal errors).
+/// Every command, in this process (dispatch.cpp).
 int run(std::vector<std::string> args);
+
+/// What the executable runs without loading the voxel engine (main.cpp):
+/// the usage, --version, an unknown command, `nurbs`, `solve` and, with
+/// `refuseEdits`, an `edit` whose first operation the document alone
+/// refuses (editRefusedOnDocument). nullopt: the engine runs the command.
+std::optional<int> runHere(const std::vector<std::string>& args, bool refuseEdits);
+
+/// Runs a command and turns what it throws into CLI.md's message and exit code.
+int guarded(const std::function<int()>& command);
+
+/// `semform edit`'s command line, registered the same way wherever it is parsed.
+struct EditCommand {
+  EditCommand();
+  CommandLine cl;
+  const std::string& out;
+  const bool& accept;
+  const bool& keepGoing;
+  const bool& noHints;
+  const std::string& model;
+  const std::string& opsPath;
+  /// The session options of an edit: no overlaps, no history.
+  session::SessionOptions sessionOptions() const;
+};
+
+/// Prints an edit run as `semform edit` does (text or --json) and returns
+/// its exit code; `written`: the model was written to `out`.
+int reportEdit(const session::EditRun& run, std::size_t operations, const CommonOptions& common, const std::string& out,
+               bool written);
+
+/// `semform edit` when the document alone refuses its first operation (a
+/// value outside its range, a relation broken, a removal that orphans
+/// dependents) and neither --accept nor --keep-going asks for more: the
+/// same report as the whole pipeline's, without sampling anything.
+/// nullopt when the geometry has to decide.
+std::optional<int> editRefusedOnDocument(const std::vector<std::string>& args);
 
 int runNurbs(std::vector<std::string> args);
 int runSolve(std::vector<std::string> args);

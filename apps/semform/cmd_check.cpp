@@ -14,8 +14,6 @@ namespace semform::cli {
 
 namespace {
 const char* kCheckUsage = "semform check MODEL [--json] [--voxel-size H] [--voxel-only] [--threads N]";
-const char* kEditUsage = "semform edit MODEL OPS [--out FILE] [--accept] [--keep-going] [--no-hints] [--json] "
-                         "[--voxel-size H] [--threads N]";
 
 /// The report as `--json` (`document`, made by the session's code) or as text.
 void print(const validity::Report& r, const CommonOptions& common, const nlohmann::ordered_json& document) {
@@ -47,64 +45,20 @@ int runCheck(std::vector<std::string> args) {
 }
 
 int runEdit(std::vector<std::string> args) {
-  CommandLine cl(kEditUsage,
-                 "\n\nApplies the operations in OPS one by one with validity maintenance. Each operation that leaves\n"
-                 "the model valid is committed; the first that does not is reported (with \"operation\": N, from 0)\n"
-                 "and the model stays at its last valid state (--accept keeps the invalid state instead and goes\n"
-                 "on; --keep-going goes on from the last valid state with the next operation). Every refusal\n"
-                 "is reported with its operation index, and the summary says which operations were committed,\n"
-                 "refused and not tried. --out FILE writes the resulting model atomically. Exit code 0 when\n"
-                 "every operation was committed valid, 1 otherwise.\n");
-  const std::string& out = cl.option("--out");
-  const bool& accept = cl.flag("--accept");
-  const bool& keepGoing = cl.flag("--keep-going");
-  const bool& noHints = cl.flag("--no-hints");
-  const std::string& model = cl.positional("MODEL");
-  const std::string& opsPath = cl.positional("OPS");
-  if (!cl.parse(args))
+  EditCommand c;
+  if (!c.cl.parse(args))
     return kExitOk;
-  const CommonOptions& common = cl.common();
   session::EditOptions eo;
-  eo.accept = accept;
-  eo.keepGoing = keepGoing;
-  session::SessionOptions so = sessionOptions(common);
-  so.hints = !noHints;
-  so.exactTier = false;
-  so.historyLimit = 0; // one list, no undo: nothing to keep
-  const std::vector<Operation> ops = readOperations(opsPath, session::documentLimits(so));
-  session::Session session = session::Session::load(model, so);
+  eo.accept = c.accept;
+  eo.keepGoing = c.keepGoing;
+  const session::SessionOptions so = c.sessionOptions();
+  const std::vector<Operation> ops = readOperations(c.opsPath, session::documentLimits(so));
+  session::Session session = session::Session::load(c.model, so);
   const session::EditRun run = session.edit(ops, eo);
-  const validity::Report& r = run.report;
-  if (!out.empty() && session.solvable())
-    session.save(out);
-  if (common.json) {
-    printJson(session::editDocument(run));
-  } else if (!common.quiet) {
-    // Every operation that was not committed valid, then the summary.
-    using Status = session::OperationResult::Status;
-    bool any = false;
-    std::string committed, refused, notTried;
-    for (std::size_t k = 0; k < run.operations.size(); ++k) {
-      const auto& o = run.operations[k];
-      const std::string index = std::to_string(k);
-      std::string& list = o.status == Status::Refused ? refused : o.status == Status::NotTried ? notTried : committed;
-      list += (list.empty() ? "" : ", ") + index;
-      if (!o.report.valid()) {
-        validity::Report shown = o.report;
-        shown.operation = -1; // named in the line's head
-        std::cout << "operation " << index << (o.status == Status::Refused ? " refused, " : " kept invalid, ")
-                  << validity::describe(shown);
-        any = true;
-      }
-    }
-    if (!any)
-      std::cout << validity::describe(r);
-    std::cout << r.committed << " of " << ops.size() << " operation(s) committed"
-              << (committed.empty() ? "" : " (" + committed + ")") << (refused.empty() ? "" : "; refused: " + refused)
-              << (notTried.empty() ? "" : "; not tried: " + notTried)
-              << (out.empty() || !session.solvable() ? "" : "; the model is written to " + out) << "\n";
-  }
-  return r.valid() && r.committed == static_cast<int>(ops.size()) ? kExitOk : kExitInvalid;
+  const bool written = !c.out.empty() && session.solvable();
+  if (written)
+    session.save(c.out);
+  return reportEdit(run, ops.size(), c.cl.common(), c.out, written);
 }
 
 int runValidateClass(std::vector<std::string> args) {

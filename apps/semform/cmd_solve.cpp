@@ -27,9 +27,17 @@ int runSolve(std::vector<std::string> args) {
   const CommonOptions& common = cl.common();
   if (!meshPath.empty())
     nurbs::meshFormatFromPath(meshPath); // bad extension: fail before any work
-  const session::Session session = session::Session::load(modelPath);
-  const FeatureModel& model = session.model();
-  json out = session.solve();
+  // Session::load and solve() without a session: solving needs no voxel
+  // engine, so `solve` runs in the executable itself (main.cpp).
+  const ModelDocument doc = readModel(modelPath, session::documentLimits(session::SessionOptions{}));
+  const FeatureModel model = [&] {
+    try {
+      return FeatureModel(doc);
+    } catch (const FeatureError& e) {
+      throw session::unsolved(doc, e);
+    }
+  }();
+  json out = session::solveDocument(model);
   if (!meshPath.empty()) {
     // All features in one mesh; face ids index "<feature>.<face>" roles.
     nurbs::TriangleMesh all;

@@ -6,6 +6,7 @@
 #include "semform/kernel/json_writer.h"
 #include "semform/nurbs/atomic_write.h"
 #include "semform/nurbs/hash.h"
+#include "semform/validity/document_check.h"
 #include "semform/validity/report.h"
 
 #include <algorithm>
@@ -15,10 +16,6 @@
 namespace semform::session {
 
 namespace {
-
-json vec(const Vec3& p) {
-  return json::array({p.x(), p.y(), p.z()});
-}
 
 /// One state of the session: the document, and its solved model when it solves.
 struct State {
@@ -135,12 +132,8 @@ struct Session::Impl {
   /// error as a document error at the failing feature (file and pointer,
   /// the stage kept in the message).
   const FeatureModel& model() const {
-    if (!state.model) {
-      const FeatureError& e = *state.failure;
-      const int i = state.doc->featureIndex(e.feature());
-      throw DocumentError(state.doc->path, i >= 0 ? "/features/" + std::to_string(i) : "",
-                          std::string(e.what()) + " [stage: " + e.stage() + "]");
-    }
+    if (!state.model)
+      throw unsolved(*state.doc, *state.failure);
     return *state.model;
   }
 
@@ -277,18 +270,6 @@ struct Session::Impl {
   }
 };
 
-JsonLimits documentLimits(const SessionOptions& options) {
-  JsonLimits limits;
-  const std::size_t budget = implicit::memoryBudget(options.memoryBudget);
-  constexpr std::size_t kParseFactor = 32; // measured: 16 MB of JSON peaked at 433 MiB
-  if (budget && budget / kParseFactor < limits.maxBytes) {
-    limits.maxBytes = budget / kParseFactor;
-    limits.reason = " (reading JSON takes up to " + std::to_string(kParseFactor) + " times its size, and the " +
-                    "memory budget is " + std::to_string(budget >> 20) + " MiB: --memory MiB or SEMFORM_MEMORY_MIB)";
-  }
-  return limits;
-}
-
 Session Session::load(const std::string& path, SessionOptions options) {
   return Session(readModel(path, documentLimits(options)), options);
 }
@@ -330,34 +311,7 @@ const FeatureModel& Session::model() const {
 }
 
 json Session::solve() const {
-  const FeatureModel& model = impl_->model();
-  json out;
-  out["features"] = json::array();
-  for (const auto& f : model.features()) {
-    json jf;
-    jf["id"] = f.id;
-    jf["class"] = f.className;
-    json params = json::object();
-    for (const auto& [k, v] : f.parameters)
-      params[k] = v;
-    jf["parameters"] = params;
-    json pts = json::object();
-    for (const auto& [k, p] : f.points)
-      pts[k] = vec(p);
-    jf["points"] = pts;
-    json faces = json::array();
-    for (const auto& face : f.brep.faces())
-      faces.push_back(face.role);
-    jf["faces"] = faces;
-    const auto m = f.brep.measures();
-    jf["volume"] = m.volume;
-    jf["area"] = m.area;
-    if (!f.warnings.empty())
-      jf["warnings"] = f.warnings;
-    jf["degrees_of_freedom"] = f.solve.degreesOfFreedom;
-    out["features"].push_back(jf);
-  }
-  return out;
+  return solveDocument(impl_->model());
 }
 
 const validity::Report& Session::checkReport() {
@@ -525,14 +479,26 @@ EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& opti
   Impl& s = *impl_;
   EditRun run;
   run.operations.resize(ops.size());
+  // All or nothing for bad input: names checked on the document first ...
+  validateOperations(*s.state.doc, ops);
   if (!s.state.model) {
-    // The starting state must be solvable; its own violations are reported.
+    // The starting state must be solvable; its own violations are reported,
+    // unless the first operation is refused on the document alone (ranges
+    // and relations come before solving, whatever the model).
+    if (!ops.empty())
+      if (auto refused = validity::refusedOnDocument(*s.state.doc, ops[0]); !refused.empty()) {
+        OperationResult& first = run.operations[0];
+        first.status = OperationResult::Status::Refused;
+        first.report.violations = std::move(refused);
+        validity::prefixWithOperation(first.report, *s.state.doc, ops[0]);
+        first.report.operation = 0;
+        run.report = first.report;
+        return run;
+      }
     run.report = checkReport();
     run.report.committed = 0;
     return run;
   }
-  // All or nothing for bad input: names checked on the document first ...
-  validateOperations(*s.state.doc, ops);
   // ... and whatever is found later undoes the whole list. What the list
   // changes of the history is kept aside as it goes, not copied up front:
   // the redo stack when the first commit clears it, and the original undo
@@ -604,29 +570,6 @@ EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& opti
   }
   run.report.committed = committed;
   return run;
-}
-
-json editDocument(const EditRun& run) {
-  json j = validity::toJson(run.report);
-  j["committed"] = run.report.committed;
-  j["operations"] = run.operations.size();
-  json results = json::array();
-  for (std::size_t k = 0; k < run.operations.size(); ++k) {
-    const OperationResult& r = run.operations[k];
-    json e;
-    e["operation"] = k;
-    switch (r.status) {
-    case OperationResult::Status::Committed: e["status"] = "committed"; break;
-    case OperationResult::Status::CommittedInvalid: e["status"] = "committed_invalid"; break;
-    case OperationResult::Status::Refused: e["status"] = "refused"; break;
-    case OperationResult::Status::NotTried: e["status"] = "not_tried"; break;
-    }
-    if (!r.report.valid())
-      e["violations"] = validity::toJson(r.report)["violations"];
-    results.push_back(std::move(e));
-  }
-  j["results"] = std::move(results);
-  return j;
 }
 
 json Session::apply(const std::vector<Operation>& ops, const EditOptions& options) {

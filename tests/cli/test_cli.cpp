@@ -465,7 +465,7 @@ TEST(Cli, ExportSlicesAsOpenExr) {
 // loading its libraries, and without the plugin the export is refused
 // before any of its files is written, naming where the plugin was looked for.
 TEST(Cli, OpenCascadeIsLoadedOnlyToWriteStep) {
-  FILE* p = ::popen(("ldd " + std::string(SEMFORM_BIN)).c_str(), "r");
+  FILE* p = ::popen(("ldd " + std::string(SEMFORM_ENGINE)).c_str(), "r");
   ASSERT_NE(p, nullptr);
   std::string libs;
   std::array<char, 4096> buf{};
@@ -489,6 +489,86 @@ TEST(Cli, OpenCascadeIsLoadedOnlyToWriteStep) {
       ++written;
   EXPECT_EQ(written, 0u);
   std::filesystem::remove_all(dir);
+}
+
+/// The libraries a run of the executable loads (the dynamic loader's own account).
+std::string loadedLibraries(const std::string& args) {
+  ::setenv("LD_DEBUG", "files", 1);
+  const CliRun r = run(args);
+  ::unsetenv("LD_DEBUG");
+  return r.err;
+}
+
+// Issue 26: start-up. What needs no voxels (the usage, solving, an edit the
+// document alone refuses) runs without loading OpenVDB, CGAL or the rest:
+// binding them took 50-60 ms of every command. Both ways: `cells` loads them.
+TEST(Cli, TheExecutableLoadsTheVoxelEngineOnlyWhenItSamples) {
+  const std::string typo =
+      writeTemp("typo.json", R"([{"op": "modify", "feature": "rib", "params": {"thickness": 350}}])");
+  for (const std::string& args : {std::string("--version"), "solve " + kSrc + "/examples/bracket.json",
+                                  "edit " + kSrc + "/examples/bracket.json " + typo}) {
+    const std::string libs = loadedLibraries(args);
+    EXPECT_NE(libs.find("libstdc++"), std::string::npos) << args << ": the account is real\n" << libs.substr(0, 2000);
+    EXPECT_EQ(libs.find("libopenvdb"), std::string::npos) << args;
+    EXPECT_EQ(libs.find("libsemform_engine"), std::string::npos) << args;
+  }
+  const std::string libs = loadedLibraries("cells " + kSrc + "/examples/bracket.json");
+  EXPECT_NE(libs.find("libsemform_engine"), std::string::npos) << libs.substr(0, 2000);
+  EXPECT_NE(libs.find("libopenvdb"), std::string::npos);
+}
+
+/// A run of every command in one process, the engine's way (semform_whole).
+CliRun runWhole(const std::string& args) {
+  const auto errPath = std::filesystem::temp_directory_path() / ("semform_whole_err_" + std::to_string(::getpid()));
+  CliRun r;
+  FILE* p = ::popen((std::string(SEMFORM_WHOLE) + " " + args + " 2>" + errPath.string()).c_str(), "r");
+  std::array<char, 4096> buf{};
+  for (std::size_t n; (n = std::fread(buf.data(), 1, buf.size(), p)) > 0;)
+    r.out.append(buf.data(), n);
+  const int status = ::pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream e(errPath);
+  r.err.assign(std::istreambuf_iterator<char>(e), {});
+  std::filesystem::remove(errPath);
+  return r;
+}
+
+// An edit the executable refuses without the engine gets the whole
+// pipeline's answer, byte for byte, text and --json, --out included: out of
+// range, a class relation broken, both at once, a removal that orphans
+// dependents, an added feature out of range; and operations after the first
+// are reported not tried.
+TEST(Cli, EditsRefusedOnTheDocumentAloneAnswerAsThePipelineDoes) {
+  const std::string model = kSrc + "/examples/bracket.json";
+  const std::vector<std::string> lists = {
+      R"([{"op": "modify", "feature": "hole_left", "params": {"radius": 350}}])",
+      R"([{"op": "modify", "feature": "rib", "params": {"thickness": 30}}, {"op": "remove", "feature": "slot"}])",
+      R"([{"op": "modify", "feature": "rib", "params": {"thickness": 350, "height": 0.1}}])",
+      R"([{"op": "remove", "feature": "base"}])",
+      R"([{"op": "add", "feature": {"id": "h3", "class": "BlindHole", "params": {"radius": -1, "depth": 3},
+           "attach": {"to": "base.top", "at": [60, 10, 12]}}}])"};
+  for (std::size_t k = 0; k < lists.size(); ++k) {
+    const std::string ops = writeTemp("refused_" + std::to_string(k) + ".json", lists[k]);
+    EXPECT_EQ(loadedLibraries("edit " + model + " " + ops).find("libsemform_engine"), std::string::npos)
+        << lists[k] << ": refused without the engine";
+    for (const char* extra : {"", "--json "}) {
+      const std::string outHere = writeTemp("here.json", ""), outWhole = writeTemp("whole.json", "");
+      const CliRun here = run(std::string("edit ") + extra + model + " " + ops + " --out " + outHere);
+      const CliRun whole = runWhole(std::string("edit ") + extra + model + " " + ops + " --out " + outWhole);
+      EXPECT_EQ(here.code, 1) << lists[k] << here.out << here.err;
+      EXPECT_EQ(here.code, whole.code) << lists[k];
+      EXPECT_EQ(here.err, whole.err) << lists[k];
+      std::string expected = whole.out;
+      for (std::size_t at; (at = expected.find(outWhole)) != std::string::npos;)
+        expected.replace(at, outWhole.size(), outHere);
+      EXPECT_EQ(here.out, expected) << lists[k];
+      EXPECT_NE(here.out.find("refused"), std::string::npos) << here.out;
+      std::ifstream a(outHere), b(outWhole);
+      const std::string wa((std::istreambuf_iterator<char>(a)), {}), wb((std::istreambuf_iterator<char>(b)), {});
+      EXPECT_FALSE(wa.empty());
+      EXPECT_EQ(wa, wb) << lists[k];
+    }
+  }
 }
 
 TEST(Cli, CheckReportsValidityWithExitCodes) {

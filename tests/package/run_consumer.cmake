@@ -10,6 +10,12 @@ endif()
 if(NOT EXISTS ${WORK}/prefix/lib/semform/libsemform_step.so)
   message(FATAL_ERROR "not installed: lib/semform/libsemform_step.so (the STEP plugin)")
 endif()
+# The installed executable finds its installed voxel engine (apps/semform/main.cpp).
+execute_process(COMMAND ${WORK}/prefix/bin/semform check ${SRC}/examples/freeform_boss.json
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "^valid")
+  message(FATAL_ERROR "the installed semform check said (${rc}): ${out}${err}")
+endif()
 foreach(header semform/validity/checker.h semform/session/session.h semform/nurbs/brep.h)
   if(NOT EXISTS ${WORK}/prefix/include/${header})
     message(FATAL_ERROR "not installed: include/${header}")

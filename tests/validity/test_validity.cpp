@@ -432,12 +432,19 @@ TEST(Validity, SolverFailuresAndBlockedRemovalsAreViolations) {
   CheckOptions o;
   o.hints = false;
   Checker checker(o);
-  const EditOutcome e = applyOperation(m, modify("base", "length", 0), checker);
+  // A length of 0 is outside its range: refused on the document, before
+  // solving (issue 29: ranges come first) ...
+  const EditOutcome refused = applyOperation(m, modify("base", "length", 0), checker);
+  EXPECT_FALSE(refused.committed);
+  ASSERT_EQ(refused.report.violations.size(), 1u) << describe(refused.report);
+  EXPECT_EQ(refused.report.violations[0].kind, ViolationKind::Dimension);
+  // ... and to be kept (accept) it is solved: the solver fails on it too,
+  // so nothing is committed, and both are reported.
+  const EditOutcome e = applyOperation(m, modify("base", "length", 0), checker, true);
   EXPECT_FALSE(e.committed);
   const Violation* v = find(e.report, "solver", "base");
   ASSERT_NE(v, nullptr) << describe(e.report);
   EXPECT_STREQ(stageName(v->stage), "shape");
-  // The range it breaks is reported with it, though nothing could be solved.
   const Violation* dim = find(e.report, "dimension", "base");
   ASSERT_NE(dim, nullptr) << describe(e.report);
   EXPECT_EQ(dim->hints[0].parameter, "length");
@@ -825,6 +832,39 @@ TEST(Validity, ANeckThinnerThanAVoxelWithNoCutterIsNotASplit) {
   // ... the exact geometry one.
   const Report r = check(m);
   EXPECT_EQ(find(r, "splitting"), nullptr) << describe(r);
+}
+
+// Issue 29: a rib 60 x 6 x 10 on a block, cut across by a slot 10 wide that
+// goes through the rib (12 deep, 2 into the block), is split into two pieces:
+// decided exactly, both when checked whole and when the slot is deepened from
+// 8 (a 2 mm floor of rib left under it: one piece) by an edit, which is
+// refused and leaves the model as it was.
+TEST(Validity, ARibCutAcrossByASlotIntoTheBlockIsSplit) {
+  json rib = standardClass("Rib");
+  rib["validity"]["forbid"].push_back("splitting");
+  const auto model = [&](double depth) {
+    return makeModel(
+        {block(80, 40, 20),
+         attached("rib", "CutRib", {{"length", 60}, {"thickness", 6}, {"height", 10}}, "base.top", {10, 20, 20}),
+         placed("slot", "Slot", {{"length", 20}, {"width", 10}, {"depth", depth}}, {40, 20, 30}, {0, 0, 90})},
+        {{"CutRib", rib}});
+  };
+  const Report cut = check(model(12));
+  const Violation* v = find(cut, "splitting", "rib");
+  ASSERT_NE(v, nullptr) << describe(cut);
+  EXPECT_EQ(v->confirmed, Decision::Exact) << v->evidence;
+  EXPECT_NE(v->message.find("2 separate pieces"), std::string::npos) << v->message;
+  EXPECT_NE(find(check(model(12), false), "splitting", "rib"), nullptr) << "voxels alone";
+  const auto floor = std::make_shared<const FeatureModel>(model(8));
+  ASSERT_TRUE(check(*floor).valid()) << describe(check(*floor));
+  Checker checker;
+  const std::uint64_t before = modelStateHash(*floor);
+  const EditOutcome e = applyOperation(floor, modify("slot", "depth", 12), checker);
+  EXPECT_FALSE(e.committed);
+  EXPECT_EQ(modelStateHash(*e.model), before);
+  const Violation* s = find(e.report, "splitting", "rib");
+  ASSERT_NE(s, nullptr) << describe(e.report);
+  EXPECT_EQ(s->confirmed, Decision::Exact) << s->evidence;
 }
 
 TEST(Validity, AThroughHoleReachingASliverUnderARibIsFoundAtEveryDepth) {

@@ -5,6 +5,7 @@
 #include "exact_solid.h"
 #include "semform/cells/cellular_model.h"
 #include "semform/validity/checker.h"
+#include "semform/validity/document_check.h"
 
 #include <cstdint>
 #include <cstring>
@@ -89,14 +90,5 @@ struct Checker::Impl {
   /// model to `model` (nothing when it is the last model's).
   void prepareCells(const FeatureModel& model);
 };
-
-/// A number in a message (%.6g).
-std::string shortNumber(double v);
-
-/// Dimension (range) and algebraic violations of a feature's parameter
-/// values, in class parameter order; used on solved models and on
-/// documents that did not solve.
-std::vector<Violation> parameterViolations(const FeatureClass& c, const std::string& featureId,
-                                           const std::vector<double>& values);
 
 } // namespace semform::validity

@@ -12,32 +12,6 @@ namespace semform::validity {
 
 namespace {
 
-Violation fromFeatureError(const ModelDocument& doc, const FeatureError& e) {
-  const Stage stage = stageFromName(e.stage());
-  // The solver's own failure: decided on the exact geometry by definition.
-  Violation v = makeViolation(stage == Stage::ModelConstraint ? ViolationKind::ModelConstraint : ViolationKind::Solver,
-                              stage, Verdict::exact());
-  v.feature = e.feature();
-  const int i = doc.featureIndex(e.feature());
-  if (i >= 0)
-    v.className = doc.features[static_cast<std::size_t>(i)].className;
-  v.constraints = e.constraints();
-  v.message = e.feature() + (v.className.empty() ? "" : " (" + v.className + ")") + ": " + e.message();
-  return v;
-}
-
-/// Parameter ranges and algebraic relations read from the document alone,
-/// for models that did not solve (the checker's own checks need a solved model).
-std::vector<Violation> documentParameterViolations(const ModelDocument& doc, const std::string& only = "") {
-  std::vector<Violation> out;
-  for (const auto& f : doc.features)
-    if (const FeatureClass* c = doc.findClass(f.className); c && (only.empty() || f.id == only)) {
-      auto v = parameterViolations(*c, f.id, parameterValues(*c, f.params));
-      out.insert(out.end(), v.begin(), v.end());
-    }
-  return out;
-}
-
 nurbs::Box3 boundsOf(const FeatureModel& m, const std::string& id) {
   const SolvedFeature* f = m.find(id);
   return f ? f->brep.controlBounds() : nurbs::Box3{};
@@ -131,52 +105,15 @@ struct Trial {
   bool documentOnly = false;
 };
 
-Trial trial(const FeatureModel& before, const Operation& op, Checker& checker) {
+Trial trial(const FeatureModel& before, const Operation& op, Checker& checker, bool accept = false) {
   Trial t;
-  // 1. Dependency analysis: a removal must not orphan dependents.
-  if (op.kind == Operation::Kind::Remove && before.find(op.feature)) {
-    const auto deps = before.dependents(op.feature);
-    const auto cons = before.constraintsOn(op.feature);
-    if (!deps.empty() || !cons.empty()) {
-      Violation v = makeViolation(ViolationKind::Topologic, Stage::Dependency, Verdict::exact());
-      v.feature = op.feature;
-      v.className = before.find(op.feature)->className;
-      v.constraints = cons;
-      std::string list;
-      for (const auto& d : deps)
-        list += (list.empty() ? "" : ", ") + d;
-      v.message = op.feature + " cannot be removed: " + (deps.empty() ? std::string() : list + " depend(s) on it") +
-                  (deps.empty() || cons.empty() ? "" : "; ") +
-                  (cons.empty() ? std::string() : std::to_string(cons.size()) + " model constraint(s) refer to it");
-      if (!deps.empty())
-        v.hints.push_back({"remove_dependents", op.feature, "", std::nullopt, "", deps});
-      t.report.violations.push_back(std::move(v));
-      return t;
-    }
-  }
-  // 2a. The cheapest checks first: parameter ranges and relations, read
-  // from the edited document. A typo (350 for a radius whose range is
-  // [0.2, 20]) is refused once solved, before anything is sampled; it is
-  // still solved, so that an accepted edit keeps it.
-  std::vector<Violation> onDocument;
-  if (op.kind == Operation::Kind::Modify || op.kind == Operation::Kind::Add) {
-    ModelDocument d = before.document();
-    applyToDocument(d, op);
-    onDocument = documentParameterViolations(d, op.kind == Operation::Kind::Add ? op.added->id : op.feature);
-  }
-  t.documentOnly = !onDocument.empty();
-  // 3–4. Solving and shape (FeatureError: a violation; DocumentError: bad input, thrown on).
-  try {
-    t.model = std::make_shared<const FeatureModel>(before.apply(op));
-  } catch (const FeatureError& e) {
-    t.report.violations = std::move(onDocument); // the parameters the operation set may be out of range too
-    t.report.violations.push_back(fromFeatureError(before.document(), e));
+  // 1–4: what needs no geometry (document_check.cpp).
+  DocumentTrial d = tryOnDocument(before, op, accept);
+  t.model = std::move(d.model);
+  t.report = std::move(d.report);
+  t.documentOnly = d.documentOnly;
+  if (!t.report.valid() || !t.model)
     return t;
-  }
-  if (t.documentOnly) {
-    t.report.violations = std::move(onDocument);
-    return t;
-  }
   // 2, 5–9. The checks over the interaction scope.
   t.report = checker.check(*t.model, interactionScope(before, *t.model, op, checker.options()));
   return t;
@@ -237,46 +174,18 @@ std::optional<std::pair<double, double>> validInterval(const FeatureModel& befor
 
 } // namespace
 
-namespace {
-std::string describeOperation(const FeatureModel& m, const Operation& op) {
-  switch (op.kind) {
-  case Operation::Kind::Modify: {
-    std::string s;
-    const SolvedFeature* f = m.find(op.feature);
-    for (const auto& [n, v] : op.params) {
-      std::string before = "?";
-      if (f)
-        for (const auto& [k, x] : f->parameters)
-          if (k == n)
-            before = shortNumber(x);
-      s += (s.empty() ? "" : ", ") + op.feature + "." + n + " " + before + " -> " + shortNumber(v);
-    }
-    return "after " + s;
-  }
-  case Operation::Kind::Add: return "after adding " + op.added->id + " (" + op.added->className + ")";
-  case Operation::Kind::Remove: return "removing " + op.feature;
-  case Operation::Kind::AddConstraint: return "after adding model constraint " + op.constraint->id;
-  case Operation::Kind::RemoveConstraint: return "after removing model constraint " + op.constraintId;
-  }
-  return "";
-}
-} // namespace
-
 EditOutcome applyOperation(const std::shared_ptr<const FeatureModel>& model, const Operation& op, Checker& checker,
                            bool accept) {
   EditOutcome out;
   out.model = model;
-  Trial t = trial(*model, op, checker);
+  Trial t = trial(*model, op, checker, accept);
   out.report = std::move(t.report);
   if (out.report.valid()) {
     out.model = t.model;
     out.committed = true;
     return out;
   }
-  // Say what changed, in front of each message.
-  const std::string what = describeOperation(*model, op);
-  for (auto& v : out.report.violations)
-    v.message = what + ": " + v.message;
+  prefixWithOperation(out.report, model->document(), op);
   // 10. Recovery: hints for the parameters this operation changed (not for
   // an edit the document alone refused: its violations carry their ranges,
   // and searching an interval would run the geometric checks it skipped).

@@ -200,6 +200,13 @@ JsonLimits documentLimits(const SessionOptions& options);
 /// operation's status and violations); the CLI and Session::apply both write it here.
 json editDocument(const EditRun& run);
 
+/// `semform solve --json` (without a mesh) of a solved model: Session::solve.
+json solveDocument(const FeatureModel& model);
+
+/// A document that does not solve, as the error that names it: its file,
+/// the feature's pointer, the solver's message and stage.
+DocumentError unsolved(const ModelDocument& doc, const FeatureError& e);
+
 /// The face names of every feature, by feature index (export labels).
 std::vector<std::vector<std::string>> faceNames(const FeatureModel& model);
 
