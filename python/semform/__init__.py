@@ -21,6 +21,7 @@ file that does not exist; :class:`InternalError` for a defect in semform.
 """
 
 import json as _json
+import math as _math
 import os as _os
 
 from . import _semform
@@ -31,6 +32,34 @@ InternalError = _semform.InternalError
 
 __all__ = ["Model", "InputError", "FileNotFoundInputError", "InternalError"]
 __version__ = "0.1.0"
+
+
+def _plain(value, name, pointer=""):
+    """``value`` as plain JSON values: numpy scalars and arrays (what a
+    script computing dimensions holds) become Python numbers and lists. A
+    value that is no JSON value, or a number that is not finite, raises
+    InputError naming its JSON pointer in ``name``."""
+    where = "%s#%s" % (name, pointer or "/")
+    if isinstance(value, dict):
+        out = {}
+        for key, v in value.items():
+            if not isinstance(key, str):
+                raise InputError("%s: a key must be a string, got %r" % (where, key))
+            out[key] = _plain(v, name, pointer + "/" + key.replace("~", "~0").replace("/", "~1"))
+        return out
+    if isinstance(value, (list, tuple)):
+        return [_plain(v, name, "%s/%d" % (pointer, i)) for i, v in enumerate(value)]
+    if value is None or isinstance(value, (str, bool)):
+        return value
+    if isinstance(value, int):
+        return int(value)
+    if isinstance(value, float):
+        if not _math.isfinite(value):
+            raise InputError("%s: %r is not a finite number" % (where, float(value)))
+        return float(value)
+    if type(value).__module__ == "numpy" and hasattr(value, "tolist"):
+        return _plain(value.tolist(), name, pointer)  # numpy.int64, numpy.float32, numpy.ndarray, numpy.bool_
+    raise InputError("%s: a %s is not a JSON value" % (where, type(value).__name__))
 
 
 class Model:
@@ -77,10 +106,7 @@ class Model:
         if not isinstance(doc, dict):
             raise InputError("<dict>#/: expected a model document (a dict), got %s" % type(doc).__name__)
         name = _os.fspath(path) if path is not None else "<dict>"
-        try:
-            text = _json.dumps(doc, allow_nan=False)
-        except (TypeError, ValueError) as e:
-            raise InputError("%s#/: not a JSON document: %s" % (name, e)) from None
+        text = _json.dumps(_plain(doc, name), allow_nan=False)
         return cls._wrap(_semform.Session.from_json(text, name, voxel_size, hints, exact_tier), name)
 
     @property
@@ -134,10 +160,7 @@ class Model:
         """
         if isinstance(ops, dict):
             ops = [ops]
-        try:
-            text = _json.dumps(list(ops), allow_nan=False)
-        except (TypeError, ValueError) as e:
-            raise InputError("<operations>#/: not a JSON list of operations: %s" % e) from None
+        text = _json.dumps(_plain(list(ops), "<operations>"), allow_nan=False)
         return _json.loads(self._s.apply(text, accept, keep_going))
 
     def undo(self):

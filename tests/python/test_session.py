@@ -308,8 +308,10 @@ def test_broken_documents_name_the_pointer(tmp_path):
     assert isinstance(e.value, FileNotFoundError) and isinstance(e.value, ValueError)
     with pytest.raises(semform.InputError):
         semform.Model.from_dict([1, 2])
-    with pytest.raises(semform.InputError, match="not a JSON document"):
+    with pytest.raises(semform.InputError, match=r"<dict>#/x: nan is not a finite number"):
         semform.Model.from_dict({"semform": 1, "x": float("nan")})
+    with pytest.raises(semform.InputError, match=r"<dict>#/x/1: a object is not a JSON value"):
+        semform.Model.from_dict({"semform": 1, "x": [1, object()]})
     with pytest.raises(semform.InputError, match="positive"):
         semform.Model.load(BOSS, voxel_size=-1)
 
@@ -395,3 +397,23 @@ def test_the_gil_is_released_while_the_session_works():
     th.join()
     assert box["elapsed"] > 0.2
     assert gap < 0.5 * box["elapsed"], (gap, box["elapsed"])
+
+
+def test_numpy_scalars_and_arrays_are_numbers():
+    # Issue 29: a script computes its dimensions with numpy.
+    np = pytest.importorskip("numpy")
+    m = semform.Model.load(BOSS)
+    r = m.apply({"op": "modify", "feature": "hole", "params": {"radius": np.float64(2.5)}})
+    assert r["committed"] == 1, r
+    r = m.apply([{"op": "modify", "feature": "hole", "params": {"radius": np.int64(2)}}])
+    assert r["committed"] == 1, r
+    assert m.document()["features"][2]["params"]["radius"] == 2
+    doc = m.document()
+    doc["features"][0]["placement"]["origin"] = np.array([0.0, 0.0, 0.0])
+    assert semform.Model.from_dict(doc, path=BOSS).document()["features"] == m.document()["features"]
+    # A NaN (and an infinity) names the value, not the list.
+    before = m.document()
+    for bad in (np.float64("nan"), float("inf")):
+        with pytest.raises(semform.InputError, match=r"<operations>#/0/params/radius: (nan|inf) is not a finite number"):
+            m.apply([{"op": "modify", "feature": "hole", "params": {"radius": bad}}])
+    assert m.document() == before
