@@ -106,10 +106,13 @@ struct EditCommand {
   const bool& accept;
   const bool& keepGoing;
   const bool& noHints;
+  const bool& atomic;
   const std::string& model;
   const std::string& opsPath;
   /// The session options of an edit: no overlaps, no history.
   session::SessionOptions sessionOptions() const;
+  /// OPS as read (one group with --atomic).
+  std::vector<Operation> operations() const;
 };
 
 /// Prints an edit run as `semform edit` does (text or --json) and returns

@@ -52,7 +52,7 @@ int runEdit(std::vector<std::string> args) {
   eo.accept = c.accept;
   eo.keepGoing = c.keepGoing;
   const session::SessionOptions so = c.sessionOptions();
-  const std::vector<Operation> ops = readOperations(c.opsPath, session::documentLimits(so));
+  const std::vector<Operation> ops = c.operations();
   session::Session session = session::Session::load(c.model, so);
   const session::EditRun run = session.edit(ops, eo);
   const bool written = !c.out.empty() && session.solvable();

@@ -376,7 +376,13 @@ json featureTable(const session::Session& s) {
 std::optional<std::pair<std::string, std::string>> unknownFeature(const std::vector<Operation>& ops,
                                                                   std::vector<std::string> ids) {
   std::set<std::string> known(ids.begin(), ids.end());
-  for (const Operation& op : ops) {
+  std::vector<Operation> steps; // a group's operations in line
+  for (const Operation& op : ops)
+    if (op.kind == Operation::Kind::Group)
+      steps.insert(steps.end(), op.ops.begin(), op.ops.end());
+    else
+      steps.push_back(op);
+  for (const Operation& op : steps) {
     if (op.kind == Operation::Kind::Add && op.added) {
       known.insert(op.added->id);
       continue;

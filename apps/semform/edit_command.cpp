@@ -11,8 +11,8 @@
 namespace semform::cli {
 
 namespace {
-const char* kEditUsage = "semform edit MODEL OPS [--out FILE] [--accept] [--keep-going] [--no-hints] [--json] "
-                         "[--voxel-size H] [--threads N]";
+const char* kEditUsage = "semform edit MODEL OPS [--out FILE] [--accept] [--keep-going] [--atomic] [--no-hints] "
+                         "[--json] [--voxel-size H] [--threads N]";
 const char* kEditDescription =
     "\n\nApplies the operations in OPS one by one with validity maintenance. Each operation that leaves\n"
     "the model valid is committed; the first that does not is reported (with \"operation\": N, from 0)\n"
@@ -20,13 +20,15 @@ const char* kEditDescription =
     "on; --keep-going goes on from the last valid state with the next operation). Every refusal\n"
     "is reported with its operation index, and the summary says which operations were committed,\n"
     "refused and not tried. --out FILE writes the resulting model atomically. Exit code 0 when\n"
-    "every operation was committed valid, 1 otherwise.\n";
+    "every operation was committed valid, 1 otherwise. --atomic applies the whole list as one group\n"
+    "(MODEL_FORMAT.md): checked once at its end, committed or refused whole (parameters tied by a\n"
+    "relation change together); it is then reported as one operation.\n";
 } // namespace
 
 EditCommand::EditCommand()
     : cl(kEditUsage, kEditDescription), out(cl.option("--out")), accept(cl.flag("--accept")),
-      keepGoing(cl.flag("--keep-going")), noHints(cl.flag("--no-hints")), model(cl.positional("MODEL")),
-      opsPath(cl.positional("OPS")) {}
+      keepGoing(cl.flag("--keep-going")), noHints(cl.flag("--no-hints")), atomic(cl.flag("--atomic")),
+      model(cl.positional("MODEL")), opsPath(cl.positional("OPS")) {}
 
 session::SessionOptions EditCommand::sessionOptions() const {
   session::SessionOptions so = cli::sessionOptions(cl.common());
@@ -34,6 +36,13 @@ session::SessionOptions EditCommand::sessionOptions() const {
   so.exactTier = false;
   so.historyLimit = 0; // one list, no undo: nothing to keep
   return so;
+}
+
+std::vector<Operation> EditCommand::operations() const {
+  std::vector<Operation> ops = readOperations(opsPath, session::documentLimits(sessionOptions()));
+  if (atomic && !ops.empty())
+    ops = {groupOf(ops)};
+  return ops;
 }
 
 int reportEdit(const session::EditRun& run, std::size_t operations, const CommonOptions& common, const std::string& out,
@@ -77,20 +86,20 @@ std::optional<int> editRefusedOnDocument(const std::vector<std::string>& args) {
     return std::nullopt; // the later operations need the pipeline
   // As runEdit reads them (the same errors for bad input) ...
   const session::SessionOptions so = c.sessionOptions();
-  const std::vector<Operation> ops = readOperations(c.opsPath, session::documentLimits(so));
+  const std::vector<Operation> ops = c.operations();
   const ModelDocument doc = readModel(c.model, session::documentLimits(so));
   if (ops.empty())
     return std::nullopt;
   validateOperations(doc, ops);
   // ... and the first operation through the stages that need no geometry:
   // ranges and relations on the document alone (nothing solved), and for a
-  // removal the dependency analysis on the solved model.
+  // removal or a group the dependency analysis on the solved model first.
   validity::Report refusal;
   try {
-    if (ops[0].kind == Operation::Kind::Remove) {
+    if (ops[0].kind == Operation::Kind::Remove || ops[0].kind == Operation::Kind::Group) {
       const FeatureModel start(doc);
-      validity::DocumentTrial t = validity::tryOnDocument(start, ops[0]);
-      if (t.dependency)
+      validity::DocumentTrial t = validity::tryOnDocument(start, ops[0], false, false);
+      if (t.dependency || t.documentOnly)
         refusal = std::move(t.report);
     } else {
       refusal.violations = validity::refusedOnDocument(doc, ops[0]);

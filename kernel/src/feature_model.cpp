@@ -757,6 +757,27 @@ FeatureModel FeatureModel::apply(const Operation& op) const {
   }
   m.doc_ = doc_;
   applyToDocument(m.doc_, op);
+  if (op.kind == Operation::Kind::Group)
+    for (const Operation& o : op.ops) {
+      // A group may remove a feature together with what depends on it.
+      if (o.kind != Operation::Kind::Remove || doc_.featureIndex(o.feature) < 0)
+        continue;
+      const auto fail = [&](const std::string& msg) { throw DocumentError(file, o.pointer + "/feature", msg); };
+      std::vector<std::string> left;
+      for (const auto& d : dependents(o.feature))
+        if (m.doc_.featureIndex(d) >= 0)
+          left.push_back(d);
+      if (!left.empty())
+        fail("feature '" + o.feature + "' cannot be removed: " + joinIds(left) +
+             " depend(s) on it; remove or re-attach them first (in the group or before it)");
+      std::vector<std::string> refer;
+      for (const auto& c : m.doc_.modelConstraints)
+        for (const auto& f : featuresOf(c))
+          if (f == o.feature && std::find(refer.begin(), refer.end(), c.id) == refer.end())
+            refer.push_back(c.id);
+      if (!refer.empty())
+        fail("feature '" + o.feature + "' cannot be removed: model constraint(s) " + joinIds(refer) + " refer to it");
+    }
   switch (op.kind) {
   case Operation::Kind::Modify: {
     // Re-solve the feature and what depends on it (the dependency graph:
@@ -777,6 +798,31 @@ FeatureModel FeatureModel::apply(const Operation& op) const {
     for (const auto& c : doc_.modelConstraints)
       if (c.id == op.constraintId)
         m.resolveFromConstraint(c);
+    break;
+  }
+  case Operation::Kind::Group: {
+    // Solved once, at the group's end. Modifications alone re-solve their
+    // features and what depends on them, as one modification does; a group
+    // that adds, removes or constrains re-solves the whole model.
+    const bool modifiesOnly =
+        std::all_of(op.ops.begin(), op.ops.end(), [](const Operation& o) { return o.kind == Operation::Kind::Modify; });
+    if (!modifiesOnly) {
+      m.solveFrom(0);
+      break;
+    }
+    std::vector<char> keep(m.doc_.features.size(), 1);
+    std::size_t first = keep.size();
+    const auto change = [&](const std::string& id) {
+      const auto i = static_cast<std::size_t>(doc_.featureIndex(id));
+      keep[i] = 0;
+      first = std::min(first, i);
+    };
+    for (const Operation& o : op.ops) {
+      change(o.feature);
+      for (const auto& d : dependents(o.feature))
+        change(d);
+    }
+    m.solveFrom(first, &keep);
     break;
   }
   }

@@ -833,6 +833,14 @@ void applyToDocument(ModelDocument& doc, const Operation& op) {
     doc.modelConstraints.push_back(c);
     break;
   }
+  case Operation::Kind::Group: {
+    // On a copy: the document changes only when the whole group applies.
+    ModelDocument copy = doc;
+    for (const Operation& sub : op.ops)
+      applyToDocument(copy, sub);
+    doc = std::move(copy);
+    break;
+  }
   case Operation::Kind::RemoveConstraint: {
     auto it = std::find_if(doc.modelConstraints.begin(), doc.modelConstraints.end(),
                            [&](const auto& c) { return c.id == op.constraintId; });
@@ -968,42 +976,73 @@ std::vector<Operation> readOperations(const std::string& path, const JsonLimits&
   return parseOperations(readJsonFile(path, limits), path);
 }
 
+namespace {
+Operation parseOperation(const JsonView& e, const std::string& file) {
+  e.expectObject({"op", "feature", "params", "constraint", "ops"});
+  Operation op;
+  op.pointer = e.pointer();
+  op.file = file;
+  const std::string kind = e["op"].string();
+  if (kind == "modify") {
+    op.kind = Operation::Kind::Modify;
+    op.feature = e["feature"].string();
+    const JsonView p = e["params"];
+    if (!p.isObject())
+      p.fail("expected an object of parameter: number");
+    for (const auto& [key, pv] : p.members())
+      op.params.emplace_back(key, pv.number());
+  } else if (kind == "add") {
+    op.kind = Operation::Kind::Add;
+    op.added = readFeature(e["feature"]);
+  } else if (kind == "remove") {
+    op.kind = Operation::Kind::Remove;
+    op.feature = e["feature"].string();
+  } else if (kind == "add_constraint") {
+    op.kind = Operation::Kind::AddConstraint;
+    op.constraint = readModelConstraint(e["constraint"]);
+  } else if (kind == "remove_constraint") {
+    op.kind = Operation::Kind::RemoveConstraint;
+    op.constraintId = e["constraint"].string();
+  } else if (kind == "group") {
+    op.kind = Operation::Kind::Group;
+    const JsonView list = e["ops"];
+    if (!list.isArray())
+      list.fail("expected an array of operations (a group's)");
+    for (const auto& sub : list.elements()) {
+      if (sub.isObject() && sub.has("op") && sub["op"].isString() && sub["op"].string() == "group")
+        sub["op"].fail("a group cannot hold a group (list its operations in it)");
+      op.ops.push_back(parseOperation(sub, file));
+    }
+    if (op.ops.empty())
+      list.fail("a group needs at least one operation");
+  } else {
+    e["op"].fail("unknown operation '" + kind + "' (add, modify, remove, add_constraint, remove_constraint, group)");
+  }
+  return op;
+}
+} // namespace
+
+Operation groupOf(const std::vector<Operation>& ops) {
+  Operation g;
+  g.kind = Operation::Kind::Group;
+  for (const Operation& o : ops) {
+    if (o.kind == Operation::Kind::Group)
+      g.ops.insert(g.ops.end(), o.ops.begin(), o.ops.end());
+    else
+      g.ops.push_back(o);
+  }
+  if (!ops.empty())
+    g.file = ops.front().file;
+  return g;
+}
+
 std::vector<Operation> parseOperations(const nlohmann::json& j, const std::string& file) {
   const JsonView root(j, file);
   if (!root.isArray())
     root.fail("expected an array of operations");
   std::vector<Operation> ops;
-  for (const auto& e : root.elements()) {
-    e.expectObject({"op", "feature", "params", "constraint"});
-    Operation op;
-    op.pointer = e.pointer();
-    op.file = file;
-    const std::string kind = e["op"].string();
-    if (kind == "modify") {
-      op.kind = Operation::Kind::Modify;
-      op.feature = e["feature"].string();
-      const JsonView p = e["params"];
-      if (!p.isObject())
-        p.fail("expected an object of parameter: number");
-      for (const auto& [key, pv] : p.members())
-        op.params.emplace_back(key, pv.number());
-    } else if (kind == "add") {
-      op.kind = Operation::Kind::Add;
-      op.added = readFeature(e["feature"]);
-    } else if (kind == "remove") {
-      op.kind = Operation::Kind::Remove;
-      op.feature = e["feature"].string();
-    } else if (kind == "add_constraint") {
-      op.kind = Operation::Kind::AddConstraint;
-      op.constraint = readModelConstraint(e["constraint"]);
-    } else if (kind == "remove_constraint") {
-      op.kind = Operation::Kind::RemoveConstraint;
-      op.constraintId = e["constraint"].string();
-    } else {
-      e["op"].fail("unknown operation '" + kind + "' (add, modify, remove, add_constraint, remove_constraint)");
-    }
-    ops.push_back(std::move(op));
-  }
+  for (const auto& e : root.elements())
+    ops.push_back(parseOperation(e, file));
   return ops;
 }
 

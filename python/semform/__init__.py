@@ -149,7 +149,7 @@ class Model:
         """The cellular model and the overlapping pairs, as ``semform cells --json``."""
         return self._s.cells(voxel_only, measures)
 
-    def apply(self, ops, *, accept=False, keep_going=False):
+    def apply(self, ops, *, accept=False, keep_going=False, atomic=False):
         """Applies MODEL_FORMAT operations one by one with validity maintenance,
         as ``semform edit --json``: each committed operation advances the model
         (and clears redo); the first refused one leaves it exactly as it was and
@@ -157,9 +157,20 @@ class Model:
         ``accept=True`` keeps invalid (but solvable) states, as ``--accept``;
         ``keep_going=True`` goes on after a refusal from the last valid state,
         as ``--keep-going``. ``results`` in the answer says what became of each.
+        ``atomic=True`` applies the whole list as one group, as ``--atomic``:
+        checked once at its end, committed or refused whole (parameters tied
+        by a relation change together); it is reported as one operation.
         """
         if isinstance(ops, dict):
             ops = [ops]
+        if atomic:
+            steps = []
+            for op in ops:
+                if isinstance(op, dict) and op.get("op") == "group" and isinstance(op.get("ops"), list):
+                    steps.extend(op["ops"])
+                else:
+                    steps.append(op)
+            ops = [{"op": "group", "ops": steps}]
         text = _json.dumps(_plain(list(ops), "<operations>"), allow_nan=False)
         return _json.loads(self._s.apply(text, accept, keep_going))
 

@@ -546,7 +546,14 @@ TEST(Cli, EditsRefusedOnTheDocumentAloneAnswerAsThePipelineDoes) {
       R"([{"op": "modify", "feature": "rib", "params": {"thickness": 350, "height": 0.1}}])",
       R"([{"op": "remove", "feature": "base"}])",
       R"([{"op": "add", "feature": {"id": "h3", "class": "BlindHole", "params": {"radius": -1, "depth": 3},
-           "attach": {"to": "base.top", "at": [60, 10, 12]}}}])"};
+           "attach": {"to": "base.top", "at": [60, 10, 12]}}}])",
+      // A model relation (same_holes) broken by one of its two holes; a
+      // group with a value out of range; a group orphaning dependents.
+      R"([{"op": "modify", "feature": "hole_left", "params": {"radius": 6}},
+          {"op": "modify", "feature": "hole_right", "params": {"radius": 6}}])",
+      R"([{"op": "group", "ops": [{"op": "modify", "feature": "hole_left", "params": {"radius": 600}},
+                                  {"op": "modify", "feature": "hole_right", "params": {"radius": 600}}]}])",
+      R"([{"op": "group", "ops": [{"op": "remove", "feature": "rib"}, {"op": "remove", "feature": "base"}]}])"};
   for (std::size_t k = 0; k < lists.size(); ++k) {
     const std::string ops = writeTemp("refused_" + std::to_string(k) + ".json", lists[k]);
     EXPECT_EQ(loadedLibraries("edit " + model + " " + ops).find("libsemform_engine"), std::string::npos)
@@ -569,6 +576,30 @@ TEST(Cli, EditsRefusedOnTheDocumentAloneAnswerAsThePipelineDoes) {
       EXPECT_EQ(wa, wb) << lists[k];
     }
   }
+}
+
+// Issue 29: parameters tied by a relation. Edited one by one the first is
+// refused, hinting the other in the same group; with --atomic the list is
+// one group, checked once, and commits.
+TEST(Cli, AtomicEditsChangeTiedParametersTogether) {
+  const std::string model = kSrc + "/examples/bracket.json";
+  const std::string ops = writeTemp("tied.json", R"([{"op": "modify", "feature": "hole_left", "params": {"radius": 6}},
+    {"op": "modify", "feature": "hole_right", "params": {"radius": 6}}])");
+  const CliRun oneByOne = run("edit " + model + " " + ops);
+  EXPECT_EQ(oneByOne.code, 1) << oneByOne.out << oneByOne.err;
+  EXPECT_NE(oneByOne.out.find("same_holes"), std::string::npos) << oneByOne.out;
+  EXPECT_NE(oneByOne.out.find("hint: set hole_right.radius = 6 in the same edit"), std::string::npos) << oneByOne.out;
+  const std::string out = writeTemp("tied_out.json", "");
+  const CliRun atomic = run("edit --atomic --json " + model + " " + ops + " --out " + out);
+  EXPECT_EQ(atomic.code, 0) << atomic.out << atomic.err;
+  const auto j = nlohmann::json::parse(atomic.out);
+  EXPECT_EQ(j["committed"], 1);
+  EXPECT_EQ(j["results"][0]["status"], "committed");
+  const auto written = nlohmann::json::parse(std::ifstream(out));
+  for (const auto& f : written["features"])
+    if (f["id"] == "hole_left" || f["id"] == "hole_right") {
+      EXPECT_EQ(f["params"]["radius"], 6) << f.dump();
+    }
 }
 
 TEST(Cli, CheckReportsValidityWithExitCodes) {

@@ -503,6 +503,66 @@ TEST(ModelDocument, OperationListsAreReadStrictly) {
   std::filesystem::remove(path);
 }
 
+// MODEL_FORMAT.md's group: one transaction, read with its operations'
+// pointers, applied to the document whole or not at all, solved once (as a
+// full solve of the final document would), and groupOf (edit --atomic).
+TEST(FeatureModel, AGroupIsReadAppliedAndSolvedAsOneOperation) {
+  const auto path = std::filesystem::temp_directory_path() / "semform_group_ops.json";
+  std::ofstream(path) << R"([{"op": "group", "ops": [
+    {"op": "modify", "feature": "hole_left", "params": {"radius": 6}},
+    {"op": "modify", "feature": "hole_right", "params": {"radius": 6}}]}])";
+  const auto ops = readOperations(path.string());
+  ASSERT_EQ(ops.size(), 1u);
+  ASSERT_EQ(ops[0].kind, Operation::Kind::Group);
+  ASSERT_EQ(ops[0].ops.size(), 2u);
+  EXPECT_EQ(ops[0].ops[1].pointer, "/0/ops/1");
+  const ModelDocument doc = readModel(kExamples + "/bracket.json");
+  const FeatureModel m(doc);
+  const FeatureModel g = m.apply(ops[0]);
+  ModelDocument edited = doc;
+  applyToDocument(edited, ops[0].ops[0]);
+  applyToDocument(edited, ops[0].ops[1]);
+  const FeatureModel full(edited);
+  ASSERT_EQ(g.features().size(), full.features().size());
+  for (std::size_t i = 0; i < g.features().size(); ++i) {
+    const auto& a = g.features()[i];
+    const auto& b = full.features()[i];
+    ASSERT_EQ(a.points.size(), b.points.size());
+    for (std::size_t k = 0; k < a.points.size(); ++k)
+      EXPECT_LT((a.points[k].second - b.points[k].second).norm(), 1e-9) << a.id << "." << a.points[k].first;
+    EXPECT_NEAR(a.brep.volume(), b.brep.volume(), 1e-9 * std::max(1.0, b.brep.volume())) << a.id;
+  }
+  EXPECT_NEAR(g.find("hole_right")->brep.volume(), M_PI * 36 * 12, 1e-6); // r 6 through a 12 base
+  for (const auto& [name, value] : g.find("hole_right")->parameters)
+    if (name == "radius") {
+      EXPECT_EQ(value, 6);
+    }
+  // A bad name anywhere refuses the whole group and leaves the document as it was.
+  std::ofstream(path) << R"([{"op": "group", "ops": [
+    {"op": "modify", "feature": "hole_left", "params": {"radius": 6}},
+    {"op": "modify", "feature": "hole_rihgt", "params": {"radius": 6}}]}])";
+  const auto bad = readOperations(path.string());
+  ModelDocument untouched = doc;
+  EXPECT_TRUE(throwsInputError([&] { applyToDocument(untouched, bad[0]); }, "#/0/ops/1/feature", "hole_right"));
+  EXPECT_EQ(modelToJson(untouched).dump(), modelToJson(doc).dump());
+  // A group removing a feature with what depends on it; without them, refused.
+  std::ofstream(path) << R"([{"op": "group", "ops": [{"op": "remove", "feature": "rib"},
+    {"op": "remove", "feature": "slot"}]}, {"op": "group", "ops": [{"op": "remove", "feature": "base"}]}])";
+  const auto rm = readOperations(path.string());
+  EXPECT_EQ(m.apply(rm[0]).features().size(), m.features().size() - 2);
+  EXPECT_TRUE(throwsInputError([&] { (void)m.apply(rm[1]); }, "#/1/ops/0/feature", "depend(s) on it"));
+  // Empty and nested groups are refused where they are.
+  std::ofstream(path) << R"([{"op": "group", "ops": []}])";
+  EXPECT_TRUE(throwsInputError([&] { readOperations(path.string()); }, "#/0/ops", "at least one operation"));
+  std::ofstream(path) << R"([{"op": "group", "ops": [{"op": "group", "ops": []}]}])";
+  EXPECT_TRUE(throwsInputError([&] { readOperations(path.string()); }, "#/0/ops/0/op", "cannot hold a group"));
+  // groupOf: the list as one group, groups in line.
+  const Operation all = groupOf({ops[0], rm[0]});
+  EXPECT_EQ(all.kind, Operation::Kind::Group);
+  EXPECT_EQ(all.ops.size(), 4u);
+  std::filesystem::remove(path);
+}
+
 TEST(FeatureModel, ModifyResolvesOnlyWhatDependsOnTheFeatureAndMatchesAFullSolve) {
   // Attachments (bracket: base → holes, slot, pocket; a distance constraint
   // between the holes) and a blend of two features' faces (lofted_and_swept).

@@ -417,3 +417,22 @@ def test_numpy_scalars_and_arrays_are_numbers():
         with pytest.raises(semform.InputError, match=r"<operations>#/0/params/radius: (nan|inf) is not a finite number"):
             m.apply([{"op": "modify", "feature": "hole", "params": {"radius": bad}}])
     assert m.document() == before
+
+
+def test_tied_parameters_change_together_atomically():
+    # Issue 29: the bracket's holes are tied (same_holes); apply(atomic=True)
+    # checks the list once, at its end.
+    m = semform.Model.load(os.path.join(EXAMPLES, "bracket.json"))
+    ops = [{"op": "modify", "feature": "hole_left", "params": {"radius": 6}},
+           {"op": "modify", "feature": "hole_right", "params": {"radius": 6}}]
+    r = m.apply(ops)
+    assert r["committed"] == 0 and r["violations"][0]["kind"] == "model_constraint", r
+    assert r["violations"][0]["hints"][0] == {"action": "set_together", "feature": "hole_right",
+                                              "parameter": "radius", "interval": [6.0, 6.0]}
+    assert m.revision == 0
+    r = m.apply(ops, atomic=True)
+    assert r["committed"] == 1 and r["valid"], r
+    assert m.revision == 1
+    radii = {f["id"]: f["params"]["radius"] for f in m.document()["features"] if f["id"].startswith("hole")}
+    assert radii == {"hole_left": 6, "hole_right": 6}
+    assert m.undo() and m.revision == 0  # one step back undoes the whole group

@@ -125,6 +125,26 @@ def test_commits_undo_redo(server):
     assert server.request("GET", "/api/check")[1]["valid"] is True
 
 
+def test_a_group_commits_as_one_revision(server):
+    # MODEL_FORMAT.md's group over the API: one transaction, one revision,
+    # one undo step; a feature unknown inside it is a 404 naming its pointer.
+    group = [{"op": "group", "ops": [{"op": "modify", "feature": "hole", "params": {"radius": 3}},
+                                     {"op": "modify", "feature": "boss", "params": {"height": 9}}]}]
+    st, r = server.request("POST", "/api/ops", group)
+    assert st == 200 and r["valid"] and r["committed"] == 1 and r["revision"] == 1, r
+    _, m = server.request("GET", "/api/model")
+    params = {f["id"]: f.get("params", {}) for f in m["document"]["features"]}
+    assert params["hole"]["radius"] == 3 and params["boss"]["height"] == 9
+    st, u = server.request("POST", "/api/undo")
+    assert st == 200 and u["revision"] == 0
+    _, m0 = server.request("GET", "/api/model")
+    params = {f["id"]: f.get("params", {}) for f in m0["document"]["features"]}
+    assert params["hole"]["radius"] == 4 and params["boss"]["height"] == 10
+    st, e = server.request("POST", "/api/ops", [{"op": "group", "ops": [{"op": "modify", "feature": "hoel",
+                                                                         "params": {"radius": 3}}]}])
+    assert st == 404 and "/0/ops/0/feature" in json.dumps(e), e
+
+
 def test_error_statuses(server):
     st, e = server.request("POST", "/api/ops", b'[{"op": "modify", "feature": "hole", "params": {"depth": }]')
     assert st == 400 and "request body" in e["error"] and e["revision"] == 0

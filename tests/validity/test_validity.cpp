@@ -834,6 +834,45 @@ TEST(Validity, ANeckThinnerThanAVoxelWithNoCutterIsNotASplit) {
   EXPECT_EQ(find(r, "splitting"), nullptr) << describe(r);
 }
 
+// Issue 29: parameters tied by a model relation change together. One of
+// them alone is refused on the document (nothing solved), naming the
+// relation, with the hint to set the other in the same group; the group
+// commits; a group with a value out of range is refused whole.
+TEST(Validity, TiedParametersChangeTogetherInAGroup) {
+  const auto m =
+      std::make_shared<const FeatureModel>(readModel(std::string(SEMFORM_SOURCE_DIR) + "/examples/bracket.json"));
+  Checker checker;
+  const std::uint64_t before = modelStateHash(*m);
+  const EditOutcome alone = applyOperation(m, modify("hole_left", "radius", 6), checker);
+  EXPECT_FALSE(alone.committed);
+  EXPECT_EQ(modelStateHash(*alone.model), before);
+  ASSERT_EQ(alone.report.violations.size(), 1u) << describe(alone.report);
+  const Violation& v = alone.report.violations[0];
+  EXPECT_EQ(v.kind, ViolationKind::ModelConstraint);
+  EXPECT_EQ(v.constraints, std::vector<std::string>{"same_holes"});
+  ASSERT_EQ(v.hints.size(), 1u);
+  EXPECT_EQ(v.hints[0].action, "set_together");
+  EXPECT_EQ(v.hints[0].feature, "hole_right");
+  EXPECT_EQ(v.hints[0].parameter, "radius");
+  EXPECT_EQ(v.hints[0].interval, std::make_pair(6.0, 6.0));
+  // Its hint applied: one group of both.
+  const Operation both = groupOf({modify("hole_left", "radius", 6), modify("hole_right", "radius", 6)});
+  const EditOutcome together = applyOperation(m, both, checker);
+  EXPECT_TRUE(together.committed) << describe(together.report);
+  for (const auto& [name, value] : together.model->find("hole_right")->parameters)
+    if (name == "radius") {
+      EXPECT_EQ(value, 6);
+    }
+  const EditOutcome tooBig =
+      applyOperation(m, groupOf({modify("hole_left", "radius", 600), modify("hole_right", "radius", 600)}), checker);
+  EXPECT_FALSE(tooBig.committed);
+  EXPECT_EQ(modelStateHash(*tooBig.model), before);
+  EXPECT_EQ(find(tooBig.report, "dimension", "hole_left")->kind, ViolationKind::Dimension) << describe(tooBig.report);
+  EXPECT_NE(find(tooBig.report, "dimension", "hole_right"), nullptr) << describe(tooBig.report);
+  EXPECT_NE(tooBig.report.violations[0].message.find("after the group of 2 operation(s)"), std::string::npos)
+      << tooBig.report.violations[0].message;
+}
+
 // Issue 29: a rib 60 x 6 x 10 on a block, cut across by a slot 10 wide that
 // goes through the rib (12 deep, 2 into the block), is split into two pieces:
 // decided exactly, both when checked whole and when the slot is deepened from

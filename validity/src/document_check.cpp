@@ -6,6 +6,11 @@
 
 #include "semform/nurbs/error.h"
 
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <optional>
+
 namespace semform::validity {
 
 Violation fromFeatureError(const ModelDocument& doc, const FeatureError& e) {
@@ -96,16 +101,150 @@ std::string describeOperation(const ModelDocument& before, const Operation& op) 
   case Operation::Kind::Remove: return "removing " + op.feature;
   case Operation::Kind::AddConstraint: return "after adding model constraint " + op.constraint->id;
   case Operation::Kind::RemoveConstraint: return "after removing model constraint " + op.constraintId;
+  case Operation::Kind::Group: {
+    std::string s;
+    for (const Operation& o : op.ops) {
+      std::string d = describeOperation(before, o);
+      if (d.rfind("after ", 0) == 0)
+        d = d.substr(6);
+      s += (s.empty() ? "" : "; ") + d;
+    }
+    return "after the group of " + std::to_string(op.ops.size()) + " operation(s) (" + s + ")";
+  }
   }
   return "";
 }
 
+namespace {
+
+/// `feature.parameter` when `text` is that alone (spaces around allowed).
+std::optional<std::pair<std::string, std::string>> singleReference(const std::string& text) {
+  const auto b = text.find_first_not_of(' '), e = text.find_last_not_of(' ');
+  if (b == std::string::npos)
+    return std::nullopt;
+  const std::string t = text.substr(b, e - b + 1);
+  const auto dot = t.find('.');
+  if (dot == std::string::npos || dot == 0 || dot + 1 == t.size())
+    return std::nullopt;
+  for (std::size_t k = 0; k < t.size(); ++k)
+    if (k != dot && !(std::isalnum(static_cast<unsigned char>(t[k])) || t[k] == '_' || t[k] == '-'))
+      return std::nullopt;
+  return std::make_pair(t.substr(0, dot), t.substr(dot + 1));
+}
+
+/// The model constraints' relations over parameters (`hole_1.radius ==
+/// hole_4.radius`) that name a feature in `set` or that the operation adds,
+/// evaluated on the edited document `d` (each feature's values, its class's
+/// defaults where it gives none): the broken ones, with the same message as
+/// the checker's, and for an equality whose other side is one parameter the
+/// operation leaves alone the hint to set it too, in the same group.
+std::vector<Violation> modelRelationViolations(const ModelDocument& d, const std::vector<std::string>& set,
+                                               const std::vector<Operation>& steps) {
+  std::vector<Violation> out;
+  const auto setByOperation = [&](const std::string& feature, const std::string& param) {
+    for (const Operation& o : steps)
+      if (o.kind == Operation::Kind::Modify && o.feature == feature)
+        for (const auto& [n, v] : o.params)
+          if (n == param)
+            return true;
+    return false;
+  };
+  for (const ModelConstraint& mc : d.modelConstraints) {
+    if (mc.kind != ModelConstraint::Kind::Relation)
+      continue;
+    const auto named = featuresOf(mc);
+    bool concerned = std::any_of(named.begin(), named.end(), [&](const std::string& f) {
+      return std::find(set.begin(), set.end(), f) != set.end();
+    });
+    for (const Operation& o : steps)
+      concerned = concerned || (o.kind == Operation::Kind::AddConstraint && o.constraint && o.constraint->id == mc.id);
+    if (!concerned)
+      continue;
+    std::vector<double> slots;
+    const VariableResolver resolve = [&](const std::string& name) -> std::optional<int> {
+      const auto dot = name.find('.');
+      if (dot == std::string::npos)
+        return std::nullopt;
+      const int fi = d.featureIndex(name.substr(0, dot));
+      if (fi < 0)
+        return std::nullopt;
+      const FeatureInstance& f = d.features[static_cast<std::size_t>(fi)];
+      const FeatureClass* c = d.findClass(f.className);
+      if (!c)
+        return std::nullopt;
+      const int k = c->parameterIndex(name.substr(dot + 1));
+      if (k < 0)
+        return std::nullopt;
+      slots.push_back(parameterValues(*c, f.params)[static_cast<std::size_t>(k)]);
+      return static_cast<int>(slots.size()) - 1;
+    };
+    double lhs = 0, rhs = 0;
+    bool holds = true;
+    Relation::Kind kind = Relation::Kind::Equal;
+    try {
+      const Relation r = Relation::parse(mc.relationText, resolve, "relation");
+      lhs = r.lhs().evaluate(slots.data());
+      rhs = r.rhs().evaluate(slots.data());
+      holds = r.holds(slots.data(), 1e-9 * std::max({1.0, std::abs(lhs), std::abs(rhs)}));
+      kind = r.kind();
+    } catch (const InputError&) {
+      continue; // solving reports it, naming the constraint
+    }
+    if (holds)
+      continue;
+    Violation v = makeViolation(ViolationKind::ModelConstraint, Stage::ModelConstraint, Verdict::exact());
+    v.constraints = {mc.id};
+    v.message = "model constraint '" + mc.id + "' (" + mc.relationText + ") fails: " + formatNumber(lhs, 4) +
+                " against " + formatNumber(rhs, 4);
+    if (!named.empty()) {
+      v.feature = named.front();
+      const int fi = d.featureIndex(v.feature);
+      if (fi >= 0)
+        v.className = d.features[static_cast<std::size_t>(fi)].className;
+    }
+    if (kind == Relation::Kind::Equal) {
+      const auto eq = mc.relationText.find("==");
+      const auto left = singleReference(mc.relationText.substr(0, eq));
+      const auto right = singleReference(mc.relationText.substr(eq + 2));
+      // The side the operation did not set follows the one it did.
+      if (right && !setByOperation(right->first, right->second) && left && setByOperation(left->first, left->second))
+        v.hints.push_back({"set_together", right->first, right->second, std::make_pair(lhs, lhs), "", {}});
+      else if (left && !setByOperation(left->first, left->second) && right &&
+               setByOperation(right->first, right->second))
+        v.hints.push_back({"set_together", left->first, left->second, std::make_pair(rhs, rhs), "", {}});
+    }
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+} // namespace
+
 std::vector<Violation> refusedOnDocument(const ModelDocument& before, const Operation& op) {
-  if (op.kind != Operation::Kind::Modify && op.kind != Operation::Kind::Add)
+  // The features whose parameters the operation sets.
+  const std::vector<Operation> steps = op.kind == Operation::Kind::Group ? op.ops : std::vector<Operation>{op};
+  std::vector<std::string> set;
+  for (const Operation& o : steps)
+    if (o.kind == Operation::Kind::Modify || o.kind == Operation::Kind::Add) {
+      const std::string& id = o.kind == Operation::Kind::Add ? o.added->id : o.feature;
+      if (std::find(set.begin(), set.end(), id) == set.end())
+        set.push_back(id);
+    }
+  const bool addsConstraint = std::any_of(steps.begin(), steps.end(),
+                                          [](const Operation& o) { return o.kind == Operation::Kind::AddConstraint; });
+  if (set.empty() && !addsConstraint)
     return {};
   ModelDocument d = before;
   applyToDocument(d, op);
-  return documentParameterViolations(d, op.kind == Operation::Kind::Add ? op.added->id : op.feature);
+  std::vector<Violation> out;
+  for (const auto& id : set) {
+    auto v = documentParameterViolations(d, id);
+    out.insert(out.end(), v.begin(), v.end());
+  }
+  // The model's relations after the features' own ranges and relations.
+  auto m = modelRelationViolations(d, set, steps);
+  out.insert(out.end(), m.begin(), m.end());
+  return out;
 }
 
 void prefixWithOperation(Report& report, const ModelDocument& before, const Operation& op) {
@@ -114,25 +253,42 @@ void prefixWithOperation(Report& report, const ModelDocument& before, const Oper
     v.message = what + ": " + v.message;
 }
 
-DocumentTrial tryOnDocument(const FeatureModel& before, const Operation& op, bool solveRefused) {
+DocumentTrial tryOnDocument(const FeatureModel& before, const Operation& op, bool solveRefused, bool solvePassed) {
   DocumentTrial t;
-  // 1. Dependency analysis: a removal must not orphan dependents.
-  if (op.kind == Operation::Kind::Remove && before.find(op.feature)) {
-    const auto deps = before.dependents(op.feature);
-    const auto cons = before.constraintsOn(op.feature);
+  // 1. Dependency analysis: a removal must not orphan dependents (a group
+  // may remove them, or the constraints on it, with it).
+  const std::vector<Operation> steps = op.kind == Operation::Kind::Group ? op.ops : std::vector<Operation>{op};
+  std::vector<std::string> removed, unconstrained;
+  for (const Operation& o : steps)
+    if (o.kind == Operation::Kind::Remove)
+      removed.push_back(o.feature);
+    else if (o.kind == Operation::Kind::RemoveConstraint)
+      unconstrained.push_back(o.constraintId);
+  const auto gone = [](const std::vector<std::string>& ids, const std::vector<std::string>& list) {
+    std::vector<std::string> left;
+    for (const auto& id : ids)
+      if (std::find(list.begin(), list.end(), id) == list.end())
+        left.push_back(id);
+    return left;
+  };
+  for (const Operation& o : steps) {
+    if (o.kind != Operation::Kind::Remove || !before.find(o.feature))
+      continue;
+    const auto deps = gone(before.dependents(o.feature), removed);
+    const auto cons = gone(before.constraintsOn(o.feature), unconstrained);
     if (!deps.empty() || !cons.empty()) {
       Violation v = makeViolation(ViolationKind::Topologic, Stage::Dependency, Verdict::exact());
-      v.feature = op.feature;
-      v.className = before.find(op.feature)->className;
+      v.feature = o.feature;
+      v.className = before.find(o.feature)->className;
       v.constraints = cons;
       std::string list;
       for (const auto& d : deps)
         list += (list.empty() ? "" : ", ") + d;
-      v.message = op.feature + " cannot be removed: " + (deps.empty() ? std::string() : list + " depend(s) on it") +
+      v.message = o.feature + " cannot be removed: " + (deps.empty() ? std::string() : list + " depend(s) on it") +
                   (deps.empty() || cons.empty() ? "" : "; ") +
                   (cons.empty() ? std::string() : std::to_string(cons.size()) + " model constraint(s) refer to it");
       if (!deps.empty())
-        v.hints.push_back({"remove_dependents", op.feature, "", std::nullopt, "", deps});
+        v.hints.push_back({"remove_dependents", o.feature, "", std::nullopt, "", deps});
       t.report.violations.push_back(std::move(v));
       t.dependency = true;
       return t;
@@ -148,6 +304,8 @@ DocumentTrial tryOnDocument(const FeatureModel& before, const Operation& op, boo
     t.report.violations = std::move(onDocument);
     return t;
   }
+  if (!t.documentOnly && !solvePassed)
+    return t;
   // 3–4. Solving and shape (FeatureError: a violation; DocumentError: bad input, thrown on).
   try {
     t.model = std::make_shared<const FeatureModel>(before.apply(op));

@@ -23,6 +23,13 @@ std::vector<std::string> touched(const FeatureModel& before, const Operation& op
   case Operation::Kind::Modify:
   case Operation::Kind::Remove: return {op.feature};
   case Operation::Kind::Add: return {op.added->id};
+  case Operation::Kind::Group: {
+    std::vector<std::string> out;
+    for (const Operation& o : op.ops)
+      for (auto& id : touched(before, o))
+        out.push_back(std::move(id));
+    return out;
+  }
   case Operation::Kind::AddConstraint:
   case Operation::Kind::RemoveConstraint: {
     if (op.constraint)

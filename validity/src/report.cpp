@@ -119,6 +119,9 @@ std::string describe(const Report& r) {
       if (h.action == "set_parameter" && h.interval)
         s << "set " << h.feature << "." << h.parameter << " within [" << h.interval->first << ", " << h.interval->second
           << "]";
+      else if (h.action == "set_together" && h.interval)
+        s << "set " << h.feature << "." << h.parameter << " = " << h.interval->first
+          << " in the same edit (one group: edit --atomic)";
       else if (h.action == "replace_class")
         s << "replace " << h.feature << " by a " << h.className;
       else if (h.action == "remove_feature")

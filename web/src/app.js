@@ -334,6 +334,19 @@ function hintAction(h) {
     return { label: `Set ${key} = ${fmt(v)}`, title: `valid within [${fmt(lo)}, ${fmt(hi)}]`,
       ops: [{ op: 'modify', feature: h.feature, params: { [h.parameter]: v } }], tried: { [key]: v } };
   }
+  if (h.action === 'set_together' && h.interval) {
+    // A model relation ties the parameter to the one tried: both in one group.
+    const key = `${h.feature}.${h.parameter}`;
+    const v = h.interval[0];
+    const tried = { ...(state.attempt?.tried || {}), [key]: v };
+    const byFeature = {};
+    for (const [k, x] of Object.entries(tried)) {
+      const [fid, p] = k.split('.');
+      (byFeature[fid] ||= {})[p] = x;
+    }
+    return { label: `Set ${key} = ${fmt(v)} with it`, title: 'a model relation ties them: applied as one group',
+      ops: [{ op: 'group', ops: Object.entries(byFeature).map(([feature, params]) => ({ op: 'modify', feature, params })) }], tried };
+  }
   if (h.action === 'replace_class') {
     const f = instanceOf(h.feature);
     if (!f) return null;

@@ -51,14 +51,17 @@ struct ModelConstraint {
 
 /// A modelling operation (MODEL_FORMAT.md, for `semform edit`).
 struct Operation {
-  enum class Kind { Add, Modify, Remove, AddConstraint, RemoveConstraint } kind = Kind::Modify;
+  enum class Kind { Add, Modify, Remove, AddConstraint, RemoveConstraint, Group } kind = Kind::Modify;
   std::string feature;                                ///< modify / remove
   std::vector<std::pair<std::string, double>> params; ///< modify
   std::optional<FeatureInstance> added;               ///< add
   std::optional<ModelConstraint> constraint;          ///< add_constraint
   std::string constraintId;                           ///< remove_constraint
-  std::string pointer;                                ///< where it was read, for messages
-  std::string file;                                   ///< the operations file it was read from ("": the model's)
+  /// group: one transaction, applied together and checked once at its end
+  /// (how parameters tied by a relation change together).
+  std::vector<Operation> ops;
+  std::string pointer; ///< where it was read, for messages
+  std::string file;    ///< the operations file it was read from ("": the model's)
 };
 
 /// A whole model document (MODEL_FORMAT.md v1).
@@ -117,6 +120,10 @@ void applyToDocument(ModelDocument& doc, const Operation& op);
 /// (applyToDocument): a list that names anything that does not exist when
 /// its turn comes is refused whole, before any of it is applied.
 void validateOperations(const ModelDocument& doc, const std::vector<Operation>& ops);
+
+/// The list as one group (`semform edit --atomic`): its groups' operations
+/// in line, checked once at the end.
+Operation groupOf(const std::vector<Operation>& ops);
 
 /// Reads an operations list for `semform edit`.
 std::vector<Operation> readOperations(const std::string& path, const JsonLimits& limits = {});

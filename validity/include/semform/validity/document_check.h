@@ -41,7 +41,10 @@ std::vector<Violation> refusedOnDocument(const ModelDocument& before, const Oper
 /// the solved state; a solver failure is then reported with it). The
 /// returned report's messages are not yet prefixed (prefixWithOperation).
 /// Bad input (unknown names, an InputError deep in solving) is thrown.
-DocumentTrial tryOnDocument(const FeatureModel& before, const Operation& op, bool solveRefused = false);
+/// `solvePassed` false stops before solving an operation these stages pass
+/// (the command line hands it to the pipeline, which solves it anyway).
+DocumentTrial tryOnDocument(const FeatureModel& before, const Operation& op, bool solveRefused = false,
+                            bool solvePassed = true);
 
 /// "after hole.depth 6 -> 14", "after adding rib (Rib)", "removing boss":
 /// what an operation did to the document `before`, in front of each

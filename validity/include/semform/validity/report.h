@@ -14,7 +14,9 @@ using nurbs::Vec3;
 
 /// Something the designer can do about a violation (CLI.md `hints`).
 struct Hint {
-  /// `set_parameter` (with `interval`), `replace_class` (with `className`),
+  /// `set_parameter` (with `interval`), `set_together` (`parameter` set to
+  /// `interval`'s one value in the same group as the refused edit: a model
+  /// relation ties them), `replace_class` (with `className`),
   /// `remove_feature`, `remove_dependents` (with `features`).
   std::string action;
   std::string feature;
