@@ -4,6 +4,7 @@
 
 #include "semform/validity/checker.h"
 #include "semform/validity/class_validation.h"
+#include "semform/validity/document_check.h"
 #include "test_util.h"
 
 #include <fstream>
@@ -904,6 +905,42 @@ TEST(Validity, ARibCutAcrossByASlotIntoTheBlockIsSplit) {
   const Violation* s = find(e.report, "splitting", "rib");
   ASSERT_NE(s, nullptr) << describe(e.report);
   EXPECT_EQ(s->confirmed, Decision::Exact) << s->evidence;
+}
+
+// Issue 29: hints you can trust. A slot deepened through a rib (10 high)
+// splits it: the interval offered is the same whatever depth was refused,
+// its end at least the model tolerance inside the boundary (exact: 10),
+// rounded as a person types it, and valid when applied.
+TEST(Validity, IntervalHintsAreTheSameForEveryRefusedValueAndValid) {
+  json rib = standardClass("Rib");
+  rib["validity"]["forbid"].push_back("splitting");
+  const auto m = std::make_shared<const FeatureModel>(makeModel(
+      {block(80, 40, 20),
+       attached("rib", "CutRib", {{"length", 60}, {"thickness", 6}, {"height", 10}}, "base.top", {10, 20, 20}),
+       placed("slot", "Slot", {{"length", 20}, {"width", 10}, {"depth", 5}}, {40, 20, 30}, {0, 0, 90})},
+      {{"CutRib", rib}}));
+  const double tol = m->document().sampling.effectiveTolerance();
+  std::optional<std::pair<double, double>> first;
+  for (const double refused : {10.5, 12.0, 15.0, 40.0}) {
+    Checker checker;
+    const EditOutcome e = applyOperation(m, modify("slot", "depth", refused), checker);
+    ASSERT_FALSE(e.committed) << refused;
+    const Violation* v = find(e.report, "splitting", "rib");
+    ASSERT_NE(v, nullptr) << describe(e.report);
+    ASSERT_FALSE(v->hints.empty());
+    ASSERT_EQ(v->hints[0].action, "set_parameter");
+    const auto iv = *v->hints[0].interval;
+    if (!first)
+      first = iv;
+    EXPECT_EQ(iv, *first) << "refused " << refused;
+    EXPECT_LE(iv.second, 10 - tol) << refused;
+    EXPECT_GE(iv.second, 10 - 0.02 * (10 - 5) - 2 * tol) << refused;
+    EXPECT_LE(shortNumber(iv.second).size(), 4u) << iv.second; // "9.9", not 9.96094
+  }
+  CheckOptions o;
+  o.hints = false;
+  Checker c(o);
+  EXPECT_TRUE(applyOperation(m, modify("slot", "depth", first->second), c).committed) << first->second;
 }
 
 TEST(Validity, AThroughHoleReachingASliverUnderARibIsFoundAtEveryDepth) {

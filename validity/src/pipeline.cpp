@@ -149,12 +149,31 @@ std::optional<std::pair<double, double>> validInterval(const FeatureModel& befor
   };
   if (!valid(current))
     return std::nullopt;
+  // Bisection on the grid of multiples of the tolerance: the last valid grid
+  // value before validity ends, the same whatever value was refused beyond
+  // it (a bisection between the current and the refused value would end
+  // anywhere within a tolerance of the boundary); `good` when no grid value
+  // between it and `bad` is valid.
   const auto bisect = [&](double good, double bad) {
-    for (int k = 0; k < 60 && std::abs(bad - good) > tol; ++k) {
-      const double mid = 0.5 * (good + bad);
-      (valid(mid) ? good : bad) = mid;
+    const double s = bad > good ? 1.0 : -1.0;
+    const double g0 = s * good / tol, b0 = s * bad / tol; // increasing towards bad
+    if (!(std::abs(g0) < 4e15 && std::abs(b0) < 4e15))
+      return good;                                       // beyond what a grid can index
+    auto gl = static_cast<long long>(std::ceil(g0)) - 1; // valid (stands for `good`)
+    auto gh = static_cast<long long>(std::ceil(b0));     // at or beyond `bad`: invalid
+    if (static_cast<double>(gl + 1) == g0)
+      ++gl; // good is on the grid
+    bool moved = static_cast<double>(gl) == g0;
+    while (gh - gl > 1) {
+      const long long mid = gl + (gh - gl) / 2;
+      if (valid(s * static_cast<double>(mid) * tol)) {
+        gl = mid;
+        moved = true;
+      } else {
+        gh = mid;
+      }
     }
-    return good;
+    return moved ? s * static_cast<double>(gl) * tol : good;
   };
   const double dir = refused > current ? 1.0 : -1.0;
   const double towards = bisect(current, refused);
@@ -176,7 +195,33 @@ std::optional<std::pair<double, double>> validInterval(const FeatureModel& befor
   }
   if (!bounded)
     away = good;
-  return dir > 0 ? std::make_pair(away, towards) : std::make_pair(towards, away);
+  // The ends as a person would type them: at least the model tolerance
+  // inside a bisection's end (where validity ends), on the coarsest decimal
+  // grid that gives up at most 2 % of the side of the interval it rounds,
+  // and checked valid (else a finer grid; else the bisection's own end).
+  // The class's range ends and the current value are kept as they are.
+  const auto settle = [&](double edge, bool bisected) {
+    if (!bisected || edge == current)
+      return edge;
+    const double side = std::abs(edge - current);
+    const double inward = edge > current ? -1.0 : 1.0;
+    const double target = edge + inward * tol;
+    if ((target - current) * (edge - current) <= 0)
+      return edge; // no room inside: the bisection's valid end
+    double grid = std::pow(10.0, std::floor(std::log10(std::max(0.02 * side, tol)))); // never finer than tol
+    for (int k = 0; k < 8; ++k, grid /= 10) {
+      const double x = inward < 0 ? std::floor(target / grid) * grid : std::ceil(target / grid) * grid;
+      const double typed = std::stod(shortNumber(x)); // no 21.900000000000002
+      if ((typed - current) * (edge - current) <= 0 || std::abs(typed - current) > side)
+        continue;
+      if (valid(typed))
+        return typed;
+    }
+    return edge;
+  };
+  const double towardsEnd = settle(towards, true);
+  const double awayEnd = settle(away, bounded);
+  return dir > 0 ? std::make_pair(awayEnd, towardsEnd) : std::make_pair(towardsEnd, awayEnd);
 }
 
 } // namespace
