@@ -6,7 +6,10 @@
 // applies them one at a time (a read never sees a half-applied edit), and
 // every answer is computed under the lock and written after it is released,
 // so a slow reader holds a worker thread, never the session. Timeouts bound
-// how long a slow or silent client holds a worker.
+// how long a slow or silent client holds a worker. While an edit is being
+// checked nothing waits for it: a read gets the committed state's answer
+// (kept from when it was last made), or 503 with Retry-After when it was
+// never made; another edit, undo, redo or save gets 409.
 
 #include "cli_common.h"
 #include "semform/kernel/json_reader.h"
@@ -21,6 +24,7 @@
 #include <algorithm>
 #include <arpa/inet.h>
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -232,8 +236,14 @@ bool isLoopback(const std::string& host) {
 }
 
 /// What the server holds: the session and what guards it.
+/// A read's answer, kept for the revision it was made at.
+struct Published {
+  int revision = -1;
+  std::string body, type, revisionHeader;
+};
+
 struct Server {
-  std::mutex mutex;
+  std::timed_mutex mutex;
   session::Session session;
   session::SceneCache scene; ///< display meshes, guarded by `mutex` with the session
   std::string savePath;
@@ -248,8 +258,20 @@ struct Server {
   // The edit in progress, read without the session's lock (GET /api/status).
   std::atomic<bool> busy{false}, cancel{false}, stopping{false};
   std::atomic<int> progress{0}, total{0}, revision{0};
+  /// The reads' last answers (GET path and query), for reads during an edit.
+  std::mutex publishedMutex;
+  std::map<std::string, Published> published;
   explicit Server(session::Session s) : session(std::move(s)) {}
 };
+
+/// Takes the session's lock unless an edit is being checked; false then
+/// (the caller answers without waiting for it).
+bool lockUnlessBusy(Server& S, std::unique_lock<std::timed_mutex>& lock) {
+  while (!lock.try_lock_for(std::chrono::milliseconds(5)))
+    if (S.busy)
+      return false;
+  return true;
+}
 
 /// The Host header values a browser sends for this server: the address it
 /// listens on, and for a loopback one every loopback name, with the port
@@ -525,13 +547,40 @@ void routes(httplib::Server& http, Server& S) {
   });
 
   // Every API handler runs under the session's lock; InputErrors are 400s.
+  // A read's answer is kept for its revision and served from there while an
+  // edit is being checked (the committed state's, as it was made).
   const auto api = [&S](auto body) {
     return [&S, body](const httplib::Request& req, httplib::Response& res) {
-      std::lock_guard<std::mutex> lock(S.mutex);
+      const std::string key = req.path + (truthy(req, "voxel_only") ? "?voxel_only" : "");
+      std::unique_lock<std::timed_mutex> lock(S.mutex, std::defer_lock);
+      if (!lockUnlessBusy(S, lock)) {
+        {
+          std::lock_guard<std::mutex> p(S.publishedMutex);
+          const auto it = S.published.find(key);
+          if (it != S.published.end() && it->second.revision == S.revision.load()) {
+            if (!it->second.revisionHeader.empty())
+              res.set_header("X-Semform-Revision", it->second.revisionHeader);
+            res.status = 200;
+            res.set_content(it->second.body, it->second.type);
+            return;
+          }
+        }
+        res.set_header("Retry-After", "1");
+        sendError(res, 503,
+                  "busy: an edit is being checked and this answer was not made before it (GET /api/status shows the "
+                  "edit; POST /api/cancel stops it)",
+                  S.revision.load());
+        return;
+      }
       try {
         body(req, res);
       } catch (const InputError& e) {
         sendInputError(res, e, 400, S.session.revision());
+      }
+      if (res.status == 200) {
+        std::lock_guard<std::mutex> p(S.publishedMutex);
+        S.published[key] = {S.session.revision(), res.body, res.get_header_value("Content-Type"),
+                            res.get_header_value("X-Semform-Revision")};
       }
     };
   };
@@ -560,7 +609,13 @@ void routes(httplib::Server& http, Server& S) {
   // A POST's body under the session's lock as well.
   const auto apiBody = [&S](auto body) {
     return withBody(S, [&S, body](const httplib::Request& req, const std::string& text, httplib::Response& res) {
-      std::lock_guard<std::mutex> lock(S.mutex);
+      std::unique_lock<std::timed_mutex> lock(S.mutex, std::defer_lock);
+      if (!lockUnlessBusy(S, lock)) {
+        sendError(res, 409,
+                  "busy: an edit is being checked; wait for it (GET /api/status) or cancel it (POST /api/cancel)",
+                  S.revision.load());
+        return;
+      }
       try {
         body(req, text, res);
       } catch (const session::Cancelled& e) {
@@ -663,7 +718,14 @@ void routes(httplib::Server& http, Server& S) {
                     v.has("seed") ? static_cast<std::uint64_t>(v["seed"].integer(0, std::numeric_limits<int>::max()))
                                   : 1;
                 {
-                  std::lock_guard<std::mutex> lock(S.mutex);
+                  std::unique_lock<std::timed_mutex> lock(S.mutex, std::defer_lock);
+                  if (!lockUnlessBusy(S, lock)) {
+                    sendError(res, 409,
+                              "busy: an edit is being checked; wait for it (GET /api/status) or cancel it (POST "
+                              "/api/cancel)",
+                              S.revision.load());
+                    return;
+                  }
                   revision = S.session.revision();
                   library = S.session.document();
                 }

@@ -145,6 +145,50 @@ def test_a_group_commits_as_one_revision(server):
     assert st == 404 and "/0/ops/0/feature" in json.dumps(e), e
 
 
+def test_reads_answer_and_edits_are_refused_while_an_edit_is_checked(model_dir):
+    # Issue 29: a server that never locks. While a slow edit is checked (a
+    # refused depth with its interval search, at a fine voxel size), the
+    # model and the last check are answered from the committed state, a read
+    # never made before gets 503 with Retry-After, and a second edit (and an
+    # undo) gets 409 instead of waiting.
+    s = Server(str(model_dir / "model.json"), "--voxel-size", "0.25")
+    try:
+        assert s.request("GET", "/api/model")[0] == 200
+        _, check0 = s.request("GET", "/api/check")
+        answers = {}
+        seen_busy = False
+        for _ in range(3):  # the edit takes seconds: catch it while it runs
+            edit = threading.Thread(target=lambda: answers.__setitem__("edit", s.request("POST", "/api/ops",
+                                                                                       modify("hole", depth=40))))
+            edit.start()
+            deadline = time.time() + 30
+            while not s.request("GET", "/api/status")[1]["busy"] and time.time() < deadline and edit.is_alive():
+                time.sleep(0.005)
+            st_m, m = s.request("GET", "/api/model")
+            st_c, c = s.request("GET", "/api/check")
+            st_cells, _ = s.request("GET", "/api/cells?voxel_only=1")
+            st_ops, o = s.request("POST", "/api/ops", modify("boss", height=9))
+            st_undo, _ = s.request("POST", "/api/undo")
+            still = s.request("GET", "/api/status")[1]["busy"]
+            edit.join()
+            if still:
+                seen_busy = True
+                break
+        assert seen_busy, "the edit ended before the reads: nothing was tested"
+        assert st_m == 200 and m["revision"] == 0
+        assert st_c == 200 and c == check0
+        assert st_cells == 503
+        assert st_ops == 409 and "busy" in o["error"], o
+        assert st_undo == 409
+        st, r = answers["edit"]
+        assert st == 200 and r["committed"] == 0 and r["revision"] == 0
+        # Afterwards everything is served again, the second edit included.
+        assert s.request("POST", "/api/ops", modify("boss", height=9))[1]["revision"] == 1
+        assert s.request("GET", "/api/model")[1]["revision"] == 1
+    finally:
+        assert s.stop() == 0
+
+
 def test_error_statuses(server):
     st, e = server.request("POST", "/api/ops", b'[{"op": "modify", "feature": "hole", "params": {"depth": }]')
     assert st == 400 and "request body" in e["error"] and e["revision"] == 0
@@ -277,17 +321,22 @@ def test_concurrent_clients_end_in_a_consistent_revision(server):
         t.start()
     for t in threads:
         t.join()
-    assert all(st == 200 for st, _ in results)
-    committed = sum(r["committed"] for _, r in results)
-    revisions = sorted(r["revision"] for _, r in results if r["committed"])
+    # Each edit was applied, or refused with 409 because another was being
+    # checked (issue 29: never queued behind it); the busy ones changed nothing.
+    assert all(st in (200, 409) for st, _ in results), [st for st, _ in results]
+    assert all("busy" in r["error"] for st, r in results if st == 409)
+    applied = [r for st, r in results if st == 200]
+    assert applied
+    committed = sum(r["committed"] for r in applied)
+    revisions = sorted(r["revision"] for r in applied if r["committed"])
     assert revisions == list(range(1, committed + 1))  # each commit saw its own revision
     _, m = server.request("GET", "/api/model")
-    assert m["revision"] == committed and committed >= 10
+    assert m["revision"] == committed and committed >= 1
     # The document is that of the last commit: its height, no mixture.
-    last = next(k for k, (_, r) in enumerate(results) if r["committed"] and r["revision"] == committed)
+    last = next(k for k, (st, r) in enumerate(results) if st == 200 and r["committed"] and r["revision"] == committed)
     boss = next(f for f in m["document"]["features"] if f["id"] == "boss")
     assert boss["params"]["height"] == pytest.approx(heights[last])
-    refused = [r for _, r in results if not r["committed"]]
+    refused = [r for r in applied if not r["committed"]]
     assert all(not r["valid"] and r["violations"] for r in refused)
 
 

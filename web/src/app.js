@@ -289,9 +289,21 @@ function submitParameter(feature, param, input) {
 // it was and shows the refused edit's violations with their hints.
 async function applyOps(ops, label, tried = {}) {
   const t = performance.now();
-  const r = await api('POST', '/api/ops', ops);
+  // Busy while the server checks: the edit's label and a Cancel button
+  // (the server answers reads meanwhile, and refuses a second edit).
+  $('#busy-label').textContent = label;
+  $('#busy').hidden = false;
+  document.body.dataset.busy = '1';
+  let r;
+  try {
+    r = await api('POST', '/api/ops', ops);
+  } finally {
+    $('#busy').hidden = true;
+    delete document.body.dataset.busy;
+  }
   timing.ops = performance.now() - t;
   if (!r.ok) { toast(r.data.error || `HTTP ${r.status}`, true); await refresh(); return false; }
+  if (r.data.valid) $('#toast').hidden = true; // no "Refused…" left over from before the fix
   const committedAll = r.data.valid && r.data.committed === ops.length;
   state.attempt = committedAll ? null : { label, report: r.data, tried };
   // What the answer already says needs no second request: a refused edit
@@ -438,6 +450,7 @@ function toast(text, bad = false) {
   toastTimer = setTimeout(() => (t.hidden = true), 4000);
 }
 
+$('[data-action=cancel]').addEventListener('click', () => api('POST', '/api/cancel'));
 $('[data-action=undo]').addEventListener('click', () => stepHistory('undo'));
 $('[data-action=redo]').addEventListener('click', () => stepHistory('redo'));
 $('[data-action=fit]').addEventListener('click', fitView);
