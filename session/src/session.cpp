@@ -59,6 +59,8 @@ template <class F> auto inOperation(const Operation& op, const ModelDocument& do
     return f();
   } catch (const DocumentError&) {
     throw;
+  } catch (const Cancelled&) {
+    throw;
   } catch (const InputError& e) {
     if (isSamplingError(e))
       throw;
@@ -528,8 +530,13 @@ EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& opti
       if (options.cancel && options.cancel->load())
         throw Cancelled(operationItem(ops[k], *s.state.doc));
       validity::EditOutcome e = s.naming([&] {
-        return inOperation(ops[k], *s.state.doc,
-                           [&] { return validity::applyOperation(s.state.model, ops[k], s.checker, options.accept); });
+        return inOperation(ops[k], *s.state.doc, [&] {
+          try {
+            return validity::applyOperation(s.state.model, ops[k], s.checker, options.accept, options.cancel);
+          } catch (const validity::Stopped&) {
+            throw Cancelled(operationItem(ops[k], *s.state.doc)); // cancelled during its hint search
+          }
+        });
       });
       OperationResult& result = run.operations[k];
       result.report = e.report;

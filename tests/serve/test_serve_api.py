@@ -189,6 +189,37 @@ def test_reads_answer_and_edits_are_refused_while_an_edit_is_checked(model_dir):
         assert s.stop() == 0
 
 
+def test_one_long_edit_is_cancelled_during_its_hint_search(model_dir):
+    # Issue 29: long geometric work is cancellable. One refused edit spends
+    # most of its time searching the interval hint (each probe a whole
+    # check); a cancel stops it between probes: 409 "cancelled", the model
+    # as it was, the server free again.
+    s = Server(str(model_dir / "model.json"), "--voxel-size", "0.1")
+    try:
+        answer = {}
+        edit = threading.Thread(target=lambda: answer.__setitem__("r", s.request("POST", "/api/ops",
+                                                                                modify("hole", depth=40))))
+        t0 = time.time()
+        edit.start()
+        while not s.request("GET", "/api/status")[1]["busy"]:
+            time.sleep(0.005)
+        time.sleep(0.5)  # into the check and its hint search
+        st, c = s.request("POST", "/api/cancel", {})
+        assert st == 200 and c["cancelling"] is True
+        edit.join(timeout=120)
+        st, e = answer["r"]
+        assert st == 409 and "cancelled" in e["error"] and "/0" in e["error"], (st, e)
+        assert s.request("GET", "/api/model")[1]["revision"] == 0
+        # The same edit run to its end is refused with its hints.
+        t1 = time.time()
+        st, r = s.request("POST", "/api/ops", modify("hole", depth=40))
+        whole = time.time() - t1
+        assert st == 200 and r["committed"] == 0 and r["violations"][0]["hints"], r
+        print("cancelled after %.1f s; the whole edit takes %.1f s" % (time.time() - t0 - whole, whole))
+    finally:
+        assert s.stop() == 0
+
+
 def test_error_statuses(server):
     st, e = server.request("POST", "/api/ops", b'[{"op": "modify", "feature": "hole", "params": {"depth": }]')
     assert st == 400 and "request body" in e["error"] and e["revision"] == 0

@@ -132,7 +132,7 @@ Trial trial(const FeatureModel& before, const Operation& op, Checker& checker, b
 /// pipeline run; ends accurate to the model tolerance, each end valid.
 std::optional<std::pair<double, double>> validInterval(const FeatureModel& before, const Operation& op,
                                                        const std::string& param, double current, double refused,
-                                                       Checker& checker) {
+                                                       Checker& checker, const std::atomic<bool>* cancel) {
   const double tol = before.document().sampling.effectiveTolerance();
   const SolvedFeature* sf = before.find(op.feature);
   const FeatureClass* c = before.document().findClass(sf->className);
@@ -141,6 +141,8 @@ std::optional<std::pair<double, double>> validInterval(const FeatureModel& befor
     if (p.name == param && p.range)
       lo = p.range->first, hi = p.range->second;
   const auto valid = [&](double x) {
+    if (cancel && cancel->load())
+      throw Stopped();
     try {
       return trial(before, withValue(op, param, x), checker).report.valid();
     } catch (const InputError&) {
@@ -227,7 +229,7 @@ std::optional<std::pair<double, double>> validInterval(const FeatureModel& befor
 } // namespace
 
 EditOutcome applyOperation(const std::shared_ptr<const FeatureModel>& model, const Operation& op, Checker& checker,
-                           bool accept) {
+                           bool accept, const std::atomic<bool>* cancel) {
   EditOutcome out;
   out.model = model;
   Trial t = trial(*model, op, checker, accept);
@@ -250,7 +252,7 @@ EditOutcome applyOperation(const std::shared_ptr<const FeatureModel>& model, con
           current = v;
       if (current == value)
         continue;
-      const auto iv = validInterval(*model, op, param, current, value, checker);
+      const auto iv = validInterval(*model, op, param, current, value, checker, cancel);
       if (!iv)
         continue;
       Hint h{"set_parameter", op.feature, param, *iv, "", {}};

@@ -64,7 +64,8 @@ struct EditOptions {
   /// operation (`semform edit --keep-going`); without it the list stops.
   bool keepGoing = false;
   /// Set (by another thread) to stop the list at the next operation: the
-  /// whole list is then rolled back and edit() throws Cancelled.
+  /// whole list is then rolled back and edit() throws Cancelled. Also read
+  /// between the probes of a refused edit's interval search.
   const std::atomic<bool>* cancel = nullptr;
   /// Where edit() counts the operations it has finished (for progress).
   std::atomic<int>* progress = nullptr;

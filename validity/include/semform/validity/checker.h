@@ -4,6 +4,7 @@
 #include "semform/kernel/feature_model.h"
 #include "semform/validity/report.h"
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -139,7 +140,14 @@ struct EditOutcome {
 /// removal. Throws DocumentError for an operation that is malformed
 /// (unknown feature or parameter): that is bad input, not a violation.
 EditOutcome applyOperation(const std::shared_ptr<const FeatureModel>& model, const Operation& op, Checker& checker,
-                           bool accept = false);
+                           bool accept = false, const std::atomic<bool>* cancel = nullptr);
+
+/// Thrown by applyOperation when `cancel` was set during its interval
+/// search (each probe is a whole check): nothing was applied.
+class Stopped : public InputError {
+public:
+  Stopped() : InputError("operation", "cancelled while its hints were searched") {}
+};
 
 /// The features an operation can affect (DESIGN.md §1 step 2): the
 /// changed feature, its dependents and the features whose bounding boxes
