@@ -635,7 +635,9 @@ void routes(httplib::Server& http, Server& S) {
                           S.session.revision());
                 return;
               }
-              const std::vector<Operation> ops = parseOperations(body, "request body");
+              std::vector<Operation> ops = parseOperations(body, "request body");
+              if (truthy(req, "atomic") && !ops.empty())
+                ops = {groupOf(ops)}; // the list as one group (edit --atomic)
               if (const auto bad = unknownFeature(ops, S.session.featureIds())) {
                 sendError(res, 404, "request body#" + bad->first + ": " + bad->second, S.session.revision(),
                           bad->first);

@@ -140,6 +140,10 @@ def test_a_group_commits_as_one_revision(server):
     _, m0 = server.request("GET", "/api/model")
     params = {f["id"]: f.get("params", {}) for f in m0["document"]["features"]}
     assert params["hole"]["radius"] == 4 and params["boss"]["height"] == 10
+    # ?atomic=1: the list as one group, as edit --atomic.
+    st, r = server.request("POST", "/api/ops?atomic=1", group[0]["ops"])
+    assert st == 200 and r["committed"] == 1 and r["operations"] == 1 and r["revision"] == 1, r
+    assert server.request("POST", "/api/undo")[1]["revision"] == 0
     st, e = server.request("POST", "/api/ops", [{"op": "group", "ops": [{"op": "modify", "feature": "hoel",
                                                                          "params": {"radius": 3}}]}])
     assert st == 404 and "/0/ops/0/feature" in json.dumps(e), e
