@@ -3,6 +3,7 @@
 #include "cellular_model_internal.h"
 #include "semform/nurbs/atomic_write.h"
 #include "semform/nurbs/error.h"
+#include "semform/nurbs/hash.h"
 #include "text.h"
 
 #include <algorithm>
@@ -21,11 +22,19 @@ constexpr double kPi = 3.14159265358979323846;
 
 } // namespace
 
-std::array<unsigned char, 3> ownerListColour(int index) {
-  if (index <= 0)
+std::array<unsigned char, 3> ownerListColour(const std::vector<std::string>& ownerIds) {
+  if (ownerIds.empty())
     return {200, 200, 200};
-  const double hue = std::fmod(index * 137.508, 360.0) / 60.0;
-  const double c = 0.75, x = c * (1 - std::abs(std::fmod(hue, 2.0) - 1)), m = 0.2;
+  nurbs::Hasher hash;
+  for (const auto& id : ownerIds)
+    hash.text(id);
+  const std::uint64_t v = hash.value();
+  // Hue in [40, 320) degrees: never near red (0); lightness and saturation
+  // in three steps each, so that two lists of similar hue still differ.
+  const double hue = (40.0 + static_cast<double>(v % 2800) / 10.0) / 60.0;
+  const double c = 0.55 + 0.1 * static_cast<double>((v >> 20) % 3);
+  const double m = 0.12 + 0.1 * static_cast<double>((v >> 24) % 3);
+  const double x = c * (1 - std::abs(std::fmod(hue, 2.0) - 1));
   double r = 0, g = 0, b = 0;
   switch (static_cast<int>(hue)) {
   case 0: r = c, g = x; break;
@@ -35,8 +44,8 @@ std::array<unsigned char, 3> ownerListColour(int index) {
   case 4: r = x, b = c; break;
   default: r = c, b = x; break;
   }
-  return {static_cast<unsigned char>(255 * (r + m)), static_cast<unsigned char>(255 * (g + m)),
-          static_cast<unsigned char>(255 * (b + m))};
+  const auto channel = [&](double u) { return static_cast<unsigned char>(std::min(255.0, 255 * (u + m))); };
+  return {channel(r), channel(g), channel(b)};
 }
 
 namespace {
@@ -112,6 +121,15 @@ RenderSummary renderModel(const std::string& path, const std::vector<FeatureInpu
         return true;
     return false;
   };
+  // Each owner list's colour, from its features' ids (one more, grey: a list not found).
+  std::vector<std::array<unsigned char, 3>> listColours;
+  for (const auto& list : cm.ownerLists()) {
+    std::vector<std::string> ids;
+    for (int f : list)
+      ids.push_back(features[static_cast<std::size_t>(f)].id);
+    listColours.push_back(ownerListColour(ids));
+  }
+  listColours.push_back(ownerListColour({}));
   openvdb::tools::LevelSetRayIntersector<openvdb::FloatGrid> ray(*model);
   const Vec3 light = (toCam + 0.5 * up + 0.3 * right).normalized();
   std::vector<int> used;
@@ -151,7 +169,7 @@ RenderSummary renderModel(const std::string& path, const std::vector<FeatureInpu
         if (std::find(used.begin(), used.end(), listId) == used.end())
           used.push_back(listId);
       }
-      std::array<unsigned char, 3> col = ownerListColour(listId);
+      std::array<unsigned char, 3> col = listColours[static_cast<std::size_t>(listId)];
       if (cell >= 0 && std::find(o.highlightCells.begin(), o.highlightCells.end(), cell) != o.highlightCells.end())
         col = {230, 30, 30};
       // A violated feature's faces: the material behind them is its own
@@ -172,7 +190,7 @@ RenderSummary renderModel(const std::string& path, const std::vector<FeatureInpu
   std::sort(used.begin(), used.end());
   RenderSummary sum;
   for (int id : used)
-    sum.legend.emplace_back(cm.ownerLists()[static_cast<std::size_t>(id)], ownerListColour(id));
+    sum.legend.emplace_back(cm.ownerLists()[static_cast<std::size_t>(id)], listColours[static_cast<std::size_t>(id)]);
   const auto listName = [&](const std::vector<int>& list) {
     std::string names;
     for (int f : list)

@@ -58,8 +58,14 @@ std::string sceneGlb(Session& session, const SceneOptions& options, SceneCache* 
   const double tol = options.tolerance > 0 ? options.tolerance : std::max(0.5 * h, 1e-3 * diag);
 
   std::map<std::vector<int>, int> listIndex;
-  for (std::size_t k = 0; k < cm.ownerLists().size(); ++k)
+  std::vector<std::array<unsigned char, 3>> listColours; // from the owners' ids (render.h)
+  for (std::size_t k = 0; k < cm.ownerLists().size(); ++k) {
     listIndex.emplace(cm.ownerLists()[k], static_cast<int>(k));
+    std::vector<std::string> ids;
+    for (int o : cm.ownerLists()[k])
+      ids.push_back(inputs[static_cast<std::size_t>(o)].id);
+    listColours.push_back(cells::ownerListColour(ids));
+  }
   std::map<std::string, std::size_t> inputOf;
   for (std::size_t k = 0; k < inputs.size(); ++k)
     inputOf.emplace(inputs[k].id, k);
@@ -121,7 +127,7 @@ std::string sceneGlb(Session& session, const SceneOptions& options, SceneCache* 
         list = li == listIndex.end() ? 0 : li->second;
       }
       listUsed[static_cast<std::size_t>(list)] = 1;
-      const auto rgb = cells::ownerListColour(list);
+      const auto& rgb = listColours[static_cast<std::size_t>(list)];
       for (const Vec3* p : {&a, &b, &c}) {
         for (int d = 0; d < 3; ++d) {
           const float x = static_cast<float>((*p)[d]);
@@ -162,8 +168,7 @@ std::string sceneGlb(Session& session, const SceneOptions& options, SceneCache* 
     ojson owners = ojson::array();
     for (int o : cm.ownerLists()[k])
       owners.push_back(inputs[static_cast<std::size_t>(o)].id);
-    lists.push_back(
-        {{"index", k}, {"owners", owners}, {"colour", hexColour(cells::ownerListColour(static_cast<int>(k)))}});
+    lists.push_back({{"index", k}, {"owners", owners}, {"colour", hexColour(listColours[k])}});
   }
   gltf["scenes"] = {{{"nodes", rootChildren}, {"extras", {{"revision", session.revision()}, {"owner_lists", lists}}}}};
   gltf["nodes"] = nodes;

@@ -293,6 +293,34 @@ def test_scene_is_binary_gltf(server):
     assert ["base"] in [l["owners"] for l in lists]
 
 
+def scene_colours(server):
+    """Owner list (its features' ids joined by +) -> colour, from the scene."""
+    st, glb = server.request("GET", "/api/scene.glb", raw=True)
+    assert st == 200
+    jlen = struct.unpack_from("<I", glb, 12)[0]
+    lists = json.loads(glb[20:20 + jlen])["scenes"][0]["extras"]["owner_lists"]
+    return {"+".join(l["owners"]): l["colour"] for l in lists}
+
+
+def test_owner_lists_keep_their_colour_across_edits(server):
+    # Issue 29: colours follow the features, not the lists' numbering, and
+    # none is near the violation red.
+    before = scene_colours(server)
+    hole2 = {"id": "hole2", "class": "BlindHole", "params": {"radius": 3, "depth": 5},
+             "attach": {"to": "base.top", "at": [15, 15, 20]}}
+    st, r = server.request("POST", "/api/ops", [{"op": "add", "feature": hole2}])
+    assert st == 200 and r["committed"] == 1, r
+    after = scene_colours(server)
+    assert any(k not in before for k in after), (before, after)  # the edit made a new owner list
+    for owners, colour in before.items():
+        if owners in after:
+            assert after[owners] == colour, owners
+    for colour in list(before.values()) + list(after.values()):
+        r_, g_, b_ = (int(colour[i:i + 2], 16) for i in (1, 3, 5))
+        assert not (r_ > 150 and g_ < 90 and b_ < 90), colour  # no red owner colour
+    assert len(set(after.values())) == len(after)  # distinct lists, distinct colours
+
+
 def scene_parts(glb):
     """The scene's nodes, accessors and binary chunk: all of it but the revision."""
     jlen = struct.unpack_from("<I", glb, 12)[0]

@@ -28,10 +28,13 @@ struct RenderSummary {
   std::string font;
 };
 
-/// The colour of an owner list (its index in CellularModel::ownerLists()):
-/// distinct, deterministic golden-angle hues; grey for the empty list. The
-/// picture and the browser scene use the same colours.
-std::array<unsigned char, 3> ownerListColour(int listId);
+/// The colour of an owner list, from the ids of its features: the same
+/// features keep their colour across edits, whatever number their list has
+/// in CellularModel::ownerLists(). Hue, lightness and saturation come from a
+/// hash of the ids (neighbouring lists rarely share a hue), the hue always
+/// at least 40 degrees from red, the violation colour; grey for the empty
+/// list. The picture and the browser scene use the same colours.
+std::array<unsigned char, 3> ownerListColour(const std::vector<std::string>& ownerIds);
 
 /// Ray-casts the model boundary (OpenVDB's level-set ray intersector on the
 /// model level set), shades it, colours each hit by the owner list of the
