@@ -398,13 +398,8 @@ json featureTable(const session::Session& s) {
 std::optional<std::pair<std::string, std::string>> unknownFeature(const std::vector<Operation>& ops,
                                                                   std::vector<std::string> ids) {
   std::set<std::string> known(ids.begin(), ids.end());
-  std::vector<Operation> steps; // a group's operations in line
-  for (const Operation& op : ops)
-    if (op.kind == Operation::Kind::Group)
-      steps.insert(steps.end(), op.ops.begin(), op.ops.end());
-    else
-      steps.push_back(op);
-  for (const Operation& op : steps) {
+  const Operation all = groupOf(ops); // a group's operations in line
+  for (const Operation& op : all.ops) {
     if (op.kind == Operation::Kind::Add && op.added) {
       known.insert(op.added->id);
       continue;

@@ -635,11 +635,27 @@ double FeatureModel::modelValue(const std::string& text, const std::string& cons
 }
 
 FeatureModel::RelationValue FeatureModel::evaluateRelation(const ModelConstraint& c) const {
+  return semform::evaluateRelation(doc_, c);
+}
+
+FeatureModel::RelationValue evaluateRelation(const ModelDocument& doc, const ModelConstraint& c) {
   std::vector<double> slots;
-  const VariableResolver resolve = parameterResolver(slots);
+  const VariableResolver resolve = [&](const std::string& name) -> std::optional<int> {
+    const auto dot = name.find('.');
+    const int fi = dot == std::string::npos ? -1 : doc.featureIndex(name.substr(0, dot));
+    if (fi < 0)
+      return std::nullopt;
+    const FeatureInstance& f = doc.features[static_cast<std::size_t>(fi)];
+    const FeatureClass* fc = doc.findClass(f.className);
+    const int k = fc ? fc->parameterIndex(name.substr(dot + 1)) : -1;
+    if (k < 0)
+      return std::nullopt;
+    slots.push_back(parameterValues(*fc, f.params)[static_cast<std::size_t>(k)]);
+    return static_cast<int>(slots.size()) - 1;
+  };
   try {
     const Relation r = Relation::parse(c.relationText, resolve, "relation");
-    RelationValue out;
+    FeatureModel::RelationValue out;
     out.lhs = r.lhs().evaluate(slots.data());
     out.rhs = r.rhs().evaluate(slots.data());
     out.holds = r.holds(slots.data(), 1e-9 * std::max({1.0, std::abs(out.lhs), std::abs(out.rhs)}));

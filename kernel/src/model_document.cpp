@@ -1025,12 +1025,9 @@ Operation parseOperation(const JsonView& e, const std::string& file) {
 Operation groupOf(const std::vector<Operation>& ops) {
   Operation g;
   g.kind = Operation::Kind::Group;
-  for (const Operation& o : ops) {
-    if (o.kind == Operation::Kind::Group)
-      g.ops.insert(g.ops.end(), o.ops.begin(), o.ops.end());
-    else
-      g.ops.push_back(o);
-  }
+  for (const Operation& o : ops)
+    for (Operation& step : operationSteps(o))
+      g.ops.push_back(std::move(step));
   if (!ops.empty())
     g.file = ops.front().file;
   return g;

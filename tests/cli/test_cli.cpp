@@ -32,9 +32,10 @@ struct CliRun {
   std::string out, err;
 };
 
-CliRun run(const std::string& args) {
+/// A run of `binary` (default: the executable) with `args`.
+CliRun run(const std::string& args, const std::string& binary = SEMFORM_BIN) {
   const auto errPath = std::filesystem::temp_directory_path() / ("semform_cli_err_" + std::to_string(::getpid()));
-  const std::string cmd = std::string(SEMFORM_BIN) + " " + args + " 2>" + errPath.string();
+  const std::string cmd = binary + " " + args + " 2>" + errPath.string();
   CliRun r;
   FILE* p = ::popen(cmd.c_str(), "r");
   std::array<char, 4096> buf{};
@@ -519,18 +520,7 @@ TEST(Cli, TheExecutableLoadsTheVoxelEngineOnlyWhenItSamples) {
 
 /// A run of every command in one process, the engine's way (semform_whole).
 CliRun runWhole(const std::string& args) {
-  const auto errPath = std::filesystem::temp_directory_path() / ("semform_whole_err_" + std::to_string(::getpid()));
-  CliRun r;
-  FILE* p = ::popen((std::string(SEMFORM_WHOLE) + " " + args + " 2>" + errPath.string()).c_str(), "r");
-  std::array<char, 4096> buf{};
-  for (std::size_t n; (n = std::fread(buf.data(), 1, buf.size(), p)) > 0;)
-    r.out.append(buf.data(), n);
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream e(errPath);
-  r.err.assign(std::istreambuf_iterator<char>(e), {});
-  std::filesystem::remove(errPath);
-  return r;
+  return run(args, SEMFORM_WHOLE);
 }
 
 // An edit the executable refuses without the engine gets the whole

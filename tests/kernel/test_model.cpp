@@ -503,6 +503,23 @@ TEST(ModelDocument, OperationListsAreReadStrictly) {
   std::filesystem::remove(path);
 }
 
+namespace {
+/// Two solutions of the same document agree: every feature's definition
+/// points within 1e-9 and its exact volume within 1e-9 relative.
+void expectSameSolution(const FeatureModel& got, const FeatureModel& full, const std::string& label) {
+  ASSERT_EQ(got.features().size(), full.features().size()) << label;
+  for (std::size_t i = 0; i < full.features().size(); ++i) {
+    const auto& a = got.features()[i];
+    const auto& b = full.features()[i];
+    ASSERT_EQ(a.points.size(), b.points.size()) << label << " " << a.id;
+    for (std::size_t k = 0; k < a.points.size(); ++k)
+      EXPECT_LT((a.points[k].second - b.points[k].second).norm(), 1e-9)
+          << label << " " << a.id << "." << a.points[k].first;
+    EXPECT_NEAR(a.brep.volume(), b.brep.volume(), 1e-9 * std::max(1.0, b.brep.volume())) << label << " " << a.id;
+  }
+}
+} // namespace
+
 // MODEL_FORMAT.md's group: one transaction, read with its operations'
 // pointers, applied to the document whole or not at all, solved once (as a
 // full solve of the final document would), and groupOf (edit --atomic).
@@ -523,15 +540,7 @@ TEST(FeatureModel, AGroupIsReadAppliedAndSolvedAsOneOperation) {
   applyToDocument(edited, ops[0].ops[0]);
   applyToDocument(edited, ops[0].ops[1]);
   const FeatureModel full(edited);
-  ASSERT_EQ(g.features().size(), full.features().size());
-  for (std::size_t i = 0; i < g.features().size(); ++i) {
-    const auto& a = g.features()[i];
-    const auto& b = full.features()[i];
-    ASSERT_EQ(a.points.size(), b.points.size());
-    for (std::size_t k = 0; k < a.points.size(); ++k)
-      EXPECT_LT((a.points[k].second - b.points[k].second).norm(), 1e-9) << a.id << "." << a.points[k].first;
-    EXPECT_NEAR(a.brep.volume(), b.brep.volume(), 1e-9 * std::max(1.0, b.brep.volume())) << a.id;
-  }
+  expectSameSolution(g, full, "group");
   EXPECT_NEAR(g.find("hole_right")->brep.volume(), M_PI * 36 * 12, 1e-6); // r 6 through a 12 base
   for (const auto& [name, value] : g.find("hole_right")->parameters)
     if (name == "radius") {
@@ -588,17 +597,7 @@ TEST(FeatureModel, ModifyResolvesOnlyWhatDependsOnTheFeatureAndMatchesAFullSolve
           return m; // an edit the shape cannot take: try another
         }
       }();
-      const FeatureModel full(next.document());
-      ASSERT_EQ(next.features().size(), full.features().size());
-      for (std::size_t i = 0; i < full.features().size(); ++i) {
-        const auto& a = next.features()[i];
-        const auto& b = full.features()[i];
-        ASSERT_EQ(a.points.size(), b.points.size());
-        for (std::size_t k = 0; k < a.points.size(); ++k)
-          EXPECT_LT((a.points[k].second - b.points[k].second).norm(), 1e-9)
-              << name << " step " << step << " " << a.id << "." << a.points[k].first;
-        EXPECT_NEAR(a.brep.volume(), b.brep.volume(), 1e-9 * std::max(1.0, b.brep.volume())) << name << " " << a.id;
-      }
+      expectSameSolution(next, FeatureModel(next.document()), std::string(name) + " step " + std::to_string(step));
       m = next;
     }
   }

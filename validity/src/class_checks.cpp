@@ -19,22 +19,7 @@ void Run::modelConstraintChecks(std::vector<Violation>& out) const {
     const auto r = model_.evaluateRelation(mc);
     if (r.holds)
       continue;
-    Violation v = makeViolation(ViolationKind::ModelConstraint, Stage::ModelConstraint, Verdict::exact());
-    v.constraints = {mc.id};
-    v.message =
-        "model constraint '" + mc.id + "' (" + mc.relationText + ") fails: " + fmt(r.lhs) + " against " + fmt(r.rhs);
-    // The first feature it names.
-    const auto dot = mc.relationText.find('.');
-    if (dot != std::string::npos) {
-      std::size_t s = dot;
-      while (s > 0 && (std::isalnum(static_cast<unsigned char>(mc.relationText[s - 1])) ||
-                       mc.relationText[s - 1] == '_' || mc.relationText[s - 1] == '-'))
-        --s;
-      v.feature = mc.relationText.substr(s, dot - s);
-      if (const SolvedFeature* sf = model_.find(v.feature))
-        v.className = sf->className;
-    }
-    out.push_back(std::move(v));
+    out.push_back(modelConstraintViolation(doc_, mc, r.lhs, r.rhs));
   }
 }
 

@@ -115,6 +115,24 @@ std::string describeOperation(const ModelDocument& before, const Operation& op) 
   return "";
 }
 
+Violation modelConstraintViolation(const ModelDocument& doc, const ModelConstraint& mc, double lhs, double rhs) {
+  Violation v = makeViolation(ViolationKind::ModelConstraint, Stage::ModelConstraint, Verdict::exact());
+  v.constraints = {mc.id};
+  v.message = "model constraint '" + mc.id + "' (" + mc.relationText + ") fails: " + formatNumber(lhs, 4) +
+              " against " + formatNumber(rhs, 4);
+  // The first feature it names.
+  const std::string& t = mc.relationText;
+  if (const auto dot = t.find('.'); dot != std::string::npos) {
+    std::size_t s = dot;
+    while (s > 0 && (std::isalnum(static_cast<unsigned char>(t[s - 1])) || t[s - 1] == '_' || t[s - 1] == '-'))
+      --s;
+    v.feature = t.substr(s, dot - s);
+    if (const int fi = doc.featureIndex(v.feature); fi >= 0)
+      v.className = doc.features[static_cast<std::size_t>(fi)].className;
+  }
+  return v;
+}
+
 namespace {
 
 /// `feature.parameter` when `text` is that alone (spaces around allowed).
@@ -160,58 +178,24 @@ std::vector<Violation> modelRelationViolations(const ModelDocument& d, const std
       concerned = concerned || (o.kind == Operation::Kind::AddConstraint && o.constraint && o.constraint->id == mc.id);
     if (!concerned)
       continue;
-    std::vector<double> slots;
-    const VariableResolver resolve = [&](const std::string& name) -> std::optional<int> {
-      const auto dot = name.find('.');
-      if (dot == std::string::npos)
-        return std::nullopt;
-      const int fi = d.featureIndex(name.substr(0, dot));
-      if (fi < 0)
-        return std::nullopt;
-      const FeatureInstance& f = d.features[static_cast<std::size_t>(fi)];
-      const FeatureClass* c = d.findClass(f.className);
-      if (!c)
-        return std::nullopt;
-      const int k = c->parameterIndex(name.substr(dot + 1));
-      if (k < 0)
-        return std::nullopt;
-      slots.push_back(parameterValues(*c, f.params)[static_cast<std::size_t>(k)]);
-      return static_cast<int>(slots.size()) - 1;
-    };
-    double lhs = 0, rhs = 0;
-    bool holds = true;
-    Relation::Kind kind = Relation::Kind::Equal;
+    FeatureModel::RelationValue r;
     try {
-      const Relation r = Relation::parse(mc.relationText, resolve, "relation");
-      lhs = r.lhs().evaluate(slots.data());
-      rhs = r.rhs().evaluate(slots.data());
-      holds = r.holds(slots.data(), 1e-9 * std::max({1.0, std::abs(lhs), std::abs(rhs)}));
-      kind = r.kind();
-    } catch (const InputError&) {
+      r = evaluateRelation(d, mc);
+    } catch (const FeatureError&) {
       continue; // solving reports it, naming the constraint
     }
-    if (holds)
+    if (r.holds)
       continue;
-    Violation v = makeViolation(ViolationKind::ModelConstraint, Stage::ModelConstraint, Verdict::exact());
-    v.constraints = {mc.id};
-    v.message = "model constraint '" + mc.id + "' (" + mc.relationText + ") fails: " + formatNumber(lhs, 4) +
-                " against " + formatNumber(rhs, 4);
-    if (!named.empty()) {
-      v.feature = named.front();
-      const int fi = d.featureIndex(v.feature);
-      if (fi >= 0)
-        v.className = d.features[static_cast<std::size_t>(fi)].className;
-    }
-    if (kind == Relation::Kind::Equal) {
-      const auto eq = mc.relationText.find("==");
+    Violation v = modelConstraintViolation(d, mc, r.lhs, r.rhs);
+    if (const auto eq = mc.relationText.find("=="); eq != std::string::npos) {
       const auto left = singleReference(mc.relationText.substr(0, eq));
       const auto right = singleReference(mc.relationText.substr(eq + 2));
       // The side the operation did not set follows the one it did.
       if (right && !setByOperation(right->first, right->second) && left && setByOperation(left->first, left->second))
-        v.hints.push_back({"set_together", right->first, right->second, std::make_pair(lhs, lhs), "", {}});
+        v.hints.push_back({"set_together", right->first, right->second, std::make_pair(r.lhs, r.lhs), "", {}});
       else if (left && !setByOperation(left->first, left->second) && right &&
                setByOperation(right->first, right->second))
-        v.hints.push_back({"set_together", left->first, left->second, std::make_pair(rhs, rhs), "", {}});
+        v.hints.push_back({"set_together", left->first, left->second, std::make_pair(r.rhs, r.rhs), "", {}});
     }
     out.push_back(std::move(v));
   }
@@ -222,7 +206,7 @@ std::vector<Violation> modelRelationViolations(const ModelDocument& d, const std
 
 std::vector<Violation> refusedOnDocument(const ModelDocument& before, const Operation& op) {
   // The features whose parameters the operation sets.
-  const std::vector<Operation> steps = op.kind == Operation::Kind::Group ? op.ops : std::vector<Operation>{op};
+  const std::vector<Operation> steps = operationSteps(op);
   std::vector<std::string> set;
   for (const Operation& o : steps)
     if (o.kind == Operation::Kind::Modify || o.kind == Operation::Kind::Add) {
@@ -257,7 +241,7 @@ DocumentTrial tryOnDocument(const FeatureModel& before, const Operation& op, boo
   DocumentTrial t;
   // 1. Dependency analysis: a removal must not orphan dependents (a group
   // may remove them, or the constraints on it, with it).
-  const std::vector<Operation> steps = op.kind == Operation::Kind::Group ? op.ops : std::vector<Operation>{op};
+  const std::vector<Operation> steps = operationSteps(op);
   std::vector<std::string> removed, unconstrained;
   for (const Operation& o : steps)
     if (o.kind == Operation::Kind::Remove)

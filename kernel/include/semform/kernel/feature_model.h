@@ -101,7 +101,8 @@ public:
   /// A relation model constraint evaluated over the solved features'
   /// parameters: both sides and whether it holds (`==` within 1e-9 of the
   /// larger side). Throws FeatureError (stage `model_constraint`) when the
-  /// relation cannot be evaluated.
+  /// relation cannot be evaluated. The same as on the document
+  /// (semform::evaluateRelation): solving takes the document's values.
   struct RelationValue {
     bool holds = true;
     double lhs = 0, rhs = 0;
@@ -127,5 +128,10 @@ private:
   ModelDocument doc_;
   std::vector<SolvedFeature> solved_;
 };
+
+/// A relation model constraint evaluated on a document's parameter values
+/// (each class's defaults where a feature gives none), before anything is
+/// solved: FeatureModel::evaluateRelation's rule, and its FeatureError.
+FeatureModel::RelationValue evaluateRelation(const ModelDocument& doc, const ModelConstraint& c);
 
 } // namespace semform

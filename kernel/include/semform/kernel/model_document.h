@@ -125,6 +125,11 @@ void validateOperations(const ModelDocument& doc, const std::vector<Operation>& 
 /// in line, checked once at the end.
 Operation groupOf(const std::vector<Operation>& ops);
 
+/// The operations a group holds, else the operation itself (groups do not nest).
+inline std::vector<Operation> operationSteps(const Operation& op) {
+  return op.kind == Operation::Kind::Group ? op.ops : std::vector<Operation>{op};
+}
+
 /// Reads an operations list for `semform edit`.
 std::vector<Operation> readOperations(const std::string& path, const JsonLimits& limits = {});
 /// The same from a parsed JSON value; `file` names it in messages.

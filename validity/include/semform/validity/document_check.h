@@ -57,6 +57,11 @@ void prefixWithOperation(Report& report, const ModelDocument& before, const Oper
 /// not solved yet.
 std::vector<Violation> documentParameterViolations(const ModelDocument& doc, const std::string& only = "");
 
+/// A relation model constraint that fails (its sides `lhs`, `rhs`), as the
+/// checker and the document stage both report it: named by the first
+/// feature it names.
+Violation modelConstraintViolation(const ModelDocument& doc, const ModelConstraint& mc, double lhs, double rhs);
+
 /// A solver failure (FeatureError) as a violation: decided exactly.
 Violation fromFeatureError(const ModelDocument& doc, const FeatureError& e);
 
