@@ -29,11 +29,41 @@ add_library(semform_cli STATIC
   semform/cmd_render.cpp
   semform/cmd_check.cpp
   semform/cmd_serve.cpp
+  semform/cmd_sweep.cpp
   semform/serve_connections.cpp
+  semform/spread.cpp
 )
 target_include_directories(semform_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/semform)
 target_link_libraries(semform_cli PUBLIC semform_cli_here semform::session semform::validity semform::cells
-                      semform::kernel semform::nurbs TBB::tbb PRIVATE CLI11::CLI11 PkgConfig::HTTPLIB semform_build_flags)
+                      semform::kernel semform::nurbs TBB::tbb PRIVATE CLI11::CLI11 PkgConfig::HTTPLIB semform::io
+                      ${CMAKE_DL_LIBS} semform_build_flags)
+
+# Samples spread over MPI ranks (sweep, validate-class): OpenMPI (Debian's
+# libopenmpi-dev) is linked only by the plugin semform_mpi, which a process
+# loads only when mpirun started it (spread.cpp). Without OpenMPI the build
+# goes on and the commands run in one process.
+option(SEMFORM_MPI "Build the MPI plugin when MPI is found" ON)
+if(SEMFORM_MPI)
+  set(MPI_CXX_SKIP_MPICXX ON) # the C API only (the C++ bindings are deprecated)
+  find_package(MPI COMPONENTS CXX)
+endif()
+if(SEMFORM_MPI AND MPI_CXX_FOUND)
+  add_library(semform_mpi MODULE semform/mpi_plugin.cpp)
+  target_include_directories(semform_mpi PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/semform)
+  target_link_libraries(semform_mpi PRIVATE semform::validity_core semform::nurbs MPI::MPI_CXX semform_build_flags)
+  set_target_properties(semform_mpi PROPERTIES PREFIX "lib" OUTPUT_NAME semform_mpi CXX_VISIBILITY_PRESET hidden
+                        VISIBILITY_INLINES_HIDDEN ON)
+  target_link_options(semform_mpi PRIVATE -Wl,--exclude-libs,ALL -Wl,--as-needed)
+  install(TARGETS semform_mpi LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/semform)
+  add_dependencies(semform_cli semform_mpi)
+  set_source_files_properties(semform/spread.cpp PROPERTIES COMPILE_DEFINITIONS
+    "SEMFORM_MPI_PLUGIN_BUILT=\"$<TARGET_FILE:semform_mpi>\";SEMFORM_MPI_PLUGIN_INSTALLED=\"${CMAKE_INSTALL_FULL_LIBDIR}/semform/libsemform_mpi.so\"")
+  set(SEMFORM_HAVE_MPI ON PARENT_SCOPE)
+  message(STATUS "semform: MPI plugin on (${MPI_CXX_LIBRARIES})")
+else()
+  set(SEMFORM_HAVE_MPI OFF PARENT_SCOPE)
+  message(STATUS "semform: no MPI: sweep and validate-class run in one process")
+endif()
 # Where `semform serve` finds the page when run from the build tree (web/CMakeLists.txt).
 set_source_files_properties(semform/cmd_serve.cpp PROPERTIES COMPILE_DEFINITIONS
                             "SEMFORM_WEB_DIR=\"${SEMFORM_WEB_BUILD_DIR}\"")

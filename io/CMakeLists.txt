@@ -27,6 +27,7 @@ install(TARGETS semform_step LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/semform
 
 add_library(semform_io STATIC
   src/step.cpp
+  src/plugin.cpp
 )
 add_library(semform::io ALIAS semform_io)
 add_dependencies(semform_io semform_step) # whoever links the loader gets the plugin built

@@ -12,6 +12,7 @@
 #include "semform/kernel/json_writer.h"
 #include "semform/nurbs/error.h"
 #include "semform/session/session.h"
+#include "semform/session/sweep.h"
 
 #include <cmath>
 #include <cstdint>
@@ -284,6 +285,28 @@ PYBIND11_MODULE(_semform, m) {
             });
           },
           py::arg("ops"), py::arg("accept") = false, py::arg("keep_going") = false)
+      .def("sweep_size",
+           [](PySession& s, const std::string& specText) {
+             return s.run([&](Session& x) {
+               return semform::session::readSweep(
+                          semform::parseJsonText(specText, "<sweep>", semform::session::documentLimits(x.options())),
+                          "<sweep>", x.document())
+                   .samples;
+             });
+           })
+      .def(
+          "sweep",
+          [](PySession& s, const std::string& specText, const std::vector<std::size_t>& indices) {
+            return s.run([&](Session& x) {
+              // The current document in sessions of the sweep's own: the model is not moved.
+              const auto spec = semform::session::readSweep(
+                  semform::parseJsonText(specText, "<sweep>", semform::session::documentLimits(x.options())), "<sweep>",
+                  x.document());
+              return semform::dumpFinite(
+                  *semform::session::runSweep(x.document(), spec, x.options(), semform::validity::spreadHere, indices));
+            });
+          },
+          py::arg("spec"), py::arg("indices"))
       .def("undo", [](PySession& s) { return s.run([](Session& x) { return x.undo(); }); })
       .def("redo", [](PySession& s) { return s.run([](Session& x) { return x.redo(); }); })
       .def("save", [](PySession& s, const std::string& path) { s.run([&](Session& x) { x.save(path); }); })

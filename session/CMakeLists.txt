@@ -4,6 +4,7 @@ add_library(semform_session STATIC
   src/session.cpp
   src/documents.cpp
   src/scene.cpp
+  src/sweep.cpp
 )
 add_library(semform::session ALIAS semform_session)
 target_include_directories(semform_session PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)

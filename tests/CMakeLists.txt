@@ -62,6 +62,11 @@ set_tests_properties(standard_library_256 PROPERTIES ENVIRONMENT SEMFORM_CLASS_S
 
 # Tests that write STEP in the Asan build: OCCT's one-time registrations are
 # never freed (tests/lsan_occt.supp says which; full stacks so only they match).
+add_executable(session_tests session/test_sweep.cpp)
+target_link_libraries(session_tests PRIVATE semform::session TBB::tbb semform_test_common GTest::gtest_main semform_build_flags)
+target_compile_definitions(session_tests PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(session_tests DISCOVERY_TIMEOUT 60)
+
 set(SEMFORM_OCCT_TEST_PROPERTIES)
 if(SEMFORM_BUILD_TYPE_UPPER STREQUAL "ASAN")
   set(SEMFORM_OCCT_TEST_PROPERTIES PROPERTIES ENVIRONMENT
@@ -96,6 +101,14 @@ endif()
 # The Python module (PYTHON.md), with Debian's python3 and pytest.
 # In the Asan build the interpreter needs the sanitizer runtimes preloaded
 # (and leak reports off: CPython keeps its objects at exit); not under Tsan.
+# Samples spread over MPI ranks (sweep, validate-class) under mpirun -np 1, 2, 4.
+find_program(SEMFORM_MPIRUN mpirun)
+if(TARGET semform AND SEMFORM_HAVE_MPI AND SEMFORM_MPIRUN AND NOT SEMFORM_BUILD_TYPE_UPPER MATCHES "^(ASAN|TSAN)$")
+  add_test(NAME mpi COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/mpi)
+  set_tests_properties(mpi PROPERTIES TIMEOUT 600 ENVIRONMENT
+                       "SEMFORM_BIN=$<TARGET_FILE:semform>;SEMFORM_SOURCE_DIR=${CMAKE_SOURCE_DIR};SEMFORM_PYTHON_DIR=${SEMFORM_PYTHON_DIR}")
+endif()
+
 if(TARGET semform_python AND NOT SEMFORM_BUILD_TYPE_UPPER STREQUAL "TSAN")
   add_test(NAME python_module
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)

@@ -256,12 +256,13 @@ const char* kUsage =
     "  edit MODEL OPS [--out FILE]          apply operations with validity maintenance; refused ones roll back\n"
     "  validate-class LIBRARY CLASS         sample a class's parameter space; where does the class itself fail\n"
     "  serve MODEL [--port N]               the Model Validity Manager in the browser (page and JSON API)\n"
+    "  sweep MODEL SWEEP.json               the model at many parameter values, valid or not (MPI: mpirun -np K)\n"
     "\n"
     "common options: --json, --quiet, --threads N, --voxel-size H, --memory MiB, --help\n"
     "exit codes: 0 success/valid, 1 model invalid, 2 bad input or usage, 3 internal error\n";
 
-const char* const kCommandNames[] = {"nurbs", "solve", "cells", "export",        "render",
-                                     "check", "edit",  "serve", "validate-class"};
+const char* const kCommandNames[] = {"nurbs", "solve", "cells", "export",         "render",
+                                     "check", "edit",  "serve", "validate-class", "sweep"};
 } // namespace
 
 namespace semform::cli {

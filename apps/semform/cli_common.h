@@ -136,6 +136,7 @@ int runCheck(std::vector<std::string> args);
 int runEdit(std::vector<std::string> args);
 int runValidateClass(std::vector<std::string> args);
 int runServe(std::vector<std::string> args);
+int runSweep(std::vector<std::string> args);
 /// For the server's fuzz target: `semform serve MODEL` on a free loopback
 /// port in this process (started on the first call), without its Host rule;
 /// returns the port.

@@ -6,6 +6,7 @@
 #include "semform/session/session.h"
 #include "semform/validity/checker.h"
 #include "semform/validity/class_validation.h"
+#include "spread.h"
 
 #include <cstdio>
 #include <iostream>
@@ -13,6 +14,7 @@
 namespace semform::cli {
 
 namespace {
+int validateClassCommand(const std::vector<std::string>& args);
 const char* kCheckUsage = "semform check MODEL [--json] [--voxel-size H] [--voxel-only] [--threads N]";
 
 /// The report as `--json` (`document`, made by the session's code) or as text.
@@ -62,6 +64,12 @@ int runEdit(std::vector<std::string> args) {
 }
 
 int runValidateClass(std::vector<std::string> args) {
+  const SilentRank silent;
+  return guarded([&] { return validateClassCommand(args); });
+}
+
+namespace {
+int validateClassCommand(const std::vector<std::string>& args) {
   CommandLine cl("semform validate-class LIBRARY CLASS [--samples N] [--seed S] [--json] [--threads N]",
                  "\n\nSamples the class's parameter space (within its ranges and algebraic constraints, a fixed seed)\n"
                  "and reports where the class itself fails — solver, self-intersection, curvature, continuity —\n"
@@ -78,12 +86,16 @@ int runValidateClass(std::vector<std::string> args) {
   const int samples = n.empty() ? 64 : static_cast<int>(wholeNumberOption(n, "--samples", 1, 1000000));
   const auto s = seed.empty() ? std::uint64_t{1}
                               : static_cast<std::uint64_t>(wholeNumberOption(seed, "--seed", 0, 9007199254740992LL));
-  const validity::ClassValidation v = validity::validateClass(readModel(library), className, samples, s);
+  const auto answer = validity::validateClass(readModel(library), className, samples, s, processSpread());
+  if (!answer)
+    return kExitOk; // another rank writes it
+  const validity::ClassValidation& v = *answer;
   if (common.json)
     printJson(validity::toJson(v));
   else if (!common.quiet)
     std::cout << validity::describe(v);
   return v.valid == v.samples ? kExitOk : kExitInvalid;
 }
+} // namespace
 
 } // namespace semform::cli

@@ -15,7 +15,7 @@ int run(std::vector<std::string> args) {
     static const std::pair<const char*, Command> kCommands[] = {
         {"cells", runCells}, {"export", runExport}, {"render", runRender},
         {"check", runCheck}, {"edit", runEdit},     {"validate-class", runValidateClass},
-        {"serve", runServe}};
+        {"serve", runServe}, {"sweep", runSweep}};
     for (const auto& [name, command] : kCommands)
       if (cmd == name)
         return command(std::move(args));

@@ -6,6 +6,7 @@
 
 #include "semform/io/step.h"
 
+#include "semform/io/plugin.h"
 #include "semform/nurbs/error.h"
 #include "step_plugin.h"
 
@@ -18,37 +19,7 @@ namespace semform::io {
 
 namespace {
 
-namespace fs = std::filesystem;
-
 constexpr const char* kPluginName = "libsemform_step.so";
-
-/// Where the plugin may be, in order: SEMFORM_STEP_PLUGIN when set (that file
-/// only); installed beside the program or library this code is linked into
-/// (bin/ → lib/semform/, lib/ → lib/semform/); where this build put it; and
-/// the install prefix semform was configured with.
-std::vector<fs::path> candidates() {
-  if (const char* env = std::getenv("SEMFORM_STEP_PLUGIN"); env && *env)
-    return {fs::path(env)};
-  std::vector<fs::path> out;
-  const auto add = [&](const fs::path& p) {
-    for (const auto& q : out)
-      if (q == p)
-        return;
-    out.push_back(p);
-  };
-  std::error_code ec;
-  if (const fs::path exe = fs::canonical("/proc/self/exe", ec); !ec)
-    add((exe.parent_path() / ".." / "lib" / "semform" / kPluginName).lexically_normal());
-  Dl_info info{};
-  if (::dladdr(reinterpret_cast<void*>(&candidates), &info) && info.dli_fname && *info.dli_fname)
-    if (const fs::path self = fs::canonical(info.dli_fname, ec); !ec) {
-      add((self.parent_path() / ".." / "lib" / "semform" / kPluginName).lexically_normal());
-      add(self.parent_path() / "semform" / kPluginName);
-    }
-  add(fs::path(SEMFORM_STEP_PLUGIN_BUILT));
-  add(fs::path(SEMFORM_STEP_PLUGIN_INSTALLED));
-  return out;
-}
 
 struct Plugin {
   detail::StepEntry entry = nullptr;
@@ -59,26 +30,11 @@ const Plugin& plugin() {
   static Plugin p;
   static std::once_flag once;
   std::call_once(once, [] {
-    std::string tried;
-    for (const auto& c : candidates()) {
-      tried += (tried.empty() ? "" : ", ") + c.string();
-      std::error_code ec;
-      if (!fs::exists(c, ec))
-        continue;
-      // Never closed: OCCT's registrations live until the process ends.
-      void* h = ::dlopen(c.c_str(), RTLD_NOW | RTLD_LOCAL);
-      if (!h) {
-        const char* e = ::dlerror();
-        p.why = c.string() + " does not load (" + (e ? e : "unknown error") + ")";
-        return;
-      }
-      p.entry = reinterpret_cast<detail::StepEntry>(::dlsym(h, detail::kStepEntry));
-      if (!p.entry)
-        p.why = c.string() + " has no entry point " + detail::kStepEntry;
-      return;
-    }
-    p.why = std::string(kPluginName) + " (Open CASCADE's translator) was not found; looked for " + tried +
-            " (SEMFORM_STEP_PLUGIN names it)";
+    p.entry = reinterpret_cast<detail::StepEntry>(
+        loadPluginEntry({kPluginName, "SEMFORM_STEP_PLUGIN", SEMFORM_STEP_PLUGIN_BUILT, SEMFORM_STEP_PLUGIN_INSTALLED},
+                        detail::kStepEntry, RTLD_NOW | RTLD_LOCAL, &p.why));
+    if (!p.entry && p.why.rfind("not found", 0) == 0)
+      p.why = std::string(kPluginName) + " (Open CASCADE's translator) was " + p.why;
   });
   return p;
 }

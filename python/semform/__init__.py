@@ -174,6 +174,34 @@ class Model:
         text = _json.dumps(_plain(list(ops), "<operations>"), allow_nan=False)
         return _json.loads(self._s.apply(text, accept, keep_going))
 
+    def sweep(self, spec, *, indices=None):
+        """The current model at many parameter values, as ``semform sweep
+        --json`` (one process; for MPI run the CLI under ``mpirun``, or
+        share ``indices`` among mpi4py ranks: examples/mpi4py_sweep.py).
+        ``spec`` is the sweep document (a dict, CLI.md): ``{"parameters":
+        {"<feature>.<parameter>": {"range": [a, b], "samples": n} |
+        {"values": [...]}}, "method": "grid" | "random", "samples": N,
+        "seed": S}``. ``indices``: only these samples (increasing), else
+        all. The model itself is not changed."""
+        text = _json.dumps(_plain(spec, "<sweep>"), allow_nan=False)
+        if indices is None:
+            chosen = []
+        else:
+            chosen = []
+            for n, i in enumerate(indices):
+                v = _plain(i, "indices")
+                if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                    raise InputError("indices[%d]: a sample index is a whole number >= 0, got %r" % (n, i))
+                chosen.append(v)
+            if not chosen:
+                raise InputError("indices: name at least one sample (or leave indices out for all)")
+        return _json.loads(self._s.sweep(text, chosen))
+
+    def sweep_size(self, spec):
+        """How many samples the sweep document ``spec`` describes (read as
+        :meth:`sweep` reads it, errors included)."""
+        return self._s.sweep_size(_json.dumps(_plain(spec, "<sweep>"), allow_nan=False))
+
     def undo(self):
         """One committed operation back; False when there is none."""
         return self._s.undo()

@@ -436,3 +436,36 @@ def test_tied_parameters_change_together_atomically():
     radii = {f["id"]: f["params"]["radius"] for f in m.document()["features"] if f["id"].startswith("hole")}
     assert radii == {"hole_left": 6, "hole_right": 6}
     assert m.undo() and m.revision == 0  # one step back undoes the whole group
+
+
+# Model.sweep (PYTHON.md): the CLI's answer, the model left where it was,
+# a share of the samples, errors with pointers.
+def test_sweep_answers_as_the_cli_and_leaves_the_model_alone():
+    model_path = os.path.join(EXAMPLES, "blind_hole.json")
+    sweep_path = os.path.join(EXAMPLES, "sweeps", "blind_hole_depths.json")
+    m = semform.Model.load(model_path)
+    with open(sweep_path) as f:
+        spec = json.load(f)
+    before = canonical(m.document())
+    got = m.sweep(spec)
+    assert canonical(m.document()) == before and m.revision == 0
+    cli = cli_json("sweep", model_path, sweep_path)
+    strip = lambda a: [{k: v for k, v in s.items() if k != "seconds"} for s in a["samples"]]
+    assert strip(got) == strip(cli)
+    assert got["valid_fraction"] == cli["valid_fraction"] == 18 / 24
+    assert [s["valid"] for s in got["samples"]] == [s["params"]["hole.depth"] < 20 for s in got["samples"]]
+    assert m.sweep_size(spec) == 24
+    part = m.sweep(spec, indices=[np.int64(17), 18])
+    assert [s["index"] for s in part["samples"]] == [17, 18]
+    assert [s["valid"] for s in part["samples"]] == [True, False]
+    # The sweep reads the model as it stands now: a 30 mm block takes every depth up to 25.
+    m.apply({"op": "modify", "feature": "block", "params": {"height": 30}})
+    assert all(s["valid"] for s in m.sweep(spec)["samples"])
+    with pytest.raises(semform.InputError, match=r"<sweep>#/parameters/hole\.dpth.*did you mean 'depth'"):
+        m.sweep({"parameters": {"hole.dpth": {"values": [3]}}})
+    with pytest.raises(semform.InputError, match=r"<sweep>#/parameters/hole\.depth/values/1.*finite"):
+        m.sweep({"parameters": {"hole.depth": {"values": [3, float("nan")]}}})
+    with pytest.raises(semform.InputError, match=r"indices\[0\]"):
+        m.sweep(spec, indices=[-1])
+    with pytest.raises(semform.InputError, match=r"indices\[1\].*increasing"):
+        m.sweep(spec, indices=[4, 2])

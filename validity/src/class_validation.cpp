@@ -46,6 +46,11 @@ std::optional<std::vector<double>> sampleValues(const FeatureClass& c, std::uint
 
 ClassValidation validateClass(const ModelDocument& library, const std::string& className, int samples,
                               std::uint64_t seed) {
+  return *validateClass(library, className, samples, seed, spreadHere);
+}
+
+std::optional<ClassValidation> validateClass(const ModelDocument& library, const std::string& className, int samples,
+                                             std::uint64_t seed, const Spread& spread) {
   const FeatureClass* c = library.findClass(className);
   if (!c) {
     std::string known;
@@ -62,42 +67,65 @@ ClassValidation validateClass(const ModelDocument& library, const std::string& c
                          "it in a model with semform check");
   if (samples < 1)
     throw InputError("samples", "the number of samples must be at least 1");
+  // Each sample's result as text (what a spread carries between
+  // processes): feasible, its values, its violations.
+  const ChunkWork work = [&](std::size_t begin, std::size_t end) {
+    std::vector<std::string> texts(end - begin);
+    ProgressStage progress("validating samples", end - begin);
+    tbb::parallel_for(begin, end, [&](std::size_t k) {
+      struct Step {
+        ProgressStage& p;
+        ~Step() { p.step(); }
+      } step{progress};
+      nlohmann::ordered_json r;
+      const auto v = sampleValues(*c, seed, static_cast<int>(k));
+      r["feasible"] = v.has_value();
+      if (v) {
+        r["values"] = *v;
+        ModelDocument doc;
+        doc.path = library.path;
+        doc.units = library.units;
+        doc.sampling = library.sampling;
+        doc.classes = library.classes;
+        FeatureInstance f;
+        f.id = "sample";
+        f.className = className;
+        for (std::size_t i = 0; i < c->parameters.size(); ++i)
+          f.params.emplace_back(c->parameters[i].name, (*v)[i]);
+        f.placement = Placement{};
+        doc.features.push_back(f);
+        CheckOptions o;
+        o.geometryOnly = true;
+        o.hints = false;
+        Checker checker(o);
+        r["violations"] = nlohmann::ordered_json::array();
+        for (const auto& x : checkDocument(doc, checker).violations)
+          r["violations"].push_back(toJson(x));
+      }
+      texts[k - begin] = r.dump();
+    });
+    return texts;
+  };
+  const auto texts = spread(static_cast<std::size_t>(samples), work);
+  if (!texts)
+    return std::nullopt;
   struct Result {
     bool feasible = false;
     std::vector<double> values;
     std::vector<Violation> violations;
   };
-  std::vector<Result> res(static_cast<std::size_t>(samples));
-  ProgressStage progress("validating samples", static_cast<std::size_t>(samples));
-  tbb::parallel_for(0, samples, [&](int k) {
-    struct Step {
-      ProgressStage& p;
-      ~Step() { p.step(); }
-    } step{progress};
-    Result& r = res[static_cast<std::size_t>(k)];
-    const auto v = sampleValues(*c, seed, k);
-    if (!v)
-      return;
-    r.feasible = true;
-    r.values = *v;
-    ModelDocument doc;
-    doc.path = library.path;
-    doc.units = library.units;
-    doc.sampling = library.sampling;
-    doc.classes = library.classes;
-    FeatureInstance f;
-    f.id = "sample";
-    f.className = className;
-    for (std::size_t i = 0; i < c->parameters.size(); ++i)
-      f.params.emplace_back(c->parameters[i].name, (*v)[i]);
-    f.placement = Placement{};
-    doc.features.push_back(f);
-    CheckOptions o;
-    o.geometryOnly = true;
-    o.hints = false;
-    Checker checker(o);
-    r.violations = checkDocument(doc, checker).violations;
-  });
+  std::vector<Result> res;
+  res.reserve(texts->size());
+  for (const auto& t : *texts) {
+    const auto j = nlohmann::ordered_json::parse(t);
+    Result& r = res.emplace_back();
+    r.feasible = j.at("feasible").get<bool>();
+    if (r.feasible) {
+      r.values = j.at("values").get<std::vector<double>>();
+      for (const auto& x : j.at("violations"))
+        r.violations.push_back(violationFromJson(x));
+    }
+  }
   ClassValidation out;
   out.className = className;
   std::map<std::string, std::vector<char>> fails; // kind -> per feasible sample

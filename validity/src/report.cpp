@@ -2,6 +2,7 @@
 
 #include <iterator>
 #include <sstream>
+#include <stdexcept>
 
 namespace semform::validity {
 
@@ -88,6 +89,62 @@ json toJson(const Violation& v) {
   for (const auto& h : v.hints)
     j["hints"].push_back(toJson(h));
   return j;
+}
+
+namespace {
+template <std::size_t N> int nameIndex(const char* const (&names)[N], const std::string& name, const char* what) {
+  for (std::size_t k = 0; k < N; ++k)
+    if (name == names[k])
+      return static_cast<int>(k);
+  throw std::invalid_argument(std::string("unknown ") + what + " '" + name + "'");
+}
+Vec3 vec(const json& a) {
+  return {a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>()};
+}
+std::string textOrEmpty(const json& j, const char* key) {
+  const auto it = j.find(key);
+  return it == j.end() || it->is_null() ? std::string() : it->get<std::string>();
+}
+} // namespace
+
+Hint hintFromJson(const json& j) {
+  Hint h;
+  h.action = j.at("action").get<std::string>();
+  h.feature = textOrEmpty(j, "feature");
+  h.parameter = textOrEmpty(j, "parameter");
+  if (const auto it = j.find("interval"); it != j.end())
+    h.interval = std::make_pair(it->at(0).get<double>(), it->at(1).get<double>());
+  h.className = textOrEmpty(j, "class");
+  if (const auto it = j.find("features"); it != j.end())
+    h.features = it->get<std::vector<std::string>>();
+  return h;
+}
+
+Violation violationFromJson(const json& j) {
+  try {
+    Violation v;
+    v.kind = static_cast<ViolationKind>(nameIndex(kKindNames, j.at("kind").get<std::string>(), "kind"));
+    v.feature = textOrEmpty(j, "feature");
+    v.className = textOrEmpty(j, "class");
+    v.faces = j.at("faces").get<std::vector<std::string>>();
+    v.cells = j.at("cells").get<std::vector<int>>();
+    if (const json& b = j.at("bbox"); !b.is_null())
+      v.bbox = nurbs::Box3{vec(b.at(0)), vec(b.at(1))};
+    if (const auto it = j.find("location"); it != j.end())
+      v.location = vec(*it);
+    if (const auto it = j.find("constraints"); it != j.end())
+      v.constraints = it->get<std::vector<std::string>>();
+    v.stage = static_cast<Stage>(nameIndex(kStageNames, j.at("stage").get<std::string>(), "stage"));
+    const std::string d = j.at("confirmed").get<std::string>();
+    v.confirmed = d == "exact" ? Decision::Exact : d == "voxel" ? Decision::Voxel : Decision::Undecided;
+    v.evidence = textOrEmpty(j, "evidence");
+    v.message = j.at("message").get<std::string>();
+    for (const auto& h : j.at("hints"))
+      v.hints.push_back(hintFromJson(h));
+    return v;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::invalid_argument(std::string("not a violation document: ") + e.what());
+  }
 }
 
 json toJson(const Report& r) {

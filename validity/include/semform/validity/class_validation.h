@@ -2,9 +2,11 @@
 
 #include "semform/kernel/model_document.h"
 #include "semform/validity/report.h"
+#include "semform/validity/spread.h"
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -54,6 +56,11 @@ struct ClassValidation {
 /// parallel. Throws InputError for an unknown class or samples < 1.
 ClassValidation validateClass(const ModelDocument& library, const std::string& className, int samples,
                               std::uint64_t seed = 1);
+/// The same with the samples spread as `spread` says (over MPI ranks:
+/// apps/semform/spread.h); the answer on the process that writes it, the
+/// same whatever the spread, nullopt on the others.
+std::optional<ClassValidation> validateClass(const ModelDocument& library, const std::string& className, int samples,
+                                             std::uint64_t seed, const Spread& spread);
 
 nlohmann::ordered_json toJson(const ClassValidation& v);
 /// A summary a class designer can act on (thesis §5.3): failure rates and

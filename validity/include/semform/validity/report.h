@@ -115,6 +115,11 @@ struct Report {
 
 nlohmann::ordered_json toJson(const Hint& h);
 nlohmann::ordered_json toJson(const Violation& v);
+/// The inverse of toJson (a violation computed in another process comes
+/// back as it was: names, numbers and hints); std::invalid_argument when
+/// `j` is not such a document.
+Hint hintFromJson(const nlohmann::ordered_json& j);
+Violation violationFromJson(const nlohmann::ordered_json& j);
 /// {"valid": ..., "violations": [...]} (+ "operation" when set).
 nlohmann::ordered_json toJson(const Report& r);
 /// A readable multi-line description of a report.
