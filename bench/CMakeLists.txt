@@ -68,3 +68,13 @@ target_link_libraries(bench_startup PRIVATE benchmark::benchmark semform_build_f
 target_compile_definitions(bench_startup PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SEMFORM_BIN="$<TARGET_FILE:semform>"
                                                  SEMFORM_WHOLE="$<TARGET_FILE:semform_whole>")
 add_dependencies(bench_startup semform semform_engine semform_whole)
+
+# Sweeps over MPI ranks (issue 28): mpirun -np K semform sweep against K = 1.
+find_program(SEMFORM_BENCH_MPIRUN mpirun)
+if(SEMFORM_HAVE_MPI AND SEMFORM_BENCH_MPIRUN)
+  add_executable(bench_sweep bench_sweep.cpp)
+  target_link_libraries(bench_sweep PRIVATE benchmark::benchmark nlohmann_json::nlohmann_json semform_build_flags)
+  target_compile_definitions(bench_sweep PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SEMFORM_BIN="$<TARGET_FILE:semform>"
+                                                 SEMFORM_MPIRUN="${SEMFORM_BENCH_MPIRUN}")
+  add_dependencies(bench_sweep semform semform_engine semform_mpi)
+endif()

@@ -9,6 +9,7 @@
 #include "semform/kernel/json_reader.h"
 #include "semform/nurbs/suggest.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -191,6 +192,7 @@ public:
       : model_(model), spec_(spec), options_(options) {}
 
   std::string sample(std::size_t k) {
+    std::string error = start();
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<double> values = sampleValues(spec_, k);
     json out;
@@ -200,28 +202,21 @@ public:
       params[spec_.axes[i].key()] = values[i];
     out["params"] = std::move(params);
     json violations = json::array();
-    std::string error;
     bool valid = false;
-    try {
-      if (!session_)
-        session_.emplace(model_, options_);
-      EditOptions eo;
-      eo.accept = true; // keep the sample's state, valid or not: its report is the answer
-      const EditRun run = session_->edit({sampleOperation(spec_, k, values)}, eo);
-      const validity::Report& r = run.operations.front().status == OperationResult::Status::Refused
-                                      ? run.report // did not solve: the session stayed where it was
-                                      : session_->checkReport();
-      valid = r.valid();
-      std::set<std::pair<std::string, std::string>> seen;
-      for (const auto& v : r.violations)
-        if (seen.emplace(validity::kindName(v.kind), v.feature).second)
-          violations.push_back(
-              {{"kind", validity::kindName(v.kind)}, {"feature", v.feature.empty() ? json(nullptr) : json(v.feature)}});
-    } catch (const InputError& e) {
-      error = e.what();
-    } catch (const std::bad_alloc&) {
-      error = "out of memory";
-    }
+    if (error.empty())
+      try {
+        const validity::Report r = report(k, values);
+        valid = r.valid();
+        std::set<std::pair<std::string, std::string>> seen; // (kind, feature), sorted: the same whichever path
+        for (const auto& v : r.violations)
+          seen.emplace(validity::kindName(v.kind), v.feature);
+        for (const auto& [kind, feature] : seen)
+          violations.push_back({{"kind", kind}, {"feature", feature.empty() ? json(nullptr) : json(feature)}});
+      } catch (const InputError& e) {
+        error = e.what();
+      } catch (const std::bad_alloc&) {
+        error = "out of memory";
+      }
     out["valid"] = valid;
     out["violations"] = std::move(violations);
     if (!error.empty())
@@ -231,10 +226,60 @@ public:
   }
 
 private:
+  /// The worker's session at the model as given, and whether that solves
+  /// and is valid (once per worker, not counted in any sample's time); the
+  /// error, for every sample, when the model cannot be taken at all.
+  std::string start() {
+    if (!started_) {
+      started_ = true;
+      try {
+        session_.emplace(model_, options_);
+        baseSolvable_ = session_->solvable();
+        baseValid_ = baseSolvable_ && session_->checkReport().valid();
+      } catch (const InputError& e) {
+        startError_ = e.what();
+      }
+    }
+    return startError_;
+  }
+
+  /// Sample k's report: one edit from the model as given, then undone.
+  validity::Report report(std::size_t k, const std::vector<double>& values) {
+    const Operation op = sampleOperation(spec_, k, values);
+    if (!baseSolvable_) {
+      // Nothing to edit from: the sample's document in a session of its own.
+      ModelDocument doc = model_;
+      applyToDocument(doc, op);
+      Session alone(std::move(doc), options_);
+      return alone.checkReport();
+    }
+    EditOptions eo;
+    eo.accept = true; // keep the sample's state, valid or not: its report is the answer
+    const EditRun run = session_->edit({op}, eo);
+    const OperationResult& result = run.operations.front();
+    if (result.status == OperationResult::Status::Refused)
+      return result.report; // it does not solve; the session stayed where it was
+    // From a valid model the edit's checks over what it changed (its
+    // interaction scope, every geometric stage) are the whole answer: the
+    // rest is as it was, valid. But an edit the document refuses is checked
+    // no further (the stages before solving stop it), and from an invalid
+    // model the violations it did not touch count too: then the whole check.
+    const bool documentStage =
+        std::any_of(result.report.violations.begin(), result.report.violations.end(), [](const auto& v) {
+          return v.stage == validity::Stage::Dimension || v.stage == validity::Stage::Algebraic ||
+                 v.stage == validity::Stage::ModelConstraint;
+        });
+    validity::Report r = baseValid_ && !documentStage ? result.report : session_->checkReport();
+    session_->undo(); // back to the model as given: the next sample is one edit from it
+    return r;
+  }
+
   const ModelDocument& model_;
   const SweepSpec& spec_;
   SessionOptions options_;
   std::optional<Session> session_;
+  bool started_ = false, baseSolvable_ = false, baseValid_ = false;
+  std::string startError_;
 };
 
 } // namespace
@@ -247,7 +292,7 @@ std::optional<json> runSweep(const ModelDocument& model, const SweepSpec& spec, 
                                                                  std::to_string(spec.samples) + " samples");
   options.hints = false;
   options.exactTier = false; // validity only: no overlap volumes
-  options.historyLimit = 0;
+  options.historyLimit = 1;  // each sample is undone
   Worker worker(model, spec, options);
   const std::size_t n = indices.empty() ? spec.samples : indices.size();
   const auto texts = spread(n, [&](std::size_t begin, std::size_t end) {

@@ -155,11 +155,12 @@ nlohmann::ordered_json alone(const ModelDocument& m, const session::SweepSpec& s
   o.hints = false;
   o.exactTier = false;
   session::Session fresh(doc, o);
-  nlohmann::ordered_json out = nlohmann::ordered_json::array();
-  std::set<std::pair<std::string, std::string>> seen;
+  std::set<std::pair<std::string, std::string>> seen; // the answer lists (kind, feature) once each, sorted
   for (const auto& x : fresh.checkReport().violations)
-    if (seen.emplace(validity::kindName(x.kind), x.feature).second)
-      out.push_back({{"kind", validity::kindName(x.kind)}, {"feature", x.feature}});
+    seen.emplace(validity::kindName(x.kind), x.feature);
+  nlohmann::ordered_json out = nlohmann::ordered_json::array();
+  for (const auto& [kind, feature] : seen)
+    out.push_back({{"kind", kind}, {"feature", feature}});
   return out;
 }
 
@@ -189,6 +190,30 @@ TEST(Sweep, EachSampleAnswersAsAFreshSessionOnItsDocument) {
     }
     EXPECT_GT(valid, 0) << model; // both answers occur: the comparison can fail either way
     EXPECT_LT(valid, static_cast<int>(s.samples)) << model;
+  }
+}
+
+// From an invalid model (the hole through the block) the untouched
+// violations count in every sample: the samples that leave the depth
+// alone stay invalid, those that set a blind depth are valid.
+TEST(Sweep, FromAnInvalidModelEverySampleIsCheckedWhole) {
+  ModelDocument m = readModel(kExamples + "/blind_hole.json");
+  for (auto& [name, value] : m.features[1].params)
+    if (name == "depth")
+      value = 25;
+  // Axes in the order of their names (JSON objects have none): depth, then radius.
+  const auto s = spec(R"({"parameters": {"hole.radius": {"values": [2, 3]}, "hole.depth": {"values": [10, 25]}}})", m);
+  ASSERT_EQ(s.axes[0].key(), "hole.depth");
+  const auto answer = session::runSweep(m, s, {});
+  ASSERT_TRUE(answer);
+  const std::vector<bool> expected = {true, true, false, false};
+  for (std::size_t k = 0; k < 4; ++k) {
+    const auto& x = answer->at("samples")[k];
+    EXPECT_EQ(x.at("valid").get<bool>(), expected[k]) << k;
+    nlohmann::ordered_json got = nlohmann::ordered_json::array();
+    for (const auto& v : x.at("violations"))
+      got.push_back({{"kind", v.at("kind")}, {"feature", v.at("feature")}});
+    EXPECT_EQ(got, alone(m, s, k)) << k;
   }
 }
 

@@ -32,7 +32,7 @@ struct SweepAxis {
 /// A sweep document, read and checked against the model.
 struct SweepSpec {
   enum class Method { Grid, Random } method = Method::Grid;
-  std::vector<SweepAxis> axes; ///< in document order
+  std::vector<SweepAxis> axes; ///< in the order of their names (as semform reads every JSON object)
   std::size_t samples = 0;     ///< how many samples (a grid: the product of the axes' counts)
   std::uint64_t seed = 1;      ///< random: sample k draws from its own generator seeded with (seed, k)
   std::string file;            ///< for messages
@@ -46,7 +46,8 @@ inline constexpr std::size_t kMaxSweepSamples = 10'000'000;
 /// {"range": [a, b], "samples": n} | {"values": [...]}}, "method": "grid" |
 /// "random", "samples": N, "seed": S}`. A grid takes each range's own
 /// `samples` (else the top-level `samples`) evenly spaced values, ends
-/// included, and walks them as nested loops, the first parameter slowest;
+/// included, and walks them as nested loops, the first parameter (in the
+/// order of the names: a JSON object's members have no order) slowest;
 /// a random sweep draws `samples` samples, each parameter uniform in its
 /// range or among its values. Every error is a DocumentError naming `file`
 /// and the pointer (an unknown feature or parameter with "did you mean").
