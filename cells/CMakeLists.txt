@@ -11,6 +11,7 @@ add_library(semform_cells STATIC
   src/overlaps.cpp
   src/shared_volume.cpp
   src/export.cpp
+  src/nanovdb_export.cpp
   src/render.cpp
   src/text.cpp
   src/sampling.cpp

@@ -37,9 +37,9 @@ int runExport(std::vector<std::string> args) {
   } else if (!common.quiet) {
     std::cout << "wrote " << j["vdb"].get<std::string>() << " (" << j["grids"].size() << " level sets), "
               << j["labels"].get<std::string>() << " (" << j["label_grids"].size() << " label grids), "
-              << j["ply"].get<std::string>() << " (" << j["boundary_triangles"].get<std::size_t>()
-              << " boundary triangles) and " << j["step"].get<std::string>() << " ("
-              << j["step_solids"].get<std::size_t>() << " exact solids)\n";
+              << j["nvdb"].get<std::string>() << " (NanoVDB), " << j["ply"].get<std::string>() << " ("
+              << j["boundary_triangles"].get<std::size_t>() << " boundary triangles) and "
+              << j["step"].get<std::string>() << " (" << j["step_solids"].get<std::size_t>() << " exact solids)\n";
   }
   return kExitOk;
 }

@@ -1,6 +1,7 @@
 #include "semform/cells/export.h"
 
 #include "cellular_model_internal.h"
+#include "nanovdb_export.h"
 #include "semform/nurbs/atomic_write.h"
 #include "semform/nurbs/error.h"
 
@@ -14,6 +15,8 @@
 #include <ImfOutputFile.h>
 #include <ImfStringAttribute.h>
 #include <ImfVecAttribute.h>
+#include <bit>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -23,6 +26,9 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/VolumeToMesh.h>
+#include <optional>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 namespace semform::cells {
 
@@ -115,12 +121,17 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
   // Two files because Debian's pyopenvdb cannot open Int32 grids at all (not
   // even their metadata): model.vdb stays readable there (CLI.md export).
   openvdb::GridPtrVec grids, intGrids;
-  for (const auto& f : features) {
+  for (std::size_t i = 0; i < features.size(); ++i) {
+    const auto& f = features[i];
     auto sdf = f.levelSet.impl().sdf()->deepCopy();
     sdf->setName(f.id);
     grids.push_back(sdf);
     auto faces = f.levelSet.impl().faces()->deepCopy();
     faces->setName(f.id + ".face");
+    // Which index is which face: value k is face_names[k] (-1 outside the band).
+    faces->insertMeta("face_names",
+                      openvdb::StringMetadata(
+                          nlohmann::json(i < faceNames.size() ? faceNames[i] : std::vector<std::string>{}).dump()));
     intGrids.push_back(faces);
   }
   const auto model = modelLevelSet(features);
@@ -139,10 +150,23 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
   for (const auto& f : features)
     ids.push_back(f.id);
   meta.insertMeta("features", openvdb::StringMetadata(ids.dump()));
+  // The conventions a solver needs (docs/formats.md), in the file itself.
+  meta.insertMeta("sign", openvdb::StringMetadata("negative inside the material, positive outside"));
+  meta.insertMeta("voxel_centres",
+                  openvdb::StringMetadata("voxel (i, j, k) is centred at ((i, j, k) + 1/2) * voxel_size"
+                                          " (cell-centred; the grids' transform says the same)"));
+  meta.insertMeta("background", openvdb::StringMetadata("plus or minus narrow_band * voxel_size beyond the band"));
+  meta.insertMeta("narrow_band", openvdb::Int32Metadata(features.empty() ? 0 : features.front().levelSet.narrowBand()));
+  nlohmann::json faceTable = nlohmann::json::object();
+  for (std::size_t i = 0; i < features.size() && i < faceNames.size(); ++i)
+    faceTable[features[i].id] = faceNames[i];
+  meta.insertMeta("face_names", openvdb::StringMetadata(faceTable.dump()));
   sum.vdbPath = (fs::path(dir) / "model.vdb").string();
   sum.labelsPath = (fs::path(dir) / "labels.vdb").string();
   writeVdbAtomically(sum.vdbPath, grids, meta);
   writeVdbAtomically(sum.labelsPath, intGrids, meta);
+  sum.nvdbPath = (fs::path(dir) / "model.nvdb").string();
+  detail::writeNanoVdb(sum.nvdbPath, grids);
   // --- EXR slices across one axis ---
   if (options.slicesAxis) {
     const int ax = options.slicesAxis == 'x' ? 0 : options.slicesAxis == 'y' ? 1 : options.slicesAxis == 'z' ? 2 : -1;
@@ -223,63 +247,125 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
     tris.emplace_back(q[0], q[2], q[1]);
     tris.emplace_back(q[0], q[3], q[2]);
   }
-  std::vector<std::string> labelNames;
-  std::map<std::string, int> labelIndex;
-  std::vector<int> triLabel(tris.size(), -1), triCell(tris.size(), -1);
+  // Each triangle's cell and feature face, side by side: only the features
+  // whose narrow band holds the triangle's centre are asked (their band
+  // boxes), through accessors kept per thread (a tree look-up from the root
+  // for every feature and triangle took 125 s of a 100-rod export).
   const double h = cm.voxelSize();
+  struct Band {
+    openvdb::CoordBBox box; ///< the closest-face grid's active voxels
+    const openvdb::FloatGrid* sdf = nullptr;
+    const openvdb::Int32Grid* faces = nullptr;
+  };
+  std::vector<Band> bands(features.size());
+  for (std::size_t f = 0; f < features.size(); ++f) {
+    const auto& ls = features[f].levelSet.impl();
+    if (!features[f].levelSet.occupancy())
+      continue;
+    bands[f] = {ls.faces()->evalActiveVoxelBoundingBox(), ls.sdf().get(), ls.faces().get()};
+  }
+  std::vector<int> triCell(tris.size(), -1);
+  std::vector<std::pair<int, int>> triFace(tris.size(), {-1, -1}); // (feature, B-rep face)
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, tris.size(), 4096), [&](const auto& range) {
+    using FaceAccessor = openvdb::Int32Grid::ConstAccessor;
+    using DistanceAccessor = openvdb::FloatGrid::ConstAccessor;
+    std::vector<std::optional<FaceAccessor>> faceAcc(features.size());
+    std::vector<std::optional<DistanceAccessor>> distAcc(features.size());
+    for (std::size_t t = range.begin(); t != range.end(); ++t) {
+      const openvdb::Vec3d a = pts[tris[t][0]], b = pts[tris[t][1]], c = pts[tris[t][2]];
+      const openvdb::Vec3d cen = (a + b + c) / 3.0;
+      openvdb::Vec3d n = (b - a).cross(c - a);
+      const double len = n.length();
+      if (len > 0)
+        n /= len;
+      // The material cell just inside (against the outward normal; both sides tried).
+      for (double side : {-0.5, 0.5}) {
+        const openvdb::Vec3d in = cen + side * h * n;
+        const int cell = cm.cellAt(Vec3(in.x(), in.y(), in.z()));
+        if (cell >= 0 && cm.cells()[static_cast<std::size_t>(cell)].material) {
+          triCell[t] = cell;
+          break;
+        }
+      }
+      // The feature face lying there: the feature whose surface is nearest
+      // (the first of equals, in feature order).
+      double best = 1e300;
+      for (std::size_t f = 0; f < features.size(); ++f) {
+        const Band& band = bands[f];
+        if (!band.faces)
+          continue;
+        // As LevelSet::faceId and LevelSet::distance read them (the grids' own transform).
+        const openvdb::Vec3d g = band.faces->transform().worldToIndex(cen);
+        const openvdb::Coord ijk = openvdb::Coord::round(g);
+        if (!band.box.isInside(ijk))
+          continue;
+        if (!faceAcc[f])
+          faceAcc[f].emplace(band.faces->getConstAccessor()), distAcc[f].emplace(band.sdf->getConstAccessor());
+        if (!faceAcc[f]->isValueOn(ijk))
+          continue;
+        const double d = std::abs(openvdb::tools::BoxSampler::sample(*distAcc[f], g));
+        if (d < best) {
+          best = d;
+          triFace[t] = {static_cast<int>(f), faceAcc[f]->getValue(ijk)};
+        }
+      }
+    }
+  });
+  // Face labels numbered in the order triangles first meet them.
+  std::vector<std::string> labelNames;
+  std::map<std::pair<int, int>, int> labelIndex;
+  std::vector<int> triLabel(tris.size(), -1);
   for (std::size_t t = 0; t < tris.size(); ++t) {
-    const openvdb::Vec3d a = pts[tris[t][0]], b = pts[tris[t][1]], c = pts[tris[t][2]];
-    const openvdb::Vec3d cen = (a + b + c) / 3.0;
-    openvdb::Vec3d n = (b - a).cross(c - a);
-    const double len = n.length();
-    if (len > 0)
-      n /= len;
-    // The material cell just inside (against the outward normal; both sides tried).
-    for (double s : {-0.5, 0.5}) {
-      const openvdb::Vec3d in = cen + s * h * n;
-      const int cell = cm.cellAt(Vec3(in.x(), in.y(), in.z()));
-      if (cell >= 0 && cm.cells()[static_cast<std::size_t>(cell)].material) {
-        triCell[t] = cell;
-        break;
-      }
+    const auto [f, fid] = triFace[t];
+    if (f < 0)
+      continue;
+    auto [it, added] = labelIndex.emplace(triFace[t], static_cast<int>(labelNames.size()));
+    if (added) {
+      const auto& names = faceNames[static_cast<std::size_t>(f)];
+      labelNames.push_back(features[static_cast<std::size_t>(f)].id + "." +
+                           (fid >= 0 && static_cast<std::size_t>(fid) < names.size()
+                                ? names[static_cast<std::size_t>(fid)]
+                                : std::to_string(fid)));
     }
-    // The feature face lying there: the feature whose surface is nearest.
-    double best = 1e300;
-    std::string label;
-    for (std::size_t f = 0; f < features.size(); ++f) {
-      const Vec3 p(cen.x(), cen.y(), cen.z());
-      const double d = std::abs(features[f].levelSet.distance(p));
-      const int fid = features[f].levelSet.faceId(p);
-      if (fid >= 0 && d < best) {
-        best = d;
-        const auto& names = faceNames[f];
-        label =
-            features[f].id + "." +
-            (static_cast<std::size_t>(fid) < names.size() ? names[static_cast<std::size_t>(fid)] : std::to_string(fid));
-      }
-    }
-    if (!label.empty()) {
-      auto [it, added] = labelIndex.emplace(label, static_cast<int>(labelNames.size()));
-      if (added)
-        labelNames.push_back(label);
-      triLabel[t] = it->second;
-    }
+    triLabel[t] = it->second;
   }
   sum.plyPath = (fs::path(dir) / "model.ply").string();
   sum.boundaryTriangles = tris.size();
-  writeFileAtomically(sum.plyPath, [&](std::ostream& o) {
-    o << "ply\nformat ascii 1.0\ncomment semform model boundary, voxel size " << h << " " << options.units << "\n";
-    for (std::size_t i = 0; i < labelNames.size(); ++i)
-      o << "comment face_label " << i << " " << labelNames[i] << "\n";
-    o << "element vertex " << pts.size() << "\nproperty float x\nproperty float y\nproperty float z\n";
-    o << "element face " << tris.size()
-      << "\nproperty list uchar int vertex_indices\nproperty int face_label\nproperty int cell\nend_header\n";
-    for (const auto& p : pts)
-      o << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
-    for (std::size_t t = 0; t < tris.size(); ++t)
-      o << "3 " << tris[t][0] << ' ' << tris[t][1] << ' ' << tris[t][2] << ' ' << triLabel[t] << ' ' << triCell[t]
-        << '\n';
-  });
+  writeFileAtomically(
+      sum.plyPath,
+      [&](std::ostream& o) {
+        o << "ply\nformat binary_little_endian 1.0\ncomment semform model boundary, voxel size " << h << " "
+          << options.units << "\n";
+        for (std::size_t i = 0; i < labelNames.size(); ++i)
+          o << "comment face_label " << i << " " << labelNames[i] << "\n";
+        o << "element vertex " << pts.size() << "\nproperty float x\nproperty float y\nproperty float z\n";
+        o << "element face " << tris.size()
+          << "\nproperty list uchar int vertex_indices\nproperty int face_label\nproperty int cell\nend_header\n";
+        // Little-endian as the machine is (x86-64, aarch64): the values' own bytes.
+        static_assert(std::endian::native == std::endian::little, "the PLY writer assumes a little-endian machine");
+        std::vector<char> buf;
+        buf.reserve(std::max(pts.size() * 12, tris.size() * 21));
+        const auto put = [&](const auto& v) {
+          const char* p = reinterpret_cast<const char*>(&v);
+          buf.insert(buf.end(), p, p + sizeof v);
+        };
+        for (const auto& p : pts) {
+          put(p.x());
+          put(p.y());
+          put(p.z());
+        }
+        o.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+        buf.clear();
+        for (std::size_t t = 0; t < tris.size(); ++t) {
+          put(std::uint8_t{3});
+          for (int k = 0; k < 3; ++k)
+            put(static_cast<std::int32_t>(tris[t][k]));
+          put(static_cast<std::int32_t>(triLabel[t]));
+          put(static_cast<std::int32_t>(triCell[t]));
+        }
+        o.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+      },
+      true);
   return sum;
 }
 

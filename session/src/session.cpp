@@ -640,6 +640,7 @@ json Session::exportTo(const ExportRequest& request) {
   json j;
   j["vdb"] = sum.vdbPath;
   j["labels"] = sum.labelsPath;
+  j["nvdb"] = sum.nvdbPath;
   j["ply"] = sum.plyPath;
   j["grids"] = sum.grids;
   j["label_grids"] = sum.labelGrids;

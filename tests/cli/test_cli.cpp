@@ -19,6 +19,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nanovdb/NanoVDB.h>
+#include <nanovdb/util/IO.h>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -293,11 +295,41 @@ TEST(Cli, ExportIsReadableBySimulationTools) {
   EXPECT_EQ(::pclose(vp), 0) << vpOut;
   EXPECT_NE(vpOut.find("Name: cells"), std::string::npos) << vpOut.substr(0, 500);
   EXPECT_NE(vpOut.find("Tree_int32_5_4_3"), std::string::npos);
-  // The PLY boundary: closed (every edge twice), every triangle labelled with a material cell and a face.
-  std::ifstream ply(dir / "model.ply");
+  // The face-index table: base.face's values name the base's faces.
+  EXPECT_NE(vpOut.find("face_names"), std::string::npos) << vpOut.substr(0, 2000);
+  // NanoVDB's own reader (Debian's libnanovdb-dev) opens model.nvdb: the same
+  // level sets, the same placement (voxel (i, j, k) centred at (i + 1/2)·h),
+  // the exact distance to the base's top face at voxel centres around it.
+  EXPECT_EQ(j["nvdb"], (dir / "model.nvdb").string());
+  auto handles = nanovdb::io::readGrids((dir / "model.nvdb").string());
+  ASSERT_EQ(handles.size(), 4u);
+  for (std::size_t g = 0; g < handles.size(); ++g) {
+    const nanovdb::FloatGrid* grid = handles[g].grid<float>();
+    ASSERT_NE(grid, nullptr) << g;
+    EXPECT_EQ(std::string(grid->gridName()), j["grids"][g].get<std::string>());
+    EXPECT_TRUE(grid->isLevelSet()) << grid->gridName();
+    EXPECT_DOUBLE_EQ(grid->voxelSize()[0], 0.5);
+  }
+  {
+    const nanovdb::FloatGrid* base = handles[0].grid<float>();
+    const auto acc = base->getAccessor();
+    for (double z : {18.75, 19.25, 19.75, 20.25, 20.75}) { // the base is 100 x 60 x 20 from the origin
+      const nanovdb::Vec3d ijk = base->worldToIndex(nanovdb::Vec3d(50.25, 10.25, z));
+      const nanovdb::Coord c = nanovdb::Coord::Floor(ijk + nanovdb::Vec3d(0.5)); // the voxel centred there
+      EXPECT_NEAR(ijk[2], std::round(ijk[2]), 1e-9) << z;                        // a voxel centre
+      EXPECT_NEAR(acc.getValue(c), z - 20, 1e-4) << z;
+    }
+    const nanovdb::Coord far = nanovdb::Coord::Floor(base->worldToIndex(nanovdb::Vec3d(-40, -40, -40)));
+    EXPECT_FLOAT_EQ(acc.getValue(far), 1.5f); // the background, + band · h, outside
+  }
+  // The PLY boundary (binary little-endian, CLI.md export): closed (every
+  // edge twice), every triangle labelled with a material cell and a face.
+  std::ifstream ply(dir / "model.ply", std::ios::binary);
   std::string line;
   std::size_t nv = 0, nf = 0, labels = 0;
+  bool binary = false;
   while (std::getline(ply, line) && line != "end_header") {
+    binary = binary || line == "format binary_little_endian 1.0";
     if (line.rfind("element vertex", 0) == 0)
       nv = std::stoul(line.substr(15));
     if (line.rfind("element face", 0) == 0)
@@ -305,18 +337,30 @@ TEST(Cli, ExportIsReadableBySimulationTools) {
     if (line.rfind("comment face_label", 0) == 0)
       ++labels;
   }
+  ASSERT_TRUE(binary);
   ASSERT_GT(nf, 1000u);
+  const auto read = [&](auto& v) { ply.read(reinterpret_cast<char*>(&v), sizeof v); };
   std::vector<std::array<double, 3>> v(nv);
-  for (auto& vertex : v) {
-    std::getline(ply, line);
-    std::istringstream(line) >> vertex[0] >> vertex[1] >> vertex[2];
-  }
+  for (auto& vertex : v)
+    for (double& x : vertex) {
+      float f = 0;
+      read(f);
+      x = f;
+    }
   std::map<std::pair<int, int>, int> edges;
   std::size_t unlabelled = 0, noCell = 0;
   double signedVolume = 0; // divergence theorem: positive when wound outward
   for (std::size_t i = 0; i < nf; ++i) {
-    int n, a, b, c, label, cell;
-    ply >> n >> a >> b >> c >> label >> cell;
+    std::uint8_t n = 0;
+    std::int32_t a = 0, b = 0, c = 0, label = 0, cell = 0;
+    read(n);
+    read(a);
+    read(b);
+    read(c);
+    read(label);
+    read(cell);
+    ASSERT_EQ(n, 3) << "triangle " << i;
+    ASSERT_TRUE(a >= 0 && b >= 0 && c >= 0 && static_cast<std::size_t>(std::max({a, b, c})) < nv) << "triangle " << i;
     const auto &pa = v[static_cast<std::size_t>(a)], &pb = v[static_cast<std::size_t>(b)],
                &pc = v[static_cast<std::size_t>(c)];
     signedVolume += (pa[0] * (pb[1] * pc[2] - pb[2] * pc[1]) - pa[1] * (pb[0] * pc[2] - pb[2] * pc[0]) +
@@ -327,6 +371,9 @@ TEST(Cli, ExportIsReadableBySimulationTools) {
     unlabelled += label < 0 || label >= static_cast<int>(labels);
     noCell += cell < 0;
   }
+  ASSERT_TRUE(ply.good());
+  ply.peek();
+  EXPECT_TRUE(ply.eof()) << "bytes after the last face";
   std::size_t open = 0;
   for (const auto& [e, count] : edges)
     open += count != 2;

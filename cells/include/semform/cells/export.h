@@ -18,7 +18,7 @@ struct ExportOptions {
 
 /// What an export wrote.
 struct ExportSummary {
-  std::string vdbPath, labelsPath, plyPath;
+  std::string vdbPath, labelsPath, plyPath, nvdbPath;
   std::size_t boundaryTriangles = 0;
   std::vector<std::string> grids;      ///< names in model.vdb (FloatGrid level sets), in order
   std::vector<std::string> labelGrids; ///< names in labels.vdb (Int32Grid), in order
@@ -31,7 +31,8 @@ struct ExportSummary {
 /// pyopenvdb opens — `dir/labels.vdb` — the Int32 label grid `cells`
 /// (owner-list ids) and each feature's closest-face grid (`<id>.face`) —
 /// both with file metadata: units, voxel size, the owner-list table (JSON)
-/// and the feature ids — and `dir/model.ply`: the model boundary mesh wound
+/// and the feature ids — `dir/model.nvdb`: model.vdb's level sets as
+/// NanoVDB grids (the same values, names and transforms) — and `dir/model.ply`: the model boundary mesh wound
 /// outward, each triangle labelled with the cell it bounds and the feature
 /// face lying there (`<feature>.<face>`, listed in the header). EXR slices
 /// carry their placement as `semform:*` header attributes (voxel size,
