@@ -129,9 +129,38 @@ int floorDiv(int a, int b) {
   return a >= 0 ? a / b : -((-a + b - 1) / b);
 }
 
+/// The lattice every scan-converted vertex and crossing is put on, in
+/// voxels: 2^-20 of a voxel (5·10⁻⁷ mm at h = 0.5). Voxel centres (i + 1/2)
+/// lie on it, so a face through voxel centres — a fin of identical features
+/// placed on the grid — lies exactly on them whatever the solver's 10⁻¹⁵
+/// noise, and the one tie rule (a centre on an entering face is inside, on a
+/// leaving face outside; a column on an edge takes the perturbed side)
+/// decides every such face the same way (issue 27: identical fins got 2 or 3
+/// voxels).
+constexpr double kLattice = 0x1p20;
+
+/// A world coordinate in voxels, on the lattice.
+double onLattice(double x, double h) {
+  return std::nearbyint(x / h * kLattice) / kLattice;
+}
+
 /// Index range of the voxel centres (i + 1/2)·h inside [lo, hi].
 std::pair<int, int> centreRange(double lo, double hi, double h) {
-  return {static_cast<int>(std::ceil(lo / h - 0.5)), static_cast<int>(std::floor(hi / h - 0.5))};
+  return {static_cast<int>(std::ceil(onLattice(lo, h) - 0.5)), static_cast<int>(std::floor(onLattice(hi, h) - 0.5))};
+}
+
+/// Puts the mesh's vertices on the lattice (kLattice), each moving at most
+/// half a lattice step along each axis: the mesh's certified error grows by
+/// that much.
+void snapToLattice(nurbs::TriangleMesh& mesh, double h) {
+  for (auto& v : mesh.vertices)
+    for (int a = 0; a < 3; ++a)
+      v[a] = onLattice(v[a], h) * h;
+  const double moved = std::sqrt(3.0) * 0.5 * h / kLattice;
+  mesh.errorBound += moved;
+  mesh.regionErrorBound += moved;
+  for (float& b : mesh.triangleBounds)
+    b = std::nextafter(static_cast<float>(b + moved), std::numeric_limits<float>::infinity());
 }
 
 InputError keyRangeError() {
@@ -542,8 +571,8 @@ FeatureBlocks blocksOf(const Occupancy& occ, double maxBlocks) {
               enter = c->t;
             if (before > 0 && wind <= 0) {
               // Voxels k with (k + 1/2)·h in [enter, c->t).
-              const int ka = std::max(static_cast<int>(std::ceil(enter / h - 0.5)), k0);
-              const int kb = std::min(static_cast<int>(std::ceil(c->t / h - 0.5)) - 1, k1);
+              const int ka = std::max(static_cast<int>(std::ceil(onLattice(enter, h) - 0.5)), k0);
+              const int kb = std::min(static_cast<int>(std::ceil(onLattice(c->t, h) - 0.5)) - 1, k1);
               for (int k = ka; k <= kb;) {
                 const int bz = floorDiv(k, kBlockDim);
                 const int lz0 = k - bz * kBlockDim, lz1 = std::min(kb - bz * kBlockDim, kBlockDim - 1);
@@ -685,6 +714,7 @@ std::shared_ptr<const Occupancy> scanConvert(nurbs::TriangleMesh mesh, double h,
   occ->h = h;
   occ->brep = std::move(brep);
   occ->tolerance = tolerance;
+  snapToLattice(mesh, h);
   boundsOf(mesh, *occ);
   const nurbs::Vec3 span = (occ->bounds.hi - occ->bounds.lo) / h; // in voxels
   const double cols = span.x() * span.y() + span.y() * span.z() + span.z() * span.x();

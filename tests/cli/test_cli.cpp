@@ -1092,3 +1092,20 @@ TEST(Cli, ValidateClassCountsAreWholeNumbers) {
   EXPECT_EQ(ok.code, 0) << ok.err;
   EXPECT_EQ(nlohmann::json::parse(ok.out)["samples"], 2);
 }
+
+// Issue 27: faces lying on voxel centres are decided by one rule, so
+// identical fins get identical voxels wherever they sit on the grid (their
+// attachment points carry the solver's 1e-15 noise; before, the fins of
+// this heat sink got 2935, 3200 or 2400 mm³).
+TEST(Cli, IdenticalFinsOnVoxelCentresGetIdenticalVoxels) {
+  const CliRun r = run("cells " + kSrc + "/examples/heat_sink.json --json --voxel-only");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  int fins = 0;
+  for (const auto& c : j["cells"])
+    if (c["owners"].size() == 1 && c["owners"][0].get<std::string>().rfind("fin", 0) == 0) {
+      ++fins;
+      EXPECT_EQ(c["volume"].get<double>(), 3200.0) << c["owners"][0]; // 80 × 2 × 20: 4 voxels thick, faces on centres
+    }
+  EXPECT_EQ(fins, 9);
+}

@@ -9,6 +9,8 @@
 #include "semform/validity/checker.h"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <random>
 #include <set>
 #include <sstream>
@@ -81,7 +83,11 @@ std::optional<ClassValidation> validateClass(const ModelDocument& library, const
       const auto v = sampleValues(*c, seed, static_cast<int>(k));
       r["feasible"] = v.has_value();
       if (v) {
-        r["values"] = *v;
+        // Bit for bit (a range spanning the doubles draws infinities, which JSON cannot hold).
+        std::vector<std::uint64_t> bits;
+        for (const double x : *v)
+          bits.push_back(std::bit_cast<std::uint64_t>(x));
+        r["values"] = bits;
         ModelDocument doc;
         doc.path = library.path;
         doc.units = library.units;
@@ -121,7 +127,8 @@ std::optional<ClassValidation> validateClass(const ModelDocument& library, const
     Result& r = res.emplace_back();
     r.feasible = j.at("feasible").get<bool>();
     if (r.feasible) {
-      r.values = j.at("values").get<std::vector<double>>();
+      for (const auto& b : j.at("values"))
+        r.values.push_back(std::bit_cast<double>(b.get<std::uint64_t>()));
       for (const auto& x : j.at("violations"))
         r.violations.push_back(violationFromJson(x));
     }

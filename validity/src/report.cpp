@@ -1,6 +1,7 @@
 #include "semform/validity/report.h"
 
 #include <iterator>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -98,8 +99,12 @@ template <std::size_t N> int nameIndex(const char* const (&names)[N], const std:
       return static_cast<int>(k);
   throw std::invalid_argument(std::string("unknown ") + what + " '" + name + "'");
 }
+/// A number as toJson wrote it: null stands for a value JSON cannot hold (not finite).
+double number(const json& x) {
+  return x.is_null() ? std::numeric_limits<double>::quiet_NaN() : x.get<double>();
+}
 Vec3 vec(const json& a) {
-  return {a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>()};
+  return {number(a.at(0)), number(a.at(1)), number(a.at(2))};
 }
 std::string textOrEmpty(const json& j, const char* key) {
   const auto it = j.find(key);
@@ -113,7 +118,7 @@ Hint hintFromJson(const json& j) {
   h.feature = textOrEmpty(j, "feature");
   h.parameter = textOrEmpty(j, "parameter");
   if (const auto it = j.find("interval"); it != j.end())
-    h.interval = std::make_pair(it->at(0).get<double>(), it->at(1).get<double>());
+    h.interval = std::make_pair(number(it->at(0)), number(it->at(1)));
   h.className = textOrEmpty(j, "class");
   if (const auto it = j.find("features"); it != j.end())
     h.features = it->get<std::vector<std::string>>();
