@@ -105,7 +105,7 @@ TEST(Validity, DimensionAlgebraicAndModelConstraints) {
   const Violation* dim = find(r, "dimension", "h2");
   ASSERT_NE(dim, nullptr) << kinds(r);
   ASSERT_FALSE(dim->hints.empty());
-  EXPECT_EQ(dim->hints[0].action, "set_parameter");
+  EXPECT_EQ(dim->hints[0].action, "within_range"); // the declared range, not a checked interval
   EXPECT_EQ(dim->hints[0].parameter, "radius");
   EXPECT_EQ(*dim->hints[0].interval, std::make_pair(0.2, 100.0));
   EXPECT_EQ(find(r, "dimension", "hole"), nullptr);
@@ -481,6 +481,7 @@ TEST(Validity, AnOutOfRangeEditIsRefusedOnTheDocumentAlone) {
   const Violation* dim = find(e.report, "dimension", "hole");
   ASSERT_NE(dim, nullptr) << kinds(e.report);
   ASSERT_EQ(dim->hints.size(), 1u);
+  EXPECT_EQ(dim->hints[0].action, "within_range"); // not offered as valid: not checked on the geometry
   EXPECT_EQ(dim->hints[0].parameter, "radius");
   ASSERT_TRUE(dim->hints[0].interval.has_value());
   EXPECT_EQ(dim->hints[0].interval->first, 0.2);

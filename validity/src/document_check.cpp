@@ -57,7 +57,10 @@ std::vector<Violation> parameterViolations(const FeatureClass& c, const std::str
     Violation v = violation(ViolationKind::Dimension, Stage::Dimension);
     v.message = featureId + " (" + c.name + "): " + p.name + " = " + shortNumber(values[k]) +
                 " is outside its range [" + shortNumber(p.range->first) + ", " + shortNumber(p.range->second) + "]";
-    v.hints.push_back({"set_parameter", featureId, p.name, *p.range, "", {}});
+    // The declared range, not a checked interval: the range's end may itself
+    // be invalid on this model, and checking it would cost the geometric
+    // pipeline this stage exists to spare (docs/decisions.md).
+    v.hints.push_back({"within_range", featureId, p.name, *p.range, "", {}});
     out.push_back(std::move(v));
   }
   for (const Relation& r : c.algebraic) {

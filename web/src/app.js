@@ -346,6 +346,15 @@ function hintAction(h) {
     return { label: `Set ${key} = ${fmt(v)}`, title: `valid within [${fmt(lo)}, ${fmt(hi)}]`,
       ops: [{ op: 'modify', feature: h.feature, params: { [h.parameter]: v } }], tried: { [key]: v } };
   }
+  if (h.action === 'within_range' && h.interval) {
+    // The declared range: its end is allowed, not known valid (it is checked when tried).
+    const [lo, hi] = h.interval;
+    const key = `${h.feature}.${h.parameter}`;
+    const wanted = state.attempt && key in state.attempt.tried ? state.attempt.tried[key] : lo;
+    const v = Math.min(hi, Math.max(lo, wanted));
+    return { label: `Try ${key} = ${fmt(v)}`, title: `its range is [${fmt(lo)}, ${fmt(hi)}]; checked when tried`,
+      ops: [{ op: 'modify', feature: h.feature, params: { [h.parameter]: v } }], tried: { [key]: v } };
+  }
   if (h.action === 'set_together' && h.interval) {
     // A model relation ties the parameter to the one tried: both in one group.
     const key = `${h.feature}.${h.parameter}`;

@@ -17,7 +17,11 @@ struct Hint {
   /// `set_parameter` (with `interval`), `set_together` (`parameter` set to
   /// `interval`'s one value in the same group as the refused edit: a model
   /// relation ties them), `replace_class` (with `className`),
-  /// `remove_feature`, `remove_dependents` (with `features`).
+  /// `remove_feature`, `remove_dependents` (with `features`),
+  /// `within_range` (`parameter`'s declared range as `interval`: a value
+  /// outside it was refused before any geometry was checked, so the range's
+  /// values are allowed but not known valid; every `set_parameter` interval
+  /// is checked valid).
   std::string action;
   std::string feature;
   std::string parameter;
