@@ -218,21 +218,116 @@ std::size_t memoryBudget(std::size_t requested) {
   return physicalMemoryBytes() / 4;
 }
 
+namespace {
+
+/// One B-rep as the pair estimate reads it: per face its refined-mesh bytes
+/// (estimateContactBytes' share) and its control net's quads (centre, area).
+struct ContactFaces {
+  nurbs::Box3 box;
+  struct Face {
+    double bytes = 0, area = 0;
+    double seamBytes = 0; ///< the whole face refined to the finest tolerance (kContactTriangle)
+    std::vector<std::pair<nurbs::Vec3, double>> quads;
+  };
+  std::vector<Face> faces;
+};
+
+ContactFaces contactFaces(const nurbs::Brep& brep, double h) {
+  ContactFaces c;
+  c.box = brep.controlBounds();
+  for (const auto& f : brep.faces()) {
+    ContactFaces::Face cf;
+    cf.bytes = tessellationBytes(f.surface, h * kFinestTolerance, kPairTriangle);
+    cf.seamBytes = tessellationBytes(f.surface, h * kFinestTolerance, kContactTriangle);
+    const auto& s = f.surface;
+    for (std::size_t i = 0; i + 1 < s.countU(); ++i)
+      for (std::size_t j = 0; j + 1 < s.countV(); ++j) {
+        const nurbs::Vec3 a = s.controlPoint(i, j), b = s.controlPoint(i + 1, j), d = s.controlPoint(i + 1, j + 1),
+                          e = s.controlPoint(i, j + 1);
+        const double area = 0.5 * ((d - a).cross(e - b)).norm();
+        cf.quads.emplace_back(0.25 * (a + b + d + e), area);
+        cf.area += area;
+      }
+    c.faces.push_back(std::move(cf));
+  }
+  return c;
+}
+
+/// The refined-mesh bytes of `a`'s faces near `other`: each face's share in
+/// the part of its control net within `other`'s box grown by `margin` (the
+/// tier refines only where the two can meet).
+double nearBytes(const ContactFaces& a, const nurbs::Box3& other, double margin) {
+  double out = 0;
+  for (const auto& f : a.faces) {
+    if (!(f.area > 0)) {
+      out += f.bytes;
+      continue;
+    }
+    double inside = 0;
+    for (const auto& [centre, area] : f.quads)
+      if ((centre.array() >= other.lo.array() - margin).all() && (centre.array() <= other.hi.array() + margin).all())
+        inside += area;
+    out += f.bytes * inside / f.area;
+  }
+  return out;
+}
+
+/// A B-rep refined whole to the finest tolerance (along a seam it meets another everywhere).
+double seamBytes(const ContactFaces& a) {
+  double out = 0;
+  for (const auto& f : a.faces)
+    out += f.seamBytes;
+  return out;
+}
+
+} // namespace
+
+double exactTierTransientBytes(const std::vector<const nurbs::Brep*>& breps, double voxelSize,
+                               const std::vector<char>& tangent) {
+  std::vector<ContactFaces> cs;
+  cs.reserve(breps.size());
+  for (const nurbs::Brep* b : breps)
+    cs.push_back(contactFaces(*b, voxelSize));
+  // Candidate pairs: boxes meeting (grown by a voxel), swept along x.
+  const double margin = voxelSize;
+  std::vector<std::size_t> order(cs.size());
+  for (std::size_t i = 0; i < order.size(); ++i)
+    order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return cs[a].box.lo.x() < cs[b].box.lo.x(); });
+  double largest = 0;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const ContactFaces& a = cs[order[k]];
+    for (std::size_t l = k + 1; l < order.size() && cs[order[l]].box.lo.x() <= a.box.hi.x() + 2 * margin; ++l) {
+      const ContactFaces& b = cs[order[l]];
+      if (((a.box.lo.array() - 2 * margin) > b.box.hi.array()).any() ||
+          ((b.box.lo.array() - 2 * margin) > a.box.hi.array()).any())
+        continue;
+      // A B-rep built tangent to another (a blend on its faces) meets it
+      // along a whole seam, refined there to the finest tolerance: both
+      // counted whole, as the tier refines them.
+      const bool seam =
+          (order[k] < tangent.size() && tangent[order[k]]) || (order[l] < tangent.size() && tangent[order[l]]);
+      largest = std::max(largest, seam ? seamBytes(a) + seamBytes(b)
+                                       : nearBytes(a, b.box, margin) + nearBytes(b, a.box, margin));
+    }
+  }
+  return largest * static_cast<double>(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+}
+
 double exactTierTransientBytes(double largestContactBytes) {
   return 2 * largestContactBytes *
          static_cast<double>(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
 }
 
 void checkMemoryBudget(const std::vector<const nurbs::Brep*>& breps, double voxelSize, MemoryStage stage,
-                       std::size_t requestedBudget, int narrowBand, double tessellationTolerance, bool exactOverlaps) {
-  double need = 0, contact = 0;
-  for (const nurbs::Brep* b : breps) {
+                       std::size_t requestedBudget, int narrowBand, double tessellationTolerance, bool exactOverlaps,
+                       const std::vector<char>& tangent) {
+  double need = 0;
+  for (const nurbs::Brep* b : breps)
     need += estimate(*b, voxelSize, stage, narrowBand, tessellationTolerance);
-    if (exactOverlaps)
-      contact = std::max(contact, static_cast<double>(estimateContactBytes(*b, voxelSize)));
-  }
   checkMemoryBudget(need, breps.size(), voxelSize, stage, requestedBudget,
-                    exactOverlaps ? exactTierTransientBytes(contact) : 0.0);
+                    exactOverlaps ? exactTierTransientBytes(breps, voxelSize, tangent) : 0.0);
 }
 
 void checkMemoryBudget(double featureBytes, std::size_t features, double voxelSize, MemoryStage stage,

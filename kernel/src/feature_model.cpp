@@ -859,4 +859,13 @@ void FeatureModel::resolveFromConstraint(const ModelConstraint& c) {
     solveFrom(first);
 }
 
+std::vector<char> builtOnFaces(const FeatureModel& model) {
+  std::vector<char> out;
+  for (const auto& f : model.features()) {
+    const FeatureClass* c = model.document().findClass(f.className);
+    out.push_back(c && (c->shape.kind == ShapeDef::Kind::Blend || c->shape.kind == ShapeDef::Kind::Wrap) ? 1 : 0);
+  }
+  return out;
+}
+
 } // namespace semform

@@ -605,7 +605,7 @@ void Session::checkMemory(implicit::MemoryStage stage) {
   impl_->naming([&] {
     implicit::checkMemoryBudget(breps, impl_->voxelSize(), stage, impl_->options.memoryBudget,
                                 impl_->model().document().sampling.narrowBand, impl_->tessellationTolerance(),
-                                impl_->options.exactTier);
+                                impl_->options.exactTier, builtOnFaces(impl_->model()));
   });
 }
 

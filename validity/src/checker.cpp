@@ -64,19 +64,20 @@ void Checker::Impl::prepareCells(const FeatureModel& model) {
       c.levelSet.reset();
       c.peakBytes = static_cast<double>(implicit::estimatePeakBytes(
           fs[i].brep, h, implicit::MemoryStage::Cells, doc.sampling.narrowBand, options.tessellationTolerance));
-      c.contactBytes = static_cast<double>(implicit::estimateContactBytes(fs[i].brep, h));
       stale.push_back(i);
     }
   }
   // The whole model's peak against the budget (what is cached counts too,
   // each feature's estimate kept with it), before anything is sampled; then
   // only the stale features are.
-  double need = 0, contact = 0;
+  double need = 0;
+  std::vector<const nurbs::Brep*> breps;
   for (const auto& f : fs) {
     need += cache[f.id].peakBytes;
-    contact = std::max(contact, cache[f.id].contactBytes);
+    breps.push_back(&f.brep);
   }
-  const double transient = options.exactOverlaps ? implicit::exactTierTransientBytes(contact) : 0.0;
+  const double transient =
+      options.exactOverlaps ? implicit::exactTierTransientBytes(breps, h, builtOnFaces(model)) : 0.0;
   implicit::checkMemoryBudget(need, fs.size(), h, implicit::MemoryStage::Cells, options.memoryBudget, transient);
   std::vector<implicit::SampleItem> items;
   for (std::size_t i : stale)

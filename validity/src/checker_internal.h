@@ -35,8 +35,7 @@ struct CachedFeature {
   std::uint64_t fingerprint = 0;
   double voxelSize = 0;
   std::optional<implicit::LevelSet> levelSet;
-  double peakBytes = 0;    ///< the memory pre-flight's estimate for this B-rep at voxelSize
-  double contactBytes = 0; ///< the same for one pair's refined meshes (estimateContactBytes)
+  double peakBytes = 0; ///< the memory pre-flight's estimate for this B-rep at voxelSize
   std::shared_ptr<const ExactSolid> exact;
   double exactTolerance = 0;
   std::uint64_t exactFingerprint = 0; ///< the B-rep `exact` was made from

@@ -43,6 +43,13 @@ std::size_t estimateContactBytes(const nurbs::Brep& brep, double voxelSize);
 /// per thread (the threads TBB may use now), each pair counted as twice
 /// the largest B-rep's estimateContactBytes.
 double exactTierTransientBytes(double largestContactBytes);
+/// The same from the pairs themselves: the B-reps whose boxes meet (grown
+/// by a voxel) are the candidate pairs, and a pair holds its two meshes
+/// refined only where each lies in the other's box — whole when one of
+/// them is `tangent` (built on the other's faces, a blend: they meet along
+/// a whole seam); one pair per thread, each counted as the largest pair.
+double exactTierTransientBytes(const std::vector<const nurbs::Brep*>& breps, double voxelSize,
+                               const std::vector<char>& tangent = {});
 
 /// The budget in bytes: `requested` when not 0, else $SEMFORM_MEMORY_MIB
 /// (InputError naming it when it is not a whole number of MiB from 1), else
@@ -55,7 +62,7 @@ std::size_t memoryBudget(std::size_t requested);
 /// (exactTierTransientBytes).
 void checkMemoryBudget(const std::vector<const nurbs::Brep*>& breps, double voxelSize, MemoryStage stage,
                        std::size_t requestedBudget, int narrowBand = 3, double tessellationTolerance = 0,
-                       bool exactOverlaps = false);
+                       bool exactOverlaps = false, const std::vector<char>& tangent = {});
 /// The same from the features' estimates already summed (`featureBytes`, of
 /// `features` features): for callers that keep each feature's estimate;
 /// `transientBytes` on top (the exact overlap tier's refined meshes).

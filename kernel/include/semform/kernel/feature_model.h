@@ -134,4 +134,9 @@ private:
 /// solved: FeatureModel::evaluateRelation's rule, and its FeatureError.
 FeatureModel::RelationValue evaluateRelation(const ModelDocument& doc, const ModelConstraint& c);
 
+/// Per feature, in order: whether its shape is built on other features'
+/// faces (a blend, a wrap), so that it meets them along whole seams or
+/// faces (the memory pre-flight counts such pairs refined along all of it).
+std::vector<char> builtOnFaces(const FeatureModel& model);
+
 } // namespace semform
