@@ -41,15 +41,15 @@ constexpr TriangleBytes kSampledTriangle{270, 3400, 450, 270};
 /// The same for a whole B-rep tessellated again at the finest tolerance
 /// (the distance grids of a picture or an export are made from it).
 constexpr TriangleBytes kContactTriangle{6000, 1500, 1100, 600};
-/// The exact overlap tier's refined meshes, per B-rep, counted as if the
-/// whole B-rep were refined to the finest tolerance (the mesh, its corner
-/// parameters, projections, buckets and adjacency, the shared volume's
-/// triangle records); a pair holds two such meshes. Fitted on the benchmark
-/// families: only the part near the other feature is refined, and only as
-/// far as a bound of 1 % of the shared volume needs (h/50 to h/200 on most
-/// pairs), so the figures are a quarter to a fifth of kContactTriangle's;
-/// high enough that a blend refined to h/1000 along its whole seam is
-/// covered (the `lofted_and_swept` example).
+/// The exact overlap tier's refined meshes, per triangle the part of a B-rep
+/// inside the other's box would have at the finest tolerance (the mesh, its
+/// corner parameters, projections, buckets and adjacency, the shared
+/// volume's triangle records); a pair holds two such meshes. Fitted on the
+/// benchmark families: a pair refines only as far as a bound of 1 % of the
+/// shared volume needs (h/50 to h/200 on most pairs), so the figures are a
+/// quarter to a fifth of kContactTriangle's. A seam (a blend on its parent's
+/// faces) is refined to h/1000 along all of it: kContactTriangle's figures,
+/// the whole B-reps (the `lofted_and_swept` example).
 constexpr TriangleBytes kPairTriangle{1500, 400, 220, 120};
 /// The process itself (libraries, thread stacks): `semform --version` holds
 /// 40 MiB (Open CASCADE's libraries load only with STEP export, a plugin);
@@ -197,13 +197,6 @@ std::size_t estimatePeakBytes(const nurbs::Brep& brep, double voxelSize, MemoryS
   return b < 1.8e19 ? static_cast<std::size_t>(b) : std::numeric_limits<std::size_t>::max();
 }
 
-std::size_t estimateContactBytes(const nurbs::Brep& brep, double voxelSize) {
-  double b = 0;
-  for (const auto& f : brep.faces())
-    b += tessellationBytes(f.surface, voxelSize * kFinestTolerance, kPairTriangle);
-  return b < 1.8e19 ? static_cast<std::size_t>(b) : std::numeric_limits<std::size_t>::max();
-}
-
 std::size_t memoryBudget(std::size_t requested) {
   if (requested)
     return requested;
@@ -221,7 +214,7 @@ std::size_t memoryBudget(std::size_t requested) {
 namespace {
 
 /// One B-rep as the pair estimate reads it: per face its refined-mesh bytes
-/// (estimateContactBytes' share) and its control net's quads (centre, area).
+/// (its share of the pair's refined meshes) and its control net's quads (centre, area).
 struct ContactFaces {
   nurbs::Box3 box;
   struct Face {
@@ -313,11 +306,6 @@ double exactTierTransientBytes(const std::vector<const nurbs::Brep*>& breps, dou
     }
   }
   return largest * static_cast<double>(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
-}
-
-double exactTierTransientBytes(double largestContactBytes) {
-  return 2 * largestContactBytes *
-         static_cast<double>(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
 }
 
 void checkMemoryBudget(const std::vector<const nurbs::Brep*>& breps, double voxelSize, MemoryStage stage,

@@ -125,3 +125,24 @@ TEST(LevelSet, BadVoxelSizesAndBudgetsAreRefusedBeforeAllocating) {
   EXPECT_GT(estimateSamplingBytes(s, o), o.memoryBudget);
   EXPECT_GT(physicalMemoryBytes(), 0u);
 }
+
+// The exact tier's share of the memory pre-flight is counted pair by pair:
+// nothing for features that cannot meet, each mesh's part near the other
+// for features that do, both whole for a seam (a blend on its parent).
+TEST(LevelSet, TheExactTiersMemoryIsCountedForThePairsThatCanMeet) {
+  const nurbs::Brep a = nurbs::makeCylinder(2, 10, 1e-9);
+  const nurbs::Brep far = a.transformed(Eigen::Affine3d(Eigen::Translation3d(50, 0, 0)));
+  const nurbs::Brep near = a.transformed(Eigen::Affine3d(Eigen::Translation3d(3, 0, 0)));
+  const nurbs::Brep above = a.transformed(Eigen::Affine3d(Eigen::Translation3d(0, 0, 9)));
+  const double h = 0.5;
+  EXPECT_EQ(exactTierTransientBytes({&a, &far}, h), 0.0);
+  const double sideBySide = exactTierTransientBytes({&a, &near}, h);
+  const double endToEnd = exactTierTransientBytes({&a, &above}, h);
+  EXPECT_GT(sideBySide, 0.0);
+  EXPECT_GT(endToEnd, 0.0);
+  EXPECT_LT(endToEnd, sideBySide); // a 1 mm overlap at the ends: little of either surface in the other's box
+  const double seam = exactTierTransientBytes({&a, &above}, h, {0, 1});
+  EXPECT_GT(seam, sideBySide); // a seam: both refined whole, at the finest figures
+  // The far pair adds nothing to a model: the largest pair counts.
+  EXPECT_EQ(exactTierTransientBytes({&a, &near, &far}, h), sideBySide);
+}

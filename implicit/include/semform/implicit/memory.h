@@ -33,18 +33,9 @@ std::size_t estimatePeakBytes(const nurbs::Brep& brep, double voxelSize, MemoryS
 /// fraction of h (level_set.h's kExactTierTolerance).
 constexpr double kFinestTolerance = 1.0 / 1000;
 
-/// Estimated peak bytes of the exact overlap tier's refined meshes for one
-/// pair this B-rep is in (counted as if the whole B-rep were refined to the
-/// finest tolerance; only the part near the other feature is, and only as
-/// far as the pair needs). The tier holds one pair per thread at a time:
-/// the pre-flight adds twice the largest figure per thread.
-std::size_t estimateContactBytes(const nurbs::Brep& brep, double voxelSize);
 /// What the exact overlap tier adds at its peak: one pair's refined meshes
-/// per thread (the threads TBB may use now), each pair counted as twice
-/// the largest B-rep's estimateContactBytes.
-double exactTierTransientBytes(double largestContactBytes);
-/// The same from the pairs themselves: the B-reps whose boxes meet (grown
-/// by a voxel) are the candidate pairs, and a pair holds its two meshes
+/// per thread (the threads TBB may use now). The B-reps whose boxes meet
+/// (grown by a voxel) are the candidate pairs, and a pair holds its two meshes
 /// refined only where each lies in the other's box — whole when one of
 /// them is `tangent` (built on the other's faces, a blend: they meet along
 /// a whole seam); one pair per thread, each counted as the largest pair.
