@@ -1,4 +1,5 @@
-// Process start-up (issue 26 item 4): a command from the shell, the document
+// Process start-up (issue 26 item 4), and export against cells (issue 27),
+// from the shell. Start-up: a command from the shell, the document
 // to the answer, as a user's script runs it hundreds of times. The
 // executable runs what needs no voxels itself and loads the voxel engine
 // (libsemform_engine.so) only to sample; its baseline, in the same run, is
@@ -96,8 +97,30 @@ void BM_Startup_linked_up_front(benchmark::State& state) {
   run(state, SEMFORM_WHOLE);
 }
 
+// Export against cells (issue 27: "export ≤ 1.5× its cells time in the same
+// run"), block + 100 rods from the shell: the document to the files, and
+// the baseline `cells --json` of the same document.
+void BM_Shell_cells_rods100(benchmark::State& state) {
+  for (auto _ : state)
+    if (spawn(SEMFORM_BIN, {"cells", rods100(), "--json"}) != 0) {
+      state.SkipWithError("semform cells failed");
+      break;
+    }
+}
+void BM_Shell_export_rods100(benchmark::State& state) {
+  const std::string dir = (std::filesystem::temp_directory_path() / "semform_bench_export_rods_100").string();
+  for (auto _ : state)
+    if (spawn(SEMFORM_BIN, {"export", rods100(), "--out", dir}) != 0) {
+      state.SkipWithError("semform export failed");
+      break;
+    }
+  std::filesystem::remove_all(dir);
+}
+
 } // namespace
 
+BENCHMARK(BM_Shell_cells_rods100)->Iterations(3)->UseRealTime()->Unit(benchmark::kSecond);
+BENCHMARK(BM_Shell_export_rods100)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 BENCHMARK(BM_Startup_semform)->DenseRange(kVersion, kCells)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Startup_linked_up_front)->DenseRange(kVersion, kCells)->UseRealTime()->Unit(benchmark::kMillisecond);
 
