@@ -102,6 +102,22 @@ TEST(Validity, DimensionAlgebraicAndModelConstraints) {
   const Violation* alg = find(r, "algebraic", "hole");
   ASSERT_NE(alg, nullptr) << kinds(r);
   EXPECT_NE(alg->message.find("depth >= radius / 2"), std::string::npos) << alg->message;
+  // Its hints: the values the class's relations allow for each of the
+  // relation's parameters, the other as it is (depth >= 2.5 within [0.2,
+  // 500]; radius <= 2 within [0.2, 100]), offered as within_range.
+  ASSERT_EQ(alg->hints.size(), 2u) << describe(r);
+  for (const auto& h : alg->hints) {
+    EXPECT_EQ(h.action, "within_range");
+    ASSERT_TRUE(h.interval.has_value());
+    if (h.parameter == "depth") {
+      EXPECT_NEAR(h.interval->first, 2.5, 1e-9);
+      EXPECT_EQ(h.interval->second, 500);
+    } else {
+      EXPECT_EQ(h.parameter, "radius");
+      EXPECT_EQ(h.interval->first, 0.2);
+      EXPECT_NEAR(h.interval->second, 2, 1e-9);
+    }
+  }
   const Violation* dim = find(r, "dimension", "h2");
   ASSERT_NE(dim, nullptr) << kinds(r);
   ASSERT_FALSE(dim->hints.empty());

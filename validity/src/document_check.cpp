@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 namespace semform::validity {
@@ -41,6 +42,90 @@ std::string shortNumber(double v) {
   return formatNumber(v, 6);
 }
 
+namespace {
+
+/// The values of parameter k within its range for which every relation of
+/// the class holds (the others as they are): the run of them nearest the
+/// current value, its ends found by bisection to 1e-12 of the range; nullopt
+/// when there is none. Parameter arithmetic only: the relations are cheap
+/// to evaluate, unlike the geometry.
+std::optional<std::pair<double, double>> relationInterval(const FeatureClass& c, std::vector<double> values,
+                                                          std::size_t k) {
+  const auto& p = c.parameters[k];
+  if (!p.range)
+    return std::nullopt;
+  const auto [lo, hi] = *p.range;
+  const double current = values[k];
+  // Strictly (no tolerance but the equalities'): an offered end holds as it is.
+  const auto holds = [&](double x) {
+    values[k] = x;
+    for (const Relation& r : c.algebraic)
+      if (!r.holds(values.data(), r.kind() == Relation::Kind::Equal ? 1e-9 : 0.0))
+        return false;
+    return true;
+  };
+  const auto refine = [&](double good, double bad) { // good holds, bad does not: the last good value
+    for (int it = 0; it < 200 && std::abs(bad - good) > 1e-12 * std::max(1.0, hi - lo); ++it) {
+      const double mid = 0.5 * (good + bad);
+      (holds(mid) ? good : bad) = mid;
+    }
+    // As a person would type it (ten significant digits), when that still holds.
+    const double typed = std::stod(formatNumber(good, 10));
+    return typed >= lo && typed <= hi && holds(typed) ? typed : good;
+  };
+  // An equality ties the parameter to one value: where its margin changes sign.
+  for (const Relation& r : c.algebraic)
+    if (r.kind() == Relation::Kind::Equal) {
+      const auto slots = r.slots();
+      if (std::find(slots.begin(), slots.end(), static_cast<int>(k)) == slots.end())
+        continue;
+      const auto margin = [&](double x) {
+        values[k] = x;
+        return r.margin(values.data());
+      };
+      constexpr int kSteps = 256;
+      for (int i = 0; i < kSteps; ++i) {
+        double a = lo + (hi - lo) * i / kSteps, b = lo + (hi - lo) * (i + 1) / kSteps;
+        double ma = margin(a), mb = margin(b);
+        if (!(ma * mb <= 0))
+          continue;
+        for (int it = 0; it < 200 && b - a > 1e-12 * std::max(1.0, hi - lo); ++it) {
+          const double mid = 0.5 * (a + b), mm = margin(mid);
+          (mm * ma <= 0 ? b : a) = mid;
+          if (mm * ma > 0)
+            ma = mm;
+        }
+        const double x = std::abs(margin(a)) <= std::abs(margin(b)) ? a : b;
+        if (holds(x))
+          return std::make_pair(x, x);
+      }
+      return std::nullopt;
+    }
+  // Inequalities: the runs of holding values on a grid over the range, the
+  // one nearest the current value, its ends refined.
+  constexpr int kSteps = 512;
+  std::optional<std::pair<double, double>> best;
+  double bestDistance = std::numeric_limits<double>::infinity();
+  int start = -1;
+  const auto at = [&](int i) { return i == kSteps ? hi : lo + (hi - lo) * i / kSteps; };
+  for (int i = 0; i <= kSteps + 1; ++i) {
+    const bool ok = i <= kSteps && holds(at(i));
+    if (ok && start < 0)
+      start = i;
+    if (!ok && start >= 0) {
+      const double a = start == 0 ? lo : refine(at(start), at(start - 1));
+      const double b = i - 1 == kSteps ? hi : refine(at(i - 1), at(i));
+      const double d = current < a ? a - current : current > b ? current - b : 0;
+      if (d < bestDistance)
+        bestDistance = d, best = std::make_pair(a, b);
+      start = -1;
+    }
+  }
+  return best;
+}
+
+} // namespace
+
 std::vector<Violation> parameterViolations(const FeatureClass& c, const std::string& featureId,
                                            const std::vector<double>& values) {
   std::vector<Violation> out;
@@ -70,6 +155,13 @@ std::vector<Violation> parameterViolations(const FeatureClass& c, const std::str
     v.message = featureId + " (" + c.name + "): the relation " + r.text() + " fails (" +
                 shortNumber(r.lhs().evaluate(values.data())) + " against " +
                 shortNumber(r.rhs().evaluate(values.data())) + ")";
+    // For each parameter of the relation, the values the class's relations
+    // allow (the others as they are): allowed, not checked on the geometry.
+    for (const int slot : r.slots())
+      if (slot >= 0 && static_cast<std::size_t>(slot) < values.size())
+        if (const auto iv = relationInterval(c, values, static_cast<std::size_t>(slot)))
+          v.hints.push_back(
+              {"within_range", featureId, c.parameters[static_cast<std::size_t>(slot)].name, *iv, "", {}});
     out.push_back(std::move(v));
   }
   return out;

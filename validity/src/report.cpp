@@ -182,8 +182,9 @@ std::string describe(const Report& r) {
         s << "set " << h.feature << "." << h.parameter << " within [" << h.interval->first << ", " << h.interval->second
           << "]";
       else if (h.action == "within_range" && h.interval)
-        s << "choose " << h.feature << "." << h.parameter << " within its range [" << h.interval->first << ", "
-          << h.interval->second << "] (not yet checked on the geometry)";
+        s << "choose " << h.feature << "." << h.parameter << " within [" << h.interval->first << ", "
+          << h.interval->second
+          << "] (what its range and the class's relations allow; not yet checked on the geometry)";
       else if (h.action == "set_together" && h.interval)
         s << "set " << h.feature << "." << h.parameter << " = " << h.interval->first
           << " in the same edit (one group: edit --atomic)";

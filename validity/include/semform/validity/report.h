@@ -18,10 +18,10 @@ struct Hint {
   /// `interval`'s one value in the same group as the refused edit: a model
   /// relation ties them), `replace_class` (with `className`),
   /// `remove_feature`, `remove_dependents` (with `features`),
-  /// `within_range` (`parameter`'s declared range as `interval`: a value
-  /// outside it was refused before any geometry was checked, so the range's
-  /// values are allowed but not known valid; every `set_parameter` interval
-  /// is checked valid).
+  /// `within_range` (the values of `parameter` its declared range and the
+  /// class's relations allow, as `interval`: a value refused on the
+  /// document, before any geometry was checked, so these are allowed but
+  /// not known valid; every `set_parameter` interval is checked valid).
   std::string action;
   std::string feature;
   std::string parameter;
