@@ -56,6 +56,10 @@ std::optional<std::pair<double, double>> relationInterval(const FeatureClass& c,
     return std::nullopt;
   const auto [lo, hi] = *p.range;
   const double current = values[k];
+  // Spans as wide as the doubles stay finite: points as lo·(1 − t) + hi·t,
+  // midpoints as halves added, widths against the ends' magnitude.
+  const double scale = 1e-12 * std::max({1.0, std::abs(lo), std::abs(hi)});
+  const auto lerp = [&](double t) { return lo * (1 - t) + hi * t; };
   // Strictly (no tolerance but the equalities'): an offered end holds as it is.
   const auto holds = [&](double x) {
     values[k] = x;
@@ -65,8 +69,8 @@ std::optional<std::pair<double, double>> relationInterval(const FeatureClass& c,
     return true;
   };
   const auto refine = [&](double good, double bad) { // good holds, bad does not: the last good value
-    for (int it = 0; it < 200 && std::abs(bad - good) > 1e-12 * std::max(1.0, hi - lo); ++it) {
-      const double mid = 0.5 * (good + bad);
+    for (int it = 0; it < 200 && std::abs(0.5 * bad - 0.5 * good) > 0.5 * scale; ++it) {
+      const double mid = 0.5 * good + 0.5 * bad;
       (holds(mid) ? good : bad) = mid;
     }
     // As a person would type it (ten significant digits), when that still holds.
@@ -85,18 +89,18 @@ std::optional<std::pair<double, double>> relationInterval(const FeatureClass& c,
       };
       constexpr int kSteps = 256;
       for (int i = 0; i < kSteps; ++i) {
-        double a = lo + (hi - lo) * i / kSteps, b = lo + (hi - lo) * (i + 1) / kSteps;
+        double a = lerp(static_cast<double>(i) / kSteps), b = lerp(static_cast<double>(i + 1) / kSteps);
         double ma = margin(a), mb = margin(b);
         if (!(ma * mb <= 0))
           continue;
-        for (int it = 0; it < 200 && b - a > 1e-12 * std::max(1.0, hi - lo); ++it) {
-          const double mid = 0.5 * (a + b), mm = margin(mid);
+        for (int it = 0; it < 200 && 0.5 * b - 0.5 * a > 0.5 * scale; ++it) {
+          const double mid = 0.5 * a + 0.5 * b, mm = margin(mid);
           (mm * ma <= 0 ? b : a) = mid;
           if (mm * ma > 0)
             ma = mm;
         }
         const double x = std::abs(margin(a)) <= std::abs(margin(b)) ? a : b;
-        if (holds(x))
+        if (std::isfinite(x) && holds(x))
           return std::make_pair(x, x);
       }
       return std::nullopt;
@@ -107,7 +111,7 @@ std::optional<std::pair<double, double>> relationInterval(const FeatureClass& c,
   std::optional<std::pair<double, double>> best;
   double bestDistance = std::numeric_limits<double>::infinity();
   int start = -1;
-  const auto at = [&](int i) { return i == kSteps ? hi : lo + (hi - lo) * i / kSteps; };
+  const auto at = [&](int i) { return i == kSteps ? hi : lerp(static_cast<double>(i) / kSteps); };
   for (int i = 0; i <= kSteps + 1; ++i) {
     const bool ok = i <= kSteps && holds(at(i));
     if (ok && start < 0)
@@ -116,7 +120,7 @@ std::optional<std::pair<double, double>> relationInterval(const FeatureClass& c,
       const double a = start == 0 ? lo : refine(at(start), at(start - 1));
       const double b = i - 1 == kSteps ? hi : refine(at(i - 1), at(i));
       const double d = current < a ? a - current : current > b ? current - b : 0;
-      if (d < bestDistance)
+      if (d < bestDistance && std::isfinite(a) && std::isfinite(b))
         bestDistance = d, best = std::make_pair(a, b);
       start = -1;
     }
