@@ -14,7 +14,6 @@
 namespace semform::cli {
 
 namespace {
-int validateClassCommand(const std::vector<std::string>& args);
 const char* kCheckUsage = "semform check MODEL [--json] [--voxel-size H] [--voxel-only] [--threads N]";
 
 /// The report as `--json` (`document`, made by the session's code) or as text.
@@ -64,38 +63,35 @@ int runEdit(std::vector<std::string> args) {
 }
 
 int runValidateClass(std::vector<std::string> args) {
-  const SilentRank silent;
-  return guarded([&] { return validateClassCommand(args); });
+  const SilentRank silent; // under mpirun, rank 0 alone prints
+  return guarded([&] {
+    CommandLine cl(
+        "semform validate-class LIBRARY CLASS [--samples N] [--seed S] [--json] [--threads N]",
+        "\n\nSamples the class's parameter space (within its ranges and algebraic constraints, a fixed seed)\n"
+        "and reports where the class itself fails — solver, self-intersection, curvature, continuity —\n"
+        "with the parameter regions the failures concentrate in. Exit code 0 when every sample is valid.\n");
+    const std::string& n = cl.option("--samples");
+    const std::string& seed = cl.option("--seed");
+    const std::string& library = cl.positional("LIBRARY");
+    const std::string& className = cl.positional("CLASS");
+    if (!cl.parse(args))
+      return kExitOk;
+    const CommonOptions& common = cl.common();
+    // Whole numbers by the CLI's one parser ("12abc" and "1e400" are refused,
+    // naming the option); a seed up to 2^53, exactly representable.
+    const int samples = n.empty() ? 64 : static_cast<int>(wholeNumberOption(n, "--samples", 1, 1000000));
+    const auto s = seed.empty() ? std::uint64_t{1}
+                                : static_cast<std::uint64_t>(wholeNumberOption(seed, "--seed", 0, 9007199254740992LL));
+    const auto answer = validity::validateClass(readModel(library), className, samples, s, processSpread());
+    if (!answer)
+      return kExitOk; // another rank writes it
+    const validity::ClassValidation& v = *answer;
+    if (common.json)
+      printJson(validity::toJson(v));
+    else if (!common.quiet)
+      std::cout << validity::describe(v);
+    return v.valid == v.samples ? kExitOk : kExitInvalid;
+  });
 }
-
-namespace {
-int validateClassCommand(const std::vector<std::string>& args) {
-  CommandLine cl("semform validate-class LIBRARY CLASS [--samples N] [--seed S] [--json] [--threads N]",
-                 "\n\nSamples the class's parameter space (within its ranges and algebraic constraints, a fixed seed)\n"
-                 "and reports where the class itself fails — solver, self-intersection, curvature, continuity —\n"
-                 "with the parameter regions the failures concentrate in. Exit code 0 when every sample is valid.\n");
-  const std::string& n = cl.option("--samples");
-  const std::string& seed = cl.option("--seed");
-  const std::string& library = cl.positional("LIBRARY");
-  const std::string& className = cl.positional("CLASS");
-  if (!cl.parse(args))
-    return kExitOk;
-  const CommonOptions& common = cl.common();
-  // Whole numbers by the CLI's one parser ("12abc" and "1e400" are refused,
-  // naming the option); a seed up to 2^53, exactly representable.
-  const int samples = n.empty() ? 64 : static_cast<int>(wholeNumberOption(n, "--samples", 1, 1000000));
-  const auto s = seed.empty() ? std::uint64_t{1}
-                              : static_cast<std::uint64_t>(wholeNumberOption(seed, "--seed", 0, 9007199254740992LL));
-  const auto answer = validity::validateClass(readModel(library), className, samples, s, processSpread());
-  if (!answer)
-    return kExitOk; // another rank writes it
-  const validity::ClassValidation& v = *answer;
-  if (common.json)
-    printJson(validity::toJson(v));
-  else if (!common.quiet)
-    std::cout << validity::describe(v);
-  return v.valid == v.samples ? kExitOk : kExitInvalid;
-}
-} // namespace
 
 } // namespace semform::cli

@@ -29,6 +29,11 @@ int envNumber(std::initializer_list<const char*> vars) {
   return -1;
 }
 
+/// The number of ranks mpirun's environment gives; -1 when it gives none.
+int launchedSizeVar() {
+  return envNumber({"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"});
+}
+
 struct Plugin {
   detail::MpiEntry entry = nullptr;
   std::string why;
@@ -61,7 +66,7 @@ int launchedRank() {
 }
 
 int launchedSize() {
-  const int s = envNumber({"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"});
+  const int s = launchedSizeVar();
   return s < 1 ? 1 : s;
 }
 
@@ -89,8 +94,7 @@ SilentRank::~SilentRank() {
 }
 
 validity::Spread processSpread() {
-  const bool launched = envNumber({"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"}) >= 1;
-  if (!launched)
+  if (launchedSizeVar() < 1) // not started by mpirun
     return validity::spreadHere;
   std::string why;
   if (!mpiAvailable(&why)) {

@@ -211,25 +211,13 @@ std::size_t memoryBudget(std::size_t requested) {
   return physicalMemoryBytes() / 4;
 }
 
-namespace {
+namespace {} // namespace
 
-/// One B-rep as the pair estimate reads it: per face its refined-mesh bytes
-/// (its share of the pair's refined meshes) and its control net's quads (centre, area).
-struct ContactFaces {
-  nurbs::Box3 box;
-  struct Face {
-    double bytes = 0, area = 0;
-    double seamBytes = 0; ///< the whole face refined to the finest tolerance (kContactTriangle)
-    std::vector<std::pair<nurbs::Vec3, double>> quads;
-  };
-  std::vector<Face> faces;
-};
-
-ContactFaces contactFaces(const nurbs::Brep& brep, double h) {
-  ContactFaces c;
+ContactFigure contactFigure(const nurbs::Brep& brep, double h) {
+  ContactFigure c;
   c.box = brep.controlBounds();
   for (const auto& f : brep.faces()) {
-    ContactFaces::Face cf;
+    ContactFigure::Face cf;
     cf.bytes = tessellationBytes(f.surface, h * kFinestTolerance, kPairTriangle);
     cf.seamBytes = tessellationBytes(f.surface, h * kFinestTolerance, kContactTriangle);
     const auto& s = f.surface;
@@ -246,10 +234,12 @@ ContactFaces contactFaces(const nurbs::Brep& brep, double h) {
   return c;
 }
 
+namespace {
+
 /// The refined-mesh bytes of `a`'s faces near `other`: each face's share in
 /// the part of its control net within `other`'s box grown by `margin` (the
 /// tier refines only where the two can meet).
-double nearBytes(const ContactFaces& a, const nurbs::Box3& other, double margin) {
+double nearBytes(const ContactFigure& a, const nurbs::Box3& other, double margin) {
   double out = 0;
   for (const auto& f : a.faces) {
     if (!(f.area > 0)) {
@@ -266,7 +256,7 @@ double nearBytes(const ContactFaces& a, const nurbs::Box3& other, double margin)
 }
 
 /// A B-rep refined whole to the finest tolerance (along a seam it meets another everywhere).
-double seamBytes(const ContactFaces& a) {
+double seamBytes(const ContactFigure& a) {
   double out = 0;
   for (const auto& f : a.faces)
     out += f.seamBytes;
@@ -277,22 +267,30 @@ double seamBytes(const ContactFaces& a) {
 
 double exactTierTransientBytes(const std::vector<const nurbs::Brep*>& breps, double voxelSize,
                                const std::vector<char>& tangent) {
-  std::vector<ContactFaces> cs;
-  cs.reserve(breps.size());
+  std::vector<ContactFigure> figures;
+  figures.reserve(breps.size());
   for (const nurbs::Brep* b : breps)
-    cs.push_back(contactFaces(*b, voxelSize));
+    figures.push_back(contactFigure(*b, voxelSize));
+  std::vector<const ContactFigure*> refs;
+  for (const auto& f : figures)
+    refs.push_back(&f);
+  return exactTierTransientBytesOf(refs, voxelSize, tangent);
+}
+
+double exactTierTransientBytesOf(const std::vector<const ContactFigure*>& cs, double voxelSize,
+                                 const std::vector<char>& tangent) {
   // Candidate pairs: boxes meeting (grown by a voxel), swept along x.
   const double margin = voxelSize;
   std::vector<std::size_t> order(cs.size());
   for (std::size_t i = 0; i < order.size(); ++i)
     order[i] = i;
   std::sort(order.begin(), order.end(),
-            [&](std::size_t a, std::size_t b) { return cs[a].box.lo.x() < cs[b].box.lo.x(); });
+            [&](std::size_t a, std::size_t b) { return cs[a]->box.lo.x() < cs[b]->box.lo.x(); });
   double largest = 0;
   for (std::size_t k = 0; k < order.size(); ++k) {
-    const ContactFaces& a = cs[order[k]];
-    for (std::size_t l = k + 1; l < order.size() && cs[order[l]].box.lo.x() <= a.box.hi.x() + 2 * margin; ++l) {
-      const ContactFaces& b = cs[order[l]];
+    const ContactFigure& a = *cs[order[k]];
+    for (std::size_t l = k + 1; l < order.size() && cs[order[l]]->box.lo.x() <= a.box.hi.x() + 2 * margin; ++l) {
+      const ContactFigure& b = *cs[order[l]];
       if (((a.box.lo.array() - 2 * margin) > b.box.hi.array()).any() ||
           ((b.box.lo.array() - 2 * margin) > a.box.hi.array()).any())
         continue;

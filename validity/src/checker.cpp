@@ -64,6 +64,7 @@ void Checker::Impl::prepareCells(const FeatureModel& model) {
       c.levelSet.reset();
       c.peakBytes = static_cast<double>(implicit::estimatePeakBytes(
           fs[i].brep, h, implicit::MemoryStage::Cells, doc.sampling.narrowBand, options.tessellationTolerance));
+      c.contact = implicit::contactFigure(fs[i].brep, h);
       stale.push_back(i);
     }
   }
@@ -71,13 +72,14 @@ void Checker::Impl::prepareCells(const FeatureModel& model) {
   // each feature's estimate kept with it), before anything is sampled; then
   // only the stale features are.
   double need = 0;
-  std::vector<const nurbs::Brep*> breps;
+  std::vector<const implicit::ContactFigure*> contacts;
   for (const auto& f : fs) {
-    need += cache[f.id].peakBytes;
-    breps.push_back(&f.brep);
+    const CachedFeature& c = cache[f.id];
+    need += c.peakBytes;
+    contacts.push_back(&c.contact);
   }
   const double transient =
-      options.exactOverlaps ? implicit::exactTierTransientBytes(breps, h, builtOnFaces(model)) : 0.0;
+      options.exactOverlaps ? implicit::exactTierTransientBytesOf(contacts, h, builtOnFaces(model)) : 0.0;
   implicit::checkMemoryBudget(need, fs.size(), h, implicit::MemoryStage::Cells, options.memoryBudget, transient);
   std::vector<implicit::SampleItem> items;
   for (std::size_t i : stale)

@@ -35,7 +35,8 @@ struct CachedFeature {
   std::uint64_t fingerprint = 0;
   double voxelSize = 0;
   std::optional<implicit::LevelSet> levelSet;
-  double peakBytes = 0; ///< the memory pre-flight's estimate for this B-rep at voxelSize
+  double peakBytes = 0;            ///< the memory pre-flight's estimate for this B-rep at voxelSize
+  implicit::ContactFigure contact; ///< the same for the exact tier's pairs it is in (implicit::contactFigure)
   std::shared_ptr<const ExactSolid> exact;
   double exactTolerance = 0;
   std::uint64_t exactFingerprint = 0; ///< the B-rep `exact` was made from

@@ -33,12 +33,31 @@ std::size_t estimatePeakBytes(const nurbs::Brep& brep, double voxelSize, MemoryS
 /// fraction of h (level_set.h's kExactTierTolerance).
 constexpr double kFinestTolerance = 1.0 / 1000;
 
+/// One B-rep as the exact tier's memory figure reads it: its control box
+/// and per face the bytes of its refined mesh at the finest tolerance (as a
+/// pair refines it, and whole along a seam) and its control net's quads.
+/// Made once per B-rep and voxel size (the checker keeps it with the feature).
+struct ContactFigure {
+  nurbs::Box3 box;
+  struct Face {
+    double bytes = 0;                                  ///< refined as a pair refines it (kPairTriangle's figures)
+    double seamBytes = 0;                              ///< refined whole to the finest tolerance (kContactTriangle's)
+    double area = 0;                                   ///< of its control net
+    std::vector<std::pair<nurbs::Vec3, double>> quads; ///< its control net's quads: centre, area
+  };
+  std::vector<Face> faces;
+};
+ContactFigure contactFigure(const nurbs::Brep& brep, double voxelSize);
+
 /// What the exact overlap tier adds at its peak: one pair's refined meshes
 /// per thread (the threads TBB may use now). The B-reps whose boxes meet
 /// (grown by a voxel) are the candidate pairs, and a pair holds its two meshes
 /// refined only where each lies in the other's box — whole when one of
 /// them is `tangent` (built on the other's faces, a blend: they meet along
 /// a whole seam); one pair per thread, each counted as the largest pair.
+double exactTierTransientBytesOf(const std::vector<const ContactFigure*>& figures, double voxelSize,
+                                 const std::vector<char>& tangent = {});
+/// The same from the B-reps (their figures made here).
 double exactTierTransientBytes(const std::vector<const nurbs::Brep*>& breps, double voxelSize,
                                const std::vector<char>& tangent = {});
 
