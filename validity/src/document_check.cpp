@@ -54,7 +54,8 @@ std::optional<std::pair<double, double>> relationInterval(const FeatureClass& c,
   const auto& p = c.parameters[k];
   if (!p.range)
     return std::nullopt;
-  const auto [lo, hi] = *p.range;
+  const double lo = p.range->first;
+  const double hi = p.range->second;
   const double current = values[k];
   // Spans as wide as the doubles stay finite: points as lo·(1 − t) + hi·t,
   // midpoints as halves added, widths against the ends' magnitude.
