@@ -4,12 +4,13 @@ find_package(OpenVDB REQUIRED)
 find_package(PNG REQUIRED)
 find_package(Freetype REQUIRED) # legend text in render.cpp (text.cpp)
 find_package(OpenEXR REQUIRED CONFIG)
-find_package(CGAL REQUIRED) # box intersection of triangle boxes (shared_volume.cpp)
+find_package(CGAL REQUIRED) # box intersection of triangle boxes (shared_volume.cpp, clearance.cpp)
 
 add_library(semform_cells STATIC
   src/cellular_model.cpp
   src/overlaps.cpp
   src/shared_volume.cpp
+  src/clearance.cpp
   src/export.cpp
   src/nanovdb_export.cpp
   src/render.cpp

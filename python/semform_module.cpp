@@ -259,9 +259,10 @@ PYBIND11_MODULE(_semform, m) {
       .def("check", [](PySession& s) { return s.run([](Session& x) { return semform::dumpFinite(x.check()); }); })
       .def(
           "cells",
-          [](PySession& s, bool voxelOnly, bool measures) -> py::object {
-            const semform::session::CellsOptions o{voxelOnly, measures};
-            if (measures) // the level-set measures are computed while writing: not under the GIL
+          [](PySession& s, bool voxelOnly, bool measures, double gap) -> py::object {
+            const semform::session::CellsOptions o{voxelOnly, measures, gap};
+            if (measures ||
+                gap != 0) // the level-set measures and the gaps are computed while writing: not under the GIL
               return py::module_::import("json").attr("loads")(s.run([&](Session& x) { return x.cellsText(o); }));
             s.run([&](Session& x) { x.prepareCells(o); }); // the heavy part, without the GIL
             PyDocument doc;
@@ -273,7 +274,7 @@ PYBIND11_MODULE(_semform, m) {
               s.run([&](Session& x) { return x.cellsText(o); });
             return doc.take();
           },
-          py::arg("voxel_only") = false, py::arg("measures") = false)
+          py::arg("voxel_only") = false, py::arg("measures") = false, py::arg("gap") = 0.0)
       .def(
           "apply",
           [](PySession& s, const std::string& opsText, bool accept, bool keepGoing) {

@@ -80,6 +80,15 @@ target_link_libraries(io_tests PRIVATE semform::io semform::kernel ${SEMFORM_OCC
 target_compile_definitions(io_tests PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(io_tests DISCOVERY_TIMEOUT 60 ${SEMFORM_OCCT_TEST_PROPERTIES})
 
+# Clearance and contact against closed forms and against Open CASCADE's
+# BRepExtrema_DistShapeShape on the same solids, read back from semform's STEP.
+add_executable(gap_tests cells/test_gap.cpp)
+target_include_directories(gap_tests SYSTEM PRIVATE ${SEMFORM_OCCT_INCLUDE_DIR})
+target_link_libraries(gap_tests PRIVATE semform::cells semform::io semform::kernel TBB::tbb nlohmann_json::nlohmann_json
+                      ${SEMFORM_OCCT_LIBRARIES} semform_test_common GTest::gtest_main semform_build_flags)
+target_compile_definitions(gap_tests PRIVATE SEMFORM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(gap_tests DISCOVERY_TIMEOUT 60 ${SEMFORM_OCCT_TEST_PROPERTIES})
+
 # The CLI, run as a user would: real files in, exit codes and JSON out.
 if(TARGET semform)
   add_executable(cli_tests cli/test_cli.cpp)

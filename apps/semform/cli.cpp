@@ -44,6 +44,13 @@ double parseNumber(const std::string& s, const std::string& option) {
 }
 } // namespace
 
+double positiveNumberOption(const std::string& text, const std::string& option) {
+  const double v = parseNumber(text, option);
+  if (!(v > 0) || !std::isfinite(v))
+    throw UsageError{option + " expects a positive number, got '" + text + "'"};
+  return v;
+}
+
 long long wholeNumberOption(const std::string& text, const std::string& option, long long lo, long long hi) {
   const double v = parseNumber(text, option);
   if (v != std::floor(v) || v < static_cast<double>(lo) || v > static_cast<double>(hi))

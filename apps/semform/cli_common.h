@@ -80,6 +80,8 @@ void printJson(const nlohmann::ordered_json& document);
 /// A whole-number option's value within [lo, hi]; UsageError naming the
 /// option and the range otherwise.
 long long wholeNumberOption(const std::string& text, const std::string& option, long long lo, long long hi);
+/// A positive, finite number option's value; UsageError naming the option otherwise.
+double positiveNumberOption(const std::string& text, const std::string& option);
 
 /// The session options the common options set (voxel size, memory budget).
 session::SessionOptions sessionOptions(const CommonOptions& common);

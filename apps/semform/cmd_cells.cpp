@@ -12,7 +12,8 @@
 namespace semform::cli {
 
 namespace {
-const char* kCellsUsage = "semform cells MODEL [--json] [--voxel-only] [--measures] [--voxel-size H] [--threads N]";
+const char* kCellsUsage =
+    "semform cells MODEL [--json] [--voxel-only] [--measures] [--gap G] [--voxel-size H] [--threads N]";
 
 using json = nlohmann::ordered_json;
 } // namespace
@@ -28,9 +29,14 @@ int runCells(std::vector<std::string> args) {
                  "volumes are voxel counts, their bound the voxel faces on the cell's boundary times h^3.\n"
                  "  --voxel-only   overlaps from the voxels alone (pairs sharing a voxel centre; no bound)\n"
                  "  --measures     also the level-set volume and area of each feature and of the model\n"
-                 "                 (builds the narrow-band distance grids)\n");
+                 "                 (builds the narrow-band distance grids)\n"
+                 "  --gap G        also the contacts (pairs touching without sharing volume: the area of\n"
+                 "                 the faces lying on each other) and the clearances (pairs apart by less\n"
+                 "                 than G, model units: the exact distance, its bound, the two closest\n"
+                 "                 points), decided on the exact B-reps\n");
   const bool& voxelOnly = cl.flag("--voxel-only");
   const bool& measures = cl.flag("--measures");
+  const std::string& gap = cl.option("--gap");
   const std::string& modelPath = cl.positional("MODEL");
   if (!cl.parse(args))
     return kExitOk;
@@ -40,6 +46,8 @@ int runCells(std::vector<std::string> args) {
   session::CellsOptions co;
   co.voxelOnly = voxelOnly;
   co.measures = measures;
+  if (!gap.empty())
+    co.gap = positiveNumberOption(gap, "--gap");
   if (common.json) {
     // Written straight to text by the session's one cells writer (a
     // 1 000-rod model's document is 100 MB; no document is built first).
@@ -83,6 +91,23 @@ int runCells(std::vector<std::string> args) {
                   (o["features"][0].get<std::string>() + " & " + o["features"][1].get<std::string>()).c_str(),
                   o["volume"].get<double>(), bound.c_str());
     }
+  }
+  if (out.contains("contacts")) {
+    std::printf("\n%-33s %14s %12s  %s\n", "touching features", "contact area", "± bound", "faces");
+    for (const auto& c : out["contacts"]) {
+      std::string faces;
+      for (const auto& f : c["faces"])
+        faces += (faces.empty() ? "" : ", ") + f.get<std::string>();
+      std::printf("%-33s %14.6g %12.3g  %s\n",
+                  (c["features"][0].get<std::string>() + " & " + c["features"][1].get<std::string>()).c_str(),
+                  c["area"].get<double>(), c["area_bound"].get<double>(), faces.c_str());
+    }
+    std::printf("\n%-33s %14s %12s  %s\n", "features within the gap", "distance", "± bound", "closest faces");
+    for (const auto& c : out["clearances"])
+      std::printf("%-33s %14.9g %12.3g  %s, %s\n",
+                  (c["features"][0].get<std::string>() + " & " + c["features"][1].get<std::string>()).c_str(),
+                  c["distance"].get<double>(), c["distance_bound"].get<double>(),
+                  c["faces"][0].get<std::string>().c_str(), c["faces"][1].get<std::string>().c_str());
   }
   return kExitOk;
 }

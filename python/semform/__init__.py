@@ -145,9 +145,15 @@ class Model:
         """Validity maintenance on the current state, as ``semform check --json``."""
         return _json.loads(self._s.check())
 
-    def cells(self, *, voxel_only=False, measures=False):
-        """The cellular model and the overlapping pairs, as ``semform cells --json``."""
-        return self._s.cells(voxel_only, measures)
+    def cells(self, *, voxel_only=False, measures=False, gap=None):
+        """The cellular model and the overlapping pairs, as ``semform cells --json``.
+        ``gap=G`` (model units) adds ``contacts`` and ``clearances``, as ``--gap G``."""
+        if gap is None:
+            return self._s.cells(voxel_only, measures, 0.0)
+        g = _plain(gap, "gap")  # numpy scalars too
+        if isinstance(g, bool) or not isinstance(g, (int, float)) or not g > 0:
+            raise InputError("gap: expects a positive length (model units), got %r" % (gap,))
+        return self._s.cells(voxel_only, measures, float(g))
 
     def apply(self, ops, *, accept=False, keep_going=False, atomic=False):
         """Applies MODEL_FORMAT operations one by one with validity maintenance,

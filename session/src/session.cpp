@@ -1,5 +1,6 @@
 #include "semform/session/session.h"
 
+#include "semform/cells/clearance.h"
 #include "semform/cells/export.h"
 #include "semform/io/step.h"
 #include "semform/kernel/json_reader.h"
@@ -10,6 +11,7 @@
 #include "semform/validity/report.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <optional>
 
@@ -361,12 +363,14 @@ std::string Session::cellsText(const CellsOptions& options, int indent) {
 }
 
 void Session::prepareCells(const CellsOptions& options) {
+  checkGap(options);
   cellularModel();
   if (!options.voxelOnly)
     impl_->overlapsOfSample();
 }
 
 void Session::writeCells(DocumentSink& w, const CellsOptions& options) {
+  checkGap(options);
   const cells::CellularModel& cm = cellularModel();
   const FeatureModel& model = impl_->model();
   const auto& inputs = impl_->inputs;
@@ -474,7 +478,68 @@ void Session::writeCells(DocumentSink& w, const CellsOptions& options) {
       overlap(o.a, o.b, o.volume, &o);
   }
   w.endArray();
+  if (options.gap > 0)
+    writeGaps(w, options.gap);
   w.endObject();
+}
+
+void Session::checkGap(const CellsOptions& options) {
+  if (options.gap != 0 && !(options.gap > 0 && std::isfinite(options.gap)))
+    throw InputError("gap", "must be a positive length in model units, not " + validity::shortNumber(options.gap));
+  if (options.gap > 0 && options.voxelOnly)
+    throw InputError("gap", "clearances and contacts are decided on the exact B-reps: leave out voxel-only");
+}
+
+void Session::writeGaps(DocumentSink& w, double gap) {
+  const FeatureModel& model = impl_->model();
+  const auto& inputs = impl_->inputs;
+  cells::GapOptions go;
+  go.gap = gap;
+  const cells::GapReport r = cells::gapAnalysis(inputs, impl_->overlapsOfSample(), go);
+  const auto faceName = [&](int f, int id) {
+    const auto& brep = model.features()[static_cast<std::size_t>(f)].brep;
+    std::string name = inputs[static_cast<std::size_t>(f)].id + ".";
+    return id >= 0 && static_cast<std::size_t>(id) < brep.faces().size()
+               ? name + brep.faces()[static_cast<std::size_t>(id)].role
+               : name + std::to_string(id);
+  };
+  const auto point = [&](const nurbs::Vec3& p) { w.beginArray().value(p.x()).value(p.y()).value(p.z()).endArray(); };
+  const auto features = [&](int a, int b) {
+    w.key("features").beginArray();
+    w.value(inputs[static_cast<std::size_t>(a)].id).value(inputs[static_cast<std::size_t>(b)].id);
+    w.endArray();
+  };
+  w.key("contacts").beginArray();
+  for (const auto& c : r.contacts) {
+    w.beginObject();
+    features(c.a, c.b);
+    w.key("area").value(c.area);
+    w.key("area_bound").value(c.areaBound);
+    w.key("faces").beginArray();
+    for (int f : c.facesA)
+      w.value(faceName(c.a, f));
+    for (int f : c.facesB)
+      w.value(faceName(c.b, f));
+    w.endArray();
+    w.key("point");
+    point(c.point);
+    w.endObject();
+  }
+  w.endArray();
+  w.key("clearances").beginArray();
+  for (const auto& c : r.clearances) {
+    w.beginObject();
+    features(c.a, c.b);
+    w.key("distance").value(c.distance);
+    w.key("distance_bound").value(c.bound);
+    w.key("points").beginArray();
+    point(c.pointA);
+    point(c.pointB);
+    w.endArray();
+    w.key("faces").beginArray().value(faceName(c.a, c.faceA)).value(faceName(c.b, c.faceB)).endArray();
+    w.endObject();
+  }
+  w.endArray();
 }
 
 EditRun Session::edit(const std::vector<Operation>& ops, const EditOptions& options) {

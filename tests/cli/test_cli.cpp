@@ -229,6 +229,46 @@ TEST(Cli, CellsDoesNotListTangentOrStandingContacts) {
     EXPECT_GT(o["volume"].get<double>(), 1.0) << o.dump(); // the holes through the plate; no boss on it
 }
 
+// `cells --gap G`: two posts standing on a block 0.4 apart, a rod 1.3
+// above it (examples/clearance.json): contacts with their area, clearances
+// with the exact distance, closest first; bad gaps refused by name.
+TEST(Cli, CellsGapListsContactsAndClearances) {
+  const double pi = 3.14159265358979323846;
+  const CliRun r = run("cells " + kSrc + "/examples/clearance.json --json --gap 2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["contacts"].size(), 2u) << j["contacts"].dump();
+  for (const auto& c : j["contacts"]) {
+    EXPECT_EQ(c["features"][0], "base");
+    EXPECT_LE(std::abs(c["area"].get<double>() - 25 * pi), c["area_bound"].get<double>()) << c.dump();
+    EXPECT_EQ(c["faces"], (nlohmann::json{"base.top", c["features"][1].get<std::string>() + ".bottom"}));
+  }
+  ASSERT_EQ(j["clearances"].size(), 2u) << j["clearances"].dump();
+  EXPECT_EQ(j["clearances"][0]["features"], (nlohmann::json{"post1", "post2"}));
+  EXPECT_NEAR(j["clearances"][0]["distance"].get<double>(), 0.4, 1e-9);
+  EXPECT_EQ(j["clearances"][1]["features"], (nlohmann::json{"base", "rod"}));
+  EXPECT_NEAR(j["clearances"][1]["distance"].get<double>(), 1.3, 1e-9);
+  for (const auto& c : j["clearances"]) {
+    const auto& p = c["points"];
+    const double d =
+        std::hypot(p[0][0].get<double>() - p[1][0].get<double>(), p[0][1].get<double>() - p[1][1].get<double>(),
+                   p[0][2].get<double>() - p[1][2].get<double>());
+    EXPECT_NEAR(d, c["distance"].get<double>(), 1e-12);
+    EXPECT_LT(c["distance_bound"].get<double>(), 1e-3);
+  }
+  const CliRun small = run("cells " + kSrc + "/examples/clearance.json --json --gap 1");
+  ASSERT_EQ(small.code, 0) << small.err;
+  EXPECT_EQ(nlohmann::json::parse(small.out)["clearances"].size(), 1u) << "the rod is 1.3 away";
+  EXPECT_FALSE(nlohmann::json::parse(run("cells " + kSrc + "/examples/clearance.json --json").out).contains("contacts"))
+      << "no gap keys without --gap";
+  const CliRun zero = run("cells " + kSrc + "/examples/clearance.json --gap 0");
+  EXPECT_EQ(zero.code, 2);
+  EXPECT_NE(zero.err.find("--gap expects a positive number"), std::string::npos) << zero.err;
+  const CliRun voxels = run("cells " + kSrc + "/examples/clearance.json --gap 1 --voxel-only");
+  EXPECT_NE(voxels.code, 0);
+  EXPECT_NE(voxels.err.find("gap"), std::string::npos) << voxels.err;
+}
+
 TEST(Cli, CellsReportsOverlapsAndVolumes) {
   const CliRun r = run("cells " + kSrc + "/examples/freeform_boss.json --json --threads 2");
   ASSERT_EQ(r.code, 0) << r.err;

@@ -469,3 +469,23 @@ def test_sweep_answers_as_the_cli_and_leaves_the_model_alone():
         m.sweep(spec, indices=[-1])
     with pytest.raises(semform.InputError, match=r"indices\[1\].*increasing"):
         m.sweep(spec, indices=[4, 2])
+
+
+def test_cells_gap_gives_contacts_and_clearances_as_the_cli():
+    path = os.path.join(EXAMPLES, "clearance.json")
+    m = semform.Model.load(path)
+    out = m.cells(gap=np.float64(2.0))  # numpy scalars are numbers
+    cli = json.loads(subprocess.run([BIN, "cells", path, "--json", "--gap", "2"], check=True,
+                                    capture_output=True, text=True).stdout)
+    assert out["contacts"] == cli["contacts"] and out["clearances"] == cli["clearances"]
+    assert [c["features"] for c in out["clearances"]] == [["post1", "post2"], ["base", "rod"]]
+    assert abs(out["clearances"][0]["distance"] - 0.4) < 1e-9
+    assert all(abs(c["area"] - 25 * math.pi) <= c["area_bound"] for c in out["contacts"])
+    assert "contacts" not in m.cells()
+    for bad in (-1, 0, float("inf")):
+        with pytest.raises(semform.InputError, match="gap"):
+            m.cells(gap=bad)
+    with pytest.raises(semform.InputError, match="gap"):
+        m.cells(gap="1")
+    with pytest.raises(semform.InputError, match="gap"):
+        m.cells(gap=1, voxel_only=True)

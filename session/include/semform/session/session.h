@@ -48,6 +48,9 @@ struct SessionOptions {
 struct CellsOptions {
   bool voxelOnly = false; ///< overlaps from the voxels alone (no exact tier, no bound)
   bool measures = false;  ///< level-set volume and area of each feature and of the model
+  /// > 0: also the contacts and the clearances below this gap (model units),
+  /// decided on the exact B-reps (`cells --gap G`; cells::gapAnalysis).
+  double gap = 0;
 };
 
 /// Where `export` writes and what it adds.
@@ -187,6 +190,11 @@ public:
   const implicit::LevelSet& levelSet(const std::string& featureId);
 
 private:
+  /// InputError("gap") for a gap that is not a positive length, or with voxelOnly.
+  static void checkGap(const CellsOptions& options);
+  /// The `contacts` and `clearances` keys of the cells document.
+  void writeGaps(DocumentSink& sink, double gap);
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -1,0 +1,706 @@
+#include "semform/cells/clearance.h"
+
+#include "occupancy.h"
+#include "semform/implicit/level_set.h"
+#include "semform/nurbs/brep.h"
+#include "semform/nurbs/error.h"
+#include "semform/nurbs/progress.h"
+#include "semform/nurbs/tessellation.h"
+
+#include <CGAL/box_intersection_d.h>
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <set>
+#include <tbb/parallel_for.h>
+
+// Why by hand: CGAL 5.5's Triangle_3–Triangle_3 squared_distance gives the
+// distance but not the closest points, and those points (their surface
+// parameters) seed the Newton descent on the exact surfaces; the closest
+// points of two triangles are the textbook tests (Ericson, Real-Time
+// Collision Detection, 5.1.5 and 5.1.9) below. CGAL's box intersection finds
+// the triangle pairs.
+
+namespace semform::cells {
+
+namespace {
+
+using implicit::Occupancy;
+using nurbs::Box3;
+using nurbs::Vec3;
+
+/// A mesh triangle as the gap analysis sees it.
+struct Tri {
+  Vec3 p[3];
+  double eps = 0; ///< certified: the exact surface over it lies within eps of it
+  int face = 0;
+  std::uint32_t id = 0; ///< index in its mesh
+  Vec3 lo, hi;
+};
+
+std::vector<Tri> trianglesNear(const nurbs::TriangleMesh& m, const Box3& box) {
+  std::vector<Tri> out;
+  const bool each = m.triangleBounds.size() == m.triangles.size();
+  for (std::size_t i = 0; i < m.triangles.size(); ++i) {
+    Tri t;
+    for (int k = 0; k < 3; ++k)
+      t.p[k] = m.vertices[static_cast<std::size_t>(m.triangles[i][static_cast<std::size_t>(k)])];
+    t.lo = t.p[0].cwiseMin(t.p[1]).cwiseMin(t.p[2]);
+    t.hi = t.p[0].cwiseMax(t.p[1]).cwiseMax(t.p[2]);
+    if ((t.lo.array() > box.hi.array()).any() || (t.hi.array() < box.lo.array()).any())
+      continue;
+    if (!((t.p[1] - t.p[0]).cross(t.p[2] - t.p[0]).norm() > 0))
+      continue; // collapsed: its edges belong to its neighbours
+    t.eps = each ? static_cast<double>(m.triangleBounds[i]) : m.errorBound;
+    t.face = m.faceIds[i];
+    t.id = static_cast<std::uint32_t>(i);
+    out.push_back(t);
+  }
+  return out;
+}
+
+/// The point of triangle abc closest to p (Ericson 5.1.5).
+Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0)
+    return a;
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3)
+    return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0)
+    return a + d1 / (d1 - d3) * ab;
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6)
+    return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0)
+    return a + d2 / (d2 - d6) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+  const double denom = 1 / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+/// The closest points of segments p1q1 and p2q2 (Ericson 5.1.9).
+void closestOnSegments(const Vec3& p1, const Vec3& q1, const Vec3& p2, const Vec3& q2, Vec3& c1, Vec3& c2) {
+  const Vec3 d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  double s = 0, t = 0;
+  if (a <= 0 && e <= 0) {
+    c1 = p1;
+    c2 = p2;
+    return;
+  }
+  if (a <= 0) {
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= 0) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(d2), denom = a * e - b * b;
+      s = denom > 0 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0) {
+        t = 0;
+        s = std::clamp(-c / a, 0.0, 1.0);
+      } else if (t > 1) {
+        t = 1;
+        s = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  c1 = p1 + d1 * s;
+  c2 = p2 + d2 * t;
+}
+
+/// Where segment pq crosses triangle abc, if it does.
+std::optional<Vec3> segmentThroughTriangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 n = (b - a).cross(c - a);
+  const double dp = n.dot(p - a), dq = n.dot(q - a);
+  if ((dp > 0 && dq > 0) || (dp < 0 && dq < 0) || dp == dq)
+    return std::nullopt;
+  const Vec3 x = p + dp / (dp - dq) * (q - p);
+  const auto inside = [&](const Vec3& u, const Vec3& v) { return n.dot((v - u).cross(x - u)) >= 0; };
+  if (inside(a, b) && inside(b, c) && inside(c, a))
+    return x;
+  return std::nullopt;
+}
+
+/// The closest points of two triangles: 0 apart where an edge of one
+/// crosses the other, else the closest of the six corner–triangle and nine
+/// edge–edge pairs.
+struct Closest {
+  double d = std::numeric_limits<double>::infinity();
+  Vec3 p{0, 0, 0}, q{0, 0, 0};
+};
+Closest closestPoints(const Tri& A, const Tri& B) {
+  Closest best;
+  const auto take = [&](const Vec3& p, const Vec3& q) {
+    const double d = (p - q).norm();
+    if (d < best.d)
+      best = {d, p, q};
+  };
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 &a0 = A.p[k], &a1 = A.p[(k + 1) % 3], &b0 = B.p[k], &b1 = B.p[(k + 1) % 3];
+    if (auto x = segmentThroughTriangle(a0, a1, B.p[0], B.p[1], B.p[2]))
+      return {0, *x, *x};
+    if (auto x = segmentThroughTriangle(b0, b1, A.p[0], A.p[1], A.p[2]))
+      return {0, *x, *x};
+    take(A.p[k], closestOnTriangle(A.p[k], B.p[0], B.p[1], B.p[2]));
+    take(closestOnTriangle(B.p[k], A.p[0], A.p[1], A.p[2]), B.p[k]);
+    for (int j = 0; j < 3; ++j) {
+      Vec3 c1, c2;
+      closestOnSegments(a0, a1, B.p[j], B.p[(j + 1) % 3], c1, c2);
+      take(c1, c2);
+    }
+  }
+  return best;
+}
+
+/// Barycentric coordinates of p (in the plane of abc) in abc.
+Eigen::Vector3d barycentric(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 v0 = b - a, v1 = c - a, v2 = p - a;
+  const double d00 = v0.dot(v0), d01 = v0.dot(v1), d11 = v1.dot(v1), d20 = v2.dot(v0), d21 = v2.dot(v1);
+  const double denom = d00 * d11 - d01 * d01;
+  if (!(std::abs(denom) > 0))
+    return {1, 0, 0};
+  const double v = (d11 * d20 - d01 * d21) / denom, w = (d00 * d21 - d01 * d20) / denom;
+  return {1 - v - w, v, w};
+}
+
+/// A triangle pair that can hold the two surfaces' closest points.
+struct NearPair {
+  std::uint32_t a = 0, b = 0; ///< indices into the two triangle lists
+  Closest c;
+  double lower = 0; ///< c.d less both triangles' bounds: no exact pair of points over them is closer
+};
+
+/// Every triangle pair of A and B closer than `reach` (their distance less
+/// both bounds), by CGAL's box intersection on boxes grown by the bounds.
+std::vector<NearPair> nearPairs(const std::vector<Tri>& A, const std::vector<Tri>& B, double reach) {
+  using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, std::uint32_t>;
+  double epsB = 0;
+  for (const Tri& t : B)
+    epsB = std::max(epsB, t.eps);
+  const auto boxes = [](const std::vector<Tri>& tris, double grow) {
+    std::vector<Box> out;
+    out.reserve(tris.size());
+    for (std::uint32_t i = 0; i < tris.size(); ++i) {
+      const double g = grow < 0 ? 0.0 : grow + tris[i].eps;
+      double lo[3] = {tris[i].lo.x() - g, tris[i].lo.y() - g, tris[i].lo.z() - g};
+      double hi[3] = {tris[i].hi.x() + g, tris[i].hi.y() + g, tris[i].hi.z() + g};
+      out.emplace_back(lo, hi, i);
+    }
+    return out;
+  };
+  std::vector<Box> ba = boxes(A, reach + epsB), bb = boxes(B, -1);
+  std::vector<std::uint64_t> candidates;
+  CGAL::box_intersection_d(
+      ba.begin(), ba.end(), bb.begin(), bb.end(),
+      [&](const Box& x, const Box& y) { candidates.push_back(static_cast<std::uint64_t>(x.info()) << 32 | y.info()); },
+      std::ptrdiff_t{500});
+  std::sort(candidates.begin(), candidates.end()); // CGAL's order depends on nothing but the boxes; sorted anyway
+  std::vector<NearPair> out;
+  for (const std::uint64_t k : candidates) {
+    NearPair np;
+    np.a = static_cast<std::uint32_t>(k >> 32);
+    np.b = static_cast<std::uint32_t>(k & 0xffffffffu);
+    np.c = closestPoints(A[np.a], B[np.b]);
+    np.lower = np.c.d - A[np.a].eps - B[np.b].eps;
+    if (np.lower < reach)
+      out.push_back(np);
+  }
+  return out;
+}
+
+/// The two faces' closest points by Levenberg–Marquardt on
+/// ½|S_A(u, v) − S_B(s, t)|² (full Newton: the second derivatives of both
+/// surfaces; variables on a domain end whose gradient points out are held),
+/// from (u, v, s, t) = x.
+struct Polished {
+  double d = std::numeric_limits<double>::infinity();
+  Vec3 p{0, 0, 0}, q{0, 0, 0};
+};
+Polished polish(const nurbs::NurbsSurface& SA, const nurbs::NurbsSurface& SB, Eigen::Vector4d x) {
+  const Eigen::Vector4d lo(SA.uStart(), SA.vStart(), SB.uStart(), SB.vStart());
+  const Eigen::Vector4d hi(SA.uEnd(), SA.vEnd(), SB.uEnd(), SB.vEnd());
+  x = x.cwiseMax(lo).cwiseMin(hi);
+  const auto value = [&](const Eigen::Vector4d& y) {
+    return (SA.point(y[0], y[1]) - SB.point(y[2], y[3])).squaredNorm();
+  };
+  double f = value(x);
+  double lambda = 1e-6;
+  Vec3 da[9], db[9];
+  for (int it = 0; it < 100 && f > 0; ++it) {
+    SA.derivatives(x[0], x[1], 2, da);
+    SB.derivatives(x[2], x[3], 2, db);
+    const Vec3 F = da[0] - db[0];
+    Eigen::Matrix<double, 3, 4> J;
+    J.col(0) = da[3]; // S_u (out[k * 3 + l] = d^(k+l) S / du^k dv^l)
+    J.col(1) = da[1];
+    J.col(2) = -db[3];
+    J.col(3) = -db[1];
+    const Eigen::Vector4d g = J.transpose() * F;
+    Eigen::Matrix4d H = J.transpose() * J;
+    H(0, 0) += F.dot(da[6]);
+    H(0, 1) += F.dot(da[4]);
+    H(1, 0) += F.dot(da[4]);
+    H(1, 1) += F.dot(da[2]);
+    H(2, 2) -= F.dot(db[6]);
+    H(2, 3) -= F.dot(db[4]);
+    H(3, 2) -= F.dot(db[4]);
+    H(3, 3) -= F.dot(db[2]);
+    std::array<bool, 4> held{};
+    for (int i = 0; i < 4; ++i)
+      held[static_cast<std::size_t>(i)] = (x[i] <= lo[i] && g[i] > 0) || (x[i] >= hi[i] && g[i] < 0);
+    const double scale = std::max(H.diagonal().cwiseAbs().maxCoeff(), 1e-300);
+    bool moved = false;
+    while (lambda < 1e10) {
+      Eigen::Matrix4d M = H;
+      Eigen::Vector4d r = -g;
+      for (int i = 0; i < 4; ++i) {
+        M(i, i) += lambda * (std::abs(H(i, i)) + 1e-9 * scale);
+        if (held[static_cast<std::size_t>(i)]) {
+          M.row(i).setZero();
+          M.col(i).setZero();
+          M(i, i) = 1;
+          r[i] = 0;
+        }
+      }
+      const Eigen::LDLT<Eigen::Matrix4d> ldlt(M);
+      const Eigen::Vector4d step = ldlt.solve(r);
+      if (ldlt.info() == Eigen::Success && ldlt.isPositive() && step.allFinite()) {
+        const Eigen::Vector4d y = (x + step).cwiseMax(lo).cwiseMin(hi);
+        const double fy = value(y);
+        if (fy < f) {
+          const bool tiny = f - fy <= 1e-15 * f;
+          x = y;
+          f = fy;
+          lambda = std::max(lambda / 4, 1e-12);
+          moved = !tiny;
+          break;
+        }
+      }
+      lambda *= 8;
+    }
+    if (!moved)
+      break;
+  }
+  return {std::sqrt(f), SA.point(x[0], x[1]), SB.point(x[2], x[3])};
+}
+
+/// Up to 64 boxes holding the given ones, gathered in 4 × 4 × 4 cells of
+/// their extent by their centres (a few fine regions for the tessellator
+/// instead of one per triangle), each grown by `grow`.
+std::vector<Box3> gathered(const std::vector<Box3>& boxes, double grow) {
+  Box3 all;
+  for (const Box3& b : boxes) {
+    all.extend(b.lo);
+    all.extend(b.hi);
+  }
+  if (all.empty())
+    return {};
+  const double cell = std::max((all.hi - all.lo).maxCoeff() / 4, 1e-300);
+  std::array<Box3, 64> grid;
+  for (const Box3& b : boxes) {
+    const Vec3 c = 0.5 * (b.lo + b.hi) - all.lo;
+    std::size_t key = 0;
+    for (int k = 0; k < 3; ++k)
+      key = 4 * key + static_cast<std::size_t>(std::clamp(static_cast<int>(c[k] / cell), 0, 3));
+    grid[key].extend(b.lo);
+    grid[key].extend(b.hi);
+  }
+  std::vector<Box3> out;
+  for (Box3& g : grid)
+    if (!g.empty())
+      out.push_back({g.lo - Vec3::Constant(grow), g.hi + Vec3::Constant(grow)});
+  return out;
+}
+
+/// A feature's surface parameters at a point of one of its mesh's
+/// triangles (from its corners' parameters; the surface's closest point
+/// when the mesh kept none).
+Eigen::Vector2d parametersAt(const nurbs::TriangleMesh& m, const nurbs::NurbsSurface& S, std::uint32_t t,
+                             const Vec3& p) {
+  if (m.cornerUV.size() != m.triangles.size()) {
+    const nurbs::SurfaceClosestPoint c = S.closestPoint(p);
+    return {c.u, c.v};
+  }
+  const auto& tri = m.triangles[t];
+  const Eigen::Vector3d w =
+      barycentric(p, m.vertices[static_cast<std::size_t>(tri[0])], m.vertices[static_cast<std::size_t>(tri[1])],
+                  m.vertices[static_cast<std::size_t>(tri[2])]);
+  const auto& uv = m.cornerUV[t];
+  return w[0] * uv[0] + w[1] * uv[1] + w[2] * uv[2];
+}
+
+/// Area of the part of triangle t (of A) over triangle u (of B), both in one
+/// plane: t clipped (Sutherland–Hodgman) by the planes through u's edges
+/// normal to it. `perimeter` gains the lengths of the piece's edges that lie
+/// on a face boundary (edgeOnBoundaryA[k]: t's edge k is; likewise for u).
+double overlapArea(const Tri& t, const Tri& u, const std::array<bool, 3>& edgeOnBoundaryA,
+                   const std::array<bool, 3>& edgeOnBoundaryB, double& boundary) {
+  struct V {
+    Vec3 x;
+    int tag; ///< the edge leaving this vertex: 0–2 t's edges, 3–5 u's
+  };
+  std::vector<V> poly = {{t.p[0], 0}, {t.p[1], 1}, {t.p[2], 2}}, next;
+  const Vec3 n = (u.p[1] - u.p[0]).cross(u.p[2] - u.p[0]);
+  for (int j = 0; j < 3 && !poly.empty(); ++j) {
+    const Vec3& a = u.p[j];
+    const Vec3 inward = n.cross(u.p[(j + 1) % 3] - a); // points into u
+    next.clear();
+    for (std::size_t i = 0; i < poly.size(); ++i) {
+      const V& v0 = poly[i];
+      const V& v1 = poly[(i + 1) % poly.size()];
+      const double s0 = inward.dot(v0.x - a), s1 = inward.dot(v1.x - a);
+      if (s0 >= 0)
+        next.push_back(v0);
+      if ((s0 >= 0) != (s1 >= 0)) {
+        const Vec3 x = v0.x + s0 / (s0 - s1) * (v1.x - v0.x);
+        next.push_back({x, s0 >= 0 ? 3 + j : v0.tag});
+      }
+    }
+    poly.swap(next);
+  }
+  if (poly.size() < 3)
+    return 0;
+  Vec3 area = Vec3::Zero();
+  for (std::size_t i = 1; i + 1 < poly.size(); ++i)
+    area += (poly[i].x - poly[0].x).cross(poly[i + 1].x - poly[0].x);
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const int tag = poly[i].tag;
+    const bool onBoundary =
+        tag < 3 ? edgeOnBoundaryA[static_cast<std::size_t>(tag)] : edgeOnBoundaryB[static_cast<std::size_t>(tag - 3)];
+    if (onBoundary)
+      boundary += (poly[(i + 1) % poly.size()].x - poly[i].x).norm() * (tag < 3 ? t.eps : u.eps);
+  }
+  return 0.5 * area.norm();
+}
+
+/// Per triangle of a mesh (filled for `tris` only), which of its edges lie
+/// on its face's boundary: the triangle across has another face, or there
+/// is none among `tris` (all triangles meeting a box: the one across an
+/// edge of one meets it too).
+std::vector<std::array<bool, 3>> faceBoundaryEdges(const nurbs::TriangleMesh& m, const std::vector<Tri>& tris) {
+  struct Edge {
+    std::uint64_t key;
+    std::uint32_t tri;
+    bool operator<(const Edge& o) const { return key != o.key ? key < o.key : tri < o.tri; }
+  };
+  const auto keyOf = [&](std::uint32_t t, int k) {
+    const auto a = static_cast<std::uint32_t>(m.triangles[t][static_cast<std::size_t>(k)]);
+    const auto b = static_cast<std::uint32_t>(m.triangles[t][static_cast<std::size_t>((k + 1) % 3)]);
+    return static_cast<std::uint64_t>(std::min(a, b)) << 32 | std::max(a, b);
+  };
+  std::vector<Edge> edges;
+  edges.reserve(3 * tris.size());
+  for (const Tri& t : tris)
+    for (int k = 0; k < 3; ++k)
+      edges.push_back({keyOf(t.id, k), t.id});
+  std::sort(edges.begin(), edges.end());
+  std::vector<std::array<bool, 3>> out(m.triangles.size(), {true, true, true});
+  for (const Tri& t : tris)
+    for (int k = 0; k < 3; ++k) {
+      const std::uint64_t key = keyOf(t.id, k);
+      for (auto it = std::lower_bound(edges.begin(), edges.end(), Edge{key, 0}); it != edges.end() && it->key == key;
+           ++it)
+        if (it->tri != t.id && m.faceIds[it->tri] == m.faceIds[t.id])
+          out[t.id][static_cast<std::size_t>(k)] = false;
+    }
+  return out;
+}
+
+/// One pair's answer.
+struct PairGap {
+  enum class Kind { None, Contact, Clearance } kind = Kind::None;
+  Contact contact;
+  Clearance clearance;
+};
+
+class PairGapper {
+public:
+  PairGapper(const Occupancy& a, const Occupancy& b, const GapOptions& o) : A_(a), B_(b), o_(o) {}
+
+  PairGap run() {
+    PairGap out;
+    const double gap = o_.gap;
+    // Pass 1, on the sampled meshes: the triangle pairs that can hold points
+    // closer than the gap, and an upper bound on the distance.
+    const Box3 &boxA = A_.bounds, &boxB = B_.bounds;
+    const double reach0 = gap + A_.mesh.errorBound + B_.mesh.errorBound;
+    const Box3 around = {boxA.lo.cwiseMax(boxB.lo) - Vec3::Constant(reach0),
+                         boxA.hi.cwiseMin(boxB.hi) + Vec3::Constant(reach0)};
+    const std::vector<Tri> ta = trianglesNear(A_.mesh, around), tb = trianglesNear(B_.mesh, around);
+    const std::vector<NearPair> near1 = nearPairs(ta, tb, gap);
+    if (near1.empty())
+      return out; // apart by the gap or more
+    double upper = std::numeric_limits<double>::infinity();
+    for (const NearPair& np : near1)
+      upper = std::min(upper, np.c.d + ta[np.a].eps + tb[np.b].eps);
+    const double cut = std::min(upper, gap);
+    std::vector<Box3> where;
+    for (const NearPair& np : near1)
+      if (np.lower <= cut) {
+        where.push_back({ta[np.a].lo, ta[np.a].hi});
+        where.push_back({tb[np.b].lo, tb[np.b].hi});
+      }
+    const double extent = std::max({around.lo.cwiseAbs().maxCoeff(), around.hi.cwiseAbs().maxCoeff(), 1.0});
+    const double touch = o_.contactTolerance > 0 ? o_.contactTolerance : 1e-9 * (1 + extent);
+    // The exact faces from the sampled meshes' closest triangles: solids
+    // that touch are told apart here.
+    const Seed first = descend(A_.mesh, B_.mesh, ta, tb, near1);
+    const bool touching = first.p.d <= touch;
+    // Pass 2: both B-reps tessellated again, finely around those triangles
+    // (the exact points closer than `cut` lie within the sampled bounds of
+    // them): to the distance's bound for a clearance; for a contact, whose
+    // regions are whole faces, to the exact tier's finest tolerance.
+    const double fine = touching ? std::max(A_.h * implicit::kExactTierTolerance, 1e-8 * (1 + extent))
+                                 : std::max(0.5 * o_.relativeBound * gap, 1e-8 * (1 + extent));
+    const double grow = 2 * (A_.mesh.errorBound + B_.mesh.errorBound) + fine;
+    const std::vector<Box3> regions = gathered(where, grow);
+    std::optional<nurbs::TriangleMesh> keepA, keepB;
+    const auto remesh = [&](const Occupancy& f,
+                            std::optional<nurbs::TriangleMesh>& keep) -> const nurbs::TriangleMesh& {
+      if (!f.brep || f.mesh.regionErrorBound <= fine)
+        return f.mesh;
+      nurbs::TessellationOptions to;
+      to.tolerance = fine;
+      to.coarseTolerance = std::max(f.tolerance, fine);
+      to.fineRegions = regions;
+      keep = nurbs::tessellate(*f.brep, to);
+      return *keep;
+    };
+    const nurbs::TriangleMesh& ma = remesh(A_, keepA);
+    const nurbs::TriangleMesh& mb = remesh(B_, keepB);
+    Box3 inside;
+    for (const Box3& r : regions) {
+      inside.extend(r.lo);
+      inside.extend(r.hi);
+    }
+    std::vector<Tri> fa = trianglesNear(ma, inside), fb = trianglesNear(mb, inside);
+    // Only the fine triangles: every exact point pair closer than `cut` lies
+    // over fine cells (their control boxes meet the regions).
+    const auto keepFine = [&](std::vector<Tri>& v) {
+      v.erase(std::remove_if(v.begin(), v.end(), [&](const Tri& t) { return t.eps > fine * (1 + 1e-6); }), v.end());
+    };
+    const std::vector<Tri> allA = fa, allB = fb; // for the face-boundary edges of a contact
+    if (ma.regionErrorBound < ma.errorBound)
+      keepFine(fa);
+    if (mb.regionErrorBound < mb.errorBound)
+      keepFine(fb);
+    const std::vector<NearPair> near = nearPairs(fa, fb, cut + 2 * fine);
+    if (touching) {
+      out.kind = PairGap::Kind::Contact;
+      Contact& c = out.contact;
+      c.point = 0.5 * (first.p.p + first.p.q);
+      contactArea(ma, mb, allA, allB, fa, fb, near, touch, c);
+      if (c.facesA.empty()) {
+        c.facesA = {first.faceA};
+        c.facesB = {first.faceB};
+      }
+      return out;
+    }
+    double lower = cut; // pairs left out in pass 1 are at least that far apart
+    for (const NearPair& np : near)
+      lower = std::min(lower, std::max(0.0, np.lower));
+    Seed best = descend(ma, mb, fa, fb, near);
+    if (first.p.d < best.p.d)
+      best = first;
+    if (!(best.p.d < gap))
+      return out;
+    out.kind = PairGap::Kind::Clearance;
+    Clearance& c = out.clearance;
+    c.distance = best.p.d;
+    c.bound = std::max(0.0, best.p.d - lower);
+    c.pointA = best.p.p;
+    c.pointB = best.p.q;
+    c.faceA = best.faceA;
+    c.faceB = best.faceB;
+    return out;
+  }
+
+private:
+  struct Seed {
+    Polished p;
+    int faceA = -1, faceB = -1;
+  };
+
+  /// Newton on the exact faces from the closest triangle pairs (the best
+  /// few overall and the best of each face pair); the closest result.
+  Seed descend(const nurbs::TriangleMesh& ma, const nurbs::TriangleMesh& mb, const std::vector<Tri>& fa,
+               const std::vector<Tri>& fb, const std::vector<NearPair>& near) const {
+    std::vector<std::size_t> order(near.size());
+    for (std::size_t i = 0; i < order.size(); ++i)
+      order[i] = i;
+    std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+      return near[x].c.d != near[y].c.d ? near[x].c.d < near[y].c.d : x < y;
+    });
+    std::vector<std::size_t> seeds;
+    std::set<std::pair<int, int>> facePairs;
+    for (std::size_t k = 0; k < order.size() && seeds.size() < 12; ++k) {
+      const NearPair& np = near[order[k]];
+      if (facePairs.insert({fa[np.a].face, fb[np.b].face}).second || k < 4)
+        seeds.push_back(order[k]);
+    }
+    Seed best;
+    for (const std::size_t s : seeds) {
+      const NearPair& np = near[s];
+      const Tri& t = fa[np.a];
+      const Tri& u = fb[np.b];
+      Polished p;
+      if (A_.brep && B_.brep) {
+        const nurbs::NurbsSurface& SA = A_.brep->faces()[static_cast<std::size_t>(t.face)].surface;
+        const nurbs::NurbsSurface& SB = B_.brep->faces()[static_cast<std::size_t>(u.face)].surface;
+        const Eigen::Vector2d x = parametersAt(ma, SA, t.id, np.c.p), y = parametersAt(mb, SB, u.id, np.c.q);
+        p = polish(SA, SB, {x[0], x[1], y[0], y[1]});
+      } else {
+        p = {np.c.d, np.c.p, np.c.q}; // a mesh given as is is the solid
+      }
+      if (p.d < best.p.d)
+        best = {p, t.face, u.face};
+    }
+    return best;
+  }
+
+  /// The area of planar faces lying on each other with opposite normals,
+  /// over the fine triangle pairs in contact.
+  void contactArea(const nurbs::TriangleMesh& ma, const nurbs::TriangleMesh& mb, const std::vector<Tri>& allA,
+                   const std::vector<Tri>& allB, const std::vector<Tri>& fa, const std::vector<Tri>& fb,
+                   const std::vector<NearPair>& near, double touch, Contact& c) const {
+    std::vector<char> planarA, planarB;
+    for (const auto& f : A_.brep ? A_.brep->faces() : std::vector<nurbs::BrepFace>{})
+      planarA.push_back(nurbs::isPlanar(f.surface) ? 1 : 0);
+    for (const auto& f : B_.brep ? B_.brep->faces() : std::vector<nurbs::BrepFace>{})
+      planarB.push_back(nurbs::isPlanar(f.surface) ? 1 : 0);
+    const auto planar = [](const std::vector<char>& v, int face) {
+      return v.empty() || (static_cast<std::size_t>(face) < v.size() && v[static_cast<std::size_t>(face)]);
+    };
+    std::optional<std::vector<std::array<bool, 3>>> edgesA, edgesB;
+    std::set<int> facesA, facesB;
+    double area = 0, boundary = 0;
+    for (const NearPair& np : near) {
+      if (np.c.d > touch)
+        continue;
+      const Tri& t = fa[np.a];
+      const Tri& u = fb[np.b];
+      if (!planar(planarA, t.face) || !planar(planarB, u.face))
+        continue;
+      const Vec3 nt = (t.p[1] - t.p[0]).cross(t.p[2] - t.p[0]).normalized();
+      const Vec3 nu = (u.p[1] - u.p[0]).cross(u.p[2] - u.p[0]).normalized();
+      if (nt.dot(nu) > -(1 - 1e-9))
+        continue;
+      bool onPlane = true;
+      for (int k = 0; k < 3; ++k)
+        onPlane = onPlane && std::abs(nu.dot(t.p[k] - u.p[0])) <= touch;
+      if (!onPlane)
+        continue;
+      if (!edgesA)
+        edgesA = faceBoundaryEdges(ma, allA);
+      if (!edgesB)
+        edgesB = faceBoundaryEdges(mb, allB);
+      const double a = overlapArea(t, u, (*edgesA)[t.id], (*edgesB)[u.id], boundary);
+      if (a > 0) {
+        area += a;
+        facesA.insert(t.face);
+        facesB.insert(u.face);
+      }
+    }
+    // Curved faces on each other (opposite normals, within the bounds) are
+    // named too; their area is not measured.
+    for (const NearPair& np : near) {
+      const Tri& t = fa[np.a];
+      const Tri& u = fb[np.b];
+      if (np.c.d > touch || (planar(planarA, t.face) && planar(planarB, u.face)) || np.lower > 0)
+        continue;
+      const Vec3 nt = (t.p[1] - t.p[0]).cross(t.p[2] - t.p[0]).normalized();
+      const Vec3 nu = (u.p[1] - u.p[0]).cross(u.p[2] - u.p[0]).normalized();
+      if (nt.dot(nu) < -0.999) {
+        facesA.insert(t.face);
+        facesB.insert(u.face);
+      }
+    }
+    c.area = area;
+    c.areaBound = boundary;
+    c.facesA.assign(facesA.begin(), facesA.end());
+    c.facesB.assign(facesB.begin(), facesB.end());
+  }
+
+  const Occupancy& A_;
+  const Occupancy& B_;
+  const GapOptions& o_;
+};
+
+} // namespace
+
+GapReport gapAnalysis(const std::vector<FeatureInput>& features, const std::vector<ExactOverlap>& overlaps,
+                      const GapOptions& options) {
+  if (!(options.gap > 0) || !std::isfinite(options.gap))
+    throw InputError("gap", "must be a positive length (model units), not " + std::to_string(options.gap));
+  std::vector<const Occupancy*> feats;
+  for (const auto& f : features) {
+    const Occupancy* occ = f.levelSet.occupancy().get();
+    if (!occ)
+      throw InputError("feature '" + f.id + "'", "has not been sampled");
+    feats.push_back(occ);
+  }
+  std::set<std::pair<int, int>> overlapping;
+  for (const auto& o : overlaps)
+    overlapping.insert({std::min(o.a, o.b), std::max(o.a, o.b)});
+  // Pairs whose boxes come within the gap (plus the sampled meshes' bounds).
+  std::vector<int> order(feats.size());
+  for (std::size_t i = 0; i < order.size(); ++i)
+    order[i] = static_cast<int>(i);
+  const auto box = [&](int i) -> const Box3& { return feats[static_cast<std::size_t>(i)]->bounds; };
+  std::sort(order.begin(), order.end(),
+            [&](int x, int y) { return box(x).lo.x() != box(y).lo.x() ? box(x).lo.x() < box(y).lo.x() : x < y; });
+  double eps = 0;
+  for (const Occupancy* f : feats)
+    eps = std::max(eps, f->mesh.errorBound);
+  const double reach = options.gap + 2 * eps;
+  std::vector<std::pair<int, int>> pairs;
+  for (std::size_t p = 0; p < order.size(); ++p)
+    for (std::size_t q = p + 1; q < order.size(); ++q) {
+      if (box(order[q]).lo.x() > box(order[p]).hi.x() + reach)
+        break;
+      const int a = std::min(order[p], order[q]), b = std::max(order[p], order[q]);
+      if (box(a).meets(box(b), reach) && !overlapping.count({a, b}))
+        pairs.emplace_back(a, b);
+    }
+  std::sort(pairs.begin(), pairs.end());
+  std::vector<PairGap> found(pairs.size());
+  ProgressStage progress("clearances and contacts", pairs.size());
+  tbb::parallel_for(std::size_t{0}, pairs.size(), [&](std::size_t k) {
+    const auto [a, b] = pairs[k];
+    found[k] = PairGapper(*feats[static_cast<std::size_t>(a)], *feats[static_cast<std::size_t>(b)], options).run();
+    progress.step();
+  });
+  GapReport out;
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    if (found[k].kind == PairGap::Kind::Contact) {
+      found[k].contact.a = pairs[k].first;
+      found[k].contact.b = pairs[k].second;
+      out.contacts.push_back(std::move(found[k].contact));
+    } else if (found[k].kind == PairGap::Kind::Clearance) {
+      found[k].clearance.a = pairs[k].first;
+      found[k].clearance.b = pairs[k].second;
+      out.clearances.push_back(found[k].clearance);
+    }
+  }
+  std::stable_sort(out.contacts.begin(), out.contacts.end(),
+                   [](const Contact& x, const Contact& y) { return x.area > y.area; });
+  std::stable_sort(out.clearances.begin(), out.clearances.end(),
+                   [](const Clearance& x, const Clearance& y) { return x.distance < y.distance; });
+  return out;
+}
+
+} // namespace semform::cells
