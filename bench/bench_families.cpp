@@ -10,6 +10,7 @@
 
 #include "manifold_peer.h"
 #include "semform/cells/cellular_model.h"
+#include "semform/cells/clearance.h"
 #include "semform/cells/overlaps.h"
 #include "semform/cells/sampling.h"
 #include "semform/io/step.h"
@@ -31,6 +32,9 @@
 #ifdef SEMFORM_HAVE_OCCT
 #include "occt_peer.h"
 
+#include <BRepBndLib.hxx>
+#include <BRepExtrema_DistShapeShape.hxx>
+#include <Bnd_Box.hxx>
 #include <STEPControl_Reader.hxx>
 #include <TopExp_Explorer.hxx>
 #include <TopoDS.hxx>
@@ -130,6 +134,45 @@ void familyRuns(benchmark::internal::Benchmark* b) {
   b->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(1)->ArgNames({"family", "n"});
 }
 BENCHMARK(BM_Overlaps_family_semform)->Apply(familyRuns)->UseRealTime();
+
+/// Clearance and contact (`cells --gap 1`) on each family at N = 100: the
+/// gap analysis alone, on the inputs and exact overlaps `cells` has already
+/// made (sampled and found before the clock); OCCT's BRepExtrema on the same
+/// solids is the peer (BM_Gap_family_occt).
+constexpr double kGap = 1.0;
+struct GapAnswer {
+  cells::GapReport report;
+  std::vector<cells::ExactOverlap> overlaps;
+};
+std::map<std::string, GapAnswer> gapAnswers;
+void BM_Gap_family_semform(benchmark::State& state) {
+  const std::string family = familyName(state);
+  const int n = static_cast<int>(state.range(1));
+  FeatureModel m(parseModel(familyDocument(family, n), documentPath(family, n)));
+  implicit::SamplingOptions so;
+  so.voxelSize = m.document().sampling.voxelSize;
+  const auto in = cells::sampleFeatures(m, so);
+  GapAnswer a;
+  a.overlaps = cells::exactOverlaps(in);
+  cells::GapOptions go;
+  go.gap = kGap;
+  for (auto _ : state)
+    a.report = cells::gapAnalysis(in, a.overlaps, go);
+  state.SetLabel(family);
+  state.counters["contacts"] = static_cast<double>(a.report.contacts.size());
+  state.counters["clearances"] = static_cast<double>(a.report.clearances.size());
+  double widest = 0;
+  for (const auto& c : a.report.clearances)
+    widest = std::max(widest, c.bound);
+  state.counters["widest_distance_bound"] = widest;
+  gapAnswers[family + "/" + std::to_string(n)] = std::move(a);
+}
+void gapRuns(benchmark::internal::Benchmark* b) {
+  for (int f = 0; f < 6; ++f)
+    b->Args({f, 100});
+  b->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(1)->ArgNames({"family", "n"});
+}
+BENCHMARK(BM_Gap_family_semform)->Apply(gapRuns)->UseRealTime();
 
 /// Manifold (manifold-3d from npm, WASM, one thread) on the oblique family:
 /// the block and the cylinders as mesh solids, 128 segments per circle, each
@@ -276,6 +319,64 @@ void occtRuns(benchmark::internal::Benchmark* b) {
   b->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(1)->ArgNames({"family", "n"});
 }
 BENCHMARK(BM_Overlaps_family_occt)->Apply(occtRuns)->UseRealTime();
+
+/// OCCT's BRepExtrema_DistShapeShape on the same solids (features.step read
+/// back), for every pair whose OCCT boxes come within the gap and that
+/// semform does not list as overlapping; then how semform's clearances compare.
+void BM_Gap_family_occt(benchmark::State& state) {
+  const std::string family = familyName(state);
+  const int n = static_cast<int>(state.range(1));
+  const std::string key = family + "/" + std::to_string(n);
+  if (!answers.count({family, n})) {
+    double stages[4];
+    answers.insert_or_assign({family, n}, semformRun(family, n, stages));
+  }
+  const Answer& ours = answers.at({family, n});
+  const auto shapes = stepShapes(ours, family, n);
+  std::set<std::pair<int, int>> overlapping;
+  for (const auto& o : ours.overlaps)
+    overlapping.insert({o.a, o.b});
+  std::map<std::pair<int, int>, double> dist;
+  for (auto _ : state) {
+    dist.clear();
+    std::vector<Bnd_Box> boxes(shapes.size());
+    for (std::size_t i = 0; i < shapes.size(); ++i)
+      BRepBndLib::Add(shapes[i], boxes[i]);
+    for (std::size_t a = 0; a < shapes.size(); ++a)
+      for (std::size_t b = a + 1; b < shapes.size(); ++b) {
+        const std::pair<int, int> k{static_cast<int>(a), static_cast<int>(b)};
+        if (overlapping.count(k) || boxes[a].Distance(boxes[b]) >= kGap)
+          continue;
+        BRepExtrema_DistShapeShape d(shapes[a], shapes[b]);
+        if (d.IsDone() && d.Value() < kGap)
+          dist[k] = d.Value();
+      }
+  }
+  state.SetLabel(family);
+  double worst = 0, outside = 0, missing = 0, clearances = 0;
+  if (const auto it = gapAnswers.find(key); it != gapAnswers.end()) {
+    std::map<std::pair<int, int>, const cells::Clearance*> mine;
+    for (const auto& c : it->second.report.clearances)
+      mine[{c.a, c.b}] = &c;
+    for (const auto& [k, d] : dist) {
+      if (d <= 1e-6)
+        continue; // touching: a contact
+      ++clearances;
+      const auto m = mine.find(k);
+      if (m == mine.end()) {
+        missing += d < kGap * (1 - 1e-6);
+        continue;
+      }
+      worst = std::max(worst, std::abs(m->second->distance - d) / d);
+      outside += m->second->distance - m->second->bound > d + 1e-7;
+    }
+  }
+  state.counters["clearances"] = clearances;
+  state.counters["pairs_only_occt"] = missing;
+  state.counters["worst_distance_rel_diff"] = worst;
+  state.counters["occt_below_semform_bound"] = outside;
+}
+BENCHMARK(BM_Gap_family_occt)->Apply(gapRuns)->UseRealTime();
 #endif
 
 } // namespace

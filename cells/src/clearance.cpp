@@ -1,6 +1,7 @@
 #include "semform/cells/clearance.h"
 
 #include "occupancy.h"
+#include "oriented_box.h"
 #include "semform/implicit/level_set.h"
 #include "semform/nurbs/brep.h"
 #include "semform/nurbs/error.h"
@@ -41,7 +42,10 @@ struct Tri {
   Vec3 lo, hi;
 };
 
-std::vector<Tri> trianglesNear(const nurbs::TriangleMesh& m, const Box3& box) {
+/// The mesh's triangles whose boxes meet `box` and that lie within `grow`
+/// (plus their own bound) of the other solid's oriented box, when given.
+std::vector<Tri> trianglesNear(const nurbs::TriangleMesh& m, const Box3& box,
+                               const implicit::OrientedBox* other = nullptr, double grow = 0) {
   std::vector<Tri> out;
   const bool each = m.triangleBounds.size() == m.triangles.size();
   for (std::size_t i = 0; i < m.triangles.size(); ++i) {
@@ -55,6 +59,8 @@ std::vector<Tri> trianglesNear(const nurbs::TriangleMesh& m, const Box3& box) {
     if (!((t.p[1] - t.p[0]).cross(t.p[2] - t.p[0]).norm() > 0))
       continue; // collapsed: its edges belong to its neighbours
     t.eps = each ? static_cast<double>(m.triangleBounds[i]) : m.errorBound;
+    if (other && implicit::outside(*other, t.p, grow + t.eps))
+      continue; // farther than the gap from the other solid
     t.face = m.faceIds[i];
     t.id = static_cast<std::uint32_t>(i);
     out.push_back(t);
@@ -210,10 +216,25 @@ std::vector<NearPair> nearPairs(const std::vector<Tri>& A, const std::vector<Tri
       std::ptrdiff_t{500});
   std::sort(candidates.begin(), candidates.end()); // CGAL's order depends on nothing but the boxes; sorted anyway
   std::vector<NearPair> out;
+  // A triangle wholly beyond the other's plane by more than the reach (and
+  // both bounds) is not near it: most boxes of long oblique strips meet.
+  const auto beyond = [](const Tri& x, const Tri& plane, double d) {
+    const Vec3 n = (plane.p[1] - plane.p[0]).cross(plane.p[2] - plane.p[0]).normalized();
+    int above = 0, below = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double s = n.dot(x.p[k] - plane.p[0]);
+      above += s > d;
+      below += s < -d;
+    }
+    return above == 3 || below == 3;
+  };
   for (const std::uint64_t k : candidates) {
     NearPair np;
     np.a = static_cast<std::uint32_t>(k >> 32);
     np.b = static_cast<std::uint32_t>(k & 0xffffffffu);
+    const double d = reach + A[np.a].eps + B[np.b].eps;
+    if (beyond(A[np.a], B[np.b], d) || beyond(B[np.b], A[np.a], d))
+      continue;
     np.c = closestPoints(A[np.a], B[np.b]);
     np.lower = np.c.d - A[np.a].eps - B[np.b].eps;
     if (np.lower < reach)
@@ -440,7 +461,8 @@ public:
     const double reach0 = gap + A_.mesh.errorBound + B_.mesh.errorBound;
     const Box3 around = {boxA.lo.cwiseMax(boxB.lo) - Vec3::Constant(reach0),
                          boxA.hi.cwiseMin(boxB.hi) + Vec3::Constant(reach0)};
-    const std::vector<Tri> ta = trianglesNear(A_.mesh, around), tb = trianglesNear(B_.mesh, around);
+    const std::vector<Tri> ta = trianglesNear(A_.mesh, around, &B_.oriented, gap),
+                           tb = trianglesNear(B_.mesh, around, &A_.oriented, gap);
     const std::vector<NearPair> near1 = nearPairs(ta, tb, gap);
     if (near1.empty())
       return out; // apart by the gap or more
@@ -464,8 +486,15 @@ public:
     // (the exact points closer than `cut` lie within the sampled bounds of
     // them): to the distance's bound for a clearance; for a contact, whose
     // regions are whole faces, to the exact tier's finest tolerance.
-    const double fine = touching ? std::max(A_.h * implicit::kExactTierTolerance, 1e-8 * (1 + extent))
-                                 : std::max(0.5 * o_.relativeBound * gap, 1e-8 * (1 + extent));
+    // For a clearance, a hundredth of the distance found (the bound is about
+    // twice this), never coarser than a tenth of the sampling's error nor
+    // finer than the relative bound asks: the distance itself is Newton's,
+    // exact to rounding; the meshes only certify that nothing is closer.
+    const double sampled = std::max(A_.mesh.errorBound, B_.mesh.errorBound);
+    const double fine =
+        touching
+            ? std::max(A_.h * implicit::kExactTierTolerance, 1e-8 * (1 + extent))
+            : std::max({0.5 * o_.relativeBound * gap, std::min(0.01 * first.p.d, 0.1 * sampled), 1e-8 * (1 + extent)});
     const double grow = 2 * (A_.mesh.errorBound + B_.mesh.errorBound) + fine;
     const std::vector<Box3> regions = gathered(where, grow);
     std::optional<nurbs::TriangleMesh> keepA, keepB;
@@ -487,7 +516,8 @@ public:
       inside.extend(r.lo);
       inside.extend(r.hi);
     }
-    std::vector<Tri> fa = trianglesNear(ma, inside), fb = trianglesNear(mb, inside);
+    std::vector<Tri> fa = trianglesNear(ma, inside, &B_.oriented, cut),
+                     fb = trianglesNear(mb, inside, &A_.oriented, cut);
     // Only the fine triangles: every exact point pair closer than `cut` lies
     // over fine cells (their control boxes meet the regions).
     const auto keepFine = [&](std::vector<Tri>& v) {
@@ -673,7 +703,15 @@ GapReport gapAnalysis(const std::vector<FeatureInput>& features, const std::vect
       if (box(order[q]).lo.x() > box(order[p]).hi.x() + reach)
         break;
       const int a = std::min(order[p], order[q]), b = std::max(order[p], order[q]);
-      if (box(a).meets(box(b), reach) && !overlapping.count({a, b}))
+      if (!box(a).meets(box(b), reach) || overlapping.count({a, b}))
+        continue;
+      // Oriented boxes (they hold the exact solids) each grown by half the
+      // gap along every axis: parted, the solids are farther apart than it.
+      implicit::OrientedBox oa = feats[static_cast<std::size_t>(a)]->oriented,
+                            ob = feats[static_cast<std::size_t>(b)]->oriented;
+      oa.half.array() += 0.5 * options.gap;
+      ob.half.array() += 0.5 * options.gap;
+      if (!implicit::separated(oa, ob))
         pairs.emplace_back(a, b);
     }
   std::sort(pairs.begin(), pairs.end());

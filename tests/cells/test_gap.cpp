@@ -69,7 +69,7 @@ void expectDistance(const Clearance* c, double exact, double rel = 1e-6) {
   EXPECT_TRUE(test::nearRel(c->distance, exact, rel));
   EXPECT_GE(c->distance, exact - 1e-9 * (1 + exact)) << "distance is that of two surface points";
   EXPECT_LE(c->distance - c->bound, exact + 1e-12) << "the bound holds";
-  EXPECT_LE(c->bound, 1e-3 * exact + 1e-6);
+  EXPECT_LE(c->bound, 0.03 * exact + 1e-6) << "the meshes certify to about 2 % of the distance";
   EXPECT_NEAR((c->pointA - c->pointB).norm(), c->distance, 1e-12);
 }
 

@@ -254,7 +254,7 @@ TEST(Cli, CellsGapListsContactsAndClearances) {
         std::hypot(p[0][0].get<double>() - p[1][0].get<double>(), p[0][1].get<double>() - p[1][1].get<double>(),
                    p[0][2].get<double>() - p[1][2].get<double>());
     EXPECT_NEAR(d, c["distance"].get<double>(), 1e-12);
-    EXPECT_LT(c["distance_bound"].get<double>(), 1e-3);
+    EXPECT_LT(c["distance_bound"].get<double>(), 0.03 * c["distance"].get<double>());
   }
   const CliRun small = run("cells " + kSrc + "/examples/clearance.json --json --gap 1");
   ASSERT_EQ(small.code, 0) << small.err;

@@ -42,8 +42,10 @@ struct GapOptions {
   /// from the origin, plus 10⁻⁹) touch: the solver's rounding puts a boss's
   /// bottom 10⁻¹⁵ off its base's top.
   double contactTolerance = 0;
-  /// The bound a clearance's distance aims at, relative to the gap: the
-  /// surfaces near the closest points are tessellated to half of it.
+  /// The finest bound a clearance's distance aims at, relative to the gap:
+  /// the surfaces near the closest points are tessellated to half of it at
+  /// the finest (to a hundredth of the distance, or a tenth of the
+  /// sampling's error, where that is coarser: the bound is about twice that).
   double relativeBound = 5e-5;
 };
 
