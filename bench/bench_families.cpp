@@ -363,10 +363,19 @@ void BM_Gap_family_occt(benchmark::State& state) {
         continue; // touching: a contact
       ++clearances;
       const auto m = mine.find(k);
+      const bool verbose = std::getenv("SEMFORM_BENCH_VERBOSE") != nullptr;
       if (m == mine.end()) {
         missing += d < kGap * (1 - 1e-6);
+        if (verbose)
+          std::fprintf(stderr, "%s %s & %s: OCCT %.9f, semform none\n", key.c_str(),
+                       ours.ids[static_cast<std::size_t>(k.first)].c_str(),
+                       ours.ids[static_cast<std::size_t>(k.second)].c_str(), d);
         continue;
       }
+      if (verbose && std::abs(m->second->distance - d) > 1e-6 * d)
+        std::fprintf(stderr, "%s %s & %s: OCCT %.9f, semform %.9f ± %.2g\n", key.c_str(),
+                     ours.ids[static_cast<std::size_t>(k.first)].c_str(),
+                     ours.ids[static_cast<std::size_t>(k.second)].c_str(), d, m->second->distance, m->second->bound);
       worst = std::max(worst, std::abs(m->second->distance - d) / d);
       outside += m->second->distance - m->second->bound > d + 1e-7;
     }

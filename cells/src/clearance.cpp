@@ -245,28 +245,38 @@ std::vector<NearPair> nearPairs(const std::vector<Tri>& A, const std::vector<Tri
 
 /// The two faces' closest points by Levenberg–Marquardt on
 /// ½|S_A(u, v) − S_B(s, t)|² (full Newton: the second derivatives of both
-/// surfaces; variables on a domain end whose gradient points out are held),
-/// from (u, v, s, t) = x.
+/// surfaces; variables on a bound whose gradient points out are held), from
+/// (u, v, s, t) = x, within one knot span of each parameter: the surfaces
+/// are smooth there, while across a knot they may only be C0 (a revolved
+/// polyline's creases, where the closest points often lie). A result on a
+/// span's side inside the domain goes on in the neighbouring span.
 struct Polished {
   double d = std::numeric_limits<double>::infinity();
   Vec3 p{0, 0, 0}, q{0, 0, 0};
 };
-Polished polish(const nurbs::NurbsSurface& SA, const nurbs::NurbsSurface& SB, Eigen::Vector4d x) {
-  const Eigen::Vector4d lo(SA.uStart(), SA.vStart(), SB.uStart(), SB.vStart());
-  const Eigen::Vector4d hi(SA.uEnd(), SA.vEnd(), SB.uEnd(), SB.vEnd());
+
+/// The distinct knots of the four parameters' domains (ends included).
+std::array<std::vector<double>, 4> breaksOf(const nurbs::NurbsSurface& SA, const nurbs::NurbsSurface& SB) {
+  return {SA.knotsU().distinctInDomain(), SA.knotsV().distinctInDomain(), SB.knotsU().distinctInDomain(),
+          SB.knotsV().distinctInDomain()};
+}
+
+/// Levenberg–Marquardt within [lo, hi] from x (clamped); returns |F|².
+double descendWithin(const nurbs::NurbsSurface& SA, const nurbs::NurbsSurface& SB, const Eigen::Vector4d& lo,
+                     const Eigen::Vector4d& hi, Eigen::Vector4d& x) {
   x = x.cwiseMax(lo).cwiseMin(hi);
   const auto value = [&](const Eigen::Vector4d& y) {
     return (SA.point(y[0], y[1]) - SB.point(y[2], y[3])).squaredNorm();
   };
   double f = value(x);
   double lambda = 1e-6;
-  Vec3 da[9], db[9];
+  Vec3 da[9], db[9]; // out[k * 3 + l] = d^(k+l) S / du^k dv^l
   for (int it = 0; it < 100 && f > 0; ++it) {
     SA.derivatives(x[0], x[1], 2, da);
     SB.derivatives(x[2], x[3], 2, db);
     const Vec3 F = da[0] - db[0];
     Eigen::Matrix<double, 3, 4> J;
-    J.col(0) = da[3]; // S_u (out[k * 3 + l] = d^(k+l) S / du^k dv^l)
+    J.col(0) = da[3];
     J.col(1) = da[1];
     J.col(2) = -db[3];
     J.col(3) = -db[1];
@@ -303,17 +313,68 @@ Polished polish(const nurbs::NurbsSurface& SA, const nurbs::NurbsSurface& SB, Ei
         const Eigen::Vector4d y = (x + step).cwiseMax(lo).cwiseMin(hi);
         const double fy = value(y);
         if (fy < f) {
-          const bool tiny = f - fy <= 1e-15 * f;
+          moved = f - fy > 1e-15 * f;
           x = y;
           f = fy;
           lambda = std::max(lambda / 4, 1e-12);
-          moved = !tiny;
           break;
         }
       }
       lambda *= 8;
     }
     if (!moved)
+      break;
+  }
+  return f;
+}
+
+Polished polish(const nurbs::NurbsSurface& SA, const nurbs::NurbsSurface& SB, Eigen::Vector4d x) {
+  const std::array<std::vector<double>, 4> breaks = breaksOf(SA, SB);
+  // The span [k, k + 1] of each parameter: that holding x, the lower one on a knot.
+  std::array<std::size_t, 4> span{};
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto& b = breaks[i];
+    x[static_cast<Eigen::Index>(i)] = std::clamp(x[static_cast<Eigen::Index>(i)], b.front(), b.back());
+    const auto it = std::lower_bound(b.begin(), b.end(), x[static_cast<Eigen::Index>(i)]);
+    span[i] = static_cast<std::size_t>(
+        std::clamp<std::ptrdiff_t>(it - b.begin() - 1, 0, static_cast<std::ptrdiff_t>(b.size()) - 2));
+  }
+  const auto bounds = [&](Eigen::Vector4d& lo, Eigen::Vector4d& hi) {
+    for (std::size_t i = 0; i < 4; ++i) {
+      lo[static_cast<Eigen::Index>(i)] = breaks[i][span[i]];
+      hi[static_cast<Eigen::Index>(i)] = breaks[i][span[i] + 1];
+    }
+  };
+  Eigen::Vector4d lo, hi;
+  bounds(lo, hi);
+  double f = descendWithin(SA, SB, lo, hi, x);
+  // On a span's side inside the domain: the neighbouring span, while that
+  // brings the distance down (a few hops: the seeds are close).
+  for (int hop = 0; hop < 16 && f > 0; ++hop) {
+    bool better = false;
+    for (std::size_t i = 0; i < 4 && !better; ++i)
+      for (const int dir : {-1, 1}) {
+        const auto e = static_cast<Eigen::Index>(i);
+        const bool atLow = dir < 0 && span[i] > 0 && x[e] <= lo[e];
+        const bool atHigh = dir > 0 && span[i] + 2 < breaks[i].size() && x[e] >= hi[e];
+        if (!atLow && !atHigh)
+          continue;
+        const std::array<std::size_t, 4> was = span;
+        span[i] = dir < 0 ? span[i] - 1 : span[i] + 1;
+        Eigen::Vector4d l2, h2, y = x;
+        bounds(l2, h2);
+        const double fy = descendWithin(SA, SB, l2, h2, y);
+        if (fy < f * (1 - 1e-12)) {
+          x = y;
+          f = fy;
+          lo = l2;
+          hi = h2;
+          better = true;
+          break;
+        }
+        span = was;
+      }
+    if (!better)
       break;
   }
   return {std::sqrt(f), SA.point(x[0], x[1]), SB.point(x[2], x[3])};
@@ -347,21 +408,22 @@ std::vector<Box3> gathered(const std::vector<Box3>& boxes, double grow) {
   return out;
 }
 
-/// A feature's surface parameters at a point of one of its mesh's
-/// triangles (from its corners' parameters; the surface's closest point
-/// when the mesh kept none).
-Eigen::Vector2d parametersAt(const nurbs::TriangleMesh& m, const nurbs::NurbsSurface& S, std::uint32_t t,
-                             const Vec3& p) {
-  if (m.cornerUV.size() != m.triangles.size()) {
-    const nurbs::SurfaceClosestPoint c = S.closestPoint(p);
-    return {c.u, c.v};
+/// A feature's surface parameters at a point p of one of its mesh's
+/// triangles: from its corners' parameters when the surface there lies
+/// within the triangle's bound (plus rounding) of p; else (no corner
+/// parameters kept, or a map far from linear over the triangle, as near a
+/// revolved face's pole) the face's closest point to p.
+Eigen::Vector2d parametersAt(const nurbs::TriangleMesh& m, const nurbs::NurbsSurface& S, const Tri& t, const Vec3& p) {
+  if (m.cornerUV.size() == m.triangles.size()) {
+    const Eigen::Vector3d w = barycentric(p, t.p[0], t.p[1], t.p[2]);
+    const auto& uv = m.cornerUV[t.id];
+    const Eigen::Vector2d x = w[0] * uv[0] + w[1] * uv[1] + w[2] * uv[2];
+    if (x.allFinite() && x[0] >= S.uStart() && x[0] <= S.uEnd() && x[1] >= S.vStart() && x[1] <= S.vEnd() &&
+        (S.point(x[0], x[1]) - p).norm() <= 2 * t.eps + 1e-9 * (1 + p.norm()))
+      return x;
   }
-  const auto& tri = m.triangles[t];
-  const Eigen::Vector3d w =
-      barycentric(p, m.vertices[static_cast<std::size_t>(tri[0])], m.vertices[static_cast<std::size_t>(tri[1])],
-                  m.vertices[static_cast<std::size_t>(tri[2])]);
-  const auto& uv = m.cornerUV[t];
-  return w[0] * uv[0] + w[1] * uv[1] + w[2] * uv[2];
+  const nurbs::SurfaceClosestPoint c = S.closestPoint(p);
+  return {c.u, c.v};
 }
 
 /// Area of the part of triangle t (of A) over triangle u (of B), both in one
@@ -591,7 +653,7 @@ private:
       if (A_.brep && B_.brep) {
         const nurbs::NurbsSurface& SA = A_.brep->faces()[static_cast<std::size_t>(t.face)].surface;
         const nurbs::NurbsSurface& SB = B_.brep->faces()[static_cast<std::size_t>(u.face)].surface;
-        const Eigen::Vector2d x = parametersAt(ma, SA, t.id, np.c.p), y = parametersAt(mb, SB, u.id, np.c.q);
+        const Eigen::Vector2d x = parametersAt(ma, SA, t, np.c.p), y = parametersAt(mb, SB, u, np.c.q);
         p = polish(SA, SB, {x[0], x[1], y[0], y[1]});
       } else {
         p = {np.c.d, np.c.p, np.c.q}; // a mesh given as is is the solid

@@ -58,7 +58,8 @@ struct GapOptions {
 /// the gap; both B-reps are tessellated again, finely only around those
 /// triangles; the closest triangle pairs there seed a Newton descent
 /// (Levenberg–Marquardt over the two faces' parameters, clamped to their
-/// domains) on the exact surfaces. `distance` is that of the exact points
+/// domains, one knot span at a time: faces may be only C0 across a knot) on
+/// the exact surfaces. `distance` is that of the exact points
 /// found (so the exact minimum is no larger), `bound` the distance minus
 /// the smallest the fine meshes allow (closest triangle distance less both
 /// triangles' bounds). A contact's area is that of its planar faces lying
