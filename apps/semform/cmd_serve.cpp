@@ -421,6 +421,16 @@ bool truthy(const httplib::Request& req, const char* name) {
   return v.empty() || v == "1" || v == "true" || v == "yes";
 }
 
+/// The `gap` query parameter of GET /api/cells (CLI.md `cells --gap G`):
+/// a positive length; InputError naming it otherwise.
+double gapParameter(const std::string& text) {
+  char* end = nullptr;
+  const double g = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0' || !(g > 0) || !std::isfinite(g))
+    throw InputError("gap", "expects a positive length in model units, got '" + text + "'");
+  return g;
+}
+
 std::string sizeText(std::size_t bytes) {
   return bytes % (1u << 20) == 0 ? std::to_string(bytes >> 20) + " MiB" : std::to_string(bytes) + " bytes";
 }
@@ -546,7 +556,8 @@ void routes(httplib::Server& http, Server& S) {
   // edit is being checked (the committed state's, as it was made).
   const auto api = [&S](auto body) {
     return [&S, body](const httplib::Request& req, httplib::Response& res) {
-      const std::string key = req.path + (truthy(req, "voxel_only") ? "?voxel_only" : "");
+      const std::string key = req.path + (truthy(req, "voxel_only") ? "?voxel_only" : "") +
+                              (req.has_param("gap") ? "?gap=" + req.get_param_value("gap") : "");
       std::unique_lock<std::timed_mutex> lock(S.mutex, std::defer_lock);
       if (!lockUnlessBusy(S, lock)) {
         {
@@ -599,6 +610,8 @@ void routes(httplib::Server& http, Server& S) {
   http.Get("/api/cells", api([&S](const httplib::Request& req, httplib::Response& res) {
              session::CellsOptions o;
              o.voxelOnly = truthy(req, "voxel_only");
+             if (req.has_param("gap"))
+               o.gap = gapParameter(req.get_param_value("gap"));
              sendJson(res, 200, withRevision(S.session.cells(o), S.session.revision()));
            }));
   // A POST's body under the session's lock as well.

@@ -108,6 +108,17 @@ try {
     await page.screenshot({ path: `${outDir}/04-undone.png` });
   });
 
+  await step('the clearance check lists the boss standing on the base as a contact', async () => {
+    await page.fill('#gap', '1');
+    await page.click('[data-action="gaps"]');
+    const c = await page.waitForSelector('[data-gap="contact"][data-features="base boss"]', { timeout: 30000 });
+    const text = await c.textContent();
+    assert.ok(/base\.top/.test(text) && /boss\.bottom/.test(text), `contact row: ${text}`);
+    assert.equal(await page.getAttribute('body', 'data-gaps-revision'), '0');
+    assert.equal(await page.locator('[data-gap="clearance"]').count(), 0, 'nothing else is within 1 mm');
+    await page.screenshot({ path: `${outDir}/04b-clearance.png` });
+  });
+
   await step('the class editor validates a class and plots its failure rate', async () => {
     await page.click('.tab[data-tab="classes"]');
     await page.click('[data-class="BlindHole"] .head');

@@ -89,6 +89,18 @@ def test_model_and_check(server):
     assert st == 200 and c["revision"] == 0 and c["valid"] is True and c["violations"] == []
     st, cells = server.request("GET", "/api/cells")
     assert st == 200 and cells["revision"] == 0 and len(cells["cells"]) > 0
+    assert "contacts" not in cells
+
+
+def test_cells_with_a_gap_lists_contacts_and_clearances(server):
+    st, cells = server.request("GET", "/api/cells?gap=1")
+    assert st == 200 and cells["revision"] == 0
+    assert [c["features"] for c in cells["contacts"]] == [["base", "boss"]]
+    assert cells["contacts"][0]["faces"] == ["base.top", "boss.bottom"]
+    assert cells["clearances"] == []
+    for bad in ("0", "-2", "abc", "", "nan"):
+        st, err = server.request("GET", "/api/cells?gap=" + bad)
+        assert st == 400 and "gap" in err["error"], (bad, err)
 
 
 def test_refused_edit_leaves_the_session_unchanged(server):

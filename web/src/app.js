@@ -421,6 +421,37 @@ function renderViolations() {
   pill.textContent = valid ? 'valid' : `${(state.check?.violations || []).length} violation(s)`;
 }
 
+// Contacts and clearances (GET /api/cells?gap=G, as `cells --gap G`): most
+// severe first, each row selecting its first feature.
+async function checkGaps() {
+  const gap = $('#gap').value.trim();
+  const summary = $('#gap-summary');
+  const list = $('#gaps');
+  list.replaceChildren();
+  summary.hidden = false;
+  summary.textContent = 'checking clearances…';
+  const r = await api('GET', `/api/cells?gap=${encodeURIComponent(gap)}`);
+  if (!r.ok) { summary.textContent = r.data.error; toast(r.data.error, true); return; }
+  const units = state.model?.document?.units || 'mm';
+  const n = (x, d) => Number(x).toPrecision(d);
+  for (const c of r.data.contacts) {
+    list.append(el('li', { class: 'gap contact', 'data-gap': 'contact', 'data-features': c.features.join(' '),
+      onclick: () => select(c.features[0], true) },
+      el('div', {}, el('span', { class: 'kind', text: 'contact' }), el('span', { class: 'where', text: c.features.join(' & ') })),
+      el('div', { class: 'message', text: c.area > 0
+        ? `${n(c.area, 6)} ± ${n(c.area_bound, 2)} ${units}² of ${c.faces.join(', ')}`
+        : `touching along a line or at points (${c.faces.join(', ')})` })));
+  }
+  for (const c of r.data.clearances) {
+    list.append(el('li', { class: 'gap clearance', 'data-gap': 'clearance', 'data-features': c.features.join(' '),
+      onclick: () => select(c.features[0], true) },
+      el('div', {}, el('span', { class: 'kind', text: 'clearance' }), el('span', { class: 'where', text: c.features.join(' & ') })),
+      el('div', { class: 'message', text: `${n(c.distance, 7)} ${units} (−${n(c.distance_bound, 2)}) between ${c.faces.join(' and ')}` })));
+  }
+  summary.textContent = `${r.data.contacts.length} contact(s), ${r.data.clearances.length} pair(s) closer than ${gap} ${units} (revision ${r.data.revision})`;
+  document.body.dataset.gapsRevision = r.data.revision;
+}
+
 // ---------------------------------------------------------------- state
 async function refresh({ check = true } = {}) {
   const t = performance.now();
@@ -438,6 +469,11 @@ async function refresh({ check = true } = {}) {
   renderTree();
   renderViolations();
   paintScene();
+  if (document.body.dataset.gapsRevision !== undefined && Number(document.body.dataset.gapsRevision) !== m.data.revision) {
+    $('#gaps').replaceChildren(); // of an older revision: stale
+    $('#gap-summary').textContent = 'The model changed: check the clearance again.';
+    delete document.body.dataset.gapsRevision;
+  }
   timing.render = performance.now() - t - timing.fetch;
   document.body.dataset.timing = JSON.stringify(timing);
   if (editStartedAt !== null) { // the figure docs/benchmarks.md records: edit to updated violations
@@ -463,6 +499,7 @@ $('[data-action=cancel]').addEventListener('click', () => api('POST', '/api/canc
 $('[data-action=undo]').addEventListener('click', () => stepHistory('undo'));
 $('[data-action=redo]').addEventListener('click', () => stepHistory('redo'));
 $('[data-action=fit]').addEventListener('click', fitView);
+$('#gap-form').addEventListener('submit', (e) => { e.preventDefault(); serial(checkGaps); });
 $('[data-action=toggle-voids]').addEventListener('click', () => { state.showVoids = !state.showVoids; paintScene(); });
 $('[data-action=save]').addEventListener('click', async () => {
   const r = await api('POST', '/api/save');
