@@ -410,17 +410,24 @@ std::vector<Box3> gathered(const std::vector<Box3>& boxes, double grow) {
 
 /// A feature's surface parameters at a point p of one of its mesh's
 /// triangles: from its corners' parameters when the surface there lies
-/// within the triangle's bound (plus rounding) of p; else (no corner
-/// parameters kept, or a map far from linear over the triangle, as near a
-/// revolved face's pole) the face's closest point to p.
+/// within the triangle's bound (plus rounding) of p; else (a map far from
+/// linear over the triangle, as near a revolved face's pole) Newton's
+/// closest point from there; failing that (or without corner parameters)
+/// the face's closest point to p.
 Eigen::Vector2d parametersAt(const nurbs::TriangleMesh& m, const nurbs::NurbsSurface& S, const Tri& t, const Vec3& p) {
   if (m.cornerUV.size() == m.triangles.size()) {
     const Eigen::Vector3d w = barycentric(p, t.p[0], t.p[1], t.p[2]);
     const auto& uv = m.cornerUV[t.id];
     const Eigen::Vector2d x = w[0] * uv[0] + w[1] * uv[1] + w[2] * uv[2];
-    if (x.allFinite() && x[0] >= S.uStart() && x[0] <= S.uEnd() && x[1] >= S.vStart() && x[1] <= S.vEnd() &&
-        (S.point(x[0], x[1]) - p).norm() <= 2 * t.eps + 1e-9 * (1 + p.norm()))
-      return x;
+    const double within = 2 * t.eps + 1e-9 * (1 + p.norm());
+    if (x.allFinite() && x[0] >= S.uStart() && x[0] <= S.uEnd() && x[1] >= S.vStart() && x[1] <= S.vEnd()) {
+      if ((S.point(x[0], x[1]) - p).norm() <= within)
+        return x;
+      // Far from linear there (near a pole): Newton from there first.
+      const nurbs::SurfaceClosestPoint c = S.closestPointFrom(p, x[0], x[1]);
+      if (c.distance <= within)
+        return {c.u, c.v};
+    }
   }
   const nurbs::SurfaceClosestPoint c = S.closestPoint(p);
   return {c.u, c.v};
@@ -428,10 +435,9 @@ Eigen::Vector2d parametersAt(const nurbs::TriangleMesh& m, const nurbs::NurbsSur
 
 /// Area of the part of triangle t (of A) over triangle u (of B), both in one
 /// plane: t clipped (Sutherland–Hodgman) by the planes through u's edges
-/// normal to it. `perimeter` gains the lengths of the piece's edges that lie
-/// on a face boundary (edgeOnBoundaryA[k]: t's edge k is; likewise for u).
-double overlapArea(const Tri& t, const Tri& u, const std::array<bool, 3>& edgeOnBoundaryA,
-                   const std::array<bool, 3>& edgeOnBoundaryB, double& boundary) {
+/// normal to it. `edges`: the piece's edges, each as (0–2: on t's edge k,
+/// 3–5: on u's edge k − 3) and length; `centroid` its centre.
+double overlapArea(const Tri& t, const Tri& u, std::vector<std::pair<int, double>>& edges, Vec3& centroid) {
   struct V {
     Vec3 x;
     int tag; ///< the edge leaving this vertex: 0–2 t's edges, 3–5 u's
@@ -457,24 +463,27 @@ double overlapArea(const Tri& t, const Tri& u, const std::array<bool, 3>& edgeOn
   }
   if (poly.size() < 3)
     return 0;
-  Vec3 area = Vec3::Zero();
-  for (std::size_t i = 1; i + 1 < poly.size(); ++i)
-    area += (poly[i].x - poly[0].x).cross(poly[i + 1].x - poly[0].x);
-  for (std::size_t i = 0; i < poly.size(); ++i) {
-    const int tag = poly[i].tag;
-    const bool onBoundary =
-        tag < 3 ? edgeOnBoundaryA[static_cast<std::size_t>(tag)] : edgeOnBoundaryB[static_cast<std::size_t>(tag - 3)];
-    if (onBoundary)
-      boundary += (poly[(i + 1) % poly.size()].x - poly[i].x).norm() * (tag < 3 ? t.eps : u.eps);
+  Vec3 area = Vec3::Zero(), moment = Vec3::Zero();
+  for (std::size_t i = 1; i + 1 < poly.size(); ++i) {
+    const Vec3 a = (poly[i].x - poly[0].x).cross(poly[i + 1].x - poly[0].x);
+    area += a;
+    moment += a.norm() * (poly[0].x + poly[i].x + poly[i + 1].x) / 3;
   }
+  double sum = 0;
+  for (std::size_t i = 1; i + 1 < poly.size(); ++i)
+    sum += (poly[i].x - poly[0].x).cross(poly[i + 1].x - poly[0].x).norm();
+  centroid = sum > 0 ? Vec3(moment / sum) : poly[0].x;
+  edges.clear();
+  for (std::size_t i = 0; i < poly.size(); ++i)
+    edges.emplace_back(poly[i].tag, (poly[(i + 1) % poly.size()].x - poly[i].x).norm());
   return 0.5 * area.norm();
 }
 
-/// Per triangle of a mesh (filled for `tris` only), which of its edges lie
-/// on its face's boundary: the triangle across has another face, or there
-/// is none among `tris` (all triangles meeting a box: the one across an
-/// edge of one meets it too).
-std::vector<std::array<bool, 3>> faceBoundaryEdges(const nurbs::TriangleMesh& m, const std::vector<Tri>& tris) {
+/// Per triangle of a mesh (filled for `tris` only), the triangle of the
+/// same face across each of its edges, or −1 on the face's boundary (or
+/// none among `tris`: all triangles meeting a box; the one across an edge
+/// of one meets it too).
+std::vector<std::array<std::int32_t, 3>> acrossEdges(const nurbs::TriangleMesh& m, const std::vector<Tri>& tris) {
   struct Edge {
     std::uint64_t key;
     std::uint32_t tri;
@@ -491,14 +500,14 @@ std::vector<std::array<bool, 3>> faceBoundaryEdges(const nurbs::TriangleMesh& m,
     for (int k = 0; k < 3; ++k)
       edges.push_back({keyOf(t.id, k), t.id});
   std::sort(edges.begin(), edges.end());
-  std::vector<std::array<bool, 3>> out(m.triangles.size(), {true, true, true});
+  std::vector<std::array<std::int32_t, 3>> out(m.triangles.size(), {-1, -1, -1});
   for (const Tri& t : tris)
     for (int k = 0; k < 3; ++k) {
       const std::uint64_t key = keyOf(t.id, k);
       for (auto it = std::lower_bound(edges.begin(), edges.end(), Edge{key, 0}); it != edges.end() && it->key == key;
            ++it)
         if (it->tri != t.id && m.faceIds[it->tri] == m.faceIds[t.id])
-          out[t.id][static_cast<std::size_t>(k)] = false;
+          out[t.id][static_cast<std::size_t>(k)] = static_cast<std::int32_t>(it->tri);
     }
   return out;
 }
@@ -677,48 +686,89 @@ private:
     const auto planar = [](const std::vector<char>& v, int face) {
       return v.empty() || (static_cast<std::size_t>(face) < v.size() && v[static_cast<std::size_t>(face)]);
     };
-    std::optional<std::vector<std::array<bool, 3>>> edgesA, edgesB;
+    struct Piece {
+      std::uint32_t t, u;
+      std::vector<std::pair<int, double>> edges;
+    };
+    std::vector<Piece> pieces;
+    std::vector<char> inA(ma.triangles.size(), 0), inB(mb.triangles.size(), 0);
     std::set<int> facesA, facesB;
-    double area = 0, boundary = 0;
+    double area = 0;
+    std::vector<std::pair<int, double>> edges;
     for (const NearPair& np : near) {
-      if (np.c.d > touch)
-        continue;
       const Tri& t = fa[np.a];
       const Tri& u = fb[np.b];
-      if (!planar(planarA, t.face) || !planar(planarB, u.face))
+      const bool flat = planar(planarA, t.face) && planar(planarB, u.face);
+      // Planar faces: the triangles touch and lie in one plane. Curved faces
+      // on each other: the triangles are within their bounds of each other.
+      if (flat ? np.c.d > touch : np.lower > touch)
         continue;
       const Vec3 nt = (t.p[1] - t.p[0]).cross(t.p[2] - t.p[0]).normalized();
       const Vec3 nu = (u.p[1] - u.p[0]).cross(u.p[2] - u.p[0]).normalized();
-      if (nt.dot(nu) > -(1 - 1e-9))
-        continue;
-      bool onPlane = true;
-      for (int k = 0; k < 3; ++k)
-        onPlane = onPlane && std::abs(nu.dot(t.p[k] - u.p[0])) <= touch;
-      if (!onPlane)
-        continue;
-      if (!edgesA)
-        edgesA = faceBoundaryEdges(ma, allA);
-      if (!edgesB)
-        edgesB = faceBoundaryEdges(mb, allB);
-      const double a = overlapArea(t, u, (*edgesA)[t.id], (*edgesB)[u.id], boundary);
-      if (a > 0) {
-        area += a;
-        facesA.insert(t.face);
-        facesB.insert(u.face);
+      if (nt.dot(nu) > (flat ? -(1 - 1e-9) : -0.99))
+        continue; // not facing each other
+      if (flat) {
+        bool onPlane = true;
+        for (int k = 0; k < 3; ++k)
+          onPlane = onPlane && std::abs(nu.dot(t.p[k] - u.p[0])) <= touch;
+        if (!onPlane)
+          continue;
       }
-    }
-    // Curved faces on each other (opposite normals, within the bounds) are
-    // named too; their area is not measured.
-    for (const NearPair& np : near) {
-      const Tri& t = fa[np.a];
-      const Tri& u = fb[np.b];
-      if (np.c.d > touch || (planar(planarA, t.face) && planar(planarB, u.face)) || np.lower > 0)
+      Vec3 centre;
+      const double a = overlapArea(t, u, edges, centre);
+      if (!(a > 0))
         continue;
-      const Vec3 nt = (t.p[1] - t.p[0]).cross(t.p[2] - t.p[0]).normalized();
-      const Vec3 nu = (u.p[1] - u.p[0]).cross(u.p[2] - u.p[0]).normalized();
-      if (nt.dot(nu) < -0.999) {
-        facesA.insert(t.face);
-        facesB.insert(u.face);
+      if (!flat && A_.brep && B_.brep) {
+        // The piece counts where the exact faces lie on each other: its
+        // centre on A's surface, projected onto B's.
+        const nurbs::NurbsSurface& SA = A_.brep->faces()[static_cast<std::size_t>(t.face)].surface;
+        const nurbs::NurbsSurface& SB = B_.brep->faces()[static_cast<std::size_t>(u.face)].surface;
+        const Eigen::Vector2d x = parametersAt(ma, SA, t, centre);
+        const Vec3 onA = SA.point(x[0], x[1]);
+        const Eigen::Vector2d y = parametersAt(mb, SB, u, closestOnTriangle(onA, u.p[0], u.p[1], u.p[2]));
+        if (SB.closestPointFrom(onA, y[0], y[1]).distance > touch)
+          continue;
+      }
+      area += a;
+      inA[t.id] = inB[u.id] = 1;
+      pieces.push_back({t.id, u.id, edges});
+      facesA.insert(t.face);
+      facesB.insert(u.face);
+    }
+    // The bound: the region's boundary — the pieces' edges on a triangle
+    // edge with no triangle in contact across it (the face's boundary, or
+    // where the contact ends inside a face, as at a revolved profile's
+    // crease) — times that triangle's bound.
+    double boundary = 0;
+    if (!pieces.empty()) {
+      const auto acrossA = acrossEdges(ma, allA), acrossB = acrossEdges(mb, allB);
+      std::vector<double> epsA(ma.triangles.size(), 0), epsB(mb.triangles.size(), 0);
+      for (const Tri& t : fa)
+        epsA[t.id] = t.eps;
+      for (const Tri& u : fb)
+        epsB[u.id] = u.eps;
+      for (const Piece& p : pieces)
+        for (const auto& [tag, length] : p.edges) {
+          const bool ofA = tag < 3;
+          const std::int32_t across =
+              ofA ? acrossA[p.t][static_cast<std::size_t>(tag)] : acrossB[p.u][static_cast<std::size_t>(tag - 3)];
+          const std::vector<char>& in = ofA ? inA : inB;
+          if (across < 0 || !in[static_cast<std::size_t>(across)])
+            boundary += length * (ofA ? epsA[p.t] : epsB[p.u]);
+        }
+    }
+    if (facesA.empty()) {
+      // No area (a line or points): the faces whose triangles touch facing
+      // each other (two rods side by side: their sides, not the rims' caps).
+      for (const NearPair& np : near) {
+        const Tri& t = fa[np.a];
+        const Tri& u = fb[np.b];
+        const Vec3 nt = (t.p[1] - t.p[0]).cross(t.p[2] - t.p[0]).normalized();
+        const Vec3 nu = (u.p[1] - u.p[0]).cross(u.p[2] - u.p[0]).normalized();
+        if (np.c.d <= touch && nt.dot(nu) < -0.9) {
+          facesA.insert(t.face);
+          facesB.insert(u.face);
+        }
       }
     }
     c.area = area;

@@ -18,6 +18,8 @@
 #include <TopoDS_Shape.hxx>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <tbb/global_control.h>
@@ -282,4 +284,89 @@ TEST(Gap, AgreesWithOpenCascadeOnFreeformFeatures) {
                                        << " apart";
       }
     }
+}
+
+namespace {
+/// An example model solved and sampled as the sessions sample it.
+struct Example {
+  FeatureModel model;
+  std::vector<FeatureInput> in;
+};
+Example example(const std::string& name) {
+  const std::string path = std::string(SEMFORM_SOURCE_DIR) + "/examples/" + name;
+  std::ifstream file(path);
+  Example e{FeatureModel(parseModel(std::string(std::istreambuf_iterator<char>(file), {}), path)), {}};
+  implicit::SamplingOptions so;
+  so.voxelSize = e.model.document().sampling.voxelSize;
+  e.in = sampleFeatures(e.model, so);
+  return e;
+}
+} // namespace
+
+// A knob whose revolved face's flat bottom (a disc of radius 20, then a C0
+// crease) stands on a block, and a cap of radius 6 beside it
+// (examples/revolved_knob.json): contact areas 400π and 36π within their bounds.
+TEST(Gap, AFlatPartOfACurvedFaceTouchesOverItsDisc) {
+  const Example e = example("revolved_knob.json");
+  GapOptions go;
+  go.gap = 1;
+  const GapReport rep = gapAnalysis(e.in, exactOverlaps(e.in), go);
+  ASSERT_EQ(rep.contacts.size(), 2u);
+  for (const auto& [b, r] : {std::pair<int, double>{1, 20}, {2, 6}}) {
+    const Contact* c = contact(rep, 0, b);
+    ASSERT_NE(c, nullptr);
+    EXPECT_LE(std::abs(c->area - kPi * r * r), c->areaBound) << c->area << " ± " << c->areaBound;
+    EXPECT_LE(c->areaBound, 2e-4 * kPi * r * r);
+  }
+}
+
+// A blend lies on the base's top and on the boss's curved side
+// (examples/lofted_and_swept.json): each contact's area is the area of the
+// blend's face lying there (its exact quadrature), within the bound.
+TEST(Gap, ContactAreasOfABlendAreItsContactFaces) {
+  const Example e = example("lofted_and_swept.json");
+  const FeatureModel& m = e.model;
+  const std::vector<FeatureInput>& in = e.in;
+  GapOptions go;
+  go.gap = 1;
+  const GapReport rep = gapAnalysis(in, exactOverlaps(in), go);
+  const auto index = [&](const std::string& id) {
+    for (std::size_t i = 0; i < m.features().size(); ++i)
+      if (m.features()[i].id == id)
+        return static_cast<int>(i);
+    return -1;
+  };
+  const int fillet = index("fillet");
+  const nurbs::Brep& blend = m.features()[static_cast<std::size_t>(fillet)].brep;
+  int checked = 0;
+  for (const auto& [other, role] : {std::pair<std::string, std::string>{"base", "contact0"}, {"boss", "contact1"}}) {
+    SCOPED_TRACE(other + " & fillet." + role);
+    const Contact* c = contact(rep, std::min(index(other), fillet), std::max(index(other), fillet));
+    ASSERT_NE(c, nullptr);
+    double exact = 0;
+    for (std::size_t f = 0; f < blend.faces().size(); ++f)
+      if (blend.faces()[f].role == role)
+        exact = blend.faceArea(f);
+    ASSERT_GT(exact, 0);
+    EXPECT_LE(std::abs(c->area - exact), c->areaBound) << c->area << " ± " << c->areaBound << " against " << exact;
+    EXPECT_LE(c->areaBound, 1e-3 * exact);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 2);
+}
+
+// Parallel rods whose axes are 2r apart touch along a line: a contact of
+// no area, naming the two sides.
+TEST(Gap, TangentRodsTouchAlongALine) {
+  const double r = 5;
+  const nurbs::Brep a = rodAt(Vec3(20.1, 30.2, 0), 2, r, 40), b = rodAt(Vec3(30.1, 30.2, 0), 2, r, 40);
+  const auto in = std::vector<FeatureInput>{sampled("a", a), sampled("b", b)};
+  const GapReport g = gaps(in, 0.5);
+  ASSERT_EQ(g.contacts.size(), 1u);
+  EXPECT_TRUE(g.clearances.empty());
+  EXPECT_LT(g.contacts[0].area, 1e-3) << "a line has no area";
+  ASSERT_EQ(g.contacts[0].facesA.size(), 1u);
+  EXPECT_EQ(a.faces()[static_cast<std::size_t>(g.contacts[0].facesA[0])].role, "lateral") << "the sides, not the caps";
+  EXPECT_NEAR(g.contacts[0].point.y(), 30.2, 1e-6);
+  EXPECT_NEAR(g.contacts[0].point.x(), 25.1, 1e-6);
 }
