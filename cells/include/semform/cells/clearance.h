@@ -62,12 +62,13 @@ struct GapOptions {
 /// the exact surfaces. `distance` is that of the exact points
 /// found (so the exact minimum is no larger), `bound` the distance minus
 /// the smallest the fine meshes allow (closest triangle distance less both
-/// triangles' bounds). A contact's area is that of its planar faces lying
-/// on each other with opposite normals (each triangle of one clipped to the
-/// other's triangles), its bound the region's boundary times the meshes'
-/// bounds along it; curved faces lying on each other (a pin in a hole of
-/// its radius) are named but add no area. In parallel over pairs; the same
-/// for any thread count. Throws InputError("gap") unless gap > 0.
+/// triangles' bounds). A contact's area is that of its faces lying on each
+/// other with opposite normals: each triangle of one clipped to the prisms
+/// of the other's facing triangles (planar faces: in one plane; curved
+/// faces: where the exact surfaces coincide at the piece's centre), its
+/// bound the contact region's boundary times the meshes' bounds along it.
+/// In parallel over pairs; the same for any thread count. Throws
+/// InputError("gap") unless gap > 0.
 GapReport gapAnalysis(const std::vector<FeatureInput>& features, const std::vector<ExactOverlap>& overlaps,
                       const GapOptions& options);
 
