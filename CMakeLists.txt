@@ -32,10 +32,34 @@ set(CMAKE_CXX_FLAGS_ASAN "-O1 -g -fno-omit-frame-pointer -fsanitize=address,unde
     CACHE STRING "Flags for the Asan build type" FORCE)
 set(CMAKE_EXE_LINKER_FLAGS_ASAN "-fsanitize=address,undefined" CACHE STRING "" FORCE)
 set(CMAKE_SHARED_LINKER_FLAGS_ASAN "-fsanitize=address,undefined" CACHE STRING "" FORCE)
-# Fuzz build type (clang): every library instrumented for libFuzzer's coverage, address and undefined behaviour.
+# Fuzz build type (clang): semform's own code instrumented for libFuzzer's
+# coverage, address and undefined behaviour (line tables only for the
+# reports' stacks: full debug information cost about 15 % of the build), but
+# see semform_library_heavy_sources.
 set(CMAKE_CXX_FLAGS_FUZZ
-    "-O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined"
+    "-O1 -gline-tables-only -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined"
     CACHE STRING "Flags for the Fuzz build type" FORCE)
+# The few sources that include OpenVDB or CGAL (their templates are most of
+# what they compile) are neither sanitized nor instrumented in the Fuzz
+# build: with clang's sanitizers one took 4 min 21 s instead of 1 min 31 s,
+# and together they were 43 % of the fuzz build on a fresh machine (issue 30).
+# Their code is the libraries' (the inputs reach it through semform's own,
+# instrumented, code); the Asan build (scripts/test --asan) sanitizes them.
+# Numeric kernels (NURBS evaluation, quadrature, tessellation) keep their
+# edge coverage and sanitizers in the Fuzz build but trace no comparisons:
+# libFuzzer's comparison tracing in their loops took 43 % of fuzz_document's
+# time (issue 30: under 100 inputs a second). Parsers keep it: it is what
+# finds the keywords and numbers an input must hit.
+function(semform_numeric_sources)
+  if(SEMFORM_BUILD_TYPE_UPPER STREQUAL "FUZZ") # set below, before any module is added
+    set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "-fno-sanitize-coverage=trace-cmp")
+  endif()
+endfunction()
+function(semform_library_heavy_sources)
+  if(SEMFORM_BUILD_TYPE_UPPER STREQUAL "FUZZ")
+    set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all")
+  endif()
+endfunction()
 set(CMAKE_EXE_LINKER_FLAGS_FUZZ "-fsanitize=address,undefined" CACHE STRING "" FORCE)
 set(CMAKE_CXX_FLAGS_TSAN "-O1 -g -fsanitize=thread" CACHE STRING "Flags for the Tsan build type" FORCE)
 set(CMAKE_EXE_LINKER_FLAGS_TSAN "-fsanitize=thread" CACHE STRING "" FORCE)

@@ -11,6 +11,8 @@ add_library(semform_implicit STATIC
   src/memory.cpp
 )
 add_library(semform::implicit ALIAS semform_implicit)
+semform_library_heavy_sources(src/level_set.cpp) # OpenVDB
+semform_numeric_sources(src/occupancy.cpp src/memory.cpp)
 target_include_directories(semform_implicit PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include> PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(semform_implicit PUBLIC semform::nurbs PRIVATE OpenVDB::openvdb TBB::tbb semform_build_flags)
 set_target_properties(semform_implicit PROPERTIES EXPORT_NAME implicit)

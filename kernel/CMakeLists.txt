@@ -11,6 +11,7 @@ add_library(semform_kernel STATIC
   src/feature_model.cpp
 )
 add_library(semform::kernel ALIAS semform_kernel)
+semform_numeric_sources(src/point_solver.cpp)
 target_include_directories(semform_kernel PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(semform_kernel PUBLIC semform::nurbs nlohmann_json::nlohmann_json PRIVATE TBB::tbb semform_build_flags)
 set_target_properties(semform_kernel PROPERTIES EXPORT_NAME kernel)

@@ -33,6 +33,7 @@ add_library(semform_validity STATIC
   src/class_validation.cpp
 )
 add_library(semform::validity ALIAS semform_validity)
+semform_library_heavy_sources(src/exact_solid.cpp src/exact_csg.cpp) # CGAL's exact kernel and Nef polyhedra
 target_include_directories(semform_validity PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(semform_validity PUBLIC semform::validity_core semform::kernel semform::cells
                       PRIVATE CGAL::CGAL TBB::tbb nlohmann_json::nlohmann_json semform_build_flags)
