@@ -5,13 +5,13 @@
 #include "semform/nurbs/primitives.h"
 
 #include <cmath>
+#include <numbers>
 
 namespace semform::cli {
 
 using namespace semform::nurbs;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 std::vector<std::string> withExtra(std::vector<std::string> base, const std::vector<std::string>& extra) {
   base.insert(base.end(), extra.begin(), extra.end());
@@ -135,7 +135,7 @@ NurbsCurve readCurve(const JsonView& v) {
     a.fail("x_axis and y_axis must be non-zero and perpendicular");
   const Vec3 c = a["center"].vec3();
   const double r = a["radius"].positive();
-  const double s = a["start"].number() * kPi / 180, e = a["end"].number() * kPi / 180;
+  const double s = a["start"].number() * std::numbers::pi / 180, e = a["end"].number() * std::numbers::pi / 180;
   return atPointer(a, [&] { return makeArc(c, X.normalized(), Y.normalized(), r, s, e); });
 }
 

@@ -10,17 +10,14 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <openvdb/tools/RayIntersector.h>
 #include <png.h>
 #include <sstream>
 
 namespace semform::cells {
 
-namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-} // namespace
+namespace {} // namespace
 
 std::array<unsigned char, 3> ownerListColour(const std::vector<std::string>& ownerIds) {
   if (ownerIds.empty())
@@ -78,7 +75,7 @@ Vec3 viewDirection(const std::string& view) {
     if (*end || std::abs(el) > 90)
       throw InputError("view", "elevation must be a number in [-90, 90] in '" + view + "'");
   }
-  const double a = az * kPi / 180, e = el * kPi / 180;
+  const double a = az * std::numbers::pi / 180, e = el * std::numbers::pi / 180;
   // Direction from the model towards the camera.
   return Vec3(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
 }

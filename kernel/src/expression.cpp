@@ -4,12 +4,12 @@
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <numbers>
 
 namespace semform {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+constexpr double kDeg = std::numbers::pi / 180.0;
 } // namespace
 
 /// Recursive-descent parser emitting postfix code. Written by hand: the
@@ -167,7 +167,7 @@ struct ExpressionParser {
         fail("unknown function '" + name + "'", at);
       }
       if (name == "pi") {
-        emit(Expression::Op::Const, at, 0, kPi);
+        emit(Expression::Op::Const, at, 0, std::numbers::pi);
         return;
       }
       const std::optional<int> slot = resolve ? resolve(name) : std::nullopt;

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <numbers>
 #include <optional>
 #include <set>
 #include <tbb/parallel_for.h>
@@ -19,10 +20,9 @@ namespace semform {
 using namespace semform::nurbs;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 Eigen::Matrix3d rotationXYZ(const Vec3& deg) {
-  const Vec3 r = deg * (kPi / 180.0);
+  const Vec3 r = deg * (std::numbers::pi / 180.0);
   return (Eigen::AngleAxisd(r.z(), Vec3::UnitZ()) * Eigen::AngleAxisd(r.y(), Vec3::UnitY()) *
           Eigen::AngleAxisd(r.x(), Vec3::UnitX()))
       .toRotationMatrix();
@@ -439,7 +439,7 @@ Eigen::Affine3d featureFrame(const ModelDocument& doc, std::size_t index, const 
     x -= x.dot(z) * z;
   }
   x.normalize();
-  x = Eigen::AngleAxisd(a.rotationDeg * kPi / 180.0, z) * x;
+  x = Eigen::AngleAxisd(a.rotationDeg * std::numbers::pi / 180.0, z) * x;
   const Vec3 y = z.cross(x);
   T.linear().col(0) = x;
   T.linear().col(1) = y;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <numbers>
 
 namespace semform {
 
@@ -22,7 +23,6 @@ const char* statusName(PointSolveStatus s) {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 using Kind = PointConstraint::Kind;
@@ -56,7 +56,8 @@ void residuals(const PointConstraint& c, const VectorXd& x, double value, double
     const Vec3 a = P(x, p[0]) - P(x, p[1]), b = P(x, p[2]) - P(x, p[1]);
     const double na = a.norm(), nb = b.norm();
     // cos form: smooth everywhere, scaled to length units by the arm lengths.
-    out[0] = (na > 0 && nb > 0) ? (a.dot(b) / (na * nb) - std::cos(value * kPi / 180)) * std::sqrt(na * nb) : 0.0;
+    out[0] = (na > 0 && nb > 0) ? (a.dot(b) / (na * nb) - std::cos(value * std::numbers::pi / 180)) * std::sqrt(na * nb)
+                                : 0.0;
     return;
   }
   case Kind::DistanceToLine: {
@@ -87,7 +88,7 @@ void residuals(const PointConstraint& c, const VectorXd& x, double value, double
 double reportedResidual(const PointConstraint& c, const VectorXd& x, double value) {
   if (c.kind == Kind::Angle) {
     const Vec3 a = P(x, c.points[0]) - P(x, c.points[1]), b = P(x, c.points[2]) - P(x, c.points[1]);
-    return std::atan2(a.cross(b).norm(), a.dot(b)) * 180 / kPi - value;
+    return std::atan2(a.cross(b).norm(), a.dot(b)) * 180 / std::numbers::pi - value;
   }
   double r[64];
   const int n = equationCount(c);

@@ -7,15 +7,15 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <string>
 
 namespace semform::nurbs {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 double rad(double deg) {
-  return deg * kPi / 180.0;
+  return deg * std::numbers::pi / 180.0;
 }
 
 std::string num(double v) {

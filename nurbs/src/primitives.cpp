@@ -4,11 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace semform::nurbs {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 void checkRadius(double r, const char* item) {
   if (!std::isfinite(r) || !(r > 0))
@@ -28,11 +28,14 @@ Vec3 anyPerpendicular(const Vec3& n) {
 
 NurbsCurve makeArc(const Vec3& O, const Vec3& X, const Vec3& Y, double r, double ths, double the) {
   checkRadius(r, "radius");
-  if (!(std::isfinite(ths) && std::isfinite(the) && the > ths && the - ths <= 2 * kPi + 1e-12))
+  if (!(std::isfinite(ths) && std::isfinite(the) && the > ths && the - ths <= 2 * std::numbers::pi + 1e-12))
     throw InputError("angle", "arc needs start < end and a sweep of at most 360 degrees");
   // The NURBS Book A7.1.
   const double theta = the - ths;
-  const int narcs = theta <= kPi / 2 + 1e-12 ? 1 : theta <= kPi + 1e-12 ? 2 : theta <= 1.5 * kPi + 1e-12 ? 3 : 4;
+  const int narcs = theta <= std::numbers::pi / 2 + 1e-12     ? 1
+                    : theta <= std::numbers::pi + 1e-12       ? 2
+                    : theta <= 1.5 * std::numbers::pi + 1e-12 ? 3
+                                                              : 4;
   const double dtheta = theta / narcs;
   const int n = 2 * narcs;
   const double w1 = std::cos(dtheta / 2.0);
@@ -74,16 +77,19 @@ NurbsCurve makeCircle(const Vec3& center, const Vec3& normal, double radius, con
   Vec3 x = xAxis - xAxis.dot(n) * n;
   x = x.norm() > 1e-12 ? Vec3(x.normalized()) : anyPerpendicular(n);
   const Vec3 y = n.cross(x);
-  return makeArc(center, x, y, radius, 0.0, 2 * kPi);
+  return makeArc(center, x, y, radius, 0.0, 2 * std::numbers::pi);
 }
 
 NurbsSurface makeRevolvedSurface(const NurbsCurve& profile, const Vec3& S, const Vec3& axis, double theta) {
   const Vec3 T = unitAxis(axis, "axis");
-  if (!(std::isfinite(theta) && theta > 0 && theta <= 2 * kPi + 1e-12))
+  if (!(std::isfinite(theta) && theta > 0 && theta <= 2 * std::numbers::pi + 1e-12))
     throw InputError("angle", "revolution angle must be in (0, 2π] radians");
   // The NURBS Book A8.1: each profile control point sweeps a circular arc
   // whose weights multiply the profile weight.
-  const int narcs = theta <= kPi / 2 + 1e-12 ? 1 : theta <= kPi + 1e-12 ? 2 : theta <= 1.5 * kPi + 1e-12 ? 3 : 4;
+  const int narcs = theta <= std::numbers::pi / 2 + 1e-12     ? 1
+                    : theta <= std::numbers::pi + 1e-12       ? 2
+                    : theta <= 1.5 * std::numbers::pi + 1e-12 ? 3
+                                                              : 4;
   const double dtheta = theta / narcs;
   const double wm = std::cos(dtheta / 2.0);
   const std::size_t nv = static_cast<std::size_t>(2 * narcs + 1);
@@ -185,14 +191,14 @@ NurbsSurface makeConeSurface(const Vec3& base, const Vec3& axis, double r0, doub
     throw InputError("height", "height must be a positive finite number");
   const Vec3 x = anyPerpendicular(a);
   const NurbsCurve line(1, {0, 0, 1, 1}, {base + r0 * x, base + h * a + r1 * x});
-  return makeRevolvedSurface(line, base, a, 2 * kPi);
+  return makeRevolvedSurface(line, base, a, 2 * std::numbers::pi);
 }
 
 NurbsSurface makeSphereSurface(const Vec3& center, double radius) {
   checkRadius(radius, "radius");
   // Half circle from the south to the north pole in the xz plane, revolved about z.
-  const NurbsCurve half = makeArc(center, Vec3::UnitZ(), -Vec3::UnitX(), radius, -kPi, 0.0);
-  return makeRevolvedSurface(half.reparameterised(0, 1), center, Vec3::UnitZ(), 2 * kPi);
+  const NurbsCurve half = makeArc(center, Vec3::UnitZ(), -Vec3::UnitX(), radius, -std::numbers::pi, 0.0);
+  return makeRevolvedSurface(half.reparameterised(0, 1), center, Vec3::UnitZ(), 2 * std::numbers::pi);
 }
 
 NurbsSurface makeTorusSurface(const Vec3& center, const Vec3& axis, double R, double r) {
@@ -203,7 +209,7 @@ NurbsSurface makeTorusSurface(const Vec3& center, const Vec3& axis, double R, do
     throw InputError("minor_radius", "the minor radius must be smaller than the major radius");
   const Vec3 x = anyPerpendicular(a);
   const NurbsCurve c = makeCircle(center + R * x, a.cross(x), r, x);
-  return makeRevolvedSurface(c, center, a, 2 * kPi);
+  return makeRevolvedSurface(c, center, a, 2 * std::numbers::pi);
 }
 
 } // namespace semform::nurbs

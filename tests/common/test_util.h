@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <gtest/gtest.h>
+#include <numbers>
 #include <string>
 
 namespace semform::test {
@@ -38,6 +39,6 @@ template <class F>
   return ::testing::AssertionFailure() << "did not throw";
 }
 
-inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kPi = std::numbers::pi;
 
 } // namespace semform::test

@@ -3,6 +3,8 @@
 
 #include "check_run.h"
 
+#include <numbers>
+
 namespace semform::validity::detail {
 
 void Run::parameterChecks(std::size_t i, std::vector<Violation>& out) const {
@@ -118,8 +120,8 @@ void Run::continuityCheck(std::size_t i, const std::string& key, int required, s
       return;
     worst = got;
     at = got < 0 ? r.gapPoint : got == 0 ? r.anglePoint : r.curvaturePoint;
-    what = where + ": gap " + fmt(r.maxGap) + ", normal angle " + fmt(r.maxAngle * 180 / M_PI) + "°, curvature jump " +
-           fmt(r.maxCurvatureDiff);
+    what = where + ": gap " + fmt(r.maxGap) + ", normal angle " + fmt(r.maxAngle * 180 / std::numbers::pi) +
+           "°, curvature jump " + fmt(r.maxCurvatureDiff);
   };
   // Between faces (and between B-rep faces of one class face).
   for (const auto& e : f.brep.edges()) {
