@@ -94,12 +94,10 @@ NurbsCurve readCurve(const JsonView& v) {
       o.closed = c->boolean();
     if (auto p = v.optional("parameterisation")) {
       const std::string s = p->string();
-      if (s == "chord")
-        o.parameterisation = Parameterisation::Chord;
-      else if (s == "centripetal")
-        o.parameterisation = Parameterisation::Centripetal;
-      else
-        p->fail("expected 'chord' or 'centripetal', found '" + s + "'");
+      const auto named = parameterisationNamed(s);
+      if (!named)
+        p->fail(std::string("expected ") + kParameterisationNames + ", found '" + s + "'");
+      o.parameterisation = *named;
     }
     if (auto t = v.optional("start_tangent"))
       o.startTangent = t->vec3();

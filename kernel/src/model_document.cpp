@@ -433,13 +433,10 @@ std::shared_ptr<FeatureClass> readClass(const std::string& name, const JsonView&
       if (auto cl = d.optional("closed"))
         cd.options.closed = cl->boolean();
       if (auto pa = d.optional("parameterisation")) {
-        const std::string s = pa->string();
-        if (s == "chord")
-          cd.options.parameterisation = nurbs::Parameterisation::Chord;
-        else if (s == "uniform")
-          cd.options.parameterisation = nurbs::Parameterisation::Uniform;
-        else if (s != "centripetal")
-          pa->fail("expected 'chord', 'centripetal' or 'uniform'");
+        const auto named = nurbs::parameterisationNamed(pa->string());
+        if (!named)
+          pa->fail(std::string("expected ") + nurbs::kParameterisationNames);
+        cd.options.parameterisation = *named;
       }
       const std::size_t need = static_cast<std::size_t>(cd.options.degree) + 1;
       if (cd.through.size() < need)

@@ -10,6 +10,16 @@
 
 namespace semform::nurbs {
 
+std::optional<Parameterisation> parameterisationNamed(std::string_view name) {
+  if (name == "chord")
+    return Parameterisation::Chord;
+  if (name == "centripetal")
+    return Parameterisation::Centripetal;
+  if (name == "uniform")
+    return Parameterisation::Uniform;
+  return std::nullopt;
+}
+
 namespace {
 
 std::string pointItem(std::size_t i) {

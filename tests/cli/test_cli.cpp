@@ -1149,3 +1149,24 @@ TEST(Cli, IdenticalFinsOnVoxelCentresGetIdenticalVoxels) {
     }
   EXPECT_EQ(fins, 9);
 }
+
+// The curve parameterisations a NURBS file accepts are the model
+// document's: chord, centripetal and uniform (one table, nurbs/interpolation.h).
+TEST(Cli, NurbsFilesAcceptEveryParameterisationModelDocumentsDo) {
+  const std::string ply = writeTemp("param.ply", "");
+  for (const std::string p : {"chord", "centripetal", "uniform"}) {
+    const std::string file = writeTemp("param_" + p + ".json", R"({"tolerance": 0.01, "solid": {"extrude": {
+      "profile": {"through": [[0, 0, 0], [15, -3, 0], [30, 0, 0], [30, 20, 0], [0, 20, 0]], "degree": 3,
+                  "closed": true, "parameterisation": ")" + p + R"("}, "direction": [0, 0, 1], "distance": 8}}})");
+    const CliRun r = run("nurbs tessellate " + file + " --out " + ply + " --json");
+    EXPECT_EQ(r.code, 0) << p << ": " << r.err;
+  }
+  const std::string bad = writeTemp("param_bad.json", R"({"solid": {"extrude": {"profile": {"through":
+      [[0, 0, 0], [15, -3, 0], [30, 0, 0], [30, 20, 0]], "closed": true, "parameterisation": "even"},
+      "direction": [0, 0, 1], "distance": 8}}})");
+  const CliRun r = run("nurbs tessellate " + bad + " --out " + ply);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("#/solid/extrude/profile/parameterisation: expected 'chord', 'centripetal' or 'uniform'"),
+            std::string::npos)
+      << r.err;
+}

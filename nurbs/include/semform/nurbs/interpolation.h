@@ -3,11 +3,18 @@
 #include "semform/nurbs/curve.h"
 
 #include <optional>
+#include <string_view>
 #include <vector>
 
 namespace semform::nurbs {
 
 enum class Parameterisation { Chord, Centripetal, Uniform };
+
+/// The parameterisation a document names ("chord", "centripetal",
+/// "uniform": model documents and NURBS files alike); none for another name.
+std::optional<Parameterisation> parameterisationNamed(std::string_view name);
+/// The names parameterisationNamed knows, for an error message.
+inline constexpr const char* kParameterisationNames = "'chord', 'centripetal' or 'uniform'";
 
 struct InterpolationOptions {
   int degree = 3;      ///< 1..5
