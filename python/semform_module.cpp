@@ -249,9 +249,7 @@ PYBIND11_MODULE(_semform, m) {
       .def("solvable", [](PySession& s) { return s.run([](Session& x) { return x.solvable(); }); })
       .def("voxel_size",
            [](PySession& s) {
-             return s.run([](Session& x) {
-               return x.options().voxelSize > 0 ? x.options().voxelSize : x.document().sampling.voxelSize;
-             });
+             return s.run([](Session& x) { return x.document().sampling.effectiveVoxelSize(x.options().voxelSize); });
            })
       .def("document",
            [](PySession& s) { return s.run([](Session& x) { return semform::dumpFinite(x.documentJson()); }); })

@@ -126,7 +126,7 @@ struct Session::Impl {
     // and level sets (export, level_set()) are made from the B-reps at the
     // exact tier's tolerance.
     if (o.exactTier) {
-      c.distanceTolerance = (o.voxelSize > 0 ? o.voxelSize : doc.sampling.voxelSize) * implicit::kExactTierTolerance;
+      c.distanceTolerance = doc.sampling.effectiveVoxelSize(o.voxelSize) * implicit::kExactTierTolerance;
       c.exactOverlaps = true;
     }
     return c;
@@ -141,7 +141,7 @@ struct Session::Impl {
     return *state.model;
   }
 
-  double voxelSize() const { return options.voxelSize > 0 ? options.voxelSize : state.doc->sampling.voxelSize; }
+  double voxelSize() const { return state.doc->sampling.effectiveVoxelSize(options.voxelSize); }
   /// The sampling's certified tessellation error (0: the checks' own, h / 20).
   double tessellationTolerance() const { return 0; }
   /// The exact tier refines to kExactTierTolerance·h where features meet;

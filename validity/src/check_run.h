@@ -85,7 +85,7 @@ public:
       nurbs::Box3 b = f.brep.controlBounds();
       bounds_.push_back(b);
     }
-    h_ = o_.voxelSize > 0 ? o_.voxelSize : doc_.sampling.voxelSize;
+    h_ = doc_.sampling.effectiveVoxelSize(o_.voxelSize);
     tol_ = doc_.sampling.effectiveTolerance();
     eps_ = o_.tolerances.probeOffsetOfTolerance * tol_;
     near_.resize(fs.size());

@@ -43,7 +43,7 @@ const CheckOptions& Checker::options() const {
 void Checker::Impl::prepareCells(const FeatureModel& model) {
   const auto& fs = model.features();
   const ModelDocument& doc = model.document();
-  const double h = options.voxelSize > 0 ? options.voxelSize : doc.sampling.voxelSize;
+  const double h = doc.sampling.effectiveVoxelSize(options.voxelSize);
   std::vector<std::uint64_t> fp(fs.size());
   std::vector<bool> natures(fs.size());
   std::vector<std::string> ids;

@@ -69,7 +69,7 @@ std::vector<std::string> interactionScope(const FeatureModel& before, const Feat
       changed.insert(f.id);
   }
   // One voxel size per run: the checks' own.
-  const double h = options.voxelSize > 0 ? options.voxelSize : after.document().sampling.voxelSize;
+  const double h = after.document().sampling.effectiveVoxelSize(options.voxelSize);
   const double grow = h * options.tolerances.neighbourVoxels;
   std::vector<nurbs::Box3> regions;
   for (const auto& id : changed) {

@@ -17,6 +17,9 @@ struct Sampling {
   std::optional<double> tolerance; ///< default voxelSize / 10
   int narrowBand = 3;
   double effectiveTolerance() const { return tolerance ? *tolerance : voxelSize / 10; }
+  /// The voxel size a run samples at: `requested` (a command's --voxel-size,
+  /// a session's or a check's option) when positive, else the document's.
+  double effectiveVoxelSize(double requested) const { return requested > 0 ? requested : voxelSize; }
 };
 
 struct Placement {
