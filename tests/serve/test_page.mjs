@@ -42,6 +42,24 @@ const litShare = (page) => page.evaluate(() => {
   return n / (d.length / 4);
 });
 
+// Lit pixels on the canvas's outer two-pixel frame: the model clipped by the view.
+const litOnFrame = (page) => page.evaluate(() => {
+  const c = document.querySelector('canvas[data-canvas]');
+  const o = document.createElement('canvas');
+  o.width = c.width; o.height = c.height;
+  const g = o.getContext('2d');
+  g.drawImage(c, 0, 0);
+  const d = g.getImageData(0, 0, o.width, o.height).data;
+  let n = 0;
+  for (let y = 0; y < o.height; ++y)
+    for (let x = 0; x < o.width; ++x) {
+      if (x > 1 && y > 1 && x < o.width - 2 && y < o.height - 2) continue;
+      const i = 4 * (y * o.width + x);
+      if (d[i] + d[i + 1] + d[i + 2] > 60) ++n;
+    }
+  return n;
+});
+
 const step = async (name, fn) => {
   process.stdout.write(`- ${name}… `);
   await fn();
@@ -70,6 +88,7 @@ try {
     // The canvas holds the model: a good share of its pixels are lit.
     const lit = await litShare(page);
     assert.ok(lit > 0.05, `only ${(lit * 100).toFixed(1)} % of the canvas is drawn`);
+    assert.equal(await litOnFrame(page), 0, 'the first view frames the whole model');
     assert.equal(await page.getAttribute('#validity', 'data-state'), 'valid');
     assert.equal(await page.getAttribute('#revision', 'data-revision'), '0');
     await page.screenshot({ path: `${outDir}/01-loaded.png` });
@@ -144,6 +163,7 @@ try {
         await view.waitForTimeout(300);
         const lit = await litShare(view);
         assert.ok(lit > 0.03, `${name}: only ${(lit * 100).toFixed(1)} % of the canvas is drawn`);
+        assert.equal(await litOnFrame(view), 0, `${name}: the first view frames the whole model`);
         const features = await view.locator('.feature[data-feature-id]').count();
         assert.ok(features >= 2, `${name}: ${features} features in the tree`);
         await view.screenshot({ path: `${outDir}/example-${name.replace('.json', '')}.png` });

@@ -95,8 +95,13 @@ function fitView() {
   if (!modelRoot) return;
   const box = new THREE.Box3().setFromObject(modelRoot);
   if (box.isEmpty()) return;
+  resize(); // the aspect of the canvas as laid out now
   const c = box.getCenter(new THREE.Vector3()), r = box.getSize(new THREE.Vector3()).length() / 2;
-  const d = r / Math.sin((camera.fov * Math.PI) / 360);
+  // The bounding sphere inside the narrower of the two fields of view: a
+  // viewport taller than wide (the page's middle column) sees less across.
+  const half = (camera.fov * Math.PI) / 360;
+  const across = Math.atan(Math.tan(half) * camera.aspect);
+  const d = r / Math.sin(Math.min(half, across));
   camera.position.copy(c).add(new THREE.Vector3(0.9, -1.1, 0.8).normalize().multiplyScalar(d * 1.05));
   camera.near = d / 100; camera.far = d * 20; camera.updateProjectionMatrix();
   controls.target.copy(c);
