@@ -150,14 +150,7 @@ RenderSummary renderModel(const std::string& path, const std::vector<FeatureInpu
       const double shade = 0.35 + 0.65 * std::max(0.0, n.dot(light));
       // The material cell just behind the boundary.
       const Vec3 p(hit.x(), hit.y(), hit.z());
-      int cell = -1;
-      for (double s : {0.5, 1.0, 1.5}) {
-        const int c = cm.cellAt(p - s * cm.voxelSize() * n);
-        if (c >= 0 && cm.cells()[static_cast<std::size_t>(c)].material) {
-          cell = c;
-          break;
-        }
-      }
+      const int cell = cm.cellBehind(p, n, [](const Cell& c) { return c.material; });
       int listId = 0;
       if (cell >= 0) {
         const auto& owners = cm.cells()[static_cast<std::size_t>(cell)].owners;

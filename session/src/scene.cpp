@@ -96,6 +96,7 @@ std::string sceneGlb(Session& session, const SceneOptions& options, SceneCache* 
     const SolvedFeature& f = model.features()[fi];
     const auto in = inputOf.find(f.id);
     const bool additive = in == inputOf.end() || inputs[in->second].additive;
+    const int self = in == inputOf.end() ? -1 : static_cast<int>(in->second); // its index in the owner lists
     SceneCache::Entry& entry = kept.meshes[f.id];
     const std::uint64_t fingerprint = validity::brepFingerprint(f.brep);
     if (entry.fingerprint != fingerprint || entry.tolerance != tol || entry.mesh.triangles.empty()) {
@@ -110,22 +111,44 @@ std::string sceneGlb(Session& session, const SceneOptions& options, SceneCache* 
     nor.reserve(mesh.triangles.size() * 9);
     col.reserve(mesh.triangles.size() * 9);
     float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
-    for (const auto& t : mesh.triangles) {
+    // Each triangle's owner list: that of the cell just inside the feature's
+    // face which this feature owns (cellBehind's probes). Where the feature
+    // owns no voxel there (a blend's thin edge), the list it shows most
+    // elsewhere: the face is the feature's, not a grey "no cell" wedge.
+    std::vector<int> triangleList(mesh.triangles.size(), -2); // -2: collapsed, -1: none owned there
+    std::map<int, std::size_t> shown;
+    for (std::size_t k = 0; k < mesh.triangles.size(); ++k) {
+      const auto& t = mesh.triangles[k];
       const Vec3 &a = mesh.vertices[static_cast<std::size_t>(t[0])], &b = mesh.vertices[static_cast<std::size_t>(t[1])],
                  &c = mesh.vertices[static_cast<std::size_t>(t[2])];
-      Vec3 n = (b - a).cross(c - a);
-      const double len = n.norm();
-      if (!(len > 0))
+      const Vec3 n = (b - a).cross(c - a);
+      if (!(n.norm() > 0))
         continue;
-      n /= len;
-      // The cell just inside the feature's face: half a voxel in from the centroid.
-      const Vec3 inside = (a + b + c) / 3.0 - 0.5 * h * n;
-      const int cell = cm.cellAt(inside);
-      int list = 0;
+      const int cell = cm.cellBehind((a + b + c) / 3.0, n.normalized(), [&](const cells::Cell& cl) {
+        return std::find(cl.owners.begin(), cl.owners.end(), self) != cl.owners.end();
+      });
+      triangleList[k] = -1;
       if (cell >= 0) {
         const auto li = listIndex.find(cm.cells()[static_cast<std::size_t>(cell)].owners);
-        list = li == listIndex.end() ? 0 : li->second;
+        triangleList[k] = li == listIndex.end() ? 0 : li->second;
+        ++shown[triangleList[k]];
       }
+    }
+    int usual = 0;
+    std::size_t most = 0;
+    for (const auto& [list, count] : shown)
+      if (count > most) {
+        most = count;
+        usual = list;
+      }
+    for (std::size_t k = 0; k < mesh.triangles.size(); ++k) {
+      if (triangleList[k] == -2)
+        continue;
+      const auto& t = mesh.triangles[k];
+      const Vec3 &a = mesh.vertices[static_cast<std::size_t>(t[0])], &b = mesh.vertices[static_cast<std::size_t>(t[1])],
+                 &c = mesh.vertices[static_cast<std::size_t>(t[2])];
+      const Vec3 n = (b - a).cross(c - a).normalized();
+      const int list = triangleList[k] >= 0 ? triangleList[k] : usual;
       listUsed[static_cast<std::size_t>(list)] = 1;
       const auto& rgb = listColours[static_cast<std::size_t>(list)];
       for (const Vec3* p : {&a, &b, &c}) {

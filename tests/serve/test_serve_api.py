@@ -305,6 +305,40 @@ def test_scene_is_binary_gltf(server):
     assert ["base"] in [l["owners"] for l in lists]
 
 
+@pytest.mark.parametrize("example", ["lofted_and_swept.json", "revolved_knob.json", "heat_sink.json"])
+def test_every_face_in_the_scene_shows_a_list_its_feature_is_in(tmp_path, example):
+    # A feature's triangle is coloured by the owner list of a cell just
+    # inside it that the feature owns; where it owns no voxel (a blend's thin
+    # edge), by the list it shows most: never a list without it, never a
+    # grey "no cell" wedge.
+    shutil.copy(os.path.join(SRC, "examples", example), tmp_path / "model.json")
+    shutil.copytree(os.path.join(SRC, "examples", "classes"), tmp_path / "classes")
+    s = Server(str(tmp_path / "model.json"))
+    try:
+        st, glb = s.request("GET", "/api/scene.glb", raw=True)
+    finally:
+        assert s.stop() == 0
+    assert st == 200
+    jlen = struct.unpack_from("<I", glb, 12)[0]
+    doc = json.loads(glb[20:20 + jlen])
+    blob = glb[20 + jlen + 8:]
+    colour = lambda hexc: tuple(int(hexc[i:i + 2], 16) for i in (1, 3, 5))
+    lists = [(colour(l["colour"]), set(l["owners"])) for l in doc["scenes"][0]["extras"]["owner_lists"]]
+    checked = 0
+    for node in doc["nodes"]:
+        if "mesh" not in node:
+            continue
+        acc = doc["accessors"][doc["meshes"][node["mesh"]]["primitives"][0]["attributes"]["COLOR_0"]]
+        view = doc["bufferViews"][acc["bufferView"]]
+        vals = struct.unpack_from("<%df" % (3 * acc["count"]), blob, view["byteOffset"])
+        allowed = {c for c, owners in lists if node["name"] in owners}
+        for t in range(0, acc["count"], 3):
+            rgb = tuple(round(255 * v) for v in vals[3 * t:3 * t + 3])
+            assert rgb in allowed, (node["name"], rgb)
+            checked += 1
+    assert checked > 100
+
+
 def scene_colours(server):
     """Owner list (its features' ids joined by +) -> colour, from the scene."""
     st, glb = server.request("GET", "/api/scene.glb", raw=True)

@@ -94,6 +94,18 @@ public:
   std::array<int, 3> denseShape() const;
   /// The cell at a world point, or -1.
   int cellAt(const Vec3& world) const;
+  /// The cell just behind a boundary point p with outward unit normal n:
+  /// the first at p − s·h·n, s = 0.5, 1, 1.5, that `accept(cell)` takes, or
+  /// -1. One voxel's probe misses where the face crosses its voxel near a
+  /// corner; the renderer and the page's scene share this rule.
+  template <class Accept> int cellBehind(const Vec3& p, const Vec3& n, Accept&& accept) const {
+    for (const double s : {0.5, 1.0, 1.5}) {
+      const int c = cellAt(p - s * voxelSize() * n);
+      if (c >= 0 && accept(cells()[static_cast<std::size_t>(c)]))
+        return c;
+    }
+    return -1;
+  }
   /// A hash of the label grid (coordinates and owner-list ids), for
   /// determinism checks.
   std::uint64_t labelHash() const;
