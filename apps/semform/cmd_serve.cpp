@@ -12,6 +12,7 @@
 // never made; another edit, undo, redo or save gets 409.
 
 #include "cli_common.h"
+#include "semform/cells/clearance.h"
 #include "semform/kernel/json_reader.h"
 #include "semform/kernel/json_writer.h"
 #include "semform/kernel/model_document.h"
@@ -426,8 +427,9 @@ bool truthy(const httplib::Request& req, const char* name) {
 double gapParameter(const std::string& text) {
   char* end = nullptr;
   const double g = std::strtod(text.c_str(), &end);
-  if (text.empty() || *end != '\0' || !(g > 0) || !std::isfinite(g))
+  if (text.empty() || *end != '\0')
     throw InputError("gap", "expects a positive length in model units, got '" + text + "'");
+  cells::validateGap(g);
   return g;
 }
 

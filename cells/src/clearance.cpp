@@ -7,12 +7,14 @@
 #include "semform/nurbs/error.h"
 #include "semform/nurbs/progress.h"
 #include "semform/nurbs/tessellation.h"
+#include "shared_volume.h"
 
 #include <CGAL/box_intersection_d.h>
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <optional>
 #include <set>
@@ -22,8 +24,8 @@
 // distance but not the closest points, and those points (their surface
 // parameters) seed the Newton descent on the exact surfaces; the closest
 // points of two triangles are the textbook tests (Ericson, Real-Time
-// Collision Detection, 5.1.5 and 5.1.9) below. CGAL's box intersection finds
-// the triangle pairs.
+// Collision Detection, 5.1.9 below; 5.1.5 is nurbs::closestPointOnTriangle).
+// CGAL's box intersection finds the triangle pairs.
 
 namespace semform::cells {
 
@@ -66,33 +68,6 @@ std::vector<Tri> trianglesNear(const nurbs::TriangleMesh& m, const Box3& box,
     out.push_back(t);
   }
   return out;
-}
-
-/// The point of triangle abc closest to p (Ericson 5.1.5).
-Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0)
-    return a;
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3)
-    return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0)
-    return a + d1 / (d1 - d3) * ab;
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6)
-    return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0)
-    return a + d2 / (d2 - d6) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
-  const double denom = 1 / (va + vb + vc);
-  return a + ab * (vb * denom) + ac * (vc * denom);
 }
 
 /// The closest points of segments p1q1 and p2q2 (Ericson 5.1.9).
@@ -161,8 +136,8 @@ Closest closestPoints(const Tri& A, const Tri& B) {
       return {0, *x, *x};
     if (auto x = segmentThroughTriangle(b0, b1, A.p[0], A.p[1], A.p[2]))
       return {0, *x, *x};
-    take(A.p[k], closestOnTriangle(A.p[k], B.p[0], B.p[1], B.p[2]));
-    take(closestOnTriangle(B.p[k], A.p[0], A.p[1], A.p[2]), B.p[k]);
+    take(A.p[k], nurbs::closestPointOnTriangle(A.p[k], B.p[0], B.p[1], B.p[2]));
+    take(nurbs::closestPointOnTriangle(B.p[k], A.p[0], A.p[1], A.p[2]), B.p[k]);
     for (int j = 0; j < 3; ++j) {
       Vec3 c1, c2;
       closestOnSegments(a0, a1, B.p[j], B.p[(j + 1) % 3], c1, c2);
@@ -380,34 +355,6 @@ Polished polish(const nurbs::NurbsSurface& SA, const nurbs::NurbsSurface& SB, Ei
   return {std::sqrt(f), SA.point(x[0], x[1]), SB.point(x[2], x[3])};
 }
 
-/// Up to 64 boxes holding the given ones, gathered in 4 × 4 × 4 cells of
-/// their extent by their centres (a few fine regions for the tessellator
-/// instead of one per triangle), each grown by `grow`.
-std::vector<Box3> gathered(const std::vector<Box3>& boxes, double grow) {
-  Box3 all;
-  for (const Box3& b : boxes) {
-    all.extend(b.lo);
-    all.extend(b.hi);
-  }
-  if (all.empty())
-    return {};
-  const double cell = std::max((all.hi - all.lo).maxCoeff() / 4, 1e-300);
-  std::array<Box3, 64> grid;
-  for (const Box3& b : boxes) {
-    const Vec3 c = 0.5 * (b.lo + b.hi) - all.lo;
-    std::size_t key = 0;
-    for (int k = 0; k < 3; ++k)
-      key = 4 * key + static_cast<std::size_t>(std::clamp(static_cast<int>(c[k] / cell), 0, 3));
-    grid[key].extend(b.lo);
-    grid[key].extend(b.hi);
-  }
-  std::vector<Box3> out;
-  for (Box3& g : grid)
-    if (!g.empty())
-      out.push_back({g.lo - Vec3::Constant(grow), g.hi + Vec3::Constant(grow)});
-  return out;
-}
-
 /// A feature's surface parameters at a point p of one of its mesh's
 /// triangles: from its corners' parameters when the surface there lies
 /// within the triangle's bound (plus rounding) of p; else (a map far from
@@ -567,7 +514,7 @@ public:
             ? std::max(A_.h * implicit::kExactTierTolerance, 1e-8 * (1 + extent))
             : std::max({0.5 * o_.relativeBound * gap, std::min(0.01 * first.p.d, 0.1 * sampled), 1e-8 * (1 + extent)});
     const double grow = 2 * (A_.mesh.errorBound + B_.mesh.errorBound) + fine;
-    const std::vector<Box3> regions = gathered(where, grow);
+    const std::vector<Box3> regions = detail::gatheredBoxes(where, grow);
     std::optional<nurbs::TriangleMesh> keepA, keepB;
     const auto remesh = [&](const Occupancy& f,
                             std::optional<nurbs::TriangleMesh>& keep) -> const nurbs::TriangleMesh& {
@@ -594,7 +541,11 @@ public:
     const auto keepFine = [&](std::vector<Tri>& v) {
       v.erase(std::remove_if(v.begin(), v.end(), [&](const Tri& t) { return t.eps > fine * (1 + 1e-6); }), v.end());
     };
-    const std::vector<Tri> allA = fa, allB = fb; // for the face-boundary edges of a contact
+    std::vector<Tri> allA, allB; // a contact's region boundary needs the coarse neighbours too
+    if (touching) {
+      allA = fa;
+      allB = fb;
+    }
     if (ma.regionErrorBound < ma.errorBound)
       keepFine(fa);
     if (mb.regionErrorBound < mb.errorBound)
@@ -725,7 +676,7 @@ private:
         const nurbs::NurbsSurface& SB = B_.brep->faces()[static_cast<std::size_t>(u.face)].surface;
         const Eigen::Vector2d x = parametersAt(ma, SA, t, centre);
         const Vec3 onA = SA.point(x[0], x[1]);
-        const Eigen::Vector2d y = parametersAt(mb, SB, u, closestOnTriangle(onA, u.p[0], u.p[1], u.p[2]));
+        const Eigen::Vector2d y = parametersAt(mb, SB, u, nurbs::closestPointOnTriangle(onA, u.p[0], u.p[1], u.p[2]));
         if (SB.closestPointFrom(onA, y[0], y[1]).distance > touch)
           continue;
       }
@@ -784,10 +735,17 @@ private:
 
 } // namespace
 
+void validateGap(double gap) {
+  if (!(gap > 0) || !std::isfinite(gap)) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", gap);
+    throw InputError("gap", std::string("must be a positive length in model units, not ") + text);
+  }
+}
+
 GapReport gapAnalysis(const std::vector<FeatureInput>& features, const std::vector<ExactOverlap>& overlaps,
                       const GapOptions& options) {
-  if (!(options.gap > 0) || !std::isfinite(options.gap))
-    throw InputError("gap", "must be a positive length (model units), not " + std::to_string(options.gap));
+  validateGap(options.gap);
   std::vector<const Occupancy*> feats;
   for (const auto& f : features) {
     const Occupancy* occ = f.levelSet.occupancy().get();

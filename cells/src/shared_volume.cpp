@@ -681,32 +681,37 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
     for (Side* side : {&A, &B})
       for (const auto& [t, counted] : side->deferred)
         (side == &A ? out.boundA : out.boundB) -= side->tris[t].eps * (counted - nearArea(*side, t, counted));
-  // The movers' boxes, gathered in up to 4 × 4 × 4 cells of their extent by
-  // their centres (the exact tier refines only there).
-  nurbs::Box3 all;
+  // The movers' boxes, gathered (the exact tier refines only there).
+  std::vector<nurbs::Box3> moving;
   for (const Side* side : {&A, &B})
-    for (const std::uint32_t t : side->movers) {
-      all.extend(side->tris[t].lo);
-      all.extend(side->tris[t].hi);
-    }
-  if (!all.empty()) {
-    const Vec3 ext = all.hi - all.lo;
-    const double cell = std::max(ext.maxCoeff() / 4, 1e-300);
-    std::array<nurbs::Box3, 64> grid;
-    for (const Side* side : {&A, &B})
-      for (const std::uint32_t t : side->movers) {
-        const Tri& T = side->tris[t];
-        const Vec3 c = 0.5 * (T.lo + T.hi) - all.lo;
-        std::size_t key = 0;
-        for (int k = 0; k < 3; ++k)
-          key = 4 * key + static_cast<std::size_t>(std::clamp(static_cast<int>(c[k] / cell), 0, 3));
-        grid[key].extend(T.lo);
-        grid[key].extend(T.hi);
-      }
-    for (const nurbs::Box3& g : grid)
-      if (!g.empty())
-        out.movers.push_back(g);
+    for (const std::uint32_t t : side->movers)
+      moving.push_back({side->tris[t].lo, side->tris[t].hi});
+  out.movers = gatheredBoxes(moving, 0);
+  return out;
+}
+
+std::vector<nurbs::Box3> gatheredBoxes(const std::vector<nurbs::Box3>& boxes, double grow) {
+  nurbs::Box3 all;
+  for (const nurbs::Box3& b : boxes) {
+    all.extend(b.lo);
+    all.extend(b.hi);
   }
+  if (all.empty())
+    return {};
+  const double cell = std::max((all.hi - all.lo).maxCoeff() / 4, 1e-300);
+  std::array<nurbs::Box3, 64> grid;
+  for (const nurbs::Box3& b : boxes) {
+    const Vec3 c = 0.5 * (b.lo + b.hi) - all.lo;
+    std::size_t key = 0;
+    for (int k = 0; k < 3; ++k)
+      key = 4 * key + static_cast<std::size_t>(std::clamp(static_cast<int>(c[k] / cell), 0, 3));
+    grid[key].extend(b.lo);
+    grid[key].extend(b.hi);
+  }
+  std::vector<nurbs::Box3> out;
+  for (const nurbs::Box3& g : grid)
+    if (!g.empty())
+      out.push_back({g.lo - Vec3::Constant(grow), g.hi + Vec3::Constant(grow)});
   return out;
 }
 

@@ -83,4 +83,9 @@ SharedVolume sharedVolume(const implicit::Occupancy& a, const implicit::Occupanc
                           const double hi[3], bool onlyIfCrossing = false, bool orInside = false,
                           double relativeTarget = 0, double absoluteTarget = 0);
 
+/// Up to 64 boxes holding the given ones: gathered in 4 × 4 × 4 cells of
+/// their extent by their centres (a few regions for the tessellator to
+/// refine in instead of one per triangle), each grown by `grow`.
+std::vector<nurbs::Box3> gatheredBoxes(const std::vector<nurbs::Box3>& boxes, double grow);
+
 } // namespace semform::cells::detail

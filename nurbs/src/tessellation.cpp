@@ -881,9 +881,7 @@ std::optional<RayHit> intersectRay(const Brep& brep, const TriangleMesh& m, cons
   return hit;
 }
 
-namespace {
-// Closest point on a triangle (Ericson, Real-Time Collision Detection §5.1.5).
-Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+Vec3 closestPointOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 ab = b - a, ac = c - a, ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
   if (d1 <= 0 && d2 <= 0)
@@ -908,14 +906,13 @@ Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& 
   const double den = 1.0 / (va + vb + vc);
   return a + ab * (vb * den) + ac * (vc * den);
 }
-} // namespace
 
 double distanceToMesh(const TriangleMesh& m, const Vec3& p) {
   double best = std::numeric_limits<double>::infinity();
   for (const auto& t : m.triangles) {
     const Vec3 q =
-        closestOnTriangle(p, m.vertices[static_cast<std::size_t>(t[0])], m.vertices[static_cast<std::size_t>(t[1])],
-                          m.vertices[static_cast<std::size_t>(t[2])]);
+        closestPointOnTriangle(p, m.vertices[static_cast<std::size_t>(t[0])],
+                               m.vertices[static_cast<std::size_t>(t[1])], m.vertices[static_cast<std::size_t>(t[2])]);
     best = std::min(best, (q - p).norm());
   }
   return best;

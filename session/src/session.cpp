@@ -369,6 +369,30 @@ void Session::prepareCells(const CellsOptions& options) {
     impl_->overlapsOfSample();
 }
 
+namespace {
+
+/// `feature.face` for face `id` of input feature f (the face's index where
+/// the B-rep has no such face), into `out` (reused: the cells document
+/// names a face per cell face).
+void featureFaceName(std::string& out, const FeatureModel& model, const std::vector<cells::FeatureInput>& inputs, int f,
+                     int id) {
+  const auto& brep = model.features()[static_cast<std::size_t>(f)].brep;
+  out.assign(inputs[static_cast<std::size_t>(f)].id).append(".");
+  if (id >= 0 && static_cast<std::size_t>(id) < brep.faces().size())
+    out.append(brep.faces()[static_cast<std::size_t>(id)].role);
+  else
+    out.append(std::to_string(id));
+}
+
+/// `"features": [a's id, b's id]`, for a pair of the cells document.
+void writeFeaturePair(DocumentSink& w, const std::vector<cells::FeatureInput>& inputs, int a, int b) {
+  w.key("features").beginArray();
+  w.value(inputs[static_cast<std::size_t>(a)].id).value(inputs[static_cast<std::size_t>(b)].id);
+  w.endArray();
+}
+
+} // namespace
+
 void Session::writeCells(DocumentSink& w, const CellsOptions& options) {
   checkGap(options);
   const cells::CellularModel& cm = cellularModel();
@@ -415,12 +439,7 @@ void Session::writeCells(DocumentSink& w, const CellsOptions& options) {
     w.key("area").value(cf.area);
     w.key("feature_faces").beginArray();
     for (const auto& [f, id] : cf.featureFaces) {
-      const auto& brep = model.features()[static_cast<std::size_t>(f)].brep;
-      name.assign(inputs[static_cast<std::size_t>(f)].id).append(".");
-      if (static_cast<std::size_t>(id) < brep.faces().size())
-        name.append(brep.faces()[static_cast<std::size_t>(id)].role);
-      else
-        name.append(std::to_string(id));
+      featureFaceName(name, model, inputs, f, id);
       w.value(name);
     }
     w.endArray();
@@ -458,9 +477,7 @@ void Session::writeCells(DocumentSink& w, const CellsOptions& options) {
   // alone decide) and the exact tier's depth.
   const auto overlap = [&](int a, int b, double volume, const cells::ExactOverlap* exact) {
     w.beginObject();
-    w.key("features").beginArray();
-    w.value(inputs[static_cast<std::size_t>(a)].id).value(inputs[static_cast<std::size_t>(b)].id);
-    w.endArray();
+    writeFeaturePair(w, inputs, a, b);
     w.key("volume").value(volume);
     if (exact) {
       w.key("volume_bound").value(exact->bound);
@@ -484,8 +501,8 @@ void Session::writeCells(DocumentSink& w, const CellsOptions& options) {
 }
 
 void Session::checkGap(const CellsOptions& options) {
-  if (options.gap != 0 && !(options.gap > 0 && std::isfinite(options.gap)))
-    throw InputError("gap", "must be a positive length in model units, not " + validity::shortNumber(options.gap));
+  if (options.gap != 0)
+    cells::validateGap(options.gap);
   if (options.gap > 0 && options.voxelOnly)
     throw InputError("gap", "clearances and contacts are decided on the exact B-reps: leave out voxel-only");
 }
@@ -496,30 +513,23 @@ void Session::writeGaps(DocumentSink& w, double gap) {
   cells::GapOptions go;
   go.gap = gap;
   const cells::GapReport r = cells::gapAnalysis(inputs, impl_->overlapsOfSample(), go);
-  const auto faceName = [&](int f, int id) {
-    const auto& brep = model.features()[static_cast<std::size_t>(f)].brep;
-    std::string name = inputs[static_cast<std::size_t>(f)].id + ".";
-    return id >= 0 && static_cast<std::size_t>(id) < brep.faces().size()
-               ? name + brep.faces()[static_cast<std::size_t>(id)].role
-               : name + std::to_string(id);
+  std::string name;
+  const auto face = [&](int f, int id) {
+    featureFaceName(name, model, inputs, f, id);
+    w.value(name);
   };
   const auto point = [&](const nurbs::Vec3& p) { w.beginArray().value(p.x()).value(p.y()).value(p.z()).endArray(); };
-  const auto features = [&](int a, int b) {
-    w.key("features").beginArray();
-    w.value(inputs[static_cast<std::size_t>(a)].id).value(inputs[static_cast<std::size_t>(b)].id);
-    w.endArray();
-  };
   w.key("contacts").beginArray();
   for (const auto& c : r.contacts) {
     w.beginObject();
-    features(c.a, c.b);
+    writeFeaturePair(w, inputs, c.a, c.b);
     w.key("area").value(c.area);
     w.key("area_bound").value(c.areaBound);
     w.key("faces").beginArray();
     for (int f : c.facesA)
-      w.value(faceName(c.a, f));
+      face(c.a, f);
     for (int f : c.facesB)
-      w.value(faceName(c.b, f));
+      face(c.b, f);
     w.endArray();
     w.key("point");
     point(c.point);
@@ -529,14 +539,17 @@ void Session::writeGaps(DocumentSink& w, double gap) {
   w.key("clearances").beginArray();
   for (const auto& c : r.clearances) {
     w.beginObject();
-    features(c.a, c.b);
+    writeFeaturePair(w, inputs, c.a, c.b);
     w.key("distance").value(c.distance);
     w.key("distance_bound").value(c.bound);
     w.key("points").beginArray();
     point(c.pointA);
     point(c.pointB);
     w.endArray();
-    w.key("faces").beginArray().value(faceName(c.a, c.faceA)).value(faceName(c.b, c.faceB)).endArray();
+    w.key("faces").beginArray();
+    face(c.a, c.faceA);
+    face(c.b, c.faceB);
+    w.endArray();
     w.endObject();
   }
   w.endArray();

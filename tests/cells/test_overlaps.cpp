@@ -4,8 +4,7 @@
 // counts and incremental updates.
 
 #include "semform/cells/overlaps.h"
-#include "semform/nurbs/construction.h"
-#include "semform/nurbs/primitives.h"
+#include "test_solids.h"
 #include "test_util.h"
 
 #include <cmath>
@@ -15,21 +14,14 @@
 
 using namespace semform;
 using namespace semform::cells;
+using semform::test::boxAt;
 using semform::test::kPi;
+using semform::test::rodAt;
 
 namespace {
 
 constexpr double kH = 0.5;
 
-/// A cylinder of radius r along axis (0 x, 1 y, 2 z) from `start` over length L.
-nurbs::Brep rodAt(const Vec3& start, int axis, double r, double L) {
-  Vec3 a = Vec3::Zero();
-  a[axis] = 1;
-  return nurbs::extrude(nurbs::makeCircle(start, a, r), a, L, 0, 1e-9);
-}
-nurbs::Brep boxAt(const Vec3& lo, const Vec3& size) {
-  return nurbs::makeBox(size, 1e-9).transformed(Eigen::Affine3d(Eigen::Translation3d(lo)));
-}
 FeatureInput sampled(const std::string& id, const nurbs::Brep& b) {
   implicit::SamplingOptions o;
   o.voxelSize = kH;

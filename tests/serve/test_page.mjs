@@ -29,36 +29,27 @@ function startServer(file = model) {
   });
 }
 
-// The share of the view's pixels the model lights.
-const litShare = (page) => page.evaluate(() => {
+// The view's lit pixels (the model against the dark background): all of
+// them, and those on the canvas's outer two-pixel frame (the model clipped).
+const litPixels = (page) => page.evaluate(() => {
   const c = document.querySelector('canvas[data-canvas]');
   const o = document.createElement('canvas');
   o.width = c.width; o.height = c.height;
   const g = o.getContext('2d');
   g.drawImage(c, 0, 0);
   const d = g.getImageData(0, 0, o.width, o.height).data;
-  let n = 0;
-  for (let i = 0; i < d.length; i += 4) if (d[i] + d[i + 1] + d[i + 2] > 60) ++n;
-  return n / (d.length / 4);
-});
-
-// Lit pixels on the canvas's outer two-pixel frame: the model clipped by the view.
-const litOnFrame = (page) => page.evaluate(() => {
-  const c = document.querySelector('canvas[data-canvas]');
-  const o = document.createElement('canvas');
-  o.width = c.width; o.height = c.height;
-  const g = o.getContext('2d');
-  g.drawImage(c, 0, 0);
-  const d = g.getImageData(0, 0, o.width, o.height).data;
-  let n = 0;
+  let all = 0, frame = 0;
   for (let y = 0; y < o.height; ++y)
     for (let x = 0; x < o.width; ++x) {
-      if (x > 1 && y > 1 && x < o.width - 2 && y < o.height - 2) continue;
       const i = 4 * (y * o.width + x);
-      if (d[i] + d[i + 1] + d[i + 2] > 60) ++n;
+      if (d[i] + d[i + 1] + d[i + 2] <= 60) continue;
+      ++all;
+      if (x < 2 || y < 2 || x >= o.width - 2 || y >= o.height - 2) ++frame;
     }
-  return n;
+  return { share: all / (o.width * o.height), frame };
 });
+const litShare = async (page) => (await litPixels(page)).share;
+const litOnFrame = async (page) => (await litPixels(page)).frame;
 
 const step = async (name, fn) => {
   process.stdout.write(`- ${name}… `);

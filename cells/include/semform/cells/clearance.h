@@ -69,6 +69,9 @@ struct GapOptions {
 /// bound the contact region's boundary times the meshes' bounds along it.
 /// In parallel over pairs; the same for any thread count. Throws
 /// InputError("gap") unless gap > 0.
+/// InputError("gap") unless gap is a positive, finite length.
+void validateGap(double gap);
+
 GapReport gapAnalysis(const std::vector<FeatureInput>& features, const std::vector<ExactOverlap>& overlaps,
                       const GapOptions& options);
 

@@ -101,6 +101,10 @@ struct RayHit {
 /// the ray misses. Throws InputError on a zero or non-finite direction.
 std::optional<RayHit> intersectRay(const Brep& brep, const TriangleMesh& mesh, const Vec3& origin, const Vec3& dir);
 
+/// The point of triangle abc closest to p (Ericson, Real-Time Collision
+/// Detection §5.1.5).
+Vec3 closestPointOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
+
 /// Distance from p to the closest mesh triangle (brute force; for tests and tools).
 double distanceToMesh(const TriangleMesh& mesh, const Vec3& p);
 
