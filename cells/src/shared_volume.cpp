@@ -74,24 +74,25 @@ struct Side {
   std::vector<std::pair<std::uint32_t, double>> deferred;
 };
 
-/// Area of the part of triangle t within `reach` of triangle u's box and of
-/// u's plane: t clipped (Sutherland–Hodgman) by the box's six planes and the
-/// slab's two, then the polygon's vector area. The part of t within reach
-/// of u lies there.
+/// Area of the part of triangle t within `reach` of triangle u's prism:
+/// t clipped (Sutherland–Hodgman) by u's slab (its plane ± reach) and its
+/// three edges' planes along the normal, each pushed out by reach, then the
+/// polygon's vector area. A point within reach of u is within reach of its
+/// plane and of each edge's half-space, so the part of t within reach of u
+/// lies there (a long oblique strip's box would hold most of t).
 double areaNear(const Tri& t, const Tri& u, double reach) {
   struct Plane {
     Vec3 n;
     double c; ///< inside: n · p <= c
   };
-  std::array<Plane, 8> planes;
+  std::array<Plane, 5> planes;
   const Vec3 n = u.n / u.nlen;
   planes[0] = {n, n.dot(u.p[0]) + reach}; // the slab first: it cuts most
   planes[1] = {-n, -n.dot(u.p[0]) + reach};
   for (int k = 0; k < 3; ++k) {
-    Vec3 e = Vec3::Zero();
-    e[k] = 1;
-    planes[static_cast<std::size_t>(2 + 2 * k)] = {e, u.hi[k] + reach};
-    planes[static_cast<std::size_t>(3 + 2 * k)] = {-e, -(u.lo[k] - reach)};
+    // (edge × n) points away from the triangle (u.n is (p1 − p0) × (p2 − p0)).
+    const Vec3 out = (u.p[(k + 1) % 3] - u.p[k]).cross(n).normalized();
+    planes[static_cast<std::size_t>(2 + k)] = {out, out.dot(u.p[k]) + reach};
   }
   std::array<Vec3, 12> bufA, bufB;
   Vec3* a = bufA.data();
@@ -132,8 +133,9 @@ double areaNear(const Tri& t, const Tri& u, double reach) {
   return 0.5 * area.norm();
 }
 
-/// Whether some plane of the two triangles has all three corners of the
-/// other farther than `d` on one side: then they are more than d apart.
+/// Whether a separating axis of the two triangles (their normals, then the
+/// nine cross products of their edges) parts their projections by more than
+/// `d`: then they are more than d apart.
 bool apart(const Tri& t, const Tri& u, double d) {
   const auto side = [d](const Tri& x, const Tri& plane) {
     int above = 0, below = 0;
@@ -144,20 +146,41 @@ bool apart(const Tri& t, const Tri& u, double d) {
     }
     return above == 3 || below == 3;
   };
-  return side(t, u) || side(u, t);
+  if (side(t, u) || side(u, t))
+    return true;
+  // The nine axes across an edge of each (the separating axes two
+  // triangles have besides their normals): two long strips of crossing
+  // rods are rarely parted by either plane.
+  for (int i = 0; i < 3; ++i) {
+    const Vec3 e = t.p[(i + 1) % 3] - t.p[i];
+    for (int j = 0; j < 3; ++j) {
+      const Vec3 L = e.cross(u.p[(j + 1) % 3] - u.p[j]);
+      const double len = L.norm();
+      if (!(len > 1e-12 * e.squaredNorm()))
+        continue;
+      double tlo = L.dot(t.p[0]), thi = tlo, ulo = L.dot(u.p[0]), uhi = ulo;
+      for (int k = 1; k < 3; ++k) {
+        const double a = L.dot(t.p[k]), b = L.dot(u.p[k]);
+        tlo = std::min(tlo, a);
+        thi = std::max(thi, a);
+        ulo = std::min(ulo, b);
+        uhi = std::max(uhi, b);
+      }
+      if (ulo - thi > d * len || tlo - uhi > d * len)
+        return true;
+    }
+  }
+  return false;
 }
 
 /// The area of triangle t's parts within the two errors of the triangles
-/// of the other mesh it is near (their boxes' and planes' neighbourhoods,
-/// summed), at most its area: made only for the triangles whose error can
+/// of the other mesh it is near (their prisms, summed), at most its area: made only for the triangles whose error can
 /// move the volume there (not those wholly inside the other solid).
 double nearArea(const Side& s, std::uint32_t t, double limit) {
   double a = 0;
   for (std::uint32_t k = s.nearStart[t]; k < s.nearStart[t + 1] && a < limit; ++k) {
     const Tri& u = s.otherSide->tris[s.nearWith[k]];
-    const double reach = s.tris[t].eps + u.eps + s.tau;
-    if (!apart(s.tris[t], u, reach))
-      a += areaNear(s.tris[t], u, reach);
+    a += areaNear(s.tris[t], u, s.tris[t].eps + u.eps + s.tau);
   }
   return std::min(a, limit);
 }
@@ -187,6 +210,35 @@ std::vector<Tri> trianglesIn(const nurbs::TriangleMesh& m, const Vec3& lo, const
     out.push_back(x);
   }
   return out;
+}
+
+/// The sections s ∈ [0, 1] of the triangle A0 + s·[u, v] (the segment
+/// from A0 + s·u to A0 + s·v) that meet the oriented box grown by `grow`:
+/// an interval (empty: first > second). Along each axis the section's
+/// projection runs between two linear functions of s, so the interval is
+/// exact; it is widened by rounding.
+std::pair<double, double> sectionsIn(const Vec3& A0, const Vec3& u, const Vec3& v, const implicit::OrientedBox& b,
+                                     double grow) {
+  double s0 = 0, s1 = 1;
+  for (int k = 0; k < 3 && s0 <= s1; ++k) {
+    const Vec3 axis = b.axes.col(k);
+    const double alpha = axis.dot(A0 - b.centre), H = b.half[k] + grow;
+    const double bu = axis.dot(u), bv = axis.dot(v);
+    const double bmin = std::min(bu, bv), bmax = std::max(bu, bv);
+    const double slack = 1e-9 * (std::abs(alpha) + H + std::abs(bmin) + std::abs(bmax));
+    // c + s·beta <= limit for s in [s0, s1]: a half-line each (or all, or none).
+    const auto atMost = [&](double c, double beta, double limit) {
+      if (beta > 0)
+        s1 = std::min(s1, (limit - c) / beta);
+      else if (beta < 0)
+        s0 = std::max(s0, (limit - c) / beta);
+      else if (c > limit)
+        s1 = -1;
+    };
+    atMost(alpha, bmin, H + slack);   // the section's low end is not above the slab
+    atMost(-alpha, -bmax, H + slack); // its high end is not below it
+  }
+  return {std::max(0.0, s0 - 1e-9), std::min(1.0, s1 + 1e-9)};
 }
 
 /// Where triangle t crosses the plane its signed distances d (none zero,
@@ -553,7 +605,8 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   // slice across its length (up to 16, about 4 h long): its own box is a
   // diagonal's cube and met every strip of the other rod.
   const double slice = 4 * a.h;
-  const auto boxes = [slice, tau](const std::vector<Tri>& tris, double other) {
+  const auto boxes = [slice, tau](const std::vector<Tri>& tris, double other, const implicit::OrientedBox& far,
+                                  double farEps) {
     std::vector<Box> list;
     list.reserve(tris.size());
     double g = 0;
@@ -576,21 +629,28 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
           apex = k;
         }
       }
-      // Only where the box is fat: its middle extent well over the
+      const Vec3& A0 = x.p[apex];
+      const Vec3 u = x.p[(apex + 1) % 3] - A0, v = x.p[(apex + 2) % 3] - A0;
+      // The part of the triangle that can meet the other mesh: its sections
+      // A0 + s·[u, v] that reach the other's oriented box grown by the two
+      // errors (the triangle is outside it past that range: keepNear).
+      const auto [s0, s1] = sectionsIn(A0, u, v, far, x.eps + farEps + 5 * tau);
+      if (!(s0 <= s1))
+        continue;
+      // Sliced only where the box is fat: its middle extent well over the
       // triangle's width (an axis-aligned strip's box is already thin).
       Vec3 ext = x.hi - x.lo;
       std::sort(ext.data(), ext.data() + 3);
       const double width = x.nlen / std::max(longest, 1e-300);
-      const int n = ext[1] > 4 * width ? static_cast<int>(std::clamp(std::ceil(longest / slice), 1.0, 16.0)) : 1;
-      if (n == 1) {
+      const int n =
+          ext[1] > 4 * width ? static_cast<int>(std::clamp(std::ceil((s1 - s0) * longest / slice), 1.0, 16.0)) : 1;
+      if (n == 1 && s0 == 0 && s1 == 1) {
         add(x.lo, x.hi, t);
         continue;
       }
-      const Vec3& A0 = x.p[apex];
-      const Vec3 u = x.p[(apex + 1) % 3] - A0, v = x.p[(apex + 2) % 3] - A0;
       for (int i = 0; i < n; ++i) {
-        const double s0 = static_cast<double>(i) / n, s1 = static_cast<double>(i + 1) / n;
-        const Vec3 c[4] = {A0 + s0 * u, A0 + s0 * v, A0 + s1 * u, A0 + s1 * v};
+        const double a0 = s0 + (s1 - s0) * i / n, a1 = i + 1 == n ? s1 : s0 + (s1 - s0) * (i + 1) / n;
+        const Vec3 c[4] = {A0 + a0 * u, A0 + a0 * v, A0 + a1 * u, A0 + a1 * v};
         Vec3 from = c[0], to = c[0];
         for (const Vec3& q : c) {
           from = from.cwiseMin(q);
@@ -601,7 +661,7 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
     }
     return list;
   };
-  std::vector<Box> ba = boxes(A.tris, epsB), bb = boxes(B.tris, -1);
+  std::vector<Box> ba = boxes(A.tris, epsB, b.oriented, epsB), bb = boxes(B.tris, -1, a.oriented, epsA);
   // Boxes within their two errors: the pair is looked at for nearness, and crossed
   // when both boxes meet within tau and one of them is not vertical
   // (vertical pairs contribute nothing to the integral).
@@ -616,22 +676,26 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
         return;
       crossing = crossing && gap <= tau;
     }
-    // Near for now (boxes within the two errors); the plane test that may
-    // separate them runs only where it matters (nearArea, out.near).
+    // Near unless a separating axis parts them by more than the two errors
+    // (then they do not cross either).
+    if (apart(ta, tb, grow))
+      return;
     nearPairs.emplace_back(ia, ib);
     if (crossing)
       intersect(ta, ia, tb, ib, tau, A, B);
   };
   // Triangle pairs met by several slices are visited once, in order.
   // The cutoff below which CGAL scans instead of splitting its segment tree:
-  // 500 rather than its default 10 (fastest on the benchmark families'
-  // pairs: a few hundred to tens of thousands of boxes a side; 200 oblique
-  // cylinders 3.9 s → 2.8 s, 200 lofts 5.4 s → 4.8 s; the same pairs).
+  // 200 rather than its default 10 (fastest on the benchmark families'
+  // pairs, a few hundred to tens of thousands of boxes a side, since the
+  // boxes cover only the part of each triangle in the other's oriented box:
+  // 200 oblique cylinders' shared volumes 0.48 s → 0.39 s against 500, the
+  // lofts unchanged; the same pairs).
   std::vector<std::uint64_t> candidates;
   CGAL::box_intersection_d(
       ba.begin(), ba.end(), bb.begin(), bb.end(),
       [&](const Box& x, const Box& y) { candidates.push_back(static_cast<std::uint64_t>(x.info()) << 32 | y.info()); },
-      std::ptrdiff_t{500});
+      std::ptrdiff_t{200});
   std::sort(candidates.begin(), candidates.end());
   candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
   for (const std::uint64_t c : candidates)
@@ -652,11 +716,7 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
   A.otherSide = &B;
   B.otherSide = &A;
   out.crossed = !A.segs.empty() || !B.segs.empty();
-  out.near = std::any_of(nearPairs.begin(), nearPairs.end(), [&](const auto& pr) {
-    const Tri& ta = A.tris[pr.first];
-    const Tri& tb = B.tris[pr.second];
-    return !apart(ta, tb, ta.eps + tb.eps + tau);
-  });
+  out.near = !nearPairs.empty();
   if (onlyIfCrossing && !out.crossed) {
     if (!orInside)
       return out;

@@ -20,16 +20,16 @@ struct SharedVolume {
   /// Where they do not cross (asked with orInside): one solid lies inside the other.
   bool contained = false;
   /// Some triangles of the two meshes are within their two errors of
-  /// each other (no plane test separates them): without that, a crossing or
+  /// each other (no separating axis parts them by more): without that, a crossing or
   /// nesting, the exact solids are apart.
   bool near = false;
   /// Each mesh's bound on the shared volume's error: over its surface that
   /// can move the shared volume, the area times the triangle's certified
   /// error (TriangleMesh::triangleBounds). That surface is its parts inside
   /// the other mesh's solid and, of its triangles near the other surface (no
-  /// plane test separates them by more than the two meshes' errors), the
-  /// parts within the two errors of the boxes and planes of the triangles
-  /// they are near; a vertical or unresolved triangle counts whole. The
+  /// separating axis parts them by more than the two meshes' errors), the
+  /// parts within the two errors of the prisms of the triangles they are
+  /// near; a vertical or unresolved triangle counts whole. The
   /// exact solids' shared volume lies within boundA + boundB + unresolved
   /// of `volume`: it differs from the meshes' only inside each solid's error
   /// band where that band meets the other solid, and the other solid lies

@@ -357,6 +357,30 @@ TEST(ExactOverlaps, CoarselySampledFeaturesAreRefinedWhereTheyMeet) {
   }
 }
 
+// Equal cylinders crossing at an angle θ along directions off every axis
+// (long enough that no cap meets the other): 16 r³ / (3 sin θ). Their side
+// strips are long diagonal slivers, looked at only where they reach the
+// other's oriented box; a small angle makes a long, thin crossing.
+TEST(ExactOverlaps, ObliqueSteinmetzSolidsMatchTheClosedForm) {
+  const double r = 3;
+  const Eigen::Matrix3d turn =
+      (Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()) * Eigen::AngleAxisd(0.3, Vec3(0, 1, 0))).toRotationMatrix();
+  const Vec3 centre(20.13, 18.07, 9.21);
+  for (const double degrees : {20.0, 45.0, 80.0}) {
+    SCOPED_TRACE("angle " + std::to_string(degrees));
+    const double theta = degrees * kPi / 180;
+    const Vec3 d1 = turn * Vec3(1, 0, 0), d2 = turn * Vec3(std::cos(theta), std::sin(theta), 0);
+    const double L = 2 * (r / std::sin(theta / 2) + 2 * r);
+    const auto ov = exactOverlaps({sampledCoarse("a", rodAlong(centre - 0.5 * L * d1, d1, r, L)),
+                                   sampledCoarse("b", rodAlong(centre - 0.5 * L * d2, d2, r, L))});
+    ASSERT_EQ(ov.size(), 1u);
+    const double exact = 16 * r * r * r / (3 * std::sin(theta));
+    EXPECT_LE(std::abs(ov[0].volume - exact), ov[0].bound) << "the exact value lies inside the bound";
+    EXPECT_LE(ov[0].bound, 1e-2 * exact * 1.0001);
+    EXPECT_NEAR(ov[0].volume, exact, 1e-4 * exact);
+  }
+}
+
 // Oblique rods of mixed radii at random (fixed seed): the same pairs as
 // sampling every feature at the finest tolerance, volumes within the two
 // bounds, and the same answer at every thread count and after an edit.
