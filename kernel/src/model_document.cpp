@@ -5,8 +5,10 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <set>
+#include <unordered_map>
 
 namespace semform {
 
@@ -40,6 +42,11 @@ std::vector<std::string> ModelDocument::classNames() const {
 }
 
 namespace {
+
+/// validateFeature without the duplicate-id check: `comesLater` says
+/// whether an id belongs to a feature later in the file.
+void validateFeatureAt(const ModelDocument& doc, const FeatureInstance& f, std::size_t index, const std::string& ptr,
+                       const std::function<bool(const std::string&)>& comesLater);
 
 bool isIdentifier(const std::string& s) {
   if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_'))
@@ -653,15 +660,23 @@ struct Reader {
     }
     if (auto fl = root.optional("features")) {
       const auto fs2 = fl->elements();
-      std::vector<std::string> ids;
-      for (const auto& e : fs2)
-        if (e.isObject() && e.has("id") && e["id"].isString())
-          ids.push_back(e["id"].string());
+      // Every id in the file with its first position (a forward reference
+      // is named as such), looked up by hash: a 1000-feature document
+      // compared each id with all earlier ones and copied the later ones
+      // for each feature.
+      std::unordered_map<std::string, std::size_t> firstAt;
+      for (std::size_t i = 0; i < fs2.size(); ++i)
+        if (fs2[i].isObject() && fs2[i].has("id") && fs2[i]["id"].isString())
+          firstAt.emplace(fs2[i]["id"].string(), i);
       for (std::size_t i = 0; i < fs2.size(); ++i) {
         FeatureInstance f = readFeature(fs2[i]);
-        validateFeature(doc, f, i, fs2[i].pointer(),
-                        std::vector<std::string>(ids.begin() + static_cast<std::ptrdiff_t>(std::min(i + 1, ids.size())),
-                                                 ids.end()));
+        const auto first = firstAt.find(f.id);
+        if (first != firstAt.end() && first->second < i)
+          throw DocumentError(doc.path, fs2[i].pointer() + "/id", "duplicate feature id '" + f.id + "'");
+        validateFeatureAt(doc, f, i, fs2[i].pointer(), [&](const std::string& id) {
+          const auto at = firstAt.find(id);
+          return at != firstAt.end() && at->second > i;
+        });
         doc.features.push_back(std::move(f));
       }
     }
@@ -682,12 +697,21 @@ struct Reader {
 
 void validateFeature(const ModelDocument& doc, const FeatureInstance& f, std::size_t index, const std::string& ptr,
                      const std::vector<std::string>& laterIds) {
+  for (std::size_t j = 0; j < doc.features.size() && j < index; ++j)
+    if (doc.features[j].id == f.id)
+      throw DocumentError(doc.path, ptr + "/id", "duplicate feature id '" + f.id + "'");
+  validateFeatureAt(doc, f, index, ptr, [&](const std::string& id) {
+    return std::find(laterIds.begin(), laterIds.end(), id) != laterIds.end();
+  });
+}
+
+namespace {
+
+void validateFeatureAt(const ModelDocument& doc, const FeatureInstance& f, std::size_t index, const std::string& ptr,
+                       const std::function<bool(const std::string&)>& comesLater) {
   const auto fail = [&](const std::string& sub, const std::string& msg) {
     throw DocumentError(doc.path, ptr + sub, msg);
   };
-  for (std::size_t j = 0; j < doc.features.size() && j < index; ++j)
-    if (doc.features[j].id == f.id)
-      fail("/id", "duplicate feature id '" + f.id + "'");
   const FeatureClass* c = doc.findClass(f.className);
   if (!c)
     fail("/class", "unknown class '" + f.className + "'" + didYouMean(f.className, doc.classNames()));
@@ -720,7 +744,7 @@ void validateFeature(const ModelDocument& doc, const FeatureInstance& f, std::si
   if (f.attach) {
     const int pi = doc.featureIndex(f.attach->toFeature);
     if (pi < 0 || static_cast<std::size_t>(pi) >= index) {
-      bool later = std::find(laterIds.begin(), laterIds.end(), f.attach->toFeature) != laterIds.end();
+      bool later = comesLater(f.attach->toFeature);
       for (const auto& g : doc.features)
         later = later || g.id == f.attach->toFeature;
       fail("/attach/to", later || pi >= 0
@@ -741,6 +765,8 @@ void validateFeature(const ModelDocument& doc, const FeatureInstance& f, std::si
       fail("/attach", "class " + c->name + " declares no attach_face, so its instances cannot be attached");
   }
 }
+
+} // namespace
 
 void validateModelConstraint(const ModelDocument& doc, const ModelConstraint& c, const std::string& ptr) {
   const VariableResolver resolve = [&](const std::string& name) -> std::optional<int> {
