@@ -155,8 +155,8 @@ bool apart(const Tri& t, const Tri& u, double d) {
     const Vec3 e = t.p[(i + 1) % 3] - t.p[i];
     for (int j = 0; j < 3; ++j) {
       const Vec3 L = e.cross(u.p[(j + 1) % 3] - u.p[j]);
-      const double len = L.norm();
-      if (!(len > 1e-12 * e.squaredNorm()))
+      const double len2 = L.squaredNorm();
+      if (!(len2 > 1e-24 * e.squaredNorm() * e.squaredNorm()))
         continue;
       double tlo = L.dot(t.p[0]), thi = tlo, ulo = L.dot(u.p[0]), uhi = ulo;
       for (int k = 1; k < 3; ++k) {
@@ -166,7 +166,8 @@ bool apart(const Tri& t, const Tri& u, double d) {
         ulo = std::min(ulo, b);
         uhi = std::max(uhi, b);
       }
-      if (ulo - thi > d * len || tlo - uhi > d * len)
+      const double gap = std::max(ulo - thi, tlo - uhi); // > d·|L|, without the root
+      if (gap > 0 && gap * gap > d * d * len2)
         return true;
     }
   }
@@ -676,13 +677,14 @@ SharedVolume sharedVolume(const Occupancy& a, const Occupancy& b, const double l
         return;
       crossing = crossing && gap <= tau;
     }
-    // Near unless a separating axis parts them by more than the two errors
-    // (then they do not cross either).
-    if (apart(ta, tb, grow))
-      return;
-    nearPairs.emplace_back(ia, ib);
+    // Near when they cross, else unless a separating axis parts them by
+    // more than the two errors.
+    const std::size_t crossed = A.segs.size();
     if (crossing)
       intersect(ta, ia, tb, ib, tau, A, B);
+    if (A.segs.size() == crossed && apart(ta, tb, grow))
+      return;
+    nearPairs.emplace_back(ia, ib);
   };
   // Triangle pairs met by several slices are visited once, in order.
   // The cutoff below which CGAL scans instead of splitting its segment tree:
