@@ -14,6 +14,7 @@ add_library(semform_cells STATIC
   src/export.cpp
   src/nanovdb_export.cpp
   src/render.cpp
+  src/colours.cpp
   src/text.cpp
   src/sampling.cpp
 )

@@ -39,6 +39,7 @@ gtest_discover_tests(implicit_tests DISCOVERY_TIMEOUT 60)
 find_package(TBB REQUIRED)
 add_executable(cells_tests
   cells/test_cellular_model.cpp
+  cells/test_colours.cpp
   cells/test_overlaps.cpp
   cells/test_sampling.cpp
 )

@@ -3,7 +3,6 @@
 #include "cellular_model_internal.h"
 #include "semform/nurbs/atomic_write.h"
 #include "semform/nurbs/error.h"
-#include "semform/nurbs/hash.h"
 #include "text.h"
 
 #include <algorithm>
@@ -16,34 +15,6 @@
 #include <sstream>
 
 namespace semform::cells {
-
-namespace {} // namespace
-
-std::array<unsigned char, 3> ownerListColour(const std::vector<std::string>& ownerIds) {
-  if (ownerIds.empty())
-    return {200, 200, 200};
-  nurbs::Hasher hash;
-  for (const auto& id : ownerIds)
-    hash.text(id);
-  const std::uint64_t v = hash.value();
-  // Hue in [40, 320) degrees: never near red (0); lightness and saturation
-  // in three steps each, so that two lists of similar hue still differ.
-  const double hue = (40.0 + static_cast<double>(v % 2800) / 10.0) / 60.0;
-  const double c = 0.55 + 0.1 * static_cast<double>((v >> 20) % 3);
-  const double m = 0.12 + 0.1 * static_cast<double>((v >> 24) % 3);
-  const double x = c * (1 - std::abs(std::fmod(hue, 2.0) - 1));
-  double r = 0, g = 0, b = 0;
-  switch (static_cast<int>(hue)) {
-  case 0: r = c, g = x; break;
-  case 1: r = x, g = c; break;
-  case 2: g = c, b = x; break;
-  case 3: g = x, b = c; break;
-  case 4: r = x, b = c; break;
-  default: r = c, b = x; break;
-  }
-  const auto channel = [&](double u) { return static_cast<unsigned char>(std::min(255.0, 255 * (u + m))); };
-  return {channel(r), channel(g), channel(b)};
-}
 
 namespace {
 
@@ -118,14 +89,11 @@ RenderSummary renderModel(const std::string& path, const std::vector<FeatureInpu
         return true;
     return false;
   };
-  // Each owner list's colour, from its features' ids (one more, grey: a list not found).
-  std::vector<std::array<unsigned char, 3>> listColours;
-  for (const auto& list : cm.ownerLists()) {
-    std::vector<std::string> ids;
-    for (int f : list)
-      ids.push_back(features[static_cast<std::size_t>(f)].id);
-    listColours.push_back(ownerListColour(ids));
-  }
+  // Each owner list's colour, from its features' ids, neighbours apart (one more, grey: a list not found).
+  std::vector<std::string> featureIds;
+  for (const auto& f : features)
+    featureIds.push_back(f.id);
+  std::vector<std::array<unsigned char, 3>> listColours = ownerListColours(cm, featureIds);
   listColours.push_back(ownerListColour({}));
   openvdb::tools::LevelSetRayIntersector<openvdb::FloatGrid> ray(*model);
   const Vec3 light = (toCam + 0.5 * up + 0.3 * right).normalized();

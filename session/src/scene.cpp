@@ -58,14 +58,13 @@ std::string sceneGlb(Session& session, const SceneOptions& options, SceneCache* 
   const double tol = options.tolerance > 0 ? options.tolerance : std::max(0.5 * h, 1e-3 * diag);
 
   std::map<std::vector<int>, int> listIndex;
-  std::vector<std::array<unsigned char, 3>> listColours; // from the owners' ids (render.h)
-  for (std::size_t k = 0; k < cm.ownerLists().size(); ++k) {
+  std::vector<std::string> inputIds;
+  for (const auto& in : inputs)
+    inputIds.push_back(in.id);
+  // From the owners' ids, neighbouring lists apart (render.h).
+  const std::vector<std::array<unsigned char, 3>> listColours = cells::ownerListColours(cm, inputIds);
+  for (std::size_t k = 0; k < cm.ownerLists().size(); ++k)
     listIndex.emplace(cm.ownerLists()[k], static_cast<int>(k));
-    std::vector<std::string> ids;
-    for (int o : cm.ownerLists()[k])
-      ids.push_back(inputs[static_cast<std::size_t>(o)].id);
-    listColours.push_back(cells::ownerListColour(ids));
-  }
   std::map<std::string, std::size_t> inputOf;
   for (std::size_t k = 0; k < inputs.size(); ++k)
     inputOf.emplace(inputs[k].id, k);

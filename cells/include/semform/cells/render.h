@@ -28,13 +28,23 @@ struct RenderSummary {
   std::string font;
 };
 
-/// The colour of an owner list, from the ids of its features: the same
-/// features keep their colour across edits, whatever number their list has
-/// in CellularModel::ownerLists(). Hue, lightness and saturation come from a
-/// hash of the ids (neighbouring lists rarely share a hue), the hue always
-/// at least 40 degrees from red, the violation colour; grey for the empty
-/// list. The picture and the browser scene use the same colours.
+/// The colour an owner list has on its own, from the ids of its features:
+/// hue, lightness and saturation from a hash of the ids, the hue always at
+/// least 40 degrees from red, the violation colour; grey for the empty list.
 std::array<unsigned char, 3> ownerListColour(const std::vector<std::string>& ownerIds);
+
+/// The colour of each of the model's owner lists (by index in
+/// cm.ownerLists(); `featureIds` by feature index): its own colour
+/// (ownerListColour), its hue moved, in steps of 5 degrees, as little as
+/// makes it at least 40 degrees from the lists whose material cells share a
+/// face with its own and that come before it — lists of fewer features
+/// first, then by the hash of their ids — where such a hue exists. The same
+/// features keep their colour across edits, whatever number their list has,
+/// unless a neighbour placed before them changed; a list an edit adds (a new
+/// hole in the base: base + hole) moves away from its neighbours. The
+/// picture and the browser scene use these colours.
+std::vector<std::array<unsigned char, 3>> ownerListColours(const CellularModel& cm,
+                                                           const std::vector<std::string>& featureIds);
 
 /// Ray-casts the model boundary (OpenVDB's level-set ray intersector on the
 /// model level set), shades it, colours each hit by the owner list of the
