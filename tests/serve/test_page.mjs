@@ -85,6 +85,17 @@ try {
     await page.screenshot({ path: `${outDir}/01-loaded.png` });
   });
 
+  await step('the part is drawn as made, the voids on their toggle', async () => {
+    // The hole is a hole in the boss's top at first; the Voids button draws its volume.
+    const voids = () => page.getAttribute('body', 'data-voids');
+    assert.match(await voids(), /^0\/[1-9]\d*$/);
+    const total = (await voids()).split('/')[1];
+    await page.click('[data-action=toggle-voids]');
+    assert.equal(await voids(), `${total}/${total}`);
+    await page.click('[data-action=toggle-voids]');
+    assert.equal(await voids(), `0/${total}`);
+  });
+
   await step('a hole deepened through the part shows a transmutation with its hints', async () => {
     await page.fill(depth, '40');
     await page.press(depth, 'Enter');

@@ -300,7 +300,9 @@ def test_scene_is_binary_gltf(server):
         assert view["byteLength"] == acc["count"] * 12
     hole = next(n for n in doc["nodes"] if n["name"] == "hole")
     assert hole["extras"]["additive"] is False
-    assert doc["meshes"][hole["mesh"]]["primitives"][0]["material"] == 1
+    # The hole's walls on the part, then its volume (the page's toggle).
+    materials = [doc["materials"][p["material"]]["name"] for p in doc["meshes"][hole["mesh"]]["primitives"]]
+    assert materials == ["part", "void"], materials
     lists = doc["scenes"][0]["extras"]["owner_lists"]
     assert ["base"] in [l["owners"] for l in lists]
 
@@ -328,14 +330,18 @@ def test_every_face_in_the_scene_shows_a_list_its_feature_is_in(tmp_path, exampl
     for node in doc["nodes"]:
         if "mesh" not in node:
             continue
-        acc = doc["accessors"][doc["meshes"][node["mesh"]]["primitives"][0]["attributes"]["COLOR_0"]]
-        view = doc["bufferViews"][acc["bufferView"]]
-        vals = struct.unpack_from("<%df" % (3 * acc["count"]), blob, view["byteOffset"])
-        allowed = {c for c, owners in lists if node["name"] in owners}
-        for t in range(0, acc["count"], 3):
-            rgb = tuple(round(255 * v) for v in vals[3 * t:3 * t + 3])
-            assert rgb in allowed, (node["name"], rgb)
-            checked += 1
+        for prim in doc["meshes"][node["mesh"]]["primitives"]:
+            acc = doc["accessors"][prim["attributes"]["COLOR_0"]]
+            view = doc["bufferViews"][acc["bufferView"]]
+            vals = struct.unpack_from("<%df" % (3 * acc["count"]), blob, view["byteOffset"])
+            # A solid's faces and a void's volume show a list with the
+            # feature; a void's walls on the part, the material around it.
+            within = node["extras"]["additive"] or doc["materials"][prim["material"]]["name"] == "void"
+            allowed = {c for c, owners in lists if (node["name"] in owners) == within}
+            for t in range(0, acc["count"], 3):
+                rgb = tuple(round(255 * v) for v in vals[3 * t:3 * t + 3])
+                assert rgb in allowed, (node["name"], rgb)
+                checked += 1
     assert checked > 100
 
 
@@ -365,6 +371,58 @@ def test_owner_lists_keep_their_colour_across_edits(server):
         r_, g_, b_ = (int(colour[i:i + 2], 16) for i in (1, 3, 5))
         assert not (r_ > 150 and g_ < 90 and b_ < 90), colour  # no red owner colour
     assert len(set(after.values())) == len(after)  # distinct lists, distinct colours
+
+
+def scene_triangles(doc, blob, node_name, material):
+    """The node's triangles of the given material: (centroid, unit normal) each."""
+    node = next(n for n in doc["nodes"] if n["name"] == node_name)
+    out = []
+    for prim in doc["meshes"][node["mesh"]]["primitives"]:
+        if doc["materials"][prim["material"]]["name"] != material:
+            continue
+        read = lambda k: struct.unpack_from("<%df" % (3 * doc["accessors"][k]["count"]), blob,
+                                            doc["bufferViews"][doc["accessors"][k]["bufferView"]]["byteOffset"])
+        pos, nor = read(prim["attributes"]["POSITION"]), read(prim["attributes"]["NORMAL"])
+        for t in range(0, len(pos) // 9):
+            c = [sum(pos[9 * t + 3 * k + d] for k in range(3)) / 3 for d in range(3)]
+            out.append((c, nor[9 * t:9 * t + 3]))
+    return out
+
+
+def test_the_scene_shows_the_part_as_made(tmp_path):
+    # Issue 29: holes as holes. A 60 x 40 x 20 block with a blind hole of
+    # radius 4 and depth 10 at (30, 20) in its top: the block's top is open
+    # over the hole, the hole's walls face into it and its floor faces up,
+    # nothing of the hole closes it at the top; its whole volume is the
+    # "void" primitive (the page's toggle).
+    shutil.copy(os.path.join(SRC, "examples", "blind_hole.json"), tmp_path / "model.json")
+    shutil.copytree(os.path.join(SRC, "examples", "classes"), tmp_path / "classes")
+    s = Server(str(tmp_path / "model.json"))
+    try:
+        st, glb = s.request("GET", "/api/scene.glb", raw=True)
+    finally:
+        assert s.stop() == 0
+    assert st == 200
+    jlen = struct.unpack_from("<I", glb, 12)[0]
+    doc = json.loads(glb[20:20 + jlen])
+    blob = glb[20 + jlen + 8:]
+    h = 0.5
+    radial = lambda c: ((c[0] - 30) ** 2 + (c[1] - 20) ** 2) ** 0.5
+    block = scene_triangles(doc, blob, "block", "part")
+    top = [c for c, n in block if abs(c[2] - 20) < 1e-6]
+    assert top and all(n[2] > 0.99 for c, n in block if abs(c[2] - 20) < 1e-6)
+    assert not [c for c in top if radial(c) < 4 - 2 * h], "the block's top covers the hole"
+    assert [c for c in top if radial(c) < 4 + 2 * h], "the block's top is trimmed near the rim"
+    walls = scene_triangles(doc, blob, "hole", "part")
+    side = [(c, n) for c, n in walls if 10 + 1e-6 < c[2] < 20 - 1e-6]
+    floor = [(c, n) for c, n in walls if abs(c[2] - 10) < 1e-6]
+    assert side and floor, (len(side), len(floor))
+    for c, n in side:  # into the hole, towards its axis (chords within the display tolerance h / 2)
+        assert abs(radial(c) - 4) < h / 2 + 1e-3 and (n[0] * (30 - c[0]) + n[1] * (20 - c[1])) > 0, (c, n)
+    assert all(n[2] > 0.99 for c, n in floor)
+    assert not [c for c, n in walls if c[2] > 20 - 1e-6], "the hole's cap closes it"
+    void = scene_triangles(doc, blob, "hole", "void")
+    assert [c for c, n in void if abs(c[2] - 20) < 1e-6], "the void's volume has its cap"
 
 
 def scene_parts(glb):

@@ -41,7 +41,7 @@ const state = {
   check: null,        // GET /api/check
   attempt: null,      // the last refused edit: {label, report, values: {feature.param: tried}}
   selected: null,     // feature id
-  showVoids: true,
+  showVoids: false, // the part as made first; the voids' volumes on the toggle
   sceneRevision: -1,
   ownerColours: new Map(), // owners joined by '+' -> '#rrggbb'
 };
@@ -120,11 +120,13 @@ async function loadScene(revision) {
   modelRoot.traverse((o) => {
     if (!o.isMesh) return;
     const f = (o.userData && o.userData.feature) || (o.parent && o.parent.userData.feature);
+    // A feature's faces on the part (material "part": a hole's walls
+    // included), and a void's whole volume (material "void").
+    o.userData.isVoid = o.material.name === 'void';
     o.material = o.material.clone();
     o.material.flatShading = true;
     o.userData.baseEmissive = o.material.emissive.clone();
-    o.userData.additive = (o.userData.additive ?? o.parent?.userData.additive) !== false;
-    if (!o.userData.additive) {
+    if (o.userData.isVoid) {
       // Voids (holes, pockets) drawn as ghosts over the material, so that
       // one inside a boss is seen where it is.
       o.material.depthWrite = false;
@@ -132,7 +134,11 @@ async function loadScene(revision) {
       o.material.opacity = 0.45;
       o.renderOrder = 10;
     }
-    if (f) meshesByFeature.set(f, o), (o.userData.feature = f);
+    if (f) {
+      o.userData.feature = f;
+      if (!meshesByFeature.has(f)) meshesByFeature.set(f, []);
+      meshesByFeature.get(f).push(o);
+    }
   });
   scene.add(modelRoot);
   state.ownerColours.clear();
@@ -153,12 +159,16 @@ function violatedFeatures() {
 }
 function paintScene() {
   const bad = violatedFeatures();
-  for (const [f, m] of meshesByFeature) {
-    m.visible = m.userData.additive || state.showVoids;
-    m.material.emissive.copy(m.userData.baseEmissive);
-    if (bad.has(f)) m.material.emissive.setRGB(0.75, 0.05, 0.05);
-    if (f === state.selected) m.material.emissive.setRGB(0.05, 0.25, 0.6);
-  }
+  let voids = 0, shownVoids = 0;
+  for (const [f, list] of meshesByFeature)
+    for (const m of list) {
+      m.visible = !m.userData.isVoid || state.showVoids;
+      if (m.userData.isVoid) voids += 1, (shownVoids += m.visible ? 1 : 0);
+      m.material.emissive.copy(m.userData.baseEmissive);
+      if (bad.has(f)) m.material.emissive.setRGB(0.75, 0.05, 0.05);
+      if (f === state.selected) m.material.emissive.setRGB(0.05, 0.25, 0.6);
+    }
+  document.body.dataset.voids = `${shownVoids}/${voids}`; // voids drawn / voids in the scene
   requestRender();
 }
 
@@ -171,7 +181,7 @@ canvas.addEventListener('pointerup', (e) => {
   const p = new THREE.Vector2(((e.clientX - rect.left) / rect.width) * 2 - 1, -((e.clientY - rect.top) / rect.height) * 2 + 1);
   const ray = new THREE.Raycaster();
   ray.setFromCamera(p, camera);
-  const hit = ray.intersectObjects([...meshesByFeature.values()].filter((m) => m.visible), false)[0];
+  const hit = ray.intersectObjects([...meshesByFeature.values()].flat().filter((m) => m.visible), false)[0];
   select(hit ? hit.object.userData.feature : null, true);
 });
 

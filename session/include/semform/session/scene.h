@@ -32,12 +32,17 @@ struct SceneCache {
 };
 
 /// One node and mesh per feature (node named by the feature id; extras:
-/// `feature`, `class`, `additive`, `index`), flat-shaded triangles coloured
-/// per triangle by the owner list of the cell just inside the feature's
-/// face there (the colours of `semform render`), in model coordinates
-/// (z up, model units). Additive features use an opaque material,
-/// subtractive ones a translucent one. The scene's extras carry the owner-list
-/// table and its colours (`owner_lists`: [{owners: [ids], colour: "#rrggbb"}]).
+/// `feature`, `class`, `additive`, `index`), in model coordinates (z up,
+/// model units), flat-shaded triangles coloured by owner list (the colours
+/// of `semform render`). Its first primitive (material "part", opaque) is
+/// the feature's share of the part as made: the pieces of its triangles
+/// with material on one side and none on the other, split in four down to a
+/// voxel near other features, normals out of the material (a hole's walls
+/// face into the hole; the face a hole opens in is open there), coloured by
+/// the material cell there. A subtractive feature's whole surface follows
+/// (material "void", translucent), coloured by the cells just inside it.
+/// The scene's extras carry the owner-list table and its colours
+/// (`owner_lists`: [{owners: [ids], colour: "#rrggbb"}]).
 /// Throws what the session throws when the model does not solve.
 std::string sceneGlb(Session& session, const SceneOptions& options = {}, SceneCache* cache = nullptr);
 
