@@ -15,6 +15,7 @@
 #include <ImfOutputFile.h>
 #include <ImfStringAttribute.h>
 #include <ImfVecAttribute.h>
+#include <array>
 #include <bit>
 #include <cstdint>
 #include <cstdio>
@@ -121,6 +122,14 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
   // Two files because Debian's pyopenvdb cannot open Int32 grids at all (not
   // even their metadata): model.vdb stays readable there (CLI.md export).
   openvdb::GridPtrVec grids, intGrids;
+  // The distance grids are made on first use, one feature at a time inside
+  // (OpenVDB's mesh to volume, which keeps two cores busy only on large
+  // features): made here for all the features at once (block + 100 rods:
+  // 8.2 s -> 6.0 s).
+  tbb::parallel_for(std::size_t{0}, features.size(), [&](std::size_t i) {
+    if (features[i].levelSet.occupancy())
+      features[i].levelSet.impl().sdf();
+  });
   for (std::size_t i = 0; i < features.size(); ++i) {
     const auto& f = features[i];
     auto sdf = f.levelSet.impl().sdf()->deepCopy();
@@ -264,6 +273,36 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
       continue;
     bands[f] = {ls.faces()->evalActiveVoxelBoundingBox(), ls.sdf().get(), ls.faces().get()};
   }
+  // The features whose band box meets each bin of 16³ voxels, in feature
+  // order (a triangle asked every feature's box: 265 M look-ups on
+  // block + 100 rods). Every grid has the shared transform: one index each.
+  constexpr int kBin = 16;
+  openvdb::CoordBBox all;
+  const openvdb::math::Transform* xform = nullptr;
+  for (const Band& b : bands)
+    if (b.faces && !b.box.empty())
+      all.expand(b.box), xform = &b.faces->transform();
+  const auto binOf = [&](const openvdb::Coord& c, int k) { return (c[k] - all.min()[k]) / kBin; };
+  std::array<int, 3> bins{0, 0, 0};
+  if (xform)
+    for (int k = 0; k < 3; ++k)
+      bins[static_cast<std::size_t>(k)] = binOf(all.max(), k) + 1;
+  std::vector<std::vector<int>> inBin(static_cast<std::size_t>(bins[0]) * static_cast<std::size_t>(bins[1]) *
+                                      static_cast<std::size_t>(bins[2]));
+  const auto binIndex = [&](int i, int j, int k) {
+    return (static_cast<std::size_t>(i) * static_cast<std::size_t>(bins[1]) + static_cast<std::size_t>(j)) *
+               static_cast<std::size_t>(bins[2]) +
+           static_cast<std::size_t>(k);
+  };
+  for (std::size_t f = 0; f < bands.size(); ++f) {
+    const Band& b = bands[f];
+    if (!b.faces || b.box.empty())
+      continue;
+    for (int i = binOf(b.box.min(), 0); i <= binOf(b.box.max(), 0); ++i)
+      for (int j = binOf(b.box.min(), 1); j <= binOf(b.box.max(), 1); ++j)
+        for (int k = binOf(b.box.min(), 2); k <= binOf(b.box.max(), 2); ++k)
+          inBin[binIndex(i, j, k)].push_back(static_cast<int>(f));
+  }
   std::vector<int> triCell(tris.size(), -1);
   std::vector<std::pair<int, int>> triFace(tris.size(), {-1, -1}); // (feature, B-rep face)
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, tris.size(), 4096), [&](const auto& range) {
@@ -290,13 +329,16 @@ ExportSummary exportModel(const std::string& dir, const std::vector<FeatureInput
       // The feature face lying there: the feature whose surface is nearest
       // (the first of equals, in feature order).
       double best = 1e300;
-      for (std::size_t f = 0; f < features.size(); ++f) {
+      if (!xform)
+        continue;
+      // As LevelSet::faceId and LevelSet::distance read them (the grids' transform).
+      const openvdb::Vec3d g = xform->worldToIndex(cen);
+      const openvdb::Coord ijk = openvdb::Coord::round(g);
+      if (!all.isInside(ijk))
+        continue;
+      for (const int fi : inBin[binIndex(binOf(ijk, 0), binOf(ijk, 1), binOf(ijk, 2))]) {
+        const auto f = static_cast<std::size_t>(fi);
         const Band& band = bands[f];
-        if (!band.faces)
-          continue;
-        // As LevelSet::faceId and LevelSet::distance read them (the grids' own transform).
-        const openvdb::Vec3d g = band.faces->transform().worldToIndex(cen);
-        const openvdb::Coord ijk = openvdb::Coord::round(g);
         if (!band.box.isInside(ijk))
           continue;
         if (!faceAcc[f])
