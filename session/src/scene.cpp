@@ -264,7 +264,7 @@ std::string sceneGlb(Session& session, const SceneOptions& options, SceneCache* 
   ojson nodes = ojson::array(), meshes = ojson::array(), accessors = ojson::array(), views = ojson::array();
   ojson rootChildren = ojson::array();
   std::string bin;
-  std::vector<char> listUsed(cm.ownerLists().size(), 0);
+  std::vector<char> listUsed(cm.ownerLists().size(), 0); // 1: on a void's volume only, 2: on the part
 
   // Each feature's box (its control points' hull), grown by a voxel: its
   // display triangles are split finer only where another feature's box is.
@@ -317,13 +317,16 @@ std::string sceneGlb(Session& session, const SceneOptions& options, SceneCache* 
                             {"material", material},
                             {"mode", 4}});
     };
-    const auto colourOf = [&](int list) {
-      listUsed[static_cast<std::size_t>(list)] = 1;
-      return listColours[static_cast<std::size_t>(list)];
+    const auto colourOn = [&](char use) {
+      return [&, use](int list) {
+        char& u = listUsed[static_cast<std::size_t>(list)];
+        u = std::max(u, use);
+        return listColours[static_cast<std::size_t>(list)];
+      };
     };
-    addPrimitive(partFaces(mesh, additive, self, nearBoxes(fi), cm, listIndex, colourOf), 0);
+    addPrimitive(partFaces(mesh, additive, self, nearBoxes(fi), cm, listIndex, colourOn(2)), 0);
     if (!additive)
-      addPrimitive(voidFaces(mesh, self, cm, listIndex, colourOf), 1);
+      addPrimitive(voidFaces(mesh, self, cm, listIndex, colourOn(1)), 1);
     ojson node = {{"name", f.id},
                   {"extras", {{"feature", f.id}, {"class", f.className}, {"additive", additive}, {"index", fi}}}};
     if (!primitives.empty()) {
@@ -340,7 +343,8 @@ std::string sceneGlb(Session& session, const SceneOptions& options, SceneCache* 
     ojson owners = ojson::array();
     for (int o : cm.ownerLists()[k])
       owners.push_back(inputs[static_cast<std::size_t>(o)].id);
-    lists.push_back({{"index", k}, {"owners", owners}, {"colour", hexColour(listColours[k])}});
+    lists.push_back(
+        {{"index", k}, {"owners", owners}, {"colour", hexColour(listColours[k])}, {"on_part", listUsed[k] == 2}});
   }
   gltf["scenes"] = {{{"nodes", rootChildren}, {"extras", {{"revision", session.revision()}, {"owner_lists", lists}}}}};
   gltf["nodes"] = nodes;

@@ -90,10 +90,15 @@ try {
     const voids = () => page.getAttribute('body', 'data-voids');
     assert.match(await voids(), /^0\/[1-9]\d*$/);
     const total = (await voids()).split('/')[1];
+    // The legend lists what is drawn: the hole's own cells only with its volume.
+    const lists = async () => Number(await page.getAttribute('#legend', 'data-lists'));
+    const onPart = await lists();
     await page.click('[data-action=toggle-voids]');
     assert.equal(await voids(), `${total}/${total}`);
+    assert.ok((await lists()) > onPart, 'the voids add their lists to the legend');
     await page.click('[data-action=toggle-voids]');
     assert.equal(await voids(), `0/${total}`);
+    assert.equal(await lists(), onPart);
   });
 
   await step('a hole deepened through the part shows a transmutation with its hints', async () => {

@@ -423,6 +423,9 @@ def test_the_scene_shows_the_part_as_made(tmp_path):
     assert not [c for c, n in walls if c[2] > 20 - 1e-6], "the hole's cap closes it"
     void = scene_triangles(doc, blob, "hole", "void")
     assert [c for c, n in void if abs(c[2] - 20) < 1e-6], "the void's volume has its cap"
+    # The hole's own cells (block + hole: no material) are seen only on its volume.
+    on_part = {"+".join(l["owners"]): l["on_part"] for l in doc["scenes"][0]["extras"]["owner_lists"]}
+    assert on_part == {"block": True, "block+hole": False}, on_part
 
 
 def scene_parts(glb):

@@ -44,6 +44,7 @@ const state = {
   showVoids: false, // the part as made first; the voids' volumes on the toggle
   sceneRevision: -1,
   ownerColours: new Map(), // owners joined by '+' -> '#rrggbb'
+  partLists: new Set(), // the lists seen on the part (the others only on voids' volumes)
 };
 
 // ---------------------------------------------------------------- 3D view
@@ -142,8 +143,11 @@ async function loadScene(revision) {
   });
   scene.add(modelRoot);
   state.ownerColours.clear();
-  for (const l of gltf.scene.userData?.owner_lists || [])
+  state.partLists.clear();
+  for (const l of gltf.scene.userData?.owner_lists || []) {
     state.ownerColours.set(l.owners.join('+'), l.colour);
+    if (l.on_part !== false) state.partLists.add(l.owners.join('+'));
+  }
   state.sceneRevision = revision;
   document.body.dataset.sceneRevision = revision;
   if (first) fitView();
@@ -188,11 +192,14 @@ canvas.addEventListener('pointerup', (e) => {
 function renderLegend() {
   const box = $('#legend');
   box.replaceChildren();
-  const entries = [...state.ownerColours.entries()].slice(0, 24);
+  // The lists drawn: those on the part, and those on voids' volumes while the voids are.
+  const drawn = [...state.ownerColours.entries()].filter(([owners]) => state.showVoids || state.partLists.has(owners));
+  const entries = drawn.slice(0, 24);
   for (const [owners, colour] of entries)
     box.append(el('div', {}, el('span', { class: 'swatch', style: `background:${colour}` }),
       owners ? owners.split('+').join(' + ') : 'no cell (thinner than a voxel)'));
-  if (state.ownerColours.size > entries.length) box.append(el('div', { text: `… ${state.ownerColours.size - entries.length} more owner lists` }));
+  if (drawn.length > entries.length) box.append(el('div', { text: `… ${drawn.length - entries.length} more owner lists` }));
+  box.dataset.lists = String(drawn.length);
   box.hidden = entries.length === 0;
 }
 
@@ -515,7 +522,7 @@ $('[data-action=undo]').addEventListener('click', () => stepHistory('undo'));
 $('[data-action=redo]').addEventListener('click', () => stepHistory('redo'));
 $('[data-action=fit]').addEventListener('click', fitView);
 $('#gap-form').addEventListener('submit', (e) => { e.preventDefault(); serial(checkGaps); });
-$('[data-action=toggle-voids]').addEventListener('click', () => { state.showVoids = !state.showVoids; paintScene(); });
+$('[data-action=toggle-voids]').addEventListener('click', () => { state.showVoids = !state.showVoids; paintScene(); renderLegend(); });
 $('[data-action=save]').addEventListener('click', async () => {
   const r = await api('POST', '/api/save');
   toast(r.ok ? `Saved to ${r.data.saved}` : r.data.error, !r.ok);

@@ -42,7 +42,8 @@ struct SceneCache {
 /// the material cell there. A subtractive feature's whole surface follows
 /// (material "void", translucent), coloured by the cells just inside it.
 /// The scene's extras carry the owner-list table and its colours
-/// (`owner_lists`: [{owners: [ids], colour: "#rrggbb"}]).
+/// (`owner_lists`: [{owners: [ids], colour: "#rrggbb", on_part: bool}],
+/// on_part false for a list seen only on a void's volume).
 /// Throws what the session throws when the model does not solve.
 std::string sceneGlb(Session& session, const SceneOptions& options = {}, SceneCache* cache = nullptr);
 
