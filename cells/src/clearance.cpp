@@ -471,117 +471,122 @@ public:
   PairGapper(const Occupancy& a, const Occupancy& b, const GapOptions& o) : A_(a), B_(b), o_(o) {}
 
   PairGap run() {
-    PairGap out;
+    const std::optional<Coarse> coarse = coarsePass();
+    if (!coarse)
+      return {}; // apart by the gap or more
+    const double touch = o_.contactTolerance > 0 ? o_.contactTolerance : 1e-9 * (1 + coarse->extent);
+    // The exact faces from the sampled meshes' closest triangles: solids
+    // that touch are told apart here.
+    const Seed first = descend(A_.mesh, B_.mesh, coarse->ta, coarse->tb, coarse->near);
+    const bool touching = first.p.d <= touch;
+    const double fine = fineTolerance(touching, first.p.d, coarse->extent);
+    Fine f;
+    refine(*coarse, touching, fine, f);
+    return touching ? contactAnswer(f, first, touch) : clearanceAnswer(f, first, coarse->cut);
+  }
+
+private:
+  /// Pass 1, on the sampled meshes: the triangle pairs that can hold points
+  /// closer than the gap, and an upper bound on the distance.
+  struct Coarse {
+    std::vector<Tri> ta, tb;
+    std::vector<NearPair> near;
+    double cut = 0;          ///< min(gap, the upper bound on the distance)
+    std::vector<Box3> where; ///< the boxes of the triangles of pairs that can be closer than `cut`
+    double extent = 1;       ///< the pair's scale, for rounding floors
+  };
+
+  std::optional<Coarse> coarsePass() const {
     const double gap = o_.gap;
-    // Pass 1, on the sampled meshes: the triangle pairs that can hold points
-    // closer than the gap, and an upper bound on the distance.
     const Box3 &boxA = A_.bounds, &boxB = B_.bounds;
     const double reach0 = gap + A_.mesh.errorBound + B_.mesh.errorBound;
     const Box3 around = {boxA.lo.cwiseMax(boxB.lo) - Vec3::Constant(reach0),
                          boxA.hi.cwiseMin(boxB.hi) + Vec3::Constant(reach0)};
-    const std::vector<Tri> ta = trianglesNear(A_.mesh, around, &B_.oriented, gap),
-                           tb = trianglesNear(B_.mesh, around, &A_.oriented, gap);
-    const std::vector<NearPair> near1 = nearPairs(ta, tb, gap);
-    if (near1.empty())
-      return out; // apart by the gap or more
+    Coarse c;
+    c.ta = trianglesNear(A_.mesh, around, &B_.oriented, gap);
+    c.tb = trianglesNear(B_.mesh, around, &A_.oriented, gap);
+    c.near = nearPairs(c.ta, c.tb, gap);
+    if (c.near.empty())
+      return std::nullopt;
     double upper = std::numeric_limits<double>::infinity();
-    for (const NearPair& np : near1)
-      upper = std::min(upper, np.c.d + ta[np.a].eps + tb[np.b].eps);
-    const double cut = std::min(upper, gap);
-    std::vector<Box3> where;
-    for (const NearPair& np : near1)
-      if (np.lower <= cut) {
-        where.push_back({ta[np.a].lo, ta[np.a].hi});
-        where.push_back({tb[np.b].lo, tb[np.b].hi});
+    for (const NearPair& np : c.near)
+      upper = std::min(upper, np.c.d + c.ta[np.a].eps + c.tb[np.b].eps);
+    c.cut = std::min(upper, gap);
+    for (const NearPair& np : c.near)
+      if (np.lower <= c.cut) {
+        c.where.push_back({c.ta[np.a].lo, c.ta[np.a].hi});
+        c.where.push_back({c.tb[np.b].lo, c.tb[np.b].hi});
       }
-    const double extent = std::max({around.lo.cwiseAbs().maxCoeff(), around.hi.cwiseAbs().maxCoeff(), 1.0});
-    const double touch = o_.contactTolerance > 0 ? o_.contactTolerance : 1e-9 * (1 + extent);
-    // The exact faces from the sampled meshes' closest triangles: solids
-    // that touch are told apart here.
-    const Seed first = descend(A_.mesh, B_.mesh, ta, tb, near1);
-    const bool touching = first.p.d <= touch;
-    // Pass 2: both B-reps tessellated again, finely around those triangles
-    // (the exact points closer than `cut` lie within the sampled bounds of
-    // them): to the distance's bound for a clearance; for a contact, whose
-    // regions are whole faces, to the exact tier's finest tolerance.
-    // For a clearance, a hundredth of the distance found (the bound is about
-    // twice this), never coarser than a tenth of the sampling's error nor
-    // finer than the relative bound asks: the distance itself is Newton's,
-    // exact to rounding; the meshes only certify that nothing is closer.
+    c.extent = std::max({around.lo.cwiseAbs().maxCoeff(), around.hi.cwiseAbs().maxCoeff(), 1.0});
+    return c;
+  }
+
+  /// Pass 2's tolerance. For a contact, whose regions are whole faces, the
+  /// exact tier's finest. For a clearance, a hundredth of the distance found
+  /// (the bound is about twice this), never coarser than a tenth of the
+  /// sampling's error nor finer than the relative bound asks: the distance
+  /// itself is Newton's, exact to rounding; the meshes only certify that
+  /// nothing is closer.
+  double fineTolerance(bool touching, double found, double extent) const {
     const double sampled = std::max(A_.mesh.errorBound, B_.mesh.errorBound);
-    const double fine =
-        touching
-            ? std::max(A_.h * implicit::kExactTierTolerance, 1e-8 * (1 + extent))
-            : std::max({0.5 * o_.relativeBound * gap, std::min(0.01 * first.p.d, 0.1 * sampled), 1e-8 * (1 + extent)});
+    return touching ? std::max(A_.h * implicit::kExactTierTolerance, 1e-8 * (1 + extent))
+                    : std::max({0.5 * o_.relativeBound * o_.gap, std::min(0.01 * found, 0.1 * sampled),
+                                1e-8 * (1 + extent)});
+  }
+
+  /// Pass 2: both B-reps tessellated again at `fine` around pass 1's
+  /// triangles (the exact points closer than `cut` lie within the sampled
+  /// bounds of them), and their fine triangle pairs closer than that.
+  struct Fine {
+    std::optional<nurbs::TriangleMesh> keepA, keepB; ///< the refined meshes (none: the sampled one is fine enough)
+    const nurbs::TriangleMesh* sampledA = nullptr;
+    const nurbs::TriangleMesh* sampledB = nullptr;
+    std::vector<Tri> fa, fb;
+    std::vector<Tri> allA, allB; ///< a contact's: the coarse neighbours too (its region's boundary)
+    std::vector<NearPair> near;
+    const nurbs::TriangleMesh& ma() const { return keepA ? *keepA : *sampledA; }
+    const nurbs::TriangleMesh& mb() const { return keepB ? *keepB : *sampledB; }
+  };
+
+  void refine(const Coarse& coarse, bool touching, double fine, Fine& f) const {
     const double grow = 2 * (A_.mesh.errorBound + B_.mesh.errorBound) + fine;
-    const std::vector<Box3> regions = detail::gatheredBoxes(where, grow);
-    std::optional<nurbs::TriangleMesh> keepA, keepB;
-    const auto remesh = [&](const Occupancy& f,
-                            std::optional<nurbs::TriangleMesh>& keep) -> const nurbs::TriangleMesh& {
-      if (!f.brep || f.mesh.regionErrorBound <= fine)
-        return f.mesh;
+    const std::vector<Box3> regions = detail::gatheredBoxes(coarse.where, grow);
+    const auto remesh = [&](const Occupancy& o, std::optional<nurbs::TriangleMesh>& keep) {
+      if (!o.brep || o.mesh.regionErrorBound <= fine)
+        return;
       nurbs::TessellationOptions to;
       to.tolerance = fine;
-      to.coarseTolerance = std::max(f.tolerance, fine);
+      to.coarseTolerance = std::max(o.tolerance, fine);
       to.fineRegions = regions;
-      keep = nurbs::tessellate(*f.brep, to);
-      return *keep;
+      keep = nurbs::tessellate(*o.brep, to);
     };
-    const nurbs::TriangleMesh& ma = remesh(A_, keepA);
-    const nurbs::TriangleMesh& mb = remesh(B_, keepB);
+    f.sampledA = &A_.mesh;
+    f.sampledB = &B_.mesh;
+    remesh(A_, f.keepA);
+    remesh(B_, f.keepB);
     Box3 inside;
     for (const Box3& r : regions) {
       inside.extend(r.lo);
       inside.extend(r.hi);
     }
-    std::vector<Tri> fa = trianglesNear(ma, inside, &B_.oriented, cut),
-                     fb = trianglesNear(mb, inside, &A_.oriented, cut);
+    f.fa = trianglesNear(f.ma(), inside, &B_.oriented, coarse.cut);
+    f.fb = trianglesNear(f.mb(), inside, &A_.oriented, coarse.cut);
     // Only the fine triangles: every exact point pair closer than `cut` lies
     // over fine cells (their control boxes meet the regions).
     const auto keepFine = [&](std::vector<Tri>& v) {
       v.erase(std::remove_if(v.begin(), v.end(), [&](const Tri& t) { return t.eps > fine * (1 + 1e-6); }), v.end());
     };
-    std::vector<Tri> allA, allB; // a contact's region boundary needs the coarse neighbours too
     if (touching) {
-      allA = fa;
-      allB = fb;
+      f.allA = f.fa;
+      f.allB = f.fb;
     }
-    if (ma.regionErrorBound < ma.errorBound)
-      keepFine(fa);
-    if (mb.regionErrorBound < mb.errorBound)
-      keepFine(fb);
-    const std::vector<NearPair> near = nearPairs(fa, fb, cut + 2 * fine);
-    if (touching) {
-      out.kind = PairGap::Kind::Contact;
-      Contact& c = out.contact;
-      c.point = 0.5 * (first.p.p + first.p.q);
-      contactArea(ma, mb, allA, allB, fa, fb, near, touch, c);
-      if (c.facesA.empty()) {
-        c.facesA = {first.faceA};
-        c.facesB = {first.faceB};
-      }
-      return out;
-    }
-    double lower = cut; // pairs left out in pass 1 are at least that far apart
-    for (const NearPair& np : near)
-      lower = std::min(lower, std::max(0.0, np.lower));
-    Seed best = descend(ma, mb, fa, fb, near);
-    if (first.p.d < best.p.d)
-      best = first;
-    if (!(best.p.d < gap))
-      return out;
-    out.kind = PairGap::Kind::Clearance;
-    Clearance& c = out.clearance;
-    c.distance = best.p.d;
-    c.bound = std::max(0.0, best.p.d - lower);
-    c.pointA = best.p.p;
-    c.pointB = best.p.q;
-    c.faceA = best.faceA;
-    c.faceB = best.faceB;
-    return out;
+    if (f.ma().regionErrorBound < f.ma().errorBound)
+      keepFine(f.fa);
+    if (f.mb().regionErrorBound < f.mb().errorBound)
+      keepFine(f.fb);
+    f.near = nearPairs(f.fa, f.fb, coarse.cut + 2 * fine);
   }
 
-private:
   struct Seed {
     Polished p;
     int faceA = -1, faceB = -1;
@@ -622,6 +627,43 @@ private:
         best = {p, t.face, u.face};
     }
     return best;
+  }
+
+  /// A contact: where the two touch, its area and faces.
+  PairGap contactAnswer(const Fine& f, const Seed& first, double touch) const {
+    PairGap out;
+    out.kind = PairGap::Kind::Contact;
+    Contact& c = out.contact;
+    c.point = 0.5 * (first.p.p + first.p.q);
+    contactArea(f.ma(), f.mb(), f.allA, f.allB, f.fa, f.fb, f.near, touch, c);
+    if (c.facesA.empty()) {
+      c.facesA = {first.faceA};
+      c.facesB = {first.faceB};
+    }
+    return out;
+  }
+
+  /// A clearance: Newton's closest points from the fine triangle pairs (or
+  /// pass 1's, when closer), the bound from the fine meshes' lower bounds.
+  PairGap clearanceAnswer(const Fine& f, const Seed& first, double cut) const {
+    PairGap out;
+    double lower = cut; // pairs left out in pass 1 are at least that far apart
+    for (const NearPair& np : f.near)
+      lower = std::min(lower, std::max(0.0, np.lower));
+    Seed best = descend(f.ma(), f.mb(), f.fa, f.fb, f.near);
+    if (first.p.d < best.p.d)
+      best = first;
+    if (!(best.p.d < o_.gap))
+      return out;
+    out.kind = PairGap::Kind::Clearance;
+    Clearance& c = out.clearance;
+    c.distance = best.p.d;
+    c.bound = std::max(0.0, best.p.d - lower);
+    c.pointA = best.p.p;
+    c.pointB = best.p.q;
+    c.faceA = best.faceA;
+    c.faceB = best.faceB;
+    return out;
   }
 
   /// The area of planar faces lying on each other with opposite normals,
