@@ -7,6 +7,7 @@
 // released while the session works; a mutex per session keeps a Model
 // shared between threads by mistake from corrupting it.
 
+#include "semform/cells/clearance.h"
 #include "semform/kernel/feature_model.h"
 #include "semform/kernel/json_reader.h"
 #include "semform/kernel/json_writer.h"
@@ -18,6 +19,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -257,10 +259,12 @@ PYBIND11_MODULE(_semform, m) {
       .def("check", [](PySession& s) { return s.run([](Session& x) { return semform::dumpFinite(x.check()); }); })
       .def(
           "cells",
-          [](PySession& s, bool voxelOnly, bool measures, double gap) -> py::object {
-            const semform::session::CellsOptions o{voxelOnly, measures, gap};
+          [](PySession& s, bool voxelOnly, bool measures, std::optional<double> gap) -> py::object {
+            if (gap)
+              semform::cells::validateGap(*gap); // the CLI's and the server's rule (0 is no gap there, refused here)
+            const semform::session::CellsOptions o{voxelOnly, measures, gap.value_or(0.0)};
             if (measures ||
-                gap != 0) // the level-set measures and the gaps are computed while writing: not under the GIL
+                o.gap != 0) // the level-set measures and the gaps are computed while writing: not under the GIL
               return py::module_::import("json").attr("loads")(s.run([&](Session& x) { return x.cellsText(o); }));
             s.run([&](Session& x) { x.prepareCells(o); }); // the heavy part, without the GIL
             PyDocument doc;
@@ -272,7 +276,7 @@ PYBIND11_MODULE(_semform, m) {
               s.run([&](Session& x) { return x.cellsText(o); });
             return doc.take();
           },
-          py::arg("voxel_only") = false, py::arg("measures") = false, py::arg("gap") = 0.0)
+          py::arg("voxel_only") = false, py::arg("measures") = false, py::arg("gap") = py::none())
       .def(
           "apply",
           [](PySession& s, const std::string& opsText, bool accept, bool keepGoing) {

@@ -149,11 +149,11 @@ class Model:
         """The cellular model and the overlapping pairs, as ``semform cells --json``.
         ``gap=G`` (model units) adds ``contacts`` and ``clearances``, as ``--gap G``."""
         if gap is None:
-            return self._s.cells(voxel_only, measures, 0.0)
-        g = _plain(gap, "gap")  # numpy scalars too
-        if isinstance(g, bool) or not isinstance(g, (int, float)) or not g > 0:
-            raise InputError("gap: expects a positive length (model units), got %r" % (gap,))
-        return self._s.cells(voxel_only, measures, float(g))
+            return self._s.cells(voxel_only, measures, None)
+        g = _plain(gap, "gap")  # numpy scalars too; a number that is not finite is refused there
+        if isinstance(g, bool) or not isinstance(g, (int, float)):
+            raise InputError("gap: expects a length (model units), got %r" % (gap,))
+        return self._s.cells(voxel_only, measures, float(g))  # a length that is not positive: refused by the session's rule
 
     def apply(self, ops, *, accept=False, keep_going=False, atomic=False):
         """Applies MODEL_FORMAT operations one by one with validity maintenance,
