@@ -59,6 +59,25 @@ struct Flat {
 
 using ListIndex = std::map<std::vector<int>, int>;
 
+/// The index of a cell's owner list (0 when not found).
+int listOf(const cells::Cell& cell, const ListIndex& listIndex) {
+  const auto li = listIndex.find(cell.owners);
+  return li == listIndex.end() ? 0 : li->second;
+}
+
+/// The list shown on most triangles (counted per list), for those where a
+/// feature owns no voxel: its face is the feature's, not a grey wedge.
+int mostShown(const std::map<int, std::size_t>& shown) {
+  int usual = 0;
+  std::size_t most = 0;
+  for (const auto& [list, count] : shown)
+    if (count > most) {
+      most = count;
+      usual = list;
+    }
+  return usual;
+}
+
 /// The feature's faces on the part as made: the pieces of its display
 /// triangles with material on one side and none on the other (by the
 /// cellular model: the material cell just behind, cellBehind's probes, and
@@ -108,10 +127,7 @@ Flat partFaces(const nurbs::TriangleMesh& mesh, bool additive, int self, const s
     if (cell < 0)
       return additive ? -1 : -2;
     const cells::Cell& cl = cm.cells()[static_cast<std::size_t>(cell)];
-    if (!cl.material)
-      return -2;
-    const auto li = listIndex.find(cl.owners);
-    return li == listIndex.end() ? 0 : li->second;
+    return cl.material ? listOf(cl, listIndex) : -2;
   };
   // Iterative (a stack), so that deep splits of one large face cost no recursion.
   struct Piece {
@@ -157,13 +173,7 @@ Flat partFaces(const nurbs::TriangleMesh& mesh, bool additive, int self, const s
   for (const Leaf& l : leaves)
     if (l.list >= 0)
       ++shown[l.list];
-  int usual = 0;
-  std::size_t most = 0;
-  for (const auto& [list, count] : shown)
-    if (count > most) {
-      most = count;
-      usual = list;
-    }
+  const int usual = mostShown(shown);
   for (const Leaf& l : leaves) {
     const auto& rgb = colourOf(l.list >= 0 ? l.list : usual);
     if (additive)
@@ -195,18 +205,11 @@ Flat voidFaces(const nurbs::TriangleMesh& mesh, int self, const cells::CellularM
     });
     triangleList[k] = -1;
     if (cell >= 0) {
-      const auto li = listIndex.find(cm.cells()[static_cast<std::size_t>(cell)].owners);
-      triangleList[k] = li == listIndex.end() ? 0 : li->second;
+      triangleList[k] = listOf(cm.cells()[static_cast<std::size_t>(cell)], listIndex);
       ++shown[triangleList[k]];
     }
   }
-  int usual = 0;
-  std::size_t most = 0;
-  for (const auto& [list, count] : shown)
-    if (count > most) {
-      most = count;
-      usual = list;
-    }
+  const int usual = mostShown(shown);
   Flat out;
   for (std::size_t k = 0; k < mesh.triangles.size(); ++k) {
     if (triangleList[k] == -2)

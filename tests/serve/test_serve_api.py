@@ -307,12 +307,14 @@ def test_scene_is_binary_gltf(server):
     assert ["base"] in [l["owners"] for l in lists]
 
 
-@pytest.mark.parametrize("example", ["lofted_and_swept.json", "revolved_knob.json", "heat_sink.json"])
-def test_every_face_in_the_scene_shows_a_list_its_feature_is_in(tmp_path, example):
-    # A feature's triangle is coloured by the owner list of a cell just
-    # inside it that the feature owns; where it owns no voxel (a blend's thin
-    # edge), by the list it shows most: never a list without it, never a
-    # grey "no cell" wedge.
+def glb_chunks(glb):
+    """A binary glTF's JSON document and its binary chunk."""
+    jlen = struct.unpack_from("<I", glb, 12)[0]
+    return json.loads(glb[20:20 + jlen]), glb[20 + jlen + 8:]
+
+
+def example_scene(tmp_path, example):
+    """The scene of an example served from a copy of it: its JSON document and binary chunk."""
     shutil.copy(os.path.join(SRC, "examples", example), tmp_path / "model.json")
     shutil.copytree(os.path.join(SRC, "examples", "classes"), tmp_path / "classes")
     s = Server(str(tmp_path / "model.json"))
@@ -321,9 +323,16 @@ def test_every_face_in_the_scene_shows_a_list_its_feature_is_in(tmp_path, exampl
     finally:
         assert s.stop() == 0
     assert st == 200
-    jlen = struct.unpack_from("<I", glb, 12)[0]
-    doc = json.loads(glb[20:20 + jlen])
-    blob = glb[20 + jlen + 8:]
+    return glb_chunks(glb)
+
+
+@pytest.mark.parametrize("example", ["lofted_and_swept.json", "revolved_knob.json", "heat_sink.json"])
+def test_every_face_in_the_scene_shows_a_list_its_feature_is_in(tmp_path, example):
+    # A feature's triangle is coloured by the owner list of a cell just
+    # inside it that the feature owns; where it owns no voxel (a blend's thin
+    # edge), by the list it shows most: never a list without it, never a
+    # grey "no cell" wedge.
+    doc, blob = example_scene(tmp_path, example)
     colour = lambda hexc: tuple(int(hexc[i:i + 2], 16) for i in (1, 3, 5))
     lists = [(colour(l["colour"]), set(l["owners"])) for l in doc["scenes"][0]["extras"]["owner_lists"]]
     checked = 0
@@ -349,8 +358,7 @@ def scene_colours(server):
     """Owner list (its features' ids joined by +) -> colour, from the scene."""
     st, glb = server.request("GET", "/api/scene.glb", raw=True)
     assert st == 200
-    jlen = struct.unpack_from("<I", glb, 12)[0]
-    lists = json.loads(glb[20:20 + jlen])["scenes"][0]["extras"]["owner_lists"]
+    lists = glb_chunks(glb)[0]["scenes"][0]["extras"]["owner_lists"]
     return {"+".join(l["owners"]): l["colour"] for l in lists}
 
 
@@ -395,17 +403,7 @@ def test_the_scene_shows_the_part_as_made(tmp_path):
     # over the hole, the hole's walls face into it and its floor faces up,
     # nothing of the hole closes it at the top; its whole volume is the
     # "void" primitive (the page's toggle).
-    shutil.copy(os.path.join(SRC, "examples", "blind_hole.json"), tmp_path / "model.json")
-    shutil.copytree(os.path.join(SRC, "examples", "classes"), tmp_path / "classes")
-    s = Server(str(tmp_path / "model.json"))
-    try:
-        st, glb = s.request("GET", "/api/scene.glb", raw=True)
-    finally:
-        assert s.stop() == 0
-    assert st == 200
-    jlen = struct.unpack_from("<I", glb, 12)[0]
-    doc = json.loads(glb[20:20 + jlen])
-    blob = glb[20 + jlen + 8:]
+    doc, blob = example_scene(tmp_path, "blind_hole.json")
     h = 0.5
     radial = lambda c: ((c[0] - 30) ** 2 + (c[1] - 20) ** 2) ** 0.5
     block = scene_triangles(doc, blob, "block", "part")
@@ -430,9 +428,8 @@ def test_the_scene_shows_the_part_as_made(tmp_path):
 
 def scene_parts(glb):
     """The scene's nodes, accessors and binary chunk: all of it but the revision."""
-    jlen = struct.unpack_from("<I", glb, 12)[0]
-    doc = json.loads(glb[20:20 + jlen])
-    return doc["nodes"], doc["accessors"], glb[20 + jlen + 8:]
+    doc, blob = glb_chunks(glb)
+    return doc["nodes"], doc["accessors"], blob
 
 
 def test_scene_meshes_kept_between_edits_are_the_current_ones(server):
