@@ -26,6 +26,7 @@ add_library(semform_cli STATIC
   semform/dispatch.cpp
   semform/cmd_cells.cpp
   semform/cmd_export.cpp
+  semform/cmd_mesh.cpp
   semform/cmd_render.cpp
   semform/cmd_check.cpp
   semform/cmd_serve.cpp

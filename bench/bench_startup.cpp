@@ -117,10 +117,23 @@ void BM_Shell_export_rods100(benchmark::State& state) {
   std::filesystem::remove_all(dir);
 }
 
+// The volume mesh against cells (issue 27: "mesh of the same model at
+// --size 2 under 60 s and 4 GB"), from the shell.
+void BM_Shell_mesh_rods100(benchmark::State& state) {
+  const std::string out = (std::filesystem::temp_directory_path() / "semform_bench_mesh_rods_100.msh").string();
+  for (auto _ : state)
+    if (spawn(SEMFORM_BIN, {"mesh", rods100(), "--size", "2", "--out", out}) != 0) {
+      state.SkipWithError("semform mesh failed");
+      break;
+    }
+  std::filesystem::remove(out);
+}
+
 } // namespace
 
 BENCHMARK(BM_Shell_cells_rods100)->Iterations(3)->UseRealTime()->Unit(benchmark::kSecond);
 BENCHMARK(BM_Shell_export_rods100)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+BENCHMARK(BM_Shell_mesh_rods100)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 BENCHMARK(BM_Startup_semform)->DenseRange(kVersion, kCells)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Startup_linked_up_front)->DenseRange(kVersion, kCells)->UseRealTime()->Unit(benchmark::kMillisecond);
 

@@ -323,6 +323,16 @@ PYBIND11_MODULE(_semform, m) {
             });
           },
           py::arg("dir"), py::arg("slices") = "")
+      .def(
+          "mesh",
+          [](PySession& s, const std::string& path, std::optional<double> size, double minAngle) {
+            semform::session::MeshRequest request;
+            request.path = path;
+            request.size = size;
+            request.minAngle = minAngle;
+            return s.run([&](Session& x) { return semform::dumpFinite(x.mesh(request)); });
+          },
+          py::arg("path"), py::arg("size"), py::arg("min_angle"))
       .def("level_set",
            [](PySession& s, const std::string& id) {
              struct Out {

@@ -170,6 +170,15 @@ if(TARGET semform AND NOT SEMFORM_BUILD_TYPE_UPPER MATCHES "^(ASAN|TSAN)$")
   add_dependencies(semform_write_faults semform)
 endif()
 
+# `semform mesh` (CLI.md, issue 27): the files read back by Gmsh's Python API
+# and meshio (Debian's python3-gmsh and python3-meshio), volumes and areas
+# against closed forms.
+if(TARGET semform)
+  add_test(NAME mesh COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/mesh)
+  set_tests_properties(mesh PROPERTIES TIMEOUT 600 ENVIRONMENT
+                       "SEMFORM_BIN=$<TARGET_FILE:semform>;SEMFORM_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+endif()
+
 # `semform serve` (SERVE.md): its JSON API from Python (a server per test on a
 # free port), and the page in Debian's headless chromium driven by
 # playwright-core (installed with three.js by web/CMakeLists.txt), with a

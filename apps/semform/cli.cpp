@@ -258,6 +258,7 @@ const char* kUsage =
     "  solve MODEL [--mesh FILE]            solve every feature: parameters, points, exact B-reps\n"
     "  cells MODEL                          cellular model: cells, owners, volumes, overlapping features\n"
     "  export MODEL --out DIR               level sets (.vdb) and the labelled boundary mesh (.ply)\n"
+    "  mesh MODEL --out FILE.(msh|vtu)      tetrahedra in every material cell, patches named by feature face\n"
     "  render MODEL --out FILE.png          a picture of the model, cells coloured by owner list\n"
     "  check MODEL                          validity maintenance on the model as it stands (exit 1: invalid)\n"
     "  edit MODEL OPS [--out FILE]          apply operations with validity maintenance; refused ones roll back\n"
@@ -268,8 +269,8 @@ const char* kUsage =
     "common options: --json, --quiet, --threads N, --voxel-size H, --memory MiB, --help\n"
     "exit codes: 0 success/valid, 1 model invalid, 2 bad input or usage, 3 internal error\n";
 
-const char* const kCommandNames[] = {"nurbs", "solve", "cells", "export",         "render",
-                                     "check", "edit",  "serve", "validate-class", "sweep"};
+const char* const kCommandNames[] = {"nurbs", "solve", "cells",          "export", "mesh", "render",
+                                     "check", "edit",  "validate-class", "serve",  "sweep"};
 } // namespace
 
 namespace semform::cli {

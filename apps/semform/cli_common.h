@@ -133,6 +133,7 @@ int runNurbs(std::vector<std::string> args);
 int runSolve(std::vector<std::string> args);
 int runCells(std::vector<std::string> args);
 int runExport(std::vector<std::string> args);
+int runMesh(std::vector<std::string> args);
 int runRender(std::vector<std::string> args);
 int runCheck(std::vector<std::string> args);
 int runEdit(std::vector<std::string> args);

@@ -12,10 +12,15 @@ int run(std::vector<std::string> args) {
     const std::string cmd = args[0];
     args.erase(args.begin());
     using Command = int (*)(std::vector<std::string>);
-    static const std::pair<const char*, Command> kCommands[] = {
-        {"cells", runCells}, {"export", runExport}, {"render", runRender},
-        {"check", runCheck}, {"edit", runEdit},     {"validate-class", runValidateClass},
-        {"serve", runServe}, {"sweep", runSweep}};
+    static const std::pair<const char*, Command> kCommands[] = {{"cells", runCells},
+                                                                {"export", runExport},
+                                                                {"mesh", runMesh},
+                                                                {"render", runRender},
+                                                                {"check", runCheck},
+                                                                {"edit", runEdit},
+                                                                {"validate-class", runValidateClass},
+                                                                {"serve", runServe},
+                                                                {"sweep", runSweep}};
     for (const auto& [name, command] : kCommands)
       if (cmd == name)
         return command(std::move(args));

@@ -225,6 +225,19 @@ class Model:
         (``slices``: 'x', 'y' or 'z' for EXR slices); returns its summary dict."""
         return _json.loads(self._s.export(_os.fspath(out_dir), slices or ""))
 
+    def mesh(self, path, *, size=None, min_angle=25):
+        """Writes the volume mesh of the material cells as ``semform mesh``
+        (``path`` ending in .msh: Gmsh 4.1, .vtu: VTK XML; ``size``: the target
+        edge length, model units, default twice the voxel size; ``min_angle``:
+        the surface triangles' smallest angle, degrees, at most 30); returns
+        its report dict (subdomains, patches, interfaces, quality)."""
+        s = None if size is None else _plain(size, "size")
+        a = _plain(min_angle, "min_angle")
+        for name, v in (("size", s), ("min_angle", a)):
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
+                raise InputError("%s: expects a number, got %r" % (name, v))
+        return _json.loads(self._s.mesh(_os.fspath(path), None if s is None else float(s), float(a)))
+
     def level_set(self, feature_id):
         """A feature's narrow-band level set as numpy arrays: ``voxel_size``,
         ``origin_index`` (world voxel of element [0, 0, 0]), ``distance``

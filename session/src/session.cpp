@@ -2,6 +2,7 @@
 
 #include "semform/cells/clearance.h"
 #include "semform/cells/export.h"
+#include "semform/cells/volume_mesh.h"
 #include "semform/io/step.h"
 #include "semform/kernel/json_reader.h"
 #include "semform/kernel/json_writer.h"
@@ -727,6 +728,79 @@ json Session::exportTo(const ExportRequest& request) {
   j["slices"] = sum.slices;
   j["step"] = stepPath;
   j["step_solids"] = step.solids;
+  return j;
+}
+
+json Session::mesh(const MeshRequest& request) {
+  requireValidPath(request.path, "the mesh file");
+  const std::string& path = request.path;
+  const auto ends = [&](const std::string& e) {
+    return path.size() >= e.size() && path.compare(path.size() - e.size(), e.size(), e) == 0;
+  };
+  if (!ends(".msh") && !ends(".vtu"))
+    throw InputError(path, "the mesh file must end in .msh (Gmsh 4.1) or .vtu (VTK XML)");
+  cells::VolumeMeshOptions mo;
+  if (request.size && !(*request.size > 0))
+    throw InputError("size", "must be a positive length in model units");
+  mo.size = request.size.value_or(0);
+  mo.minAngle = request.minAngle;
+  cells::validateMeshOptions(mo); // before the cells are built
+  const cells::CellularModel& cm = cellularModel();
+  // Before meshing: about one tetrahedron per 0.05·size³ of material
+  // (Mesh_3's meshes of the examples: 0.06–0.09), each about 400 bytes
+  // while the triangulation is refined.
+  const double size = mo.size > 0 ? mo.size : 2 * cm.voxelSize();
+  if (std::isfinite(size) && size > 0) {
+    double material = 0;
+    for (const auto& c : cm.cells())
+      material += c.material ? c.volume : 0;
+    const double tets = material / (0.05 * size * size * size);
+    checkDenseMemory(static_cast<std::size_t>(std::min(tets, 1e15)), 400, "size");
+  }
+  const cells::VolumeMesh vm = cells::meshCells(impl_->inputs, cm, mo);
+  const FeatureModel& model = impl_->model();
+  cells::VolumeMeshNames names{featureIds(), faceNames(model)};
+  cells::writeVolumeMesh(path, vm, cm, names);
+  const cells::VolumeMeshMeasures mm = cells::measureMesh(vm, impl_->inputs);
+  const auto ownersOf = [&](int cell) {
+    json o = json::array();
+    for (const int f : cm.cells()[static_cast<std::size_t>(cell)].owners)
+      o.push_back(names.featureIds[static_cast<std::size_t>(f)]);
+    return o;
+  };
+  json j;
+  j["mesh"] = path;
+  j["format"] = ends(".msh") ? "gmsh 4.1" : "vtu";
+  j["size"] = vm.size;
+  j["facet_distance"] = vm.distance;
+  j["surface_error"] = vm.surfaceError;
+  j["vertices"] = vm.vertices.size();
+  j["tetrahedra"] = vm.tetrahedra.size();
+  j["triangles"] = vm.triangles.size();
+  j["subdomains"] = json::array();
+  for (const auto& s : mm.subdomains)
+    j["subdomains"].push_back({{"cell", s.cell},
+                               {"owners", ownersOf(s.cell)},
+                               {"tetrahedra", s.tetrahedra},
+                               {"volume", s.volume},
+                               {"volume_error", s.volumeError},
+                               {"voxel_volume", cm.cells()[static_cast<std::size_t>(s.cell)].volume}});
+  j["patches"] = json::array();
+  for (const auto& p : mm.patches)
+    j["patches"].push_back(
+        {{"name", p.feature < 0 || p.face < 0
+                      ? std::string("unnamed")
+                      : names.featureIds[static_cast<std::size_t>(p.feature)] + "." +
+                            names.faceNames[static_cast<std::size_t>(p.feature)][static_cast<std::size_t>(p.face)]},
+         {"triangles", p.triangles},
+         {"area", p.area},
+         {"area_error", p.areaError}});
+  j["interfaces"] = json::array();
+  for (const auto& i : mm.interfaces)
+    j["interfaces"].push_back({{"cells", {i.cellA, i.cellB}}, {"triangles", i.triangles}, {"area", i.area}});
+  j["quality"] = {{"min_dihedral_angle", mm.minDihedralDegrees},
+                  {"max_radius_edge_ratio", mm.maxRadiusEdgeRatio},
+                  {"min_surface_angle", mm.minSurfaceAngleDegrees}};
   return j;
 }
 

@@ -287,6 +287,31 @@ def test_every_example_export_opens_in_pyopenvdb(name, tmp_path):
     assert json.loads(meta["owner_lists"]) == m.labels()["owner_lists"]
 
 
+def test_mesh_writes_what_the_cli_reports(tmp_path):
+    m = semform.Model.load(os.path.join(EXAMPLES, "blind_hole.json"))
+    rep = m.mesh(tmp_path / "part.vtu", size=np.float64(3))  # numpy scalars are numbers
+    assert rep["format"] == "vtu" and rep["size"] == 3
+    assert (tmp_path / "part.vtu").stat().st_size > 0
+    # The blind hole: a 60 x 40 x 20 block less a radius-4 hole 10 deep.
+    exact = 60 * 40 * 20 - math.pi * 16 * 10
+    [sub] = rep["subdomains"]
+    assert sub["owners"] == ["block"]
+    assert abs(sub["volume"] - exact) <= 0.01 * exact
+    cli = subprocess.run([os.environ["SEMFORM_BIN"], "mesh", os.path.join(EXAMPLES, "blind_hole.json"), "--size", "3",
+                          "--out", str(tmp_path / "cli.vtu"), "--json"], capture_output=True, text=True, check=True)
+    out = json.loads(cli.stdout)
+    out.pop("mesh"), rep.pop("mesh")
+    assert out == rep
+    assert (tmp_path / "cli.vtu").read_bytes() == (tmp_path / "part.vtu").read_bytes()
+    with pytest.raises(semform.InputError, match="min_angle"):
+        m.mesh(tmp_path / "x.msh", min_angle=40)
+    with pytest.raises(semform.InputError, match="size"):
+        m.mesh(tmp_path / "x.msh", size=0)
+    with pytest.raises(semform.InputError, match="x.stl"):
+        m.mesh(tmp_path / "x.stl")
+    assert not (tmp_path / "x.msh").exists()
+
+
 # --- errors --------------------------------------------------------------------------------------
 
 def test_broken_documents_name_the_pointer(tmp_path):

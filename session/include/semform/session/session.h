@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -57,6 +58,13 @@ struct CellsOptions {
 struct ExportRequest {
   std::string dir;
   char slicesAxis = 0; ///< 'x', 'y', 'z' or 0
+};
+
+/// Where `mesh` writes and how finely (cells::VolumeMeshOptions).
+struct MeshRequest {
+  std::string path;           ///< .msh (Gmsh 4.1) or .vtu (VTK XML)
+  std::optional<double> size; ///< target edge length; none: 2·h
+  double minAngle = 25;       ///< degrees, (0, 30]
 };
 
 /// What `Session::edit` does after an operation that leaves the model invalid.
@@ -180,6 +188,9 @@ public:
   void save(const std::string& path) const;
   /// `semform export --json`: level sets, labels, boundary mesh, slices.
   json exportTo(const ExportRequest& request);
+  /// `semform mesh`: the material cells as tetrahedra, written to
+  /// request.path; its report (subdomains, patches, interfaces, quality).
+  json mesh(const MeshRequest& request);
 
   /// The sampled features (exact tier: certified tessellation at
   /// kExactTierTolerance·h), re-sampling only features whose B-rep changed.
