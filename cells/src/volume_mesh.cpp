@@ -22,6 +22,8 @@
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Cartesian_converter.h>
+#include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Labeled_mesh_domain_3.h>
 #include <CGAL/Mesh_complex_3_in_triangulation_3.h>
@@ -48,6 +50,7 @@ namespace semform::cells {
 namespace {
 
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using KE = CGAL::Exact_predicates_exact_constructions_kernel;
 using LabelDomain = CGAL::Labeled_mesh_domain_3<K>;
 using Domain = CGAL::Mesh_domain_with_polyline_features_3<LabelDomain>;
 using Tr = CGAL::Mesh_triangulation_3<Domain, CGAL::Default, CGAL::Sequential_tag>::type;
@@ -65,6 +68,8 @@ Point toPoint(const Vec3& v) {
 Vec3 toVec(const Point& p) {
   return {p.x(), p.y(), p.z()};
 }
+const CGAL::Cartesian_converter<K, KE> toExact;
+const CGAL::Cartesian_converter<KE, K> fromExact;
 
 /// A feature's occupancy mesh for nearest-face questions.
 struct FaceTree {
@@ -413,7 +418,7 @@ std::vector<std::array<Vec3, 2>> crossingSegments(const nurbs::TriangleMesh& a, 
       Box3 bb;
       for (const int v : m.triangles[t])
         bb.extend(m.vertices[static_cast<std::size_t>(v)]);
-      if (!bb.meets(clip))
+      if (!bb.lo.allFinite() || !bb.hi.allFinite() || !bb.meets(clip))
         continue;
       double lo[3] = {bb.lo.x(), bb.lo.y(), bb.lo.z()}, hi[3] = {bb.hi.x(), bb.hi.y(), bb.hi.z()};
       out.emplace_back(lo, hi, static_cast<std::uint32_t>(t));
@@ -448,11 +453,13 @@ std::vector<std::array<Vec3, 2>> crossingSegments(const nurbs::TriangleMesh& a, 
     const Vec3 nb = toVec(CGAL::ORIGIN + CGAL::normal(tb[0], tb[1], tb[2])).normalized();
     if (std::abs(na.dot(nb)) > cosFlat)
       continue; // nearly flat on each other: a contact, not a crease
-    const auto x = CGAL::intersection(ta, tb);
+    // Exact constructions: the inexact kernel's intersection of two
+    // nearly touching triangles made points that were not numbers.
+    const auto x = CGAL::intersection(toExact(ta), toExact(tb));
     if (!x)
       continue;
-    if (const auto* seg = boost::get<K::Segment_3>(&*x))
-      out.push_back({toVec(seg->source()), toVec(seg->target())});
+    if (const auto* seg = boost::get<KE::Segment_3>(&*x))
+      out.push_back({toVec(fromExact(seg->source())), toVec(fromExact(seg->target()))});
   }
   return out;
 }
@@ -738,8 +745,9 @@ double polylineLength(const Polyline& pl) {
 /// balls of two protected curves until they part, so curves that pass
 /// within a sliver of each other without meeting at a corner stall it:
 /// pieces are kept longest first, and a later piece loses its points within
-/// `guard` of a kept one (except near a corner they share); runs shorter
-/// than `shortest` are not kept.
+/// `guard` of a kept one (except near a corner they share), a piece that
+/// runs between the same corners along a kept one is dropped, and runs
+/// shorter than `shortest` are not kept.
 std::vector<Polyline> keepApart(std::vector<Polyline> pieces, double guard, double shortest) {
   std::stable_sort(pieces.begin(), pieces.end(),
                    [](const Polyline& a, const Polyline& b) { return polylineLength(a) > polylineLength(b); });
@@ -750,7 +758,27 @@ std::vector<Polyline> keepApart(std::vector<Polyline> pieces, double guard, doub
                                     static_cast<long long>(std::floor(p.z() / guard))};
   };
   std::vector<Polyline> kept;
+  const auto nearKept = [&](const Vec3& q, std::size_t line) {
+    const Polyline& o = kept[line];
+    for (std::size_t j = 0; j + 1 < o.size(); ++j) {
+      double a = 0, b = 0;
+      if (segmentDistance(q, q, o[j], o[j + 1], a, b) < guard)
+        return true;
+    }
+    return false;
+  };
   for (Polyline& pl : pieces) {
+    // A piece between the same two corners as a kept one, and along it, is
+    // that one again (a crease traced twice).
+    bool again = false;
+    for (std::size_t line = 0; line < kept.size() && !again; ++line) {
+      const Polyline& o = kept[line];
+      const bool same =
+          (o.front() == pl.front() && o.back() == pl.back()) || (o.front() == pl.back() && o.back() == pl.front());
+      again = same && nearKept(pl[pl.size() / 2], line) && nearKept(0.5 * (pl.front() + pl[1]), line);
+    }
+    if (again)
+      continue;
     std::vector<bool> keep(pl.size(), true);
     for (std::size_t i = 0; i < pl.size(); ++i) {
       const auto k = key(pl[i]);
@@ -859,7 +887,7 @@ std::vector<Polyline> featureLines(const std::vector<FeatureInput>& features, co
     if (onCellFace(labeller, mid, along, probe))
       pieces.push_back(std::move(pl));
   }
-  return keepApart(std::move(pieces), size / 4, size / 2);
+  return keepApart(std::move(pieces), size / 4, size);
 }
 
 /// The smallest radius of curvature of a B-rep's faces, sampled at 8 × 8
@@ -940,9 +968,12 @@ VolumeMesh meshCells(const std::vector<FeatureInput>& features, const CellularMo
   std::vector<double> radius(features.size(), std::numeric_limits<double>::infinity());
   for (std::size_t f = 0; f < features.size(); ++f)
     if (const auto& b = labeller.occupancy(f).brep)
-      radius[f] = smallestCurvatureRadius(*b, h / 10);
+      radius[f] = smallestCurvatureRadius(*b, h);
+  // Never below the tessellations' own error (the surfaces are located on
+  // them) nor a hundredth of the size.
+  const double finest = std::max(out.surfaceError, out.size / 100);
   const auto distanceFor = [&](double r) {
-    return options.distance > 0 ? options.distance : std::min(out.size, kDistancePerRadius * r);
+    return options.distance > 0 ? options.distance : std::clamp(kDistancePerRadius * r, finest, out.size);
   };
   for (const double r : radius)
     out.distance = std::min(out.distance, distanceFor(r));

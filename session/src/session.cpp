@@ -745,6 +745,9 @@ json Session::mesh(const MeshRequest& request) {
   mo.size = request.size.value_or(0);
   mo.minAngle = request.minAngle;
   cells::validateMeshOptions(mo); // before the cells are built
+  // Mesh_3 held about 2.5 kB a vertex at its peak (100 rods: 3.05 GB for
+  // 1.22 M vertices): the budget caps the vertices.
+  mo.maxVertices = std::max<std::size_t>(1000, implicit::memoryBudget(impl_->options.memoryBudget) / 2600);
   const cells::CellularModel& cm = cellularModel();
   // Before meshing: about one tetrahedron per 0.05·size³ of material
   // (Mesh_3's meshes of the examples: 0.06–0.09), each about 400 bytes

@@ -234,3 +234,17 @@ def test_an_unknown_extension_is_refused_before_meshing(tmp_path):
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2
     assert "x.stl" in r.stderr and ".msh" in r.stderr
+
+
+@pytest.mark.parametrize("name", ["freeform_boss.json", "lofted_and_swept.json"])
+def test_freeform_examples_mesh(tmp_path, name):
+    # freeform_boss: a crease traced twice between the same two corners once
+    # stalled CGAL's edge protection (it never ended); lofted_and_swept: 55
+    # cells of crossing freeform features.
+    r = subprocess.run([BIN, "mesh", os.path.join(SRC, "examples", name), "--size", "3",
+                        "--out", str(tmp_path / "m.msh"), "--json"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["subdomains"] and all(s["volume"] > 0 for s in rep["subdomains"])
+    assert all(p["name"] != "unnamed" for p in rep["patches"])
+    assert rep["quality"]["min_dihedral_angle"] > 1

@@ -21,6 +21,10 @@ struct VolumeMeshOptions {
   /// about (4/3)·distance/r of its volume to the inscribed facets (radius-5
   /// rods at size 2: 0.9 %).
   double distance = 0;
+  /// The most vertices the mesh may have (0: no limit): beyond it meshing
+  /// stops and InputError names `size` (the session sets it from the
+  /// memory budget: about 2.6 kB a vertex while Mesh_3 refines).
+  std::size_t maxVertices = 0;
 };
 
 /// A tetrahedral mesh of the model's material cells.
