@@ -19,6 +19,11 @@
 #include "semform/nurbs/error.h"
 #include "union_find.h"
 
+// GCC 12 at -O1 (the sanitizer build) reports CGAL's boost::optional<int>
+// in Labeled_mesh_domain_3 as maybe uninitialized: a known false positive of
+// boost::optional (GCC bug 80635).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
@@ -33,6 +38,7 @@
 #include <CGAL/box_intersection_d.h>
 #include <CGAL/intersections.h>
 #include <CGAL/make_mesh_3.h>
+#pragma GCC diagnostic pop
 #include <algorithm>
 #include <cmath>
 #include <functional>
