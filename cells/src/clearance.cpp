@@ -24,7 +24,8 @@
 // distance but not the closest points, and those points (their surface
 // parameters) seed the Newton descent on the exact surfaces; the closest
 // points of two triangles are the textbook tests (Ericson, Real-Time
-// Collision Detection, 5.1.9 below; 5.1.5 is nurbs::closestPointOnTriangle).
+// Collision Detection, 5.1.9 and 5.1.5: nurbs::closestPointsOnSegments and
+// nurbs::closestPointOnTriangle).
 // CGAL's box intersection finds the triangle pairs.
 
 namespace semform::cells {
@@ -70,39 +71,6 @@ std::vector<Tri> trianglesNear(const nurbs::TriangleMesh& m, const Box3& box,
   return out;
 }
 
-/// The closest points of segments p1q1 and p2q2 (Ericson 5.1.9).
-void closestOnSegments(const Vec3& p1, const Vec3& q1, const Vec3& p2, const Vec3& q2, Vec3& c1, Vec3& c2) {
-  const Vec3 d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2;
-  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
-  double s = 0, t = 0;
-  if (a <= 0 && e <= 0) {
-    c1 = p1;
-    c2 = p2;
-    return;
-  }
-  if (a <= 0) {
-    t = std::clamp(f / e, 0.0, 1.0);
-  } else {
-    const double c = d1.dot(r);
-    if (e <= 0) {
-      s = std::clamp(-c / a, 0.0, 1.0);
-    } else {
-      const double b = d1.dot(d2), denom = a * e - b * b;
-      s = denom > 0 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
-      t = (b * s + f) / e;
-      if (t < 0) {
-        t = 0;
-        s = std::clamp(-c / a, 0.0, 1.0);
-      } else if (t > 1) {
-        t = 1;
-        s = std::clamp((b - c) / a, 0.0, 1.0);
-      }
-    }
-  }
-  c1 = p1 + d1 * s;
-  c2 = p2 + d2 * t;
-}
-
 /// Where segment pq crosses triangle abc, if it does.
 std::optional<Vec3> segmentThroughTriangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 n = (b - a).cross(c - a);
@@ -139,9 +107,8 @@ Closest closestPoints(const Tri& A, const Tri& B) {
     take(A.p[k], nurbs::closestPointOnTriangle(A.p[k], B.p[0], B.p[1], B.p[2]));
     take(nurbs::closestPointOnTriangle(B.p[k], A.p[0], A.p[1], A.p[2]), B.p[k]);
     for (int j = 0; j < 3; ++j) {
-      Vec3 c1, c2;
-      closestOnSegments(a0, a1, B.p[j], B.p[(j + 1) % 3], c1, c2);
-      take(c1, c2);
+      const auto c = nurbs::closestPointsOnSegments(a0, a1, B.p[j], B.p[(j + 1) % 3]);
+      take(c.onFirst, c.onSecond);
     }
   }
   return best;

@@ -17,6 +17,7 @@
 #include "occupancy.h"
 #include "semform/nurbs/brep.h"
 #include "semform/nurbs/error.h"
+#include "semform/nurbs/tessellation.h"
 #include "union_find.h"
 
 // GCC 12 at -O1 (the sanitizer build) reports CGAL's boost::optional<int>
@@ -146,10 +147,8 @@ public:
             bins_[index(i, j, k)].push_back(static_cast<int>(f));
     }
     const auto& lists = model.ownerLists();
-    std::map<std::vector<int>, int> listId;
     for (std::size_t l = 0; l < lists.size(); ++l)
-      listId.emplace(lists[l], static_cast<int>(l));
-    listId_ = std::move(listId);
+      listId_.emplace(lists[l], static_cast<int>(l));
     cellsOfList_.resize(lists.size());
     for (const Cell& c : model.cells()) {
       const auto it = listId_.find(c.owners);
@@ -183,16 +182,14 @@ public:
     // Several cells share the list (pieces apart): the voxels' cell here, or
     // within a voxel.
     const double h = model_.voxelSize();
-    for (const double s : {0.0, 1.0})
-      for (int dx = -1; dx <= 1; ++dx)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dz = -1; dz <= 1; ++dz) {
-            if (s == 0 && (dx || dy || dz))
-              continue;
-            const int c = model_.cellAt(p + s * h * Vec3(dx, dy, dz));
-            if (c >= 0 && std::find(cells.begin(), cells.end(), c) != cells.end())
-              return c;
-          }
+    const auto listed = [&](int c) { return c >= 0 && std::find(cells.begin(), cells.end(), c) != cells.end(); };
+    if (const int c = model_.cellAt(p); listed(c))
+      return c;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz)
+          if (const int c = model_.cellAt(p + h * Vec3(dx, dy, dz)); listed(c))
+            return c;
     return cells[0];
   }
 
@@ -470,17 +467,21 @@ std::vector<std::array<Vec3, 2>> crossingSegments(const nurbs::TriangleMesh& a, 
   return out;
 }
 
+/// The cell of a uniform grid of spacing `cell` holding p (the spatial
+/// hashes of the curve passes below).
+using GridCell = std::array<long long, 3>;
+GridCell gridCell(const Vec3& p, double cell) {
+  return {static_cast<long long>(std::floor(p.x() / cell)), static_cast<long long>(std::floor(p.y() / cell)),
+          static_cast<long long>(std::floor(p.z() / cell))};
+}
+
 /// Chains segments into polylines through shared end points (equal within
 /// `tol`).
 std::vector<Polyline> chain(const std::vector<std::array<Vec3, 2>>& segments, double tol) {
   // End points merged on a grid of cell `tol` (neighbours checked).
-  std::map<std::array<long long, 3>, std::vector<int>> grid;
+  std::map<GridCell, std::vector<int>> grid;
   std::vector<Vec3> nodes;
-  const auto key = [&](const Vec3& p) {
-    return std::array<long long, 3>{static_cast<long long>(std::floor(p.x() / tol)),
-                                    static_cast<long long>(std::floor(p.y() / tol)),
-                                    static_cast<long long>(std::floor(p.z() / tol))};
-  };
+  const auto key = [&](const Vec3& p) { return gridCell(p, tol); };
   const auto node = [&](const Vec3& p) {
     const auto k = key(p);
     for (long long dx = -1; dx <= 1; ++dx)
@@ -540,34 +541,8 @@ std::vector<Polyline> chain(const std::vector<std::array<Vec3, 2>>& segments, do
   return out;
 }
 
-/// Closest points of segments p1q1 and p2q2 (Ericson, Real-Time Collision
-/// Detection, 5.1.9), as the segments' parameters.
-double segmentDistance(const Vec3& p1, const Vec3& q1, const Vec3& p2, const Vec3& q2, double& s, double& t) {
-  const Vec3 d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2;
-  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
-  s = t = 0;
-  if (a <= 0 && e <= 0)
-    return r.norm();
-  if (a <= 0) {
-    t = std::clamp(f / e, 0.0, 1.0);
-  } else {
-    const double c = d1.dot(r);
-    if (e <= 0) {
-      s = std::clamp(-c / a, 0.0, 1.0);
-    } else {
-      const double b = d1.dot(d2), den = a * e - b * b;
-      s = den > 0 ? std::clamp((b * f - c * e) / den, 0.0, 1.0) : 0.0;
-      t = (b * s + f) / e;
-      if (t < 0) {
-        t = 0;
-        s = std::clamp(-c / a, 0.0, 1.0);
-      } else if (t > 1) {
-        t = 1;
-        s = std::clamp((b - c) / a, 0.0, 1.0);
-      }
-    }
-  }
-  return ((p1 + s * d1) - (p2 + t * d2)).norm();
+double pointToSegment(const Vec3& q, const Vec3& a, const Vec3& b) {
+  return nurbs::closestPointsOnSegments(q, q, a, b).distance();
 }
 
 /// Mesh_3 protects polylines that meet only at their end points: each
@@ -585,13 +560,9 @@ std::vector<Polyline> splitAtMeetings(std::vector<Polyline> lines, double tol, d
     std::size_t line, seg;
   };
   std::vector<Seg> segs;
-  std::map<std::array<long long, 3>, std::vector<std::size_t>> grid;
+  std::map<GridCell, std::vector<std::size_t>> grid;
   const double cell = std::max(tol, cellSize);
-  const auto key = [&](const Vec3& p) {
-    return std::array<long long, 3>{static_cast<long long>(std::floor(p.x() / cell)),
-                                    static_cast<long long>(std::floor(p.y() / cell)),
-                                    static_cast<long long>(std::floor(p.z() / cell))};
-  };
+  const auto key = [&](const Vec3& p) { return gridCell(p, cell); };
   for (std::size_t l = 0; l < lines.size(); ++l)
     for (std::size_t i = 0; i + 1 < lines[l].size(); ++i) {
       Box3 b;
@@ -615,15 +586,14 @@ std::vector<Polyline> splitAtMeetings(std::vector<Polyline> lines, double tol, d
           continue; // neighbours along one line
         if (!tested.insert({ids[x], ids[y]}).second)
           continue;
-        double s = 0, t = 0;
-        const Vec3 &p1 = lines[A.line][A.seg], &q1 = lines[A.line][A.seg + 1];
-        const Vec3 &p2 = lines[B.line][B.seg], &q2 = lines[B.line][B.seg + 1];
-        if (segmentDistance(p1, q1, p2, q2, s, t) > tol)
+        const auto c = nurbs::closestPointsOnSegments(lines[A.line][A.seg], lines[A.line][A.seg + 1],
+                                                      lines[B.line][B.seg], lines[B.line][B.seg + 1]);
+        if (c.distance() > tol)
           continue;
-        const Vec3 at = 0.5 * ((p1 + s * (q1 - p1)) + (p2 + t * (q2 - p2)));
-        marks.push_back({A.line, A.seg, s, -1});
+        const Vec3 at = 0.5 * (c.onFirst + c.onSecond);
+        marks.push_back({A.line, A.seg, c.s, -1});
         points.push_back(at);
-        marks.push_back({B.line, B.seg, t, -1});
+        marks.push_back({B.line, B.seg, c.t, -1});
         points.push_back(at);
       }
   // Ends are corners too.
@@ -637,7 +607,7 @@ std::vector<Polyline> splitAtMeetings(std::vector<Polyline> lines, double tol, d
   // Marks within tol of each other: one corner, at their mean.
   UnionFind uf(marks.size()); // marks are far fewer than 2^32
   {
-    std::map<std::array<long long, 3>, std::vector<std::size_t>> at;
+    std::map<GridCell, std::vector<std::size_t>> at;
     for (std::size_t m = 0; m < marks.size(); ++m)
       at[key(points[m])].push_back(m);
     for (std::size_t m = 0; m < marks.size(); ++m) {
@@ -757,18 +727,13 @@ double polylineLength(const Polyline& pl) {
 std::vector<Polyline> keepApart(std::vector<Polyline> pieces, double guard, double shortest) {
   std::stable_sort(pieces.begin(), pieces.end(),
                    [](const Polyline& a, const Polyline& b) { return polylineLength(a) > polylineLength(b); });
-  std::map<std::array<long long, 3>, std::vector<std::pair<std::size_t, std::size_t>>> grid; // kept segments
-  const auto key = [&](const Vec3& p) {
-    return std::array<long long, 3>{static_cast<long long>(std::floor(p.x() / guard)),
-                                    static_cast<long long>(std::floor(p.y() / guard)),
-                                    static_cast<long long>(std::floor(p.z() / guard))};
-  };
+  std::map<GridCell, std::vector<std::pair<std::size_t, std::size_t>>> grid; // kept segments
+  const auto key = [&](const Vec3& p) { return gridCell(p, guard); };
   std::vector<Polyline> kept;
   const auto nearKept = [&](const Vec3& q, std::size_t line) {
     const Polyline& o = kept[line];
     for (std::size_t j = 0; j + 1 < o.size(); ++j) {
-      double a = 0, b = 0;
-      if (segmentDistance(q, q, o[j], o[j + 1], a, b) < guard)
+      if (pointToSegment(q, o[j], o[j + 1]) < guard)
         return true;
     }
     return false;
@@ -796,8 +761,7 @@ std::vector<Polyline> keepApart(std::vector<Polyline> pieces, double guard, doub
               continue;
             for (const auto& [line, seg] : it->second) {
               const Polyline& o = kept[line];
-              double a = 0, b = 0;
-              if (segmentDistance(pl[i], pl[i], o[seg], o[seg + 1], a, b) >= guard)
+              if (pointToSegment(pl[i], o[seg], o[seg + 1]) >= guard)
                 continue;
               // Near a corner both pieces end at, the two may be close.
               bool atCorner = false;
@@ -865,8 +829,7 @@ std::vector<Polyline> featureLines(const std::vector<FeatureInput>& features, co
       for (std::size_t i = 0; i < raw[l].size(); ++i)
         for (const Polyline& o : owned) {
           for (std::size_t j = 0; j + 1 < o.size() && keep[i]; ++j) {
-            double s = 0, t = 0;
-            if (segmentDistance(raw[l][i], raw[l][i], o[j], o[j + 1], s, t) <= 2 * tol)
+            if (pointToSegment(raw[l][i], o[j], o[j + 1]) <= 2 * tol)
               keep[i] = false;
           }
           if (!keep[i])
@@ -933,7 +896,7 @@ void validateMeshOptions(const VolumeMeshOptions& o) {
   if (!(std::isfinite(o.minAngle) && o.minAngle > 0 && o.minAngle <= 30))
     throw InputError("min_angle", "must lie in (0, 30] degrees (CGAL's surface mesher ends only up to 30)");
   if (!(std::isfinite(o.distance) && o.distance >= 0))
-    throw InputError("distance", "must be a positive length in model units (0: size / 40)");
+    throw InputError("distance", "must be a positive length in model units (0: from the features' curvature)");
 }
 
 VolumeMesh meshCells(const std::vector<FeatureInput>& features, const CellularModel& model,
@@ -1060,8 +1023,6 @@ VolumeMesh meshCells(const std::vector<FeatureInput>& features, const CellularMo
     t.cell = c3t3.subdomain_index(c) - 1;
     out.tetrahedra.push_back(t);
   }
-  for (auto e = c3t3.edges_in_complex_begin(); e != c3t3.edges_in_complex_end(); ++e)
-    out.featureEdges.push_back({vertexIndex(e->first->vertex(e->second)), vertexIndex(e->first->vertex(e->third))});
   // The triangles in the complex's order, wound outward from their cell:
   // away from the fourth vertex of that cell's tetrahedron (the other
   // side's may be an infinite cell, whose fourth vertex has no point).

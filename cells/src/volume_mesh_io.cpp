@@ -86,13 +86,6 @@ std::string ownerNames(const CellularModel& model, int cell, const VolumeMeshNam
   return s;
 }
 
-std::string faceName(const VolumeMeshNames& names, int feature, int face) {
-  if (feature < 0 || face < 0)
-    return "unnamed";
-  return names.featureIds[static_cast<std::size_t>(feature)] + "." +
-         names.faceNames[static_cast<std::size_t>(feature)][static_cast<std::size_t>(face)];
-}
-
 /// What both writers name: the cells meshed (their physical names unique:
 /// `@<cell id>` added where pieces share an owner list), the patches and
 /// the interfaces, in sorted order.
@@ -162,7 +155,7 @@ void writeMsh(std::ostream& os, const VolumeMesh& mesh, const CellularModel& mod
   for (const int c : g.cells)
     os << "3 " << cellTag[c] << " " << quoted(g.cellName.at(c)) << "\n";
   for (const auto& p : g.patches)
-    os << "2 " << patchTag[p] << " " << quoted(faceName(names, p.first, p.second)) << "\n";
+    os << "2 " << patchTag[p] << " " << quoted(names.patch(p.first, p.second)) << "\n";
   for (const auto& i : g.interfaces)
     os << "2 " << interfaceTag[i] << " " << quoted(interfaceName(g, i.first, i.second)) << "\n";
   os << "$EndPhysicalNames\n";
@@ -332,7 +325,7 @@ void writeVtu(std::ostream& os, const VolumeMesh& mesh, const CellularModel& mod
   std::vector<std::string> faceNames;
   for (const auto& p : g.patches) {
     patchIndex[p] = static_cast<int>(faceNames.size());
-    faceNames.push_back(faceName(names, p.first, p.second));
+    faceNames.push_back(names.patch(p.first, p.second));
   }
   std::vector<std::string> lists;
   for (const auto& l : model.ownerLists()) {
@@ -396,7 +389,26 @@ void writeVtu(std::ostream& os, const VolumeMesh& mesh, const CellularModel& mod
 
 } // namespace
 
-VolumeMeshMeasures measureMesh(const VolumeMesh& mesh, const std::vector<FeatureInput>& /*features*/) {
+std::string VolumeMeshNames::patch(int feature, int face) const {
+  if (feature < 0 || face < 0)
+    return "unnamed";
+  return featureIds[static_cast<std::size_t>(feature)] + "." +
+         faceNames[static_cast<std::size_t>(feature)][static_cast<std::size_t>(face)];
+}
+
+VolumeMeshFormat volumeMeshFormat(const std::string& path) {
+  requireValidPath(path, "the mesh file");
+  const auto ends = [&](const std::string& e) {
+    return path.size() >= e.size() && path.compare(path.size() - e.size(), e.size(), e) == 0;
+  };
+  if (ends(".msh"))
+    return VolumeMeshFormat::Gmsh41;
+  if (ends(".vtu"))
+    return VolumeMeshFormat::Vtu;
+  throw InputError(path, "the mesh file must end in .msh (Gmsh 4.1) or .vtu (VTK XML)");
+}
+
+VolumeMeshMeasures measureMesh(const VolumeMesh& mesh) {
   VolumeMeshMeasures out;
   std::map<int, VolumeMeshMeasures::Subdomain> sub;
   out.minDihedralDegrees = 180;
@@ -465,18 +477,11 @@ VolumeMeshMeasures measureMesh(const VolumeMesh& mesh, const std::vector<Feature
 
 void writeVolumeMesh(const std::string& path, const VolumeMesh& mesh, const CellularModel& model,
                      const VolumeMeshNames& names) {
-  requireValidPath(path, "the mesh file");
-  const auto ends = [&](const char* ext) {
-    const std::string e(ext);
-    return path.size() >= e.size() && path.compare(path.size() - e.size(), e.size(), e) == 0;
-  };
-  if (ends(".msh"))
+  if (volumeMeshFormat(path) == VolumeMeshFormat::Gmsh41)
     writeFileAtomically(path, [&](std::ostream& os) { writeMsh(os, mesh, model, names); });
-  else if (ends(".vtu"))
+  else
     writeFileAtomically(
         path, [&](std::ostream& os) { writeVtu(os, mesh, model, names); }, true);
-  else
-    throw InputError(path, "the mesh file must end in .msh (Gmsh 4.1) or .vtu (VTK XML)");
 }
 
 } // namespace semform::cells

@@ -732,13 +732,8 @@ json Session::exportTo(const ExportRequest& request) {
 }
 
 json Session::mesh(const MeshRequest& request) {
-  requireValidPath(request.path, "the mesh file");
   const std::string& path = request.path;
-  const auto ends = [&](const std::string& e) {
-    return path.size() >= e.size() && path.compare(path.size() - e.size(), e.size(), e) == 0;
-  };
-  if (!ends(".msh") && !ends(".vtu"))
-    throw InputError(path, "the mesh file must end in .msh (Gmsh 4.1) or .vtu (VTK XML)");
+  const cells::VolumeMeshFormat format = cells::volumeMeshFormat(path); // refused before any work
   cells::VolumeMeshOptions mo;
   if (request.size && !(*request.size > 0))
     throw InputError("size", "must be a positive length in model units");
@@ -764,7 +759,7 @@ json Session::mesh(const MeshRequest& request) {
   const FeatureModel& model = impl_->model();
   cells::VolumeMeshNames names{featureIds(), faceNames(model)};
   cells::writeVolumeMesh(path, vm, cm, names);
-  const cells::VolumeMeshMeasures mm = cells::measureMesh(vm, impl_->inputs);
+  const cells::VolumeMeshMeasures mm = cells::measureMesh(vm);
   const auto ownersOf = [&](int cell) {
     json o = json::array();
     for (const int f : cm.cells()[static_cast<std::size_t>(cell)].owners)
@@ -773,7 +768,7 @@ json Session::mesh(const MeshRequest& request) {
   };
   json j;
   j["mesh"] = path;
-  j["format"] = ends(".msh") ? "gmsh 4.1" : "vtu";
+  j["format"] = format == cells::VolumeMeshFormat::Gmsh41 ? "gmsh 4.1" : "vtu";
   j["size"] = vm.size;
   j["facet_distance"] = vm.distance;
   j["surface_error"] = vm.surfaceError;
@@ -790,14 +785,10 @@ json Session::mesh(const MeshRequest& request) {
                                {"voxel_volume", cm.cells()[static_cast<std::size_t>(s.cell)].volume}});
   j["patches"] = json::array();
   for (const auto& p : mm.patches)
-    j["patches"].push_back(
-        {{"name", p.feature < 0 || p.face < 0
-                      ? std::string("unnamed")
-                      : names.featureIds[static_cast<std::size_t>(p.feature)] + "." +
-                            names.faceNames[static_cast<std::size_t>(p.feature)][static_cast<std::size_t>(p.face)]},
-         {"triangles", p.triangles},
-         {"area", p.area},
-         {"area_error", p.areaError}});
+    j["patches"].push_back({{"name", names.patch(p.feature, p.face)},
+                            {"triangles", p.triangles},
+                            {"area", p.area},
+                            {"area_error", p.areaError}});
   j["interfaces"] = json::array();
   for (const auto& i : mm.interfaces)
     j["interfaces"].push_back({{"cells", {i.cellA, i.cellB}}, {"triangles", i.triangles}, {"area", i.area}});

@@ -16,10 +16,11 @@ struct VolumeMeshOptions {
   /// facet_angle: refinement is guaranteed to end only up to 30°).
   double minAngle = 25;
   /// Largest distance from a surface triangle's circumcentre to the surface
-  /// it stands for (CGAL's facet_distance); 0: size / 40. It decides how
-  /// finely curved faces are followed: a cylinder of radius r loses up to
-  /// about (4/3)·distance/r of its volume to the inscribed facets (radius-5
-  /// rods at size 2: 0.9 %).
+  /// it stands for (CGAL's facet_distance). It decides how finely curved
+  /// faces are followed: a cylinder of radius r loses up to about
+  /// (4/3)·distance/r of its volume to the inscribed facets. 0: r / 200 near
+  /// a feature whose smallest radius of curvature is r (at least the
+  /// tessellations' error and size / 100, at most size).
   double distance = 0;
   /// The most vertices the mesh may have (0: no limit): beyond it meshing
   /// stops and InputError names `size` (the session sets it from the
@@ -50,9 +51,6 @@ struct VolumeMesh {
   std::vector<Vec3> vertices;
   std::vector<Tetrahedron> tetrahedra;
   std::vector<Triangle> triangles;
-  /// Along every feature edge of the surfaces (where two named faces meet on
-  /// a cell face) the mesh has a chain of its own edges: these vertex pairs.
-  std::vector<std::array<int, 2>> featureEdges;
   double size = 0;     ///< the edge length asked
   double distance = 0; ///< the facet distance asked
   /// Certified error of the tessellations the surfaces were located on
@@ -116,14 +114,21 @@ struct VolumeMeshMeasures {
   double minSurfaceAngleDegrees = 0; ///< smallest angle of any cell-face triangle
 };
 
-VolumeMeshMeasures measureMesh(const VolumeMesh& mesh, const std::vector<FeatureInput>& features);
+VolumeMeshMeasures measureMesh(const VolumeMesh& mesh);
 
 /// Names for the files: physical groups `cell:<owners joined by +>`,
 /// `<feature>.<face>` and `interface:<owners>|<owners>`.
 struct VolumeMeshNames {
   std::vector<std::string> featureIds;
   std::vector<std::vector<std::string>> faceNames; ///< per feature, per B-rep face
+  /// A patch's name, `<feature>.<face>`, or `unnamed` (feature or face -1).
+  std::string patch(int feature, int face) const;
 };
+
+/// The two files `mesh` writes, chosen by the path's extension.
+enum class VolumeMeshFormat { Gmsh41, Vtu };
+/// `.msh`: Gmsh41, `.vtu`: Vtu; InputError naming the path otherwise.
+VolumeMeshFormat volumeMeshFormat(const std::string& path);
 
 /// Writes the mesh as Gmsh 4.1 (.msh, ASCII) or VTK XML unstructured grid
 /// (.vtu), chosen by the extension, atomically. .msh: one volume entity per

@@ -105,6 +105,16 @@ std::optional<RayHit> intersectRay(const Brep& brep, const TriangleMesh& mesh, c
 /// Detection §5.1.5).
 Vec3 closestPointOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
 
+/// The closest points of segments p1q1 and p2q2 (Ericson, Real-Time
+/// Collision Detection §5.1.9): onFirst = p1 + s (q1 − p1), onSecond = p2 +
+/// t (q2 − p2), s, t ∈ [0, 1]. A segment may be a point (p = q).
+struct SegmentsClosest {
+  double s = 0, t = 0;
+  Vec3 onFirst, onSecond;
+  double distance() const { return (onFirst - onSecond).norm(); }
+};
+SegmentsClosest closestPointsOnSegments(const Vec3& p1, const Vec3& q1, const Vec3& p2, const Vec3& q2);
+
 /// Distance from p to the closest mesh triangle (brute force; for tests and tools).
 double distanceToMesh(const TriangleMesh& mesh, const Vec3& p);
 
